@@ -14,6 +14,8 @@ Example (see README.md for a runnable version)::
 Pixel coordinates are the core's "px" convention: origin at the photo's top-left corner, v down.
 """
 
+import os
+
 import bpy
 
 from ..core import ResectionError
@@ -33,7 +35,9 @@ __all__ = [
 
 
 def add_control_point(name, location):
-    """An Empty marked as control point at that world location (in the "Control Points" collection)."""
+    """An Empty marked as control point at that world location (in the "Control Points" collection).
+
+    name is kept exactly (see README, Names); location three finite numbers, else ResectionError."""
     return photo_setup.add_control_point(bpy.context, name, location)
 
 
@@ -47,19 +51,52 @@ def new_photo_match(image_path):
     return cam
 
 
+def _object(obj, what):
+    """`obj` if it is a live Blender object, else ResectionError (a removed one raises ReferenceError)."""
+    try:
+        if isinstance(obj, bpy.types.Object):
+            obj.name  # noqa: B018  (touching a removed object raises ReferenceError)
+            return obj
+    except ReferenceError:
+        raise ResectionError(f"the {what} was deleted from the .blend") from None
+    raise ResectionError(f"the {what} must be a Blender object, got {obj!r}")
+
+
 def _camera(camera):
+    _object(camera, "camera")
     if not state.is_photo_match(camera):
-        raise ResectionError(f"{camera!r} is not a photo-match camera (use new_photo_match)")
+        raise ResectionError(f"'{camera.name}' is not a photo-match camera (use new_photo_match)")
     return camera
 
 
+def _path(path, what):
+    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path).strip():
+        raise ResectionError(f"the {what} path must be a non-empty file path, got {path!r}")
+    text = os.fspath(path)
+    if isinstance(text, bytes) or "\x00" in text:
+        raise ResectionError(f"the {what} path must be text without NUL characters, got {path!r}")
+    return text
+
+
 def add_image_point(camera, control_point, uv):
-    """Pair control_point with the photo position uv = (u, v) pixels; returns the pair's name."""
+    """Pair control_point with the photo position uv = (u, v) pixels; returns the pair's name.
+
+    control_point is an Empty (marked as control point if it is not yet) or None (unpaired); uv two
+    finite numbers. Anything else raises ResectionError and adds nothing."""
     _camera(camera)
+    pixel = photo_setup.finite_vector(uv, 2, "the image point (u, v)")
+    if control_point is not None:
+        _object(control_point, "control point")
+        if control_point.type != "EMPTY":
+            raise ResectionError(
+                f"'{control_point.name}' is not an Empty: only Empties can be control points"
+            )
+        if control_point.library is not None:
+            raise ResectionError(f"'{control_point.name}' is linked from a library and cannot be marked")
+    photo_setup.check_pair(camera, control_point)
     if control_point is not None and not control_point.photo_control.is_control:
         photo_setup.mark_control_point(bpy.context, control_point)
-    u, v = uv
-    return photo_setup.add_pair(camera, control_point, (float(u), float(v))).name
+    return photo_setup.add_pair(camera, control_point, pixel).name
 
 
 def image_points(camera):
@@ -85,18 +122,19 @@ def solve(camera):
     return result
 
 
-def export_camera(camera, path, format):  # noqa: A002  (the documented keyword)
+def export_camera(camera, path, format, overwrite=False):  # noqa: A002  (the documented keyword)
     """Write the last solve of a photo match: format "json", "opencv-yaml", "opencv-json" or "colmap"
-    (a folder). Returns the paths written; raises ResectionError if the camera was never solved."""
-    return solving.export(_camera(camera), path, format)
+    (a folder). Returns the paths written. Raises ResectionError if the camera was never solved, the
+    path is empty or a folder, a file would be replaced without overwrite=True, or writing fails."""
+    return solving.export(_camera(camera), _path(path, "export"), format, overwrite=bool(overwrite))
 
 
 def import_control_points(path):
     """Control points from a CSV or whitespace file (name, X, Y, Z, optional sigma), all or nothing;
     returns the Empties added or moved. Large coordinates put the scene at a local origin."""
-    from .operators import read_text
-
-    added, moved = photo_setup.import_control_points(bpy.context, read_text(path))
+    added, moved = photo_setup.import_control_points(
+        bpy.context, photo_setup.read_survey_file(_path(path, "control-point file"))
+    )
     return added + moved
 
 
@@ -106,7 +144,11 @@ def write_report_image(camera, path):
     from . import photo_problem, report_image
 
     cam = _camera(camera)
+    path = _path(path, "report image")
     result = photo_problem.last_result(cam)
     if result is None:
         raise ResectionError(f"'{cam.name}' has not been solved yet: solve it before writing a report image")
-    return report_image.write_report(cam, bpy.context.scene, bpy.path.abspath(str(path)), result)
+    try:
+        return report_image.write_report(cam, bpy.context.scene, bpy.path.abspath(path), result)
+    except OSError as exc:
+        raise ResectionError(f"cannot write the report image {path}: {exc.strerror or exc}") from None

@@ -50,3 +50,29 @@ def shift_from_principal_point(u0, v0, sensor_fit, width, height):
     """Blender's (shift_x, shift_y) that put the principal point at (u0, v0) pixels."""
     frame = width if fit_dimension(sensor_fit, width, height) == "HORIZONTAL" else height
     return (width / 2.0 - u0) / frame, (v0 - height / 2.0) / frame
+
+
+def fit_lens(c_px, sensor_fit, sensor_width, sensor_height, width, height, minimum=1.0):
+    """(lens, sensor_width, sensor_height, note) giving principal distance c_px within Blender's limits.
+
+    Blender clamps Camera.lens and the sensor size at `minimum` (1 mm), silently. When the lens that
+    gives c_px with the camera's sensor falls below it, the sensor is enlarged by the same factor
+    (only the ratio lens / sensor counts), and `note` says so; otherwise note is None. Raises
+    ValueError when no lens and sensor within the limits give c_px (a field of view near 180 deg).
+    """
+    lens = lens_from_principal_distance(c_px, sensor_fit, sensor_width, sensor_height, width, height)
+    if lens >= minimum:
+        return lens, sensor_width, sensor_height, None
+    factor = minimum / lens
+    sensor_width, sensor_height = sensor_width * factor, sensor_height * factor
+    lens = lens_from_principal_distance(c_px, sensor_fit, sensor_width, sensor_height, width, height)
+    if not lens >= minimum * (1.0 - 1e-9):
+        raise ValueError(f"the focal length of {c_px:g} px cannot be shown by a Blender camera")
+    return (
+        max(lens, minimum),
+        sensor_width,
+        sensor_height,
+        f"the solved focal length is under Blender's {minimum:g} mm lens limit with this sensor: the "
+        f"sensor is enlarged to {sensor_width:.2f} x {sensor_height:.2f} mm and the lens set to "
+        f"{max(lens, minimum):.3f} mm (the same field of view)",
+    )

@@ -32,9 +32,13 @@ import math
 DIAGONAL_35MM = math.hypot(36.0, 24.0)  # 43.2666 mm, the diagonal of a 36 x 24 mm frame
 SENSOR_35MM = 36.0
 MIN_LENGTH_MM = 1.0  # Blender's lower limit of Camera.lens and Camera.sensor_width
+MAX_SENSOR_MM = 1000.0  # a sensor wider than 1 m from the focal-plane resolution is a wrong tag
 
 # FocalPlaneResolutionUnit: 2 inch (the default), 3 cm; 4 mm and 5 um are written by some cameras.
 _UNIT_MM = {2: 25.4, 3: 10.0, 4: 1.0, 5: 0.001}
+
+# Focal lengths (mm) beyond these are not a camera's: the tag is ignored with a note.
+FOCAL_LIMITS = (0.0, 10000.0)
 
 _log = logging.getLogger(__name__)
 _missing_reported = False
@@ -61,14 +65,32 @@ def _tag(tags, name):
     return None
 
 
-def _number(tags, name):
-    """The first value of a numeric tag as a finite positive float, else None."""
+def _shown(tag):
+    """A tag's value for a note, short and printable whatever it holds."""
+    try:
+        text = str(tag.values[0] if isinstance(tag.values, list) and tag.values else tag.values)
+    except Exception:  # noqa: BLE001  (any odd value: say so rather than fail)
+        text = "?"
+    return text[:24] if text.isprintable() else "unreadable"
+
+
+def _number(tags, name, notes=None, limits=(0.0, math.inf)):
+    """The first value of a numeric tag as a finite float within limits, else None.
+
+    A tag that is present but unusable (a zero denominator, text, a list where a number belongs, a
+    huge or negative value) is named in `notes`; an absent tag is not."""
     tag = _tag(tags, name)
+    if tag is None:
+        return None
     try:
         value = float(tag.values[0])
-    except (AttributeError, IndexError, KeyError, TypeError, ValueError, ZeroDivisionError):
+    except (ArithmeticError, AttributeError, IndexError, KeyError, TypeError, ValueError):
+        value = None
+    if value is None or not (math.isfinite(value) and limits[0] < value <= limits[1]):
+        if notes is not None:
+            notes.append(f"{name} {_shown(tag)}")
         return None
-    return value if math.isfinite(value) and value > 0.0 else None
+    return value
 
 
 def _text(tags, name):
@@ -78,17 +100,21 @@ def _text(tags, name):
         values = values.decode("latin-1")
     if not isinstance(values, str):
         return None
-    return values.replace("\x00", " ").strip() or None
+    # Control characters (a NUL padding, garbage) would show as boxes in the panel: dropped.
+    return "".join(c if c.isprintable() else " " for c in values).strip() or None
 
 
-def _px_per_mm(tags):
-    res = _number(tags, "FocalPlaneXResolution")
-    unit = _tag(tags, "FocalPlaneResolutionUnit")
+def _px_per_mm(tags, notes):
+    res = _number(tags, "FocalPlaneXResolution", notes)
+    tag = _tag(tags, "FocalPlaneResolutionUnit")
     try:
-        unit = 2 if unit is None else int(unit.values[0])
-    except (AttributeError, IndexError, TypeError, ValueError):
+        unit = 2 if tag is None else int(tag.values[0])
+    except (ArithmeticError, AttributeError, IndexError, KeyError, TypeError, ValueError):
+        unit = None
+    if tag is not None and unit not in _UNIT_MM:
+        notes.append(f"FocalPlaneResolutionUnit {_shown(tag)}")
         return None
-    if res is None or unit not in _UNIT_MM:
+    if res is None:
         return None
     return res / _UNIT_MM[unit]
 
@@ -98,8 +124,16 @@ def camera_focal(path):
 
     A dict with ``focal_length_mm`` (FocalLength), ``focal_length_35mm`` (FocalLengthIn35mmFilm),
     ``make``, ``model`` and ``focal_plane_px_per_mm`` (FocalPlaneXResolution in pixels per mm), each
-    None when the tag is absent or unusable (zero, negative, not a number).
+    None when the tag is absent or unusable (zero, negative, huge, not a number), and ``ignored``:
+    the unusable focal-length tags with their values, for a note in the panel. Never raises.
     """
+    try:
+        return _camera_focal(path)
+    except Exception:  # noqa: BLE001  (odd EXIF must never stop a photo match: it is ignored)
+        return {"ignored": ["EXIF unreadable"]}
+
+
+def _camera_focal(path):
     exifread = _exifread()
     if exifread is None:
         return None
@@ -114,12 +148,14 @@ def camera_focal(path):
         logger.disabled = disabled
     if not tags:
         return None
+    notes = []
     return {
-        "focal_length_mm": _number(tags, "FocalLength"),
-        "focal_length_35mm": _number(tags, "FocalLengthIn35mmFilm"),
+        "focal_length_mm": _number(tags, "FocalLength", notes, FOCAL_LIMITS),
+        "focal_length_35mm": _number(tags, "FocalLengthIn35mmFilm", notes, FOCAL_LIMITS),
         "make": _text(tags, "Make"),
         "model": _text(tags, "Model"),
-        "focal_plane_px_per_mm": _px_per_mm(tags),
+        "focal_plane_px_per_mm": _px_per_mm(tags, notes),
+        "ignored": notes,
     }
 
 
@@ -148,6 +184,8 @@ def _settings(info, image_size):
         return None
     if not (math.isfinite(lens) and math.isfinite(sensor) and min(lens, sensor) >= MIN_LENGTH_MM):
         return None
+    if sensor > MAX_SENSOR_MM:
+        return None
     return lens, sensor, source
 
 
@@ -156,6 +194,17 @@ def lens_and_sensor(info, image_size):
     pixels and a camera with sensor fit 'AUTO', or None when the EXIF does not give the field of view."""
     settings = _settings(info, image_size)
     return None if settings is None else settings[:2]
+
+
+def note(info, image_size):
+    """For the panel: why the photo's EXIF focal length was not used (e.g. "EXIF ignored:
+    FocalLength 1/0"); "" when it was used or the photo has no focal-length EXIF at all."""
+    if not info or describe(info, image_size):
+        return ""
+    ignored = list(info.get("ignored") or [])
+    if not ignored and (info.get("focal_length_35mm") or info.get("focal_plane_px_per_mm")):
+        ignored = ["the lens or sensor it gives is out of range"]
+    return ("EXIF ignored: " + ", ".join(ignored[:3])) if ignored else ""
 
 
 def describe(info, image_size):

@@ -13,6 +13,28 @@ import bpy
 from . import state
 
 
+def _clip_users(clip, cam_obj):
+    """Other photo matches whose undistorted photo is `clip`."""
+    return [
+        o.name
+        for o in bpy.data.objects
+        if o != cam_obj and o.type == "CAMERA" and o.photo_match.is_photo_match and o.photo_match.clip == clip
+    ]
+
+
+def single_user_clip(cam_obj):
+    """Give the photo match its own clip if another one uses it (its camera holds the distortion)."""
+    pm = cam_obj.photo_match
+    if pm.clip is None or not _clip_users(pm.clip, cam_obj):
+        return None
+    shared = pm.clip
+    pm.clip = shared.copy()
+    for bg in cam_obj.data.background_images:
+        if bg.source == "MOVIE_CLIP" and bg.clip == shared:
+            bg.clip = pm.clip
+    return f"The movie clip '{shared.name}' was shared: '{cam_obj.name}' now has its own '{pm.clip.name}'"
+
+
 def show_undistorted(cam_obj, result):
     """Write the result's distortion to the photo's clip and show it; returns a message or None."""
     pm = cam_obj.photo_match
@@ -33,7 +55,11 @@ def show_undistorted(cam_obj, result):
             "the photo is packed in the .blend (or its file is missing), so it cannot be shown "
             "undistorted; unpack it (File > External Data > Unpack Resources) to see it"
         )
-    clip = pm.clip if pm.clip is not None else bpy.data.movieclips.load(path, check_existing=True)
+    clip = pm.clip
+    if clip is None:
+        clip = bpy.data.movieclips.load(path, check_existing=True)
+        if _clip_users(clip, cam_obj):  # the same photo in another photo match: never share its camera
+            clip = clip.copy()
     pm.clip = clip
     width, height = state.image_size(pm.image)
     camera = clip.tracking.camera

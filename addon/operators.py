@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Operators that change data: each has {'REGISTER', 'UNDO'} and reports errors once."""
 
+import os
+
 import bpy
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import ResectionError
-from . import georef, photo_setup, solving, state
+from . import focal_policy, georef, live, photo_editor, photo_problem, photo_setup, solving, state
 
 
 def _poll_solved(cls, context):
@@ -42,7 +44,12 @@ class RESECT_OT_new_photo_match(bpy.types.Operator, ImportHelper):
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         cam = photo_setup.new_photo_match(context, image)
+        # Without an EXIF focal length, 50 mm is a guess: the solve frees it (focal_policy.py).
+        cam.photo_match.focal_unknown = not cam.photo_match.focal_source
+        if cam.photo_match.focal_unknown:
+            self.report({"INFO"}, focal_policy.hint(cam))
         activate(context, cam, self.report)
+        photo_editor.show(context, image)  # the photo in an Image Editor, with the picking tool
         return {"FINISHED"}
 
 
@@ -103,6 +110,11 @@ class RESECT_OT_add_control_point(bpy.types.Operator):
     name: StringProperty(name="Name", default="CP")
 
     def execute(self, context):
+        try:
+            photo_setup.check_name(self.name)
+        except ResectionError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
         if self.source == "CURSOR":
             locations = [context.scene.cursor.location.copy()]
         else:
@@ -145,13 +157,17 @@ class RESECT_OT_import_control_points(bpy.types.Operator, ImportHelper):
 
     def execute(self, context):
         try:
-            text = read_text(self.filepath)
             had_origin = georef.ORIGIN in context.scene
-            added, moved = photo_setup.import_control_points(context, text)
+            with state.busy(context):
+                text = photo_setup.read_survey_file(self.filepath)
+                added, moved = photo_setup.import_control_points(context, text)
         except ResectionError as exc:
             self.report({"ERROR"}, f"Nothing imported: {exc}")
             return {"CANCELLED"}
         self.report({"INFO"}, f"Imported {len(added)} control point(s), moved {len(moved)}")
+        note = photo_setup.renamed_note(added)
+        if note:
+            self.report({"WARNING"}, note)
         if not had_origin and georef.ORIGIN in context.scene:
             o = georef.origin(context.scene)
             self.report(
@@ -175,7 +191,8 @@ class RESECT_OT_import_gcp_list(bpy.types.Operator, ImportHelper):
 
     def execute(self, context):
         try:
-            empties, counts = photo_setup.import_odm(context, read_text(self.filepath))
+            with state.busy(context):
+                empties, counts = photo_setup.import_odm(context, photo_setup.read_survey_file(self.filepath))
         except ResectionError as exc:
             self.report({"ERROR"}, f"Nothing imported: {exc}")
             return {"CANCELLED"}
@@ -201,7 +218,8 @@ class RESECT_OT_import_pairs(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         cam = state.active_photo_match(context)
         try:
-            n = photo_setup.import_pairs(context, cam, read_text(self.filepath))
+            with state.busy(context):
+                n = photo_setup.import_pairs(context, cam, photo_setup.read_survey_file(self.filepath))
         except ResectionError as exc:
             self.report({"ERROR"}, f"Nothing imported: {exc}")
             return {"CANCELLED"}
@@ -237,16 +255,6 @@ class RESECT_OT_export_pairs(bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
-def read_text(path):
-    """A text file's contents; raises ResectionError (not OSError) for the user."""
-    try:
-        with open(bpy.path.abspath(path), "rb") as f:
-            data = f.read()
-    except OSError as exc:
-        raise ResectionError(f"cannot read {path}: {exc.strerror}") from None
-    return data
-
-
 class RESECT_OT_mark_control_points(bpy.types.Operator):
     """Mark the selected Empties as control points and gather them in the Control Points collection"""
 
@@ -262,9 +270,13 @@ class RESECT_OT_mark_control_points(bpy.types.Operator):
         return True
 
     def execute(self, context):
-        marked = [
-            photo_setup.mark_control_point(context, o) for o in context.selected_objects if o.type == "EMPTY"
-        ]
+        try:
+            marked = photo_setup.mark_control_points(
+                context, [o for o in context.selected_objects if o.type == "EMPTY"]
+            )
+        except ResectionError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
         self.report({"INFO"}, f"{len(marked)} Empties are now control points")
         return {"FINISHED"}
 
@@ -276,20 +288,43 @@ class RESECT_OT_solve(bpy.types.Operator):
     bl_label = "Solve"
     bl_options = {"REGISTER", "UNDO"}
 
+    from_pose: BoolProperty(
+        name="From Current Pose",
+        description=(
+            "Start from the camera's current position and rotation (the initial approximation): "
+            "then three pairs are enough"
+        ),
+        default=False,
+        options={"SKIP_SAVE"},
+    )
+
     @classmethod
     def poll(cls, context):
         return _poll_photo_match(cls, context)
 
+    def invoke(self, context, _event):
+        # From a button the panel shows a failure in full in its red box, and the status bar says it:
+        # an error report would also open a popup at the mouse, which holds every key until the
+        # mouse leaves it (issue 14: two Ctrl+Z right after it did nothing).
+        return self.solve(context, failure="WARNING")
+
     def execute(self, context):
+        return self.solve(context, failure="ERROR")  # from Python: bpy.ops raises RuntimeError
+
+    def solve(self, context, failure):
         cam = state.active_photo_match(context)
         try:
-            result, messages = solving.solve_camera(context, cam)
+            initial = photo_problem.initial_from_pose(cam, context.scene) if self.from_pose else None
+            result, messages = solving.solve_camera(context, cam, progress=True, initial=initial)
         except ResectionError as exc:
-            cam.photo_match.error = str(exc)
-            self.report({"ERROR"}, f"Cannot solve '{cam.name}': {exc}")
+            live.set_error(context, cam, exc)
+            self.report({failure}, f"Cannot solve '{cam.name}': {live.gui_message(exc)}")
             return {"CANCELLED"}
         for msg in messages:
             self.report({"INFO"}, msg)
+        lens_note = live.lens_note(context, cam, result)  # a wrong lens rather than a wrong pair
+        if lens_note:
+            self.report({"WARNING"}, lens_note)
         for warning in result.get("warnings", []):
             self.report({"WARNING"}, warning)
         self.report({"INFO"}, solving.summary(result))
@@ -315,10 +350,10 @@ class RESECT_OT_solve_all(bpy.types.Operator):
         done, failed = 0, []
         for cam in state.photo_matches(context.scene):
             try:
-                solving.solve_camera(context, cam)
+                solving.solve_camera(context, cam, progress=True)
                 done += 1
             except ResectionError as exc:
-                cam.photo_match.error = str(exc)
+                live.set_error(context, cam, exc)
                 failed.append(f"{cam.name}: {exc}")
         if failed:
             self.report({"WARNING"}, f"Solved {done}; failed {len(failed)}: " + "; ".join(failed))
@@ -398,6 +433,13 @@ class RESECT_OT_export_camera(bpy.types.Operator, ExportHelper):
     def poll(cls, context):
         return _poll_solved(cls, context)
 
+    def check(self, context):
+        # The file browser asks after every change of the format: the name's extension follows it.
+        path = export_path(self.filepath, self.format)
+        changed = path != self.filepath
+        self.filepath = path
+        return changed
+
     def execute(self, context):
         cam = state.active_photo_match(context)
         path = self.filepath
@@ -406,12 +448,26 @@ class RESECT_OT_export_camera(bpy.types.Operator, ExportHelper):
         if self.format == "colmap" and path.endswith(".json"):
             path = path[: -len(".json")]
         try:
-            written = solving.export(cam, path, self.format)
+            written = solving.export(cam, path, self.format, overwrite=True)  # the file browser asked
         except (ResectionError, OSError) as exc:
             self.report({"ERROR"}, f"Cannot export '{cam.name}': {exc}")
             return {"CANCELLED"}
         self.report({"INFO"}, f"Wrote {', '.join(written)}")
         return {"FINISHED"}
+
+
+EXPORT_EXTENSIONS = {"json": ".json", "opencv-yaml": ".yaml", "opencv-json": ".json", "colmap": ""}
+
+
+def export_path(path, fmt):
+    """`path` with the extension of export format `fmt` (none for COLMAP's folder)."""
+    head, name = os.path.split(path)
+    if not name:
+        return path
+    stem, ext = os.path.splitext(name)
+    if ext.lower() not in {".json", ".yaml", ".yml"}:
+        stem = name
+    return os.path.join(head, stem + EXPORT_EXTENSIONS.get(fmt, ".json"))
 
 
 class RESECT_OT_write_report_image(bpy.types.Operator, ExportHelper):

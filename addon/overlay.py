@@ -6,12 +6,14 @@ The geometry (region coordinates of every mark) is computed separately from the 
 testable; shaders are made inside the callback (never at register time), and GPU state is restored.
 """
 
+import math
+
 import bpy
 import gpu
 from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
-from . import picking, state
+from . import control_list, picking, state
 
 PICKED = (1.0, 0.85, 0.1, 1.0)  # yellow: where the user put the point
 REPROJECTED = (0.2, 0.9, 1.0, 1.0)  # cyan: where the solved camera sees the control point
@@ -19,6 +21,8 @@ RESIDUAL = (1.0, 0.25, 0.2, 1.0)  # red: the residual, exaggerated
 DISABLED = (0.6, 0.6, 0.6, 0.8)
 OUTLIER = (1.0, 0.3, 1.0, 1.0)  # magenta: flagged as wrong or swapped
 CHECK = (0.4, 1.0, 0.4, 1.0)  # green: a check point, not used in the solve
+HELD_OUT = (1.0, 0.45, 0.0, 1.0)  # orange: looked wrong when picked, left out of the solve
+NEXT = (1.0, 1.0, 1.0, 1.0)  # the "Next click" text
 MARK = 6.0  # half size of a cross, screen pixels
 
 
@@ -81,7 +85,7 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
     """
     pm = cam_obj.photo_match
     size = state.image_size(pm.image)
-    lines = {PICKED: [], OUTLIER: [], CHECK: [], REPROJECTED: [], RESIDUAL: [], DISABLED: []}
+    lines = {PICKED: [], OUTLIER: [], CHECK: [], REPROJECTED: [], RESIDUAL: [], DISABLED: [], HELD_OUT: []}
     labels = []
     if size is None:
         return {"lines": lines, "labels": labels}
@@ -90,9 +94,9 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
         picked = _undistort_pixel(cam_obj, size, *pair.image) if undistorted else tuple(pair.image)
         x, y = to_region(*picked)
         colour = OUTLIER if pair.flag == "outlier" else CHECK if pair.is_check else PICKED
-        colour = colour if pair.enabled else DISABLED
+        colour = HELD_OUT if pair.held_out else colour if pair.enabled else DISABLED
         lines[colour] += [(x - MARK, y), (x + MARK, y), (x, y - MARK), (x, y + MARK)]
-        labels.append((x + MARK + 2, y + 2, pair.name, colour))
+        labels.append((x + MARK + 2, y + 2, pair.name + (" (held out)" if pair.held_out else ""), colour))
         if rp is None:
             continue
         rx, ry = to_region(*rp)
@@ -140,7 +144,25 @@ def draw_image_editor():
         return
     size = state.image_size(space.image)
     region = context.region
-    draw_geometry(geometry(cam, context.scene, lambda u, v: picking.pixel_to_region(region, size, u, v)))
+    geo = geometry(cam, context.scene, lambda u, v: picking.pixel_to_region(region, size, u, v))
+    geo["labels"] += next_labels(context, cam, region)
+    draw_geometry(geo)
+
+
+def next_labels(context, cam, region):
+    """The "Next click: NAME" line at the top of the photo, and the name beside the cursor."""
+    tool = context.workspace.tools.from_space_image_mode("VIEW", create=False)
+    if tool is None or tool.idname != picking.TOOL:
+        return []
+    text = control_list.next_text(context, cam)
+    out = [(region.width / 2 - 4.0 * len(text), region.height - 24.0, text, NEXT)]
+    hover = control_list.hover(context)
+    cp = control_list.next_control_point(context, cam)
+    if hover.area == str(context.area.as_pointer()) and cp is not None and not hover.pair:
+        x, y = hover.x - region.x, hover.y - region.y
+        if 0 <= x < region.width and 0 <= y < region.height:
+            out.append((x + 14.0, y - 18.0, cp.name, NEXT))
+    return out
 
 
 def camera_frame_mapper(scene, cam_obj, region, rv3d):
@@ -163,10 +185,39 @@ def camera_frame_mapper(scene, cam_obj, region, rv3d):
     return to_region
 
 
+def hovered_empty(context):
+    """The control point of the image point under the mouse in an Image Editor, or None."""
+    hover = control_list.hover(context)
+    cam = context.scene.objects.get(hover.camera) if hover.pair else None
+    if not state.is_photo_match(cam):
+        return None
+    pair = cam.photo_match.points.get(hover.pair)
+    cp = pair.control_point if pair is not None else None
+    return cp if cp is not None and context.scene.objects.get(cp.name) is cp else None
+
+
+def highlight_geometry(context, region, rv3d):
+    """A ring and the name around the hovered image point's Empty, in region coordinates."""
+    cp = hovered_empty(context)
+    if cp is None or rv3d is None:
+        return None
+    p = view3d_utils.location_3d_to_region_2d(region, rv3d, cp.matrix_world.translation)
+    if p is None:
+        return None
+    ring, r, n = [], 12.0, 24
+    for k in range(n):
+        a, b = 2 * math.pi * k / n, 2 * math.pi * (k + 1) / n
+        ring += [(p.x + r * math.cos(t), p.y + r * math.sin(t)) for t in (a, b)]
+    return {"lines": {NEXT: ring}, "labels": [(p.x + r + 3, p.y - 4, cp.name, NEXT)]}
+
+
 def draw_view3d():
     context = bpy.context
     rv3d = context.region_data
     scene = context.scene
+    highlight = highlight_geometry(context, context.region, rv3d)
+    if highlight is not None:
+        draw_geometry(highlight)
     cam = scene.camera
     if rv3d is None or rv3d.view_perspective != "CAMERA" or not state.is_photo_match(cam):
         return

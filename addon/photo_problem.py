@@ -8,12 +8,14 @@ projection of every control point lands on its picked pixel.
 """
 
 import json
+import math
 
 import bpy
 from mathutils import Matrix
 
 from ..core import ResectionError
-from . import camera_model, georef, state
+from ..core.rotation import opk_from_world_to_image
+from . import camera_model, focal_policy, georef, placement, state
 
 
 def camera_principal_distance(cam_obj, size):
@@ -66,7 +68,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
                 "world": list(georef.world(cp, scene)),
                 "image": [float(pair.image[0]), float(pair.image[1])],
                 "weight": float(pair.weight),
-                "enabled": bool(pair.enabled),
+                "enabled": bool(pair.enabled) and not pair.held_out,
                 "check": bool(pair.is_check),
             }
         )
@@ -77,7 +79,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
         "principal_point": list(principal_point(cam_obj, size)),
         "points": points,
         "solve": {
-            "focal_length": bool(pm.solve_focal),
+            "focal_length": focal_policy.solve_focal(cam_obj),
             "principal_point": bool(pm.solve_principal_point),
             "distortion": [k for k in ("k1", "k2", "k3") if getattr(pm, "solve_" + k)],
         },
@@ -102,15 +104,54 @@ def camera_matrix(result, scene=None):
     )
 
 
+def initial_from_pose(cam_obj, scene):
+    """The camera's current pose as the core's initial approximation (README: `initial`).
+
+    matrix_world's rotation is the camera-to-world matrix of the result (camera_matrix above), so
+    omega, phi, kappa are those of its transpose, the world-to-image matrix M = R3 R2 R1
+    (core/rotation.py); the position goes back to the original system (georef.py)."""
+    rotation = cam_obj.matrix_world.to_quaternion().to_matrix()  # without the object's scale
+    world_to_image = [[rotation[j][i] for j in range(3)] for i in range(3)]
+    omega, phi, kappa = opk_from_world_to_image(world_to_image)
+    o = georef.origin(scene)
+    t = cam_obj.matrix_world.translation
+    return {
+        "position": [t.x + o[0], t.y + o[1], t.z + o[2]],
+        "omega_phi_kappa": [math.degrees(omega), math.degrees(phi), math.degrees(kappa)],
+    }
+
+
+def lens_settings(cam_obj, result):
+    """(lens, sensor_width, sensor_height, note) of the solved principal distance within Blender's
+    limits (camera_model.fit_lens); raises ResectionError if no Blender camera can show it."""
+    size = result["image_size"] if "image_size" in result else state.image_size(cam_obj.photo_match.image)
+    cam = cam_obj.data
+    minimum = bpy.types.Camera.bl_rna.properties["lens"].hard_min
+    try:
+        return camera_model.fit_lens(
+            result["focal_length"],
+            cam.sensor_fit,
+            cam.sensor_width,
+            cam.sensor_height,
+            *size,
+            minimum=minimum,
+        )
+    except ValueError as exc:
+        raise ResectionError(str(exc)) from None
+
+
 def apply_result(cam_obj, result):
-    """Place the camera and store the result on its photo match (pairs get their residuals)."""
+    """Place the camera and store the result on its photo match (pairs get their residuals).
+
+    The pose goes through placement.write_pose (parents); solving.py checks first that it can.
+    Returns a note when the lens had to be fitted into Blender's limits, else None."""
     pm = cam_obj.photo_match
     size = result["image_size"] if "image_size" in result else state.image_size(pm.image)
     cam = cam_obj.data
-    cam_obj.matrix_world = camera_matrix(result, bpy.context.scene)
-    cam.lens = camera_model.lens_from_principal_distance(
-        result["focal_length"], cam.sensor_fit, cam.sensor_width, cam.sensor_height, *size
-    )
+    lens, sensor_width, sensor_height, note = lens_settings(cam_obj, result)
+    placement.write_pose(cam_obj, camera_matrix(result, bpy.context.scene))
+    cam.sensor_width, cam.sensor_height = sensor_width, sensor_height
+    cam.lens = lens
     u0, v0 = result["principal_point"]
     cam.shift_x, cam.shift_y = camera_model.shift_from_principal_point(u0, v0, cam.sensor_fit, *size)
     if "principal_point" in result.get("solved", []):
@@ -127,6 +168,7 @@ def apply_result(cam_obj, result):
     pm.result_json = json.dumps(result)
     pm.has_result = True
     pm.error = ""
+    return note
 
 
 def last_result(cam_obj):

@@ -1,27 +1,103 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Creating photo matches and control points (shared by the operators and the scripting API)."""
 
+import math
 import os
 
 import bpy
 
 from ..core import ResectionError, survey_files
-from . import exif, georef, state
+from . import exif, georef, photo_size, state
 
 DEFAULT_SENSOR_WIDTH = 36.0
+# The name a control point was given (imported, or passed to add_control_point), exactly: Blender's
+# object name may differ (a ".001" suffix when the name is taken, shortened past its length limit).
+SOURCE_NAME = "photo_resection_name"
+
+
+def object_name_limit():
+    """Bytes an object name holds: 63 up to Blender 4.x, 255 from 5.0 (longer names are shortened)."""
+    return 255 if bpy.app.version >= (5, 0, 0) else 63
+
+
+def check_name(name):
+    """Raise ResectionError for a control-point name Blender cannot hold (not text, empty, a NUL)."""
+    if not isinstance(name, str) or not name.strip():
+        raise ResectionError(f"a control point needs a name (text), got {name!r}")
+    if "\x00" in name:
+        raise ResectionError(
+            f"the name {name!r} holds a NUL character, which Blender cannot store (it would cut the "
+            "name there): remove it"
+        )
+
+
+def finite_vector(value, n, what):
+    """`value` as a tuple of n finite floats; raises ResectionError saying what was given instead."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != n:
+        raise ResectionError(f"{what} must be {n} numbers, got {value!r}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
+            raise ResectionError(f"{what} must be {n} numbers, got {value!r}")
+        try:
+            f = float(v)
+        except (TypeError, ValueError, OverflowError):
+            raise ResectionError(f"{what} must be {n} numbers, got {value!r}") from None
+        if not math.isfinite(f):
+            raise ResectionError(f"{what} must be finite numbers, got {value!r}")
+        out.append(f)
+    return tuple(out)
+
+
+def control_name(obj):
+    """A control point's name: the one it was given (kept exactly), else its object name."""
+    name = obj.get(SOURCE_NAME)
+    return name if isinstance(name, str) and name else obj.name
+
+
+def control_points_by_name(scene):
+    """{name: Empty} of the scene's control points, by control_name. Where several claim one name
+    (an Empty duplicated with Shift+D keeps the property), the one whose object name is that name
+    wins, else the first by object name."""
+    out = {}
+    for obj in state.control_points(scene):  # sorted by object name
+        name = control_name(obj)
+        if name not in out or (obj.name == name and out[name].name != name):
+            out[name] = obj
+    return out
+
+
+def renamed_note(objects):
+    """A message naming the control points whose object name differs from their given name, or None."""
+    differ = [(control_name(o), o.name) for o in objects if control_name(o) != o.name]
+    if not differ:
+        return None
+    shown = ", ".join(f"'{a}' as '{b}'" for a, b in differ[:3]) + (" ..." if len(differ) > 3 else "")
+    return (
+        f"{len(differ)} control point name(s) are shown differently in the Outliner ({shown}): the name "
+        f"was taken by another object or is longer than Blender's {object_name_limit()} bytes; the full "
+        "name is kept on the Empty, and re-imports and exports use it"
+    )
 
 
 def load_image(path):
     """Load (or reuse) an image file; raises ResectionError if it cannot be read."""
-    path = os.path.abspath(bpy.path.abspath(path))
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise ResectionError(f"the photo's path must be a file path, got {path!r}")
+    path = os.path.abspath(bpy.path.abspath(os.fspath(path)))
+    if "\x00" in path:
+        raise ResectionError(f"the photo's path {path!r} holds a NUL character")
     if not os.path.isfile(path):
         raise ResectionError(f"the photo '{path}' does not exist")
+    before = {i.as_pointer() for i in bpy.data.images}
     try:
         image = bpy.data.images.load(path, check_existing=True)
     except RuntimeError as exc:
         raise ResectionError(f"the photo '{path}' cannot be read: {exc}") from None
     if state.image_size(image) is None:
-        raise ResectionError(f"the photo '{path}' has no pixels")
+        if image.as_pointer() not in before:  # a refused photo leaves no Image behind
+            bpy.data.images.remove(image)
+        raise ResectionError(f"the photo '{path}' has no pixels (not an image Blender can read?)")
     return image
 
 
@@ -32,6 +108,13 @@ def new_photo_match(context, image, name=None):
     """
     scene = context.scene
     name = name or os.path.splitext(image.name)[0]
+    width, height = state.image_size(image)
+    # The photo's EXIF focal length (35 mm equivalent, or real focal and focal-plane resolution),
+    # read before anything is created: odd EXIF is ignored with a note, never half a camera.
+    info = exif.camera_focal(bpy.path.abspath(image.filepath, library=image.library))
+    focal = exif.lens_and_sensor(info, (width, height))
+    source = exif.describe(info, (width, height))
+    note = "" if source else exif.note(info, (width, height))
     data = bpy.data.cameras.new(f"{name} Camera")
     data.sensor_fit = "AUTO"
     data.sensor_width = DEFAULT_SENSOR_WIDTH
@@ -45,14 +128,12 @@ def new_photo_match(context, image, name=None):
     pm = cam.photo_match
     pm.is_photo_match = True
     pm.image = image
-    width, height = state.image_size(image)
     pm.principal_point = (width / 2.0, height / 2.0)
-    # The photo's EXIF focal length (35 mm equivalent, or real focal and focal-plane resolution).
-    info = exif.camera_focal(bpy.path.abspath(image.filepath, library=image.library))
-    focal = exif.lens_and_sensor(info, (width, height))
+    photo_size.record(cam, (width, height))
     if focal is not None:
         data.lens, data.sensor_width = focal
-        pm.focal_source = exif.describe(info, (width, height))
+    pm.focal_source = source  # "" when the EXIF gave no focal length
+    pm.exif_note = note  # why the EXIF was not used, for the panel
     # A neutral start: at the origin's side, looking at it; the solve replaces it.
     cam.location = (0.0, -10.0, 2.0)
     cam.rotation_euler = (1.4, 0.0, 0.0)
@@ -80,13 +161,21 @@ def use_photo_resolution(scene, cam):
 def add_control_point(context, name, location):
     """An Empty marked as control point at a world location (in the original coordinates when the
     scene has a local origin, see georef.py), in the "Control Points" collection."""
+    check_name(name)
+    location = finite_vector(location, 3, f"the location of control point '{name}'")
     empty = bpy.data.objects.new(name, None)
+    empty[SOURCE_NAME] = name
     empty.empty_display_type = "SPHERE"
     empty.empty_display_size = 0.1
     georef.set_exact(empty, context.scene, tuple(float(v) for v in location))
     state.control_collection(context.scene).objects.link(empty)
     empty.photo_control.is_control = True
     return empty
+
+
+def read_survey_file(path):
+    """The bytes of a survey file at a Blender path (// relative), at most the core's size limit."""
+    return survey_files.read_file(bpy.path.abspath(path))
 
 
 def import_control_points(context, text):
@@ -97,7 +186,7 @@ def import_control_points(context, text):
     Returns (added, moved) lists of objects.
     """
     rows = survey_files.read_control_points(text)  # raises, naming every bad line
-    before = {o.name for o in state.control_points(context.scene)}
+    before = set(control_points_by_name(context.scene))
     placed = _place(context, [(r.name, r.xyz) for r in rows])
     added = [o for name, o in placed.items() if name not in before]
     moved = [o for name, o in placed.items() if name in before]
@@ -115,6 +204,17 @@ def mark_control_point(context, obj):
     return obj
 
 
+def mark_control_points(context, objects):
+    """Mark several Empties, all or none: a linked one (read-only) is refused before any is marked."""
+    linked = [o.name for o in objects if o.library is not None]
+    if linked:
+        raise ResectionError(
+            f"{', '.join(linked[:4])} linked from a library: make them local (Object > Relations > "
+            "Make Local) to use them as control points"
+        )
+    return [mark_control_point(context, o) for o in objects]
+
+
 def next_unpaired_control_point(scene, cam):
     """The first control point (by name) without a pair in this photo match, or None."""
     used = {p.control_point.name for p in cam.photo_match.points if p.control_point is not None}
@@ -124,17 +224,21 @@ def next_unpaired_control_point(scene, cam):
     return None
 
 
+def check_pair(cam, control_point):
+    """Raise ResectionError if control_point is already paired in this photo match."""
+    if control_point is not None and any(p.control_point == control_point for p in cam.photo_match.points):
+        raise ResectionError(
+            f"'{control_point.name}' is already paired in this photo: drag its point instead"
+        )
+
+
 def add_pair(cam, control_point, pixel):
     """A new image point paired with control_point at pixel (u, v); returns the pair."""
     pm = cam.photo_match
     names = {p.name for p in pm.points}
-    if control_point is not None and control_point.name in {
-        p.control_point.name for p in pm.points if p.control_point is not None
-    }:
-        raise ResectionError(
-            f"'{control_point.name}' is already paired in this photo: drag its point instead"
-        )
-    base = control_point.name if control_point is not None else "Point"
+    check_pair(cam, control_point)
+    photo_size.sync(cam)  # a photo replaced since the last picks: those picks are scaled first
+    base = control_name(control_point) if control_point is not None else "Point"
     name, k = base, 1
     while name in names:
         k += 1
@@ -150,6 +254,7 @@ def add_pair(cam, control_point, pixel):
 def auto_pair(scene, cam):
     """Pair unpaired image points with control points of the same name; returns how many."""
     by_name = {cp.name: cp for cp in state.control_points(scene)}
+    by_name.update(control_points_by_name(scene))
     count = 0
     for pair in cam.photo_match.points:
         if pair.control_point is None and pair.name in by_name:
@@ -161,8 +266,16 @@ def auto_pair(scene, cam):
 def _place(context, rows):
     """Control points for (name, xyz) rows, all at once: existing ones of the same name are moved."""
     scene = context.scene
+    existing = control_points_by_name(scene)
+    for name, _ in rows:  # every check before the first change
+        check_name(name)
+        obj = existing.get(name)
+        if obj is not None and obj.library is not None:
+            raise ResectionError(
+                f"the control point '{name}' is linked from the library '{obj.library.name}' and cannot "
+                "be moved: make it local (Object > Relations > Make Local) or leave it out of the file"
+            )
     georef.choose_origin(scene, [xyz for _, xyz in rows])
-    existing = {o.name: o for o in state.control_points(scene)}
     out = {}
     for name, xyz in rows:
         if name in existing:
@@ -188,7 +301,7 @@ def _set_pairs(cam, empties, rows):
 def import_pairs(context, cam, text):
     """Image points of one photo match from text (name,X,Y,Z,u,v or name,u,v), all or nothing."""
     rows = survey_files.read_image_points(text)
-    known = {o.name: o for o in state.control_points(context.scene)}
+    known = control_points_by_name(context.scene)
     missing = [r.name for r in rows if r.xyz is None and r.name not in known]
     if missing:
         raise ResectionError(
@@ -207,7 +320,9 @@ def export_pairs(context, cam):
         if pair.control_point is None:
             continue
         xyz = georef.world(pair.control_point, context.scene)
-        rows.append(survey_files.ImagePointRow(pair.name, xyz, (pair.image[0], pair.image[1]), 0))
+        # A pair keeps its control point's full name unless the user renamed it.
+        name = control_name(pair.control_point) if pair.name == pair.control_point.name else pair.name
+        rows.append(survey_files.ImagePointRow(name, xyz, (pair.image[0], pair.image[1]), 0))
     return survey_files.write_image_points(rows)
 
 

@@ -7,10 +7,14 @@ in pixels with sub-pixel precision (top-left origin, v down).
 """
 
 import bpy
+from bpy.app.handlers import persistent
+from bpy.app.translations import pgettext_iface as iface_
 from bpy.props import FloatVectorProperty
 
 from ..core import ResectionError
-from . import photo_setup, solving, state
+from . import control_list, live, photo_setup, state
+
+TOOL = "photo_resection.pick_points"
 
 # A click within this many screen pixels of a point grabs or deletes it.
 GRAB_RADIUS = 10.0
@@ -87,24 +91,28 @@ class RESECT_OT_pick_point(bpy.types.Operator):
         self._start = tuple(pair.image)
         self._grab = (region_to_pixel(region, size, x, y), tuple(pair.image))
         self._matrix = cam.matrix_world.copy()
+        self._lens = (cam.data.lens, cam.data.shift_x, cam.data.shift_y)
+        self._drag = live.DragSolver()
         context.window_manager.modal_handler_add(self)
-        context.workspace.status_text_set("Drag to place the point; release to confirm, Esc to cancel")
+        context.workspace.status_text_set(
+            iface_("Pairing '{name}': drag to place the point, release to confirm, Esc to cancel").format(
+                name=pair.control_point.name if pair.control_point else pair.name
+            )
+        )
         return {"RUNNING_MODAL"}
 
     def _new_pair(self, context, cam, pixel):
-        active = context.active_object
-        target = (
-            active
-            if active is not None and active.type == "EMPTY" and active.photo_control.is_control
-            else None
-        )
-        paired = {p.control_point for p in cam.photo_match.points if p.control_point is not None}
-        if target is None or target in paired:
-            target = photo_setup.next_unpaired_control_point(context.scene, cam)
+        # The control point shown as "Next click" in the editor and the panel (control_list.py).
+        target = control_list.next_control_point(context, cam)
         if target is None:
-            self.report({"ERROR"}, "Every control point is paired in this photo: add a control point first")
+            self.report({"ERROR"}, control_list.next_text(context, cam))
             return None
-        photo_setup.add_pair(cam, target, pixel)
+        try:
+            photo_setup.add_pair(cam, target, pixel)
+        except ResectionError as exc:
+            self.report({"ERROR"}, str(exc))
+            return None
+        control_list.advance_after(context, cam, target)
         return len(cam.photo_match.points) - 1
 
     def modal(self, context, event):
@@ -114,50 +122,38 @@ class RESECT_OT_pick_point(bpy.types.Operator):
             u, v = region_to_pixel(context.region, self._size, event.mouse_region_x, event.mouse_region_y)
             pair.image = (pu + u - gu, pv + v - gv)
             if cam.photo_match.live_solve:
-                self._live_solve(context, cam)
+                self._drag.step(context, cam)
             state.tag_redraw(context)
             return {"RUNNING_MODAL"}
         if event.type == "LEFTMOUSE" and event.value == "RELEASE":
             context.workspace.status_text_set(None)
             if cam.photo_match.live_solve:
-                self._live_solve(context, cam, report=True)
+                self._release(context, cam, pair.name)
+            state.tag_redraw(context)
             return {"FINISHED"}
         if event.type in {"ESC", "RIGHTMOUSE"}:
             pair.image = self._start
             cam.matrix_world = self._matrix
+            cam.data.lens, cam.data.shift_x, cam.data.shift_y = self._lens
             context.workspace.status_text_set(None)
             state.tag_redraw(context)
             return {"CANCELLED"}
         return {"RUNNING_MODAL"}
 
-    def _live_solve(self, context, cam, report=False):
-        """Re-solve quietly; too few pairs or a bad geometry just leave the camera where it is.
-
-        While dragging (report=False) the blunder search is skipped to keep up with the mouse.
-        """
-        if sum(1 for p in cam.photo_match.points if p.enabled) < 4:
-            return
-        try:
-            result, _ = solving.solve_camera(context, cam, detect_outliers=report)
-        except ResectionError as exc:
-            cam.photo_match.error = str(exc)
-            if report:
-                self.report({"WARNING"}, f"Not solved: {exc}")
-            return
-        if result["solve_seconds"] > solving.LIVE_BUDGET:
-            cam.photo_match.live_solve = False
-            self.report({"INFO"}, "Live solve turned off: this photo match takes too long to solve")
-        elif report:
-            self.report({"INFO"}, solving.summary(result))
+    def _release(self, context, cam, name):
+        """The full solve (with the search for wrong pairs); a flagged new pair is held out."""
+        outcome = live.release(context, cam, name)
+        if outcome is not None:
+            self.report({outcome[0]}, outcome[1])
 
     def execute(self, context):
-        """Non-interactive form: add a point at `pixel` (the active/next control point), then solve."""
+        """Non-interactive form: add a point at `pixel` (the next control point), then solve."""
         cam, _ = _editor_photo_match(context)
         index = self._new_pair(context, cam, tuple(self.pixel))
         if index is None:
             return {"CANCELLED"}
         if cam.photo_match.live_solve:
-            self._live_solve(context, cam, report=True)
+            self._release(context, cam, cam.photo_match.points[index].name)
         state.tag_redraw(context)
         return {"FINISHED"}
 
@@ -188,14 +184,40 @@ class RESECT_OT_delete_point(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class RESECT_OT_hover_point(bpy.types.Operator):
+    """Track the image point under the mouse (its Empty is highlighted in the 3D View)"""
+
+    bl_idname = "resect.hover_point"
+    bl_label = "Hover Image Point"
+    bl_options = {"INTERNAL"}
+
+    @classmethod
+    def poll(cls, context):
+        return _editor_photo_match(context)[0] is not None
+
+    def invoke(self, context, event):
+        cam, size = _editor_photo_match(context)
+        index = nearest_pair(context.region, cam, size, event.mouse_region_x, event.mouse_region_y)
+        hover = control_list.hover(context)
+        name = cam.photo_match.points[index].name if index >= 0 else ""
+        changed = name != hover.pair or cam.name != hover.camera
+        hover.camera, hover.pair = cam.name, name
+        hover.x, hover.y, hover.area = event.mouse_x, event.mouse_y, str(context.area.as_pointer())
+        if changed:
+            state.tag_redraw(context)
+        else:
+            context.area.tag_redraw()  # the "Next" label follows the cursor
+        return {"PASS_THROUGH"}
+
+
 class PR_TL_pick_points(bpy.types.WorkSpaceTool):
     bl_space_type = "IMAGE_EDITOR"
     bl_context_mode = "VIEW"
     bl_idname = "photo_resection.pick_points"
     bl_label = "Pick Image Points"
     bl_description = (
-        "Click to add an image point for the active or next unpaired control point, drag a point "
-        "to move it, Ctrl-click or X to delete it"
+        'Click to add an image point for the control point shown as "Next click" (Tab / Shift+Tab: '
+        "next / previous unpaired), drag a point to move it, Ctrl-click or X to delete it"
     )
     bl_icon = "ops.gpencil.primitive_circle"
     bl_widget = None
@@ -204,19 +226,59 @@ class PR_TL_pick_points(bpy.types.WorkSpaceTool):
         ("resect.delete_point", {"type": "LEFTMOUSE", "value": "PRESS", "ctrl": True}, None),
         ("resect.delete_point", {"type": "X", "value": "PRESS"}, None),
         ("resect.delete_point", {"type": "DEL", "value": "PRESS"}, None),
+        ("resect.step_control_point", {"type": "TAB", "value": "PRESS"}, {"properties": [("direction", 1)]}),
+        (
+            "resect.step_control_point",
+            {"type": "TAB", "value": "PRESS", "shift": True},
+            {"properties": [("direction", -1)]},
+        ),
+        ("resect.hover_point", {"type": "MOUSEMOVE", "value": "ANY"}, None),
     )
 
 
-classes = (RESECT_OT_pick_point, RESECT_OT_delete_point)
+def reactivate_tool():
+    """Choose the picking tool again where the file shows it as active.
+
+    A tool's key map is attached to the workspace when the tool is chosen, and that attachment is
+    not stored in the .blend: after opening or reverting a file the toolbar shows our tool active
+    but its clicks do nothing until it is chosen again. This chooses it again for the user.
+    """
+    wm = bpy.context.window_manager
+    for window in wm.windows:
+        tool = window.workspace.tools.from_space_image_mode("VIEW", create=False)
+        if tool is None or tool.idname != TOOL:
+            continue
+        for area in window.screen.areas:
+            if area.type == "IMAGE_EDITOR" and area.spaces.active.mode == "VIEW":
+                region = next(r for r in area.regions if r.type == "WINDOW")
+                with bpy.context.temp_override(window=window, screen=window.screen, area=area, region=region):
+                    bpy.ops.wm.tool_set_by_id(name=TOOL, space_type="IMAGE_EDITOR")
+                break
+    return None  # a one-shot timer
+
+
+@persistent
+def _on_load(_filepath=None):
+    # Operators cannot run inside load_post: once the file's windows exist, on the next tick.
+    if not bpy.app.timers.is_registered(reactivate_tool):
+        bpy.app.timers.register(reactivate_tool, first_interval=0.0)
+
+
+classes = (RESECT_OT_pick_point, RESECT_OT_delete_point, RESECT_OT_hover_point)
 
 
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.utils.register_tool(PR_TL_pick_points, separator=True)
+    bpy.app.handlers.load_post.append(_on_load)
 
 
 def unregister():
+    if _on_load in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_on_load)
+    if bpy.app.timers.is_registered(reactivate_tool):
+        bpy.app.timers.unregister(reactivate_tool)
     bpy.utils.unregister_tool(PR_TL_pick_points)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -29,6 +29,16 @@ def _is_empty(self, obj):
     return obj.type == "EMPTY"
 
 
+def _control_index_get(pm):
+    obj = pm.next_control
+    return bpy.data.objects.find(obj.name) if obj is not None else -1
+
+
+def _control_index_set(pm, value):
+    # A click in the control-point list (control_list.py) chooses the next control point.
+    pm.next_control = bpy.data.objects[value] if 0 <= value < len(bpy.data.objects) else None
+
+
 class PR_ImagePoint(bpy.types.PropertyGroup):
     """A point picked on the photo, paired with a control point."""
 
@@ -67,6 +77,13 @@ class PR_ImagePoint(bpy.types.PropertyGroup):
         description="Picked minus reprojected position after the last solve, in pixels (v down)",
         size=2,
         precision=3,
+    )
+    # Set when a click's pair looked wrong (picking.py): left out of every solve until the user decides.
+    held_out: BoolProperty(
+        name="Held Out",
+        description="This pair looked wrong when it was picked: it stays out of the solve until you keep it",
+        default=False,
+        update=_redraw,
     )
 
 
@@ -136,6 +153,30 @@ class PR_PhotoMatch(bpy.types.PropertyGroup):
     result_json: StringProperty(default="")
     error: StringProperty(default="", description="Why the last solve failed")
     focal_source: StringProperty(default="", description="Where the focal length came from")
+    exif_note: StringProperty(default="", description="Why the photo's EXIF focal length was not used")
+    # The control point the next click on the photo takes (control_list.py), and the list's index.
+    next_control: PointerProperty(
+        type=bpy.types.Object,
+        name="Next Control Point",
+        description="The control point the next click on the photo pairs with",
+        poll=_is_empty,
+        update=_redraw,
+    )
+    control_index: IntProperty(
+        name="Control Point",
+        description="Click a control point to make it the one the next click on the photo takes",
+        get=lambda self: _control_index_get(self),
+        set=lambda self, value: _control_index_set(self, value),
+    )
+    last_solve_ms: FloatProperty(default=0.0, description="How long the last solve took, milliseconds")
+    error_input: StringProperty(default="", description="Digest of the input the last error was about")
+    focal_unknown: BoolProperty(
+        name="Lens Unknown",
+        description="No trustworthy focal length (New Photo Match found none in EXIF): the solve frees it "
+        "once the pairs allow. Untick if the focal length shown is right",
+        default=False,
+        update=_redraw,
+    )
 
 
 class PR_ControlPoint(bpy.types.PropertyGroup):

@@ -6,6 +6,7 @@ Used by `make demo` (build/demo/overlay.png). Pixels are numpy arrays (height, w
 Editor overlay, into a GPU offscreen buffer; headless, the GPU is usable once a render has run.
 """
 
+import contextlib
 import os
 
 import bpy
@@ -13,7 +14,7 @@ import gpu
 import numpy as np
 from mathutils import Matrix
 
-from . import overlay, state
+from . import overlay, png_writer, state
 
 
 def image_pixels(image):
@@ -77,9 +78,10 @@ def render_through(scene, cam, path, engine="BLENDER_WORKBENCH"):
         bpy.data.images.remove(image)
 
 
-def overlay_pixels(cam, scene, residual_scale=None, caption=()):
-    """The overlay (points, names, reprojections, residual vectors) on transparent black, and an
-    optional caption (lines of text on a dark band along the bottom)."""
+@contextlib.contextmanager
+def _overlay_framebuffer(cam, scene, residual_scale=None, caption=()):
+    """A bound GPU framebuffer (the photo's size) holding the overlay on transparent black, and an
+    optional caption (lines of text on a dark band along the bottom); freed on exit."""
     width, height = state.image_size(cam.photo_match.image)
     pm = cam.photo_match
     old_scale = pm.residual_scale
@@ -105,11 +107,34 @@ def overlay_pixels(cam, scene, residual_scale=None, caption=()):
                     gpu.state.depth_test_set("NONE")  # a render may have left it on (bpy 4.2)
                     _draw_caption(caption, width)
                     gpu.state.depth_test_set(depth)
-            data = fb.read_color(0, 0, width, height, 4, 0, "FLOAT")
-            data.dimensions = width * height * 4
-            return np.array(data, dtype=np.float64).reshape(height, width, 4)
+            yield fb
     finally:
         offscreen.free()
+
+
+def overlay_pixels(cam, scene, residual_scale=None, caption=()):
+    """The overlay as (height, width, 4) float64 in 0..1, rows bottom-up (see _overlay_framebuffer)."""
+    width, height = state.image_size(cam.photo_match.image)
+    with _overlay_framebuffer(cam, scene, residual_scale, caption) as fb:
+        data = fb.read_color(0, 0, width, height, 4, 0, "FLOAT")
+        data.dimensions = width * height * 4
+        return np.array(data, dtype=np.float64).reshape(height, width, 4)
+
+
+def _read_band(fb, bottom, rows, width):
+    """Rows bottom .. bottom + rows of the framebuffer as (rows, width, 4) uint8."""
+    data = gpu.types.Buffer("UBYTE", width * rows * 4)
+    fb.read_color(0, bottom, width, rows, 4, 0, "UBYTE", data=data)
+    flat = np.frombuffer(data, dtype=np.uint8) if _buffer_protocol(data) else np.array(data, dtype=np.uint8)
+    return flat.reshape(rows, width, 4)
+
+
+def _buffer_protocol(data):
+    try:
+        memoryview(data)
+    except TypeError:
+        return False
+    return True
 
 
 CAPTION_SIZE = 15  # points; each line is 1.5 times that high
@@ -197,12 +222,36 @@ def ensure_gpu(scene):
 
 
 def write_report(cam, scene, path, result):
-    """The report image: the photo with picks, reprojections, residual vectors, names and a caption."""
+    """The report image: the photo with picks, reprojections, residual vectors, names and a caption.
+
+    Memory stays near 30 bytes a pixel above what Blender holds already (it was 165): the photo as
+    float32 (the only form Blender hands its pixels over in) and the GPU's offscreen buffer; the
+    overlay is read back, composited in place and written as PNG rows a band at a time."""
     ensure_gpu(scene)
-    photo = image_pixels(cam.photo_match.image)
-    layer = overlay_pixels(cam, scene, caption=caption_lines(cam, result))
-    save_png(composite(photo, layer), path)
+    image = cam.photo_match.image
+    width, height = state.image_size(image)
+    photo = np.empty(width * height * 4, dtype=np.float32)
+    image.pixels.foreach_get(photo)
+    photo = photo.reshape(height, width, 4)
+    caption = caption_lines(cam, result)
+    with (
+        _overlay_framebuffer(cam, scene, caption=caption) as fb,
+        png_writer.Writer(path, width, height) as png,
+    ):
+        # Blender's rows are bottom-up, a PNG's top-down: bands from the top, rows reversed.
+        for top in range(height, 0, -BAND_ROWS):
+            bottom = max(0, top - BAND_ROWS)
+            over = _read_band(fb, bottom, top - bottom, width).astype(np.float32) / 255.0
+            band = photo[bottom:top, :, :3]
+            alpha = over[..., 3:4]
+            band *= 1.0 - alpha
+            band += over[..., :3] * alpha
+            np.clip(band, 0.0, 1.0, out=band)
+            png.rows((band[::-1] * 255.0 + 0.5).astype(np.uint8))
     return path
+
+
+BAND_ROWS = 128
 
 
 def composite(background, layer):

@@ -2,35 +2,61 @@
 """Solving a photo match: gather, call the core, write back; the camera is untouched on failure."""
 
 import time
+from pathlib import Path
 
 import bpy
+import numpy as np
 
 from ..core import ResectionError, diagnose_json, exports, solve_json
-from . import lens, photo_problem, photo_setup
+from . import lens, photo_problem, photo_setup, photo_size, placement, state
 
 # A live solve slower than this (seconds) is skipped while dragging, so the drag stays smooth.
 LIVE_BUDGET = 0.05
 
 
-def solve_camera(context, cam, detect_outliers=True):
+def solve_camera(context, cam, detect_outliers=True, progress=False, initial=None):
     """Solve and place the camera. Returns (result, messages); raises ResectionError on bad input.
 
-    Everything that can fail (gathering the pairs, the core's checks and solve) happens before the
-    first write, so a failure leaves the camera and the scene as they were.
+    Everything that can fail (gathering the pairs, whether the camera can hold the solved pose, the
+    core's checks and solve) happens before the first write, so a failure leaves the camera and the
+    scene as they were. progress=True shows Blender's progress indicator during the solve. `initial`
+    is the core's initial approximation (photo_problem.initial_from_pose): three pairs then solve.
     """
-    data = photo_problem.problem_input(cam, context.scene, detect_outliers=detect_outliers)
+    scene = context.scene
+    data = photo_problem.problem_input(cam, scene, detect_outliers=detect_outliers)
+    if initial is not None:
+        data["initial"] = initial
+    placement.check(cam)
+    rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
     start = time.perf_counter()
-    result = solve_json(data)
+    try:
+        with state.busy(context, progress):
+            result = solve_json(data)
+    except ResectionError:
+        raise
+    except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
+        # A bug in the solver must not become a traceback or a half-placed camera: nothing was written.
+        raise ResectionError(
+            f"the solver failed unexpectedly ({type(exc).__name__}: {exc}); the camera is unchanged. "
+            "Please report this with the .blend file"
+        ) from exc
     result["image_size"] = data["image_size"]
     result["solve_seconds"] = time.perf_counter() - start
+    # Checks that need the solution, still before any write.
+    placement.local_matrix(cam, photo_problem.camera_matrix(result, scene))
+    photo_problem.lens_settings(cam, result)
     messages = []
-    changed = photo_setup.use_photo_resolution(context.scene, cam)
-    if changed:
-        messages.append(changed)
-    photo_problem.apply_result(cam, result)
-    note = lens.show_undistorted(cam, result)
-    if note:
-        messages.append(note)
+    for message in (
+        placement.single_user_data(cam),
+        lens.single_user_clip(cam),
+        photo_size.apply_rescale(cam, rescale),
+        photo_setup.use_photo_resolution(scene, cam),
+        photo_problem.apply_result(cam, result),
+        placement.keyframe(cam, scene.frame_current),
+        lens.show_undistorted(cam, result),
+    ):
+        if message:
+            messages.append(message)
     return result, messages
 
 
@@ -38,6 +64,8 @@ def diagnose(context, cam):
     """What the core says before solving: [error] or its warnings (cheap: no solve)."""
     try:
         data = photo_problem.problem_input(cam, context.scene, detect_outliers=False, update=False)
+        placement.check(cam)
+        photo_size.stale_picks(cam, data)
         return diagnose_json(data)
     except ResectionError as exc:
         return [str(exc)]
@@ -54,14 +82,21 @@ def summary(result):
     )
 
 
-def export(cam, path, fmt):
-    """Write the stored result of `cam` in an export format (core/exports.py); returns the paths."""
+def export(cam, path, fmt, overwrite=False):
+    """Write the stored result of `cam` in an export format (core/exports.py); returns the paths.
+
+    Refuses (ResectionError, nothing written) an unknown format, a path that is a folder where a
+    file is written, and an existing export unless overwrite=True (the operator passes True once
+    Blender's file browser has asked). Any OSError comes back as a ResectionError."""
     result = photo_problem.last_result(cam)
     if result is None:
         raise ResectionError(f"'{cam.name}' has not been solved yet: solve it before exporting")
+    if fmt not in exports.FORMATS:
+        raise ResectionError(f"unknown export format {fmt!r}: use one of {', '.join(exports.FORMATS)}")
+    target = Path(bpy.path.abspath(path))
     image = cam.photo_match.image
-    name = bpy.path.basename(image.filepath) or image.name
+    name = (bpy.path.basename(image.filepath) or image.name) if image is not None else "photo.jpg"
     written = exports.write(
-        result, bpy.path.abspath(path), fmt, image_size=result.get("image_size"), image_name=name
+        result, str(target), fmt, image_size=result.get("image_size"), image_name=name, overwrite=overwrite
     )
     return [str(p) for p in written]

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Finding things in the current Blender state (never caching references: undo invalidates them)."""
 
+import contextlib
+
 import bpy
 
 CONTROL_COLLECTION = "Control Points"
@@ -13,6 +15,21 @@ def tag_redraw(context=None):
         for area in window.screen.areas:
             if area.type in {"IMAGE_EDITOR", "VIEW_3D"}:
                 area.tag_redraw()
+
+
+@contextlib.contextmanager
+def busy(context, enabled=True):
+    """Blender's progress indicator around work that can take more than a second (solves, imports).
+
+    The core reports no fractions, so the indicator shows that Blender is working, not how far."""
+    wm = context.window_manager if enabled and context is not None else None
+    if wm is not None:
+        wm.progress_begin(0, 1)
+    try:
+        yield
+    finally:
+        if wm is not None:
+            wm.progress_end()
 
 
 def is_photo_match(obj):

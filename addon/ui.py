@@ -2,15 +2,17 @@
 """The "Photo Match" sidebar tab, in the Image Editor and in the 3D View."""
 
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 
-from . import georef, photo_problem, solving, state
+from . import control_list, focal_policy, georef, live, photo_problem, solving, state
 
 
 class PR_UL_pairs(bpy.types.UIList):
     """Pairs of image points and control points, with their residuals after a solve"""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
-        row = layout.row(align=True)
+        split = layout.split(factor=0.72, align=True)
+        row = split.row(align=True)
         row.prop(item, "enabled", text="")
         sub = row.row()
         sub.alert = item.control_point is None
@@ -20,16 +22,19 @@ class PR_UL_pairs(bpy.types.UIList):
         if cp is None or cp.name != item.name:
             text += f" > {cp.name if cp is not None else 'unpaired'}"
         icon = "EMPTY_AXIS" if cp is not None else "ERROR"
-        if item.flag == "outlier":
+        if item.held_out:
+            sub.alert, icon = True, "CANCEL"
+        elif item.flag == "outlier":
             sub.alert, icon = True, "ERROR"
         elif item.is_check:
             icon = "HIDE_OFF"
         sub.label(text=text, icon=icon)
+        row = split.row(align=True)
         if item.weight != 1.0:
             row.label(text=f"w {item.weight:g}")
         if item.has_residual:
             r = (item.residual[0] ** 2 + item.residual[1] ** 2) ** 0.5
-            row.label(text=f"{r:.2f} px")
+            row.label(text=f"{r:.1f} px")
         else:
             row.label(text="-")
 
@@ -58,37 +63,57 @@ class PhotoMatchPanel:
                 )
                 op.camera = obj.name
             box.operator("resect.solve_all", icon="FILE_REFRESH")
-
-        col = layout.column(align=True)
-        col.label(text="Control points", icon="EMPTY_AXIS")
-        row = col.row(align=True)
-        row.operator("resect.add_control_point", text="At Cursor").source = "CURSOR"
-        row.operator("resect.add_control_point", text="At Vertices").source = "VERTICES"
-        col.operator("resect.mark_control_points", icon="CHECKMARK")
-        row = col.row(align=True)
-        row.operator("resect.import_control_points", text="Import Points", icon="IMPORT")
-        row.operator("resect.import_gcp_list", text="Import GCP List", icon="IMPORT")
-        if georef.ORIGIN in scene:
-            o = georef.origin(scene)
-            col.label(text=f"Local origin {o[0]:.1f}, {o[1]:.1f}, {o[2]:.1f}", icon="ORIENTATION_GLOBAL")
-
         if cam is None:
+            draw_control_points(layout, context, None)
             layout.label(text="No photo match selected", icon="INFO")
             return
         pm = cam.photo_match
-        layout.separator()
-        layout.label(text=cam.name, icon="CAMERA_DATA")
-        layout.prop(pm, "image")
-        cam_data = cam.data
-        row = layout.row(align=True)
-        row.prop(cam_data, "lens")
-        row.prop(cam_data, "sensor_width", text="Sensor")
-        if getattr(pm, "focal_source", ""):
-            layout.label(text=pm.focal_source, icon="INFO")
+        width = wrap_width(context)
 
-        layout.template_list("PR_UL_pairs", "", pm, "points", pm, "active_point", rows=5)
+        # The outcome first: Solve, how it went, and what is wrong, above the fold.
+        row = layout.row(align=True)
+        row.operator("resect.solve", icon="CON_CAMERASOLVER")
+        row.prop(pm, "live_solve", text="Live")
+        if live.usable_pairs(cam) == 3:  # the core solves three pairs from an initial approximation
+            op = layout.operator("resect.solve", text="From Current Pose", icon="CAMERA_DATA")
+            op.from_pose = True
+        error = current_error(context, cam)
+        if error:
+            box = layout.box()
+            box.alert = True
+            wrapped(box, error, width, "ERROR")
+        result = photo_problem.last_result(cam)
+        if result is not None:
+            draw_summary(layout, result, pm, width)
+
+        # The camera model at a glance: focal length, fixed or solved, and where it came from.
+        box = layout.box()
+        box.label(text=focal_policy.model_text(cam), icon="CAMERA_DATA")
+        row = box.row(align=True)
+        row.prop(cam.data, "lens", text="mm")
+        row.prop(pm, "solve_focal", text="Solve", toggle=True)
+        if not pm.focal_source:
+            row.prop(pm, "focal_unknown", text="Unknown", toggle=True)
+        if pm.focal_source:
+            wrapped(box, pm.focal_source, width, "INFO")
+        if pm.exif_note:
+            wrapped(box, pm.exif_note, width, "ERROR")
+        hint = focal_policy.hint(cam)
+        if hint:
+            wrapped(box, hint, width, "INFO")
+
+        # What the next click on the photo takes, and the list to choose it from.
+        draw_control_points(layout, context, cam)
+
+        layout.label(text=iface_("Pairs in {name}").format(name=cam.name), icon="IMAGE_DATA")
+        layout.template_list("PR_UL_pairs", "", pm, "points", pm, "active_point", rows=4)
         if 0 <= pm.active_point < len(pm.points):
             pair = pm.points[pm.active_point]
+            if pair.held_out:
+                box = layout.box()
+                box.alert = True
+                wrapped(box, iface_("Held out: this pair looked wrong when it was picked"), width, "ERROR")
+                box.operator("resect.keep_pair", icon="CHECKMARK")
             col = layout.column(align=True)
             col.prop(pair, "name", text="Pair")
             col.prop(pair, "control_point", text="Empty")
@@ -96,35 +121,108 @@ class PhotoMatchPanel:
             col.prop(pair, "weight")
             col.prop(pair, "is_check")
             if pair.flag == "outlier":
-                col.label(text="Flagged: this pair looks wrong (see the warnings)", icon="ERROR")
+                col.label(text="Flagged: looks wrong (see warnings)", icon="ERROR")
         row = layout.row(align=True)
         row.operator("resect.pair_remove", icon="REMOVE", text="Remove")
-        row.operator("resect.pair_auto", icon="LINKED", text="Pair by Name")
+        row.operator("resect.pair_auto", icon="LINKED", text="By Name")
         row = layout.row(align=True)
-        row.operator("resect.import_pairs", icon="IMPORT")
-        row.operator("resect.export_pairs", icon="EXPORT")
+        row.operator("resect.import_pairs", icon="IMPORT", text="Import")
+        row.operator("resect.export_pairs", icon="EXPORT", text="Export")
 
         # What the points cannot determine, said before solving (diagnostics only, no solve).
-        notes = solving.diagnose(context, cam)
+        notes = [px_words(live.gui_message(n)) for n in solving.diagnose(context, cam)]
+        notes = [n for n in notes if n != error]
         if notes:
             box = layout.box()
             for note in notes:
-                for i, line in enumerate(_wrap(note, 48)):
-                    box.label(text=line, icon="INFO" if i == 0 else "BLANK1")
-        row = layout.row(align=True)
-        row.operator("resect.solve", icon="CON_CAMERASOLVER")
-        row.prop(pm, "live_solve", text="Live")
-        if pm.error:
-            box = layout.box()
-            box.alert = True
-            for i, line in enumerate(_wrap(pm.error, 48)):
-                box.label(text=line, icon="ERROR" if i == 0 else "BLANK1")
-        result = photo_problem.last_result(cam)
+                wrapped(box, note, width, "INFO")
         if result is not None:
             draw_result(layout.box(), result)
             row = layout.row(align=True)
-            row.operator("resect.export_camera", icon="EXPORT")
+            row.operator("resect.export_camera", icon="EXPORT", text="Export")
             row.operator("resect.write_report_image", text="Report Image", icon="IMAGE_DATA")
+
+
+def draw_control_points(layout, context, cam):
+    """The scene's control points: the import buttons, the next click's point and the list."""
+    scene = context.scene
+    col = layout.column(align=True)
+    col.label(text="Control points", icon="EMPTY_AXIS")
+    row = col.row(align=True)
+    row.operator("resect.import_control_points", text="Import", icon="IMPORT")
+    row.operator("resect.import_gcp_list", text="GCP List", icon="IMPORT")
+    row = col.row(align=True)
+    row.operator("resect.add_control_point", text="At Cursor").source = "CURSOR"
+    row.operator("resect.add_control_point", text="At Vertices").source = "VERTICES"
+    col.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
+    if georef.ORIGIN in scene:
+        o = georef.origin(scene)
+        col.label(text=f"Origin {o[0]:.1f}, {o[1]:.1f}, {o[2]:.1f}", icon="ORIENTATION_GLOBAL")
+    if cam is None:
+        return
+    pm = cam.photo_match
+    box = layout.box()
+    wrapped(box, control_list.next_text(context, cam), wrap_width(context), "RESTRICT_SELECT_OFF")
+    row = box.row(align=True)
+    row.operator("resect.step_control_point", text="Previous", icon="TRIA_LEFT").direction = -1
+    row.operator("resect.step_control_point", text="Next", icon="TRIA_RIGHT").direction = 1
+    box.template_list("PR_UL_control_points", "", bpy.data, "objects", pm, "control_index", rows=5)
+    chosen = pm.next_control
+    if chosen is not None and scene.objects.get(chosen.name) is chosen:
+        users = control_list.photos_using(scene, chosen)
+        if users:
+            text = iface_("{name} is in: {photos}").format(name=chosen.name, photos=", ".join(users))
+        else:
+            text = iface_("{name} is in no photo yet").format(name=chosen.name)
+        wrapped(box, text, wrap_width(context), "IMAGE_DATA")
+
+
+def wrap_width(context):
+    """Characters per line that fit the sidebar as it is now (about 7 px a character at scale 1)."""
+    region = getattr(context, "region", None)
+    scale = context.preferences.system.ui_scale or 1.0  # 0 in background mode
+    width = region.width if region is not None and region.type == "UI" else 300
+    return max(20, int((width - 50) / (6.5 * scale)))
+
+
+def wrapped(layout, text, width, icon):
+    """A message in full: wrapped over as many lines as it needs, the icon on the first."""
+    col = layout.column(align=True)
+    for i, line in enumerate(_wrap(text, width)):
+        col.label(text=line, icon=icon if i == 0 else "BLANK1")
+
+
+def px_words(text):
+    """Messages about pixel photos say px, the unit the user works in."""
+    return text.replace("image units", "px")
+
+
+def current_error(context, cam):
+    """The last solve's error, only while the pairs are as they were when it happened."""
+    pm = cam.photo_match
+    if not pm.error:
+        return ""
+    if pm.error_input and pm.error_input != live.fingerprint(context, cam):
+        return ""  # undone or changed since: that error no longer describes the scene
+    return px_words(pm.error)
+
+
+def draw_summary(layout, result, pm, width):
+    """RMS, pairs used, the solve time and every warning in full, at the top of the panel."""
+    box = layout.box()
+    used = sum(1 for r in result["residuals"] if r.get("enabled", True) and r.get("flag") != "check")
+    icon = "CHECKMARK" if result["converged"] and not result.get("warnings") else "ERROR"
+    box.label(
+        text=iface_("RMS {rms:.2f} px, {n} pairs, {ms:.0f} ms").format(
+            rms=result["rms"], n=used, ms=1000.0 * result.get("solve_seconds", 0.0)
+        ),
+        icon=icon,
+    )
+    held = [p.name for p in pm.points if p.held_out]
+    if held:
+        wrapped(box, iface_("Held out (looked wrong): {names}").format(names=", ".join(held)), width, "ERROR")
+    for warning in result.get("warnings", []):
+        wrapped(box, px_words(warning), width, "ERROR")
 
 
 def _wrap(text, width):
@@ -139,7 +237,7 @@ def _wrap(text, width):
 
 
 def draw_result(box, result):
-    box.label(text="Last solve", icon="CHECKMARK" if result["converged"] else "ERROR")
+    box.label(text="Last solve: details", icon="CHECKMARK" if result["converged"] else "ERROR")
     col = box.column(align=True)
     sigma0 = result["sigma0"]
     col.label(
@@ -170,9 +268,6 @@ def draw_result(box, result):
     if result.get("outliers"):
         col.label(text="flagged: " + ", ".join(result["outliers"]), icon="ERROR")
     col.label(text=f"{result['iterations']} iterations, seed: {result['seed']['method']}")
-    for warning in result.get("warnings", []):
-        for i, line in enumerate(_wrap(warning, 48)):
-            box.label(text=line, icon="ERROR" if i == 0 else "BLANK1")
 
 
 class SubPanel:

@@ -1,21 +1,36 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""``make bench``: speed and accuracy against OpenCV in the same process, and Boge's iteration counts.
+"""``make bench``: speed and accuracy against OpenCV, PoseLib and COLMAP, and Boge's iteration counts.
 
 Speed: a full solve (validation, seed, refinement, statistics) against OpenCV's SQPnP followed by
-solvePnPRefineLM with its default criteria, one thread, median over scenes. Accuracy: at 1 px noise,
+solvePnPRefineLM with its default criteria, one thread, median over scenes; OpenCV is the fastest
+wheel that installs (4.11.0.86: the 4.12 and 4.13 wheels are 10-25x slower per call on the machines
+measured), and the newest wheel runs in its own environment (.venv-cvnew) for a second column. The
+default solve, with its search for wrong pairs, is also set against PoseLib's and COLMAP's robust
+estimate + refinement. Accuracy: at 1 px noise,
 the median rotation error against the truth and our residual against OpenCV's best refined one
 (SQPnP + solvePnPRefineLM run to 200 iterations at 1e-15).
 """
 
+import contextlib
+import json
 import math
+import os
+import pathlib
+import platform
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 
 from core import Problem, ResectionError, solve
 from tests import scenes
+
+from . import THREADS
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def _time(fn, repeat):
@@ -43,43 +58,178 @@ def _opencv_default(world, photo, c):
     return run
 
 
-def speed(rng, sizes=(4, 10, 100, 1000), count=40):
-    print("## Speed: full solve vs OpenCV SQPnP + solvePnPRefineLM (median per solve, 1 px noise)\n")
+def _pixels(scene, photo):
+    """Centred world points, image points in pixels (y down, principal point at 0) and c in pixels."""
+    img = np.stack([photo[:, 0], -photo[:, 1]], axis=1) / scene.pixel_size
+    return scene.world - scene.world.mean(axis=0), img, scene.principal_distance / scene.pixel_size
+
+
+def _poselib(world, img, c):
+    """PoseLib's LO-RANSAC with its default options (12 px threshold) and its refinement."""
+    import poselib
+
+    camera = {"model": "SIMPLE_PINHOLE", "width": 640, "height": 480, "params": [c, 0.0, 0.0]}
+    return lambda: poselib.estimate_absolute_pose(img, world, camera, {}, {})
+
+
+def _pycolmap(world, img, c):
+    """COLMAP's LO-RANSAC + refinement (estimate_and_refine_absolute_pose), default options, 1 thread."""
+    import pycolmap
+
+    camera = pycolmap.Camera(model="SIMPLE_PINHOLE", width=640, height=480, params=[c, 0.0, 0.0])
+    options = pycolmap.AbsolutePoseEstimationOptions()
+    options.ransac.num_threads = 1
+    return lambda: pycolmap.estimate_and_refine_absolute_pose(img, world, camera, options)
+
+
+def _newest_opencv(groups, repeat):
+    """Medians per scene group from the newest OpenCV wheel, run in its own environment, or a reason."""
+    python = os.environ.get("BENCH_OPENCV_NEWEST_PYTHON", str(ROOT / ".venv-cvnew" / "bin" / "python"))
+    if not pathlib.Path(python).exists():
+        return None, f"no environment with the newest OpenCV ({python} is missing; `make bench` makes it)"
+    arrays = {"repeat": np.array(repeat)}
+    for key, items in groups.items():
+        arrays[f"{key}/count"] = np.array(len(items))
+        for i, (world, photo, c) in enumerate(items):
+            arrays[f"{key}/{i}/world"], arrays[f"{key}/{i}/photo"] = world, photo
+            arrays[f"{key}/{i}/c"] = np.array(c)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "scenes.npz"
+        np.savez(path, **arrays)
+        worker = ROOT / "bench" / "opencv_worker.py"
+        run = subprocess.run([python, str(worker), str(path)], capture_output=True, text=True, env=_env())
+    if run.returncode != 0:
+        return None, f"the newest-OpenCV run failed: {run.stderr.strip().splitlines()[-1:]}"
+    return json.loads(run.stdout), None
+
+
+def _env():
+    return dict(os.environ, **THREADS)
+
+
+def speed(rng, sizes=(4, 10, 100, 1000), count=40, repeat=3):
+    import cv2
+
+    print("## Speed: median per call (each scene timed 3 times, the median over scenes), 1 px noise\n")
     print(
-        "'resection': validation, seed, refinement, statistics and diagnostics; 'with blunder search':"
-        " the same plus the search for wrong and swapped pairs (on by default; off while dragging).\n"
+        "'pose-only': validation, seed, refinement, statistics and diagnostics with `detect_outliers:"
+        " false`; 'default': the same plus the search for wrong and swapped pairs (on by default, off"
+        f" while dragging). OpenCV {cv2.__version__}: SQPnP + solvePnPRefineLM (default criteria), the"
+        " pose-only baseline. PoseLib and COLMAP: robust estimate + refinement with default options, the"
+        " baseline of the default solve. Ratios are ours / theirs.\n"
     )
-    print(
-        "| scene | n | resection | with blunder search | OpenCV | ratio (resection) | ratio (with search) |"
-    )
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    rows = {}
+    table, groups = [], {}
     for kind in ("general", "aerial-utm"):
         for n in sizes:
-            ours, full, cv = [], [], []
+            cols = {k: [] for k in ("pose", "full", "cv", "poselib", "colmap")}
+            groups[f"{kind}-{n}"] = []
             for _ in range(count):
                 s = scenes.KINDS[kind](rng, n)
                 photo = s.noisy(rng, 1.0)
+                groups[f"{kind}-{n}"].append((s.world, photo, s.principal_distance))
                 prob = Problem(s.world, photo, s.principal_distance, detect_outliers=False)
                 both = Problem(s.world, photo, s.principal_distance)
-                ours.append(_time(lambda prob=prob: solve(prob), 3))
-                full.append(_time(lambda both=both: solve(both), 3))
-                cv.append(_time(_opencv_default(s.world, photo, s.principal_distance), 3))
-            a, f, b = statistics.median(ours), statistics.median(full), statistics.median(cv)
-            rows[(kind, n)] = a
-            print(
-                f"| {kind} | {n} | {a * 1e6:.0f} us | {f * 1e6:.0f} us | {b * 1e6:.0f} us | {a / b:.1f}x "
-                f"| {f / b:.1f}x |"
-            )
+                cols["pose"].append(_time(lambda prob=prob: solve(prob), repeat))
+                cols["full"].append(_time(lambda both=both: solve(both), repeat))
+                cols["cv"].append(_time(_opencv_default(s.world, photo, s.principal_distance), repeat))
+                if n >= 4:
+                    world_c, img, c_px = _pixels(s, photo)
+                    cols["poselib"].append(_time(_poselib(world_c, img, c_px), repeat))
+                    cols["colmap"].append(_time(_pycolmap(world_c, img, c_px), repeat))
+            table.append((kind, n, {k: statistics.median(v) for k, v in cols.items()}))
+    newest, reason = _newest_opencv(groups, repeat)
+    label = f"OpenCV {newest['version']}" if newest else "newest OpenCV"
+    print(
+        f"| scene | n | pose-only | OpenCV {cv2.__version__} | ratio | {label} | default | ratio to OpenCV"
+        f" {cv2.__version__} | PoseLib | COLMAP | ratio to COLMAP |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    us = _us
+    for kind, n, m in table:
+        new = newest["medians"].get(f"{kind}-{n}") if newest else None
+        print(
+            f"| {kind} | {n} | {us(m['pose'])} | {us(m['cv'])} | {m['pose'] / m['cv']:.1f}x "
+            f"| {us(new) if new else '-'} | {us(m['full'])} | {m['full'] / m['cv']:.1f}x "
+            f"| {us(m['poselib'])} | {us(m['colmap'])} | {m['full'] / m['colmap']:.2f}x |"
+        )
+    if reason:
+        print(f"\nNo column for the newest OpenCV: {reason}.")
     print()
+    rows = {(kind, n): m["pose"] for kind, n, m in table}
     for n in sizes:
-        if ("general", n) in rows and ("aerial-utm", n) in rows:
-            ratio = rows[("aerial-utm", n)] / rows[("general", n)]
-            print(f"- n = {n}: UTM aerial / general time = {ratio:.2f}")
+        ratio = rows[("aerial-utm", n)] / rows[("general", n)]
+        print(f"- n = {n}: UTM aerial / general time (pose-only) = {ratio:.2f}")
     grow = rows[("general", sizes[-1])] / rows[("general", sizes[-2])]
     print(
         f"- general, time({sizes[-1]}) / time({sizes[-2]}) = {grow:.1f} (n grows {sizes[-1] // sizes[-2]}x)\n"
     )
+
+
+def _us(seconds):
+    return f"{seconds * 1e6:.0f} us" if seconds < 0.01 else f"{seconds * 1e3:.1f} ms"
+
+
+def robust_speed(rng, count=40, repeat=3):
+    """The default solve on photos with wrong pairs, against COLMAP's robust solver on the same ones."""
+    print("## Speed with wrong pairs: one wrong point (20-60 px) and one swapped pair, 1 px noise\n")
+    print("| scene | n | default solve | COLMAP | ratio | found (ours) |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for kind in ("general", "aerial-utm"):
+        for n in (12, 100, 1000):
+            ours, colmap, found = [], [], 0
+            for _ in range(count):
+                s = scenes.KINDS[kind](rng, n)
+                photo = s.noisy(rng, 1.0) / s.pixel_size
+                photo[0] += rng.choice([-1.0, 1.0], 2) * rng.uniform(20.0, 60.0, 2)
+                photo[[3, 7]] = photo[[7, 3]]
+                photo *= s.pixel_size
+                prob = Problem(s.world, photo, s.principal_distance)
+                ours.append(_time(lambda prob=prob: solve(prob), repeat))
+                found += solve(prob).outliers == ["P1", "P4", "P8"]
+                world_c, img, c_px = _pixels(s, photo)
+                colmap.append(_time(_pycolmap(world_c, img, c_px), repeat))
+            a, b = statistics.median(ours), statistics.median(colmap)
+            print(f"| {kind} | {n} | {_us(a)} | {_us(b)} | {a / b:.2f}x | {found}/{count} |")
+    rng_big = np.random.default_rng(8)
+    s = scenes.epnp_scene(rng_big, 5000)
+    photo = s.noisy(rng_big, 1.0)
+    bad = rng_big.choice(5000, 250, replace=False)
+    photo[bad] += rng_big.choice([-1.0, 1.0], (250, 2)) * rng_big.uniform(20.0, 60.0, (250, 2))
+    t = time.perf_counter()
+    sol = solve(Problem(s.world, photo, 800.0))
+    print(
+        f"\n- 5000 points with 250 wrong pairs: {time.perf_counter() - t:.2f} s, {len(sol.outliers)} flagged"
+        " (before the swap search was bounded: 150-450 s)\n"
+    )
+
+
+def selfcal_speed(rng, count=10, repeat=3):
+    """Focal length free, 10 points: the full solve against OpenCV's single-view calibrateCamera."""
+    import cv2
+
+    print("## Speed of self-calibration: focal length free, 10 points, 1 px noise (median per call)\n")
+    print("| scene | ours (solve_focal) | OpenCV calibrateCamera (focal only) | ratio |")
+    print("|---|---:|---:|---:|")
+    for kind in ("general", "planar"):
+        ours, cv = [], []
+        for _ in range(count):
+            s = scenes.KINDS[kind](rng, 10)
+            photo = s.noisy(rng, 1.0)
+            prob = Problem(s.world, photo, None, solve_focal=True, image_size=SIZES[kind])
+            ours.append(_time(lambda prob=prob: solve(prob), repeat))
+            f0 = 0.5 * math.hypot(*SIZES[kind]) / math.tan(math.radians(26.5))
+            obj = [np.ascontiguousarray(s.world - s.world.mean(axis=0), dtype=np.float32)]
+            img = [np.ascontiguousarray(np.stack([photo[:, 0], -photo[:, 1]], axis=1), dtype=np.float32)]
+            k0 = np.array([[f0, 0.0, 0.0], [0.0, f0, 0.0], [0.0, 0.0, 1.0]])
+
+            def calib(obj=obj, img=img, k0=k0, size=SIZES[kind]):
+                with contextlib.suppress(cv2.error):
+                    cv2.calibrateCamera(obj, img, size, k0.copy(), None, flags=FOCAL_ONLY)
+
+            cv.append(_time(calib, repeat))
+        a, b = statistics.median(ours), statistics.median(cv)
+        print(f"| {kind} | {_us(a)} | {_us(b)} | {a / b:.1f}x |")
+    print()
 
 
 def accuracy(rng, sizes=(4, 6, 10, 100), count=200):
@@ -145,6 +295,9 @@ def blunders(rng, count=200):
 
 
 SIZES = {"general": (640, 480), "planar": (640, 480), "aerial-utm": (230, 230)}
+# calibrateCamera with the focal length free only (principal point, aspect, distortion fixed).
+FOCAL_ONLY = 1 | 4 | 2 | 8 | 128 | 256 | 512  # USE_INTRINSIC_GUESS, FIX_PRINCIPAL_POINT, FIX_ASPECT_RATIO,
+# ZERO_TANGENT_DIST, FIX_K1, FIX_K2, FIX_K3 (cv2.CALIB_* values)
 
 
 def _p4pf_best(world, photo, rng, tries=50):
@@ -175,17 +328,8 @@ def _opencv_focal(world, photo, size, f0):
     obj = [np.ascontiguousarray(world - world.mean(axis=0), dtype=np.float32)]
     img = [np.ascontiguousarray(np.stack([photo[:, 0], -photo[:, 1]], axis=1), dtype=np.float32)]
     k = np.array([[f0, 0.0, 0.0], [0.0, f0, 0.0], [0.0, 0.0, 1.0]])
-    flags = (
-        cv2.CALIB_USE_INTRINSIC_GUESS
-        | cv2.CALIB_FIX_PRINCIPAL_POINT
-        | cv2.CALIB_FIX_ASPECT_RATIO
-        | cv2.CALIB_ZERO_TANGENT_DIST
-        | cv2.CALIB_FIX_K1
-        | cv2.CALIB_FIX_K2
-        | cv2.CALIB_FIX_K3
-    )
     try:
-        _, k, _, _, _ = cv2.calibrateCamera(obj, img, (int(size[0]), int(size[1])), k, None, flags=flags)
+        _, k, _, _, _ = cv2.calibrateCamera(obj, img, (int(size[0]), int(size[1])), k, None, flags=FOCAL_ONLY)
     except cv2.error:
         return None
     return float(k[0, 0])
@@ -249,23 +393,55 @@ def boge():
     print()
 
 
+def _machine():
+    cpu = platform.processor() or platform.machine()
+    with contextlib.suppress(OSError), open("/proc/cpuinfo") as info:
+        names = [ln.split(":", 1)[1].strip() for ln in info if ln.startswith("model name")]
+        cpu = names[0] if names else cpu
+    return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}"
+
+
 def main(argv):
     import cv2
 
     cv2.setNumThreads(1)
+    versions = [f"OpenCV {cv2.__version__}", f"numpy {np.__version__}", f"Python {sys.version.split()[0]}"]
+    for name in ("poselib", "pycolmap"):
+        try:
+            versions.append(f"{name} {__import__(name).__version__}")
+        except ImportError:
+            versions.append(f"{name} not installed")
+    print(f"Machine: {_machine()}\n")
+    print(f"Versions: {', '.join(versions)}\n")
+    threads = ", ".join(f"{k}={os.environ.get(k)}" for k in THREADS)
+    print(f"Threads: cv2.setNumThreads(1) (now {cv2.getNumThreads()}), {threads}, COLMAP RANSAC 1\n")
+    print(f"Load average at the start (1, 5, 15 min): {os.getloadavg()}\n")
     rng = np.random.default_rng(2026)
-    print(f"OpenCV {cv2.__version__}, numpy {np.__version__}, Python {sys.version.split()[0]}\n")
     if "--quick" in argv:
         speed(rng, sizes=(4, 10, 100), count=5)
+        robust_speed(rng, count=5)
+        selfcal_speed(rng, count=5)
         accuracy(rng, sizes=(6,), count=20)
         focal(rng, count=10)
         blunders(rng, count=20)
+    elif "--speed" in argv:
+        speed(rng)
+        robust_speed(rng)
+        selfcal_speed(rng)
+    elif "--selfcal" in argv:  # the self-calibration timing only (a minute)
+        selfcal_speed(rng)
+    elif "--figures" in argv:  # the accuracy and blunder figures only
+        accuracy(rng)
+        blunders(rng)
     else:
         speed(rng)
+        robust_speed(rng)
+        selfcal_speed(rng)
         accuracy(rng)
         focal(rng)
         blunders(rng)
     boge()
+    print(f"Load average at the end (1, 5, 15 min): {os.getloadavg()}")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import distortion, focal_seed, interior, pose_search, selfcal
+from . import distortion, focal_seed, interior, pose_search, seed, selfcal, three_point
 from .diagnostics import PLANAR
 
 
@@ -40,7 +40,52 @@ def _pose_for_focal(ctx, c, pp, k, max_iter=100):
     return None if best is None else (best.cost * c * c, start, best)
 
 
-def _focal_starts(problem, ctx):
+# Scan values whose fixed-focal pose is refined: the best by the closed-form seed cost (scan_costs).
+SCAN_REFINED = 3
+
+
+def scan_costs(ctx, focals, pp, k):
+    """The best three-point seed cost (image units squared) of each focal length, solved in one batch.
+
+    A cheap ranking of the scan: only the most promising values go through the full pose search
+    (seeds from Rampal's equations and refinement), which costs a hundred times more per value.
+    """
+    rays3, world3, owner, reds = [], [], [], []
+    triples = None
+    for j, f in enumerate(focals):
+        reduced = distortion.undistort((ctx.photo - pp) / f, k)
+        reds.append(reduced)
+        rays = interior.rays(reduced)
+        if triples is None or np.any(k):
+            # Without distortion the reduced points of two focal lengths differ by a scale, which
+            # leaves the choice of triples (arg-max of distances and areas) as it is.
+            triples = seed.choose_triples(ctx.world, reduced, 1)
+        for tri in triples:
+            idx = list(tri)
+            rays3.append(rays[idx])
+            world3.append(ctx.world[idx])
+            owner.append(j)
+    best = np.full(len(focals), math.inf)
+    if not owner:
+        return best
+    which, dist = three_point.slant_distances_batch(np.array(rays3), np.array(world3))
+    if len(which) == 0:
+        return best
+    cam = np.array(rays3)[which] * dist[:, :, None]
+    stations, rots = seed.triangle_orientation_batch(cam, np.array(world3)[which])
+    focal_of = np.asarray(owner)[which]
+    f = np.asarray(focals, dtype=float)[focal_of]
+    reduced = np.array(reds)[focal_of]
+    q = np.matmul(ctx.world[None] - stations[:, None], rots)
+    with np.errstate(all="ignore"):
+        v = reduced + q[:, :, :2] / q[:, :, 2:3]
+        cost = np.sum(ctx.weights * np.sum(v * v, axis=2), axis=1) * f * f
+    cost[~np.all(q[:, :, 2] < 0.0, axis=1) | ~np.isfinite(cost)] = math.inf
+    np.minimum.at(best, focal_of, cost)
+    return best
+
+
+def focal_starts(problem, ctx):
     """(focal, how it was found) candidates: closed forms, the given value, then the scan."""
     rel = ctx.photo - problem.principal_point
     out = []
@@ -70,12 +115,25 @@ def fit(problem, ctx, plan):
     k0 = np.asarray(problem.distortion, dtype=float)
     if plan.focal:
         tried = []
-        for f, how in _focal_starts(problem, ctx):
-            if any(abs(f / g - 1.0) < 0.02 for g, _, _ in tried):
+        starts_all = focal_starts(problem, ctx)
+        for f, how in starts_all:
+            if how == "scan" or any(abs(f / g - 1.0) < 0.02 for g, _, _ in tried):
                 continue
             best = _pose_for_focal(ctx, f, pp0, k0, max_iter=12)
             if best is not None:
                 tried.append((f, how, best))
+        # Only the most promising scan values (by their seed cost) are searched like the closed forms.
+        closed = [g for g, _, _ in tried]
+        scan_f = [
+            f for f, how in starts_all if how == "scan" and all(abs(f / g - 1.0) >= 0.02 for g in closed)
+        ]
+        ranking = scan_costs(ctx, scan_f, pp0, k0)
+        for j in np.argsort(ranking, kind="stable")[:SCAN_REFINED]:
+            if not math.isfinite(ranking[j]):
+                break
+            best = _pose_for_focal(ctx, scan_f[j], pp0, k0, max_iter=12)
+            if best is not None:
+                tried.append((scan_f[j], "scan", best))
         # Every closed-form start is refined (it is in the right basin even when a focal error makes
         # its fixed-focal fit poor), and the three best scan values beside them.
         scan = sorted((t for t in tried if t[1] == "scan"), key=lambda t: t[2][0])

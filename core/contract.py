@@ -34,34 +34,48 @@ DISTORTION = ("k1", "k2", "k3")
 UNITS = ("mm", "px")
 
 
+def _show(value, limit=60):
+    """A short repr for messages: a huge or deeply nested value is cut, never expanded."""
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):  # ValueError: an int too long to print
+        text = f"a {type(value).__name__}"
+    return text if len(text) <= limit else text[: limit - 5] + " ...)"
+
+
 def _number(value, what):
+    if type(value) is float and math.isfinite(value):  # the common case, fast for a million points
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ResectionError(f"{what} must be a number, got {value!r}")
-    x = float(value)
+        raise ResectionError(f"{what} must be a number, got {_show(value)}")
+    try:
+        x = float(value)
+    except OverflowError:  # an integer with hundreds of digits
+        raise ResectionError(f"{what} is too large: beyond double precision (about 1.8e308)") from None
     if not math.isfinite(x):
-        raise ResectionError(f"{what} must be a finite number, got {value!r}")
+        raise ResectionError(f"{what} must be a finite number, got {_show(value)}")
     return x
 
 
 def _flag(value, what):
     if not isinstance(value, bool):
-        raise ResectionError(f"{what} must be true or false, got {value!r}")
+        raise ResectionError(f"{what} must be true or false, got {_show(value)}")
     return value
 
 
 def _vector(value, length, what):
     if not isinstance(value, (list, tuple)) or len(value) != length:
-        raise ResectionError(f"{what} must be a list of {length} numbers, got {value!r}")
+        raise ResectionError(f"{what} must be a list of {length} numbers, got {_show(value)}")
     return [_number(v, what) for v in value]
 
 
 def _mapping(value, what, keys):
     if not isinstance(value, dict):
-        raise ResectionError(f"{what} must be an object, got {value!r}")
+        raise ResectionError(f"{what} must be an object, got {_show(value)}")
     unknown = sorted(set(value) - keys)
     if unknown:
         raise ResectionError(
-            f"{what} has unknown key(s) {', '.join(map(repr, unknown))}; known keys are "
+            f"{what} has unknown key(s) {', '.join(_show(k, 40) for k in unknown[:5])}; known keys are "
             f"{', '.join(sorted(keys))}"
         )
     return value
@@ -78,14 +92,20 @@ def problem_from_json(data):
     data = _mapping(data, "the input", INPUT_KEYS)
     units = _require(data, "image_units", "the input")
     if units not in UNITS:
-        raise ResectionError(f"unknown image_units {units!r}: use 'mm' or 'px'")
+        raise ResectionError(f"unknown image_units {_show(units)}: use 'mm' or 'px'")
     size = None
+    if units == "mm" and "image_size" in data:
+        raise ResectionError(
+            "image_size is given with image_units 'mm': it applies to pixel input only (mm photo "
+            "coordinates have their origin at the centre of the photo); remove image_size, or give the "
+            "image points in pixels with image_units 'px'"
+        )
     if units == "px":
         if "image_size" not in data:
             raise ResectionError("image_units 'px' needs image_size [width, height] in pixels")
         size = _vector(data["image_size"], 2, "image_size")
         if min(size) <= 0.0:
-            raise ResectionError(f"image_size must be two positive numbers, got {data['image_size']!r}")
+            raise ResectionError(f"image_size must be two positive numbers, got {_show(data['image_size'])}")
     solve_focal = solve_pp = False
     solve_dist = ()
     if "solve" in data:
@@ -94,7 +114,7 @@ def problem_from_json(data):
         solve_pp = _flag(spec.get("principal_point", False), "solve.principal_point")
         terms = spec.get("distortion", [])
         if not isinstance(terms, list) or any(t not in DISTORTION for t in terms):
-            raise ResectionError(f"solve.distortion must be a list of 'k1', 'k2', 'k3', got {terms!r}")
+            raise ResectionError(f"solve.distortion must be a list of 'k1', 'k2', 'k3', got {_show(terms)}")
         solve_dist = tuple(t for t in DISTORTION if t in terms)
     known = [0.0, 0.0, 0.0]
     if "distortion" in data:
@@ -121,7 +141,7 @@ def problem_from_json(data):
         p = _mapping(p, where, POINT_KEYS)
         name = _require(p, "name", where)
         if not isinstance(name, str) or not name:
-            raise ResectionError(f"{where}: name must be a non-empty string, got {name!r}")
+            raise ResectionError(f"{where}: name must be a non-empty string, got {_show(name)}")
         where = f"point {name}"
         world.append(_vector(_require(p, "world", where), 3, f"{where}: world"))
         image.append(_vector(_require(p, "image", where), 2, f"{where}: image"))
@@ -130,6 +150,15 @@ def problem_from_json(data):
         check.append(_flag(p.get("check", False), f"{where}: check"))
         names.append(name)
     image = np.array(image, dtype=float).reshape(-1, 2)
+    if size and np.count_nonzero(enabled) >= 2:
+        # Converted to the photo frame, pixels this close to each other become equal: say why.
+        on = image[np.array(enabled)]
+        spread = float(np.max(np.abs(on - on.mean(axis=0)))) if np.all(np.isfinite(on)) else math.inf
+        if 0.0 < spread < validation.COINCIDENT * max(size):
+            raise ResectionError(
+                f"the image points lie within {spread:.3g} pixels of each other in a {size[0]:g} x "
+                f"{size[1]:g} pixel photo: check that they are pixels (image_units 'px')"
+            )
     photo = interior.pixel_to_photo(image, size) if size else image
 
     eps_pos = eps_rot = None
@@ -173,6 +202,36 @@ def problem_from_json(data):
     return problem, size
 
 
+# A pixel this far outside the photo (in image widths / heights past an edge) is no pick of it.
+OUTSIDE_REFUSED = 1.0
+OUTSIDE_WARNED = 1.0  # pixels past an edge that get a warning
+
+
+def image_warnings(problem, size):
+    """Warnings about pixel input (points outside the photo); ResectionError for points far outside."""
+    if size is None:
+        return []
+    px = interior.photo_to_pixel(problem.points_photo, size)
+    w, h = size
+    past = np.maximum(np.maximum(-px, px - np.array([w, h])), 0.0)  # pixels past the nearer edge
+    names = np.asarray(problem.names, dtype=object)
+    far = np.any(past > OUTSIDE_REFUSED * np.array([w, h]), axis=1) & problem.enabled
+    if far.any():
+        raise ResectionError(
+            f"point {validation.name_list(names[far])}: the image point lies far outside the {w:g} x {h:g} "
+            "pixel photo, so it cannot have been picked on it: check image_size, the order of u and v, "
+            "and the units"
+        )
+    out = np.any(past > OUTSIDE_WARNED, axis=1) & problem.enabled
+    if not out.any():
+        return []
+    return [
+        f"the image point{'s' if out.sum() > 1 else ''} {validation.name_list(names[out])} "
+        f"{'lie' if out.sum() > 1 else 'lies'} outside the {w:g} x {h:g} pixel photo (up to "
+        f"{past[out].max():.3g} px past its edge): check image_size and the picks"
+    ]
+
+
 def _floats(a):
     return [float(x) for x in a]
 
@@ -187,8 +246,9 @@ def solution_to_json(problem, solution, size):
     else:
         pp = solution.principal_point
     residuals = []
-    for name, r, on, flag in zip(problem.names, res, problem.enabled, solution.flags):
-        entry = {"name": name, "image": None if np.isnan(r).any() else _floats(r), "flag": flag}
+    missing = np.isnan(res).any(axis=1).tolist()
+    for name, r, gone, on, flag in zip(problem.names, res.tolist(), missing, problem.enabled, solution.flags):
+        entry = {"name": name, "image": None if gone else r, "flag": flag}
         if not on:
             entry["enabled"] = False
         residuals.append(entry)
@@ -234,12 +294,18 @@ def diagnose_json(data):
 
     Checks the input as solve_json does, then says what the points cannot determine (diagnostics.py).
     """
-    problem, _ = problem_from_json(data)
+    with np.errstate(all="ignore"):
+        return _diagnose(data)
+
+
+def _diagnose(data):
+    problem, size = problem_from_json(data)
     validation.check_values(problem)
+    outside = image_warnings(problem, size)
     active = problem.enabled & ~problem.check
     validation.check_geometry(problem, problem.initial_station is not None, active)
     plan = diagnostics.plan(problem, np.flatnonzero(active))
-    warnings = list(plan.warnings)
+    warnings = outside + list(plan.warnings)
     if plan.focal and problem.principal_distance is not None:
         # The depths need a pose: a quick one with the current focal length is close enough.
         try:
@@ -257,5 +323,12 @@ def solve_json(data):
 
     Raises ResectionError (with a message naming the problem and the points) on bad input.
     """
-    problem, size = problem_from_json(data)
-    return solution_to_json(problem, solver.solve(problem), size)
+    # Overflow and invalid operations are handled where they matter (a final finiteness check);
+    # numpy's RuntimeWarnings are noise for the caller.
+    with np.errstate(all="ignore"):
+        problem, size = problem_from_json(data)
+        validation.check_values(problem)
+        outside = image_warnings(problem, size)
+        out = solution_to_json(problem, solver.solve(problem), size)
+    out["warnings"] = outside + out["warnings"]
+    return out

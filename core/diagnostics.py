@@ -6,10 +6,14 @@ and says why any of them is held fixed (a parameter that cannot be determined is
 silently). After solving, `after` flags high correlations and depth-poor geometry in the same words.
 """
 
+import contextvars
+import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import ResectionError
 from .validation import name_list
 
 # Thresholds, as fractions: below these the geometry is too weak for the named parameter.
@@ -153,3 +157,149 @@ def after(problem, idx, station, cam_to_world, plan_used, parameter_names, corre
                 "separate them; their standard errors are large"
             )
     return warnings
+
+
+# Mirrored input: v measured up instead of down, u mirrored, a left-handed world, or pixels given as
+# "mm". A mirror image of a non-planar control has no proper camera, so the best camera leaves
+# residuals far above the noise, while the mirror image of the input fits at the noise level. One
+# view of a plane cannot tell a mirror image from the view from the other side of the plane: there
+# both fit equally and nothing is said.
+MIRROR_RATIO = 3.0  # the mirrored input must fit this many times better (RMS)
+MIRROR_GATE = 2e-4  # RMS / principal distance below which a fit is never suspicious
+MIRROR_GATE_PX = 1.5  # ... and in pixels, for pixel input
+MIRROR_MIN_POINTS = 5  # with 4 points (2 degrees of freedom) a mirror image can fit by chance
+_MIRROR_RUNNING = contextvars.ContextVar("mirror_check_running", default=False)
+
+
+def _suspicious(problem, n, rms, principal_distance):
+    if n < MIRROR_MIN_POINTS or not math.isfinite(rms) or principal_distance is None:
+        return False
+    if rms <= MIRROR_GATE * principal_distance:
+        return False
+    return problem.image_size is None or rms > MIRROR_GATE_PX
+
+
+def _candidate_rms(problem, idx, photo, **changes):
+    """The RMS of the best camera for the active points with these photo coordinates, or None."""
+    from . import solver  # the solver imports this module
+
+    enabled = np.zeros(len(problem.names), dtype=bool)
+    enabled[idx] = True
+    candidate = dataclasses.replace(
+        problem,
+        points_photo=photo,
+        enabled=enabled,
+        check=np.zeros(len(problem.names), dtype=bool),
+        initial_station=None,
+        initial_opk_deg=None,
+        detect_outliers=False,
+        remove_outliers=False,
+        **changes,
+    )
+    token = _MIRROR_RUNNING.set(True)
+    try:
+        with np.errstate(all="ignore"):
+            return float(solver.solve(candidate).rms)
+    except (ResectionError, FloatingPointError, np.linalg.LinAlgError):
+        return None
+    finally:
+        _MIRROR_RUNNING.reset(token)
+
+
+def mirrored(problem, idx, rms, fit):
+    """[the warning] for input that fits far better mirrored, else []; `rms` of the solve `fit`.
+
+    Runs with the search for wrong pairs (not while a point is dragged), and only when the residuals
+    are suspicious: above MIRROR_GATE of the principal distance and, for pixel input, MIRROR_GATE_PX.
+    """
+    if not problem.detect_outliers or _MIRROR_RUNNING.get():
+        return []
+    if not _suspicious(problem, len(idx), rms, fit.principal_distance):
+        return []
+    pp = np.asarray(fit.principal_point, dtype=float)
+    photo = problem.points_photo.copy()
+    photo[:, 1] = 2.0 * pp[1] - photo[:, 1]
+    fits = {"mirrored": _candidate_rms(problem, idx, photo)}
+    active = problem.points_photo[idx]
+    if problem.image_size is None and np.all(active >= 0.0) and len(idx) >= MIRROR_MIN_POINTS + 1:
+        # Pixels (top-left origin, v down) given as "mm" (centre origin, y up): flip y and let the
+        # principal point find the image centre.
+        lo, hi = active.min(axis=0), active.max(axis=0)
+        centre = np.array([0.5 * (lo[0] + hi[0]), -0.5 * (lo[1] + hi[1])])
+        fits["pixels"] = _candidate_rms(
+            problem,
+            idx,
+            problem.points_photo * np.array([1.0, -1.0]),
+            principal_point=centre,
+            solve_principal_point=True,
+        )
+    fits = {k: v for k, v in fits.items() if v is not None}
+    if not fits:
+        return []
+    cause = min(fits, key=fits.get)
+    best = fits[cause]
+    if rms <= MIRROR_RATIO * best:
+        return []
+    times = f"{rms / max(best, 1e-300):.0f} times better (RMS {best:.3g} instead of {rms:.3g} image units)"
+    if cause == "pixels":
+        return [
+            f"the image points look like pixels given as 'mm': read as pixels (v down from the top-left "
+            f"corner) they fit {times}, so this camera is wrong. Give image_units 'px' with image_size "
+            "(mm photo coordinates have y up from the centre of the photo)"
+        ]
+    return [
+        f"the image points look mirrored: their mirror image fits the control points {times}, so this "
+        "camera is wrong. Usual causes: v measured upward instead of downward (pixels count v down from "
+        "the top-left corner), u mirrored, or the world coordinates left-handed (one axis flipped); fix "
+        "the input and solve again"
+    ]
+
+
+# RMS residual (px) of a pixel photo above which the fit leaves more than picking noise: picks by hand
+# on a photo at full zoom are good to about a pixel; several pixels are a wrong pair or a wrong model.
+LARGE_RESIDUAL_PX = 5.0
+
+
+# With the lens free, each pair is left out in turn (one solve each) for photos of at most this many.
+ABSORBED_SEARCH_MAX = 40
+
+
+def large_residuals(problem, idx, residuals, rms, flagged):
+    """[a warning] when a pixel photo's fit leaves residuals far above picking noise and no pair is flagged.
+
+    Free interior parameters can absorb a wrong pair (a pair behind the camera with the focal length
+    free pulls the focal length and the station far off), so no single residual stands out to the
+    search for wrong pairs; each pair is then left out in turn, and one whose absence lets the others
+    fit at picking noise (MIRROR_RATIO times better) is named. Otherwise the camera is still not
+    presented as if it were sound.
+    """
+    if problem.image_size is None or flagged or not math.isfinite(rms) or rms <= LARGE_RESIDUAL_PX:
+        return []
+    free = problem.solve_focal or problem.solve_principal_point or bool(problem.solve_distortion)
+    if free and problem.detect_outliers and not _MIRROR_RUNNING.get() and len(idx) <= ABSORBED_SEARCH_MAX:
+        fits = [
+            (_candidate_rms(problem, np.delete(idx, k), problem.points_photo), int(i))
+            for k, i in enumerate(idx)
+        ]
+        fits = [(r, i) for r, i in fits if r is not None]
+        if fits:
+            best, i = min(fits)
+            if best <= LARGE_RESIDUAL_PX and rms > MIRROR_RATIO * best:
+                return [
+                    f"the pair {problem.names[i]} looks wrong: without it the other pairs fit "
+                    f"{rms / max(best, 1e-300):.0f} times better (RMS {best:.3g} px instead of "
+                    f"{rms:.3g} px); the free lens parameters had absorbed it: check it, or disable it"
+                ]
+    v = residuals[idx]
+    worst = int(idx[int(np.argmax(np.sum(v * v, axis=1)))])
+    cause = (
+        "with the lens solved, one wrong pair can be absorbed by the lens parameters: give the focal "
+        "length if you know it and solve again, or "
+        if free
+        else ""
+    )
+    return [
+        f"the residuals are large (RMS {rms:.3g} px, far above picking noise) and no single pair "
+        f"explains them, so this camera may be wrong: {cause}check the pairs with the largest residuals "
+        f"first ({problem.names[worst]})"
+    ]

@@ -23,10 +23,12 @@ mm, v down in pixels); the focal length becomes ``focal_length / pixel_size_mm``
 coefficients are unit-free and stay as they are.
 """
 
+import contextlib
 import copy
 import json
 import math
 import numbers
+import os
 from pathlib import Path
 
 import numpy as np
@@ -334,28 +336,111 @@ def colmap(result, image_size=None, image_name="photo.jpg", camera_id=1, image_i
     return {"cameras.txt": cameras, "images.txt": images, "points3D.txt": points}
 
 
-def write(result, path_or_folder, fmt, image_size=None, image_name="photo.jpg", pixel_size_mm=None):
+COLMAP_FILES = ("cameras.txt", "images.txt", "points3D.txt")
+# A folder holding any of these already holds a COLMAP model.
+COLMAP_MODEL_FILES = (*COLMAP_FILES, "cameras.bin", "images.bin", "points3D.bin")
+
+
+def _target(path_or_folder):
+    if isinstance(path_or_folder, bytes) or not isinstance(path_or_folder, (str, os.PathLike)):
+        raise ResectionError(f"the export path must be a file or folder name, got {path_or_folder!r}")
+    text = os.fspath(path_or_folder)
+    if not text.strip():
+        raise ResectionError("the export path is empty: give a file name (or, for COLMAP, a folder)")
+    if "\0" in text:
+        raise ResectionError("the export path contains a NUL character")
+    return Path(text)
+
+
+def _reason(exc):
+    return exc.strerror or str(exc) if isinstance(exc, OSError) else str(exc)
+
+
+def _write_files(files):
+    """Write {path: text}, each to a temporary file beside it first, then moved into place, so a full
+    disk or a refused permission leaves every existing file as it was. OSError -> ResectionError."""
+    temps = []
+    current = None
+    try:
+        for path, text in files.items():
+            current = path
+            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+            temps.append(tmp)
+            with open(tmp, "w", encoding="utf-8", newline="\n") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+        for tmp, path in zip(temps, files):
+            current = path
+            os.replace(tmp, path)
+    except OSError as exc:
+        raise ResectionError(f"cannot write {current}: {_reason(exc)}") from None
+    finally:
+        for tmp in temps:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
+def write(
+    result,
+    path_or_folder,
+    fmt,
+    image_size=None,
+    image_name="photo.jpg",
+    pixel_size_mm=None,
+    overwrite=False,
+):
     """Write one export: fmt "json" (the report), "opencv-yaml", "opencv-json" (one file at the path) or
     "colmap" (a folder with cameras.txt, images.txt, points3D.txt). Returns the paths written.
 
-    Raises ResectionError on an unknown format or a missing image size, before writing anything.
+    An existing file, or a folder that already holds a COLMAP model, is replaced only with
+    ``overwrite=True`` (e.g. after a file browser asked). Raises ResectionError, before writing
+    anything, on an unknown format, a missing image size, an empty path or a refused overwrite, and
+    for every file-system error (no permission, a folder where a file should be, a full disk), in
+    which case the files already there are left as they were.
     """
     if fmt not in FORMATS:
         raise ResectionError(f"unknown export format {fmt!r}: use one of {', '.join(FORMATS)}")
-    path = Path(path_or_folder)
+    path = _target(path_or_folder)
+    try:
+        files = _files(result, path, fmt, image_size, image_name, pixel_size_mm, overwrite)
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise ResectionError(f"cannot write {path}: {_reason(exc)}") from None
+    _write_files(files)
+    return list(files)
+
+
+def _files(result, path, fmt, image_size, image_name, pixel_size_mm, overwrite):
+    """{path: text} of one export, after every check that can refuse it."""
     if fmt == "colmap":
-        files = colmap(result, image_size, image_name, pixel_size_mm=pixel_size_mm)
-        path.mkdir(parents=True, exist_ok=True)
-        written = []
-        for name, text in files.items():
-            (path / name).write_text(text, encoding="utf-8")
-            written.append(path / name)
-        return written
-    if fmt == "json":
-        text = json.dumps(json_report(result), indent=2) + "\n"
-    elif fmt == "opencv-yaml":
-        text = opencv_yaml(result, image_size, pixel_size_mm)
+        texts = colmap(result, image_size, image_name, pixel_size_mm=pixel_size_mm)
+        if path.exists() and not path.is_dir():
+            raise ResectionError(f"{path} is a file: the COLMAP export writes a folder; give a folder name")
+        held = [name for name in COLMAP_MODEL_FILES if (path / name).exists()]
+        if held and not overwrite:
+            raise ResectionError(
+                f"the folder {path} already holds a COLMAP model ({', '.join(held)}): choose another "
+                "folder, or confirm overwriting it"
+            )
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ResectionError(f"cannot create the folder {path}: {_reason(exc)}") from None
+        files = {path / name: texts[name] for name in COLMAP_FILES}
     else:
-        text = opencv_json(result, image_size, pixel_size_mm)
-    path.write_text(text, encoding="utf-8")
-    return [path]
+        if fmt == "json":
+            text = json.dumps(json_report(result), indent=2) + "\n"
+        elif fmt == "opencv-yaml":
+            text = opencv_yaml(result, image_size, pixel_size_mm)
+        else:
+            text = opencv_json(result, image_size, pixel_size_mm)
+        if path.is_dir():
+            raise ResectionError(f"{path} is a folder: give a file name for the {fmt} export")
+        if path.exists() and not path.is_file():
+            raise ResectionError(f"{path} is not a regular file: give a file name for the {fmt} export")
+        if path.exists() and not overwrite:
+            raise ResectionError(f"{path} already exists: choose another name, or confirm overwriting it")
+        if not path.parent.is_dir():
+            raise ResectionError(f"cannot write {path}: the folder {path.parent} does not exist")
+        files = {path: text}
+    return files

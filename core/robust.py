@@ -13,6 +13,10 @@
 3. A flagged point whose image position fits another point's control point, and the other way round,
    is reported as a swapped pair.
 The interior orientation is held at the values given (or solved on all points) during the search.
+
+A wrong pair may put its control point behind the true camera (an Empty on the other side of a room).
+No hypothesis is discarded for that: a point behind a pose scores as an infinite residual, so the
+median (1.) counts the points in front, and a point behind the inliers' pose is flagged (T = inf).
 """
 
 import itertools
@@ -21,9 +25,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import distortion, interior, seed, selfcal, three_point
+from . import distortion, interior, pose_search, seed, selfcal, three_point
 
 MIN_POINTS = 6
+# The swap search tests the flagged points pairwise; beyond this many it keeps the worst ones (largest
+# T), which bounds its cost (about 0.2 s at the limit) whatever the input.
+MAX_SWAP_CANDIDATES = 1000
 # With this many points or more, one wrong pair cannot hide in the least-squares fit of all points: a
 # fit whose largest test statistic stays below the critical value is clean without the robust search.
 QUICK_FROM = 30
@@ -51,6 +58,7 @@ class Blunders:
     sigma: float | None = None  # robust noise level, image units
     station: np.ndarray | None = None  # the inliers' least squares (scaled world frame), if searched
     cam_to_world: np.ndarray | None = None
+    behind: list = field(default_factory=list)  # flagged points behind that camera
 
 
 def _triples(n, rng):
@@ -63,50 +71,87 @@ def _triples(n, rng):
 
 
 def _lmeds(world, reduced, rays):
-    """The pose with the least median squared reduced residual over three-point solutions."""
+    """The pose with the least median squared reduced residual over three-point solutions.
+
+    Every triple is solved at once (three_point.slant_distances_batch) and every candidate pose scored
+    on all points in blocks; the first of the lowest medians wins, as a loop over them would choose.
+    """
     rng = np.random.default_rng(len(world))  # deterministic: the same input gives the same answer
-    best = None
-    for tri in _triples(len(world), rng):
-        idx = list(tri)
-        for dist in three_point.slant_distances(rays[idx], world[idx]):
-            station, rot = seed.triangle_orientation(rays[idx] * dist[:, None], world[idx])
-            q = (world - station) @ rot
-            if not (q[:, 2] < 0.0).all():
-                continue
-            v = reduced + q[:, :2] / q[:, 2:3]
-            med = float(np.median(np.sum(v * v, axis=1)))
-            if best is None or med < best[0]:
-                best = (med, station, rot)
-    return best
+    tri = np.array(_triples(len(world), rng))
+    owner, dist = three_point.slant_distances_batch(rays[tri], world[tri])
+    if not len(owner):
+        return None
+    world3 = world[tri[owner]]
+    stations, rots = seed.triangle_orientation_batch(rays[tri[owner]] * dist[:, :, None], world3)
+    n = len(world)
+    medians = np.empty(len(owner))
+    block = max(1, 200_000 // n)  # candidates per block: a bounded (block, n, 3) array
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for start in range(0, len(owner), block):
+            sl = slice(start, start + block)
+            q = np.matmul(world[None, :, :] - stations[sl, None, :], rots[sl])
+            front = q[:, :, 2] < 0.0
+            v = reduced[None] + q[:, :, :2] / q[:, :, 2:3]
+            sq = np.sort(np.where(front, np.sum(v * v, axis=2), np.inf), axis=1)
+            # np.median's value (the middle one, or the mean of the middle two), from one sort.
+            med = sq[:, n // 2] if n % 2 else (sq[:, n // 2 - 1] + sq[:, n // 2]) / 2.0
+            # The median must be a point in front: a majority of the points in front of the pose.
+            medians[sl] = np.where((2 * front.sum(axis=1) > n) & ~np.isnan(med), med, np.inf)
+    best = int(np.argmin(medians))
+    if not np.isfinite(medians[best]):
+        return None
+    return float(medians[best]), stations[best], rots[best]
 
 
-def _test_statistics(world, obs, weights, state, inliers, sigma_s):
-    """T_i for every point against the least squares of the inliers (scaled units), and |v_i|.
+def _residual_model(world, obs, weights, state, inliers):
+    """Predictions, residual cofactor blocks (qa, qb, qd) and the points in front, for every point.
 
     An inlier's residual has the covariance sigma^2 (W^-1 - A N^-1 A^T) (it took part in the fit); a
-    point left out is predicted with the covariance sigma^2 (W^-1 + A N^-1 A^T).
+    point left out is predicted with the covariance sigma^2 (W^-1 + A N^-1 A^T). The inliers are in
+    front of `state` (their fit needs it); for a point behind, the blocks are meaningless.
     """
-    pred, _ = selfcal.predict(world, state)
-    v = obs - pred
-    jac = selfcal.jacobian(world, state, list(selfcal.POSE))
+    q = (world - state.station) @ state.cam_to_world
+    front = q[:, 2] < 0.0
+    q = np.where(front[:, None], q, (0.0, 0.0, -1.0))  # a finite stand-in for points behind
+    pred = state.p + state.f * distortion.distort(-q[:, :2] / q[:, 2:3], state.k)
+    jac = selfcal.jacobian_from(q, state, list(selfcal.POSE))
     n = len(world)
     a = jac.reshape(n, 2, 6)
     w_in = np.where(inliers, weights, 0.0)
     normal = jac.T @ (jac * np.repeat(w_in, 2)[:, None])
     qxx = np.linalg.inv(normal)
     sign = np.where(inliers, -1.0, 1.0)
-    qvv = np.eye(2)[None, :, :] / weights[:, None, None] + sign[:, None, None] * (
-        a @ qxx @ a.transpose(0, 2, 1)
-    )
-    # v^T Q^-1 v for every 2x2 block, written out (Q symmetric). A near-degenerate geometry can make
-    # Q overflow; such a point cannot be tested and gets T = 0 (it is not flagged).
-    qa, qb, qd = qvv[:, 0, 0], qvv[:, 0, 1], qvv[:, 1, 1]
+    aq = a @ qxx
+    # The three distinct elements of each 2x2 block A_i Qxx A_i^T, without forming the blocks.
+    qa = 1.0 / weights + sign * np.einsum("ij,ij->i", aq[:, 0], a[:, 0])
+    qb = sign * np.einsum("ij,ij->i", aq[:, 0], a[:, 1])
+    qd = 1.0 / weights + sign * np.einsum("ij,ij->i", aq[:, 1], a[:, 1])
+    return pred, (qa, qb, qd), front
+
+
+def _quadratic_form(v, blocks, sigma_s):
+    """v^T Q^-1 v / sigma^2 for 2x2 symmetric blocks Q written out, row by row.
+
+    A near-degenerate geometry can make Q overflow; such a point cannot be tested and gets T = 0 (it
+    is not flagged).
+    """
+    qa, qb, qd = blocks
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
         det = qa * qd - qb * qb
-        quad = v[:, 0] ** 2 * qd - 2.0 * v[:, 0] * v[:, 1] * qb + v[:, 1] ** 2 * qa
+        quad = v[..., 0] ** 2 * qd - 2.0 * v[..., 0] * v[..., 1] * qb + v[..., 1] ** 2 * qa
         t = np.where(det > 0.0, quad / det, 0.0) / sigma_s**2
-    t = np.where(np.isfinite(t), t, 0.0)
-    return t, np.sqrt(np.sum(v * v, axis=1))
+    return np.where(np.isfinite(t), t, 0.0)
+
+
+def _test_statistics(world, obs, weights, state, inliers, sigma_s):
+    """T_i for every point against the least squares of the inliers (scaled units), and |v_i|.
+
+    A point behind the camera gets T = inf and no residual length (NaN).
+    """
+    pred, blocks, front = _residual_model(world, obs, weights, state, inliers)
+    v = obs - pred
+    t = np.where(front, _quadratic_form(v, blocks, sigma_s), np.inf)
+    return t, np.where(front, np.sqrt(np.sum(v * v, axis=1)), np.nan)
 
 
 def _fit_inliers(ctx, obs, state, inliers):
@@ -125,6 +170,21 @@ def _robust_sigma(med_sq, n):
     return max(math.sqrt(med_sq / _CHI2_2_MEDIAN) * (1.0 + 5.0 / (n - 6 + 1)), 1e-12)
 
 
+def _plain_fit(fit, obs, pred, q):
+    """False for a fit of all points that one wrong pair may have pulled everywhere at once.
+
+    The quick test judges each residual against the spread of all of them, so it cannot see a fit
+    that a pair behind the camera dragged away: such a fit stops early, or holds that point right at
+    the camera, or leaves residuals no plausible noise explains (pose_search.SUSPICIOUS).
+    """
+    depth = -q[:, 2]
+    if not fit.converged or depth.min() < 1e-3 * float(np.median(depth)):
+        return False
+    v = obs - pred
+    spread = obs - obs.mean(axis=0)
+    return float(np.sum(v * v)) <= pose_search.SUSPICIOUS**2 * float(np.sum(spread * spread))
+
+
 def detect(ctx, fit):
     """Wrong and swapped pairs among the active points of `ctx` (solver.Context), given the fit on all.
 
@@ -137,9 +197,11 @@ def detect(ctx, fit):
         return out
     c, k = fit.principal_distance, fit.k
     obs = (ctx.photo - fit.principal_point) / c
-    state = selfcal.State(fit.station, fit.cam_to_world, 1.0, np.zeros(2), k)
-    pred, _ = selfcal.predict(ctx.world, state)
-    if pred is not None and n >= QUICK_FROM:
+    pred = None
+    if fit.station is not None:  # None: no least squares of all points exists (e.g. one is behind)
+        state = selfcal.State(fit.station, fit.cam_to_world, 1.0, np.zeros(2), k)
+        pred, q = selfcal.predict(ctx.world, state)
+    if pred is not None and n >= QUICK_FROM and _plain_fit(fit, obs, pred, q):
         v = obs - pred
         sigma_all = _robust_sigma(float(np.median(np.sum(v * v, axis=1))), n)
         t, _ = _test_statistics(ctx.world, obs, ctx.weights, state, np.ones(n, dtype=bool), sigma_all)
@@ -156,18 +218,37 @@ def detect(ctx, fit):
     med, station, rot = start
     sigma_s = _robust_sigma(med, n)
     state = selfcal.State(station, rot, 1.0, np.zeros(2), k)
-    pred, _ = selfcal.predict(ctx.world, state)
-    inliers = np.sum((obs - pred) ** 2, axis=1) <= critical(n) * sigma_s**2
+    q = (ctx.world - station) @ rot
+    front = q[:, 2] < 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pred = distortion.distort(-q[:, :2] / q[:, 2:3], k)
+    sq = np.where(front, np.sum((obs - pred) ** 2, axis=1), np.inf)
+    inliers = sq <= critical(n) * sigma_s**2
+    if inliers.sum() < MIN_POINTS:
+        # With few points the median can fall on the three exact ones and underrate the noise: start
+        # from the points that fit best instead, and let the tests below decide.
+        inliers[np.argsort(sq, kind="stable")[:MIN_POINTS]] = True
+        inliers &= front
     t = vlen = None
     for _ in range(10):
-        if inliers.sum() < MIN_POINTS:
+        count = int(inliers.sum())
+        # One point fewer is enough when all the others are behind the camera: that needs no test.
+        if count < MIN_POINTS and not (count == MIN_POINTS - 1 and not np.any(front & ~inliers)):
             return out  # no majority agrees: nothing can be said about single pairs
-        fitted = _fit_inliers(ctx, obs, state, inliers)
+        if t is None and inliers.all() and fit.station is not None and fit.converged:
+            # Every point is an inlier: their least squares is the fit of all points, already known.
+            cost = selfcal.cost(
+                ctx.world, obs, ctx.weights, selfcal.State(fit.station, fit.cam_to_world, k=k)
+            )
+            fitted = (selfcal.State(fit.station, fit.cam_to_world, k=k), math.sqrt(cost / (2 * n - 6)))
+        else:
+            fitted = _fit_inliers(ctx, obs, state, inliers)
         if fitted is None:
             return out
         state, sigma_s = fitted
         sigma_s = max(sigma_s, 1e-12)
         t, vlen = _test_statistics(ctx.world, obs, ctx.weights, state, inliers, sigma_s)
+        front = np.isfinite(t)
         new = t <= critical(n, 2 * int(inliers.sum()) - 6)
         if np.array_equal(new, inliers):
             break
@@ -176,23 +257,36 @@ def detect(ctx, fit):
     out.station, out.cam_to_world = state.station, state.cam_to_world
     out.outliers = [int(i) for i in np.flatnonzero(~inliers)]
     out.statistics = {i: (float(t[i]), float(vlen[i] * c)) for i in out.outliers}
-    out.swaps = _swaps(ctx, obs, state, inliers, sigma_s)
+    out.behind = [i for i in out.outliers if math.isinf(t[i])]
+    out.swaps = _swaps(ctx, obs, state, inliers, sigma_s, t)
     return out
 
 
-def _swaps(ctx, obs, state, inliers, sigma_s):
-    """Pairs (a, b) of flagged points whose image points each pass the test at the other's place."""
-    flagged = [int(i) for i in np.flatnonzero(~inliers)]
+def _swaps(ctx, obs, state, inliers, sigma_s, t):
+    """Pairs (a, b) of flagged points whose image points each pass the test at the other's place.
+
+    With the inliers' fit fixed, the test of point a does not depend on the other points, so T of
+    every flagged point at every other flagged point's image position is one array (a, b). Pairs are
+    taken in index order, each point in at most one pair. Points behind the camera cannot be part
+    of a swap (their control point is behind whatever the image point).
+    """
+    flagged = np.flatnonzero(~inliers & np.isfinite(t))
+    if len(flagged) < 2:
+        return []
+    if len(flagged) > MAX_SWAP_CANDIDATES:
+        worst = np.argsort(-t[flagged], kind="stable")[:MAX_SWAP_CANDIDATES]
+        flagged = np.sort(flagged[worst])
     limit = critical(len(obs), 2 * int(inliers.sum()) - 6)
+    pred, (qa, qb, qd), _ = _residual_model(ctx.world, obs, ctx.weights, state, inliers)
+    pred, qa, qb, qd = pred[flagged], qa[flagged, None], qb[flagged, None], qd[flagged, None]
+    # passes[a, b]: point a's control point fits b's image point.
+    v = obs[flagged][None, :, :] - pred[:, None, :]
+    passes = _quadratic_form(v, (qa, qb, qd), sigma_s) <= limit
+    both = np.triu(passes & passes.T, 1)
     found, used = [], set()
-    for a in flagged:
-        for b in flagged:
-            if b <= a or a in used or b in used:
-                continue
-            swapped = obs.copy()
-            swapped[[a, b]] = obs[[b, a]]
-            t, _ = _test_statistics(ctx.world, swapped, ctx.weights, state, inliers, sigma_s)
-            if t[a] <= limit and t[b] <= limit:
-                found.append((a, b))
-                used.update((a, b))
+    for ia, ib in zip(*np.nonzero(both)):
+        a, b = int(flagged[ia]), int(flagged[ib])
+        if a not in used and b not in used:
+            found.append((a, b))
+            used.update((a, b))
     return found

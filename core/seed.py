@@ -69,6 +69,36 @@ def triangle_orientation(cam3, world3):
     return world3[0] - rot @ cam3[0], rot
 
 
+def _frames_batch(p):
+    """_triangle_frame for a stack of triangles (K, 3, 3), with the same operations."""
+    d1, d2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    e1 = _unit_batch(d1)
+    e3 = _unit_batch(_cross_batch(e1, d2))
+    return np.stack([e1, _cross_batch(e3, e1), e3], axis=2)
+
+
+def _cross_batch(a, b):
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
+
+
+def _unit_batch(a):
+    return a / np.sqrt(a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1] + a[:, 2] * a[:, 2])[:, None]
+
+
+def triangle_orientation_batch(cam3, world3):
+    """:func:`triangle_orientation` for stacks (K, 3, 3): stations (K, 3) and cam_to_world (K, 3, 3)."""
+    with np.errstate(all="ignore"):
+        rot = np.matmul(_frames_batch(world3), _frames_batch(cam3).transpose(0, 2, 1))
+    return world3[:, 0] - np.matmul(rot, cam3[:, 0, :, None])[:, :, 0], rot
+
+
 def reprojection_cost(world, reduced, weights, station, cam_to_world):
     """Weighted sum of squared reduced-coordinate residuals; infinite if a point is not in front."""
     q = collinearity.camera_coordinates(world, station, cam_to_world)

@@ -62,19 +62,29 @@ def predict(world, state):
 
 
 def cost(world, obs, weights, state):
-    pred, _ = predict(world, state)
+    return _evaluate(world, obs, weights, state)[0]
+
+
+def _evaluate(world, obs, weights, state):
+    """(cost, residuals (N, 2), camera coordinates q); the residuals are None if a point is behind."""
+    pred, q = predict(world, state)
     if pred is None:
-        return math.inf
+        return math.inf, None, q
     v = obs - pred
-    return float(weights @ np.sum(v * v, axis=1))
+    return float(weights @ np.sum(v * v, axis=1)), v, q
 
 
 def jacobian(world, state, free):
-    """d(predicted)/d(free parameters), shape (2N, len(free)), and the residual basis q."""
+    """d(predicted)/d(free parameters), shape (2N, len(free))."""
     q = collinearity.camera_coordinates(world, state.station, state.cam_to_world)
+    return jacobian_from(q, state, free)
+
+
+def jacobian_from(q, state, free):
+    """The same from the camera coordinates q of the points."""
     xu = collinearity.project(q)
     d_xu, d_k = distortion.distort_jacobian(xu, state.k)
-    n = len(world)
+    n = len(q)
     full = np.empty((n, 2, 12))
     full[:, :, :6] = state.f * (d_xu @ collinearity.jacobian(q, state.cam_to_world))
     full[:, :, FOCAL] = distortion.distort(xu, state.k)
@@ -99,15 +109,15 @@ def _apply(state, free, step):
 def refine(world, obs, weights, state, free, eps_position, eps_rotation, max_iter=100):
     """Iterate from `state` to the least-squares optimum over the parameters listed in `free`."""
     free = np.asarray(sorted(free), dtype=int)
-    current = cost(world, obs, weights, state)
+    current, res, q = _evaluate(world, obs, weights, state)
     if not math.isfinite(current):
         return Result(state, 0, False, current)
     w2 = np.repeat(weights, 2)[:, None]
     lam, iterations, converged = 0.0, 0, False
     while iterations < max_iter and not converged:
-        pred, _ = predict(world, state)
-        v = (obs - pred).reshape(-1)
-        jac = jacobian(world, state, free)
+        # The residuals and camera coordinates of the accepted state, kept from its cost evaluation.
+        v = res.reshape(-1)
+        jac = jacobian_from(q, state, free)
         wj = jac * w2
         normal = jac.T @ wj
         rhs = v @ wj
@@ -126,9 +136,9 @@ def refine(world, obs, weights, state, free, eps_position, eps_rotation, max_ite
                 and math.sqrt(full[3:6] @ full[3:6]) < eps_rotation
                 and np.abs(full[6:]).max() < INTRINSIC_TOLERANCE
             )
-            new_cost = cost(world, obs, weights, new)
+            new_cost, new_res, new_q = _evaluate(world, obs, weights, new)
             if new_cost <= current * (1.0 + 1e-14):
-                state, current = new, new_cost
+                state, current, res, q = new, new_cost, new_res, new_q
                 lam = 0.0 if lam < 1e-6 else lam * 0.1
                 converged = small
                 break

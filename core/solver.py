@@ -143,26 +143,42 @@ def solve(problem: Problem) -> Solution:
     calibrating = plan.count > 0 or bool(np.any(problem.distortion))
     if calibrating and have_initial:
         warnings.append("the initial approximation is not used when interior parameters are solved")
-    fit = _fit(problem, ctx, plan, calibrating)
-    blunders = robust.detect(ctx, fit) if problem.detect_outliers else robust.Blunders()
+    fit, failure = _first_fit(problem, ctx, plan, calibrating)
+    blunders = robust.Blunders()
+    if problem.detect_outliers:
+        blunders = _search(problem, ctx, fit, calibrating)
     outliers = [int(ctx.idx[i]) for i in blunders.outliers]
+    behind = [int(ctx.idx[i]) for i in blunders.behind]
     swaps = [(int(ctx.idx[a]), int(ctx.idx[b])) for a, b in blunders.swaps]
     for a, b in swaps:
         outliers += [i for i in (a, b) if i not in outliers]
+    if fit is None and not outliers:
+        raise failure
     warnings += _blunder_warnings(problem, blunders, ctx, swaps)
-    if outliers and not problem.remove_outliers and blunders.station is not None:
+    # A pair behind the camera cannot take part in the least squares (its collinearity equations
+    # have no solution in front): it is always left out, the other flagged pairs only if asked.
+    drop = list(outliers) if problem.remove_outliers else list(behind)
+    if outliers and not drop and blunders.station is not None and not (calibrating and fit is None):
         # The least squares of every point, from the robust pose: wrong pairs can pull a fit from a
         # closed-form seed into a degenerate minimum that this start avoids.
-        fit = _refit_from(problem, ctx, fit, blunders)
-    if outliers and (problem.remove_outliers or _degenerate(ctx, fit)):
-        if not problem.remove_outliers:
-            warnings.append("with the flagged pairs no camera is determined: they were left out")
+        fit = _refit_from(problem, ctx, fit, blunders, ctx)
+    if outliers and not drop and (fit is None or _degenerate(ctx, fit)):
+        warnings.append("with the flagged pairs no camera is determined: they were left out")
+        drop = list(outliers)
+    if drop:
+        robust_ctx = ctx
         active = active.copy()
-        active[outliers] = False
+        active[drop] = False
         validation.check_geometry(problem, have_initial, active)
         ctx = _context(problem, active)
         plan = diagnostics.plan(problem, ctx.idx)
-        fit = _fit(problem, ctx, plan, calibrating)
+        fit, failure = _first_fit(problem, ctx, plan, calibrating)
+        if fit is None and blunders.station is not None and not calibrating:
+            # The closed-form starts failed on the remaining points (other wrong pairs among them):
+            # the robust pose is a start that they cannot spoil.
+            fit = _refit_from(problem, ctx, fit, blunders, robust_ctx)
+        if fit is None:
+            raise failure
 
     free = list(selfcal.POSE)
     solved = []
@@ -197,6 +213,8 @@ def solve(problem: Problem) -> Solution:
     residuals = calibrated.residuals(problem, fit, station)
     v = residuals[ctx.idx]
     rms = float(np.sqrt(np.sum(v * v) / len(ctx.idx)))
+    warnings[:0] = diagnostics.mirrored(problem, ctx.idx, rms, fit)
+    warnings += diagnostics.large_residuals(problem, ctx.idx, residuals, rms, bool(outliers))
     checks = np.flatnonzero(problem.check & problem.enabled)
     check_rms = None
     if len(checks):
@@ -253,15 +271,38 @@ def solve(problem: Problem) -> Solution:
     )
 
 
-def _refit_from(problem, ctx, fit, blunders):
-    """The pose-only least squares of every active point from the robust pose; the better of the two."""
-    c = fit.principal_distance
-    obs = (ctx.photo - fit.principal_point) / c
-    state = selfcal.State(blunders.station, blunders.cam_to_world, 1.0, np.zeros(2), fit.k)
+def _refit_from(problem, ctx, fit, blunders, robust_ctx):
+    """The pose-only least squares of the points of `ctx` from the robust pose; the better of the two.
+
+    `fit` may be None (no closed-form start led to a camera); the robust pose is in the scaled frame
+    of `robust_ctx`, carried here to the frame of `ctx`.
+    """
+    c = problem.principal_distance if fit is None else fit.principal_distance
+    pp = problem.principal_point if fit is None else fit.principal_point
+    k = problem.distortion if fit is None else fit.k
+    obs = (ctx.photo - pp) / c
+    station = (robust_ctx.centroid + robust_ctx.scale * blunders.station - ctx.centroid) / ctx.scale
+    state = selfcal.State(station, blunders.cam_to_world, 1.0, np.zeros(2), k)
     r = selfcal.refine(ctx.world, obs, ctx.weights, state, list(selfcal.POSE), ctx.eps_pos, ctx.eps_rot)
     cost = r.cost * c * c
-    if not math.isfinite(cost) or (cost >= fit.cost and not _degenerate(ctx, fit)):
+    if not math.isfinite(cost):
         return fit
+    if fit is not None and cost >= fit.cost and not _degenerate(ctx, fit):
+        return fit
+    if fit is None:
+        return calibrated.Fit(
+            station=r.state.station,
+            cam_to_world=r.state.cam_to_world,
+            principal_distance=float(c),
+            principal_point=np.asarray(pp, dtype=float),
+            k=np.asarray(k, dtype=float),
+            iterations=r.iterations,
+            converged=r.converged,
+            cost=cost,
+            seed_method="robust",
+            seed_station=station,
+            seed_cam_to_world=blunders.cam_to_world,
+        )
     return dataclasses.replace(
         fit,
         station=r.state.station,
@@ -278,6 +319,62 @@ def _degenerate(ctx, fit):
         ctx.world, ctx.weights, fit.station, fit.cam_to_world, fit.principal_distance, ctx.scale
     )
     return statistics.scaled_inverse(normal) is None
+
+
+def _first_fit(problem, ctx, plan, calibrating):
+    """(fit, None), or (None, the ResectionError) when no camera fits all the points of `ctx`."""
+    try:
+        return _fit(problem, ctx, plan, calibrating), None
+    except ResectionError as error:
+        return None, error
+
+
+def _search(problem, ctx, fit, calibrating):
+    """The blunder search with the interior orientation of the fit, or as given if there is none.
+
+    A self-calibration can absorb a pair behind the camera into absurd interior values (a focal
+    length or a k1 far off), under which nothing looks wrong. So when it flags nothing, the search is
+    repeated with the interior as given, then with the solved and the closed-form focal lengths
+    (calibrated.focal_starts) without the solved principal point and distortion; a pair found
+    behind the camera there is conclusive and those results are kept.
+    """
+    given = _given_interior(problem)
+    first = robust.detect(ctx, fit or given) if (fit or given) is not None else robust.Blunders()
+    if not calibrating or fit is None or first.outliers:
+        return first
+    others = [given] if given is not None else []
+    k0 = np.asarray(problem.distortion, dtype=float)
+    pp0 = np.asarray(problem.principal_point, dtype=float)
+    focals = [fit.principal_distance] + [
+        f for f, how in calibrated.focal_starts(problem, ctx) if how != "scan"
+    ]
+    for f in focals:
+        others.append(dataclasses.replace(fit, station=None, principal_distance=f, principal_point=pp0, k=k0))
+    for interior_orientation in others:
+        again = robust.detect(ctx, interior_orientation)
+        if again.behind:
+            return again
+    return first
+
+
+def _given_interior(problem):
+    """The interior orientation as given, for a blunder search without a fit of all points, or None."""
+    if problem.principal_distance is None:
+        return None
+    pp = np.asarray(problem.principal_point, dtype=float)
+    return calibrated.Fit(
+        None,
+        None,
+        float(problem.principal_distance),
+        pp,
+        problem.distortion,
+        0,
+        False,
+        math.inf,
+        "",
+        None,
+        None,
+    )
 
 
 def _fit(problem, ctx, plan, calibrating):
@@ -304,6 +401,12 @@ def _blunder_warnings(problem, blunders, ctx, swaps):
         if index in swapped:
             continue
         t, length = blunders.statistics.get(i, (None, None))
+        if i in blunders.behind:
+            out.append(
+                f"the pair {problem.names[index]} looks wrong: its control point is behind the camera "
+                "that the other pairs give; it was left out (check which point it should be paired with)"
+            )
+            continue
         size = f" ({length:.3g} image units, {math.sqrt(t):.0f} times what the noise explains)" if t else ""
         action = "it was left out" if problem.remove_outliers else "check it, or disable it"
         out.append(f"the pair {problem.names[index]} looks wrong{size}: {action}")

@@ -27,6 +27,9 @@ from dataclasses import dataclass, field
 from .errors import ResectionError
 from .validation import name_list
 
+# Larger survey files are refused before they are parsed: 8 MiB is about 130,000 points, read in a
+# few seconds (README, "What happens when things go wrong").
+MAX_SURVEY_BYTES = 8 * 1024 * 1024
 # The number of problem lines a message lists before "and N more lines".
 MAX_LISTED = 10
 # The number of data lines (header included) that decide a file's separator.
@@ -37,6 +40,7 @@ _DECIMAL_COMMA = re.compile(r"[+-]?[0-9]*,[0-9]+(?:[eE][+-]?[0-9]+)?")
 _THOUSANDS_COMMA = re.compile(r"[+-]?[0-9]{1,3}(?:,[0-9]{3})+\.[0-9]*")
 _THOUSANDS_DOT = re.compile(r"[+-]?[0-9]{1,3}(?:\.[0-9]{3})+,[0-9]*")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+_BLANKS = re.compile(r"[ \t]+")
 _UNIT = re.compile(r"\s*[(\[][^()\[\]]*[)\]]$")  # "X (m)", "Easting [m]"
 
 # Header names, compared case-insensitively after _normal().
@@ -123,8 +127,29 @@ class _LineError(Exception):
 # Lines, fields and numbers
 
 
+def _too_large(what, where=""):
+    return ResectionError(
+        f"the {what} file{where} is larger than {MAX_SURVEY_BYTES // (1024 * 1024)} MiB, the limit for "
+        "one import: split it, or keep the points this photo sees"
+    )
+
+
+def read_file(path, what="survey"):
+    """The bytes of a survey file, reading at most MAX_SURVEY_BYTES + 1; ResectionError, never OSError."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_SURVEY_BYTES + 1)
+    except OSError as exc:
+        raise ResectionError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_SURVEY_BYTES:
+        raise _too_large(what, f" {path}")
+    return data
+
+
 def _lines(text, what):
     """(line number, line) of every data line: no blank lines, no comments; CR-LF and BOM removed."""
+    if isinstance(text, (str, bytes, bytearray)) and len(text) > MAX_SURVEY_BYTES:
+        raise _too_large(what)
     if isinstance(text, (bytes, bytearray)):
         try:
             text = bytes(text).decode("utf-8-sig")
@@ -147,6 +172,11 @@ def _lines(text, what):
 
 def _split(line, sep):
     """The fields of one line as (text, quoted) pairs; sep is ',', ';', '\\t' or None (blanks)."""
+    if '"' not in line:  # the common case, in one pass of str.split (large files)
+        if sep is not None:
+            return [(part.strip(), False) for part in line.split(sep)]
+        parts = _BLANKS.split(line.strip(" \t"))
+        return [] if parts == [""] else [(part.strip(), False) for part in parts]
     blanks = " " if sep == "\t" else " \t"
     fields = []
     i, n = 0, len(line)
@@ -384,7 +414,33 @@ def _name(values, quoted_name):
         name = name.strip()
     if not name.strip():
         raise _LineError("the name is empty: give every point a name")
-    return name
+    return unescape_formula(name)
+
+
+# A spreadsheet runs a cell that starts with one of these as a formula (CSV injection). Such names
+# are written with a leading apostrophe, which spreadsheets hide and the readers remove again.
+FORMULA_START = frozenset("=+-@\t\r")
+
+
+def _formula_like(name):
+    """True when a spreadsheet could run the name as a formula: after any apostrophes and blanks it
+    starts with = + - @ (or tab, CR). Apostrophes count so that escaping is reversible."""
+    rest = name.lstrip("'")
+    return rest[:1] in FORMULA_START or rest.lstrip()[:1] in FORMULA_START
+
+
+def escape_formula(name):
+    """The name with an apostrophe in front when a spreadsheet would read it as a formula.
+
+    A name that already starts with apostrophes before such a start gets one more, so
+    :func:`unescape_formula` restores every name exactly.
+    """
+    return "'" + name if _formula_like(name) else name
+
+
+def unescape_formula(name):
+    """Inverse of :func:`escape_formula`."""
+    return name[1:] if name[:1] == "'" and _formula_like(name[1:]) else name
 
 
 def _check_duplicates(rows, problems):
@@ -421,6 +477,18 @@ def _quoted_name(fields, columns):
     return False
 
 
+def _comma_hint(sep, fields):
+    """For a comma-separated line whose numbers have no decimal point: they may hold decimal commas.
+
+    Decimal commas split one number into two fields, so any line of such a file with more values
+    than its layout, or a layout that could be a shorter one plus split numbers, is suspect.
+    """
+    numbers = [t.strip() for t, quoted in fields[1:] if not quoted]
+    if sep != "," or len(numbers) < 2 or not all(re.fullmatch(r"[+-]?[0-9]+", t) for t in numbers):
+        return ""
+    return " (a decimal comma? write decimals with a point)"
+
+
 def read_control_points(text):
     """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma.
 
@@ -441,8 +509,18 @@ def read_control_points(text):
                     count = f"{len(fields)} value{'s' if len(fields) > 1 else ''}"
                     raise _LineError(f"{count}, {missing} missing: give {expected}")
                 if len(fields) > 5:
-                    hint = " (a name with blanks must be in quotes)" if sep is None else ""
+                    hint = (
+                        " (a name with blanks must be in quotes)" if sep is None else _comma_hint(sep, fields)
+                    )
                     raise _LineError(f"{len(fields)} values, expected {expected}{hint}")
+                if len(fields) == 5 and _comma_hint(sep, fields):
+                    # "B,12,5,20,30" is B at (12, 5, 20) with sigma 30, or B at (12.5, 20, 30).
+                    raise _LineError(
+                        f"{', '.join(t for t, _ in fields[1:])} is ambiguous in a comma-separated file: "
+                        "five values without a decimal point may hold a decimal comma (12,5 for 12.5) "
+                        "instead of name, X, Y, Z, sigma; write decimals with a point, or add a header "
+                        "line (name,X,Y,Z,sigma)"
+                    )
                 columns = _CONTROL_5[: len(fields)]
             else:
                 columns = header
@@ -502,7 +580,9 @@ def read_image_points(text):
                 fields = _trim(fields, 3)
                 if layout is None or len(fields) != len(layout):
                     hint = (
-                        " (a name with blanks must be in quotes)" if sep is None and len(fields) > 3 else ""
+                        " (a name with blanks must be in quotes)"
+                        if sep is None and len(fields) > 3
+                        else _comma_hint(sep, fields)
                     )
                     if layout is None:
                         raise _LineError(f"{len(fields)} values, expected {expected}{hint}")
@@ -554,7 +634,9 @@ def _csv_name(name):
 def write_image_points(rows):
     """CSV text ``name,X,Y,Z,u,v`` of image points (X, Y, Z empty where ``xyz`` is None).
 
-    Numbers are written with repr(), so :func:`read_image_points` gives back the same floats.
+    Numbers are written with repr(), so :func:`read_image_points` gives back the same floats; a name
+    that a spreadsheet would run as a formula (= + - @, tab, CR first) gets an apostrophe in front,
+    which the readers remove (:func:`escape_formula`).
     Raises :class:`ResectionError` for rows that could not be read back (empty or multi-line
     names, duplicate names, non-finite numbers).
     """
@@ -582,7 +664,7 @@ def write_image_points(rows):
         texts = [repr(c) for c in numbers]
         if xyz is None:
             texts = ["", "", ""] + texts
-        lines.append(",".join([_csv_name(name), *texts]))
+        lines.append(",".join([_csv_name(escape_formula(name)), *texts]))
     if problems:
         shown = problems[:MAX_LISTED]
         rest = len(problems) - len(shown)
@@ -607,6 +689,48 @@ def _odm_fields(line):
 def _short(value):
     text = repr(value)
     return text[:-2] if text.endswith(".0") else text
+
+
+_EPSG = re.compile(r"epsg\s*:\s*([0-9]+)", re.IGNORECASE)
+_PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
+_WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
+_GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
+# EPSG 4000-4999 are geographic systems (degrees), but for these geocentric (metric X, Y, Z) ones.
+_GEOCENTRIC_EPSG = {4936, 4978}
+_DEGREE_WORDS = re.compile(r"\b(lat|lon|long|latitude|longitude|degrees?|geographic|crs84)\b", re.IGNORECASE)
+ODM_CRS_FORMS = (
+    "EPSG:<code> (e.g. EPSG:32617), a PROJ string (+proj=utm +zone=17 ...) or WGS84 UTM <zone><N or S>"
+)
+
+
+def check_odm_crs(crs, line=1):
+    """Refuse a gcp_list.txt coordinate system that is geographic (degrees) or not one ODM reads.
+
+    The resection needs projected, metric coordinates (a world in which a metre is a metre in every
+    direction); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
+    """
+    where = f"the GCP file's coordinate system (line {line}) is {crs!r}"
+    degrees = (
+        f"{where}: geographic coordinates (longitude, latitude in degrees); the resection needs "
+        "projected coordinates in metres: convert the GCPs to a projected system (e.g. their UTM zone, "
+        "EPSG:326xx or EPSG:327xx) and write it on the first line"
+    )
+    epsg = _EPSG.fullmatch(crs.strip())
+    if epsg:
+        code = int(epsg.group(1))
+        if 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG:
+            raise ResectionError(degrees)
+        return
+    proj = _PROJ.search(crs)
+    if proj:
+        if proj.group(1).lower() in _GEOGRAPHIC_PROJ:
+            raise ResectionError(degrees)
+        return
+    if _WGS84_UTM.fullmatch(crs.strip()):
+        return
+    if _DEGREE_WORDS.search(crs) or re.fullmatch(r"wgs\s*-?\s*84", crs.strip(), re.IGNORECASE):
+        raise ResectionError(degrees)
+    raise ResectionError(f"{where}: not a coordinate system a GCP file may name; give {ODM_CRS_FORMS}")
 
 
 def read_odm_gcp(text):
@@ -634,6 +758,7 @@ def read_odm_gcp(text):
             "coordinate system, e.g. EPSG:32617, a PROJ string (+proj=utm +zone=17 +datum=WGS84 "
             "+units=m +no_defs) or WGS84 UTM 17N"
         )
+    check_odm_crs(crs, crs_number)
     if len(lines) == 1:
         raise ResectionError(f"the {what} has a coordinate system (line {crs_number}) but no GCP lines")
     parsed, problems = [], []

@@ -139,3 +139,123 @@ def slant_distances(rays3, world3):
             if np.all(s > 0.0) and np.all(np.isfinite(s)):
                 out.append(s)
     return np.array(out).reshape(-1, 3)
+
+
+def _mul_batch(p, q):
+    """_mul on coefficient lists of arrays (one polynomial per triple), in the same order of operations."""
+    out = [0.0] * (len(p) + len(q) - 1)
+    for i, a in enumerate(p):
+        for j, b in enumerate(q):
+            out[i + j] = out[i + j] + a * b
+    return out
+
+
+def _add_batch(p, q):
+    if len(p) < len(q):
+        p, q = q, p
+    return [a + (q[i] if i < len(q) else 0.0) for i, a in enumerate(p)]
+
+
+def _polish_batch(s1, s2, s3, cos12, cos13, cos23, d12sq, d13sq, d23sq, steps=4):
+    """_polish for many candidates at once: the same Newton steps, each stopping where its own would."""
+    best = np.stack([s1, s2, s3], axis=1)
+    best_norm = np.full(len(s1), np.inf)
+    active = np.ones(len(s1), dtype=bool)
+    tiny = 4e-16 * np.maximum(np.maximum(d12sq, d13sq), d23sq)
+    with np.errstate(all="ignore"):
+        for _ in range(steps + 1):
+            f0 = s1 * s1 + s2 * s2 - 2.0 * s1 * s2 * cos12 - d12sq
+            f1 = s1 * s1 + s3 * s3 - 2.0 * s1 * s3 * cos13 - d13sq
+            f2 = s2 * s2 + s3 * s3 - 2.0 * s2 * s3 * cos23 - d23sq
+            norm = np.maximum(np.maximum(np.abs(f0), np.abs(f1)), np.abs(f2))
+            active &= ~(norm >= best_norm)
+            best[active] = np.stack([s1, s2, s3], axis=1)[active]
+            best_norm = np.where(active, norm, best_norm)
+            active &= ~(norm <= tiny)
+            if not active.any():
+                break
+            a, b = 2.0 * (s1 - s2 * cos12), 2.0 * (s2 - s1 * cos12)
+            d, g = 2.0 * (s1 - s3 * cos13), 2.0 * (s3 - s1 * cos13)
+            i, k = 2.0 * (s2 - s3 * cos23), 2.0 * (s3 - s2 * cos23)
+            # _solve3 on ((a, b, 0), (d, 0, g), (0, i, k)), written with its zeros.
+            c = e = h = 0.0
+            det = a * (e * k - g * i) - b * (d * k - g * h) + c * (d * i - e * h)
+            active &= (det != 0.0) & np.isfinite(det)
+            x0 = (f0 * (e * k - g * i) - b * (f1 * k - g * f2) + c * (f1 * i - e * f2)) / det
+            x1 = (a * (f1 * k - g * f2) - f0 * (d * k - g * h) + c * (d * f2 - f1 * h)) / det
+            x2 = (a * (e * f2 - f1 * i) - b * (d * f2 - f1 * h) + f0 * (d * i - e * h)) / det
+            s1, s2, s3 = (
+                np.where(active, s1 - x0, s1),
+                np.where(active, s2 - x1, s2),
+                np.where(active, s3 - x2, s3),
+            )
+    return best
+
+
+def slant_distances_batch(rays3, world3):
+    """:func:`slant_distances` for T triples at once: (owner (K,), distances (K, 3)), in the same order.
+
+    rays3, world3: (T, 3, 3). owner[k] is the triple of candidate k. The quartics of all triples are
+    solved by one stacked eigenvalue call (the companion matrices np.roots builds); a triple whose
+    quartic is degenerate (a zero coefficient, or a double root in u) goes through the scalar code.
+    """
+    # A stacked matmul forms each dot product as the 1-D `@` of the scalar code does (same rounding).
+    cos12 = np.matmul(rays3[:, 0, None, :], rays3[:, 1, :, None])[:, 0, 0]
+    cos13 = np.matmul(rays3[:, 0, None, :], rays3[:, 2, :, None])[:, 0, 0]
+    cos23 = np.matmul(rays3[:, 1, None, :], rays3[:, 2, :, None])[:, 0, 0]
+    d12sq = np.sum((world3[:, 0] - world3[:, 1]) ** 2, axis=1)
+    d13sq = np.sum((world3[:, 0] - world3[:, 2]) ** 2, axis=1)
+    d23sq = np.sum((world3[:, 1] - world3[:, 2]) ** 2, axis=1)
+    with np.errstate(all="ignore"):
+        a2, c2 = d23sq / d13sq, d12sq / d13sq
+        k = a2 - c2
+        numer = (1.0 + k, -2.0 * k * cos13, k - 1.0)
+        denom = (2.0 * cos12, -2.0 * cos23)
+        one_minus_c2g = (1.0 - c2, 2.0 * c2 * cos13, -c2)
+        quartic = _add_batch(
+            _add_batch(_mul_batch(numer, numer), _mul_batch((-2.0 * cos12,), _mul_batch(numer, denom))),
+            _mul_batch(one_minus_c2g, _mul_batch(denom, denom)),
+        )
+    coeffs = np.stack(quartic[::-1], axis=1)  # highest degree first, as np.roots takes them
+    regular = np.all(np.isfinite(coeffs) & (coeffs != 0.0), axis=1)
+    regular &= np.minimum(np.minimum(d12sq, d13sq), d23sq) > 0.0
+    t = len(rays3)
+    roots = np.zeros((t, 4), dtype=complex)
+    if regular.any():
+        companion = np.zeros((int(regular.sum()), 4, 4))
+        companion[:, 0, :] = -coeffs[regular, 1:] / coeffs[regular, :1]
+        companion[:, 1, 0] = companion[:, 2, 1] = companion[:, 3, 2] = 1.0
+        roots[regular] = np.linalg.eigvals(companion)
+    v = roots.real
+    with np.errstate(all="ignore"):
+        keep = (np.abs(roots.imag) <= _IMAG_TOLERANCE * (1.0 + np.abs(v))) & (v > 0.0)
+        gv = 1.0 + v * v - 2.0 * v * cos13[:, None]
+        den = 2.0 * cos12[:, None] - 2.0 * cos23[:, None] * v
+        keep &= gv > 0.0
+        double = keep & ~(np.abs(den) > 1e-12)
+        scalar = ~regular | double.any(axis=1)
+        keep &= ~scalar[:, None]
+        u = (numer[0][:, None] + v * (numer[1][:, None] + v * numer[2][:, None])) / den
+        keep &= u > 0.0
+    owner, root = np.nonzero(keep)
+    vv, uu, g = v[owner, root], u[owner, root], gv[owner, root]
+    s1 = np.sqrt(d13sq[owner] / g)
+    s = _polish_batch(
+        s1,
+        uu * s1,
+        vv * s1,
+        cos12[owner],
+        cos13[owner],
+        cos23[owner],
+        d12sq[owner],
+        d13sq[owner],
+        d23sq[owner],
+    )
+    good = np.all(s > 0.0, axis=1) & np.all(np.isfinite(s), axis=1)
+    owner, s = owner[good], s[good]
+    for i in np.flatnonzero(scalar):
+        extra = slant_distances(rays3[i], world3[i])
+        owner = np.concatenate([owner, np.full(len(extra), i)])
+        s = np.concatenate([s, extra])
+    order = np.argsort(owner, kind="stable")
+    return owner[order], s[order]

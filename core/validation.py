@@ -14,7 +14,12 @@ from .errors import ResectionError
 COINCIDENT = 1e-9
 COLLINEAR = 1e-6
 MAX_COORDINATE = 1e12
+# Below this spread the squares of the coordinates underflow: no unit makes such numbers meaningful.
+MIN_SPREAD = 1e-100
 MAX_FIELD = 1e6  # image radius / focal length: a field of view of 179.9998 deg
+# Brown's k1-k3 act on coordinates divided by the focal length (|r| < 1 up to 45 deg off the axis);
+# real lenses have |k| well below 10, so beyond this the coefficients are for other units.
+MAX_DISTORTION = 100.0
 
 
 def name_list(names, limit=6):
@@ -48,6 +53,13 @@ def check_values(problem):
         raise ResectionError(f"the focal length {c:g} is too large: check its units")
     if not np.all(np.isfinite(problem.distortion)):
         raise ResectionError("the distortion coefficients must be finite numbers")
+    big = [f"k{i + 1} = {k:g}" for i, k in enumerate(problem.distortion) if abs(k) > MAX_DISTORTION]
+    if big:
+        raise ResectionError(
+            f"the distortion {', '.join(big)} is far beyond any lens (|k| <= {MAX_DISTORTION:g}): Brown's "
+            "coefficients here act on image coordinates divided by the focal length; were they given "
+            "for coordinates in pixels or mm?"
+        )
     if not np.all(np.isfinite(problem.principal_point)):
         raise ResectionError("the principal point must be two finite numbers")
     for what, arr in (("world", problem.points_world), ("image", problem.points_photo)):
@@ -63,6 +75,17 @@ def check_values(problem):
             raise ResectionError(
                 f"point {name_list(np.asarray(names, dtype=object)[huge])}: the {what} coordinates are "
                 f"too large (beyond {MAX_COORDINATE:g}); use a local origin"
+            )
+    if problem.initial_station is not None:
+        start = np.asarray(problem.initial_station, dtype=float)
+        opk = np.asarray(problem.initial_opk_deg, dtype=float)
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(opk))):
+            raise ResectionError("the initial approximation must be finite numbers")
+        if np.any(np.abs(start) > MAX_COORDINATE) or np.any(np.abs(opk) > 1e6):
+            raise ResectionError(
+                f"the initial position {', '.join(f'{v:g}' for v in start)} is too large (beyond "
+                f"{MAX_COORDINATE:g}, or angles beyond 1e6 deg): give it in the units of the control "
+                "points, or leave it out"
             )
     bad = ~(np.isfinite(problem.weights) & (problem.weights > 0.0) & (problem.weights <= MAX_COORDINATE))
     if bad.any():
@@ -109,6 +132,12 @@ def check_geometry(problem, have_initial, active=None):
         raise ResectionError(f"{need} enabled points are needed to find the camera, got {n}{listed}: {hint}")
     world = problem.points_world[idx]
     centred = world - world.mean(axis=0)
+    spread = float(np.max(np.abs(centred)))
+    if 0.0 < spread < MIN_SPREAD:
+        raise ResectionError(
+            f"the world coordinates of {name_list(names)} differ by at most {spread:.3g}: too small, at "
+            "the edge of double precision; give them in other units (e.g. metres)"
+        )
     size = float(np.sqrt(np.mean(np.sum(centred**2, axis=1))))
     for i, j in _close_pairs(world, COINCIDENT * max(size, 1e-300)):
         raise ResectionError(
@@ -122,6 +151,12 @@ def check_geometry(problem, have_initial, active=None):
             "it undetermined: add a point off that line"
         )
     photo = problem.points_photo[idx]
+    photo_spread = float(np.max(np.abs(photo - photo.mean(axis=0))))
+    if 0.0 < photo_spread < MIN_SPREAD:
+        raise ResectionError(
+            f"the image coordinates of {name_list(names)} differ by at most {photo_spread:.3g}: too small, "
+            "at the edge of double precision; give them in pixels or mm"
+        )
     if problem.principal_distance is not None:
         # Rays of more than 179.9998 deg from the axis are no camera's: the focal length is in the
         # wrong units (and numbers would overflow).
@@ -133,6 +168,13 @@ def check_geometry(problem, have_initial, active=None):
             )
     img_centred = photo - photo.mean(axis=0)
     img_size = float(np.sqrt(np.mean(np.sum(img_centred**2, axis=1))))
+    c = problem.principal_distance
+    if c is not None and 0.0 < photo_spread <= COINCIDENT * c:
+        raise ResectionError(
+            f"the image points of {name_list(names)} lie within {photo_spread:.3g} of each other, "
+            f"nothing against the focal length {c:g}: the image coordinates and the focal length are "
+            "in different units; check both"
+        )
     for i, j in _close_pairs(photo, COINCIDENT * max(img_size, problem.principal_distance or 0.0)):
         raise ResectionError(
             f"points {names[i]} and {names[j]} have the same image coordinates: "

@@ -65,7 +65,10 @@ def main(argv):
     empties = {e.name: e for e in api.import_control_points(control)}
     cam = api.new_photo_match(frame)
     cam.name = "Photo 80"
-    cam.photo_match.image.pack()
+    photo = cam.photo_match.image
+    photo.pack()
+    # Stored relative to the .blend, so the file names no folder of the machine that made it.
+    photo.filepath_raw = "//" + os.path.basename(frame)
     cam.data.sensor_width = FRAME_MM
     cam.data.lens = data["focal_length"]
     for p in data["points"]:

@@ -89,3 +89,13 @@ def max_reprojection_px(scene, cam, api):
 
 def matrix_close(a, b, tol):
     return all(abs(a[i][j] - b[i][j]) <= tol for i in range(4) for j in range(4))
+
+
+def image_editor(image):
+    """Context override keys for an Image Editor showing `image` (the first area turned into one)."""
+    window = bpy.context.window
+    area = window.screen.areas[0]
+    area.type = "IMAGE_EDITOR"
+    area.spaces.active.image = image
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return dict(window=window, area=area, region=region)

@@ -28,12 +28,17 @@ def _assert_rejected(api, cam, *words):
     for w in words:
         assert w in str(info.value)
     assert _snapshot(cam) == before
-    # The operator reports the same message once, as an error, and cancels.
+    # The operator reports the same message once, as an error, and cancels; in the GUI the advice to
+    # give an initial approximation names the panel's button that gives one (issue 14).
+    gui = str(info.value).replace(
+        ", or give an initial approximation to solve from three",
+        ", or place the camera near the photo's pose and click From Current Pose",
+    )
     with pytest.raises(RuntimeError) as op:
         bpy.ops.resect.solve()
-    assert str(info.value) in str(op.value)
+    assert gui in str(op.value) and "initial approximation" not in str(op.value)
     assert _snapshot(cam) == before
-    assert cam.photo_match.error == str(info.value)
+    assert cam.photo_match.error == gui
 
 
 def test_fewer_than_four_pairs(api, match):

@@ -11,15 +11,6 @@ from tests.blender import helpers
 from tests.blender.env import MODULE
 
 
-def _image_editor(image):
-    window = bpy.context.window
-    area = window.screen.areas[0]
-    area.type = "IMAGE_EDITOR"
-    area.spaces.active.image = image
-    region = next(r for r in area.regions if r.type == "WINDOW")
-    return dict(window=window, area=area, region=region)
-
-
 def test_pick_tool_adds_pairs_for_the_next_unpaired_control_point_and_solves_live(api, tmp_image):
     path = tmp_image(800, 600)
     truth = helpers.true_camera()
@@ -30,7 +21,7 @@ def test_pick_tool_adds_pairs_for_the_next_unpaired_control_point_and_solves_liv
     cam.photo_match.points.remove(4)
     cam.photo_match.points.remove(1)
     bpy.context.view_layer.objects.active = cam
-    with bpy.context.temp_override(**_image_editor(cam.photo_match.image)):
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
         assert bpy.ops.resect.pick_point.poll()
         for cp in sorted(removed, key=lambda o: o.name):
             u, v = helpers.pixel_of(scene, truth, cp.matrix_world.translation)
@@ -42,7 +33,7 @@ def test_pick_tool_adds_pairs_for_the_next_unpaired_control_point_and_solves_liv
     assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
     # With every control point paired, a further click is refused with a message.
     with (
-        bpy.context.temp_override(**_image_editor(cam.photo_match.image)),
+        bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)),
         pytest.raises(RuntimeError) as info,
     ):
         bpy.ops.resect.pick_point("EXEC_DEFAULT", pixel=(10.0, 10.0))
@@ -51,7 +42,7 @@ def test_pick_tool_adds_pairs_for_the_next_unpaired_control_point_and_solves_liv
 
 def test_pick_tool_polls_false_without_a_photo_match_image(api, tmp_image):
     img = bpy.data.images.load(tmp_image(64, 64, "other.png"))
-    with bpy.context.temp_override(**_image_editor(img)):
+    with bpy.context.temp_override(**helpers.image_editor(img)):
         assert not bpy.ops.resect.pick_point.poll()
         with pytest.raises(RuntimeError) as info:
             bpy.ops.resect.pick_point("EXEC_DEFAULT", pixel=(1.0, 1.0))

@@ -145,10 +145,11 @@ def principal_distance_px(cam):
     return cam.data.lens * max(width, height) / cam.data.sensor_width
 
 
-def assert_defaults(cam):
+def assert_defaults(cam, note=""):
     assert cam.data.lens == pytest.approx(50.0)
     assert cam.data.sensor_width == pytest.approx(36.0)
     assert cam.photo_match.focal_source == ""
+    assert cam.photo_match.exif_note == note
 
 
 @pytest.fixture
@@ -263,7 +264,13 @@ def test_corrupt_exif_raises_nothing_and_keeps_the_defaults(api, exif, jpeg, cap
     info = exif.camera_focal(path)
     assert capfd.readouterr() == ("", "")  # nothing printed, not even ExifRead's warnings
     assert exif.lens_and_sensor(info, (300, 200)) is None
-    assert_defaults(api.new_photo_match(path))
+    # Tags that are there but unusable are named in the panel's note; a broken structure reads as none.
+    note = (
+        "EXIF ignored: FocalLength 0/0, FocalLengthIn35mmFilm 0, FocalPlaneXResolution 0/0"
+        if name == "zero and empty values"
+        else ""
+    )
+    assert_defaults(api.new_photo_match(path), note)
 
 
 def test_camera_focal_reads_the_tags(exif, jpeg, tmp_path):
@@ -274,6 +281,7 @@ def test_camera_focal_reads_the_tags(exif, jpeg, tmp_path):
         "make": "Canon",
         "model": "Canon EOS 5D",
         "focal_plane_px_per_mm": pytest.approx(388.8),
+        "ignored": [],
     }
     assert exif.camera_focal(str(tmp_path / "missing.jpg")) is None
     (tmp_path / "text.jpg").write_bytes(b"not an image")

@@ -11,7 +11,7 @@ from tests.blender.env import MODULE, enable
 
 def _classes():
     out = []
-    for name in ("properties", "operators", "picking", "ui"):
+    for name in ("properties", "control_list", "operators", "picking", "ui"):
         out += list(importlib.import_module(f"{MODULE}.addon.{name}").classes)
     return out
 
@@ -31,6 +31,17 @@ def _object_props():
     return {p.identifier for p in bpy.types.Object.bl_rna.properties}
 
 
+def _tool_keymaps():
+    """The key maps of the picking tool in every key configuration (Blender names them after the tool)."""
+    configs = bpy.context.window_manager.keyconfigs
+    return [
+        (config.name, km.name)
+        for config in (configs.default, configs.addon, configs.user)
+        for km in config.keymaps
+        if "Pick Image Points" in km.name
+    ]
+
+
 def _handlers():
     return {
         name: len(getattr(bpy.app.handlers, name))
@@ -47,7 +58,13 @@ def test_register_unregister_leaves_nothing(api):
     overlay = importlib.import_module(f"{MODULE}.addon.overlay")
     assert len(overlay._handles) == 2
     handlers = _handlers()
-    timers = bpy.app.timers.is_registered
+    assert _tool_keymaps()  # the tool's key map exists while the extension is enabled
+    picking = importlib.import_module(f"{MODULE}.addon.picking")
+    # The one handler: the picking tool is chosen again after a file is opened (picking.py).
+    assert picking._on_load in bpy.app.handlers.load_post
+    picking._on_load()  # as after opening a file: a one-shot timer is pending when the user disables
+    assert bpy.app.timers.is_registered(picking.reactivate_tool)
+    assert hasattr(bpy.types.WindowManager, "photo_match_hover")
 
     addon_utils.disable(MODULE, default_set=True)
     assert [c.__name__ for c in classes if c.is_registered] == []
@@ -55,8 +72,10 @@ def test_register_unregister_leaves_nothing(api):
     assert "photo_resection.pick_points" not in _tool_ids()
     assert "solve" not in dir(bpy.ops.resect)
     assert overlay._handles == []  # both draw handlers removed
-    assert _handlers() == handlers
-    assert timers is bpy.app.timers.is_registered
+    assert _handlers() == {**handlers, "load_post": handlers["load_post"] - 1}
+    assert not hasattr(bpy.types.WindowManager, "photo_match_hover")
+    assert not bpy.app.timers.is_registered(picking.reactivate_tool)
+    assert _tool_keymaps() == []
 
     # Enabling again works (and the other tests keep an enabled extension).
     enable()

@@ -35,3 +35,14 @@ def test_report_image_of_the_sample(api, tmp_path):
         row = 800 - int(v)
         patch = px[row - 6 : row + 7, int(u) - 6 : int(u) + 7, :3]
         assert np.any((patch[..., 0] > 0.8) & (patch[..., 1] > 0.6) & (patch[..., 2] < 0.35)), p["name"]
+
+
+def test_report_image_memory_is_bounded(api, tmp_path):
+    """The report image of a 4 MP photo peaks under 48 bytes a pixel above baseline (about 30; it was ~165:
+    float64 copies of the photo and the overlay, and a float32 Blender image to save)."""
+    from scripts.report_memory import measure
+
+    width, height, peak, _ = measure(4, str(tmp_path))
+    assert peak / (width * height) < 48.0
+    img = bpy.data.images.load(str(tmp_path / "report_4mp.png"))
+    assert tuple(img.size) == (width, height)

@@ -97,6 +97,8 @@ def test_casa_grande_sample_reproduces_the_core(api):
     cam = scene.camera
     assert tuple(cam.photo_match.image.size) == (9200, 9200)  # 230 mm at 25 um
     assert cam.photo_match.image.packed_file is not None
+    # Stored beside the .blend: no folder of the machine that built the sample.
+    assert cam.photo_match.image.filepath == "//casa_grande_frame_80.png"
     assert "photo_resection_origin" in scene  # UTM coordinates: a local origin keeps float32 exact
     result = api.solve(cam)
     core = solve_json(json.loads((ROOT / "examples" / "casa_grande.json").read_text()))

@@ -371,7 +371,7 @@ def test_odm_images_share_control_points():
 
 @pytest.mark.parametrize(
     "crs",
-    ["+proj=utm +zone=17 +datum=WGS84 +units=m +no_defs", "WGS84 UTM 17N", "EPSG:4326"],
+    ["+proj=utm +zone=17 +datum=WGS84 +units=m +no_defs", "WGS84 UTM 17N", "EPSG:25832"],
 )
 def test_odm_coordinate_system_lines(crs):
     gcps = read_odm_gcp(f"\ufeff{crs}\r\n1 2 3 4 5 a.jpg\r\n")

@@ -31,6 +31,12 @@ The flow (every step is checked here and recorded for tests/gui/test_gui.py):
                                                                                   -> 04-solved
 5. Ctrl+Z over the Image Editor undoes the solve.                                -> 05-undone
 
+Later steps (see Flow.run): Live unticked by a click, the tool chosen by its icon, a point chosen in
+the list and picked, Solve, Ctrl+Z, Ctrl+S and File > Revert, a pick after it, an unknown lens
+solved, a live drag, Ctrl+Z, a hover; From Current Pose with three pairs in use; then a Solve that
+fails (two pairs in use) and two Ctrl+Z with the mouse still on Solve, which undo the two actions
+before it.                                                                     -> 15- to 18-
+
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
 
@@ -293,6 +299,7 @@ def editor_state():
                 "control_point": p.control_point.name if p.control_point else None,
                 "world": list(p.control_point.matrix_world.translation) if p.control_point else None,
                 "image": list(p.image),
+                "enabled": p.enabled,
             }
             for p in pm.points
         ],
@@ -302,9 +309,25 @@ def editor_state():
         "sidebar_category": geo.ui.active_panel_category,
         "active_tool": active_tool_id(),
         "active_object": active.name if active else None,
+        "next_control": pm.next_control.name if pm.next_control else None,
+        "next_text": _addon("control_list").next_text(bpy.context, cam),
+        "held_out": [p.name for p in pm.points if p.held_out],
+        "focal_unknown": pm.focal_unknown,
+        "model_text": _addon("focal_policy").model_text(cam),
+        "solved": result["solved"] if result else None,
+        "warnings": result["warnings"] if result else None,
+        "solve_ms": 1000.0 * result["solve_seconds"] if result else None,
+        "filepath": bpy.data.filepath,
         "last_operator": last_operator(),
         "frames": dict(frames),
     }
+
+
+def _addon(name):
+    """A module of the installed extension, to read state through the add-on's own rules."""
+    import importlib
+
+    return importlib.import_module(f"{MODULE}.addon.{name}")
 
 
 def read_raw(name, geo):
@@ -382,6 +405,7 @@ class Flow:
     """The steps of the test, as generators: `yield` hands control back to Blender for that long."""
 
     def __init__(self):
+        self.live_click = None
         self.t0 = time.monotonic()
         self.result = {"ok": False, "error": None, "timings": {}, "notes": []}
         self.unit = 20.0 * bpy.context.preferences.system.ui_scale  # U.widget_unit: one button row
@@ -397,9 +421,21 @@ class Flow:
             yield from self.fit_photo()
             yield from self.remove_pair()
             yield from self.click_tab()
+            yield from self.untick_live()
+            yield from self.click_tool()
+            yield from self.choose_in_list()
             yield from self.click_point()
             yield from self.click_solve()
             yield from self.undo()
+            yield from self.save_and_revert()
+            yield from self.pick_after_revert()
+            yield from self.unknown_lens()
+            yield from self.live_drag()
+            yield from self.undo_drag()
+            yield from self.hover_point()
+            yield from self.from_pose()
+            yield from self.failed_solve()
+            yield from self.undo_after_error()
             self.result["ok"] = True
         except Exception as exc:
             self.result["error"] = f"{type(exc).__name__}: {exc}"
@@ -450,7 +486,6 @@ class Flow:
             pm.has_result, pm.result_json = False, ""
             self.result["notes"].append("the sample was solved already: its stored result was cleared")
         self.result["live_solve_in_file"] = pm.live_solve
-        pm.live_solve = False  # a click must only add the point: Solve is what solves
 
         screen = window().screen
         main = max(screen.areas, key=lambda a: a.width * a.height)
@@ -477,9 +512,10 @@ class Flow:
             self.keys.append("SpaceView3D/WINDOW")
         else:
             self.result["notes"].append("no Properties area to turn into a 3D View")
+        # Start from Blender's default tool: the user chooses ours by its icon (click_tool).
         with self.override(main):
-            bpy.ops.wm.tool_set_by_id(name=TOOL, space_type="IMAGE_EDITOR")
-        check(active_tool_id() == TOOL, f"the Image Editor's tool is {active_tool_id()!r}, not {TOOL!r}")
+            bpy.ops.wm.tool_set_by_id(name="builtin.sample", space_type="IMAGE_EDITOR")
+        check(active_tool_id() == "builtin.sample", f"the Image Editor's tool is {active_tool_id()!r}")
         yield from redraw(self.keys, "the new editors")
         if view3d is not None:
             with self.override(view3d, find_region(view3d, "WINDOW")):
@@ -511,8 +547,11 @@ class Flow:
         )
 
     def remove_pair(self):
-        """Remove the pair nearest the middle of the view that is clear of the others, and make its
-        control point the active object; the sidebar goes to another tab.          -> 01-start"""
+        """Remove the two pairs nearest the middle of the view that are clear of the others; the camera
+        is the active object, the sidebar goes to another tab.                       -> 01-start
+
+        The one later by name ("removed") is chosen in the list and picked first, the other
+        ("removed2", the first unpaired by name, so the default next point) after the revert."""
         geo = Geometry()
         tabs = categories(geo.ui)
         check(CATEGORY in tabs, f"no '{CATEGORY}' tab in the Image Editor's sidebar: {tabs}")
@@ -535,18 +574,25 @@ class Flow:
         candidates = [p for p in pairs if clear(p[0])]
         check(candidates, f"no pair lies clear of the others inside the visible photo: {on_screen}")
         middle = ((x0 + x1) / 2, (y0 + y1) / 2)
-        name, cp_name, pixel = min(candidates, key=lambda p: math.dist(on_screen[p[0]], middle))
-        index = next(i for i, p in enumerate(pm.points) if p.name == name)
-        pm.points.remove(index)
+        check(len(candidates) >= 2, f"fewer than two pairs lie clear of the others: {candidates}")
+        two = sorted(candidates, key=lambda p: math.dist(on_screen[p[0]], middle))[:2]
+        first, later = sorted(two, key=lambda p: p[1])
+        removed = []
+        for name, cp_name, pixel in (later, first):
+            index = next(i for i, p in enumerate(pm.points) if p.name == name)
+            pm.points.remove(index)
+            removed.append({"name": name, "control_point": cp_name, "image": list(pixel), "index": index})
         pm.active_point = max(0, min(pm.active_point, len(pm.points) - 1))
         for obj in bpy.context.view_layer.objects:
             obj.select_set(False)
-        cp = bpy.context.scene.objects[cp_name]
-        cp.select_set(True)
-        bpy.context.view_layer.objects.active = cp
-        self.removed = {"name": name, "control_point": cp_name, "image": list(pixel), "index": index}
-        self.result.update(removed=self.removed, pairs_in_file=len(pairs), tabs=tabs)
-        state = yield from self.screenshot("01-start", "start", removed=self.removed, tabs=tabs)
+        cam = photo_camera()
+        cam.select_set(True)
+        bpy.context.view_layer.objects.active = cam
+        self.removed, self.removed2 = removed
+        self.result.update(removed=self.removed, removed2=self.removed2, pairs_in_file=len(pairs), tabs=tabs)
+        state = yield from self.screenshot(
+            "01-start", "start", removed=self.removed, removed2=self.removed2, tabs=tabs
+        )
         check(state["sidebar_category"] == other, f"the sidebar shows {state['sidebar_category']!r}")
 
     def click_tab(self):
@@ -566,8 +612,84 @@ class Flow:
         )
         yield from self.screenshot("02-tab", "tab", tab_rows=found, tab_click=tab_click)
 
+    def untick_live(self):
+        """The user unticks Live (a click must only add the point: Solve is what solves)."""
+        if not photo_camera().photo_match.live_solve:
+            return
+        at, _ = yield from self.find_prop("photo_match.live_solve", 0.6)
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: not photo_camera().photo_match.live_solve, 5.0, "the Live toggle")
+        self.live_click = at
+
+    def click_tool(self):
+        """Choose the picking tool by clicking its icon, the last one of the toolbar.     -> 03-tool"""
+        yield from command("raw 02-tab")
+        geo = Geometry()
+        shot = read_raw("02-tab", geo)
+        tools = geo.tools
+        top, bottom = geo.win_h - tools.y - tools.height, geo.win_h - 1 - tools.y
+        x = tools.x + tools.width // 2
+        column = shot[top : bottom + 1, x - 3 : x + 4]
+        colours, counts = _unique_rows(column.reshape(-1, 3))
+        bg = colours[counts.argmax()]
+        differs = (abs(column - bg).max(axis=2) > 8).any(axis=1)
+        icons = runs(differs, min_len=round(self.unit * 0.5))
+        check(len(icons) >= 2, f"found {len(icons)} tool icons in the toolbar column: {icons}")
+        a, b = icons[-1]
+        tool_click = [x, top + (a + b) // 2]
+        check(active_tool_id() != TOOL, "the picking tool is active before its icon was clicked")
+        yield from command(f"click {tool_click[0]} {tool_click[1]}")
+        yield from wait_until(
+            lambda: active_tool_id() == TOOL, 5.0, "the click on the icon to choose the tool"
+        )
+        yield from self.screenshot(
+            "03-tool", "tool", tool_click=tool_click, tool_icons=icons, live_click=self.live_click
+        )
+
+    def find_list_row(self, wanted):
+        """Screen (x, y) of the control-point list's row named `wanted`: hover rows, Ctrl+C copies names."""
+        geo = Geometry()
+        wm = bpy.context.window_manager
+        ui = geo.ui
+        x = ui.x + round(ui.width * 0.35)
+        top, bottom = geo.win_h - ui.y - ui.height, geo.win_h - 1 - ui.y
+        probes = []
+        y = top + round(self.unit * 0.5)
+        step = round(self.unit / 2)
+        while y < bottom:
+            sentinel = f"photo-resection list probe {y}"
+            wm.clipboard = sentinel
+            yield from command(f"key {x} {y} ctrl+c")
+            copied = None
+            with contextlib.suppress(FlowError):
+                copied = yield from wait_until(
+                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 1.0, "Ctrl+C"
+                )
+            probes.append([y, copied])
+            if copied == wanted:
+                return [x, y], probes
+            y += step  # half a row: every row gets a probe, whatever the list's offset
+        raise FlowError(f"no row of the control-point list copies {wanted!r}: {probes}")
+
+    def choose_in_list(self):
+        """Click the removed pair's control point in the list: the next click takes it. -> 04-chosen"""
+        wanted = self.removed["control_point"]
+        default = self.removed2["control_point"]
+        check(photo_camera().photo_match.next_control is None, "a next control point is set already")
+        at, probes = yield from self.find_list_row(wanted)
+        yield from command(f"click {at[0]} {at[1]}")
+
+        def chosen():
+            cp = photo_camera().photo_match.next_control
+            return cp is not None and cp.name == wanted
+
+        yield from wait_until(chosen, 5.0, f"the list click to choose '{wanted}'")
+        yield from self.screenshot(
+            "04-chosen", "chosen in the list", list_click=at, list_probes=probes, default_next=default
+        )
+
     def click_point(self):
-        """Click where the removed pair was: the tool pairs the active control point.  -> 03-point-added"""
+        """Click where the removed pair was: the tool pairs the control point chosen. -> 05-point-added"""
         cp_name, pixel = self.removed["control_point"], self.removed["image"]
         geo = Geometry()
         click = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*pixel))]
@@ -584,7 +706,7 @@ class Flow:
 
         picked = yield from wait_until(added, 10.0, f"the click to pair '{cp_name}' again")
         state = yield from self.screenshot(
-            "03-point-added",
+            "05-point-added",
             "point added",
             click=click,
             click_region=list(click_region),
@@ -598,15 +720,15 @@ class Flow:
         check(not state["has_result"], "the click solved the camera (live solve should be off)")
 
     def click_solve(self):
-        """Find the Solve button by what Ctrl+C copies over it, and click it.         -> 04-solved"""
+        """Find the Solve button by what Ctrl+C copies over it, and click it.         -> 06-solved"""
         before = matrix(photo_camera())
-        yield from command("raw 03-point-added")
+        yield from command("raw 05-point-added")
         geo = Geometry()
         theme = bpy.context.preferences.themes[0].user_interface
         colour = [round(255 * c) for c in theme.wcol_tool.inner[:3]]  # operator buttons
         wm = bpy.context.window_manager
         probes, solve_at = [], None
-        for k, (x, y) in enumerate(button_rows(read_raw("03-point-added", geo), geo, self.unit, colour)[:15]):
+        for k, (x, y) in enumerate(button_rows(read_raw("05-point-added", geo), geo, self.unit, colour)[:15]):
             sentinel = f"photo-resection gui probe {k}"
             wm.clipboard = sentinel
             yield from command(f"key {x} {y} ctrl+c")
@@ -627,7 +749,7 @@ class Flow:
 
         yield from wait_until(solved, 20.0, "the Solve button to solve the camera")
         state = yield from self.screenshot(
-            "04-solved",
+            "06-solved",
             "solved",
             matrix_before=before,
             solve_click=solve_at,
@@ -636,16 +758,108 @@ class Flow:
         )
         check(max_diff(state["camera_matrix"], before) > 1e-3, "Solve did not move the camera")
         self.before_solve, self.solved = before, state["camera_matrix"]
+        self.solve_at = solve_at
+
+    def find_solve(self, shot, wanted=SOLVE_COMMAND):
+        """Screen (x, y) of the Solve button: the operator-coloured row whose Ctrl+C copies its command."""
+        yield from command(f"raw {shot}")
+        geo = Geometry()
+        theme = bpy.context.preferences.themes[0].user_interface
+        colour = [round(255 * c) for c in theme.wcol_tool.inner[:3]]  # operator buttons
+        wm = bpy.context.window_manager
+        probes = []
+        rows = button_rows(read_raw(shot, geo), geo, self.unit, colour)[:15]
+        left = geo.ui.x + round(geo.ui.width * 0.3)  # Solve is the left button of its row
+        for k, (x, y) in enumerate(p for row in rows for p in (row, (left, row[1]))):
+            sentinel = f"photo-resection gui probe {k}"
+            wm.clipboard = sentinel
+            yield from command(f"key {x} {y} ctrl+c")
+            copied = None
+            with contextlib.suppress(FlowError):
+                copied = yield from wait_until(
+                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 1.0, "Ctrl+C"
+                )
+            probes.append({"at": [x, y], "copied": copied})
+            if copied == wanted:
+                return [x, y], probes
+        raise FlowError(f"no button of the sidebar copies {wanted!r}: {probes}")
+
+    def from_pose(self):
+        """Three pairs in use: From Current Pose solves from the camera's pose.     -> 15-from-pose
+
+        Set-up (Python, until the walkthrough starts from an empty scene where picks give this):
+        every pair but three is unticked, without an undo step of its own."""
+        pm = photo_camera().photo_match
+        for p in list(pm.points)[3:]:
+            p.enabled = False
+        before = matrix(photo_camera())
+        yield from redraw(self.keys, "pairs unticked")
+        yield from command("shot 14b-three-pairs")
+        at, probes = yield from self.find_solve("14b-three-pairs", "bpy.ops.resect.solve(from_pose=True)")
+        yield from command(f"click {at[0]} {at[1]}")
+
+        def solved():
+            pm = photo_camera().photo_match
+            result = json.loads(pm.result_json) if pm.has_result and pm.result_json else {}
+            return result.get("seed", {}).get("method") == "initial"
+
+        yield from wait_until(solved, 10.0, "From Current Pose to solve")
+        result = json.loads(photo_camera().photo_match.result_json)
+        yield from self.screenshot(
+            "15-from-pose",
+            "solved from the current pose",
+            from_pose_click=at,
+            matrix_before=before,
+            used=sum(1 for r in result["residuals"] if r.get("enabled", True) and r.get("flag") != "check"),
+            seed_method=result["seed"]["method"],
+        )
+
+    def failed_solve(self):
+        """Solve with two pairs in use fails: the whole message in the panel.       -> 16-solve-failed
+
+        Set-up (Python, as above): one more pair unticked."""
+        pm = photo_camera().photo_match
+        pm.points[2].enabled = False
+        yield from redraw(self.keys, "pairs unticked")
+        yield from command("shot 15b-two-pairs")
+        at, probes = yield from self.find_solve("15b-two-pairs")
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: photo_camera().photo_match.error, 10.0, "Solve to fail")
+        yield 1.0
+        self.error_at = at
+        yield from self.screenshot(
+            "16-solve-failed",
+            "failed",
+            solve_click=at,
+            panel_error=_addon("ui").current_error(bpy.context, photo_camera()),
+        )
+
+    def undo_after_error(self):
+        """Ctrl+Z twice, the mouse still on Solve: the last two actions are undone.  -> 17-, 18-error-undo"""
+        x, y = self.error_at
+
+        def seed():
+            pm = photo_camera().photo_match
+            return json.loads(pm.result_json)["seed"]["method"] if pm.has_result else None
+
+        yield from command(f"key {x} {y} ctrl+z")
+        yield from wait_until(
+            lambda: seed() not in (None, "initial"), 5.0, "Ctrl+Z to undo From Current Pose"
+        )
+        yield from self.screenshot("17-error-undo1", "first Ctrl+Z after the failed solve")
+        yield from command(f"key {x} {y} ctrl+z")
+        yield from wait_until(lambda: not photo_camera().photo_match.live_solve, 5.0, "Ctrl+Z to undo Live")
+        yield from self.screenshot("18-error-undo2", "second Ctrl+Z after the failed solve")
 
     def undo(self):
-        """Ctrl+Z over the Image Editor: the camera is back where it was before Solve. -> 05-undone"""
+        """Ctrl+Z over the Image Editor: the camera is back where it was before Solve. -> 07-undone"""
         geo = Geometry()
         x0, y0, _, _ = geo.visible()
         hover = [round(v) for v in geo.to_screen(geo.region, x0 + 2 * self.unit, y0 + 2 * self.unit)]
         yield from command(f"key {hover[0]} {hover[1]} ctrl+z")
         yield from wait_until(lambda: not photo_camera().photo_match.has_result, 10.0, "Ctrl+Z to undo Solve")
         state = yield from self.screenshot(
-            "05-undone",
+            "07-undone",
             "undone",
             matrix_before_solve=self.before_solve,
             matrix_solved=self.solved,
@@ -654,9 +868,205 @@ class Flow:
         diff = max_diff(state["camera_matrix"], self.before_solve)
         check(diff < 1e-5, f"after Ctrl+Z the camera matrix is {diff:.3g} off its value before the solve")
 
+    def save_and_revert(self):
+        """Ctrl+S saves the file; F3, "revert", Return: File > Revert reopens it.       -> 08-reverted"""
+        geo = Geometry()
+        x0, y0, _, _ = geo.visible()
+        hover = [round(v) for v in geo.to_screen(geo.region, x0 + 2 * self.unit, y0 + 2 * self.unit)]
+        yield from command(f"key {hover[0]} {hover[1]} ctrl+s")
+        yield from wait_until(lambda: not bpy.data.is_dirty, 10.0, "Ctrl+S to save the file")
+        saved_pairs = len(photo_camera().photo_match.points)
+        loads = _loads["n"]
+        yield from command(f"key {hover[0]} {hover[1]} F3")
+        yield 0.5
+        yield from command("type revert")
+        yield 0.5
+        yield from command(f"key {hover[0]} {hover[1]} Return")
+        confirmed = 0
+        end = time.monotonic() + 15.0
+        while _loads["n"] == loads:
+            check(time.monotonic() < end, "F3 > Revert did not reopen the file")
+            if confirmed < 2 and time.monotonic() > end - 13.0 + 2.0 * confirmed:
+                yield from command(f"key {hover[0]} {hover[1]} Return")  # the confirmation popup
+                confirmed += 1
+            yield POLL
+        # The file's windows and editors are new: wait until they have drawn.
+        yield 1.0
+        self.result["notes"].append(f"revert confirmed with {confirmed} extra Return(s)")
+        state = yield from self.screenshot(
+            "08-reverted", "reverted", saved_pairs=saved_pairs, loads=_loads["n"]
+        )
+        check(
+            len(state["pairs"]) == saved_pairs,
+            f"{len(state['pairs'])} pairs after revert, saved {saved_pairs}",
+        )
+
+    def pick_after_revert(self):
+        """A click on the photo after the revert pairs the next point (no tool chosen again). -> 09-..."""
+        check(active_tool_id() == TOOL, f"after revert the tool is {active_tool_id()!r}")
+        cp_name, pixel = self.removed2["control_point"], self.removed2["image"]
+        geo = Geometry()
+        click = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*pixel))]
+        count = len(photo_camera().photo_match.points)
+        yield from command(f"click {click[0]} {click[1]}")
+
+        def added():
+            pm = photo_camera().photo_match
+            new = [p for p in pm.points if p.control_point and p.control_point.name == cp_name]
+            return list(new[0].image) if new and len(pm.points) == count + 1 else None
+
+        picked = yield from wait_until(added, 10.0, f"a click after the revert to pair '{cp_name}'")
+        yield from self.screenshot(
+            "09-picked-after-revert",
+            "picked after revert",
+            click=click,
+            picked_pixel=picked,
+            control_point=cp_name,
+        )
+        error = math.dist(picked, pixel)
+        check(error <= 2.0, f"the picked pixel {picked} is {error:.2f} px from the intended {pixel}")
+
+    def find_prop(self, suffix, x_fraction):
+        """Screen (x, y) of the sidebar button whose data path (Ctrl+Shift+C) ends with `suffix`."""
+        geo = Geometry()
+        wm = bpy.context.window_manager
+        ui = geo.ui
+        x = ui.x + round(ui.width * x_fraction)
+        top, bottom = geo.win_h - ui.y - ui.height, geo.win_h - 1 - ui.y
+        probes = []
+        for y in range(top + round(self.unit / 2), bottom, round(self.unit / 2)):
+            sentinel = f"photo-resection path probe {y}"
+            wm.clipboard = sentinel
+            yield from command(f"key {x} {y} ctrl+shift+c")
+            copied = None
+            with contextlib.suppress(FlowError):
+                copied = yield from wait_until(
+                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 1.0, "Ctrl+Shift+C"
+                )
+            probes.append([y, copied])
+            if copied and copied.endswith(suffix):
+                return [x, y], probes
+        raise FlowError(f"no sidebar button at x {x} has a data path ending in {suffix!r}: {probes}")
+
+    def unknown_lens(self):
+        """Tick "Unknown" (the lens), then Solve: the focal length is solved.   -> 10-, 11-unknown-lens"""
+        at, probes = yield from self.find_prop("photo_match.focal_unknown", 0.83)
+        lens_before = photo_camera().data.lens
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: photo_camera().photo_match.focal_unknown, 5.0, "the Unknown toggle")
+        yield from self.screenshot(
+            "10-lens-unknown", "lens unknown", unknown_click=at, lens_before=lens_before
+        )
+        x, y = self.solve_at
+        # Onto the button first: a click straight after the toggle's can land before it is hovered.
+        yield from command(f"move {x} {y}")
+        yield 0.5
+        yield from command(f"click {x} {y}")
+
+        def solved():
+            pm = photo_camera().photo_match
+            result = json.loads(pm.result_json) if pm.has_result and pm.result_json else {}
+            return "focal_length" in result.get("solved", [])
+
+        yield from wait_until(solved, 20.0, "Solve to solve the focal length")
+        yield from self.screenshot(
+            "11-solved-unknown-lens", "solved with an unknown lens", lens_before=lens_before
+        )
+
+    def live_drag(self):
+        """Tick Live, then drag a point 40 px off: the camera follows while dragging; on release the
+        point is found wrong and held out, and the camera goes back.                    -> 12-dragged"""
+        at, probes = yield from self.find_prop("photo_match.live_solve", 0.6)
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: photo_camera().photo_match.live_solve, 5.0, "the Live toggle")
+        cam = photo_camera()
+        before = matrix(cam)
+        name = next(
+            p.name for p in cam.photo_match.points if p.control_point.name == self.removed2["control_point"]
+        )
+        start_px = list(cam.photo_match.points[name].image)
+        geo = Geometry()
+        x0, y0 = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*start_px))]
+        x1, y1 = x0 + 40, y0 - 10
+        _commands["n"] += 1
+        path = os.path.join(OUT, "cmd", f"{_commands['n']:04d}")
+        with open(path + ".part", "w") as f:
+            f.write(f"drag {x0} {y0} {x1} {y1}\n")
+        os.replace(path + ".part", path)
+        seen, end = [before], time.monotonic() + 30.0
+        while not os.path.exists(path + ".done"):  # the camera's positions while the mouse moves
+            check(time.monotonic() < end, "the drag did not finish")
+            m = matrix(photo_camera())
+            if max_diff(m, seen[-1]) > 1e-6:
+                seen.append(m)
+            yield POLL
+        yield from wait_until(
+            lambda: (
+                photo_camera().photo_match.points[name].held_out or last_operator() == "RESECT_OT_pick_point"
+            ),
+            20.0,
+            "the release after the drag",
+        )
+        yield 0.5
+        state = yield from self.screenshot(
+            "12-dragged",
+            "dragged",
+            drag=[x0, y0, x1, y1],
+            dragged_pair=name,
+            drag_start_pixel=start_px,
+            matrix_before_drag=before,
+            matrices_during_drag=seen[1:],
+            live_click=at,
+        )
+        self.drag = {"name": name, "start": start_px, "before": before, "state": state}
+
+    def undo_drag(self):
+        """Ctrl+Z: the point is back where it was, used again.                         -> 13-drag-undone"""
+        geo = Geometry()
+        x0, y0, _, _ = geo.visible()
+        hover = [round(v) for v in geo.to_screen(geo.region, x0 + 2 * self.unit, y0 + 2 * self.unit)]
+        name = self.drag["name"]
+        yield from command(f"key {hover[0]} {hover[1]} ctrl+z")
+        yield from wait_until(
+            lambda: not photo_camera().photo_match.points[name].held_out, 10.0, "Ctrl+Z to undo the drag"
+        )
+        yield from self.screenshot("13-drag-undone", "drag undone", undo_hover=hover)
+
+    def hover_point(self):
+        """The mouse rests on an image point: its Empty is ringed in the 3D View.          -> 14-hover"""
+        from bpy_extras import view3d_utils
+
+        cam = photo_camera()
+        pair = cam.photo_match.points[self.drag["name"]]
+        geo = Geometry()
+        x, y = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*pair.image))]
+        yield from command(f"move {x + 2} {y}")
+        hover = bpy.context.window_manager.photo_match_hover
+        yield from wait_until(lambda: hover.pair == self.drag["name"], 5.0, "the hover to find the point")
+        view = find_area("VIEW_3D")
+        region = find_region(view, "WINDOW")
+        cp = bpy.context.scene.objects[pair.control_point.name]
+        p = view3d_utils.location_3d_to_region_2d(
+            region, view.spaces.active.region_3d, cp.matrix_world.translation
+        )
+        check(p is not None, "the hovered point's Empty is not in front of the 3D View")
+        empty_screen = [round(region.x + p.x), round(geo.win_h - 1 - (region.y + p.y))]
+        yield from self.screenshot(
+            "14-hover", "hover", hover_at=[x + 2, y], hover_pair=hover.pair, empty_screen=empty_screen
+        )
+
 
 # --- Start --------------------------------------------------------------------------------------------
 
+_loads = {"n": 0}
+
+
+@bpy.app.handlers.persistent
+def _count_loads(_filepath=None):
+    _loads["n"] += 1
+
+
+bpy.app.handlers.load_post.append(_count_loads)
 os.makedirs(os.path.join(OUT, "cmd"), exist_ok=True)
 write_hello()
 add_draw_counters()
@@ -677,4 +1087,4 @@ def _tick():
         return None
 
 
-bpy.app.timers.register(_tick, first_interval=0.5)
+bpy.app.timers.register(_tick, first_interval=0.5, persistent=True)  # the flow goes on after Revert

@@ -8,11 +8,13 @@
 #   tests/gui/run_gui.sh --inside    in the chroot: installs the zip, starts Blender, drives it
 #
 # Env: PR_ZIP (default dist/photo_resection-<version>.zip), PR_SAMPLE (default
-# sample_blend/sample.blend), PR_GUI_TIMEOUT (seconds for the Blender session, default 180).
+# sample_blend/sample.blend), PR_GUI_TIMEOUT (seconds for the Blender session, default 400).
 #
 # Blender runs tests/gui/driver.py, which does the checks and writes commands for this script to
-# carry out: build/gui/cmd/NNNN holds one line ("shot NAME", "raw NAME", "click X Y", "key X Y KEYS"
-# or "quit"); this script carries it out and answers with build/gui/cmd/NNNN.done. Results:
+# carry out: build/gui/cmd/NNNN holds one line ("shot NAME", "raw NAME", "click X Y", "move X Y",
+# "key X Y KEYS",
+# "type TEXT", "drag X1 Y1 X2 Y2" or "quit"); this script carries it out and answers with
+# build/gui/cmd/NNNN.done. Blender opens a copy of the sample (build/gui/work.blend): the flow saves it. Results:
 # build/gui/NN-name.png and .json per step, build/gui/result.json; logs: build/gui/*.log.
 # Exit status 0 only if the driver reports {"ok": true} and Blender quit by itself.
 set -euo pipefail
@@ -22,7 +24,7 @@ ROOT=$(cd "$HERE/../.." && pwd)
 VERSION=$(sed -n 's/^version = "\(.*\)"/\1/p' "$ROOT/blender_manifest.toml")
 ZIP=${PR_ZIP:-dist/photo_resection-$VERSION.zip}
 SAMPLE=${PR_SAMPLE:-sample_blend/sample.blend}
-TIMEOUT=${PR_GUI_TIMEOUT:-180}
+TIMEOUT=${PR_GUI_TIMEOUT:-400}
 
 log() { echo "run_gui.sh: $*" >&2; }
 
@@ -51,8 +53,10 @@ blender -b --factory-startup --command extension install-file -r user_default -e
     >"$OUT/install.log" 2>&1 || { cat "$OUT/install.log" >&2; log "installing $ZIP failed"; exit 1; }
 log "installed $ZIP in $((SECONDS - T0)) s"
 
+# A copy of the sample: the flow saves and reverts its file.
+cp "$SAMPLE" "$OUT/work.blend"
 xvfb-run -a -s '-screen 0 1600x900x24' \
-    blender -noaudio "$SAMPLE" --python tests/gui/driver.py >"$OUT/blender.log" 2>&1 &
+    blender -noaudio "$OUT/work.blend" --python tests/gui/driver.py >"$OUT/blender.log" 2>&1 &
 XVFB_PID=$!
 BLENDER_PID=
 DEADLINE=$((SECONDS + TIMEOUT))
@@ -104,7 +108,20 @@ while :; do
         shot) import -window root "$OUT/$a.png" ;;
         raw) convert "$OUT/$a.png" -depth 8 "rgb:$OUT/raw/$a.rgb" ;;
         click) xdotool mousemove "$a" "$b" click 1 ;;
+        move) xdotool mousemove "$a" "$b" ;;
         key) xdotool mousemove "$a" "$b" key "$c" ;;
+        type) xdotool type --delay 40 "$a" ;;
+        drag) # drag X1 Y1 "X2 Y2": onto the point, press, move there in 20 steps of 0.15 s, release;
+            # halfway the mouse rests 3 s, as a user looking at the camera (a slow solve can then end
+            # before the next events: Blender handles all queued events in one go, timers after them)
+            read -r x2 y2 <<<"$c"
+            xdotool mousemove "$a" "$b"; sleep 0.5  # Blender places a press where it last saw the mouse
+            xdotool mousedown 1
+            for i in $(seq 1 20); do
+                xdotool mousemove $((a + (x2 - a) * i / 20)) $((b + (y2 - b) * i / 20)); sleep 0.15
+                [ "$i" = 10 ] && sleep 3
+            done
+            sleep 0.3; xdotool mouseup 1 ;;
         quit) touch "$f.done"; break ;;
         *) fail "unknown command in $f: $action" ;;
     esac

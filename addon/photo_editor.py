@@ -1,0 +1,59 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""An Image Editor for the photo, ready for picking: New Photo Match makes one when the screen has none.
+
+Blender's default Layout has no Image Editor. Rather than leave the user to find one, the largest
+3D View is split and its right half becomes an Image Editor showing the photo, with the sidebar on
+the Photo Match tab and the picking tool chosen. The 3D View stays, to watch the camera follow.
+"""
+
+import contextlib
+
+import bpy
+
+from . import picking
+
+
+def image_editors(screen):
+    return [a for a in screen.areas if a.type == "IMAGE_EDITOR"]
+
+
+def _window_region(area):
+    return next(r for r in area.regions if r.type == "WINDOW")
+
+
+def show(context, image):
+    """Show `image` in an Image Editor of the current screen (made if needed); returns the area or None."""
+    window, screen = context.window, context.screen
+    if window is None or screen is None:
+        return None  # no UI (background mode): nothing to show
+    areas = image_editors(screen)
+    if not areas:
+        views = [a for a in screen.areas if a.type == "VIEW_3D"]
+        if not views:
+            return None
+        view = max(views, key=lambda a: a.width * a.height)
+        before = set(a.as_pointer() for a in screen.areas)
+        with context.temp_override(window=window, screen=screen, area=view, region=_window_region(view)):
+            bpy.ops.screen.area_split(direction="VERTICAL", factor=0.5)
+        new = [a for a in screen.areas if a.as_pointer() not in before]
+        if not new:
+            return None
+        # Blender keeps the original on one side; the half further right becomes the photo.
+        area = max([view, *new], key=lambda a: a.x)
+        area.type = "IMAGE_EDITOR"
+        areas = [area]
+    area = areas[0]
+    space = area.spaces.active
+    space.mode = "VIEW"
+    space.image = image
+    space.show_region_ui = True
+    space.show_region_toolbar = True
+    with context.temp_override(window=window, screen=screen, area=area, region=_window_region(area)):
+        bpy.ops.wm.tool_set_by_id(name=picking.TOOL, space_type="IMAGE_EDITOR")
+    for region in area.regions:
+        if region.type == "UI":
+            # The tab exists once the sidebar has been drawn; read-only in Blender 5.
+            with contextlib.suppress(TypeError, AttributeError):
+                region.active_panel_category = "Photo Match"
+    area.tag_redraw()
+    return area

@@ -1,0 +1,81 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The photo's size when its points were picked, so a photo replaced on disk cannot go unnoticed.
+
+Picked pixels only mean something on the photo they were picked on. The size of that photo is kept
+on the camera (an ID property, saved in the .blend). If the photo's file is later replaced by one of
+another size, the points are scaled when the new photo has the same shape (a resized copy: pixel
+coordinates with the origin at the corner scale exactly), and the solve is refused when it has
+another shape (a crop or another photo: the picks would be silently wrong).
+"""
+
+from ..core import ResectionError
+from . import state
+
+KEY = "photo_resection_photo_size"
+
+
+def record(cam, size):
+    cam[KEY] = [int(size[0]), int(size[1])]
+
+
+def picked_size(cam):
+    stored = cam.get(KEY)
+    return None if stored is None else (int(stored[0]), int(stored[1]))
+
+
+def stale_picks(cam, data):
+    """Compare the photo's size with the one the points were picked on; scale data's picks (and the
+    principal point) in place when it only changed scale. Returns (old, new) or None; raises
+    ResectionError when the photo changed shape."""
+    old, new = picked_size(cam), tuple(data["image_size"])
+    if old is None or old == new:
+        return None
+    sx, sy = new[0] / old[0], new[1] / old[1]
+    pm = cam.photo_match
+    if abs(sx - sy) * max(old) > 1.0 and len(pm.points):
+        raise ResectionError(
+            f"the photo '{pm.image.name}' is now {new[0]} x {new[1]} px, but its points were picked on a "
+            f"{old[0]} x {old[1]} px photo (was the file replaced?); its shape differs, so the points "
+            "cannot be carried over: load the original photo again, or remove the pairs and pick anew"
+        )
+    for point in data["points"]:
+        point["image"] = [point["image"][0] * sx, point["image"][1] * sy]
+    if not pm.use_image_centre:
+        data["principal_point"] = [data["principal_point"][0] * sx, data["principal_point"][1] * sy]
+    return old, new
+
+
+def apply_rescale(cam, rescale):
+    """Write the scaling found by stale_picks (or record the size); returns a message or None."""
+    pm = cam.photo_match
+    if rescale is None:
+        if picked_size(cam) is None:
+            record(cam, state.image_size(pm.image))
+        return None
+    old, new = rescale
+    sx, sy = new[0] / old[0], new[1] / old[1]
+    for pair in pm.points:
+        pair.image = (pair.image[0] * sx, pair.image[1] * sy)
+    pm.principal_point = (pm.principal_point[0] * sx, pm.principal_point[1] * sy)
+    record(cam, new)
+    if not len(pm.points):
+        return None
+    return (
+        f"The photo '{pm.image.name}' is now {new[0]} x {new[1]} px; its {len(pm.points)} points were "
+        f"picked on {old[0]} x {old[1]} px and are scaled by {sx:.4g} to match"
+    )
+
+
+def sync(cam):
+    """Bring the picks up to the photo's current size before a new point is picked on it (so old and
+    new picks share one size); returns a message or None, raises as stale_picks."""
+    pm = cam.photo_match
+    size = state.image_size(pm.image)
+    if size is None:
+        return None
+    data = {
+        "image_size": list(size),
+        "points": [{"image": [p.image[0], p.image[1]]} for p in pm.points],
+        "principal_point": [pm.principal_point[0], pm.principal_point[1]],
+    }
+    return apply_rescale(cam, stale_picks(cam, data))

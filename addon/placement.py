@@ -1,0 +1,197 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Putting a solved camera exactly where it was solved, and keeping it there.
+
+Blender shows an object at its evaluated matrix_world, which is more than the matrix a script sets:
+
+- a **parent** multiplies the object's own transform (location, rotation, scale) by the parent's
+  matrix_world and the parent inverse. A parent scaled unevenly and rotated relative to the camera
+  turns the wanted local matrix into one with shear, which an object's transform cannot hold: Blender
+  would decompose it and show the camera turned. That case is refused, every other one is exact;
+- **constraints** (Track To, Child Of, ...) and **drivers** recompute the transform on every update:
+  refused, since the camera would not stay where it was solved;
+- **keyframes**: the next frame change re-evaluates the action. An animated camera gets its solved
+  pose (and lens, shift) keyframed on the current frame, on the channels that are animated; F-curve
+  modifiers and NLA strips, which a keyframe cannot override, are refused;
+- **shared camera data**: lens and shift live in the camera data, which several objects can use.
+  A photo match never writes into data another object uses: it gets its own copy first.
+
+`check(cam)` raises before anything is written; `write_pose(cam, matrix)` and `keyframe(cam)` do
+the writing (solving.py calls them in that order, after the solve succeeded).
+"""
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from ..core import ResectionError
+
+# The object channels that make its transform, and the camera-data channels a solve writes.
+POSE_PATHS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
+DELTA_PATHS = ("delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
+LENS_PATHS = ("lens", "shift_x", "shift_y", "sensor_width", "sensor_height")
+# Off-diagonal terms of the local matrix's A^T A (columns normalised) above this are shear.
+SHEAR_TOLERANCE = 1e-6
+
+
+def _fcurves(id_data):
+    """(F-curves of the active action for this ID, drivers) of an ID; empty lists without animation."""
+    ad = id_data.animation_data
+    if ad is None:
+        return [], []
+    fcurves = []
+    action = ad.action
+    if action is not None:
+        try:  # Blender 4.4+: layered actions, the channels of the ID's slot
+            from bpy_extras import anim_utils
+
+            bag = anim_utils.action_get_channelbag_for_slot(action, ad.action_slot)
+            fcurves = list(bag.fcurves) if bag is not None else []
+        except (ImportError, AttributeError):
+            fcurves = list(action.fcurves)
+    return fcurves, list(ad.drivers)
+
+
+def _nla_strips(id_data):
+    ad = id_data.animation_data
+    if ad is None:
+        return []
+    return [s for t in ad.nla_tracks if not t.mute for s in t.strips if not s.mute]
+
+
+def rotation_path(cam):
+    mode = cam.rotation_mode
+    return {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(
+        mode, "rotation_euler"
+    )
+
+
+def _animated(id_data, paths):
+    """The data paths among `paths` that the active action animates."""
+    fcurves, _ = _fcurves(id_data)
+    return sorted({fc.data_path for fc in fcurves if fc.data_path in paths})
+
+
+def check(cam):
+    """Raise ResectionError if a solved pose written to `cam` would not be what Blender shows.
+
+    Called before solving, so nothing is changed when it raises."""
+    if cam.library is not None or (cam.data is not None and cam.data.library is not None):
+        raise ResectionError(
+            f"the camera '{cam.name}' is linked from the library '{(cam.library or cam.data.library).name}' "
+            "and cannot be changed: make it local (Object > Relations > Make Local) first"
+        )
+    active = [c for c in cam.constraints if not c.mute and c.influence > 0.0]
+    if active:
+        names = ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)
+        raise ResectionError(
+            f"the camera '{cam.name}' has constraints ({names}) that would move it away from the "
+            "solved pose: delete or mute them in its Object Constraint Properties, then solve"
+        )
+    for id_data, paths, what in (
+        (cam, POSE_PATHS + DELTA_PATHS, "transform"),
+        (cam.data, LENS_PATHS, "lens"),
+    ):
+        fcurves, drivers = _fcurves(id_data)
+        driven = sorted({d.data_path for d in drivers if d.data_path in paths and not d.mute})
+        if driven:
+            raise ResectionError(
+                f"the camera '{cam.name}' has drivers on its {what} ({', '.join(driven)}) that would "
+                "override the solve: remove them (right-click > Delete Drivers), then solve"
+            )
+        modified = sorted(
+            {
+                fc.data_path
+                for fc in fcurves
+                if fc.data_path in paths and not fc.mute and any(not m.mute for m in fc.modifiers)
+            }
+        )
+        if modified:
+            raise ResectionError(
+                f"the camera '{cam.name}' has F-curve modifiers on {', '.join(modified)} that a keyframe "
+                "cannot override: remove or mute them in the Graph Editor, then solve"
+            )
+        if _nla_strips(id_data):
+            raise ResectionError(
+                f"the camera '{cam.name}' is animated by NLA strips, which the solved pose cannot be "
+                "keyframed over: remove the strips (or solve a copy of the camera without them)"
+            )
+
+
+def parent_matrix(cam):
+    """The matrix (float64) that Blender multiplies the camera's own transform by."""
+    if cam.parent is None:
+        return np.eye(4)
+    if cam.parent_type == "OBJECT":
+        return np.array(cam.parent.matrix_world, dtype=np.float64) @ np.array(
+            cam.matrix_parent_inverse, dtype=np.float64
+        )
+    # Bone, vertex and other parents: what is left of matrix_world once the own transform is divided out.
+    basis = np.array(cam.matrix_basis, dtype=np.float64)
+    if abs(np.linalg.det(basis[:3, :3])) < 1e-12:
+        raise ResectionError(f"the camera '{cam.name}' has a zero scale: set its scale to 1, then solve")
+    return np.array(cam.matrix_world, dtype=np.float64) @ np.linalg.inv(basis)
+
+
+def local_matrix(cam, world):
+    """The camera's own transform that puts it at `world` (a 4x4 camera-to-world), through its parent.
+
+    Raises ResectionError if the parent makes that pose unrepresentable (singular, or shear)."""
+    parent = parent_matrix(cam)
+    if not np.all(np.isfinite(parent)) or abs(np.linalg.det(parent[:3, :3])) < 1e-12:
+        raise ResectionError(
+            f"the camera's parent '{cam.parent.name}' has a zero scale: the camera cannot be placed under it"
+        )
+    local = np.linalg.solve(parent, np.array(world, dtype=np.float64))
+    a = local[:3, :3]
+    norms = np.linalg.norm(a, axis=0)
+    gram = (a / norms).T @ (a / norms)
+    if np.max(np.abs(gram - np.eye(3))) > SHEAR_TOLERANCE:
+        scale = tuple(round(s, 3) for s in cam.parent.matrix_world.to_scale())
+        raise ResectionError(
+            f"the camera's parent '{cam.parent.name}' is scaled unevenly {scale} and rotated relative to "
+            "the solved camera, so Blender cannot show the camera at the solved pose under it (it would "
+            "be sheared): clear the parent keeping the transform (Alt+P), or apply the parent's scale "
+            "(Ctrl+A), then solve"
+        )
+    return local
+
+
+def single_user_data(cam):
+    """Give `cam` its own camera data if another object uses it; returns a message or None."""
+    data = cam.data
+    others = [o.name for o in bpy.data.objects if o.data == data and o != cam]
+    if not others:
+        return None
+    cam.data = data.copy()
+    return (
+        f"The camera data '{data.name}' was shared with {', '.join(repr(n) for n in others[:4])}: "
+        f"'{cam.name}' now has its own copy '{cam.data.name}', so the solve changes no other camera"
+    )
+
+
+def write_pose(cam, world):
+    """Set the camera's transform so that its matrix_world is `world`, through its parent.
+
+    Blender's matrix_world setter divides the parent out itself (the same local matrix as
+    local_matrix, which is called first so an unrepresentable pose raises before anything changes),
+    and unlike matrix_basis it updates matrix_world at once."""
+    local_matrix(cam, world)
+    cam.matrix_world = Matrix(np.asarray(world, dtype=np.float64).tolist())
+
+
+def keyframe(cam, frame):
+    """Keyframe the animated pose and lens channels at `frame`; returns a message or None."""
+    keyed = []
+    pose = _animated(cam, ("location", rotation_path(cam), "scale"))
+    for path in pose:
+        cam.keyframe_insert(path, frame=frame)
+    lens = _animated(cam.data, LENS_PATHS)
+    for path in lens:
+        cam.data.keyframe_insert(path, frame=frame)
+    keyed = pose + lens
+    if not keyed:
+        return None
+    return (
+        f"'{cam.name}' is animated: the solved {', '.join(keyed)} are keyframed at frame {frame}, "
+        "so a frame change keeps the solve there"
+    )

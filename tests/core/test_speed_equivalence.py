@@ -1,0 +1,104 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The vectorised code paths give what the scalar code they replace gives, bit for bit.
+
+A speed-up that changes a result is a bug: each batch function is compared here with the one-at-a-time
+definition on many random inputs (exact equality, not a tolerance).
+"""
+
+import numpy as np
+
+from core import interior, robust, seed, three_point
+from tests import scenes
+
+
+def _triples(rng, count, noise):
+    world = rng.normal(size=(count, 3, 3)) * rng.uniform(0.1, 10.0, (count, 1, 1))
+    world[:, :, 2] -= rng.uniform(2.0, 50.0, (count, 1))
+    rays = world / np.linalg.norm(world, axis=2)[:, :, None]
+    rays += rng.normal(scale=noise, size=rays.shape)
+    return rays / np.linalg.norm(rays, axis=2)[:, :, None], world
+
+
+def test_batched_slant_distances_equal_the_scalar_ones():
+    rng = np.random.default_rng(1)
+    for noise in (0.0, 1e-4, 1e-2):
+        rays, world = _triples(rng, 1500, noise)
+        owner, dist = three_point.slant_distances_batch(rays, world)
+        ref = [three_point.slant_distances(r, w) for r, w in zip(rays, world)]
+        assert owner.tolist() == [i for i, r in enumerate(ref) for _ in r]
+        assert np.array_equal(dist, np.concatenate(ref))
+        assert len(owner) > 1500
+
+
+def test_batched_triangle_orientations_equal_the_scalar_ones():
+    rng = np.random.default_rng(2)
+    rays, world = _triples(rng, 500, 1e-3)
+    cam = rays * rng.uniform(1.0, 20.0, (500, 3, 1))
+    stations, rots = seed.triangle_orientation_batch(cam, world)
+    for i in range(500):
+        station, rot = seed.triangle_orientation(cam[i], world[i])
+        assert np.array_equal(station, stations[i]) and np.array_equal(rot, rots[i])
+
+
+def _lmeds_loop(world, reduced, rays):
+    """The least-median search written as its definition: one triple and one candidate at a time."""
+    rng = np.random.default_rng(len(world))
+    best = None
+    for tri in robust._triples(len(world), rng):
+        idx = list(tri)
+        for dist in three_point.slant_distances(rays[idx], world[idx]):
+            station, rot = seed.triangle_orientation(rays[idx] * dist[:, None], world[idx])
+            q = (world - station) @ rot
+            front = q[:, 2] < 0.0
+            if 2 * int(front.sum()) <= len(world):
+                continue
+            with np.errstate(divide="ignore", invalid="ignore"):
+                v = reduced + q[:, :2] / q[:, 2:3]
+            med = float(np.median(np.where(front, np.sum(v * v, axis=1), np.inf)))
+            if best is None or med < best[0]:
+                best = (med, station, rot)
+    return best
+
+
+def test_the_batched_least_median_search_equals_the_loop():
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        n = int(rng.integers(6, 80))
+        s = scenes.KINDS[sorted(scenes.KINDS)[trial % 4]](rng, n)
+        photo = s.noisy(rng, 1.0)
+        wrong = rng.choice(n, n // 5, replace=False)
+        photo[wrong] += 50 * s.pixel_size
+        world = (s.world - s.world.mean(axis=0)) / 10.0
+        reduced = photo / s.principal_distance
+        rays = interior.rays(reduced)
+        fast, slow = robust._lmeds(world, reduced, rays), _lmeds_loop(world, reduced, rays)
+        assert fast[0] == slow[0]
+        assert np.array_equal(fast[1], slow[1]) and np.array_equal(fast[2], slow[2])
+
+
+def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_time():
+    from core import calibrated, solver
+    from core.problem import Problem
+
+    rng = np.random.default_rng(4)
+    for trial in range(12):
+        kind = ("general", "planar", "oblique")[trial % 3]
+        s = scenes.KINDS[kind](rng, int(rng.integers(4, 30)))
+        photo = s.noisy(rng, 1.0)
+        ctx = solver._context(Problem(s.world, photo, None, solve_focal=True), np.ones(len(photo), bool))
+        focals = list(np.geomspace(0.2, 5.0, 9) * s.principal_distance)
+        fast = calibrated.scan_costs(ctx, focals, np.zeros(2), np.zeros(3))
+        for f, got in zip(focals, fast):
+            reduced = photo / f
+            rays = interior.rays(reduced)
+            best = np.inf
+            for tri in seed.choose_triples(ctx.world, reduced, 1):
+                idx = list(tri)
+                for dist in three_point.slant_distances(rays[idx], ctx.world[idx]):
+                    station, rot = seed.triangle_orientation(rays[idx] * dist[:, None], ctx.world[idx])
+                    cost = seed.reprojection_cost(ctx.world, reduced, ctx.weights, station, rot)
+                    if np.isfinite(cost):
+                        best = min(best, cost * f**2)
+            # The same sums, taken in one array: equal up to the order of the additions.
+            assert got == best or abs(got - best) <= 1e-12 * best
+        assert np.isfinite(fast).sum() >= 5
