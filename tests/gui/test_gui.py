@@ -370,7 +370,11 @@ def test_screenshots(run):
     for a, b in zip(STEPS, STEPS[1:]):
         if (a, b) == ("07-undone", "08-reverted"):
             continue  # the file was saved as it was shown: the same screen is right
-        if (a, b) in (("09-picked-after-revert", "10-lens-unknown"), ("16-solve-failed", "17-error-undo1")):
+        if (a, b) in (
+            ("09-picked-after-revert", "10-lens-unknown"),
+            ("16-solve-failed", "17-error-undo1"),
+            ("17-error-undo1", "18-error-undo2"),
+        ):
             assert _changed(shots[a], shots[b]) > 50  # a toggle and one line of the panel
             continue
         assert _changed(shots[a], shots[b]) > 500, f"{a}.png and {b}.png show the same screen"
