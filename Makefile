@@ -79,8 +79,9 @@ demo: .venv/.installed .venv-bpy50/.installed $(ZIP)
 	.venv-bpy50/bin/python scripts/demo.py --zip $(ZIP) --sample sample_blend/sample.blend --out build/demo
 
 # .venv-cvnew holds the newest OpenCV wheel, timed beside the fastest one (4.11, in .venv).
-bench: .venv/.installed .venv-cvnew/.installed
+bench: .venv/.installed .venv-cvnew/.installed .venv-bpy50/.installed $(ZIP)
 	.venv/bin/python -m bench
+	.venv-bpy50/bin/python -m bench.blender_drag --zip $(ZIP)
 
 clean:
 	rm -rf .venv .venv-np124 .venv-bpy42 .venv-bpy50 .venv-bpy53 .venv-cvnew build dist .pytest_cache .ruff_cache
