@@ -54,11 +54,13 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
     if update:
         bpy.context.view_layer.update()
     points = []
+    # One set of names: scene.objects.get searches the whole scene at every call.
+    in_scene = set(scene.objects.keys())
     for pair in pm.points:
         cp = pair.control_point
         if cp is None:
             raise ResectionError(f"pair '{pair.name}' has no control point: pair it or remove it")
-        if scene.objects.get(cp.name) is None:
+        if cp.name not in in_scene:
             raise ResectionError(
                 f"the control point '{cp.name}' of pair '{pair.name}' is not in the scene (deleted?)"
             )
