@@ -13,7 +13,8 @@ import gpu
 from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
-from . import control_list, picking, state
+from ..core import image_projection
+from . import control_list, photo_problem, picking, state
 
 PICKED = (1.0, 0.85, 0.1, 1.0)  # yellow: where the user put the point
 REPROJECTED = (0.2, 0.9, 1.0, 1.0)  # cyan: where the solved camera sees the control point
@@ -26,55 +27,46 @@ NEXT = (1.0, 1.0, 1.0, 1.0)  # the "Next click" text
 MARK = 6.0  # half size of a cross, screen pixels
 
 
+def _interior(cam_obj, size, undistorted):
+    """(principal distance, principal point, k) of the camera as it is now; no distortion for the
+    undistorted photo."""
+    c, pp = photo_problem.camera_interior(cam_obj, size)
+    pm = cam_obj.photo_match
+    return c, pp, (0.0, 0.0, 0.0) if undistorted else (pm.k1, pm.k2, pm.k3)
+
+
 def reprojections(cam_obj, scene, size, undistorted=False):
     """Pixel (u, v) of every pair's control point through the camera as it is now, or None.
 
-    Through the lens distortion for the original photo; without it for the undistorted one.
+    Through the lens distortion for the original photo; without it for the undistorted one. The
+    projection is the core's (core/image_projection.py), which also gives the solver's residuals.
     """
-    from . import camera_model
-
-    cam = cam_obj.data
-    c = camera_model.principal_distance_px(
-        cam.lens, cam.sensor_fit, cam.sensor_width, cam.sensor_height, *size
-    )
-    u0, v0 = camera_model.principal_point_px(cam.shift_x, cam.shift_y, cam.sensor_fit, *size)
-    pm = cam_obj.photo_match
-    k1, k2, k3 = (0.0, 0.0, 0.0) if undistorted else (pm.k1, pm.k2, pm.k3)
-    inv = cam_obj.matrix_world.inverted_safe()
-    out = []
-    for pair in cam_obj.photo_match.points:
-        cp = pair.control_point
-        if cp is None or scene.objects.get(cp.name) is None:
-            out.append(None)
-            continue
-        q = inv @ cp.matrix_world.translation
-        if q.z >= 0.0:
-            out.append(None)  # behind the camera
-            continue
-        # The photo is the distorted one: reproject through the lens distortion (distortion.py).
-        x, y = -q.x / q.z, -q.y / q.z
-        r2 = x * x + y * y
-        s = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        out.append((u0 + c * s * x, v0 - c * s * y))
+    pairs = cam_obj.photo_match.points
+    live = [
+        i
+        for i, pair in enumerate(pairs)
+        if pair.control_point is not None and scene.objects.get(pair.control_point.name) is not None
+    ]
+    out = [None] * len(pairs)
+    if not live:
+        return out
+    world = [tuple(pairs[i].control_point.matrix_world.translation) for i in live]
+    station, cam_to_world = photo_problem.camera_pose(cam_obj)
+    c, pp, k = _interior(cam_obj, size, undistorted)
+    pixels = image_projection.world_to_pixel(world, station, cam_to_world, c, pp, size, k)
+    for i, (u, v) in zip(live, pixels.tolist()):
+        if math.isfinite(u) and math.isfinite(v):  # NaN: behind the camera
+            out[i] = (u, v)
     return out
 
 
-def _undistort_pixel(cam_obj, size, u, v):
-    """The ideal pixel of a picked one (the undistorted photo's coordinates)."""
-    from . import camera_model
-
-    cam, pm = cam_obj.data, cam_obj.photo_match
-    c = camera_model.principal_distance_px(
-        cam.lens, cam.sensor_fit, cam.sensor_width, cam.sensor_height, *size
-    )
-    u0, v0 = camera_model.principal_point_px(cam.shift_x, cam.shift_y, cam.sensor_fit, *size)
-    xd, yd = (u - u0) / c, (v0 - v) / c
-    x, y = xd, yd
-    for _ in range(20):  # fixed-point inversion of x_d = x (1 + k1 r^2 + k2 r^4 + k3 r^6)
-        r2 = x * x + y * y
-        s = 1.0 + r2 * (pm.k1 + r2 * (pm.k2 + r2 * pm.k3))
-        x, y = xd / s, yd / s
-    return u0 + c * x, v0 - c * y
+def undistorted_picks(cam_obj, size):
+    """The picked pixels of every pair in the undistorted photo's coordinates (core/image_projection.py)."""
+    picks = [tuple(pair.image) for pair in cam_obj.photo_match.points]
+    if not picks:
+        return []
+    c, pp, k = _interior(cam_obj, size, undistorted=False)
+    return [tuple(p) for p in image_projection.pixel_to_undistorted(picks, c, pp, size, k).tolist()]
 
 
 def geometry(cam_obj, scene, to_region, undistorted=False):
@@ -90,8 +82,8 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
     if size is None:
         return {"lines": lines, "labels": labels}
     reproj = reprojections(cam_obj, scene, size, undistorted) if pm.has_result else [None] * len(pm.points)
-    for pair, rp in zip(pm.points, reproj):
-        picked = _undistort_pixel(cam_obj, size, *pair.image) if undistorted else tuple(pair.image)
+    picks = undistorted_picks(cam_obj, size) if undistorted else [tuple(p.image) for p in pm.points]
+    for pair, rp, picked in zip(pm.points, reproj, picks):
         x, y = to_region(*picked)
         colour = OUTLIER if pair.flag == "outlier" else CHECK if pair.is_check else PICKED
         colour = HELD_OUT if pair.held_out else colour if pair.enabled else DISABLED

@@ -19,10 +19,28 @@ from . import camera_model, focal_policy, georef, placement, state
 
 
 def camera_principal_distance(cam_obj, size):
+    """The principal distance in pixels of the camera's lens and sensor on a photo of `size`."""
     cam = cam_obj.data
     return camera_model.principal_distance_px(
         cam.lens, cam.sensor_fit, cam.sensor_width, cam.sensor_height, *size
     )
+
+
+def camera_interior(cam_obj, size):
+    """The interior orientation of the camera as it is now: (principal distance, (u0, v0)) in pixels,
+    from its lens and sensor, and from its shift (where Blender puts the principal point)."""
+    cam = cam_obj.data
+    pp = camera_model.principal_point_px(cam.shift_x, cam.shift_y, cam.sensor_fit, *size)
+    return camera_principal_distance(cam_obj, size), pp
+
+
+def camera_pose(cam_obj):
+    """(station, cam_to_world) of the camera as it is now, in the scene's (local) coordinates.
+
+    The axes are matrix_world's columns scaled to unit length: Blender's camera view ignores the
+    object's scale too (a mirrored camera keeps its mirror)."""
+    mw = cam_obj.matrix_world
+    return tuple(mw.translation), [tuple(row) for row in mw.to_3x3().normalized()]
 
 
 def principal_point(cam_obj, size):
