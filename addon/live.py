@@ -17,10 +17,11 @@ import hashlib
 import json
 import time
 
+from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.app.translations import pgettext_tip as tip_
 
 from ..core import ResectionError, lens_check, solve_json
-from . import focal_policy, lens, photo_problem, photo_setup
+from . import focal_policy, lens, photo_problem, photo_setup, result_text
 
 # A drag solve slower than this (seconds) is run at a lower rate, never at every mouse step.
 LIVE_BUDGET = 0.05
@@ -174,5 +175,4 @@ def release(context, cam, pair_name):
     pair.held_out = False
     apply(context, cam, result)
     note = focal_policy.solve_note(cam, result)
-    text = tip_("Solved: RMS {rms:.2f} px in {ms:.0f} ms").format(rms=result["rms"], ms=pm.last_solve_ms)
-    return ("INFO", f"{text}{note}")
+    return ("INFO", result_text.solved(result, rpt_) + note)

@@ -12,9 +12,10 @@ import os
 import bpy
 import gpu
 import numpy as np
+from bpy.app.translations import pgettext_iface as iface_
 from mathutils import Matrix
 
-from . import overlay, png_writer, state
+from . import overlay, png_writer, result_text, state
 
 
 def image_pixels(image):
@@ -162,31 +163,8 @@ def _draw_caption(lines, width):
 
 
 def caption_lines(cam, result):
-    """The caption of a report image: what was solved, how well, and how sure."""
-    std = result.get("std_errors") or {}
-    pos, opk = result["position"], result["omega_phi_kappa"]
-    sigma0 = result["sigma0"]
-    lines = [
-        f"{cam.name}: {len(result['residuals'])} points, RMS {result['rms']:.3f} px, sigma0 "
-        + (f"{sigma0:.3f} px" if sigma0 is not None else "-")
-        + (f", check points RMS {result['check_rms']:.3f} px" if result.get("check_rms") is not None else ""),
-        "station "
-        + ", ".join(f"{v:.4f}" for v in pos)
-        + ("  +- " + ", ".join(f"{v:.4f}" for v in std["position"]) if std.get("position") else ""),
-        "omega, phi, kappa "
-        + ", ".join(f"{v:.4f}" for v in opk)
-        + " deg"
-        + (
-            "  +- " + ", ".join(f"{v:.4f}" if v is not None else "-" for v in std["omega_phi_kappa"])
-            if std.get("omega_phi_kappa")
-            else ""
-        ),
-        f"focal length {result['focal_length']:.2f} px"
-        + (f" +- {std['focal_length']:.2f}" if std.get("focal_length") is not None else "")
-        + f"; residual vectors x{cam.photo_match.residual_scale:g}"
-        + (f"; flagged: {', '.join(result['outliers'])}" if result.get("outliers") else ""),
-    ]
-    return lines
+    """The caption of a report image: what was solved, how well, and how sure (result_text.py)."""
+    return result_text.caption(result, cam.name, cam.photo_match.residual_scale, iface_)
 
 
 def ensure_gpu(scene):

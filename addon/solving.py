@@ -6,12 +6,10 @@ from pathlib import Path
 
 import bpy
 import numpy as np
+from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError, diagnose_json, exports, solve_json
-from . import lens, photo_problem, photo_setup, photo_size, placement, state
-
-# A live solve slower than this (seconds) is skipped while dragging, so the drag stays smooth.
-LIVE_BUDGET = 0.05
+from . import lens, photo_problem, photo_setup, photo_size, placement, result_text, state
 
 
 def solve_camera(context, cam, detect_outliers=True, progress=False, initial=None):
@@ -72,14 +70,8 @@ def diagnose(context, cam):
 
 
 def summary(result):
-    """One line for the status bar and the report."""
-    x, y, z = result["position"]
-    o, p, k = result["omega_phi_kappa"]
-    return (
-        f"Solved: RMS {result['rms']:.3f} px, {result['iterations']} iterations "
-        f"({result['seed']['method']} seed); camera at ({x:.3f}, {y:.3f}, {z:.3f}), "
-        f"omega-phi-kappa ({o:.3f}, {p:.3f}, {k:.3f}) deg"
-    )
+    """One line for the status bar and the report (result_text.py)."""
+    return result_text.status(result, rpt_)
 
 
 def export(cam, path, fmt, overwrite=False):

@@ -4,7 +4,7 @@
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from . import control_list, focal_policy, georef, live, photo_problem, solving, state
+from . import control_list, focal_policy, georef, live, photo_problem, result_text, solving, state
 
 
 class PR_UL_pairs(bpy.types.UIList):
@@ -210,14 +210,8 @@ def current_error(context, cam):
 def draw_summary(layout, result, pm, width):
     """RMS, pairs used, the solve time and every warning in full, at the top of the panel."""
     box = layout.box()
-    used = sum(1 for r in result["residuals"] if r.get("enabled", True) and r.get("flag") != "check")
     icon = "CHECKMARK" if result["converged"] and not result.get("warnings") else "ERROR"
-    box.label(
-        text=iface_("RMS {rms:.2f} px, {n} pairs, {ms:.0f} ms").format(
-            rms=result["rms"], n=used, ms=1000.0 * result.get("solve_seconds", 0.0)
-        ),
-        icon=icon,
-    )
+    box.label(text=result_text.headline(result, iface_), icon=icon, translate=False)
     held = [p.name for p in pm.points if p.held_out]
     if held:
         wrapped(box, iface_("Held out (looked wrong): {names}").format(names=", ".join(held)), width, "ERROR")
@@ -239,35 +233,8 @@ def _wrap(text, width):
 def draw_result(box, result):
     box.label(text="Last solve: details", icon="CHECKMARK" if result["converged"] else "ERROR")
     col = box.column(align=True)
-    sigma0 = result["sigma0"]
-    col.label(
-        text=f"RMS {result['rms']:.3f} px   sigma0 {sigma0:.3f} px"
-        if sigma0 is not None
-        else f"RMS {result['rms']:.3f} px   sigma0 -"
-    )
-    std = result["std_errors"] or {}
-    sp = std.get("position") or [None] * 3
-    so = std.get("omega_phi_kappa") or [None] * 3
-    for axis, value, err in zip("XYZ", result["position"], sp):
-        col.label(text=f"{axis}0 {value:.4f}" + (f"  +- {err:.4f}" if err is not None else ""))
-    for name, value, err in zip(("omega", "phi", "kappa"), result["omega_phi_kappa"], so):
-        col.label(text=f"{name} {value:.4f} deg" + (f"  +- {err:.4f}" if err is not None else ""))
-    if "focal_length" in result.get("solved", []):
-        err = std.get("focal_length")
-        col.label(
-            text=f"focal {result['focal_length']:.2f} px" + (f"  +- {err:.2f}" if err is not None else "")
-        )
-    if "principal_point" in result.get("solved", []):
-        u0, v0 = result["principal_point"]
-        col.label(text=f"principal point {u0:.1f}, {v0:.1f} px")
-    dist = result.get("distortion") or {}
-    if any(dist.values()):
-        col.label(text="k1 {k1:.5f}  k2 {k2:.5f}  k3 {k3:.5f}".format(**dist))
-    if result.get("check_rms") is not None:
-        col.label(text=f"check points RMS {result['check_rms']:.3f} px")
-    if result.get("outliers"):
-        col.label(text="flagged: " + ", ".join(result["outliers"]), icon="ERROR")
-    col.label(text=f"{result['iterations']} iterations, seed: {result['seed']['method']}")
+    for line, alert in result_text.details(result, iface_):
+        col.label(text=line, icon="ERROR" if alert else "NONE", translate=False)
 
 
 class SubPanel:
