@@ -14,12 +14,10 @@ Example (see README.md for a runnable version)::
 Pixel coordinates are the core's "px" convention: origin at the photo's top-left corner, v down.
 """
 
-import os
-
 import bpy
 
 from ..core import ResectionError
-from . import photo_setup, solving, state
+from . import photo_setup, report_image, solving, state
 
 __all__ = [
     "ResectionError",
@@ -67,15 +65,6 @@ def _camera(camera):
     if not state.is_photo_match(camera):
         raise ResectionError(f"'{camera.name}' is not a photo-match camera (use new_photo_match)")
     return camera
-
-
-def _path(path, what):
-    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path).strip():
-        raise ResectionError(f"the {what} path must be a non-empty file path, got {path!r}")
-    text = os.fspath(path)
-    if isinstance(text, bytes) or "\x00" in text:
-        raise ResectionError(f"the {what} path must be text without NUL characters, got {path!r}")
-    return text
 
 
 def add_image_point(camera, control_point, uv):
@@ -126,14 +115,16 @@ def export_camera(camera, path, format, overwrite=False):  # noqa: A002  (the do
     """Write the last solve of a photo match: format "json", "opencv-yaml", "opencv-json" or "colmap"
     (a folder). Returns the paths written. Raises ResectionError if the camera was never solved, the
     path is empty or a folder, a file would be replaced without overwrite=True, or writing fails."""
-    return solving.export(_camera(camera), _path(path, "export"), format, overwrite=bool(overwrite))
+    return solving.export(
+        _camera(camera), photo_setup.file_path(path, "export"), format, overwrite=bool(overwrite)
+    )
 
 
 def import_control_points(path):
     """Control points from a CSV or whitespace file (name, X, Y, Z, optional sigma), all or nothing;
     returns the Empties added or moved. Large coordinates put the scene at a local origin."""
     added, moved = photo_setup.import_control_points(
-        bpy.context, photo_setup.read_survey_file(_path(path, "control-point file"))
+        bpy.context, photo_setup.read_survey_file(photo_setup.file_path(path, "control-point file"))
     )
     return added + moved
 
@@ -141,14 +132,4 @@ def import_control_points(path):
 def write_report_image(camera, path):
     """A PNG of the photo with the picked points, reprojections, exaggerated residual vectors, the
     point names and a caption (RMS, sigma0, standard errors); raises if the camera was never solved."""
-    from . import photo_problem, report_image
-
-    cam = _camera(camera)
-    path = _path(path, "report image")
-    result = photo_problem.last_result(cam)
-    if result is None:
-        raise ResectionError(f"'{cam.name}' has not been solved yet: solve it before writing a report image")
-    try:
-        return report_image.write_report(cam, bpy.context.scene, bpy.path.abspath(path), result)
-    except OSError as exc:
-        raise ResectionError(f"cannot write the report image {path}: {exc.strerror or exc}") from None
+    return report_image.write_for(_camera(camera), bpy.context.scene, path)

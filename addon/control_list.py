@@ -17,10 +17,11 @@ window manager: it is per session and never undone (names only: no ID pointer to
 
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
-from bpy.app.translations import pgettext_tip as tip_
+from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.props import IntProperty, PointerProperty, StringProperty
 
 from . import state
+from .reporting import Reporting
 
 
 def _is_unpaired_control(obj, scene, paired):
@@ -109,7 +110,7 @@ class PR_UL_control_points(bpy.types.UIList):
         # The name as a flat field: a click makes the row active (the next click's point).
         split.prop(item, "name", text="", emboss=False, icon=icon)
         n = len(photos_using(context.scene, item))
-        split.label(text=str(n) if n else "-")
+        split.label(text=str(n) if n else "-", translate=False)
 
     def filter_items(self, context, data, propname):
         objects = getattr(data, propname)
@@ -133,7 +134,7 @@ class PR_UL_control_points(bpy.types.UIList):
         return flags, order
 
 
-class RESECT_OT_step_control_point(bpy.types.Operator):
+class RESECT_OT_step_control_point(Reporting, bpy.types.Operator):
     """Choose the next (or previous) unpaired control point for the next click on the photo"""
 
     bl_idname = "resect.step_control_point"
@@ -149,7 +150,7 @@ class RESECT_OT_step_control_point(bpy.types.Operator):
             return False
         return True
 
-    def execute(self, context):
+    def run(self, context):
         cam = state.active_photo_match(context)
         current = next_control_point(context, cam)
         target = step(context.scene, cam, current, -1 if self.direction < 0 else 1)
@@ -162,7 +163,7 @@ class RESECT_OT_step_control_point(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class RESECT_OT_keep_pair(bpy.types.Operator):
+class RESECT_OT_keep_pair(Reporting, bpy.types.Operator):
     """Use this held-out pair in the solve after all (it looked wrong when it was picked)"""
 
     bl_idname = "resect.keep_pair"
@@ -181,12 +182,12 @@ class RESECT_OT_keep_pair(bpy.types.Operator):
             return False
         return True
 
-    def execute(self, context):
+    def run(self, context):
         pm = state.active_photo_match(context).photo_match
         pair = pm.points[pm.active_point]
         pair.held_out = False
         self.report(
-            {"INFO"}, tip_("Pair '{name}' is used again: solve to see its effect").format(name=pair.name)
+            {"INFO"}, rpt_("Pair '{name}' is used again: solve to see its effect").format(name=pair.name)
         )
         state.tag_redraw(context)
         return {"FINISHED"}

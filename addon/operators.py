@@ -1,14 +1,27 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Operators that change data: each has {'REGISTER', 'UNDO'} and reports errors once."""
+"""Operators that change data: each has {'REGISTER', 'UNDO'} and reports errors once (reporting.py)."""
 
 import os
 
 import bpy
+from bpy.app.translations import pgettext_n as n_
+from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.props import BoolProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import ResectionError
-from . import focal_policy, georef, live, photo_editor, photo_problem, photo_setup, solving, state
+from . import (
+    focal_policy,
+    georef,
+    live,
+    photo_editor,
+    photo_problem,
+    photo_setup,
+    report_image,
+    solving,
+    state,
+)
+from .reporting import ImportReporting, Reporting
 
 
 def _poll_solved(cls, context):
@@ -26,7 +39,7 @@ def _poll_photo_match(cls, context):
     return True
 
 
-class RESECT_OT_new_photo_match(bpy.types.Operator, ImportHelper):
+class RESECT_OT_new_photo_match(Reporting, bpy.types.Operator, ImportHelper):
     """Start a photo match: a camera for the photo, shown as its background and in the Image Editor"""
 
     bl_idname = "resect.new_photo_match"
@@ -37,12 +50,8 @@ class RESECT_OT_new_photo_match(bpy.types.Operator, ImportHelper):
         default="*.jpg;*.jpeg;*.png;*.tif;*.tiff;*.bmp;*.exr;*.webp", options={"HIDDEN"}
     )
 
-    def execute(self, context):
-        try:
-            image = photo_setup.load_image(self.filepath)
-        except ResectionError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+    def run(self, context):
+        image = photo_setup.load_image(self.filepath)
         cam = photo_setup.new_photo_match(context, image)
         # Without an EXIF focal length, 50 mm is a guess: the solve frees it (focal_policy.py).
         cam.photo_match.focal_unknown = not cam.photo_match.focal_source
@@ -58,7 +67,7 @@ def activate(context, cam, report):
     scene = context.scene
     if scene.camera != cam:
         scene.camera = cam
-        report({"INFO"}, f"Scene camera set to '{cam.name}'")
+        report({"INFO"}, rpt_("Scene camera set to '{name}'").format(name=cam.name))
     for obj in context.view_layer.objects:
         obj.select_set(False)
     if cam.name in context.view_layer.objects:
@@ -74,7 +83,7 @@ def activate(context, cam, report):
     state.tag_redraw(context)
 
 
-class RESECT_OT_activate_photo_match(bpy.types.Operator):
+class RESECT_OT_activate_photo_match(Reporting, bpy.types.Operator):
     """Switch to this photo match: it becomes the scene camera and its photo is shown"""
 
     bl_idname = "resect.activate_photo_match"
@@ -83,16 +92,15 @@ class RESECT_OT_activate_photo_match(bpy.types.Operator):
 
     camera: StringProperty(name="Camera")
 
-    def execute(self, context):
+    def run(self, context):
         cam = context.scene.objects.get(self.camera)
         if not state.is_photo_match(cam):
-            self.report({"ERROR"}, f"'{self.camera}' is not a photo-match camera")
-            return {"CANCELLED"}
+            raise ResectionError(rpt_("'{name}' is not a photo-match camera").format(name=self.camera))
         activate(context, cam, self.report)
         return {"FINISHED"}
 
 
-class RESECT_OT_add_control_point(bpy.types.Operator):
+class RESECT_OT_add_control_point(Reporting, bpy.types.Operator):
     """Add control points: an Empty at the 3D cursor, or one at each selected mesh vertex"""
 
     bl_idname = "resect.add_control_point"
@@ -109,26 +117,26 @@ class RESECT_OT_add_control_point(bpy.types.Operator):
     )
     name: StringProperty(name="Name", default="CP")
 
-    def execute(self, context):
-        try:
-            photo_setup.check_name(self.name)
-        except ResectionError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+    def run(self, context):
+        photo_setup.check_name(self.name)
         if self.source == "CURSOR":
             locations = [context.scene.cursor.location.copy()]
         else:
             locations = _selected_vertex_locations(context)
             if not locations:
-                self.report({"ERROR"}, "No mesh vertices are selected")
-                return {"CANCELLED"}
+                raise ResectionError(rpt_("No mesh vertices are selected"))
         was_edit = context.mode == "EDIT_MESH"
         if was_edit:
             bpy.ops.object.mode_set(mode="OBJECT")
         made = [photo_setup.add_control_point(context, self.name, loc) for loc in locations]
         if was_edit:
             bpy.ops.object.mode_set(mode="EDIT")
-        self.report({"INFO"}, f"Added {len(made)} control point(s): {', '.join(o.name for o in made)}")
+        self.report(
+            {"INFO"},
+            rpt_("Added {n} control point(s): {names}").format(
+                n=len(made), names=", ".join(o.name for o in made)
+            ),
+        )
         state.tag_redraw(context)
         return {"FINISHED"}
 
@@ -146,7 +154,7 @@ def _selected_vertex_locations(context):
     return out
 
 
-class RESECT_OT_import_control_points(bpy.types.Operator, ImportHelper):
+class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, ImportHelper):
     """Import control points (name, X, Y, Z, optional sigma) from a CSV or whitespace text file"""
 
     bl_idname = "resect.import_control_points"
@@ -155,16 +163,17 @@ class RESECT_OT_import_control_points(bpy.types.Operator, ImportHelper):
 
     filter_glob: StringProperty(default="*.csv;*.txt;*.xyz;*.dat", options={"HIDDEN"})
 
-    def execute(self, context):
-        try:
-            had_origin = georef.ORIGIN in context.scene
-            with state.busy(context):
-                text = photo_setup.read_survey_file(self.filepath)
-                added, moved = photo_setup.import_control_points(context, text)
-        except ResectionError as exc:
-            self.report({"ERROR"}, f"Nothing imported: {exc}")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Imported {len(added)} control point(s), moved {len(moved)}")
+    def run(self, context):
+        had_origin = georef.ORIGIN in context.scene
+        with state.busy(context):
+            text = photo_setup.read_survey_file(self.filepath)
+            added, moved = photo_setup.import_control_points(context, text)
+        self.report(
+            {"INFO"},
+            rpt_("Imported {added} control point(s), moved {moved}").format(
+                added=len(added), moved=len(moved)
+            ),
+        )
         note = photo_setup.renamed_note(added)
         if note:
             self.report({"WARNING"}, note)
@@ -172,14 +181,16 @@ class RESECT_OT_import_control_points(bpy.types.Operator, ImportHelper):
             o = georef.origin(context.scene)
             self.report(
                 {"INFO"},
-                f"The scene is placed at a local origin ({o[0]:.1f}, {o[1]:.1f}, {o[2]:.1f}) so that "
-                "Blender's float32 locations keep millimetres; results are in the original coordinates",
+                rpt_(
+                    "The scene is placed at a local origin ({x:.1f}, {y:.1f}, {z:.1f}) so that Blender's "
+                    "float32 locations keep millimetres; results are in the original coordinates"
+                ).format(x=o[0], y=o[1], z=o[2]),
             )
         state.tag_redraw(context)
         return {"FINISHED"}
 
 
-class RESECT_OT_import_gcp_list(bpy.types.Operator, ImportHelper):
+class RESECT_OT_import_gcp_list(ImportReporting, bpy.types.Operator, ImportHelper):
     """Import an OpenDroneMap gcp_list.txt: control points, and the image points of the photo matches
     whose photos it names"""
 
@@ -189,20 +200,21 @@ class RESECT_OT_import_gcp_list(bpy.types.Operator, ImportHelper):
 
     filter_glob: StringProperty(default="*.txt", options={"HIDDEN"})
 
-    def execute(self, context):
-        try:
-            with state.busy(context):
-                empties, counts = photo_setup.import_odm(context, photo_setup.read_survey_file(self.filepath))
-        except ResectionError as exc:
-            self.report({"ERROR"}, f"Nothing imported: {exc}")
-            return {"CANCELLED"}
-        per = ", ".join(f"{n} in '{c}'" for c, n in counts.items()) or "no photo match named in the file"
-        self.report({"INFO"}, f"Imported {len(empties)} control point(s); image points: {per}")
+    def run(self, context):
+        with state.busy(context):
+            empties, counts = photo_setup.import_odm(context, photo_setup.read_survey_file(self.filepath))
+        per = ", ".join(rpt_("{n} in '{camera}'").format(n=n, camera=c) for c, n in counts.items())
+        self.report(
+            {"INFO"},
+            rpt_("Imported {n} control point(s); image points: {per}").format(
+                n=len(empties), per=per or rpt_("no photo match named in the file")
+            ),
+        )
         state.tag_redraw(context)
         return {"FINISHED"}
 
 
-class RESECT_OT_import_pairs(bpy.types.Operator, ImportHelper):
+class RESECT_OT_import_pairs(ImportReporting, bpy.types.Operator, ImportHelper):
     """Import the image points of this photo match from a CSV (name,X,Y,Z,u,v or name,u,v)"""
 
     bl_idname = "resect.import_pairs"
@@ -215,20 +227,18 @@ class RESECT_OT_import_pairs(bpy.types.Operator, ImportHelper):
     def poll(cls, context):
         return _poll_photo_match(cls, context)
 
-    def execute(self, context):
+    def run(self, context):
         cam = state.active_photo_match(context)
-        try:
-            with state.busy(context):
-                n = photo_setup.import_pairs(context, cam, photo_setup.read_survey_file(self.filepath))
-        except ResectionError as exc:
-            self.report({"ERROR"}, f"Nothing imported: {exc}")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Imported {n} image point(s) into '{cam.name}'")
+        with state.busy(context):
+            n = photo_setup.import_pairs(context, cam, photo_setup.read_survey_file(self.filepath))
+        self.report(
+            {"INFO"}, rpt_("Imported {n} image point(s) into '{camera}'").format(n=n, camera=cam.name)
+        )
         state.tag_redraw(context)
         return {"FINISHED"}
 
 
-class RESECT_OT_export_pairs(bpy.types.Operator, ExportHelper):
+class RESECT_OT_export_pairs(Reporting, bpy.types.Operator, ExportHelper):
     """Export the pairs of this photo match as CSV: name, X, Y, Z (exact), u, v"""
 
     bl_idname = "resect.export_pairs"
@@ -237,25 +247,22 @@ class RESECT_OT_export_pairs(bpy.types.Operator, ExportHelper):
 
     filename_ext = ".csv"
     filter_glob: StringProperty(default="*.csv", options={"HIDDEN"})
+    failure = n_("Cannot export the pairs: {error}")
+    handled = (ResectionError, OSError)
 
     @classmethod
     def poll(cls, context):
         return _poll_photo_match(cls, context)
 
-    def execute(self, context):
-        cam = state.active_photo_match(context)
-        try:
-            text = photo_setup.export_pairs(context, cam)
-            with open(bpy.path.abspath(self.filepath), "w", encoding="utf-8") as f:
-                f.write(text)
-        except (ResectionError, OSError) as exc:
-            self.report({"ERROR"}, f"Cannot export the pairs: {exc}")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Wrote {self.filepath}")
+    def run(self, context):
+        text = photo_setup.export_pairs(context, state.active_photo_match(context))
+        with open(bpy.path.abspath(self.filepath), "w", encoding="utf-8") as f:
+            f.write(text)
+        self.report({"INFO"}, rpt_("Wrote {path}").format(path=self.filepath))
         return {"FINISHED"}
 
 
-class RESECT_OT_mark_control_points(bpy.types.Operator):
+class RESECT_OT_mark_control_points(Reporting, bpy.types.Operator):
     """Mark the selected Empties as control points and gather them in the Control Points collection"""
 
     bl_idname = "resect.mark_control_points"
@@ -269,19 +276,15 @@ class RESECT_OT_mark_control_points(bpy.types.Operator):
             return False
         return True
 
-    def execute(self, context):
-        try:
-            marked = photo_setup.mark_control_points(
-                context, [o for o in context.selected_objects if o.type == "EMPTY"]
-            )
-        except ResectionError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"{len(marked)} Empties are now control points")
+    def run(self, context):
+        marked = photo_setup.mark_control_points(
+            context, [o for o in context.selected_objects if o.type == "EMPTY"]
+        )
+        self.report({"INFO"}, rpt_("{n} Empties are now control points").format(n=len(marked)))
         return {"FINISHED"}
 
 
-class RESECT_OT_solve(bpy.types.Operator):
+class RESECT_OT_solve(Reporting, bpy.types.Operator):
     """Find the camera's position and rotation from the pairs and place it to match the photo"""
 
     bl_idname = "resect.solve"
@@ -297,6 +300,7 @@ class RESECT_OT_solve(bpy.types.Operator):
         default=False,
         options={"SKIP_SAVE"},
     )
+    failure = n_("Cannot solve '{camera}': {error}")  # from Python, 'ERROR': bpy.ops raises RuntimeError
 
     @classmethod
     def poll(cls, context):
@@ -306,20 +310,20 @@ class RESECT_OT_solve(bpy.types.Operator):
         # From a button the panel shows a failure in full in its red box, and the status bar says it:
         # an error report would also open a popup at the mouse, which holds every key until the
         # mouse leaves it (issue 14: two Ctrl+Z right after it did nothing).
-        return self.solve(context, failure="WARNING")
+        self.failure_level = "WARNING"
+        return self.execute(context)
 
-    def execute(self, context):
-        return self.solve(context, failure="ERROR")  # from Python: bpy.ops raises RuntimeError
+    def reason(self, exc):
+        return live.gui_message(exc)
 
-    def solve(self, context, failure):
+    def refuse(self, context, exc):
+        live.set_error(context, state.active_photo_match(context), exc)  # for the panel's red box
+        super().refuse(context, exc)
+
+    def run(self, context):
         cam = state.active_photo_match(context)
-        try:
-            initial = photo_problem.initial_from_pose(cam, context.scene) if self.from_pose else None
-            result, messages = solving.solve_camera(context, cam, progress=True, initial=initial)
-        except ResectionError as exc:
-            live.set_error(context, cam, exc)
-            self.report({failure}, f"Cannot solve '{cam.name}': {live.gui_message(exc)}")
-            return {"CANCELLED"}
+        initial = photo_problem.initial_from_pose(cam, context.scene) if self.from_pose else None
+        result, messages = solving.solve_camera(context, cam, progress=True, initial=initial)
         for msg in messages:
             self.report({"INFO"}, msg)
         lens_note = live.lens_note(context, cam, result)  # a wrong lens rather than a wrong pair
@@ -332,7 +336,7 @@ class RESECT_OT_solve(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class RESECT_OT_solve_all(bpy.types.Operator):
+class RESECT_OT_solve_all(Reporting, bpy.types.Operator):
     """Solve every photo match of the scene"""
 
     bl_idname = "resect.solve_all"
@@ -346,7 +350,7 @@ class RESECT_OT_solve_all(bpy.types.Operator):
             return False
         return True
 
-    def execute(self, context):
+    def run(self, context):
         done, failed = 0, []
         for cam in state.photo_matches(context.scene):
             try:
@@ -356,14 +360,19 @@ class RESECT_OT_solve_all(bpy.types.Operator):
                 live.set_error(context, cam, exc)
                 failed.append(f"{cam.name}: {exc}")
         if failed:
-            self.report({"WARNING"}, f"Solved {done}; failed {len(failed)}: " + "; ".join(failed))
+            self.report(
+                {"WARNING"},
+                rpt_("Solved {done}; failed {n}: {failures}").format(
+                    done=done, n=len(failed), failures="; ".join(failed)
+                ),
+            )
         else:
-            self.report({"INFO"}, f"Solved {done} photo match(es)")
+            self.report({"INFO"}, rpt_("Solved {n} photo match(es)").format(n=done))
         state.tag_redraw(context)
         return {"FINISHED"}
 
 
-class RESECT_OT_pair_remove(bpy.types.Operator):
+class RESECT_OT_pair_remove(Reporting, bpy.types.Operator):
     """Remove the active pair from the photo match"""
 
     bl_idname = "resect.pair_remove"
@@ -378,18 +387,18 @@ class RESECT_OT_pair_remove(bpy.types.Operator):
             return False
         return True
 
-    def execute(self, context):
+    def run(self, context):
         pm = state.active_photo_match(context).photo_match
         index = min(pm.active_point, len(pm.points) - 1)
         name = pm.points[index].name
         pm.points.remove(index)
         pm.active_point = max(0, min(index, len(pm.points) - 1))
-        self.report({"INFO"}, f"Removed pair '{name}'")
+        self.report({"INFO"}, rpt_("Removed pair '{name}'").format(name=name))
         state.tag_redraw(context)
         return {"FINISHED"}
 
 
-class RESECT_OT_pair_auto(bpy.types.Operator):
+class RESECT_OT_pair_auto(Reporting, bpy.types.Operator):
     """Pair image points that have no control point with the control point of the same name"""
 
     bl_idname = "resect.pair_auto"
@@ -400,13 +409,13 @@ class RESECT_OT_pair_auto(bpy.types.Operator):
     def poll(cls, context):
         return _poll_photo_match(cls, context)
 
-    def execute(self, context):
+    def run(self, context):
         n = photo_setup.auto_pair(context.scene, state.active_photo_match(context))
-        self.report({"INFO"}, f"Paired {n} point(s) by name")
+        self.report({"INFO"}, rpt_("Paired {n} point(s) by name").format(n=n))
         return {"FINISHED"}
 
 
-class RESECT_OT_export_camera(bpy.types.Operator, ExportHelper):
+class RESECT_OT_export_camera(Reporting, bpy.types.Operator, ExportHelper):
     """Export the solved camera: JSON report, OpenCV (YAML or JSON) or COLMAP text (a folder)"""
 
     bl_idname = "resect.export_camera"
@@ -428,6 +437,8 @@ class RESECT_OT_export_camera(bpy.types.Operator, ExportHelper):
         ],
         default="json",
     )
+    failure = n_("Cannot export '{camera}': {error}")
+    handled = (ResectionError, OSError)
 
     @classmethod
     def poll(cls, context):
@@ -440,19 +451,15 @@ class RESECT_OT_export_camera(bpy.types.Operator, ExportHelper):
         self.filepath = path
         return changed
 
-    def execute(self, context):
+    def run(self, context):
         cam = state.active_photo_match(context)
         path = self.filepath
         if self.format == "opencv-yaml" and path.endswith(".json"):
             path = path[: -len(".json")] + ".yaml"
         if self.format == "colmap" and path.endswith(".json"):
             path = path[: -len(".json")]
-        try:
-            written = solving.export(cam, path, self.format, overwrite=True)  # the file browser asked
-        except (ResectionError, OSError) as exc:
-            self.report({"ERROR"}, f"Cannot export '{cam.name}': {exc}")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Wrote {', '.join(written)}")
+        written = solving.export(cam, path, self.format, overwrite=True)  # the file browser asked
+        self.report({"INFO"}, rpt_("Wrote {path}").format(path=", ".join(written)))
         return {"FINISHED"}
 
 
@@ -470,7 +477,7 @@ def export_path(path, fmt):
     return os.path.join(head, stem + EXPORT_EXTENSIONS.get(fmt, ".json"))
 
 
-class RESECT_OT_write_report_image(bpy.types.Operator, ExportHelper):
+class RESECT_OT_write_report_image(Reporting, bpy.types.Operator, ExportHelper):
     """Write a PNG of the photo with the points, reprojections, residual vectors and a caption"""
 
     bl_idname = "resect.write_report_image"
@@ -479,21 +486,16 @@ class RESECT_OT_write_report_image(bpy.types.Operator, ExportHelper):
 
     filename_ext = ".png"
     filter_glob: StringProperty(default="*.png", options={"HIDDEN"})
+    failure = n_("Cannot write the report image: {error}")
+    handled = (ResectionError, OSError, RuntimeError)
 
     @classmethod
     def poll(cls, context):
         return _poll_solved(cls, context)
 
-    def execute(self, context):
-        from . import api
-
-        cam = state.active_photo_match(context)
-        try:
-            path = api.write_report_image(cam, self.filepath)
-        except (ResectionError, OSError, RuntimeError) as exc:
-            self.report({"ERROR"}, f"Cannot write the report image: {exc}")
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"Wrote {path}")
+    def run(self, context):
+        path = report_image.write_for(state.active_photo_match(context), context.scene, self.filepath)
+        self.report({"INFO"}, rpt_("Wrote {path}").format(path=path))
         return {"FINISHED"}
 
 

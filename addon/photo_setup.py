@@ -5,6 +5,7 @@ import math
 import os
 
 import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError, survey_files
 from . import exif, georef, photo_size, state
@@ -47,6 +48,22 @@ def finite_vector(value, n, what):
             raise ResectionError(f"{what} must be finite numbers, got {value!r}")
         out.append(f)
     return tuple(out)
+
+
+def file_path(path, what):
+    """`path` as text if it can name a file (non-empty, no NUL); ResectionError saying what was given."""
+    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path).strip():
+        raise ResectionError(
+            rpt_("the {what} path must be a non-empty file path, got {path!r}").format(what=what, path=path)
+        )
+    text = os.fspath(path)
+    if isinstance(text, bytes) or "\x00" in text:
+        raise ResectionError(
+            rpt_("the {what} path must be text without NUL characters, got {path!r}").format(
+                what=what, path=path
+            )
+        )
+    return text
 
 
 def control_name(obj):

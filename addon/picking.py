@@ -9,10 +9,12 @@ in pixels with sub-pixel precision (top-left origin, v down).
 import bpy
 from bpy.app.handlers import persistent
 from bpy.app.translations import pgettext_iface as iface_
+from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.props import FloatVectorProperty
 
 from ..core import ResectionError
 from . import control_list, live, photo_setup, state
+from .reporting import Reporting
 
 TOOL = "photo_resection.pick_points"
 
@@ -58,7 +60,7 @@ def _poll(cls, context):
     return True
 
 
-class RESECT_OT_pick_point(bpy.types.Operator):
+class RESECT_OT_pick_point(Reporting, bpy.types.Operator):
     """Click to add an image point for the active (or next unpaired) control point; drag to move one"""
 
     bl_idname = "resect.pick_point"
@@ -77,14 +79,15 @@ class RESECT_OT_pick_point(bpy.types.Operator):
         return cam, cam.photo_match.points[self._index]
 
     def invoke(self, context, event):
+        return self.attempt(self._grab_or_add, context, event)
+
+    def _grab_or_add(self, context, event):
         cam, size = _editor_photo_match(context)
         region = context.region
         x, y = event.mouse_region_x, event.mouse_region_y
         index = nearest_pair(region, cam, size, x, y)
         if index < 0:
             index = self._new_pair(context, cam, region_to_pixel(region, size, x, y))
-            if index is None:
-                return {"CANCELLED"}
         self._cam_name, self._index, self._size = cam.name, index, size
         pair = cam.photo_match.points[index]
         cam.photo_match.active_point = index
@@ -102,16 +105,11 @@ class RESECT_OT_pick_point(bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def _new_pair(self, context, cam, pixel):
-        # The control point shown as "Next click" in the editor and the panel (control_list.py).
+        """A pair at `pixel` for the "Next click" control point (control_list.py); its index."""
         target = control_list.next_control_point(context, cam)
         if target is None:
-            self.report({"ERROR"}, control_list.next_text(context, cam))
-            return None
-        try:
-            photo_setup.add_pair(cam, target, pixel)
-        except ResectionError as exc:
-            self.report({"ERROR"}, str(exc))
-            return None
+            raise ResectionError(control_list.next_text(context, cam))
+        photo_setup.add_pair(cam, target, pixel)
         control_list.advance_after(context, cam, target)
         return len(cam.photo_match.points) - 1
 
@@ -146,12 +144,10 @@ class RESECT_OT_pick_point(bpy.types.Operator):
         if outcome is not None:
             self.report({outcome[0]}, outcome[1])
 
-    def execute(self, context):
+    def run(self, context):
         """Non-interactive form: add a point at `pixel` (the next control point), then solve."""
         cam, _ = _editor_photo_match(context)
         index = self._new_pair(context, cam, tuple(self.pixel))
-        if index is None:
-            return {"CANCELLED"}
         if cam.photo_match.live_solve:
             self._release(context, cam, cam.photo_match.points[index].name)
         state.tag_redraw(context)
@@ -179,7 +175,7 @@ class RESECT_OT_delete_point(bpy.types.Operator):
         cam.photo_match.points.remove(index)
         pm = cam.photo_match
         pm.active_point = max(0, min(pm.active_point, len(pm.points) - 1))
-        self.report({"INFO"}, f"Deleted image point '{name}'")
+        self.report({"INFO"}, rpt_("Deleted image point '{name}'").format(name=name))
         state.tag_redraw(context)
         return {"FINISHED"}
 

@@ -13,9 +13,11 @@ import bpy
 import gpu
 import numpy as np
 from bpy.app.translations import pgettext_iface as iface_
+from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
-from . import overlay, png_writer, result_text, state
+from ..core import ResectionError
+from . import overlay, photo_problem, photo_setup, png_writer, result_text, state
 
 
 def image_pixels(image):
@@ -197,6 +199,24 @@ def ensure_gpu(scene):
             render.resolution_y,
             render.resolution_percentage,
         ) = saved
+
+
+def write_for(cam, scene, path):
+    """The report image of a solved photo match at `path` (Blender's // for the .blend's folder);
+    returns the path. ResectionError if it was never solved, the path cannot name a file, or writing
+    fails."""
+    path = photo_setup.file_path(path, "report image")
+    result = photo_problem.last_result(cam)
+    if result is None:
+        raise ResectionError(
+            rpt_("'{}' has not been solved yet: solve it before writing a report image").format(cam.name)
+        )
+    try:
+        return write_report(cam, scene, bpy.path.abspath(path), result)
+    except OSError as exc:
+        raise ResectionError(
+            rpt_("cannot write the report image {path}: {}").format(exc.strerror or exc, path=path)
+        ) from None
 
 
 def write_report(cam, scene, path, result):
