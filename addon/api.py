@@ -15,6 +15,7 @@ Pixel coordinates are the core's "px" convention: origin at the photo's top-left
 """
 
 import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
 from . import photo_setup, report_image, solving, state
@@ -56,14 +57,16 @@ def _object(obj, what):
             obj.name  # noqa: B018  (touching a removed object raises ReferenceError)
             return obj
     except ReferenceError:
-        raise ResectionError(f"the {what} was deleted from the .blend") from None
-    raise ResectionError(f"the {what} must be a Blender object, got {obj!r}")
+        raise ResectionError(rpt_("the {what} was deleted from the .blend").format(what=what)) from None
+    raise ResectionError(rpt_("the {what} must be a Blender object, got {obj!r}").format(what=what, obj=obj))
 
 
 def _camera(camera):
     _object(camera, "camera")
     if not state.is_photo_match(camera):
-        raise ResectionError(f"'{camera.name}' is not a photo-match camera (use new_photo_match)")
+        raise ResectionError(
+            rpt_("'{}' is not a photo-match camera (use new_photo_match)").format(camera.name)
+        )
     return camera
 
 
@@ -78,10 +81,12 @@ def add_image_point(camera, control_point, uv):
         _object(control_point, "control point")
         if control_point.type != "EMPTY":
             raise ResectionError(
-                f"'{control_point.name}' is not an Empty: only Empties can be control points"
+                rpt_("'{}' is not an Empty: only Empties can be control points").format(control_point.name)
             )
         if control_point.library is not None:
-            raise ResectionError(f"'{control_point.name}' is linked from a library and cannot be marked")
+            raise ResectionError(
+                rpt_("'{}' is linked from a library and cannot be marked").format(control_point.name)
+            )
     photo_setup.check_pair(camera, control_point)
     if control_point is not None and not control_point.photo_control.is_control:
         photo_setup.mark_control_point(bpy.context, control_point)

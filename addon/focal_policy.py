@@ -9,6 +9,7 @@ source. A camera made by a script keeps the lens the script gave it.
 """
 
 from bpy.app.translations import pgettext_iface as iface_
+from bpy.app.translations import pgettext_rpt as rpt_
 
 # Pose (6) and focal (1) from at least 6 pairs leaves 5 degrees of freedom for the blunder test.
 MIN_PAIRS_FREE = 6
@@ -62,5 +63,5 @@ def solve_note(cam, result):
     """A suffix for the solve report when the focal length was freed because it was unknown."""
     pm = cam.photo_match
     if "focal_length" in result.get("solved", []) and not pm.solve_focal and not is_known(pm):
-        return iface_("; focal length solved (no EXIF): {mm:.1f} mm").format(mm=cam.data.lens)
+        return rpt_("; focal length solved (no EXIF): {mm:.1f} mm").format(mm=cam.data.lens)
     return ""

@@ -9,6 +9,7 @@ background can show a clip undistorted. A still photo loads as a one-frame clip.
 import os
 
 import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
 
 from . import state
 
@@ -32,7 +33,9 @@ def single_user_clip(cam_obj):
     for bg in cam_obj.data.background_images:
         if bg.source == "MOVIE_CLIP" and bg.clip == shared:
             bg.clip = pm.clip
-    return f"The movie clip '{shared.name}' was shared: '{cam_obj.name}' now has its own '{pm.clip.name}'"
+    return rpt_("The movie clip '{clip}' was shared: '{camera}' now has its own '{copy}'").format(
+        clip=shared.name, camera=cam_obj.name, copy=pm.clip.name
+    )
 
 
 def show_undistorted(cam_obj, result):

@@ -147,12 +147,12 @@ def release(context, cam, pair_name):
     pair = next((p for p in pm.points if p.name == pair_name), None)
     if pair is None or usable_pairs(cam, include=pair_name) < MIN_PAIRS:
         need = MIN_PAIRS - usable_pairs(cam, include=pair_name)
-        return ("INFO", tip_("{n} more pair(s) to solve").format(n=max(need, 1))) if pair else None
+        return ("INFO", rpt_("{n} more pair(s) to solve").format(n=max(need, 1))) if pair else None
     try:
         result = solve(context, cam, detect_outliers=True, include=pair_name)
     except ResectionError as exc:
         set_error(context, cam, exc)
-        return ("WARNING", tip_("Not solved: {error}").format(error=gui_message(exc)))
+        return ("WARNING", rpt_("Not solved: {error}").format(error=gui_message(exc)))
     flag = next((r.get("flag") for r in result["residuals"] if r["name"] == pair_name), None)
     if flag == "outlier" and usable_pairs(cam, include="") - (0 if pair.held_out else 1) >= MIN_PAIRS:
         res = next(r for r in result["residuals"] if r["name"] == pair_name)
@@ -162,12 +162,12 @@ def release(context, cam, pair_name):
             result = solve(context, cam, detect_outliers=True)
         except ResectionError as exc:
             set_error(context, cam, exc)
-            return ("WARNING", tip_("Not solved: {error}").format(error=gui_message(exc)))
+            return ("WARNING", rpt_("Not solved: {error}").format(error=gui_message(exc)))
         apply(context, cam, result)
-        off = tip_(" ({px:.0f} px off)").format(px=size) if size is not None else ""
+        off = rpt_(" ({px:.0f} px off)").format(px=size) if size is not None else ""
         return (
             "WARNING",
-            tip_(
+            rpt_(
                 "Pair '{name}' looks wrong{off}: held out of the solve. Drag it to the right place, "
                 "delete it, or keep it with 'Use It Anyway'"
             ).format(name=pair_name, off=off),

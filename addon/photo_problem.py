@@ -11,6 +11,7 @@ import json
 import math
 
 import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
 from ..core import ResectionError
@@ -60,14 +61,18 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
         raise ResectionError("select a photo-match camera first (Photo Match > New Photo Match)")
     pm = cam_obj.photo_match
     if pm.image is None:
-        raise ResectionError(f"photo match '{cam_obj.name}' has no photo: choose one in its panel")
+        raise ResectionError(
+            rpt_("photo match '{}' has no photo: choose one in its panel").format(cam_obj.name)
+        )
     size = state.image_size(pm.image)
     if size is None:
         raise ResectionError(
-            f"the photo '{pm.image.name}' has no pixels (is the file '{pm.image.filepath}' missing?)"
+            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
+                pm.image.name, pm.image.filepath
+            )
         )
     if cam_obj.data.type != "PERSP":
-        raise ResectionError(f"camera '{cam_obj.name}' must be a perspective camera")
+        raise ResectionError(rpt_("camera '{}' must be a perspective camera").format(cam_obj.name))
     # matrix_world of objects created or moved by a script is only current after an update.
     if update:
         bpy.context.view_layer.update()
@@ -75,10 +80,14 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
     for pair in pm.points:
         cp = pair.control_point
         if cp is None:
-            raise ResectionError(f"pair '{pair.name}' has no control point: pair it or remove it")
+            raise ResectionError(
+                rpt_("pair '{}' has no control point: pair it or remove it").format(pair.name)
+            )
         if scene.objects.get(cp.name) is None:
             raise ResectionError(
-                f"the control point '{cp.name}' of pair '{pair.name}' is not in the scene (deleted?)"
+                rpt_("the control point '{}' of pair '{}' is not in the scene (deleted?)").format(
+                    cp.name, pair.name
+                )
             )
         points.append(
             {

@@ -24,28 +24,38 @@ def object_name_limit():
 def check_name(name):
     """Raise ResectionError for a control-point name Blender cannot hold (not text, empty, a NUL)."""
     if not isinstance(name, str) or not name.strip():
-        raise ResectionError(f"a control point needs a name (text), got {name!r}")
+        raise ResectionError(rpt_("a control point needs a name (text), got {name!r}").format(name=name))
     if "\x00" in name:
         raise ResectionError(
-            f"the name {name!r} holds a NUL character, which Blender cannot store (it would cut the "
-            "name there): remove it"
+            rpt_(
+                "the name {name!r} holds a NUL character, which Blender cannot store (it would cut the "
+                "name there): remove it"
+            ).format(name=name)
         )
 
 
 def finite_vector(value, n, what):
     """`value` as a tuple of n finite floats; raises ResectionError saying what was given instead."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != n:
-        raise ResectionError(f"{what} must be {n} numbers, got {value!r}")
+        raise ResectionError(
+            rpt_("{what} must be {n} numbers, got {value!r}").format(what=what, n=n, value=value)
+        )
     out = []
     for v in value:
         if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
-            raise ResectionError(f"{what} must be {n} numbers, got {value!r}")
+            raise ResectionError(
+                rpt_("{what} must be {n} numbers, got {value!r}").format(what=what, n=n, value=value)
+            )
         try:
             f = float(v)
         except (TypeError, ValueError, OverflowError):
-            raise ResectionError(f"{what} must be {n} numbers, got {value!r}") from None
+            raise ResectionError(
+                rpt_("{what} must be {n} numbers, got {value!r}").format(what=what, n=n, value=value)
+            ) from None
         if not math.isfinite(f):
-            raise ResectionError(f"{what} must be finite numbers, got {value!r}")
+            raise ResectionError(
+                rpt_("{what} must be finite numbers, got {value!r}").format(what=what, value=value)
+            )
         out.append(f)
     return tuple(out)
 
@@ -89,32 +99,38 @@ def renamed_note(objects):
     differ = [(control_name(o), o.name) for o in objects if control_name(o) != o.name]
     if not differ:
         return None
-    shown = ", ".join(f"'{a}' as '{b}'" for a, b in differ[:3]) + (" ..." if len(differ) > 3 else "")
-    return (
-        f"{len(differ)} control point name(s) are shown differently in the Outliner ({shown}): the name "
-        f"was taken by another object or is longer than Blender's {object_name_limit()} bytes; the full "
-        "name is kept on the Empty, and re-imports and exports use it"
+    shown = ", ".join(rpt_("'{a}' as '{b}'").format(a=a, b=b) for a, b in differ[:3]) + (
+        " ..." if len(differ) > 3 else ""
     )
+    return rpt_(
+        "{n} control point name(s) are shown differently in the Outliner ({shown}): the name "
+        "was taken by another object or is longer than Blender's {limit} bytes; the full "
+        "name is kept on the Empty, and re-imports and exports use it"
+    ).format(n=len(differ), limit=object_name_limit(), shown=shown)
 
 
 def load_image(path):
     """Load (or reuse) an image file; raises ResectionError if it cannot be read."""
     if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
-        raise ResectionError(f"the photo's path must be a file path, got {path!r}")
+        raise ResectionError(rpt_("the photo's path must be a file path, got {path!r}").format(path=path))
     path = os.path.abspath(bpy.path.abspath(os.fspath(path)))
     if "\x00" in path:
-        raise ResectionError(f"the photo's path {path!r} holds a NUL character")
+        raise ResectionError(rpt_("the photo's path {path!r} holds a NUL character").format(path=path))
     if not os.path.isfile(path):
-        raise ResectionError(f"the photo '{path}' does not exist")
+        raise ResectionError(rpt_("the photo '{path}' does not exist").format(path=path))
     before = {i.as_pointer() for i in bpy.data.images}
     try:
         image = bpy.data.images.load(path, check_existing=True)
     except RuntimeError as exc:
-        raise ResectionError(f"the photo '{path}' cannot be read: {exc}") from None
+        raise ResectionError(
+            rpt_("the photo '{path}' cannot be read: {exc}").format(path=path, exc=exc)
+        ) from None
     if state.image_size(image) is None:
         if image.as_pointer() not in before:  # a refused photo leaves no Image behind
             bpy.data.images.remove(image)
-        raise ResectionError(f"the photo '{path}' has no pixels (not an image Blender can read?)")
+        raise ResectionError(
+            rpt_("the photo '{path}' has no pixels (not an image Blender can read?)").format(path=path)
+        )
     return image
 
 
@@ -169,9 +185,16 @@ def use_photo_resolution(scene, cam):
     render.resolution_x, render.resolution_y = size
     render.resolution_percentage = 100
     render.pixel_aspect_x = render.pixel_aspect_y = 1.0
-    return (
-        f"Render resolution set to {size[0]} x {size[1]} px (100 %, square pixels) to match the photo "
-        f"'{cam.photo_match.image.name}'; it was {current[0]} x {current[1]} at {current[2]} %"
+    return rpt_(
+        "Render resolution set to {width} x {height} px (100 %, square pixels) to match the photo "
+        "'{photo}'; it was {old_width} x {old_height} at {old_percentage} %"
+    ).format(
+        width=size[0],
+        height=size[1],
+        photo=cam.photo_match.image.name,
+        old_width=current[0],
+        old_height=current[1],
+        old_percentage=current[2],
     )
 
 
@@ -179,7 +202,7 @@ def add_control_point(context, name, location):
     """An Empty marked as control point at a world location (in the original coordinates when the
     scene has a local origin, see georef.py), in the "Control Points" collection."""
     check_name(name)
-    location = finite_vector(location, 3, f"the location of control point '{name}'")
+    location = finite_vector(location, 3, rpt_("the location of control point '{name}'").format(name=name))
     empty = bpy.data.objects.new(name, None)
     empty[SOURCE_NAME] = name
     empty.empty_display_type = "SPHERE"
@@ -213,7 +236,9 @@ def import_control_points(context, text):
 def mark_control_point(context, obj):
     """Mark an existing Empty as a control point and gather it in the collection (kept elsewhere too)."""
     if obj.type != "EMPTY":
-        raise ResectionError(f"'{obj.name}' is not an Empty: only Empties can be control points")
+        raise ResectionError(
+            rpt_("'{}' is not an Empty: only Empties can be control points").format(obj.name)
+        )
     obj.photo_control.is_control = True
     coll = state.control_collection(context.scene)
     if obj.name not in coll.objects:
@@ -226,8 +251,10 @@ def mark_control_points(context, objects):
     linked = [o.name for o in objects if o.library is not None]
     if linked:
         raise ResectionError(
-            f"{', '.join(linked[:4])} linked from a library: make them local (Object > Relations > "
-            "Make Local) to use them as control points"
+            rpt_(
+                "{} linked from a library: make them local (Object > Relations > "
+                "Make Local) to use them as control points"
+            ).format(", ".join(linked[:4]))
         )
     return [mark_control_point(context, o) for o in objects]
 
@@ -245,7 +272,7 @@ def check_pair(cam, control_point):
     """Raise ResectionError if control_point is already paired in this photo match."""
     if control_point is not None and any(p.control_point == control_point for p in cam.photo_match.points):
         raise ResectionError(
-            f"'{control_point.name}' is already paired in this photo: drag its point instead"
+            rpt_("'{}' is already paired in this photo: drag its point instead").format(control_point.name)
         )
 
 
@@ -289,8 +316,10 @@ def _place(context, rows):
         obj = existing.get(name)
         if obj is not None and obj.library is not None:
             raise ResectionError(
-                f"the control point '{name}' is linked from the library '{obj.library.name}' and cannot "
-                "be moved: make it local (Object > Relations > Make Local) or leave it out of the file"
+                rpt_(
+                    "the control point '{name}' is linked from the library '{}' and cannot "
+                    "be moved: make it local (Object > Relations > Make Local) or leave it out of the file"
+                ).format(obj.library.name, name=name)
             )
     georef.choose_origin(scene, [xyz for _, xyz in rows])
     out = {}
@@ -322,8 +351,9 @@ def import_pairs(context, cam, text):
     missing = [r.name for r in rows if r.xyz is None and r.name not in known]
     if missing:
         raise ResectionError(
-            f"no control point is named {', '.join(missing[:6])}: give X, Y, Z in the file or import "
-            "the control points first"
+            rpt_(
+                "no control point is named {}: give X, Y, Z in the file or import the control points first"
+            ).format(", ".join(missing[:6]))
         )
     empties = dict(known)
     empties.update(_place(context, [(r.name, r.xyz) for r in rows if r.xyz is not None]))

@@ -8,6 +8,8 @@ coordinates with the origin at the corner scale exactly), and the solve is refus
 another shape (a crop or another photo: the picks would be silently wrong).
 """
 
+from bpy.app.translations import pgettext_rpt as rpt_
+
 from ..core import ResectionError
 from . import state
 
@@ -34,9 +36,12 @@ def stale_picks(cam, data):
     pm = cam.photo_match
     if abs(sx - sy) * max(old) > 1.0 and len(pm.points):
         raise ResectionError(
-            f"the photo '{pm.image.name}' is now {new[0]} x {new[1]} px, but its points were picked on a "
-            f"{old[0]} x {old[1]} px photo (was the file replaced?); its shape differs, so the points "
-            "cannot be carried over: load the original photo again, or remove the pairs and pick anew"
+            rpt_(
+                "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
+                "{old_width} x {old_height} px photo (was the file replaced?); its shape differs, so the "
+                "points cannot be carried over: load the original photo again, or remove the pairs and "
+                "pick anew"
+            ).format(photo=pm.image.name, width=new[0], height=new[1], old_width=old[0], old_height=old[1])
         )
     for point in data["points"]:
         point["image"] = [point["image"][0] * sx, point["image"][1] * sy]
@@ -60,9 +65,17 @@ def apply_rescale(cam, rescale):
     record(cam, new)
     if not len(pm.points):
         return None
-    return (
-        f"The photo '{pm.image.name}' is now {new[0]} x {new[1]} px; its {len(pm.points)} points were "
-        f"picked on {old[0]} x {old[1]} px and are scaled by {sx:.4g} to match"
+    return rpt_(
+        "The photo '{photo}' is now {width} x {height} px; its {n} points were picked on "
+        "{old_width} x {old_height} px and are scaled by {sx:.4g} to match"
+    ).format(
+        photo=pm.image.name,
+        width=new[0],
+        height=new[1],
+        n=len(pm.points),
+        old_width=old[0],
+        old_height=old[1],
+        sx=sx,
     )
 
 

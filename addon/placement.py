@@ -21,6 +21,7 @@ the writing (solving.py calls them in that order, after the solve succeeded).
 
 import bpy
 import numpy as np
+from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
 from ..core import ResectionError
@@ -77,15 +78,19 @@ def check(cam):
     Called before solving, so nothing is changed when it raises."""
     if cam.library is not None or (cam.data is not None and cam.data.library is not None):
         raise ResectionError(
-            f"the camera '{cam.name}' is linked from the library '{(cam.library or cam.data.library).name}' "
-            "and cannot be changed: make it local (Object > Relations > Make Local) first"
+            rpt_(
+                "the camera '{camera}' is linked from the library '{library}' "
+                "and cannot be changed: make it local (Object > Relations > Make Local) first"
+            ).format(camera=cam.name, library=(cam.library or cam.data.library).name)
         )
     active = [c for c in cam.constraints if not c.mute and c.influence > 0.0]
     if active:
         names = ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)
         raise ResectionError(
-            f"the camera '{cam.name}' has constraints ({names}) that would move it away from the "
-            "solved pose: delete or mute them in its Object Constraint Properties, then solve"
+            rpt_(
+                "the camera '{}' has constraints ({names}) that would move it away from the "
+                "solved pose: delete or mute them in its Object Constraint Properties, then solve"
+            ).format(cam.name, names=names)
         )
     for id_data, paths, what in (
         (cam, POSE_PATHS + DELTA_PATHS, "transform"),
@@ -95,8 +100,10 @@ def check(cam):
         driven = sorted({d.data_path for d in drivers if d.data_path in paths and not d.mute})
         if driven:
             raise ResectionError(
-                f"the camera '{cam.name}' has drivers on its {what} ({', '.join(driven)}) that would "
-                "override the solve: remove them (right-click > Delete Drivers), then solve"
+                rpt_(
+                    "the camera '{camera}' has drivers on its {what} ({paths}) that would "
+                    "override the solve: remove them (right-click > Delete Drivers), then solve"
+                ).format(camera=cam.name, what=what, paths=", ".join(driven))
             )
         modified = sorted(
             {
@@ -107,13 +114,17 @@ def check(cam):
         )
         if modified:
             raise ResectionError(
-                f"the camera '{cam.name}' has F-curve modifiers on {', '.join(modified)} that a keyframe "
-                "cannot override: remove or mute them in the Graph Editor, then solve"
+                rpt_(
+                    "the camera '{}' has F-curve modifiers on {} that a keyframe "
+                    "cannot override: remove or mute them in the Graph Editor, then solve"
+                ).format(cam.name, ", ".join(modified))
             )
         if _nla_strips(id_data):
             raise ResectionError(
-                f"the camera '{cam.name}' is animated by NLA strips, which the solved pose cannot be "
-                "keyframed over: remove the strips (or solve a copy of the camera without them)"
+                rpt_(
+                    "the camera '{}' is animated by NLA strips, which the solved pose cannot be "
+                    "keyframed over: remove the strips (or solve a copy of the camera without them)"
+                ).format(cam.name)
             )
 
 
@@ -128,7 +139,9 @@ def parent_matrix(cam):
     # Bone, vertex and other parents: what is left of matrix_world once the own transform is divided out.
     basis = np.array(cam.matrix_basis, dtype=np.float64)
     if abs(np.linalg.det(basis[:3, :3])) < 1e-12:
-        raise ResectionError(f"the camera '{cam.name}' has a zero scale: set its scale to 1, then solve")
+        raise ResectionError(
+            rpt_("the camera '{}' has a zero scale: set its scale to 1, then solve").format(cam.name)
+        )
     return np.array(cam.matrix_world, dtype=np.float64) @ np.linalg.inv(basis)
 
 
@@ -139,7 +152,9 @@ def local_matrix(cam, world):
     parent = parent_matrix(cam)
     if not np.all(np.isfinite(parent)) or abs(np.linalg.det(parent[:3, :3])) < 1e-12:
         raise ResectionError(
-            f"the camera's parent '{cam.parent.name}' has a zero scale: the camera cannot be placed under it"
+            rpt_("the camera's parent '{}' has a zero scale: the camera cannot be placed under it").format(
+                cam.parent.name
+            )
         )
     local = np.linalg.solve(parent, np.array(world, dtype=np.float64))
     a = local[:3, :3]
@@ -148,10 +163,12 @@ def local_matrix(cam, world):
     if np.max(np.abs(gram - np.eye(3))) > SHEAR_TOLERANCE:
         scale = tuple(round(s, 3) for s in cam.parent.matrix_world.to_scale())
         raise ResectionError(
-            f"the camera's parent '{cam.parent.name}' is scaled unevenly {scale} and rotated relative to "
-            "the solved camera, so Blender cannot show the camera at the solved pose under it (it would "
-            "be sheared): clear the parent keeping the transform (Alt+P), or apply the parent's scale "
-            "(Ctrl+A), then solve"
+            rpt_(
+                "the camera's parent '{}' is scaled unevenly {scale} and rotated relative to "
+                "the solved camera, so Blender cannot show the camera at the solved pose under it (it would "
+                "be sheared): clear the parent keeping the transform (Alt+P), or apply the parent's scale "
+                "(Ctrl+A), then solve"
+            ).format(cam.parent.name, scale=scale)
         )
     return local
 
@@ -163,9 +180,11 @@ def single_user_data(cam):
     if not others:
         return None
     cam.data = data.copy()
-    return (
-        f"The camera data '{data.name}' was shared with {', '.join(repr(n) for n in others[:4])}: "
-        f"'{cam.name}' now has its own copy '{cam.data.name}', so the solve changes no other camera"
+    return rpt_(
+        "The camera data '{data}' was shared with {others}: "
+        "'{camera}' now has its own copy '{copy}', so the solve changes no other camera"
+    ).format(
+        data=data.name, others=", ".join(repr(n) for n in others[:4]), camera=cam.name, copy=cam.data.name
     )
 
 
@@ -191,7 +210,7 @@ def keyframe(cam, frame):
     keyed = pose + lens
     if not keyed:
         return None
-    return (
-        f"'{cam.name}' is animated: the solved {', '.join(keyed)} are keyframed at frame {frame}, "
+    return rpt_(
+        "'{camera}' is animated: the solved {paths} are keyframed at frame {frame}, "
         "so a frame change keeps the solve there"
-    )
+    ).format(camera=cam.name, paths=", ".join(keyed), frame=frame)

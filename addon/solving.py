@@ -35,8 +35,10 @@ def solve_camera(context, cam, detect_outliers=True, progress=False, initial=Non
     except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
         # A bug in the solver must not become a traceback or a half-placed camera: nothing was written.
         raise ResectionError(
-            f"the solver failed unexpectedly ({type(exc).__name__}: {exc}); the camera is unchanged. "
-            "Please report this with the .blend file"
+            rpt_(
+                "the solver failed unexpectedly ({}: {exc}); the camera is unchanged. "
+                "Please report this with the .blend file"
+            ).format(type(exc).__name__, exc=exc)
         ) from exc
     result["image_size"] = data["image_size"]
     result["solve_seconds"] = time.perf_counter() - start
@@ -82,9 +84,11 @@ def export(cam, path, fmt, overwrite=False):
     Blender's file browser has asked). Any OSError comes back as a ResectionError."""
     result = photo_problem.last_result(cam)
     if result is None:
-        raise ResectionError(f"'{cam.name}' has not been solved yet: solve it before exporting")
+        raise ResectionError(rpt_("'{}' has not been solved yet: solve it before exporting").format(cam.name))
     if fmt not in exports.FORMATS:
-        raise ResectionError(f"unknown export format {fmt!r}: use one of {', '.join(exports.FORMATS)}")
+        raise ResectionError(
+            rpt_("unknown export format {fmt!r}: use one of {}").format(", ".join(exports.FORMATS), fmt=fmt)
+        )
     target = Path(bpy.path.abspath(path))
     image = cam.photo_match.image
     name = (bpy.path.basename(image.filepath) or image.name) if image is not None else "photo.jpg"

@@ -20,7 +20,7 @@ class PR_UL_pairs(bpy.types.UIList):
         # The paired Empty is named only when it differs from the pair (by default they match).
         text = item.name
         if cp is None or cp.name != item.name:
-            text += f" > {cp.name if cp is not None else 'unpaired'}"
+            text += " > " + (cp.name if cp is not None else iface_("unpaired"))
         icon = "EMPTY_AXIS" if cp is not None else "ERROR"
         if item.held_out:
             sub.alert, icon = True, "CANCEL"
@@ -28,13 +28,13 @@ class PR_UL_pairs(bpy.types.UIList):
             sub.alert, icon = True, "ERROR"
         elif item.is_check:
             icon = "HIDE_OFF"
-        sub.label(text=text, icon=icon)
+        sub.label(text=text, icon=icon, translate=False)  # names are the user's
         row = split.row(align=True)
         if item.weight != 1.0:
-            row.label(text=f"w {item.weight:g}")
+            row.label(text=iface_("w {weight:g}").format(weight=item.weight), translate=False)
         if item.has_residual:
             r = (item.residual[0] ** 2 + item.residual[1] ** 2) ** 0.5
-            row.label(text=f"{r:.1f} px")
+            row.label(text=iface_("{r:.1f} px").format(r=r), translate=False)
         else:
             row.label(text="-")
 
@@ -58,6 +58,7 @@ class PhotoMatchPanel:
                 op = row.operator(
                     "resect.activate_photo_match",
                     text=obj.name,
+                    translate=False,
                     icon="RADIOBUT_ON" if obj == cam else "RADIOBUT_OFF",
                     depress=obj == cam,
                 )
@@ -88,7 +89,7 @@ class PhotoMatchPanel:
 
         # The camera model at a glance: focal length, fixed or solved, and where it came from.
         box = layout.box()
-        box.label(text=focal_policy.model_text(cam), icon="CAMERA_DATA")
+        box.label(text=focal_policy.model_text(cam), icon="CAMERA_DATA", translate=False)
         row = box.row(align=True)
         row.prop(cam.data, "lens", text="mm")
         row.prop(pm, "solve_focal", text="Solve", toggle=True)
@@ -105,7 +106,7 @@ class PhotoMatchPanel:
         # What the next click on the photo takes, and the list to choose it from.
         draw_control_points(layout, context, cam)
 
-        layout.label(text=iface_("Pairs in {name}").format(name=cam.name), icon="IMAGE_DATA")
+        layout.label(text=iface_("Pairs in {name}").format(name=cam.name), icon="IMAGE_DATA", translate=False)
         layout.template_list("PR_UL_pairs", "", pm, "points", pm, "active_point", rows=4)
         if 0 <= pm.active_point < len(pm.points):
             pair = pm.points[pm.active_point]
@@ -157,7 +158,8 @@ def draw_control_points(layout, context, cam):
     col.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
     if georef.ORIGIN in scene:
         o = georef.origin(scene)
-        col.label(text=f"Origin {o[0]:.1f}, {o[1]:.1f}, {o[2]:.1f}", icon="ORIENTATION_GLOBAL")
+        text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])
+        col.label(text=text, icon="ORIENTATION_GLOBAL", translate=False)
     if cam is None:
         return
     pm = cam.photo_match
@@ -186,10 +188,12 @@ def wrap_width(context):
 
 
 def wrapped(layout, text, width, icon):
-    """A message in full: wrapped over as many lines as it needs, the icon on the first."""
+    """A message in full: wrapped over as many lines as it needs, the icon on the first.
+
+    `text` is shown as given: translated by the caller (iface_) or the core's own words."""
     col = layout.column(align=True)
     for i, line in enumerate(_wrap(text, width)):
-        col.label(text=line, icon=icon if i == 0 else "BLANK1")
+        col.label(text=line, icon=icon if i == 0 else "BLANK1", translate=False)
 
 
 def px_words(text):
