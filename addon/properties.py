@@ -4,7 +4,9 @@
 - ``Object.photo_match`` (PR_PhotoMatch): on a camera, its photo, image points, settings and last
   result. One camera per photo; several photo matches can live in one scene.
 - ``Object.photo_control`` (PR_ControlPoint): on an Empty, marks it as a control point.
-Update callbacks only tag redraws (style rule 7).
+Update callbacks only tag redraws: they run whenever the property is set (by the UI, a script or
+one of our own operators, in the middle of its work), so anything more there, and above all an
+operator call, would run at times nobody chose.
 """
 
 import bpy

@@ -2,9 +2,12 @@
 """Synthetic resection scenes shared by the tests and the benchmark, and OpenCV as an oracle.
 
 A scene is a true camera (station, cam_to_world, principal distance) and control points placed in
-front of it, with their exact photo coordinates (photo frame: x right, y up). The kinds follow the
-anchors in shared/notes/anchors.md: the EPnP protocol, exactly planar control, oblique views (60-85
-deg off nadir) and a vertical aerial photo with raw UTM coordinates.
+front of it, with their exact photo coordinates (photo frame: x right, y up). The kinds are those the
+benchmark compares against OpenCV, PoseLib and COLMAP (README, Benchmark): the EPnP paper's protocol
+(640 x 480 px, f = 800 px, points with x, y in [-2, 2] and depth 4-8 in front of a randomly posed
+camera), exactly planar control, oblique views (60-85 deg off nadir) and a vertical aerial photo
+(f = 152 mm, 230 mm format at 15 um, 4500-5000 m flying height) in raw UTM coordinates, where
+solvers that do not centre their coordinates lose precision.
 """
 
 import math

@@ -112,7 +112,8 @@ def test_overlay_draws_points_reprojections_and_residuals_offscreen(api, tmp_ima
     cam, _ = helpers.make_match(api, tmp_image(w, h), truth, n=8, noise=0.6, seed=5)
     api.solve(cam)
     cam.photo_match.residual_scale = 30.0
-    # GPU calls only work headless after one Workbench render (shared/notes/blender-testing.md).
+    # In background mode every gpu call raises "not available in background mode" until one render
+    # has run; a 4 x 4 Workbench render (under a second) makes offscreen drawing work (bpy 4.2-5.3).
     scene.render.engine = "BLENDER_WORKBENCH"
     rx, ry = scene.render.resolution_x, scene.render.resolution_y
     scene.render.resolution_x = scene.render.resolution_y = 4

@@ -96,7 +96,8 @@ def test_paper_station_leaves_larger_residuals(data, result):
     best = least_squares(residuals, np.zeros(3), xtol=1e-15, ftol=1e-15, gtol=1e-15)
     rms_paper = math.sqrt(2 * best.cost / len(photo))
     assert rms_paper > 3 * result["rms"]
-    assert rms_paper == pytest.approx(8e-3, rel=0.5)  # anchors.md: about 8 um
+    # The paper's RESEC-1 station leaves about 8 um at its best rotation (README, Casa Grande).
+    assert rms_paper == pytest.approx(8e-3, rel=0.5)
 
 
 def test_pixels_and_millimetres_agree(data, result):
