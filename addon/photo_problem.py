@@ -11,6 +11,7 @@ import json
 import math
 
 import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
 from ..core import ResectionError
@@ -19,10 +20,28 @@ from . import camera_model, focal_policy, georef, placement, state
 
 
 def camera_principal_distance(cam_obj, size):
+    """The principal distance in pixels of the camera's lens and sensor on a photo of `size`."""
     cam = cam_obj.data
     return camera_model.principal_distance_px(
         cam.lens, cam.sensor_fit, cam.sensor_width, cam.sensor_height, *size
     )
+
+
+def camera_interior(cam_obj, size):
+    """The interior orientation of the camera as it is now: (principal distance, (u0, v0)) in pixels,
+    from its lens and sensor, and from its shift (where Blender puts the principal point)."""
+    cam = cam_obj.data
+    pp = camera_model.principal_point_px(cam.shift_x, cam.shift_y, cam.sensor_fit, *size)
+    return camera_principal_distance(cam_obj, size), pp
+
+
+def camera_pose(cam_obj):
+    """(station, cam_to_world) of the camera as it is now, in the scene's (local) coordinates.
+
+    The axes are matrix_world's columns scaled to unit length: Blender's camera view ignores the
+    object's scale too (a mirrored camera keeps its mirror)."""
+    mw = cam_obj.matrix_world
+    return tuple(mw.translation), [tuple(row) for row in mw.to_3x3().normalized()]
 
 
 def principal_point(cam_obj, size):
@@ -42,14 +61,18 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
         raise ResectionError("select a photo-match camera first (Photo Match > New Photo Match)")
     pm = cam_obj.photo_match
     if pm.image is None:
-        raise ResectionError(f"photo match '{cam_obj.name}' has no photo: choose one in its panel")
+        raise ResectionError(
+            rpt_("photo match '{}' has no photo: choose one in its panel").format(cam_obj.name)
+        )
     size = state.image_size(pm.image)
     if size is None:
         raise ResectionError(
-            f"the photo '{pm.image.name}' has no pixels (is the file '{pm.image.filepath}' missing?)"
+            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
+                pm.image.name, pm.image.filepath
+            )
         )
     if cam_obj.data.type != "PERSP":
-        raise ResectionError(f"camera '{cam_obj.name}' must be a perspective camera")
+        raise ResectionError(rpt_("camera '{}' must be a perspective camera").format(cam_obj.name))
     # matrix_world of objects created or moved by a script is only current after an update.
     if update:
         bpy.context.view_layer.update()
@@ -59,10 +82,14 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
     for pair in pm.points:
         cp = pair.control_point
         if cp is None:
-            raise ResectionError(f"pair '{pair.name}' has no control point: pair it or remove it")
+            raise ResectionError(
+                rpt_("pair '{}' has no control point: pair it or remove it").format(pair.name)
+            )
         if cp.name not in in_scene:
             raise ResectionError(
-                f"the control point '{cp.name}' of pair '{pair.name}' is not in the scene (deleted?)"
+                rpt_("the control point '{}' of pair '{}' is not in the scene (deleted?)").format(
+                    cp.name, pair.name
+                )
             )
         points.append(
             {

@@ -6,12 +6,10 @@ from pathlib import Path
 
 import bpy
 import numpy as np
+from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError, diagnose_json, exports, solve_json
-from . import lens, photo_problem, photo_setup, photo_size, placement, state
-
-# A live solve slower than this (seconds) is skipped while dragging, so the drag stays smooth.
-LIVE_BUDGET = 0.05
+from . import lens, photo_problem, photo_setup, photo_size, placement, result_text, state
 
 
 def solve_camera(context, cam, detect_outliers=True, progress=False, initial=None):
@@ -37,8 +35,10 @@ def solve_camera(context, cam, detect_outliers=True, progress=False, initial=Non
     except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
         # A bug in the solver must not become a traceback or a half-placed camera: nothing was written.
         raise ResectionError(
-            f"the solver failed unexpectedly ({type(exc).__name__}: {exc}); the camera is unchanged. "
-            "Please report this with the .blend file"
+            rpt_(
+                "the solver failed unexpectedly ({}: {exc}); the camera is unchanged. "
+                "Please report this with the .blend file"
+            ).format(type(exc).__name__, exc=exc)
         ) from exc
     result["image_size"] = data["image_size"]
     result["solve_seconds"] = time.perf_counter() - start
@@ -72,14 +72,8 @@ def diagnose(context, cam):
 
 
 def summary(result):
-    """One line for the status bar and the report."""
-    x, y, z = result["position"]
-    o, p, k = result["omega_phi_kappa"]
-    return (
-        f"Solved: RMS {result['rms']:.3f} px, {result['iterations']} iterations "
-        f"({result['seed']['method']} seed); camera at ({x:.3f}, {y:.3f}, {z:.3f}), "
-        f"omega-phi-kappa ({o:.3f}, {p:.3f}, {k:.3f}) deg"
-    )
+    """One line for the status bar and the report (result_text.py)."""
+    return result_text.status(result, rpt_)
 
 
 def export(cam, path, fmt, overwrite=False):
@@ -90,9 +84,11 @@ def export(cam, path, fmt, overwrite=False):
     Blender's file browser has asked). Any OSError comes back as a ResectionError."""
     result = photo_problem.last_result(cam)
     if result is None:
-        raise ResectionError(f"'{cam.name}' has not been solved yet: solve it before exporting")
+        raise ResectionError(rpt_("'{}' has not been solved yet: solve it before exporting").format(cam.name))
     if fmt not in exports.FORMATS:
-        raise ResectionError(f"unknown export format {fmt!r}: use one of {', '.join(exports.FORMATS)}")
+        raise ResectionError(
+            rpt_("unknown export format {fmt!r}: use one of {}").format(", ".join(exports.FORMATS), fmt=fmt)
+        )
     target = Path(bpy.path.abspath(path))
     image = cam.photo_match.image
     name = (bpy.path.basename(image.filepath) or image.name) if image is not None else "photo.jpg"
