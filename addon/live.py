@@ -60,13 +60,14 @@ def usable_pairs(cam, include=""):
     return sum(1 for p in cam.photo_match.points if p.enabled and (not p.held_out or p.name == include))
 
 
-def solve(context, cam, detect_outliers=True, include="", pose_only=False):
+def solve(context, cam, detect_outliers=True, include="", pose_only=False, update=True):
     """Solve without touching the scene: the result dict; raises ResectionError.
 
     `include` names a held-out pair to use all the same (to test it again after it was moved);
-    `pose_only` holds the interior orientation at the camera's current values.
+    `pose_only` holds the interior orientation at the camera's current values; `update=False`
+    reads the Empties' matrix_world as they are (see DragSolver.step).
     """
-    data = photo_problem.problem_input(cam, context.scene, detect_outliers=detect_outliers)
+    data = photo_problem.problem_input(cam, context.scene, detect_outliers=detect_outliers, update=update)
     if pose_only:
         data["solve"] = {"focal_length": False, "principal_point": False, "distortion": []}
     for pair, point in zip(cam.photo_match.points, data["points"]):
@@ -128,7 +129,11 @@ class DragSolver:
             return
         try:
             # The last solve's interior orientation is on the camera: hold it while dragging.
-            result = solve(context, cam, detect_outliers=False, pose_only=cam.photo_match.has_result)
+            # A drag moves only a picked pixel and the camera: the Empties are as the last update
+            # left them, so the scene update (2-3 ms for 200 pairs) is left to Blender's redraw.
+            result = solve(
+                context, cam, detect_outliers=False, pose_only=cam.photo_match.has_result, update=False
+            )
         except ResectionError as exc:
             set_error(context, cam, exc)
             return
