@@ -334,9 +334,7 @@ def import_odm(context, text):
     per_camera = {}
     for cam in state.photo_matches(context.scene):
         name = bpy.path.basename(cam.photo_match.image.filepath) if cam.photo_match.image else ""
-        if not name or not any(
-            survey_files._basename(p.image) == name or p.image == name for p in gcps.points
-        ):
+        if not name or not survey_files.image_sightings(gcps, name):
             continue
         per_camera[cam.name] = survey_files.odm_image_points(gcps, name)
     empties = _place(context, list(control.items()))

@@ -13,6 +13,7 @@ import os
 import sys
 import warnings
 
+from .bounded_read import read_bounded
 from .contract import solve_json
 from .errors import ResectionError
 
@@ -43,23 +44,21 @@ def _parse_int(text):
 
 
 def _read(path, limit):
-    """The input bytes (at most limit + 1 are read); ResectionError when it cannot be read."""
-    try:
-        if path == "-":
-            if sys.stdin is None:
-                raise ResectionError("cannot read standard input: it is closed")
-            data = sys.stdin.buffer.read(limit + 1)
-        else:
-            with open(path, "rb") as f:
-                data = f.read(limit + 1)
-    except OSError as exc:
-        raise ResectionError(f"cannot read {path}: {exc.strerror or exc}") from None
-    if len(data) > limit:
-        where = "standard input" if path == "-" else path
-        raise ResectionError(
+    """The input text (at most limit + 1 bytes are read); ResectionError when it cannot be read."""
+    stream = None
+    if path == "-":
+        if sys.stdin is None:
+            raise ResectionError("cannot read standard input: it is closed")
+        stream = sys.stdin.buffer
+    where = "standard input" if path == "-" else path
+
+    def too_large():
+        return ResectionError(
             f"{where} is larger than the limit of {limit // (1024 * 1024)} MiB for an input file: "
             "split the points over several photos, or thin them out"
         )
+
+    data = read_bounded(path, limit, too_large, stream)
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

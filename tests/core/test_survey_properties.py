@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import ResectionError, survey_files
+from core import ResectionError, survey_files, text_table
 from core.survey_files import (
     ImagePointRow,
     read_control_points,
@@ -198,7 +198,7 @@ def test_a_file_above_the_size_limit_is_refused_before_parsing(reader):
 
 
 def test_read_file_reads_at_most_the_limit(tmp_path, monkeypatch):
-    monkeypatch.setattr(survey_files, "MAX_SURVEY_BYTES", 100)
+    monkeypatch.setattr(text_table, "MAX_SURVEY_BYTES", 100)  # where the limit is read
     path = tmp_path / "points.csv"
     path.write_text("A,1,2,3\n" * 12)  # 96 bytes: read whole
     assert survey_files.read_file(path) == path.read_bytes()

@@ -1,0 +1,242 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""OpenDroneMap's ``gcp_list.txt``: a coordinate system, then one GCP sighting per line.
+
+The first line names the coordinate system (EPSG code, PROJ string or ``WGS84 UTM <zone><N|S>``),
+which must be projected and metric; every further line is ``geo_x geo_y geo_z im_x im_y image_name
+[gcp_name]``. The control points come once per name (:func:`odm_control_points`), the image points
+per photo (:func:`odm_image_points`), a photo being matched to the file's image names by one rule
+(:func:`image_sightings`). Read whole or not at all, with text_table.py's tokenizer and messages.
+"""
+
+import re
+from dataclasses import dataclass
+
+from .errors import ResectionError
+from .point_tables import ImagePointRow
+from .text_table import LineError, data_lines, numeric_like, parse_number, raise_problems
+from .validation import name_list
+
+_ODM_NUMBERS = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")
+_ODM_FORMAT = "geo_x geo_y geo_z im_x im_y image_name [gcp_name]"
+
+
+@dataclass(frozen=True)
+class OdmGcp:
+    """One line of a gcp_list.txt: a GCP seen at pixel (im_x, im_y) = uv of one image."""
+
+    name: str
+    xyz: tuple[float, float, float]
+    image: str
+    uv: tuple[float, float]
+    line: int
+    generated_name: bool = False
+
+
+@dataclass
+class OdmGcps:
+    """A gcp_list.txt: its coordinate system (as written) and its lines."""
+
+    crs: str
+    points: list[OdmGcp]
+
+
+def _odm_fields(line):
+    """Tab-separated fields when the line has six of them (names may hold blanks), else blanks."""
+    if "\t" in line:
+        fields = [f.strip() for f in line.split("\t")]
+        if len(fields) >= 6 and all(fields[:6]):
+            return fields
+    return line.split()
+
+
+def _short(value):
+    text = repr(value)
+    return text[:-2] if text.endswith(".0") else text
+
+
+_EPSG = re.compile(r"epsg\s*:\s*([0-9]+)", re.IGNORECASE)
+_PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
+_WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
+_GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
+# EPSG 4000-4999 are geographic systems (degrees), but for these geocentric (metric X, Y, Z) ones.
+_GEOCENTRIC_EPSG = {4936, 4978}
+_DEGREE_WORDS = re.compile(r"\b(lat|lon|long|latitude|longitude|degrees?|geographic|crs84)\b", re.IGNORECASE)
+ODM_CRS_FORMS = (
+    "EPSG:<code> (e.g. EPSG:32617), a PROJ string (+proj=utm +zone=17 ...) or WGS84 UTM <zone><N or S>"
+)
+
+
+def check_odm_crs(crs, line=1):
+    """Refuse a gcp_list.txt coordinate system that is geographic (degrees) or not one ODM reads.
+
+    The resection needs projected, metric coordinates (a world in which a metre is a metre in every
+    direction); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
+    """
+    where = f"the GCP file's coordinate system (line {line}) is {crs!r}"
+    degrees = (
+        f"{where}: geographic coordinates (longitude, latitude in degrees); the resection needs "
+        "projected coordinates in metres: convert the GCPs to a projected system (e.g. their UTM zone, "
+        "EPSG:326xx or EPSG:327xx) and write it on the first line"
+    )
+    epsg = _EPSG.fullmatch(crs.strip())
+    if epsg:
+        code = int(epsg.group(1))
+        if 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG:
+            raise ResectionError(degrees)
+        return
+    proj = _PROJ.search(crs)
+    if proj:
+        if proj.group(1).lower() in _GEOGRAPHIC_PROJ:
+            raise ResectionError(degrees)
+        return
+    if _WGS84_UTM.fullmatch(crs.strip()):
+        return
+    if _DEGREE_WORDS.search(crs) or re.fullmatch(r"wgs\s*-?\s*84", crs.strip(), re.IGNORECASE):
+        raise ResectionError(degrees)
+    raise ResectionError(f"{where}: not a coordinate system a GCP file may name; give {ODM_CRS_FORMS}")
+
+
+def read_odm_gcp(text):
+    """An OpenDroneMap gcp_list.txt: the coordinate system line, then one GCP sighting per line.
+
+    Lines are ``geo_x geo_y geo_z im_x im_y image_name [gcp_name]`` separated by blanks or tabs;
+    further columns are ignored. A line without gcp_name is named after its coordinates
+    (``gcp_<geo_x>_<geo_y>``, with ``_<geo_z>`` when points differ only in height), or after the
+    named GCP with exactly these coordinates, so one control point is shared by every image that
+    sees it. (im_x, im_y) are kept as written: pixels from the top-left of the image, y down.
+    """
+    what = "GCP file"
+    lines = data_lines(text, what)
+    if not lines:
+        raise ResectionError(
+            f"the {what} is empty: its first line must be the coordinate system (e.g. EPSG:32617), "
+            f"then one line per GCP: {_ODM_FORMAT}"
+        )
+    crs_number, crs_line = lines[0]
+    crs = crs_line.strip()
+    tokens = crs.split()
+    if len(tokens) >= 5 and all(numeric_like(t) for t in tokens[:5]):
+        raise ResectionError(
+            f"could not read the {what}: line {crs_number} is a GCP, but the first line must name the "
+            "coordinate system, e.g. EPSG:32617, a PROJ string (+proj=utm +zone=17 +datum=WGS84 "
+            "+units=m +no_defs) or WGS84 UTM 17N"
+        )
+    check_odm_crs(crs, crs_number)
+    if len(lines) == 1:
+        raise ResectionError(f"the {what} has a coordinate system (line {crs_number}) but no GCP lines")
+    parsed, problems = [], []
+    for number, line in lines[1:]:
+        fields = _odm_fields(line)
+        if len(fields) < 6:
+            labels = [*_ODM_NUMBERS, "image_name"]
+            problems.append(
+                (
+                    number,
+                    f"{len(fields)} values, {name_list(labels[len(fields) :])} missing: give {_ODM_FORMAT}",
+                )
+            )
+            continue
+        here, values = [], []
+        for label, value in zip(_ODM_NUMBERS, fields[:5]):
+            try:
+                values.append(parse_number(value, label))
+            except LineError as exc:
+                here.append(str(exc))
+        if here:
+            problems.append((number, "; ".join(here)))
+            continue
+        name = fields[6] if len(fields) > 6 and fields[6] else None
+        parsed.append((number, tuple(values[:3]), fields[5], (values[3], values[4]), name))
+    # Names for unnamed lines: the named GCP at exactly these coordinates, else from the coordinates.
+    named_at = {}
+    for _, xyz, _, _, name in parsed:
+        if name is not None:
+            named_at.setdefault(xyz, set()).add(name)
+    heights = {}
+    for _, xyz, _, _, name in parsed:
+        if name is None:
+            heights.setdefault(xyz[:2], set()).add(xyz[2])
+    points, first_seen = [], {}
+    for number, xyz, image, uv, name in parsed:
+        generated = False
+        if name is None:
+            names = named_at.get(xyz, set())
+            if len(names) == 1:
+                name = next(iter(names))
+            else:
+                generated = True
+                name = f"gcp_{_short(xyz[0])}_{_short(xyz[1])}"
+                if len(heights[xyz[:2]]) > 1:
+                    name += f"_{_short(xyz[2])}"
+        key = (image, name)
+        if key in first_seen:
+            problems.append(
+                (
+                    number,
+                    f"the image {image!r} has the GCP {name!r} twice (lines {first_seen[key]} and {number}): "
+                    "keep one",
+                )
+            )
+            continue
+        first_seen[key] = number
+        points.append(OdmGcp(name, xyz, image, uv, number, generated))
+    raise_problems(what, problems)
+    return OdmGcps(crs, points)
+
+
+def odm_control_points(gcps):
+    """{name: (X, Y, Z)} of every GCP once, in file order; ResectionError for a name at two places."""
+    where, problems = {}, []
+    for point in gcps.points:
+        if point.name not in where:
+            where[point.name] = (point.xyz, point.line)
+        elif where[point.name][0] != point.xyz:
+            xyz, line = where[point.name]
+            problems.append(
+                (
+                    point.line,
+                    f"the GCP {point.name!r} has other coordinates than on line {line} "
+                    f"({', '.join(map(repr, point.xyz))} instead of {', '.join(map(repr, xyz))}): "
+                    "give one GCP one position, or name the two differently",
+                )
+            )
+    raise_problems("GCP file", problems, intro="the GCP file gives a GCP two positions")
+    return {name: xyz for name, (xyz, _) in where.items()}
+
+
+def image_basename(name):
+    """An image name without its directory (/ or \\), as GCP files are matched to photos."""
+    return re.split(r"[\\/]", name)[-1]
+
+
+def image_sightings(gcps, image_name):
+    """The GCP lines of one image: its name matched exactly (case-sensitively) first, then by its base
+    name without directory on either side; [] when the file does not name it.
+
+    ResectionError when more than one image of the file has that base name.
+    """
+    chosen = [p for p in gcps.points if p.image == image_name]
+    if not chosen:
+        base = image_basename(image_name)
+        chosen = [p for p in gcps.points if image_basename(p.image) == base]
+        images = sorted({p.image for p in chosen})
+        if len(images) > 1:
+            raise ResectionError(
+                f"the image {image_name!r} matches {name_list(map(repr, images))} of the GCP file by "
+                "its base name: give its name as written in the file"
+            )
+    return chosen
+
+
+def odm_image_points(gcps, image_name):
+    """The GCPs seen in one image (:func:`image_sightings`), as :class:`ImagePointRow` with their world
+    coordinates; ResectionError when no image (or more than one by base name) matches.
+    """
+    chosen = image_sightings(gcps, image_name)
+    if not chosen:
+        images = list(dict.fromkeys(p.image for p in gcps.points))
+        raise ResectionError(
+            f"the GCP file has no points for the image {image_name!r}; its images are "
+            f"{name_list(map(repr, images))}"
+        )
+    return [ImagePointRow(p.name, p.xyz, p.uv, p.line) for p in chosen]

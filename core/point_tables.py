@@ -1,0 +1,467 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Point tables: control points and image points, one point per line, read whole or not at all.
+
+- control points: ``name, X, Y, Z`` and an optional ``sigma``;
+- image points: ``name, X, Y, Z, u, v`` or ``name, u, v`` (pixels of existing control points).
+
+The first line is a header when its coordinates are not numbers and it names a known column; with
+a header the columns may come in any order. Fields, numbers and the one error listing every bad
+line come from text_table.py; the text of every number is kept beside its value. Names that a
+spreadsheet would run as a formula are written with an apostrophe in front (:func:`escape_formula`).
+
+Everything here is pure Python.
+"""
+
+import math
+import re
+from dataclasses import dataclass, field
+
+from .errors import ResectionError
+from .text_table import (
+    MAX_LISTED,
+    LineError,
+    data_lines,
+    detect_separator,
+    numeric_like,
+    parse_number,
+    raise_problems,
+    split_fields,
+)
+from .validation import name_list
+
+_UNIT = re.compile(r"\s*[(\[][^()\[\]]*[)\]]$")  # "X (m)", "Easting [m]"
+
+# Header names, compared case-insensitively after _normal().
+_ALIASES = {
+    "name": {
+        "name",
+        "id",
+        "point",
+        "pt",
+        "point_id",
+        "pointid",
+        "point_name",
+        "pointname",
+        "label",
+        "gcp",
+        "punkt",
+    },
+    "x": {"x", "east", "easting", "e", "rechtswert"},
+    "y": {"y", "north", "northing", "n", "hochwert"},
+    "z": {"z", "h", "height", "elev", "elevation", "alt", "altitude", "hoehe", "höhe"},
+    "sigma": {"sigma", "std", "stdev", "stddev", "std_dev", "sd", "accuracy", "acc", "precision"},
+    "u": {"u", "px", "pixel_x", "image_x", "im_x", "col", "column"},
+    "v": {"v", "py", "pixel_y", "image_y", "im_y", "row"},
+}
+_KEY_OF = {alias: key for key, aliases in _ALIASES.items() for alias in aliases}
+_LABEL = {"name": "name", "x": "X", "y": "Y", "z": "Z", "sigma": "sigma", "u": "u", "v": "v"}
+
+_CONTROL_4 = ("name", "x", "y", "z")
+_CONTROL_5 = ("name", "x", "y", "z", "sigma")
+_IMAGE_3 = ("name", "u", "v")
+_IMAGE_6 = ("name", "x", "y", "z", "u", "v")
+
+
+@dataclass(frozen=True)
+class ControlPointRow:
+    """One control point of a file: world coordinates, optional standard deviation, its line."""
+
+    name: str
+    xyz: tuple[float, float, float]
+    sigma: float | None
+    line: int
+    xyz_text: tuple[str, str, str] | None = field(default=None, compare=False)
+
+
+@dataclass(frozen=True)
+class ImagePointRow:
+    """One image point of a file: pixel (u, v), and the world coordinates when the file has them."""
+
+    name: str
+    xyz: tuple[float, float, float] | None
+    uv: tuple[float, float]
+    line: int
+    xyz_text: tuple[str, str, str] | None = field(default=None, compare=False)
+    uv_text: tuple[str, str] | None = field(default=None, compare=False)
+
+
+def _normal(text):
+    """A header name in a canonical spelling: lower case, no unit, underscores for blanks."""
+    t = _UNIT.sub("", text.strip().lower()).strip()
+    return re.sub(r"[\s\-]+", "_", t)
+
+
+def _key(text):
+    return _KEY_OF.get(_normal(text))
+
+
+def _is_column_name(text):
+    return _key(text) is not None
+
+
+def _labels(keys):
+    return name_list([_LABEL[k] for k in keys], limit=10)
+
+
+def _header_columns(number, fields, allowed, expected, what):
+    """Column keys of a header line (None for an empty name); ResectionError if it is unusable."""
+    columns, unknown, twice = [], [], []
+    for text, _ in fields:
+        if not text.strip():
+            columns.append(None)
+            continue
+        key = _key(text)
+        if key is None or key not in allowed:
+            unknown.append(repr(text.strip()))
+        elif key in columns:
+            twice.append(repr(text.strip()))
+        columns.append(key)
+    problems = []
+    if unknown:
+        problems.append(
+            f"the header names unknown column{'s' if len(unknown) > 1 else ''} {name_list(unknown)}: "
+            f"the columns are {expected}, in any order"
+        )
+    if twice:
+        problems.append(f"the header names the same column twice ({name_list(twice)}): keep one")
+    if not problems:
+        missing = [k for k in ("name", "x", "y", "z", "u", "v") if k in allowed and k not in columns]
+        if "sigma" in allowed:  # control points: X, Y and Z are required
+            required = missing
+        else:  # image points: u and v are required, X, Y and Z all or none
+            required = [k for k in missing if k in ("name", "u", "v")]
+            xyz_missing = [k for k in missing if k in ("x", "y", "z")]
+            if 0 < len(xyz_missing) < 3:
+                have = [k for k in ("x", "y", "z") if k not in xyz_missing]
+                problems.append(
+                    f"the header has {_labels(have)} but not {_labels(xyz_missing)}: "
+                    "give all three world coordinates or none"
+                )
+        if required:
+            problems.append(f"the header has no column for {_labels(required)}: the columns are {expected}")
+    raise_problems(what, [(number, p) for p in problems])
+    return columns
+
+
+def _read_table(text, what, allowed, expected):
+    """(separator, header columns or None, header line, [(line number, fields)], problems)."""
+    lines = data_lines(text, what)
+    if not lines:
+        raise ResectionError(
+            f"the {what} file is empty (or holds only blank and comment lines): "
+            f"give one point per line as {expected}"
+        )
+    sep = detect_separator(lines, _is_column_name)
+    columns = header_line = None
+    try:
+        first = split_fields(lines[0][1], sep)
+    except LineError:
+        first = None
+    if first and not any(numeric_like(t) for t, _ in first[1:]) and any(_key(t) for t, _ in first):
+        header_line = lines[0][0]
+        columns = _header_columns(header_line, first, allowed, expected, what)
+        lines = lines[1:]
+        if not lines:
+            raise ResectionError(f"the {what} file has a header (line {header_line}) but no points")
+    parsed, problems = [], []
+    for number, line in lines:
+        try:
+            parsed.append((number, split_fields(line, sep)))
+        except LineError as exc:
+            problems.append((number, str(exc)))
+    return sep, columns, header_line, parsed, problems
+
+
+def _trim(fields, keep):
+    """Drop empty unquoted fields at the end beyond the first `keep` (a trailing separator)."""
+    fields = list(fields)
+    while len(fields) > keep and not fields[-1][0] and not fields[-1][1]:
+        fields.pop()
+    return fields
+
+
+def _assign(fields, columns, header_line):
+    """{key: text} of a line's fields by column; LineError for values beyond the named columns."""
+    values = {}
+    for position, (text, _) in enumerate(fields):
+        key = columns[position] if position < len(columns) else None
+        if key is None:
+            if text.strip():
+                if position >= len(columns):
+                    raise LineError(
+                        f"{len(fields)} values, but the header (line {header_line}) has {len(columns)} "
+                        "columns: remove the extra values"
+                    )
+                raise LineError(
+                    f"the value {text.strip()!r} is in column {position + 1}, which has no name in the "
+                    f"header (line {header_line}): name the column or remove the value"
+                )
+            continue
+        values[key] = text
+    return values
+
+
+def _named_values(fields, columns, header_line, required, expected):
+    """({key: text}, name) of one line; LineError when a required column is missing."""
+    values = _assign(fields, columns, header_line)
+    missing = [k for k in required if k not in values]
+    if missing:
+        raise LineError(f"{_labels(missing)} missing: give {expected}")
+    return values, _name(values, _quoted_name(fields, columns))
+
+
+def _name(values, quoted_name):
+    name = values.get("name", "")
+    if not quoted_name:
+        name = name.strip()
+    if not name.strip():
+        raise LineError("the name is empty: give every point a name")
+    return unescape_formula(name)
+
+
+# A spreadsheet runs a cell that starts with one of these as a formula (CSV injection). Such names
+# are written with a leading apostrophe, which spreadsheets hide and the readers remove again.
+FORMULA_START = frozenset("=+-@\t\r")
+
+
+def _formula_like(name):
+    """True when a spreadsheet could run the name as a formula: after any apostrophes and blanks it
+    starts with = + - @ (or tab, CR). Apostrophes count so that escaping is reversible."""
+    rest = name.lstrip("'")
+    return rest[:1] in FORMULA_START or rest.lstrip()[:1] in FORMULA_START
+
+
+def escape_formula(name):
+    """The name with an apostrophe in front when a spreadsheet would read it as a formula.
+
+    A name that already starts with apostrophes before such a start gets one more, so
+    :func:`unescape_formula` restores every name exactly.
+    """
+    return "'" + name if _formula_like(name) else name
+
+
+def unescape_formula(name):
+    """Inverse of :func:`escape_formula`."""
+    return name[1:] if name[:1] == "'" and _formula_like(name[1:]) else name
+
+
+def _check_duplicates(rows, problems):
+    first = {}
+    for row in rows:
+        if row.name in first:
+            problems.append(
+                (
+                    row.line,
+                    f"the name {row.name!r} is used twice (lines {first[row.name]} and {row.line}): "
+                    "names must be unique",
+                )
+            )
+        else:
+            first[row.name] = row.line
+
+
+def _numbers(values, keys, problems_here):
+    """Parsed numbers of these keys (None where a problem was recorded) and their texts."""
+    out = []
+    for key in keys:
+        try:
+            out.append(parse_number(values[key], _LABEL[key]))
+        except LineError as exc:
+            problems_here.append(str(exc))
+            out.append(None)
+    return out, tuple(values[k].strip() for k in keys)
+
+
+def _quoted_name(fields, columns):
+    for position, (_, quoted) in enumerate(fields):
+        if position < len(columns) and columns[position] == "name":
+            return quoted
+    return False
+
+
+def _comma_hint(sep, fields):
+    """For a comma-separated line whose numbers have no decimal point: they may hold decimal commas.
+
+    Decimal commas split one number into two fields, so any line of such a file with more values
+    than its layout, or a layout that could be a shorter one plus split numbers, is suspect.
+    """
+    numbers = [t.strip() for t, quoted in fields[1:] if not quoted]
+    if sep != "," or len(numbers) < 2 or not all(re.fullmatch(r"[+-]?[0-9]+", t) for t in numbers):
+        return ""
+    return " (a decimal comma? write decimals with a point)"
+
+
+def read_control_points(text):
+    """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma.
+
+    Returns a list of :class:`ControlPointRow` in file order. Raises one :class:`ResectionError`
+    listing every malformed line (with its number), duplicate names, or an empty file.
+    """
+    what = "control points"
+    expected = "name, X, Y, Z and optionally sigma"
+    sep, header, header_line, parsed, problems = _read_table(text, what, set(_CONTROL_5), expected)
+    rows = []
+    for number, fields in parsed:
+        here = []
+        try:
+            if header is None:
+                fields = _trim(fields, 4)
+                if len(fields) < 4:
+                    missing = _labels(_CONTROL_4[len(fields) :])
+                    count = f"{len(fields)} value{'s' if len(fields) > 1 else ''}"
+                    raise LineError(f"{count}, {missing} missing: give {expected}")
+                if len(fields) > 5:
+                    hint = (
+                        " (a name with blanks must be in quotes)" if sep is None else _comma_hint(sep, fields)
+                    )
+                    raise LineError(f"{len(fields)} values, expected {expected}{hint}")
+                if len(fields) == 5 and _comma_hint(sep, fields):
+                    # "B,12,5,20,30" is B at (12, 5, 20) with sigma 30, or B at (12.5, 20, 30).
+                    raise LineError(
+                        f"{', '.join(t for t, _ in fields[1:])} is ambiguous in a comma-separated file: "
+                        "five values without a decimal point may hold a decimal comma (12,5 for 12.5) "
+                        "instead of name, X, Y, Z, sigma; write decimals with a point, or add a header "
+                        "line (name,X,Y,Z,sigma)"
+                    )
+                columns = _CONTROL_5[: len(fields)]
+            else:
+                columns = header
+                fields = _trim(fields, 0)
+            values, name = _named_values(fields, columns, header_line, _CONTROL_4, expected)
+        except LineError as exc:
+            problems.append((number, str(exc)))
+            continue
+        xyz, xyz_text = _numbers(values, ("x", "y", "z"), here)
+        sigma = None
+        if values.get("sigma", "").strip():
+            try:
+                sigma = parse_number(values["sigma"], "sigma")
+                if sigma < 0.0:
+                    here.append(
+                        f"sigma {values['sigma'].strip()} is negative: give a standard deviation of zero "
+                        "or more, or leave it out"
+                    )
+            except LineError as exc:
+                here.append(str(exc))
+        if here:
+            problems.append((number, "; ".join(here)))
+            continue
+        rows.append(ControlPointRow(name, tuple(xyz), sigma, number, xyz_text))
+    _check_duplicates(rows, problems)
+    raise_problems(what, problems)
+    return rows
+
+
+def read_image_points(text):
+    """The image points of a table: name, X, Y, Z, u, v or name, u, v (pixels of known points).
+
+    Without a header the layout follows the column count of the first point (6 or 3); with a header
+    X, Y and Z may be left out, and a line may leave all three empty. Returns a list of
+    :class:`ImagePointRow` (``xyz`` None without world coordinates); errors as for
+    :func:`read_control_points`.
+    """
+    what = "image points"
+    expected = "name, X, Y, Z, u, v or name, u, v"
+    sep, header, header_line, parsed, problems = _read_table(text, what, set(_IMAGE_6), expected)
+    layout = None
+    if header is None:
+        for _, fields in parsed:
+            count = len(_trim(fields, 3))
+            if count in (3, 6):
+                layout = _IMAGE_6 if count == 6 else _IMAGE_3
+                break
+    rows = []
+    for number, fields in parsed:
+        here = []
+        try:
+            if header is None:
+                fields = _trim(fields, 3)
+                if layout is None or len(fields) != len(layout):
+                    hint = (
+                        " (a name with blanks must be in quotes)"
+                        if sep is None and len(fields) > 3
+                        else _comma_hint(sep, fields)
+                    )
+                    if layout is None:
+                        raise LineError(f"{len(fields)} values, expected {expected}{hint}")
+                    raise LineError(
+                        f"{len(fields)} values, expected {len(layout)} ({_labels(layout)}) like the first "
+                        f"point: give every line the same columns{hint}"
+                    )
+                columns = layout
+            else:
+                columns = header
+                fields = _trim(fields, 0)
+            values, name = _named_values(fields, columns, header_line, ("name", "u", "v"), expected)
+        except LineError as exc:
+            problems.append((number, str(exc)))
+            continue
+        xyz = xyz_text = None
+        given = [k for k in ("x", "y", "z") if values.get(k, "").strip()]
+        if given:
+            if len(given) < 3:
+                empty = [k for k in ("x", "y", "z") if k not in given]
+                here.append(
+                    f"{_labels(empty)} {'is' if len(empty) == 1 else 'are'} empty: give X, Y and Z or none"
+                )
+            else:
+                xyz, xyz_text = _numbers(values, ("x", "y", "z"), here)
+        uv, uv_text = _numbers(values, ("u", "v"), here)
+        if here:
+            problems.append((number, "; ".join(here)))
+            continue
+        rows.append(
+            ImagePointRow(name, None if xyz is None else tuple(xyz), tuple(uv), number, xyz_text, uv_text)
+        )
+    _check_duplicates(rows, problems)
+    raise_problems(what, problems)
+    return rows
+
+
+def _csv_name(name):
+    """A name as a CSV field, in quotes when it holds a separator, a quote or outer blanks."""
+    if any(c in name for c in ',;"\t ') or name != name.strip() or name.startswith("#"):
+        return '"' + name.replace('"', '""') + '"'
+    return name
+
+
+def write_image_points(rows):
+    """CSV text ``name,X,Y,Z,u,v`` of image points (X, Y, Z empty where ``xyz`` is None).
+
+    Numbers are written with repr(), so :func:`read_image_points` gives back the same floats; a name
+    that a spreadsheet would run as a formula (= + - @, tab, CR first) gets an apostrophe in front,
+    which the readers remove (:func:`escape_formula`).
+    Raises :class:`ResectionError` for rows that could not be read back (empty or multi-line
+    names, duplicate names, non-finite numbers).
+    """
+    lines = ["name,X,Y,Z,u,v"]
+    problems = []
+    seen = set()
+    for index, row in enumerate(rows, 1):
+        name, xyz, uv = row.name, row.xyz, row.uv
+        label = f"row {index} ({name!r})"
+        if not isinstance(name, str) or not name.strip() or "\n" in name or "\r" in name:
+            problems.append(f"{label}: a name must be non-empty text on one line")
+            continue
+        if name in seen:
+            problems.append(f"{label}: the name is used twice: names must be unique")
+            continue
+        seen.add(name)
+        try:
+            numbers = ([] if xyz is None else [float(c) for c in xyz]) + [float(c) for c in uv]
+        except (TypeError, ValueError):
+            problems.append(f"{label}: the coordinates must be numbers")
+            continue
+        if len(numbers) != (2 if xyz is None else 5) or not all(math.isfinite(c) for c in numbers):
+            problems.append(f"{label}: give three finite world coordinates (or none) and two finite pixels")
+            continue
+        texts = [repr(c) for c in numbers]
+        if xyz is None:
+            texts = ["", "", ""] + texts
+        lines.append(",".join([_csv_name(escape_formula(name)), *texts]))
+    if problems:
+        shown = problems[:MAX_LISTED]
+        rest = len(problems) - len(shown)
+        more = f"; and {rest} more" if rest else ""
+        raise ResectionError("could not write the image points: " + "; ".join(shown) + more)
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,198 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Survey text: data lines, fields, numbers, and one error that lists every bad line.
+
+The tokenizer of the survey files (point_tables.py, odm_gcp.py). A line's fields are separated by a
+comma, a semicolon, a tab or runs of blanks, detected once per file from its first data lines; a
+field in double quotes may contain the separator (``""`` is a quote inside quotes). Blank lines and
+lines starting with ``#`` are skipped, CR-LF line ends and a byte-order mark are fine.
+
+Numbers are plain decimals read with Python's ``float`` on the original text, so float64 values
+such as UTM coordinates survive exactly. Decimal commas (``1,5``), thousands separators and
+non-finite values are refused, each with the text to write instead. A file is read whole or not at
+all: every malformed line is collected, with its line number, into one :class:`ResectionError`.
+"""
+
+import math
+import re
+
+from .bounded_read import read_bounded
+from .errors import ResectionError
+
+# Larger survey files are refused before they are parsed: 8 MiB is about 130,000 points, read in a
+# few seconds (README, "What happens when things go wrong").
+MAX_SURVEY_BYTES = 8 * 1024 * 1024
+# The number of problem lines a message lists before "and N more lines".
+MAX_LISTED = 10
+# The number of data lines (header included) that decide a file's separator.
+SAMPLE_LINES = 5
+
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_DECIMAL_COMMA = re.compile(r"[+-]?[0-9]*,[0-9]+(?:[eE][+-]?[0-9]+)?")
+_THOUSANDS_COMMA = re.compile(r"[+-]?[0-9]{1,3}(?:,[0-9]{3})+\.[0-9]*")
+_THOUSANDS_DOT = re.compile(r"[+-]?[0-9]{1,3}(?:\.[0-9]{3})+,[0-9]*")
+_NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+_BLANKS = re.compile(r"[ \t]+")
+
+
+class LineError(Exception):
+    """A problem with one line (or one field of it); collected with the line number."""
+
+
+def _too_large(what, where=""):
+    return ResectionError(
+        f"the {what} file{where} is larger than {MAX_SURVEY_BYTES // (1024 * 1024)} MiB, the limit for "
+        "one import: split it, or keep the points this photo sees"
+    )
+
+
+def read_file(path, what="survey"):
+    """The bytes of a survey file, reading at most MAX_SURVEY_BYTES + 1; ResectionError, never OSError."""
+    return read_bounded(path, MAX_SURVEY_BYTES, lambda: _too_large(what, f" {path}"))
+
+
+def data_lines(text, what):
+    """(line number, line) of every data line: no blank lines, no comments; CR-LF and BOM removed."""
+    if isinstance(text, (str, bytes, bytearray)) and len(text) > MAX_SURVEY_BYTES:
+        raise _too_large(what)
+    if isinstance(text, (bytes, bytearray)):
+        try:
+            text = bytes(text).decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise ResectionError(
+                f"the {what} file is not UTF-8 text (byte {exc.start + 1} is not valid): save it as UTF-8"
+            ) from None
+    if not isinstance(text, str):
+        raise ResectionError(f"the {what} must be given as text, got {type(text).__name__}")
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    out = []
+    for number, line in enumerate(text.split("\n"), 1):
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#"):
+            out.append((number, line))
+    return out
+
+
+def split_fields(line, sep):
+    """The fields of one line as (text, quoted) pairs; sep is ',', ';', '\\t' or None (blanks)."""
+    if '"' not in line:  # the common case, in one pass of str.split (large files)
+        if sep is not None:
+            return [(part.strip(), False) for part in line.split(sep)]
+        parts = _BLANKS.split(line.strip(" \t"))
+        return [] if parts == [""] else [(part.strip(), False) for part in parts]
+    blanks = " " if sep == "\t" else " \t"
+    fields = []
+    i, n = 0, len(line)
+    while True:
+        while i < n and line[i] in blanks:
+            i += 1
+        if sep is None and i >= n:
+            break
+        if i < n and line[i] == '"':
+            parts, j = [], i + 1
+            while True:
+                k = line.find('"', j)
+                if k < 0:
+                    raise LineError('a quote (") is not closed: close it on the same line')
+                parts.append(line[j:k])
+                if k + 1 < n and line[k + 1] == '"':
+                    parts.append('"')
+                    j = k + 2
+                    continue
+                i = k + 1
+                break
+            text, quoted = "".join(parts), True
+            after = i
+            while i < n and line[i] in blanks:
+                i += 1
+            if i < n and line[i] != sep and not (sep is None and i > after):
+                raise LineError(f"text follows the closing quote of {text!r}: put the whole field in quotes")
+        else:
+            start = i
+            while i < n and (line[i] not in blanks if sep is None else line[i] != sep):
+                i += 1
+            text, quoted = line[start:i].strip(), False
+        fields.append((text, quoted))
+        if sep is not None:
+            if i >= n:
+                break
+            i += 1  # past the separator
+    return fields
+
+
+def numeric_like(text):
+    """A number, or what a number would look like with a decimal comma (for detection)."""
+    t = text.strip()
+    return bool(_NUMBER.fullmatch(t) or _DECIMAL_COMMA.fullmatch(t))
+
+
+def detect_separator(lines, is_column_name):
+    """The separator whose split of the first lines gives the most numbers and column names.
+
+    lines: :func:`data_lines`; is_column_name(text): True for a header name the table knows.
+
+    Ties go to the first of semicolon, tab, comma, blanks: a semicolon or tab file may hold decimal
+    commas (which are then refused), and names with blanks are common in all of them.
+    """
+    best, best_score = None, -1
+    for sep in (";", "\t", ",", None):
+        score = 0
+        for _, line in lines[:SAMPLE_LINES]:
+            try:
+                fields = split_fields(line, sep)
+            except LineError:
+                continue
+            score += sum(1 for text, _ in fields if numeric_like(text) or is_column_name(text))
+        if score > best_score:
+            best, best_score = sep, score
+    return best
+
+
+def parse_number(text, label):
+    """float(text) for a plain decimal number, else LineError saying what is wrong and what to do."""
+    t = text.strip()
+    if not t:
+        raise LineError(f"{label} is empty: give a number")
+    if _NUMBER.fullmatch(t):
+        value = float(t)
+        if not math.isfinite(value):
+            raise LineError(f"{label} {t} is too large for a number")
+        return value
+    if _NON_FINITE.fullmatch(t):
+        raise LineError(f"{label} is {t!r}, not a finite number: give its value")
+    if _DECIMAL_COMMA.fullmatch(t):
+        fixed = t.replace(",", ".")
+        raise LineError(f"{label} {t!r} has a decimal comma: write it with a decimal point ({fixed})")
+    if _THOUSANDS_DOT.fullmatch(t):
+        fixed = t.replace(".", "").replace(",", ".")
+        raise LineError(
+            f"{label} {t!r} has a decimal comma and thousands separators: write it as {fixed} "
+            "(decimal point, no separators)"
+        )
+    if _THOUSANDS_COMMA.fullmatch(t):
+        raise LineError(f"{label} {t!r} has thousands separators: write it as {t.replace(',', '')}")
+    raise LineError(f"{label} {t!r} is not a number")
+
+
+def raise_problems(what, problems, intro=None):
+    """Raise one ResectionError listing every (line, message), grouped by line; nothing if none.
+
+    The message starts with `intro`, by default "could not read the <what> (nothing was imported)".
+    """
+    if not problems:
+        return
+    by_line = {}
+    for number, message in sorted(problems, key=lambda p: p[0]):
+        by_line.setdefault(number, []).append(message)
+    entries = [f"line {number}: " + "; ".join(messages) for number, messages in by_line.items()]
+    intro = intro or f"could not read the {what} (nothing was imported)"
+    if len(entries) == 1:
+        raise ResectionError(f"{intro}: {entries[0]}")
+    shown = entries[:MAX_LISTED]
+    text = f"{intro}, {len(entries)} lines have problems:\n"
+    text += "\n".join("  " + e for e in shown)
+    rest = len(entries) - len(shown)
+    if rest:
+        text += f"\n  and {rest} more line{'s' if rest > 1 else ''}"
+    raise ResectionError(text)
