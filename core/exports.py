@@ -19,8 +19,9 @@ Every function takes the output dict of :func:`core.solve_json` and returns plai
 
 A "mm" result is converted to pixels with ``pixel_size_mm`` and ``image_size``, the fiducial centre
 being the image centre: ``u = w / 2 + x / pixel_size_mm``, ``v = h / 2 - y / pixel_size_mm`` (y up in
-mm, v down in pixels); the focal length becomes ``focal_length / pixel_size_mm``, the distortion
-coefficients are unit-free and stay as they are.
+mm, v down in pixels: :func:`core.interior.photo_to_pixel` of the photo coordinates in pixels); the
+focal length becomes ``focal_length / pixel_size_mm``, the distortion coefficients are unit-free and
+stay as they are.
 """
 
 import contextlib
@@ -33,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import interior, rotation
 from .errors import ResectionError
 
 REPORT_FORMAT = "photo_resection.report/1"
@@ -143,7 +145,7 @@ def pixel_camera(result, image_size=None, pixel_size_mm=None, what="OpenCV"):
         ps = float(pixel_size_mm)
         # The fiducial centre is the image centre; y up in mm is v down in pixels.
         focal = focal / ps
-        pp = np.array([0.5 * size[0] + pp[0] / ps, 0.5 * size[1] - pp[1] / ps])
+        pp = interior.photo_to_pixel(pp / ps, size)
     else:
         raise ResectionError(f"the result's image_units must be 'mm' or 'px', got {units!r}")
     dist = result.get("distortion") or {}
@@ -161,45 +163,6 @@ def pixel_camera(result, image_size=None, pixel_size_mm=None, what="OpenCV"):
         "R_cv": r_cv,
         "t": -r_cv @ position,
     }
-
-
-def quaternion_from_matrix(m):
-    """Unit quaternion (w, x, y, z), Hamilton convention, w >= 0, of a rotation matrix.
-
-    Shepperd's method: the branch on the largest of w^2, x^2, y^2, z^2 never divides by a small number,
-    so it is accurate for every angle, 0 and 180 deg included.
-    """
-    m = np.asarray(m, dtype=float)
-    tr = np.trace(m)
-    d = np.diag(m)
-    i = int(np.argmax(d))
-    if tr >= d[i]:
-        s = 2.0 * math.sqrt(max(1.0 + tr, 0.0))
-        q = np.array([0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s])
-    else:
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + d[i] - d[j] - d[k], 0.0))
-        q = np.empty(4)
-        q[0] = (m[k, j] - m[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (m[j, i] + m[i, j]) / s
-        q[1 + k] = (m[k, i] + m[i, k]) / s
-    q /= np.linalg.norm(q)
-    return -q if q[0] < 0 else q
-
-
-def rotation_vector(m):
-    """Rodrigues vector (axis times angle, |v| <= pi) of a rotation matrix: the log map, as cv2.Rodrigues.
-
-    Taken from the quaternion: angle = 2 atan2(|xyz|, w), well conditioned near 0 (no 0/0: the
-    ratio atan2(n, w) / n tends to 1 / w) and near pi (the axis comes from the diagonal, not from the
-    vanishing antisymmetric part).
-    """
-    q = quaternion_from_matrix(m)
-    n = float(np.linalg.norm(q[1:]))
-    if n < 1e-300:
-        return np.zeros(3)
-    return q[1:] * (2.0 * math.atan2(n, q[0]) / n)
 
 
 def opencv(result, image_size=None, pixel_size_mm=None):
@@ -220,7 +183,7 @@ def opencv(result, image_size=None, pixel_size_mm=None):
         "image_height": cam["size"][1],
         "camera_matrix": [[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]],
         "distortion_coefficients": [k1, k2, 0.0, 0.0, k3],
-        "rvec": [float(v) for v in rotation_vector(cam["R_cv"])],
+        "rvec": [float(v) for v in rotation.rotation_vector(cam["R_cv"])],
         "tvec": [float(v) for v in cam["t"]],
     }
 
@@ -311,7 +274,7 @@ def colmap(result, image_size=None, image_name="photo.jpg", camera_id=1, image_i
     if model == "FULL_OPENCV":
         params = [f, *params]  # fx, fy, cx, cy
     params += extra
-    q = quaternion_from_matrix(cam["R_cv"])
+    q = rotation.quaternion_from_matrix(cam["R_cv"])
     t = cam["t"]
     cameras = (
         "# Camera list with one line of data per camera:\n"

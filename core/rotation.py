@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Rotations: omega-phi-kappa, tilt-swing-azimuth, and the local update used by the refinement.
+"""Rotations: omega-phi-kappa, tilt-swing-azimuth, the local update of the refinement, quaternions.
 
 Glossary and conventions
 ------------------------
@@ -13,6 +13,7 @@ Glossary and conventions
 
 Omega-phi-kappa is used for reporting only: it has a gimbal lock at phi = +-90 deg, so the refinement
 updates the rotation locally (``M_new = expm(-[d]x) @ M``) and never iterates on the angles.
+Quaternions and rotation vectors (the log map) serve the exports (COLMAP, OpenCV's ``rvec``).
 """
 
 import math
@@ -128,3 +129,42 @@ def world_to_image_from_tsa(tilt, swing, azimuth):
             [-st * sa, -st * ca, ct],
         ]
     )
+
+
+def quaternion_from_matrix(m):
+    """Unit quaternion (w, x, y, z), Hamilton convention, w >= 0, of a rotation matrix.
+
+    Shepperd's method: the branch on the largest of w^2, x^2, y^2, z^2 never divides by a small number,
+    so it is accurate for every angle, 0 and 180 deg included.
+    """
+    m = np.asarray(m, dtype=float)
+    tr = np.trace(m)
+    d = np.diag(m)
+    i = int(np.argmax(d))
+    if tr >= d[i]:
+        s = 2.0 * math.sqrt(max(1.0 + tr, 0.0))
+        q = np.array([0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s])
+    else:
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(max(1.0 + d[i] - d[j] - d[k], 0.0))
+        q = np.empty(4)
+        q[0] = (m[k, j] - m[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + k] = (m[k, i] + m[i, k]) / s
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0 else q
+
+
+def rotation_vector(m):
+    """Rodrigues vector (axis times angle, |v| <= pi) of a rotation matrix: the log map, as cv2.Rodrigues.
+
+    Taken from the quaternion: angle = 2 atan2(|xyz|, w), well conditioned near 0 (no 0/0: the
+    ratio atan2(n, w) / n tends to 1 / w) and near pi (the axis comes from the diagonal, not from the
+    vanishing antisymmetric part).
+    """
+    q = quaternion_from_matrix(m)
+    n = float(np.linalg.norm(q[1:]))
+    if n < 1e-300:
+        return np.zeros(3)
+    return q[1:] * (2.0 * math.atan2(n, q[0]) / n)

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from core import ResectionError, exports, solve_json
+from core import ResectionError, exports, rotation, solve_json
 from core.distortion import distort
 from core.interior import photo_to_pixel
 from tests import scenes
@@ -169,8 +169,8 @@ def test_opencv_values_are_exact_and_conventional(px_case, tmp_path):
     k1, k2, k3 = DISTORTIONS[name]
     assert cv["distortion_coefficients"] == pytest.approx([k1, k2, 0.0, 0.0, k3], abs=1e-12)
     r_cv, _ = cv2.Rodrigues(np.array(cv["rvec"]))
-    rotation = np.array(result["rotation"])
-    assert np.abs(r_cv - np.diag([1.0, -1.0, -1.0]) @ rotation.T).max() < 1e-12
+    cam_to_world = np.array(result["rotation"])
+    assert np.abs(r_cv - np.diag([1.0, -1.0, -1.0]) @ cam_to_world.T).max() < 1e-12
     assert np.allclose(-r_cv.T @ np.array(cv["tvec"]), result["position"], rtol=0, atol=1e-12)
 
 
@@ -322,7 +322,7 @@ def test_colmap_headers_as_colmap_writes_them():
     )
 
 
-# --- rotation vector and quaternion ---------------------------------------------------------------
+# --- rotation vector and quaternion (core/rotation.py, used by the exports) ---------------------------
 
 
 def _axes(rng):
@@ -336,15 +336,15 @@ def test_rotation_vector_matches_opencv_for_random_rotations():
     for _ in range(200):
         r = scenes.random_rotation(rng)
         expected, _ = cv2.Rodrigues(r)
-        assert np.abs(exports.rotation_vector(r) - expected.ravel()).max() < 1e-12
+        assert np.abs(rotation.rotation_vector(r) - expected.ravel()).max() < 1e-12
 
 
 @pytest.mark.parametrize("angle", [0.0, 1e-300, 1e-15, 1e-10, 1e-6, 1e-3])
 def test_rotation_vector_near_zero(angle):
-    assert np.array_equal(exports.rotation_vector(np.eye(3)), np.zeros(3))
+    assert np.array_equal(rotation.rotation_vector(np.eye(3)), np.zeros(3))
     for axis in _axes(np.random.default_rng(3)):
         r, _ = cv2.Rodrigues(axis * angle)
-        v = exports.rotation_vector(r)
+        v = rotation.rotation_vector(r)
         assert np.allclose(v, axis * angle, rtol=1e-12, atol=1e-300)
 
 
@@ -355,7 +355,7 @@ def test_rotation_vector_near_pi(gap):
         # R = 2 a a^T - I at exactly pi; Rodrigues' formula otherwise.
         k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
         r = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
-        v = exports.rotation_vector(r)
+        v = rotation.rotation_vector(r)
         assert np.linalg.norm(v) <= math.pi + 1e-15
         assert abs(np.linalg.norm(v) - angle) < 1e-12
         back, _ = cv2.Rodrigues(v)
@@ -369,7 +369,7 @@ def test_quaternion_rebuilds_the_matrix_on_every_branch():
     rotations = [scenes.random_rotation(rng) for _ in range(200)]
     rotations += [np.diag(d) for d in ((1, 1, 1), (1, -1, -1), (-1, 1, -1), (-1, -1, 1))]
     for r in rotations:
-        q = exports.quaternion_from_matrix(r)
+        q = rotation.quaternion_from_matrix(r)
         assert q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-15
         assert np.abs(_quaternion_matrix(q) - r).max() < 1e-14
 
