@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from core import Problem, ResectionError, solve
-from tests import scenes
+from synth import scenes
 
 from . import THREADS
 

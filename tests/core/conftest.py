@@ -28,7 +28,7 @@ def six_points():
     import numpy as np
 
     from core.interior import photo_to_pixel
-    from tests import scenes
+    from synth import scenes
 
     scene = scenes.epnp_scene(np.random.default_rng(11), 6)
     px = photo_to_pixel(scene.photo, (640, 480))

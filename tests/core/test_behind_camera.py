@@ -16,7 +16,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from core import Problem, ResectionError, robust, solve
-from tests import scenes
+from synth import scenes
 
 
 def _behind(rng, scene, index, how):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core import Problem, solve, solve_json
-from tests import scenes
+from synth import scenes
 
 
 def _corrupt(rng, photo):

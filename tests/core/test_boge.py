@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core import Problem, solve
-from tests import scenes
+from synth import scenes
 
 EPS_FT, EPS_ARCSEC = 0.01, 1.0  # Boge's checking values
 

@@ -10,7 +10,7 @@ import pytest
 
 from core import solve_json
 from core.rampal import RampalTriangle
-from tests import scenes
+from synth import scenes
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "casa_grande.json"
 # The paper's printed results (metres).

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from core import Problem, ResectionError, diagnose_json, solve, solve_json
 from core.interior import photo_to_pixel
-from tests import scenes
+from synth import scenes
 
 W, H = 640, 480
 

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from core import ResectionError, diagnose_json, solve_json
 from core.interior import photo_to_pixel
-from tests import scenes
+from synth import scenes
 
 SIZE = (640, 480)
 

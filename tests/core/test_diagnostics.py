@@ -4,7 +4,7 @@
 import numpy as np
 
 from core import Problem, solve
-from tests import scenes
+from synth import scenes
 
 
 def _words(sol, *words):

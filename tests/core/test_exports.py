@@ -16,7 +16,7 @@ import pytest
 from core import ResectionError, exports, rotation, solve_json
 from core.distortion import distort
 from core.interior import photo_to_pixel
-from tests import scenes
+from synth import scenes
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "casa_grande.json"
 

@@ -6,7 +6,7 @@ import pytest
 
 from core import lens_check, solve_json
 from core.interior import photo_to_pixel
-from tests import scenes
+from synth import scenes
 
 
 def _problem(scene, photo, focal):

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from core import Problem, ResectionError, solve, solve_json
 from core.interior import photo_to_pixel
-from tests import scenes
+from synth import scenes
 
 MIRROR_WORDS = ("look mirrored", "look like pixels")
 

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core import ResectionError, solve_json
-from tests import scenes
+from synth import scenes
 
 finite = st.floats(min_value=-1e7, max_value=1e7, allow_nan=False, allow_infinity=False)
 anything = st.one_of(

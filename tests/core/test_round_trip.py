@@ -8,7 +8,7 @@ import pytest
 
 from core import Problem, solve
 from core.rotation import world_to_image_from_opk
-from tests import scenes
+from synth import scenes
 
 REL = 1e-9
 

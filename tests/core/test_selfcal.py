@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from core import Problem, solve, solve_json
 from core.distortion import distort
-from tests import scenes
+from synth import scenes
 
 SIZES = {"general": (640, 480), "planar": (640, 480), "oblique": (640, 480), "aerial-utm": (230, 230)}
 

@@ -8,7 +8,7 @@ definition on many random inputs (exact equality, not a tolerance).
 import numpy as np
 
 from core import interior, robust, seed, three_point
-from tests import scenes
+from synth import scenes
 
 
 def _triples(rng, count, noise):

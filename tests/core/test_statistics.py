@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core import Problem, solve
-from tests import scenes
+from synth import scenes
 
 
 @pytest.mark.parametrize("kind", ["general", "oblique", "aerial-utm"])

@@ -121,7 +121,7 @@ def test_points_behind_the_camera(six_points):
     """Mirrored image points (x -> -x) have no camera with all points in front of it."""
     import numpy as np
 
-    from tests import scenes
+    from synth import scenes
 
     scene = scenes.epnp_scene(np.random.default_rng(2), 6)
     data = {

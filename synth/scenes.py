@@ -2,9 +2,10 @@
 """Synthetic resection scenes shared by the tests and the benchmark, and OpenCV as an oracle.
 
 A scene is a true camera (station, cam_to_world, principal distance) and control points placed in
-front of it, with their exact photo coordinates (photo frame: x right, y up). The kinds follow the
-anchors in shared/notes/anchors.md: the EPnP protocol, exactly planar control, oblique views (60-85
-deg off nadir) and a vertical aerial photo with raw UTM coordinates.
+front of it, with their exact photo coordinates (photo frame: x right, y up). The kinds are the
+scenes the benchmark measures every solver on (each function's docstring gives its numbers): the
+EPnP protocol, exactly planar control, oblique views (60-85 deg off nadir) and a vertical aerial
+photo with raw UTM coordinates. Here, not under tests/, because ``make bench`` uses them too.
 """
 
 import math
