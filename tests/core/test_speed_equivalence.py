@@ -19,7 +19,8 @@ def _triples(rng, count, noise):
     return rays / np.linalg.norm(rays, axis=2)[:, :, None], world
 
 
-def test_batched_slant_distances_equal_the_scalar_ones():
+def test_stacked_slant_distances_equal_one_triple_at_a_time():
+    """The seed solves one triple at a time, the robust search many at once: the same answers."""
     rng = np.random.default_rng(1)
     for noise in (0.0, 1e-4, 1e-2):
         rays, world = _triples(rng, 1500, noise)
