@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-from . import diagnostics, interior, solver, validation
+from . import diagnostics, interior, parameters, solver, validation
 from .errors import ResectionError
 from .problem import Problem
 
@@ -30,7 +30,7 @@ INPUT_KEYS = {
 }
 POINT_KEYS = {"name", "world", "image", "weight", "enabled", "check"}
 SOLVE_KEYS = {"focal_length", "principal_point", "distortion"}
-DISTORTION = ("k1", "k2", "k3")
+DISTORTION = parameters.DISTORTION
 UNITS = ("mm", "px")
 
 

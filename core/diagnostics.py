@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import parameters
 from .errors import ResectionError
 from .validation import name_list
 
@@ -131,21 +132,7 @@ def after(problem, idx, station, cam_to_world, plan_used, parameter_names, corre
         warnings.append(depth)
     if correlation is None:
         return warnings
-    readable = {
-        "X0": "X0",
-        "Y0": "Y0",
-        "Z0": "Z0",
-        "omega": "omega",
-        "phi": "phi",
-        "kappa": "kappa",
-        "focal_length": "the focal length",
-        "x0": "the principal point x",
-        "y0": "the principal point y",
-        "k1": "k1",
-        "k2": "k2",
-        "k3": "k3",
-    }
-    pose = {"X0", "Y0", "Z0", "omega", "phi", "kappa"}
+    pose = set(parameters.POSE)
     for i, a in enumerate(parameter_names):
         for j in range(i + 1, len(parameter_names)):
             b = parameter_names[j]
@@ -153,8 +140,8 @@ def after(problem, idx, station, cam_to_world, plan_used, parameter_names, corre
             if r is None or (a in pose and b in pose) or abs(r) < HIGH_CORRELATION:
                 continue
             warnings.append(
-                f"{readable[a]} and {readable[b]} are highly correlated ({r:+.2f}): the points hardly "
-                "separate them; their standard errors are large"
+                f"{parameters.in_words(a)} and {parameters.in_words(b)} are highly correlated ({r:+.2f}): "
+                "the points hardly separate them; their standard errors are large"
             )
     return warnings
 

@@ -11,7 +11,9 @@ so a photo solved here can be shown undistorted by Blender with the same k1, k2,
 
 import numpy as np
 
-NAMES = ("k1", "k2", "k3")
+from . import parameters
+
+NAMES = parameters.DISTORTION  # k1, k2, k3
 
 
 def distort(xu, k):

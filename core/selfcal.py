@@ -20,10 +20,9 @@ import numpy as np
 
 from . import collinearity, distortion, rotation
 
-# Parameter layout: station (3), local rotation (3), f, px, py, k1, k2, k3.
+# Parameter layout: station (3), local rotation (3), f, px, py, k1, k2, k3 (names: parameters.NAMES).
 POSE = (0, 1, 2, 3, 4, 5)
 FOCAL, PPX, PPY, K1, K2, K3 = 6, 7, 8, 9, 10, 11
-NAMES = ("X0", "Y0", "Z0", "rx", "ry", "rz", "focal_length", "x0", "y0", "k1", "k2", "k3")
 # Steps below these (scaled units) count as converged for the interior parameters.
 INTRINSIC_TOLERANCE = 1e-12
 

@@ -19,6 +19,7 @@ from . import (
     diagnostics,
     distortion,
     interior,
+    parameters,
     pose_search,
     robust,
     rotation,
@@ -204,7 +205,7 @@ def solve(problem: Problem) -> Solution:
             "these points do not determine the camera (the normal equations are singular): "
             "spread the points over the photo and in depth, or add points"
         )
-    names = ["X0", "Y0", "Z0", "omega", "phi", "kappa"] + [selfcal.NAMES[i] for i in free[6:]]
+    names = [parameters.NAMES[i] for i in free]  # free starts with the pose, 0-5
     station = ctx.centroid + ctx.scale * fit.station
     warnings += diagnostics.after(
         problem, ctx.idx, station, fit.cam_to_world, plan, names, stats.full_correlation
