@@ -34,12 +34,13 @@ from .point_tables import (
     unescape_formula,
     write_image_points,
 )
-from .text_table import MAX_LISTED, MAX_SURVEY_BYTES, SAMPLE_LINES, read_file
+from .text_table import MAX_LISTED, MAX_SURVEY_BYTES, NOTHING_IMPORTED, SAMPLE_LINES, read_file
 
 __all__ = [
     "FORMULA_START",
     "MAX_LISTED",
     "MAX_SURVEY_BYTES",
+    "NOTHING_IMPORTED",
     "ODM_CRS_FORMS",
     "SAMPLE_LINES",
     "ControlPointRow",

@@ -25,6 +25,8 @@ MAX_SURVEY_BYTES = 8 * 1024 * 1024
 MAX_LISTED = 10
 # The number of data lines (header included) that decide a file's separator.
 SAMPLE_LINES = 5
+# What a refusal of a file adds after "could not read the <what>": a file is read whole or not at all.
+NOTHING_IMPORTED = " (nothing was imported)"
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _DECIMAL_COMMA = re.compile(r"[+-]?[0-9]*,[0-9]+(?:[eE][+-]?[0-9]+)?")
@@ -178,7 +180,7 @@ def parse_number(text, label):
 def raise_problems(what, problems, intro=None):
     """Raise one ResectionError listing every (line, message), grouped by line; nothing if none.
 
-    The message starts with `intro`, by default "could not read the <what> (nothing was imported)".
+    The message starts with `intro`, by default "could not read the <what>" and NOTHING_IMPORTED.
     """
     if not problems:
         return
@@ -186,7 +188,7 @@ def raise_problems(what, problems, intro=None):
     for number, message in sorted(problems, key=lambda p: p[0]):
         by_line.setdefault(number, []).append(message)
     entries = [f"line {number}: " + "; ".join(messages) for number, messages in by_line.items()]
-    intro = intro or f"could not read the {what} (nothing was imported)"
+    intro = intro or f"could not read the {what}{NOTHING_IMPORTED}"
     if len(entries) == 1:
         raise ResectionError(f"{intro}: {entries[0]}")
     shown = entries[:MAX_LISTED]
