@@ -4,7 +4,7 @@
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from . import control_list, focal_policy, georef, live, photo_problem, solving, state
+from . import control_list, focal_policy, georef, live, photo_problem, result_text, solving, state
 
 
 class PR_UL_pairs(bpy.types.UIList):
@@ -20,7 +20,7 @@ class PR_UL_pairs(bpy.types.UIList):
         # The paired Empty is named only when it differs from the pair (by default they match).
         text = item.name
         if cp is None or cp.name != item.name:
-            text += f" > {cp.name if cp is not None else 'unpaired'}"
+            text += " > " + (cp.name if cp is not None else iface_("unpaired"))
         icon = "EMPTY_AXIS" if cp is not None else "ERROR"
         if item.held_out:
             sub.alert, icon = True, "CANCEL"
@@ -28,13 +28,13 @@ class PR_UL_pairs(bpy.types.UIList):
             sub.alert, icon = True, "ERROR"
         elif item.is_check:
             icon = "HIDE_OFF"
-        sub.label(text=text, icon=icon)
+        sub.label(text=text, icon=icon, translate=False)  # names are the user's
         row = split.row(align=True)
         if item.weight != 1.0:
-            row.label(text=f"w {item.weight:g}")
+            row.label(text=iface_("w {weight:g}").format(weight=item.weight), translate=False)
         if item.has_residual:
             r = (item.residual[0] ** 2 + item.residual[1] ** 2) ** 0.5
-            row.label(text=f"{r:.1f} px")
+            row.label(text=iface_("{r:.1f} px").format(r=r), translate=False)
         else:
             row.label(text="-")
 
@@ -58,6 +58,7 @@ class PhotoMatchPanel:
                 op = row.operator(
                     "resect.activate_photo_match",
                     text=obj.name,
+                    translate=False,
                     icon="RADIOBUT_ON" if obj == cam else "RADIOBUT_OFF",
                     depress=obj == cam,
                 )
@@ -88,7 +89,7 @@ class PhotoMatchPanel:
 
         # The camera model at a glance: focal length, fixed or solved, and where it came from.
         box = layout.box()
-        box.label(text=focal_policy.model_text(cam), icon="CAMERA_DATA")
+        box.label(text=focal_policy.model_text(cam), icon="CAMERA_DATA", translate=False)
         row = box.row(align=True)
         row.prop(cam.data, "lens", text="mm")
         row.prop(pm, "solve_focal", text="Solve", toggle=True)
@@ -105,7 +106,7 @@ class PhotoMatchPanel:
         # What the next click on the photo takes, and the list to choose it from.
         draw_control_points(layout, context, cam)
 
-        layout.label(text=iface_("Pairs in {name}").format(name=cam.name), icon="IMAGE_DATA")
+        layout.label(text=iface_("Pairs in {name}").format(name=cam.name), icon="IMAGE_DATA", translate=False)
         layout.template_list("PR_UL_pairs", "", pm, "points", pm, "active_point", rows=4)
         if 0 <= pm.active_point < len(pm.points):
             pair = pm.points[pm.active_point]
@@ -157,7 +158,8 @@ def draw_control_points(layout, context, cam):
     col.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
     if georef.ORIGIN in scene:
         o = georef.origin(scene)
-        col.label(text=f"Origin {o[0]:.1f}, {o[1]:.1f}, {o[2]:.1f}", icon="ORIENTATION_GLOBAL")
+        text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])
+        col.label(text=text, icon="ORIENTATION_GLOBAL", translate=False)
     if cam is None:
         return
     pm = cam.photo_match
@@ -186,10 +188,12 @@ def wrap_width(context):
 
 
 def wrapped(layout, text, width, icon):
-    """A message in full: wrapped over as many lines as it needs, the icon on the first."""
+    """A message in full: wrapped over as many lines as it needs, the icon on the first.
+
+    `text` is shown as given: translated by the caller (iface_) or the core's own words."""
     col = layout.column(align=True)
     for i, line in enumerate(_wrap(text, width)):
-        col.label(text=line, icon=icon if i == 0 else "BLANK1")
+        col.label(text=line, icon=icon if i == 0 else "BLANK1", translate=False)
 
 
 def px_words(text):
@@ -210,14 +214,8 @@ def current_error(context, cam):
 def draw_summary(layout, result, pm, width):
     """RMS, pairs used, the solve time and every warning in full, at the top of the panel."""
     box = layout.box()
-    used = sum(1 for r in result["residuals"] if r.get("enabled", True) and r.get("flag") != "check")
     icon = "CHECKMARK" if result["converged"] and not result.get("warnings") else "ERROR"
-    box.label(
-        text=iface_("RMS {rms:.2f} px, {n} pairs, {ms:.0f} ms").format(
-            rms=result["rms"], n=used, ms=1000.0 * result.get("solve_seconds", 0.0)
-        ),
-        icon=icon,
-    )
+    box.label(text=result_text.headline(result, iface_), icon=icon, translate=False)
     held = [p.name for p in pm.points if p.held_out]
     if held:
         wrapped(box, iface_("Held out (looked wrong): {names}").format(names=", ".join(held)), width, "ERROR")
@@ -239,35 +237,8 @@ def _wrap(text, width):
 def draw_result(box, result):
     box.label(text="Last solve: details", icon="CHECKMARK" if result["converged"] else "ERROR")
     col = box.column(align=True)
-    sigma0 = result["sigma0"]
-    col.label(
-        text=f"RMS {result['rms']:.3f} px   sigma0 {sigma0:.3f} px"
-        if sigma0 is not None
-        else f"RMS {result['rms']:.3f} px   sigma0 -"
-    )
-    std = result["std_errors"] or {}
-    sp = std.get("position") or [None] * 3
-    so = std.get("omega_phi_kappa") or [None] * 3
-    for axis, value, err in zip("XYZ", result["position"], sp):
-        col.label(text=f"{axis}0 {value:.4f}" + (f"  +- {err:.4f}" if err is not None else ""))
-    for name, value, err in zip(("omega", "phi", "kappa"), result["omega_phi_kappa"], so):
-        col.label(text=f"{name} {value:.4f} deg" + (f"  +- {err:.4f}" if err is not None else ""))
-    if "focal_length" in result.get("solved", []):
-        err = std.get("focal_length")
-        col.label(
-            text=f"focal {result['focal_length']:.2f} px" + (f"  +- {err:.2f}" if err is not None else "")
-        )
-    if "principal_point" in result.get("solved", []):
-        u0, v0 = result["principal_point"]
-        col.label(text=f"principal point {u0:.1f}, {v0:.1f} px")
-    dist = result.get("distortion") or {}
-    if any(dist.values()):
-        col.label(text="k1 {k1:.5f}  k2 {k2:.5f}  k3 {k3:.5f}".format(**dist))
-    if result.get("check_rms") is not None:
-        col.label(text=f"check points RMS {result['check_rms']:.3f} px")
-    if result.get("outliers"):
-        col.label(text="flagged: " + ", ".join(result["outliers"]), icon="ERROR")
-    col.label(text=f"{result['iterations']} iterations, seed: {result['seed']['method']}")
+    for line, alert in result_text.details(result, iface_):
+        col.label(text=line, icon="ERROR" if alert else "NONE", translate=False)
 
 
 class SubPanel:
