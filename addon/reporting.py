@@ -14,10 +14,8 @@ from bpy.app.translations import pgettext_n as n_
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
+from ..core.survey_files import NOTHING_IMPORTED
 from . import state
-
-# The core's note on a refused import, which the import operators say in their own first words.
-CORE_IMPORT_NOTE = " (nothing was imported)"
 
 
 class Reporting:
@@ -55,4 +53,5 @@ class ImportReporting(Reporting):
     failure = n_("Nothing imported: {error}")
 
     def reason(self, exc):
-        return str(exc).replace(CORE_IMPORT_NOTE, "")
+        # The core's note on a refused file: these operators say it in their own first words.
+        return str(exc).replace(NOTHING_IMPORTED, "")
