@@ -32,7 +32,7 @@ def result():
     import numpy as np
 
     from core.interior import photo_to_pixel
-    from tests import scenes
+    from synth import scenes
 
     scene = scenes.epnp_scene(np.random.default_rng(4), 12)
     px = photo_to_pixel(scene.noisy(np.random.default_rng(5), 0.5), (640, 480))

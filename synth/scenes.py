@@ -7,7 +7,8 @@ benchmark compares against OpenCV, PoseLib and COLMAP (README, Benchmark): the E
 (640 x 480 px, f = 800 px, points with x, y in [-2, 2] and depth 4-8 in front of a randomly posed
 camera), exactly planar control, oblique views (60-85 deg off nadir) and a vertical aerial photo
 (f = 152 mm, 230 mm format at 15 um, 4500-5000 m flying height) in raw UTM coordinates, where
-solvers that do not centre their coordinates lose precision.
+solvers that do not centre their coordinates lose precision. Here, not under tests/, because
+``make bench`` uses them too.
 """
 
 import math
