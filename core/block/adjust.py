@@ -1,0 +1,97 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A block adjustment end to end: orient, adjust, snoop for wrong observations, report statistics.
+
+1. bootstrap.orient: every photo that can be reached, from the control or relatively.
+2. The observations that can take part (observations.participating): a tie point needs 2 photos,
+   a photo 3 points.
+3. lm.adjust over all of them, then statistics.compute.
+4. Data snooping (statistics.snooping): the worst observation above the critical value is left out and
+   the block adjusted again, until none is; the outliers are named with their photo. They are left
+   out of the reported solution only with ``remove_outliers`` (as for a single photo).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ResectionError
+from ..problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
+from . import bootstrap, diagnostics, lm, schur, statistics
+from .observations import participating
+
+ARCSEC = math.pi / (180.0 * 3600.0)
+MAX_SNOOPING_ROUNDS = 50
+
+
+@dataclass
+class Adjustment:
+    orientation: bootstrap.Orientation
+    layout: schur.Layout
+    state: object
+    stats: statistics.Stats
+    iterations: int
+    converged: bool
+    active: np.ndarray  # (n_obs,) bool: the observations of the reported solution
+    outliers: list = field(default_factory=list)  # observation indices
+    warnings: list = field(default_factory=list)
+
+
+def _solve(block, active, state, frame, prior, eps):
+    lay = schur.layout(block, np.flatnonzero(active), np.ones(block.n_photos, dtype=bool), frame.scale)
+    res = lm.adjust(block, lay, state.copy(), prior, *eps)
+    if not math.isfinite(res.cost) or res.singular:
+        return lay, res, None
+    stats = statistics.compute(block, lay, res.state, prior)
+    return lay, res, stats
+
+
+def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True, remove_outliers=False):
+    """Adjust the block; ResectionError when it cannot be oriented or determined."""
+    usable = block.usable()
+    orient = bootstrap.orient(block, usable)
+    frame = orient.frame
+    warnings = diagnostics.not_connected(block, orient.oriented)
+    warnings += diagnostics.seen_once(block, usable)
+    warnings += diagnostics.intersection(block, usable, orient.oriented, orient.known, orient.angles)
+    eps = (
+        DEFAULT_POSITION_TOLERANCE_RELATIVE if eps_position is None else eps_position / frame.scale,
+        (DEFAULT_ROTATION_TOLERANCE_ARCSEC if eps_rotation_arcsec is None else eps_rotation_arcsec) * ARCSEC,
+    )
+    active = participating(block, usable & orient.oriented[block.obs_photo] & orient.known[block.obs_point])
+    prior = frame.to_scaled(block.point_world)
+    lay, res, stats = _solve(block, active, orient.state, frame, prior, eps)
+    if stats is None or stats.covariance is None:
+        raise ResectionError(diagnostics.singular(block, lay))
+    first = (lay, res, stats, active)
+    outliers = []
+    if detect_outliers:
+        working, state = active.copy(), res.state
+        for _ in range(MAX_SNOOPING_ROUNDS):
+            sn = statistics.snooping(stats, lay, block)
+            if sn is None:
+                break
+            t, crit = sn
+            worst = int(np.argmax(t))
+            if not t[worst] > crit:
+                break
+            outliers.append(int(lay.obs[worst]))
+            working[lay.obs[worst]] = False
+            working = participating(block, working)
+            trial = _solve(block, working, state, frame, prior, eps)
+            if trial[2] is None or trial[2].covariance is None:
+                break
+            lay, res, stats = trial
+            state = res.state
+        if remove_outliers and outliers:
+            first = (lay, res, stats, working)
+    lay, res, stats, active = first
+    warnings += diagnostics.few_points(block, lay)
+    if not res.converged:
+        warnings.append(
+            f"the adjustment stopped after {res.iterations} iterations before the changes fell below the "
+            "checking values; the result may not be the least-squares optimum"
+        )
+    return Adjustment(
+        orient, lay, res.state, stats, res.iterations, res.converged, active, outliers, warnings
+    )

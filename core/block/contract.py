@@ -1,0 +1,489 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The JSON contract of a block adjustment: ``adjust_json(dict) -> dict``.
+
+Input: ``lenses`` [{name, focal_length, principal_point, distortion, solve}], ``control_points``
+[{name, world, sigma (optional: one number or three, world units; without it the point is fixed)}],
+``photos`` [{name, lens, image_units, image_size, points: [{name, image, weight, enabled, check}]}];
+a point name that is not a control point is a tie point. Optional: ``convergence``,
+``detect_outliers`` (default true), ``remove_outliers`` (default false), as for ``solve_json``.
+
+Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
+std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
+values and standard errors), ``points`` [{name, kind, world, std_errors, photos,
+intersection_angle}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``,
+``iterations``, ``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of
+the single-photo contract (README.md).
+
+A weighted control point's sigma is in world units against image observations of unit weight in
+image units (a priori sigma0 = 1 image unit): sigma 0.01 m beside weight-1 pixels means 0.01 m is
+worth one pixel.
+"""
+
+import math
+
+import numpy as np
+
+from .. import interior, rotation
+from ..contract import _flag, _mapping, _number, _require, _show, _vector
+from ..errors import ResectionError
+from ..validation import MAX_DISTORTION, name_list
+from . import adjust, model, statistics
+from .model import LENS_PARAMETERS
+from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
+
+INPUT_KEYS = {"lenses", "control_points", "photos", "convergence", "detect_outliers", "remove_outliers"}
+LENS_KEYS = {"name", "focal_length", "principal_point", "distortion", "solve"}
+SOLVE_KEYS = {"focal_length", "principal_point", "distortion"}
+CONTROL_KEYS = {"name", "world", "sigma"}
+PHOTO_KEYS = {"name", "lens", "image_units", "image_size", "points"}
+POINT_KEYS = {"name", "image", "weight", "enabled", "check"}
+DISTORTION = ("k1", "k2", "k3")
+UNITS = ("mm", "px")
+
+
+def _list(value, what, empty_ok=False):
+    if not isinstance(value, list):
+        raise ResectionError(f"{what} must be a list, got {_show(value)}")
+    if not value and not empty_ok:
+        raise ResectionError(f"{what} is empty")
+    return value
+
+
+def _name(item, where):
+    name = _require(item, "name", where)
+    if not isinstance(name, str) or not name:
+        raise ResectionError(f"{where}: name must be a non-empty string, got {_show(name)}")
+    return name
+
+
+def _unique(names, what):
+    seen, twice = set(), []
+    for n in names:
+        if n in seen:
+            twice.append(n)
+        seen.add(n)
+    if twice:
+        raise ResectionError(
+            f"{what} {name_list(sorted(set(twice)))} appear more than once: names must be unique"
+        )
+
+
+def _lens(item, i):
+    where = f"lens #{i + 1}"
+    item = _mapping(item, where, LENS_KEYS)
+    name = _name(item, where)
+    where = f"lens {name}"
+    free = []
+    if "solve" in item:
+        spec = _mapping(item["solve"], f"{where}: solve", SOLVE_KEYS)
+        if _flag(spec.get("focal_length", False), f"{where}: solve.focal_length"):
+            free.append(0)
+        if _flag(spec.get("principal_point", False), f"{where}: solve.principal_point"):
+            free += [1, 2]
+        terms = spec.get("distortion", [])
+        if not isinstance(terms, list) or any(t not in DISTORTION for t in terms):
+            raise ResectionError(
+                f"{where}: solve.distortion must be a list of 'k1', 'k2', 'k3', got {_show(terms)}"
+            )
+        free += [3 + DISTORTION.index(t) for t in DISTORTION if t in terms]
+    focal = None
+    if "focal_length" in item or 0 not in free:
+        focal = _number(_require(item, "focal_length", where), f"{where}: focal_length")
+        if focal <= 0.0:
+            raise ResectionError(f"{where}: focal_length must be positive, got {focal:g}")
+    k = np.zeros(3)
+    if "distortion" in item:
+        dist = _mapping(item["distortion"], f"{where}: distortion", set(DISTORTION))
+        k = np.array([_number(dist.get(t, 0.0), f"{where}: distortion.{t}") for t in DISTORTION])
+        if np.any(np.abs(k) > MAX_DISTORTION):
+            raise ResectionError(
+                f"{where}: distortion beyond any lens (|k| <= {MAX_DISTORTION:g}); Brown's coefficients "
+                "act on image coordinates divided by the focal length"
+            )
+    pp = (
+        _vector(item["principal_point"], 2, f"{where}: principal_point")
+        if "principal_point" in item
+        else None
+    )
+    return Lens(name, "", None, focal, pp, k, tuple(free))
+
+
+def _control(item, i):
+    where = f"control point #{i + 1}"
+    item = _mapping(item, where, CONTROL_KEYS)
+    name = _name(item, where)
+    world = _vector(_require(item, "world", f"control point {name}"), 3, f"control point {name}: world")
+    sigma = None
+    if "sigma" in item:
+        raw = item["sigma"]
+        what = f"control point {name}: sigma"
+        sigma = [_number(raw, what)] * 3 if not isinstance(raw, (list, tuple)) else _vector(raw, 3, what)
+        if min(sigma) <= 0.0:
+            raise ResectionError(
+                f"{what} must be positive (leave it out for a fixed point), got {_show(raw)}"
+            )
+    return name, world, sigma
+
+
+def block_from_json(data):
+    """The Block of a JSON input, and the per-photo pixel size (None for mm photos)."""
+    data = _mapping(data, "the input", INPUT_KEYS)
+    lenses = [_lens(x, i) for i, x in enumerate(_list(_require(data, "lenses", "the input"), "lenses"))]
+    _unique([ln.name for ln in lenses], "the lenses")
+    lens_index = {ln.name: i for i, ln in enumerate(lenses)}
+    controls = [
+        _control(x, i)
+        for i, x in enumerate(_list(data.get("control_points", []), "control_points", empty_ok=True))
+    ]
+    _unique([c[0] for c in controls], "the control points")
+    photos = _list(_require(data, "photos", "the input"), "photos")
+    names, sizes, photo_lens = [], [], []
+    point_names = [c[0] for c in controls]
+    point_index = {n: i for i, n in enumerate(point_names)}
+    obs_photo, obs_point, obs_xy, obs_w, obs_on, obs_check = [], [], [], [], [], []
+    for p_i, photo in enumerate(photos):
+        where = f"photo #{p_i + 1}"
+        photo = _mapping(photo, where, PHOTO_KEYS)
+        name = _name(photo, where)
+        where = f"photo {name}"
+        lens_name = _require(photo, "lens", where)
+        if not isinstance(lens_name, str) or lens_name not in lens_index:
+            raise ResectionError(
+                f"{where}: unknown lens {_show(lens_name)}; the lenses are {name_list(sorted(lens_index))}"
+            )
+        lens = lenses[lens_index[lens_name]]
+        units = _require(photo, "image_units", where)
+        if units not in UNITS:
+            raise ResectionError(f"{where}: unknown image_units {_show(units)}: use 'mm' or 'px'")
+        size = None
+        if units == "px":
+            size = tuple(_vector(_require(photo, "image_size", where), 2, f"{where}: image_size"))
+            if min(size) <= 0.0:
+                raise ResectionError(f"{where}: image_size must be two positive numbers, got {_show(size)}")
+        elif "image_size" in photo:
+            raise ResectionError(
+                f"{where}: image_size is given with image_units 'mm'; it applies to pixels only"
+            )
+        if lens.units and (lens.units, lens.size) != (units, size):
+            raise ResectionError(
+                f"{where}: its image_units and image_size differ from the other photos of lens {lens.name}: "
+                "one lens is one camera, so its photos share them; give this photo its own lens"
+            )
+        lens.units, lens.size = units, size
+        pts = _list(_require(photo, "points", where), f"{where}: points")
+        first = len(obs_xy)
+        seen = set()
+        for k, pt in enumerate(pts):
+            pw = f"{where}, point #{k + 1}"
+            pt = _mapping(pt, pw, POINT_KEYS)
+            pname = _name(pt, pw)
+            pw = f"{where}, point {pname}"
+            if pname in seen:
+                raise ResectionError(f"{where}: point {pname} is picked more than once; keep one")
+            seen.add(pname)
+            xy = _vector(_require(pt, "image", pw), 2, f"{pw}: image")
+            weight = _number(pt.get("weight", 1.0), f"{pw}: weight")
+            if weight <= 0.0:
+                raise ResectionError(
+                    f"{pw}: weight must be positive (disable the point instead), got {weight:g}"
+                )
+            if pname not in point_index:
+                point_index[pname] = len(point_names)
+                point_names.append(pname)
+            obs_photo.append(p_i)
+            obs_point.append(point_index[pname])
+            obs_xy.append(xy)
+            obs_w.append(weight)
+            obs_on.append(_flag(pt.get("enabled", True), f"{pw}: enabled"))
+            obs_check.append(_flag(pt.get("check", False), f"{pw}: check"))
+        if size:
+            obs_xy[first:] = interior.pixel_to_photo(np.array(obs_xy[first:]), size).tolist()
+        names.append(name)
+        sizes.append(size)
+        photo_lens.append(lens_index[lens_name])
+        lens.photos.append(p_i)
+    _unique(names, "the photos")
+    for ln in lenses:
+        ln.units = ln.units or "mm"
+        given = ln.pp
+        ln.pp = (
+            np.zeros(2)
+            if given is None
+            else (interior.pixel_to_photo(given, ln.size) if ln.size else np.asarray(given, dtype=float))
+        )
+    n = len(point_names)
+    kind = np.full(n, TIE)
+    world = np.full((n, 3), np.nan)
+    sigma = np.zeros((n, 3))
+    for i, (_, w, s) in enumerate(controls):
+        world[i] = w
+        kind[i] = CONTROL if s is None else WEIGHTED
+        if s is not None:
+            sigma[i] = s
+    block = Block(
+        lenses=lenses,
+        photo_names=names,
+        photo_lens=np.array(photo_lens, dtype=int),
+        point_names=point_names,
+        point_kind=kind,
+        point_world=world,
+        point_sigma=sigma,
+        obs_photo=np.array(obs_photo, dtype=int),
+        obs_point=np.array(obs_point, dtype=int),
+        obs_xy=np.array(obs_xy, dtype=float).reshape(-1, 2),
+        obs_weight=np.array(obs_w, dtype=float),
+        obs_enabled=np.array(obs_on, dtype=bool),
+        obs_check=np.array(obs_check, dtype=bool),
+        point_index=point_index,
+    )
+    return block, sizes
+
+
+def _options(data):
+    eps_pos = eps_rot = None
+    if "convergence" in data:
+        conv = _mapping(data["convergence"], "convergence", {"position", "rotation"})
+        if "position" in conv:
+            eps_pos = _number(conv["position"], "convergence.position")
+        if "rotation" in conv:
+            eps_rot = _number(conv["rotation"], "convergence.rotation")
+        for v, key in ((eps_pos, "position"), (eps_rot, "rotation")):
+            if v is not None and v <= 0.0:
+                raise ResectionError(f"convergence.{key} must be positive, got {v}")
+    return {
+        "eps_position": eps_pos,
+        "eps_rotation_arcsec": eps_rot,
+        "detect_outliers": _flag(data.get("detect_outliers", True), "detect_outliers"),
+        "remove_outliers": _flag(data.get("remove_outliers", False), "remove_outliers"),
+    }
+
+
+def _floats(a):
+    return [float(x) for x in a]
+
+
+def _none_nan(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def _check_tie_checks(block):
+    """A check observation needs a known point: a tie point cannot be a check point."""
+    bad = block.obs_check & (block.point_kind[block.obs_point] == TIE)
+    if bad.any():
+        labels = [block.label(o) for o in np.flatnonzero(bad)]
+        raise ResectionError(
+            f"{name_list(labels)}: a check point must be a control point (its world position is what is "
+            "checked); untick check, or add the control point"
+        )
+
+
+def adjust_json(data):
+    """Adjust the block of photos described by a JSON-style dict; returns the output dict.
+
+    Raises ResectionError (a ValueError) with a message naming the problem on bad input.
+    """
+    with np.errstate(all="ignore"):
+        block, sizes = block_from_json(data)
+        _check_tie_checks(block)
+        result = adjust.run(block, **_options(data))
+        return _output(block, sizes, result)
+
+
+def _lens_output(block, lens_i, result):
+    ln = block.lenses[lens_i]
+    st = result.state
+    pp = st.pp[lens_i]
+    size = ln.size
+    std = statistics.lens_std(result.stats, result.layout, lens_i)
+    solved = [LENS_PARAMETERS[s] for s in result.layout.lens_slots[lens_i]]
+    out = {
+        "name": ln.name,
+        "focal_length": _none_nan(st.focal[lens_i]),
+        "principal_point": _floats(interior.photo_to_pixel(pp, size) if size else pp),
+        "distortion": dict(zip(DISTORTION, _floats(st.k[lens_i]))),
+        "image_units": ln.units,
+        "solved": ["principal_point" if s in ("x0", "y0") else s for s in solved if s != "y0"],
+        "std_errors": None,
+    }
+    if std is not None:
+        e = {}
+        if 0 in std:
+            e["focal_length"] = std[0]
+        if 1 in std:
+            e["principal_point"] = [std[1], std[2]]
+        ks = {DISTORTION[s - 3]: std[s] for s in (3, 4, 5) if s in std}
+        if ks:
+            e["distortion"] = ks
+        out["std_errors"] = e
+    return out
+
+
+def _residuals_all(block, result):
+    """Residuals (n_obs, 2) of every observation (photo frame), NaN where none can be computed."""
+    st = result.state
+    frame = result.orientation.frame
+    in_layout = np.zeros(block.n_photos, dtype=bool)
+    in_layout[result.layout.photos] = True
+    res = np.full((len(block.obs_photo), 2), np.nan)
+    known = np.zeros(block.n_points, dtype=bool)
+    known[result.layout.free_points] = True
+    control = block.point_kind == CONTROL
+    known |= control
+    pts = st.points.copy()
+    pts[control] = frame.to_scaled(block.point_world[control])
+    o = np.flatnonzero(in_layout[block.obs_photo] & known[block.obs_point])
+    q = model.camera_coordinates(st, block.obs_photo[o], pts[block.obs_point[o]])
+    front = q[:, 2] < 0.0
+    o, q = o[front], q[front]
+    res[o] = block.obs_xy[o] - model.predicted(st, block.photo_lens[block.obs_photo[o]], q)
+    return res, in_layout
+
+
+def _output(block, sizes, result):
+    st, lay, stats = result.state, result.layout, result.stats
+    frame = result.orientation.frame
+    res_all, in_layout = _residuals_all(block, result)
+    outlier_set = set(result.outliers)
+    local = {int(p): i for i, p in enumerate(lay.photos)}
+    photos = []
+    for p, name in enumerate(block.photo_names):
+        lens = block.photo_lens[p]
+        entry = {"name": name, "lens": block.lenses[lens].name, "oriented": bool(in_layout[p])}
+        obs = np.flatnonzero(block.obs_photo == p)
+        size = sizes[p]
+        vs = res_all[obs]
+        if size is not None:
+            vs = interior.photo_vectors_to_pixel(vs)
+        residuals = []
+        for o, v, gone, on, check in zip(
+            obs.tolist(),
+            vs.tolist(),
+            np.isnan(vs).any(axis=1).tolist(),
+            block.obs_enabled[obs].tolist(),
+            block.obs_check[obs].tolist(),
+        ):
+            flag = "outlier" if o in outlier_set else ("check" if check else None)
+            r = {"name": block.point_names[block.obs_point[o]], "image": None if gone else v, "flag": flag}
+            if not on:
+                r["enabled"] = False
+            residuals.append(r)
+        entry["residuals"] = residuals
+        if not in_layout[p]:
+            photos.append(entry)
+            continue
+        i = local[p]
+        used = np.flatnonzero(result.active & (block.obs_photo == p))
+        v = res_all[used]
+        checks = obs[block.obs_check[obs] & block.obs_enabled[obs] & ~np.isnan(res_all[obs, 0])]
+        cov = statistics.pose_covariance(stats, lay, i, st, frame)
+        std, corr = None, None
+        if cov is not None:
+            d = np.diag(cov)
+            std = {
+                "position": _floats(np.sqrt(d[:3])),
+                "omega_phi_kappa": [
+                    None if not math.isfinite(x) else float(np.degrees(np.sqrt(x))) for x in d[3:]
+                ],
+            }
+            with np.errstate(invalid="ignore", divide="ignore"):
+                c = cov / np.sqrt(np.outer(d, d))
+            corr = [[_none_nan(x) for x in row] for row in c.tolist()]
+        pp = st.pp[lens]
+        entry.update(
+            {
+                "position": _floats(frame.to_world(st.stations[p])),
+                "rotation": [_floats(row) for row in st.rotations[p]],
+                "omega_phi_kappa": _floats(np.degrees(_opk(st.rotations[p]))),
+                "focal_length": float(st.focal[lens]),
+                "principal_point": _floats(interior.photo_to_pixel(pp, size) if size else pp),
+                "distortion": dict(zip(DISTORTION, _floats(st.k[lens]))),
+                "image_units": "px" if size else "mm",
+                "method": result.orientation.method[p],
+                "std_errors": std,
+                "correlation": corr,
+                "rms": float(np.sqrt(np.sum(v * v) / len(used))) if len(used) else None,
+                "check_rms": float(np.sqrt(np.sum(res_all[checks] ** 2) / len(checks)))
+                if len(checks)
+                else None,
+            }
+        )
+        photos.append(entry)
+    pstd = statistics.point_std(stats, frame)
+    free_pos = {int(j): i for i, j in enumerate(lay.free_points)}
+    points = []
+    for j, name in enumerate(block.point_names):
+        obs = np.flatnonzero(result.active & (block.obs_point == j))
+        kind = int(block.point_kind[j])
+        if kind == TIE and j not in free_pos:
+            world, std = None, None
+        elif j in free_pos:
+            world = _floats(frame.to_world(st.points[j]))
+            std = None if pstd is None else _floats(pstd[free_pos[j]])
+        else:
+            world, std = _floats(block.point_world[j]), None
+        angle = result.orientation.angles[j]
+        points.append(
+            {
+                "name": name,
+                "kind": KIND_NAMES[kind],
+                "world": world,
+                "std_errors": std,
+                "photos": [block.photo_names[p] for p in block.obs_photo[obs]],
+                "intersection_angle": None if not math.isfinite(angle) else float(np.degrees(angle)),
+            }
+        )
+    checks = np.flatnonzero(block.obs_check & block.obs_enabled & ~np.isnan(res_all[:, 0]))
+    out = {
+        "photos": photos,
+        "lenses": [_lens_output(block, i, result) for i in range(len(block.lenses))],
+        "points": points,
+        "sigma0": stats.sigma0,
+        "redundancy": int(stats.redundancy),
+        "outliers": [
+            {"photo": block.photo_names[block.obs_photo[o]], "name": block.point_names[block.obs_point[o]]}
+            for o in result.outliers
+        ],
+        "check_rms": float(np.sqrt(np.sum(res_all[checks] ** 2) / len(checks))) if len(checks) else None,
+        "iterations": int(result.iterations),
+        "converged": bool(result.converged),
+        "warnings": list(result.warnings) + _outlier_warnings(block, result),
+    }
+    _finite(out)
+    return out
+
+
+def _opk(cam_to_world):
+    return np.array(rotation.opk_from_world_to_image(cam_to_world.T))
+
+
+def _outlier_warnings(block, result):
+    if not result.outliers:
+        return []
+    labels = [block.label(o) for o in result.outliers]
+    action = "they were left out" if len(labels) > 1 else "it was left out"
+    kept = result.active[result.outliers].any()
+    if kept:
+        action = "check, disable or re-pick " + ("them" if len(labels) > 1 else "it")
+    return [
+        f"the image point{'s' if len(labels) > 1 else ''} {name_list(labels)} "
+        f"{'look' if len(labels) > 1 else 'looks'} wrong (data snooping): {action}"
+    ]
+
+
+def _finite(out):
+    """Never a NaN or an infinity in a result."""
+
+    def walk(x):
+        if isinstance(x, float) and not math.isfinite(x):
+            raise ResectionError(
+                "the adjustment did not give finite numbers: the input is at the edge of double precision "
+                "(check the units of the focal lengths and of the coordinates)"
+            )
+        if isinstance(x, dict):
+            for v in x.values():
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+
+    walk(out)

@@ -1,0 +1,100 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Plain words for what a block cannot determine, in the same voice as core/diagnostics.py.
+
+Each function returns a list of warnings (strings); an error that leaves nothing to solve is raised
+where it is found (bootstrap.py, adjust.py).
+"""
+
+import math
+
+import numpy as np
+
+from ..validation import name_list
+from .observations import TIE
+
+WEAK_ANGLE_DEG = 2.0  # rays of a tie point closer to parallel than this fix it poorly in depth
+FEW_POINTS = 6  # a photo oriented from fewer points than this has little redundancy
+
+
+def not_connected(block, oriented):
+    names = [block.photo_names[i] for i in np.flatnonzero(~oriented)]
+    if not names:
+        return []
+    verb = "is" if len(names) == 1 else "are"
+    return [
+        f"photo{'s' if len(names) > 1 else ''} {name_list(names)} {verb} not connected to the block: "
+        "each needs 4 or more points that are control points or tie points seen in oriented photos; "
+        "pick more tie points shared with the other photos"
+    ]
+
+
+def seen_once(block, usable):
+    """Tie points with one usable observation in the whole block."""
+    ties = block.point_kind[block.obs_point] == TIE
+    counts = np.bincount(block.obs_point[usable & ties], minlength=block.n_points)
+    once = np.flatnonzero((counts == 1) & (block.point_kind == TIE))
+    out = []
+    if len(once):
+        where = []
+        for j in once[:6]:
+            o = np.flatnonzero(usable & (block.obs_point == j))[0]
+            where.append(f"{block.point_names[j]} (in {block.photo_names[block.obs_photo[o]]})")
+        more = f" and {len(once) - 6} more" if len(once) > 6 else ""
+        out.append(
+            f"tie point{'s' if len(once) > 1 else ''} {', '.join(where)}{more} "
+            f"{'are' if len(once) > 1 else 'is'} seen in only one photo, so "
+            f"{'they do' if len(once) > 1 else 'it does'} not take part: pick "
+            f"{'them' if len(once) > 1 else 'it'} in a second photo"
+        )
+    return out
+
+
+def intersection(block, usable, oriented, known, angles):
+    """Tie points left out (rays parallel, behind a photo) and tie points with a small angle."""
+    ties = block.point_kind == TIE
+    sel = usable & oriented[block.obs_photo]
+    counts = np.bincount(block.obs_point[sel], minlength=block.n_points)
+    out = []
+    lost = np.flatnonzero(ties & (counts >= 2) & ~known)
+    if len(lost):
+        out.append(
+            f"tie point{'s' if len(lost) > 1 else ''} {name_list([block.point_names[j] for j in lost])} "
+            "could not be intersected (rays nearly parallel, or the point falls behind a photo): "
+            f"{'they were' if len(lost) > 1 else 'it was'} left out; check the picks"
+        )
+    weak = np.flatnonzero(ties & known & (np.nan_to_num(angles, nan=math.pi) < math.radians(WEAK_ANGLE_DEG)))
+    if len(weak):
+        low = float(np.degrees(np.nanmin(angles[weak])))
+        out.append(
+            f"the rays of tie point{'s' if len(weak) > 1 else ''} "
+            f"{name_list([block.point_names[j] for j in weak])} meet at a small angle (down to "
+            f"{low:.2g} deg): {'their' if len(weak) > 1 else 'its'} depth is weak; pick "
+            f"{'them' if len(weak) > 1 else 'it'} in a photo taken from further to the side"
+        )
+    return out
+
+
+def few_points(block, lay):
+    counts = np.diff(lay.starts)
+    few = [block.photo_names[p] for p, n in zip(lay.photos, counts) if n < FEW_POINTS]
+    if not few:
+        return []
+    return [
+        f"photo{'s' if len(few) > 1 else ''} {name_list(few)} {'are' if len(few) > 1 else 'is'} oriented "
+        f"from fewer than {FEW_POINTS} points: weak geometry, little to check a wrong pick; add points"
+    ]
+
+
+def singular(block, lay):
+    """The message when the block's normal equations are singular."""
+    free = [block.lenses[i].name for i, s in enumerate(lay.lens_slots) if s]
+    lens = (
+        f"; or the free interior parameters of lens {name_list(free)} cannot be determined by these "
+        "photos (lock them)"
+        if free
+        else ""
+    )
+    return (
+        "the block does not determine all its unknowns (the reduced normal equations are singular): "
+        "a photo may see too few points, or its points lie on one line" + lens
+    )

@@ -1,0 +1,178 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Levenberg-Marquardt over the whole block, stopped by Boge's checking values.
+
+Each iteration linearises the collinearity equations of every observation (model.py), forms the
+normal equations with the point blocks eliminated (schur.py) and takes the step; as in the
+single-photo refinement (refine.py) pure Gauss-Newton steps are taken while they reduce the weighted
+sum of squares, and the diagonal is damped (Marquardt 1963) where a step would increase it.
+
+The world is centred on the control (or the block's points) and divided by its RMS spread, so the
+checking values are scale-free: the iteration stops when every change of a station or a tie point
+is below epsilon1 (relative to the spread), of a rotation below epsilon2 (radians), and of an
+interior parameter below 1e-12 of the principal distance (Boge's epsilon1 and epsilon2, extended to
+the block).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import rotation
+from . import model, schur
+
+INTERIOR_TOLERANCE = 1e-12
+
+
+@dataclass
+class Frame:
+    """The adjustment's scaled frame: scaled = (world - centroid) / scale."""
+
+    centroid: np.ndarray
+    scale: float
+
+    def to_scaled(self, world):
+        return (np.asarray(world, dtype=float) - self.centroid) / self.scale
+
+    def to_world(self, scaled):
+        return self.centroid + self.scale * np.asarray(scaled, dtype=float)
+
+
+@dataclass
+class Evaluation:
+    residuals: np.ndarray  # (n_obs, 2) in the layout's order
+    cost: float
+    cam_jac: np.ndarray | None = None
+    point_jac: np.ndarray | None = None
+    prior_res: np.ndarray | None = None
+
+
+def prior_residuals(lay, state, prior_scaled):
+    """Prior minus current positions of the free points (0 for tie points), scaled frame."""
+    return np.nan_to_num(prior_scaled[lay.free_points] - state.points[lay.free_points]) * (lay.prior_w > 0)
+
+
+def evaluate(block, lay, state, prior_scaled, with_jacobians=True):
+    """Residuals, cost (image units squared) and, if asked, the Jacobians; None if a point is behind."""
+    o = lay.obs
+    photos = block.obs_photo[o]
+    q = model.camera_coordinates(state, photos, state.points[block.obs_point[o]])
+    if not (q[:, 2] < 0.0).all():
+        return None
+    res = block.obs_xy[o] - model.predicted(state, lay.obs_lens, q)
+    cam = pts = None
+    if with_jacobians:
+        pose, lens_jac, pts = model.jacobians(state, photos, lay.obs_lens, q)
+        cam = np.zeros((len(o), 2, lay.width))
+        cam[:, :, :6] = pose
+        for lens, slots in enumerate(lay.lens_slots):
+            if slots:
+                sel = lay.obs_lens == lens
+                cam[sel, :, 6 : 6 + len(slots)] = lens_jac[sel][:, :, slots]
+        pts[lay.obs_fp == lay.n_free] = 0.0
+        if len(lay.held):
+            cam[lay.held_mask[lay.obs_local_photo][:, None, :].repeat(2, axis=1)] = 0.0
+    w = block.obs_weight[o]
+    prior = prior_residuals(lay, state, prior_scaled)
+    cost = float(w @ np.sum(res * res, axis=1) + np.sum(lay.prior_w * prior * prior))
+    if not math.isfinite(cost):
+        return None
+    return Evaluation(res, cost, cam, pts, prior)
+
+
+def apply(block, lay, state, dc, dp):
+    """The state after the step, and the largest changes (station/point, rotation, interior)."""
+    new = state.copy()
+    d = dc[: 6 * len(lay.photos)].reshape(-1, 6)
+    new.stations[lay.photos] += d[:, :3]
+    for i, photo in enumerate(lay.photos):
+        new.rotations[photo] = model.update_rotation(state.rotations[photo], d[i, 3:])
+    interior = 0.0
+    for lens, slots in enumerate(lay.lens_slots):
+        if not slots:
+            continue
+        values = state.interior(lens)
+        change = dc[lay.lens_offset[lens] : lay.lens_offset[lens] + len(slots)]
+        values[slots] += change
+        new.focal[lens], new.pp[lens], new.k[lens] = values[0], values[1:3], values[3:]
+        rel = np.abs(change) / np.where(np.asarray(slots) < 3, abs(state.focal[lens]), 1.0)
+        interior = max(interior, float(rel.max()))
+    new.points[lay.free_points] += dp
+    move = float(np.sqrt(np.max(np.sum(d[:, :3] ** 2, axis=1)))) if len(d) else 0.0
+    if len(dp):
+        move = max(move, float(np.sqrt(np.max(np.sum(dp * dp, axis=1)))))
+    turn = float(np.sqrt(np.max(np.sum(d[:, 3:] ** 2, axis=1)))) if len(d) else 0.0
+    return new, move, turn, interior
+
+
+@dataclass
+class Result:
+    state: model.State
+    iterations: int
+    converged: bool
+    cost: float
+    singular: bool = False
+
+
+def _predicted_decrease(normal, dc, dp, lam):
+    """Decrease of the cost that the linear model predicts for the step (dc, dp) with damping lam.
+
+    With (N + lam diag N) h = g, cost(h) = cost - 2 h.g + h.N h, so the decrease is
+    h.g + lam h.diag(N) h (Madsen, Nielsen & Tingleff 2004, "Methods for non-linear least squares
+    problems", eq. 3.14 with Marquardt's diagonal).
+    """
+    du = np.diag(normal.u)[:-1]
+    dv = np.diagonal(normal.v, axis1=1, axis2=2)
+    gain = dc @ normal.g_c[:-1] + float(np.sum(dp * normal.g_p))
+    return gain + lam * (dc @ (du * dc) + float(np.sum(dv * dp * dp)))
+
+
+def adjust(block, lay, state, prior_scaled, eps_position, eps_rotation, max_iter=100):
+    """Iterate from `state` to the least-squares optimum of the block (scaled frame).
+
+    Pure Gauss-Newton (lam = 0) while steps reduce the cost, as in refine.py; after a step that
+    does not, Marquardt's damping with Nielsen's update of lam from the gain ratio rho (actual over
+    predicted decrease): lam *= max(1/3, 1 - (2 rho - 1)^3) on success, lam *= nu, nu *= 2 on failure
+    (Madsen, Nielsen & Tingleff 2004, eq. 3.15 and alg. 3.16).
+    """
+    ev = evaluate(block, lay, state, prior_scaled)
+    if ev is None:
+        return Result(state, 0, False, math.inf)
+    w = block.obs_weight[lay.obs]
+    lam, nu, iterations, converged = 0.0, 2.0, 0, False
+    while iterations < max_iter and not converged:
+        normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res)
+        while True:
+            iterations += 1
+            out = schur.step(lay, normal, lam)
+            if out is None:
+                if lam > 1e12:
+                    return Result(state, iterations, False, ev.cost, singular=True)
+                lam, nu = max(lam * nu, 1e-4), 2.0 * nu
+                continue
+            new, move, turn, interior = apply(block, lay, state, *out)
+            small = move < eps_position and turn < eps_rotation and interior < INTERIOR_TOLERANCE
+            new_ev = evaluate(block, lay, new, prior_scaled, with_jacobians=not small)
+            if new_ev is not None and new_ev.cost <= ev.cost * (1.0 + 1e-14):
+                state = new
+                if small:
+                    ev = evaluate(block, lay, new, prior_scaled)
+                    converged = True
+                    break
+                if lam > 0.0:
+                    pred = _predicted_decrease(normal, *out, lam)
+                    rho = (ev.cost - new_ev.cost) / pred if pred > 0.0 else 0.0
+                    lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                    lam = 0.0 if lam < 1e-7 else lam
+                nu = 2.0
+                ev = new_ev
+                break
+            if small:
+                converged = True  # below the checking values, and rounding made the cost grow
+                break
+            lam, nu = max(lam * nu, 1e-4), 2.0 * nu
+            if lam > 1e12 or iterations >= max_iter:
+                return Result(state, iterations, False, ev.cost)
+    for photo in lay.photos:
+        state.rotations[photo] = rotation.nearest_rotation(state.rotations[photo])
+    return Result(state, iterations, converged, ev.cost)

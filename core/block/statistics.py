@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A-posteriori statistics of the block: sigma0, standard errors, and data snooping.
+
+- sigma0 = sqrt(v^T W v / r) with the redundancy r = 2 n_obs + 3 n_weighted - (6 n_photos + n_lens +
+  3 n_free_points): every image observation counts twice, every weighted control point adds its three
+  prior coordinates, and every unknown counts once (Mikhail 1976, ch. 4; Kraus, Photogrammetry vol. 2).
+- Covariances sigma0^2 Q from the reduced system (schur.covariance): poses (carried from the local
+  rotation to omega-phi-kappa as in core/statistics.py), lens parameters, tie points.
+- Data snooping (Baarda 1968; Foerstner 1985 for the vector form): for every observation the
+  cofactor of its residual is Q_vv = W^-1 - A Q A^T with A = [C_o, B_o] its rows of the design
+  matrix, and T = v^T Q_vv^+ v / sigma0^2 is tested against the critical value of F(2, r) at
+  alpha = 0.001 for the whole block, divided among its observations (robust.critical). The largest
+  T above it is an outlier; it is left out and the block adjusted again, one at a time, until no
+  observation fails (iterative data snooping).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import rotation
+from ..robust import critical
+from . import lm, schur
+from .observations import WEIGHTED
+
+# A residual cofactor below this fraction of W^-1 belongs to an observation that nothing checks.
+UNCONTROLLED = 1e-6
+# A sigma0 below this fraction of the image extent is rounding error (a noise-free block): no test.
+ROUNDING = 1e-9
+
+
+@dataclass
+class Stats:
+    sigma0: float | None
+    redundancy: int
+    cost: float
+    residuals: np.ndarray  # (n_obs, 2) in the layout's order
+    covariance: schur.Covariance | None
+    evaluation: lm.Evaluation
+
+
+def compute(block, lay, state, prior_scaled):
+    """Statistics at the solution `state`; covariance None when the reduced system is singular."""
+    ev = lm.evaluate(block, lay, state, prior_scaled)
+    w = block.obs_weight[lay.obs]
+    normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res)
+    cov = schur.covariance(lay, normal)
+    n_weighted = int(np.count_nonzero(block.point_kind[lay.free_points] == WEIGHTED))
+    redundancy = 2 * len(lay.obs) + 3 * n_weighted - lay.n_c - 3 * lay.n_free
+    sigma0 = float(np.sqrt(ev.cost / redundancy)) if redundancy > 0 else None
+    return Stats(sigma0, redundancy, ev.cost, ev.residuals, cov, ev)
+
+
+def pose_covariance(stats, lay, i, state, frame):
+    """6x6 covariance of photo i of the layout (X0, Y0, Z0 world units; omega, phi, kappa radians),
+    NaN for the angles at phi = +-90 deg; None without sigma0 or covariance."""
+    if stats.sigma0 is None or stats.covariance is None:
+        return None
+    q = stats.covariance.q_cc[6 * i : 6 * i + 6, 6 * i : 6 * i + 6]
+    opk = rotation.opk_from_world_to_image(state.rotations[lay.photos[i]].T)
+    g = np.eye(6)
+    g[:3, :3] *= frame.scale
+    gimbal = abs(np.cos(opk[1])) < 1e-9
+    if not gimbal:
+        g[3:, 3:] = np.linalg.inv(rotation.local_from_opk_jacobian(*opk))
+    cov = stats.sigma0**2 * (g @ q @ g.T)
+    if gimbal:
+        cov[3:, :] = np.nan
+        cov[:, 3:] = np.nan
+    return cov
+
+
+def lens_std(stats, lay, lens):
+    """Standard errors of the free parameters of a lens, by slot, or None."""
+    slots = lay.lens_slots[lens]
+    if not slots or stats.sigma0 is None or stats.covariance is None:
+        return None
+    a = lay.lens_offset[lens]
+    d = np.diag(stats.covariance.q_cc)[a : a + len(slots)]
+    return dict(zip(slots, (stats.sigma0 * np.sqrt(d)).tolist()))
+
+
+def point_std(stats, frame):
+    """(n_free, 3) standard errors of the free points in world units, or None."""
+    if stats.sigma0 is None or stats.covariance is None:
+        return None
+    d = np.diagonal(stats.covariance.q_pp, axis1=1, axis2=2)
+    return stats.sigma0 * frame.scale * np.sqrt(np.maximum(d, 0.0))
+
+
+def snooping(stats, lay, block):
+    """(T, critical value) for every observation of the layout; None without redundancy."""
+    cov = stats.covariance
+    if stats.sigma0 is None or cov is None:
+        return None
+    extent = float(np.max(np.abs(block.obs_xy[lay.obs]))) if len(lay.obs) else 0.0
+    if stats.sigma0 <= ROUNDING * extent:
+        return None  # residuals at the level of rounding: nothing to test but arithmetic noise
+    ev = stats.evaluation
+    c, b = ev.cam_jac, ev.point_jac
+    aqa = np.empty((len(lay.obs), 2, 2))
+    for i in range(len(lay.photos)):
+        s, e = lay.starts[i], lay.starts[i + 1]
+        idx = lay.cam_cols[i]
+        aqa[s:e] = np.einsum("oak,kl,obl->oab", c[s:e], cov.q_cc[np.ix_(idx, idx)], c[s:e])
+    cross = np.einsum("oak,okc,obc->oab", c, cov.q_cp_obs, b)
+    q_pp = np.concatenate([cov.q_pp, np.zeros((1, 3, 3))])
+    aqa += cross + cross.transpose(0, 2, 1) + np.einsum("oai,oij,obj->oab", b, q_pp[lay.obs_fp], b)
+    w = block.obs_weight[lay.obs]
+    qvv = np.eye(2)[None] / w[:, None, None] - aqa
+    qvv = 0.5 * (qvv + qvv.transpose(0, 2, 1))
+    vals, vecs = np.linalg.eigh(qvv)
+    floor = UNCONTROLLED / w
+    inv_vals = np.where(vals > floor[:, None], 1.0 / np.maximum(vals, floor[:, None]), 0.0)
+    proj = np.einsum("oab,oa->ob", vecs, ev.residuals)
+    t = np.sum(proj * proj * inv_vals, axis=1) / stats.sigma0**2
+    return t, critical(len(lay.obs), stats.redundancy)
