@@ -4,12 +4,14 @@
 - :func:`solve_json`: the JSON contract (a dict in, a dict out), used by the command line and Blender;
   :func:`diagnose_json`: its warnings before solving.
 - :func:`solve` with :class:`Problem` -> :class:`Solution`: the typed API in the photo frame.
+- :func:`adjust_json`: a bundle adjustment over a block of photos (core/block/).
 - :class:`ResectionError`: the one exception raised for anything the user can fix.
 """
 
+from .block import adjust_json
 from .contract import diagnose_json, solve_json
 from .errors import ResectionError
 from .problem import Problem, Solution
 from .solver import solve
 
-__all__ = ["Problem", "ResectionError", "Solution", "diagnose_json", "solve", "solve_json"]
+__all__ = ["Problem", "ResectionError", "Solution", "adjust_json", "diagnose_json", "solve", "solve_json"]

@@ -13,10 +13,11 @@ import os
 import sys
 import warnings
 
+from .block import adjust_json
 from .contract import solve_json
 from .errors import ResectionError
 
-USAGE = "usage: python -m core solve INPUT.json   (INPUT.json may be - for standard input)"
+USAGE = "usage: python -m core solve|adjust INPUT.json   (INPUT.json may be - for standard input)"
 # 32 MiB: about 230,000 points (README: measured times). Larger input is refused before it is parsed.
 MAX_INPUT_BYTES = 32 * 1024 * 1024
 # Integer literals longer than this cannot be a coordinate (a double holds at most ~309 digits):
@@ -97,11 +98,11 @@ def _write(text):
 
 
 def run(args):
-    if len(args) != 2 or args[0] != "solve":
+    if len(args) != 2 or args[0] not in ("solve", "adjust"):
         raise ResectionError(USAGE)
     path = args[1]
     data = _parse(_read(path, MAX_INPUT_BYTES), path)
-    result = solve_json(data)
+    result = adjust_json(data) if args[0] == "adjust" else solve_json(data)
     _write(json.dumps(result, indent=2) + "\n")
 
 
