@@ -4,22 +4,40 @@
 The model is written out here from the conventions in README.md (camera looking along -z, pixels
 with v down, Brown's k1-k3 in coordinates divided by the focal length), not taken from core, and
 solved by ``scipy.optimize.least_squares(method="trf", jac_sparsity=...)``, started from the true
-block. Only the test environment has scipy; core never imports it.
+block, with complex-step derivatives (``jac="cs"``: exact to rounding, so trf converges to the
+optimum as tightly as double precision allows). Only the test environment has scipy; core never
+imports it.
 """
 
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
-from scipy.spatial.transform import Rotation
 
 LENS_KEYS = ("focal_length", "ppx", "ppy", "k1", "k2", "k3")
 
 
-def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=200, tol=1e-15):
+def rodrigues(w):
+    """exp([w]x) for rotation vectors (n, 3), real or complex (for complex-step derivatives)."""
+    t2 = np.sum(w * w, axis=1)
+    small = np.abs(t2) < 1e-4
+    t = np.sqrt(np.where(small, 1.0, t2))
+    a = np.where(small, 1 - t2 / 6 + t2**2 / 120 - t2**3 / 5040, np.sin(t) / t)
+    b = np.where(
+        small, 0.5 - t2 / 24 + t2**2 / 720 - t2**3 / 40320, (1 - np.cos(t)) / np.where(small, 1.0, t2)
+    )
+    k = np.zeros((len(w), 3, 3), dtype=w.dtype)
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+    return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
+
+
+def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=1000, tol=1e-15, lsmr_tol=1e-14):
     """(cost, result) of the block `data` (adjust_json input) from the true poses and points.
 
-    points_start: {name: xyz} for every tie point and weighted control point. free_lens: names of
-    LENS_KEYS solved (one lens). cost = sum of squared pixel residuals (+ weighted control priors).
+    points_start: {name: xyz} for every tie point and weighted control point to adjust (observations
+    of other tie points are left out). free_lens: names of LENS_KEYS solved (one lens).
+    cost = sum of squared weighted pixel residuals (+ the weighted control priors). lsmr_tol: the
+    tolerance of the sparse trust-region steps (scipy's default "auto" converges far more slowly).
     """
     lens = data["lenses"][0]
     size = data["photos"][0]["image_size"]
@@ -32,7 +50,8 @@ def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=200, t
     obs = []
     for p, photo in enumerate(data["photos"]):
         for pt in photo["points"]:
-            if pt.get("enabled", True) and not pt.get("check", False):
+            known = pt["name"] in index or (pt["name"] in control and "sigma" not in control[pt["name"]])
+            if pt.get("enabled", True) and not pt.get("check", False) and known:
                 obs.append((p, pt["name"], pt["image"], pt.get("weight", 1.0)))
     n_ph, n_pt = len(data["photos"]), len(free_names)
     lens_idx = [LENS_KEYS.index(k) for k in free_lens]
@@ -51,16 +70,16 @@ def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=200, t
 
     def unpack(x):
         pose = x[: 6 * n_ph].reshape(n_ph, 6)
-        lens_v = lens0.copy()
+        lens_v = lens0.astype(x.dtype)
         lens_v[lens_idx] = x[6 * n_ph : 6 * n_ph + len(lens_idx)]
         pts = x[6 * n_ph + len(lens_idx) :].reshape(n_pt, 3)
         return pose, lens_v, pts
 
     def residuals(x):
         pose, lv, pts = unpack(x)
-        rot = Rotation.from_rotvec(pose[:, 3:]).as_matrix()
+        rot = rodrigues(pose[:, 3:])
         r = np.einsum("pij,pjk->pik", rotations, rot)[cam]
-        world = np.where(pid[:, None] >= 0, pts[np.maximum(pid, 0)], fixed)
+        world = np.where(pid[:, None] >= 0, pts[np.maximum(pid, 0)], fixed) if n_pt else fixed + 0 * x[0]
         q = np.einsum("oji,oj->oi", r, world - pose[cam, :3])
         xu = -q[:, :2] / q[:, 2:3]
         r2 = np.sum(xu * xu, axis=1)
@@ -93,6 +112,7 @@ def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=200, t
     res = least_squares(
         residuals,
         x0,
+        jac="cs",
         method="trf",
         jac_sparsity=sparsity,
         x_scale="jac",
@@ -100,5 +120,7 @@ def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=200, t
         xtol=tol,
         gtol=tol,
         max_nfev=max_nfev,
+        tr_solver="lsmr",
+        tr_options={"atol": lsmr_tol, "btol": lsmr_tol, "maxiter": 100000},
     )
     return float(np.sum(res.fun**2)), res, unpack(res.x), free_names
