@@ -231,6 +231,14 @@ def contract(a, b):
     return np.matmul(a, np.swapaxes(b, -1, -2))
 
 
+def _scatter(blocks, local_rows, local_pt, n_rows, n_pts):
+    """The dense (n_rows, 3 n_pts) matrix summing each observation's K x 3 block at its rows and point
+    (a sum: the photos of one lens share its rows)."""
+    cols = 3 * local_pt[:, None, None] + np.arange(3)
+    flat = (local_rows[:, :, None] * (3 * n_pts) + cols).ravel()
+    return np.bincount(flat, blocks.ravel(), minlength=n_rows * 3 * n_pts).reshape(n_rows, 3 * n_pts)
+
+
 def _apply(a, x):
     """a @ x for a batch of small matrices a (..., k, l) and vectors x (..., l)."""
     return np.matmul(a, x[..., None])[..., 0]
@@ -269,8 +277,7 @@ def reduced(lay, normal, lam):
             s -= off + off.T
     for o, rows, local_rows, local_pt, pts in lay.chunks:
         z = contract(normal.y[o], linv[lay.obs_fp[o]])  # Y_o L^-T
-        g = np.zeros((len(rows), 3 * len(pts)))
-        g[local_rows[:, :, None], 3 * local_pt[:, None, None] + np.arange(3)] = z
+        g = _scatter(z, local_rows, local_pt, len(rows), len(pts))
         s[np.ix_(rows, rows)] -= g @ g.T
     s[lay.held, lay.held] = 1.0  # their rows and columns are zero: the step leaves them as they are
     b = normal.g_c.copy()
@@ -383,10 +390,7 @@ def covariance(lay, normal):
             [np.bincount(o1, cross[:, e], minlength=n_obs) for e in range(cross.shape[1])], axis=1
         ).reshape(n_obs, lay.width, 3)
     for o, rows, local_rows, local_pt, pts in lay.chunks:
-        h = np.zeros((len(rows), 3 * len(pts)))  # W V^-1 of the chunk
-        h[local_rows[:, :, None], 3 * local_pt[:, None, None] + np.arange(3)] = contract(
-            normal.y[o], vinv[lay.obs_fp[o]]
-        )
+        h = _scatter(contract(normal.y[o], vinv[lay.obs_fp[o]]), local_rows, local_pt, len(rows), len(pts))
         t = q_cc[np.ix_(rows, rows)] @ h  # -Q_cp of the chunk
         q_pp[pts] += np.einsum("rja,rjb->jab", h.reshape(len(rows), -1, 3), t.reshape(len(rows), -1, 3))
         t3 = t.reshape(len(rows), len(pts), 3)
