@@ -31,13 +31,16 @@ def rodrigues(w):
     return np.eye(3) + a[:, None, None] * k + b[:, None, None] * (k @ k)
 
 
-def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=1000, tol=1e-15, lsmr_tol=1e-14):
+def solve(
+    data, stations, rotations, points_start, free_lens=(), max_nfev=1000, tol=1e-15, lsmr_tol=1e-14, jac="cs"
+):
     """(cost, result) of the block `data` (adjust_json input) from the true poses and points.
 
     points_start: {name: xyz} for every tie point and weighted control point to adjust (observations
     of other tie points are left out). free_lens: names of LENS_KEYS solved (one lens).
     cost = sum of squared weighted pixel residuals (+ the weighted control priors). lsmr_tol: the
-    tolerance of the sparse trust-region steps (scipy's default "auto" converges far more slowly).
+    tolerance of the sparse trust-region steps (None: scipy's default, which converges far more
+    slowly); jac: "cs" (complex step) or scipy's finite differences ("2-point").
     """
     lens = data["lenses"][0]
     size = data["photos"][0]["image_size"]
@@ -112,7 +115,7 @@ def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=1000, 
     res = least_squares(
         residuals,
         x0,
-        jac="cs",
+        jac=jac,
         method="trf",
         jac_sparsity=sparsity,
         x_scale="jac",
@@ -121,6 +124,6 @@ def solve(data, stations, rotations, points_start, free_lens=(), max_nfev=1000, 
         gtol=tol,
         max_nfev=max_nfev,
         tr_solver="lsmr",
-        tr_options={"atol": lsmr_tol, "btol": lsmr_tol, "maxiter": 100000},
+        tr_options={} if lsmr_tol is None else {"atol": lsmr_tol, "btol": lsmr_tol, "maxiter": 100000},
     )
     return float(np.sum(res.fun**2)), res, unpack(res.x), free_names

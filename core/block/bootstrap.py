@@ -35,6 +35,7 @@ MIN_ANGLE_DEG = 0.05  # rays closer to parallel than this fix no point: it is le
 MIN_RELATIVE = 5
 SETTLE_GROWTH = 1.5  # the oriented photos are adjusted together whenever their number grows by half
 SETTLE_ITERATIONS = 4
+NEIGHBOUR_SUSPICIOUS = 5 * pose_search.SUSPICIOUS
 # The control that places a relative block must span a triangle: its second singular value at least
 # this fraction of the first (a thinner one leaves the rotation about its long axis weak).
 PLACE_SPREAD = 0.05
@@ -94,7 +95,9 @@ def _spread(xy, count):
 
 def _from_neighbour(block, state, photo, obs, start):
     """Boge's refinement (core.refine) of the photo's pose from the pose of photo `start`; True if it
-    converges to residuals that noise can explain (pose_search.SUSPICIOUS)."""
+    converges to residuals below NEIGHBOUR_SUSPICIOUS of the spread of the photo points (a wrong
+    minimum leaves far more; the intersected points of a growing block, not yet adjusted, leave a few
+    per cent, which the closed-form search could not improve on)."""
     lens = block.photo_lens[photo]
     reduced = (block.obs_xy[obs] - state.pp[lens]) / state.focal[lens]
     reduced = distortion.undistort(reduced, state.k[lens])
@@ -107,7 +110,7 @@ def _from_neighbour(block, state, photo, obs, start):
         return False
     spread = reduced - reduced.mean(axis=0)
     rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(reduced))
-    if math.sqrt(r.cost / float(np.sum(weights))) > pose_search.SUSPICIOUS * rms_spread:
+    if math.sqrt(r.cost / float(np.sum(weights))) > NEIGHBOUR_SUSPICIOUS * rms_spread:
         return False
     state.stations[photo] = r.station
     state.rotations[photo] = r.cam_to_world
@@ -184,6 +187,7 @@ def _grow(block, state, usable, oriented, known, movable, method, how, settle, p
     control as soon as it can (True then); until then there is no datum to adjust on.
     """
     settle = [settle, 1]
+    rays = np.full(block.n_points, -1)
     attempted = {}
     angles = np.full(block.n_points, np.nan)
     robust = how == "control"
@@ -209,24 +213,34 @@ def _grow(block, state, usable, oriented, known, movable, method, how, settle, p
                 added = True
         how, robust = "points", False
         if np.any(movable):
-            _intersect_into(block, state, usable, oriented, movable, known, angles)
+            _intersect_into(block, state, usable, oriented, movable, known, angles, rays)
         if place is not None and place():
             place = None
             _intersect_into(block, state, usable, oriented, movable, known, angles)
+            rays[:] = -1
         if added and oriented.sum() >= settle[1] * SETTLE_GROWTH:
             settle[0](state, oriented, known, placed=place is None)
             settle[1] = oriented.sum()
-            _intersect_into(block, state, usable, oriented, movable, known, angles)
+            rays[:] = np.where(known, rays, -1)  # the settled points stand; the others are tried again
         if not added:
             break
     return angles
 
 
-def _intersect_into(block, state, usable, oriented, movable, known, angles):
-    pts, ok, ang = intersect(block, state, usable, oriented, movable)
-    state.points[movable] = pts[movable]
-    known[movable] = ok[movable]
-    angles[movable] = ang[movable]
+def _intersect_into(block, state, usable, oriented, movable, known, angles, rays=None):
+    """Intersect the movable points; with `rays` (the ray count of each point at the last call,
+    updated here), only those that have gained a ray since (the others are as good as they were, or
+    adjusted by the last settle)."""
+    todo = movable.copy()
+    if rays is not None:
+        sel = usable & oriented[block.obs_photo]
+        count = np.bincount(block.obs_point[sel], minlength=block.n_points)
+        todo &= count != rays
+        rays[:] = count
+    pts, ok, ang = intersect(block, state, usable, oriented, todo)
+    state.points[todo] = pts[todo]
+    known[todo] = ok[todo]
+    angles[todo] = ang[todo]
 
 
 def _shared(block, sel, oriented):
