@@ -1,0 +1,270 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""COLMAP's text model (cameras.txt, images.txt, points3D.txt) to and from a block of photos.
+
+COLMAP's camera frame is OpenCV's (x right, y down, z forward) and its images.txt holds the
+world-to-camera pose as a Hamilton quaternion QW QX QY QZ and a translation; its pixel convention is
+ours (the centre of the top-left pixel is (0.5, 0.5)), and its radial models are Brown's polynomial in
+coordinates divided by the focal length, as ours (core/exports.py says the same for one camera, and
+owns the conversions used here: FLIP, quaternion_from_matrix, colmap_model).
+
+- :func:`read` turns a model into the input of ``adjust_json`` (one lens per COLMAP camera, one photo
+  per image, one tie point per 3D point, named ``P<POINT3D_ID>``; add the control points), and gives
+  COLMAP's poses and points beside it.
+- :func:`write` writes an adjusted block (the input and the output of ``adjust_json``) as a model with
+  its tracks, for COLMAP or OpenDroneMap to take over.
+Models read: SIMPLE_PINHOLE, PINHOLE and OPENCV with fx = fy, SIMPLE_RADIAL, RADIAL, and FULL_OPENCV
+without tangential or rational terms; others are refused by name.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ResectionError
+from ..exports import FLIP, colmap_model, quaternion_from_matrix
+
+FILES = ("cameras.txt", "images.txt", "points3D.txt")
+# (focal parameters, then the indices of k1, k2, k3 after the principal point, and the indices that
+# must be zero: tangential and rational terms), by model.
+MODELS = {
+    "SIMPLE_PINHOLE": (1, (), ()),
+    "PINHOLE": (2, (), ()),
+    "SIMPLE_RADIAL": (1, (0,), ()),
+    "RADIAL": (1, (0, 1), ()),
+    "OPENCV": (2, (0, 1), (2, 3)),
+    "FULL_OPENCV": (2, (0, 1, 4), (2, 3, 5, 6, 7)),
+}
+N_PARAMS = {
+    "SIMPLE_PINHOLE": 3,
+    "PINHOLE": 4,
+    "SIMPLE_RADIAL": 4,
+    "RADIAL": 5,
+    "OPENCV": 8,
+    "FULL_OPENCV": 12,
+}
+
+
+def matrix_from_quaternion(q):
+    """Rotation matrix of a unit quaternion (w, x, y, z), Hamilton convention."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _lines(path):
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ResectionError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ResectionError(f"{path} is not UTF-8 text") from None
+    return [(i + 1, line.strip()) for i, line in enumerate(text.splitlines()) if not line.startswith("#")]
+
+
+def _floats(fields, path, number, count=None):
+    try:
+        values = [float(f) for f in fields]
+    except ValueError:
+        raise ResectionError(
+            f"{path} line {number}: expected numbers, got {' '.join(fields)[:60]!r}"
+        ) from None
+    if (count is not None and len(values) != count) or not all(math.isfinite(v) for v in values):
+        raise ResectionError(f"{path} line {number}: expected {count} finite numbers")
+    return values
+
+
+def _camera(fields, path, number):
+    if len(fields) < 4:
+        raise ResectionError(f"{path} line {number}: expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS[]")
+    cam_id, model = fields[0], fields[1]
+    if model not in MODELS:
+        raise ResectionError(
+            f"{path} line {number}: camera {cam_id} has the model {model}, which has no exact form here "
+            f"(supported: {', '.join(MODELS)}): undistort the images in COLMAP first"
+        )
+    w, h, *params = _floats(fields[2:], path, number, 2 + N_PARAMS[model])
+    n_focal, ks, zeros = MODELS[model]
+    focal = params[:n_focal]
+    if abs(focal[-1] - focal[0]) > 1e-9 * abs(focal[0]):
+        raise ResectionError(
+            f"{path} line {number}: camera {cam_id} has fx != fy, which this camera model lacks"
+        )
+    extra = params[n_focal + 2 :]
+    if any(extra[i] != 0.0 for i in zeros):
+        raise ResectionError(
+            f"{path} line {number}: camera {cam_id} has tangential or rational distortion terms, which "
+            "Brown's radial model here lacks"
+        )
+    k = [extra[i] for i in ks] + [0.0] * (3 - len(ks))
+    lens = {
+        "name": f"camera {cam_id}",
+        "focal_length": focal[0],
+        "principal_point": params[n_focal : n_focal + 2],
+        "distortion": dict(zip(("k1", "k2", "k3"), k)),
+    }
+    return cam_id, lens, [w, h]
+
+
+def read(folder):
+    """(adjust_json input without control, {"photos": {name: {position, rotation}}, "points": {name:
+    world}}) of the COLMAP text model in `folder`. ResectionError names the file and line of a fault."""
+    folder = Path(folder)
+    missing = [f for f in FILES if not (folder / f).is_file()]
+    if missing:
+        raise ResectionError(f"{folder} is not a COLMAP text model: {', '.join(missing)} missing")
+    cameras = {}
+    for number, line in _lines(folder / "cameras.txt"):
+        if line:
+            cam_id, lens, size = _camera(line.split(), folder / "cameras.txt", number)
+            cameras[cam_id] = (lens, size)
+    photos, poses = [], {}
+    lines = [x for x in _lines(folder / "images.txt")]
+    i = 0
+    path = folder / "images.txt"
+    while i < len(lines):
+        number, line = lines[i]
+        if not line:
+            i += 1
+            continue
+        fields = line.split()
+        if len(fields) < 10:
+            raise ResectionError(
+                f"{path} line {number}: expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME"
+            )
+        q_t = _floats(fields[1:8], path, number, 7)
+        cam_id, name = fields[8], " ".join(fields[9:])
+        if cam_id not in cameras:
+            raise ResectionError(
+                f"{path} line {number}: image {name} names camera {cam_id}, not in cameras.txt"
+            )
+        points_line = lines[i + 1][1] if i + 1 < len(lines) else ""
+        xs = points_line.split()
+        if len(xs) % 3:
+            raise ResectionError(
+                f"{path} line {lines[i + 1][0]}: POINTS2D must be triples (X, Y, POINT3D_ID)"
+            )
+        points, seen = [], set()
+        for k in range(0, len(xs), 3):
+            pid = xs[k + 2]
+            if pid == "-1" or pid in seen:
+                continue
+            seen.add(pid)
+            u, v = _floats(xs[k : k + 2], path, lines[i + 1][0], 2)
+            points.append({"name": f"P{pid}", "image": [u, v]})
+        lens, size = cameras[cam_id]
+        if points:
+            photos.append(
+                {
+                    "name": name,
+                    "lens": lens["name"],
+                    "image_units": "px",
+                    "image_size": size,
+                    "points": points,
+                }
+            )
+        r_cv = matrix_from_quaternion(q_t[:4])
+        rotation = r_cv.T @ FLIP  # cam_to_world: R_cv = FLIP R^T
+        poses[name] = {"position": (-r_cv.T @ np.array(q_t[4:])).tolist(), "rotation": rotation.tolist()}
+        i += 2
+    points = {}
+    path = folder / "points3D.txt"
+    for number, line in _lines(path):
+        if line:
+            fields = line.split()
+            points[f"P{fields[0]}"] = _floats(fields[1:4], path, number, 3)
+    used = {c["lens"] for c in photos}
+    lenses = [lens for lens, _ in cameras.values() if lens["name"] in used]
+    return {"lenses": lenses, "control_points": [], "photos": photos}, {"photos": poses, "points": points}
+
+
+def _text(value):
+    return repr(float(value))
+
+
+def write(data, result, folder):
+    """Write the adjusted block (adjust_json's input `data` and output `result`) to `folder` as a
+    COLMAP text model; returns the paths written. Photos not oriented are left out; every point with
+    a position becomes a 3D point with its track."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ResectionError(f"{folder} is a file: the COLMAP export writes a folder")
+    lens_ids = {lens["name"]: i + 1 for i, lens in enumerate(result["lenses"])}
+    oriented = [p for p in result["photos"] if p["oriented"]]
+    sizes = {p["name"]: p.get("image_size") for p in data["photos"]}
+    picks = {p["name"]: p["points"] for p in data["photos"]}
+    for photo in oriented:
+        if photo["image_units"] != "px":
+            raise ResectionError(f"photo {photo['name']} is in mm: COLMAP needs pixel coordinates")
+        if any(c.isspace() for c in photo["name"]):
+            raise ResectionError(f"photo {photo['name']!r}: COLMAP reads an image name without spaces")
+    point_ids = {p["name"]: i + 1 for i, p in enumerate(result["points"]) if p["world"] is not None}
+    cameras = []
+    for lens in result["lenses"]:
+        users = [p for p in oriented if p["lens"] == lens["name"]]
+        if not users:
+            continue
+        model, extra = colmap_model([lens["distortion"][k] for k in ("k1", "k2", "k3")])
+        f = lens["focal_length"]
+        params = ([f, f] if model == "FULL_OPENCV" else [f]) + list(lens["principal_point"]) + extra
+        w, h = sizes[users[0]["name"]]
+        cameras.append(
+            f"{lens_ids[lens['name']]} {model} {int(round(w))} {int(round(h))} "
+            + " ".join(_text(p) for p in params)
+        )
+    images, tracks, errors = [], {}, {}
+    for photo in oriented:
+        image_id = next(i + 1 for i, p in enumerate(result["photos"]) if p["name"] == photo["name"])
+        r = np.array(photo["rotation"])
+        r_cv = FLIP @ r.T
+        t = -r_cv @ np.array(photo["position"])
+        q = quaternion_from_matrix(r_cv)
+        images.append(
+            f"{image_id} {' '.join(_text(v) for v in (*q, *t))} {lens_ids[photo['lens']]} {photo['name']}"
+        )
+        residual = {r["name"]: r["image"] for r in photo["residuals"]}
+        xs = []
+        for k, pt in enumerate(picks[photo["name"]]):
+            pid = point_ids.get(pt["name"], -1)
+            xs.append(f"{_text(pt['image'][0])} {_text(pt['image'][1])} {pid}")
+            if pid != -1:
+                tracks.setdefault(pid, []).append(f"{image_id} {k}")
+                v = residual.get(pt["name"])
+                if v is not None:
+                    errors.setdefault(pid, []).append(math.hypot(*v))
+        images.append(" ".join(xs))
+    points = []
+    for p in result["points"]:
+        pid = point_ids.get(p["name"])
+        if pid is None or pid not in tracks:
+            continue
+        err = float(np.sqrt(np.mean(np.square(errors[pid])))) if errors.get(pid) else 0.0
+        points.append(
+            f"{pid} {' '.join(_text(c) for c in p['world'])} 128 128 128 {_text(err)} {' '.join(tracks[pid])}"
+        )
+    texts = {
+        "cameras.txt": "# Camera list with one line of data per camera:\n"
+        "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+        f"# Number of cameras: {len(cameras)}\n" + "".join(c + "\n" for c in cameras),
+        "images.txt": "# Image list with two lines of data per image:\n"
+        "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
+        "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+        f"# Number of images: {len(oriented)}\n" + "".join(x + "\n" for x in images),
+        "points3D.txt": "# 3D point list with one line of data per point:\n"
+        "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
+        f"# Number of points: {len(points)}\n" + "".join(x + "\n" for x in points),
+    }
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for name, text in texts.items():
+            (folder / name).write_text(text, encoding="utf-8")
+            paths.append(folder / name)
+    except OSError as exc:
+        raise ResectionError(f"cannot write the COLMAP model to {folder}: {exc.strerror or exc}") from None
+    return paths
