@@ -10,7 +10,8 @@ a point name that is not a control point is a tie point. Optional: ``convergence
 Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
 values and standard errors), ``points`` [{name, kind, world, std_errors, photos,
-intersection_angle}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``,
+intersection_angle, check_error (a control point checked in 2 or more photos: its intersection from
+the check observations minus its known position)}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``,
 ``iterations``, ``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of
 the single-photo contract (README.md).
 
@@ -27,7 +28,7 @@ from .. import interior, rotation
 from ..contract import _flag, _mapping, _number, _require, _show, _vector
 from ..errors import ResectionError
 from ..validation import MAX_DISTORTION, name_list
-from . import adjust, model, statistics
+from . import adjust, bootstrap, model, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
 
@@ -339,6 +340,21 @@ def _residuals_all(block, result):
     return res, in_layout
 
 
+def _check_points(block, result, in_layout):
+    """World position of every control point intersected from its check observations alone (with the
+    adjusted photos held), or None: its difference from the known position is an independent check."""
+    check = block.obs_check & block.obs_enabled
+    points = np.zeros(block.n_points, dtype=bool)
+    points[block.obs_point[check]] = True
+    out = [None] * block.n_points
+    if not points.any():
+        return out
+    pts, ok, _ = bootstrap.intersect(block, result.state, check, in_layout, points)
+    for j in np.flatnonzero(ok & points):
+        out[j] = result.orientation.frame.to_world(pts[j])
+    return out
+
+
 def _output(block, sizes, result):
     st, lay, stats = result.state, result.layout, result.stats
     frame = result.orientation.frame
@@ -408,6 +424,7 @@ def _output(block, sizes, result):
             }
         )
         photos.append(entry)
+    check_pos = _check_points(block, result, in_layout)
     pstd = statistics.point_std(stats, frame)
     free_pos = {int(j): i for i, j in enumerate(lay.free_points)}
     points = []
@@ -430,6 +447,7 @@ def _output(block, sizes, result):
                 "std_errors": std,
                 "photos": [block.photo_names[p] for p in block.obs_photo[obs]],
                 "intersection_angle": None if not math.isfinite(angle) else float(np.degrees(angle)),
+                "check_error": None if check_pos[j] is None else _floats(check_pos[j] - block.point_world[j]),
             }
         )
     checks = np.flatnonzero(block.obs_check & block.obs_enabled & ~np.isnan(res_all[:, 0]))

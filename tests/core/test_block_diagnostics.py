@@ -119,3 +119,20 @@ def test_a_lens_the_block_cannot_determine():
     data = blk.to_json(solve={"focal_length": True, "principal_point": True})
     with pytest.raises(ResectionError, match="free interior parameters of lens cam cannot be determined"):
         adjust_json(data)
+
+
+def test_a_check_point_seen_in_two_photos_is_intersected_and_compared(building):
+    data = building.to_json(np.random.default_rng(4), noise_px=0.3)
+    j = int(np.flatnonzero(building.control & (building.seen.sum(axis=0) >= 2))[0])
+    name = building.names[j]
+    for photo in data["photos"]:
+        for pt in photo["points"]:
+            if pt["name"] == name:
+                pt["check"] = True
+    out = adjust_json(data)
+    point = next(p for p in out["points"] if p["name"] == name)
+    assert point["photos"] == []  # not used by the adjustment
+    assert 0.0 < max(abs(e) for e in point["check_error"]) < 0.05  # 0.3 px picks, about 25 m away
+    flagged = [r for p in out["photos"] for r in p["residuals"] if r["name"] == name]
+    assert len(flagged) >= 2 and all(r["flag"] == "check" for r in flagged)
+    assert out["check_rms"] is not None
