@@ -11,7 +11,8 @@ Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, ome
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
 values and standard errors), ``points`` [{name, kind, world, std_errors, photos,
 intersection_angle, check_error (a control point checked in 2 or more photos: its intersection from
-the check observations minus its known position)}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``,
+the check observations minus its known position)}], ``sigma0``, ``redundancy``, ``outliers``
+[{photo, name}], ``warnings``,
 ``iterations``, ``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of
 the single-photo contract (README.md).
 
