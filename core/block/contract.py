@@ -127,6 +127,33 @@ def _control(item, i):
     return name, world, sigma
 
 
+def _plain_point(pt):
+    """(name, image, weight, enabled, check) of a point in the common form (name and two finite
+    floats, nothing else), or None: a quick path for large blocks; anything else takes _point."""
+    if type(pt) is not dict or len(pt) != 2:
+        return None
+    name, image = pt.get("name"), pt.get("image")
+    if type(name) is not str or not name or type(image) is not list or len(image) != 2:
+        return None
+    u, v = image
+    if type(u) is not float or type(v) is not float or not (math.isfinite(u) and math.isfinite(v)):
+        return None
+    return name, image, 1.0, True, False
+
+
+def _point(pt, where, photo_where):
+    pt = _mapping(pt, where, POINT_KEYS)
+    pname = _name(pt, where)
+    pw = f"{photo_where}, point {pname}"
+    xy = _vector(_require(pt, "image", pw), 2, f"{pw}: image")
+    weight = _number(pt.get("weight", 1.0), f"{pw}: weight")
+    if weight <= 0.0:
+        raise ResectionError(f"{pw}: weight must be positive (disable the point instead), got {weight:g}")
+    enabled = _flag(pt.get("enabled", True), f"{pw}: enabled")
+    check = _flag(pt.get("check", False), f"{pw}: check")
+    return pname, xy, weight, enabled, check
+
+
 def block_from_json(data):
     """The Block of a JSON input, and the per-photo pixel size (None for mm photos)."""
     data = _mapping(data, "the input", INPUT_KEYS)
@@ -176,19 +203,13 @@ def block_from_json(data):
         first = len(obs_xy)
         seen = set()
         for k, pt in enumerate(pts):
-            pw = f"{where}, point #{k + 1}"
-            pt = _mapping(pt, pw, POINT_KEYS)
-            pname = _name(pt, pw)
-            pw = f"{where}, point {pname}"
+            fast = _plain_point(pt)
+            if fast is None:
+                fast = _point(pt, f"{where}, point #{k + 1}", where)
+            pname, xy, weight, enabled, check = fast
             if pname in seen:
                 raise ResectionError(f"{where}: point {pname} is picked more than once; keep one")
             seen.add(pname)
-            xy = _vector(_require(pt, "image", pw), 2, f"{pw}: image")
-            weight = _number(pt.get("weight", 1.0), f"{pw}: weight")
-            if weight <= 0.0:
-                raise ResectionError(
-                    f"{pw}: weight must be positive (disable the point instead), got {weight:g}"
-                )
             if pname not in point_index:
                 point_index[pname] = len(point_names)
                 point_names.append(pname)
@@ -196,8 +217,8 @@ def block_from_json(data):
             obs_point.append(point_index[pname])
             obs_xy.append(xy)
             obs_w.append(weight)
-            obs_on.append(_flag(pt.get("enabled", True), f"{pw}: enabled"))
-            obs_check.append(_flag(pt.get("check", False), f"{pw}: check"))
+            obs_on.append(enabled)
+            obs_check.append(check)
         if size:
             obs_xy[first:] = interior.pixel_to_photo(np.array(obs_xy[first:]), size).tolist()
         names.append(name)
@@ -357,6 +378,7 @@ def _check_points(block, result, in_layout):
 
 
 def _output(block, sizes, result):
+    _finite(block, result)
     st, lay, stats = result.state, result.layout, result.stats
     frame = result.orientation.frame
     res_all, in_layout = _residuals_all(block, result)
@@ -429,8 +451,11 @@ def _output(block, sizes, result):
     pstd = statistics.point_std(stats, frame)
     free_pos = {int(j): i for i, j in enumerate(lay.free_points)}
     points = []
+    used = np.flatnonzero(result.active)
+    used = used[np.argsort(block.obs_point[used], kind="stable")]
+    bounds = np.searchsorted(block.obs_point[used], np.arange(block.n_points + 1))
     for j, name in enumerate(block.point_names):
-        obs = np.flatnonzero(result.active & (block.obs_point == j))
+        obs = used[bounds[j] : bounds[j + 1]]
         kind = int(block.point_kind[j])
         if kind == TIE and j not in free_pos:
             world, std = None, None
@@ -467,7 +492,6 @@ def _output(block, sizes, result):
         "converged": bool(result.converged),
         "warnings": list(result.warnings) + _outlier_warnings(block, result),
     }
-    _finite(out)
     return out
 
 
@@ -489,20 +513,23 @@ def _outlier_warnings(block, result):
     ]
 
 
-def _finite(out):
-    """Never a NaN or an infinity in a result."""
-
-    def walk(x):
-        if isinstance(x, float) and not math.isfinite(x):
-            raise ResectionError(
-                "the adjustment did not give finite numbers: the input is at the edge of double precision "
-                "(check the units of the focal lengths and of the coordinates)"
-            )
-        if isinstance(x, dict):
-            for v in x.values():
-                walk(v)
-        elif isinstance(x, list):
-            for v in x:
-                walk(v)
-
-    walk(out)
+def _finite(block, result):
+    """Never a NaN or an infinity in a result: checked on the arrays the output is made from."""
+    st, lay = result.state, result.layout
+    arrays = [
+        st.stations[lay.photos],
+        st.rotations[lay.photos],
+        st.points[lay.free_points],
+        st.focal,
+        st.pp,
+        st.k,
+    ]
+    stats = result.stats
+    arrays.append([stats.sigma0 if stats.sigma0 is not None else 0.0])
+    if stats.covariance is not None:
+        arrays += [np.diag(stats.covariance.q_cc), stats.covariance.q_pp.reshape(-1)]
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise ResectionError(
+            "the adjustment did not give finite numbers: the input is at the edge of double precision "
+            "(check the units of the focal lengths and of the coordinates)"
+        )
