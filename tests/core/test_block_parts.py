@@ -87,14 +87,20 @@ def test_linear_triangulation_is_exact_for_exact_rays():
     assert np.allclose(angles, pairwise, atol=1e-12)
 
 
-def _small_block():
+def _small_block(two_lenses=False):
     rng = np.random.default_rng(9)
     blk = block_scenes.building(rng, n_photos=5, n_ties=60)
     blk.k = (0.05, -0.01, 0.002)
     blk.project()
-    data = blk.to_json(
-        rng, noise_px=0.5, solve={"focal_length": True, "principal_point": True, "distortion": ["k1"]}
-    )
+    solve = {"focal_length": True, "principal_point": True, "distortion": ["k1"]}
+    data = blk.to_json(rng, noise_px=0.5, solve=solve)
+    if two_lenses:  # photos 3 and 4 with a second lens of the same values, solving k2 as well
+        second = dict(
+            data["lenses"][0], name="cam2", solve={"focal_length": True, "distortion": ["k1", "k2"]}
+        )
+        data["lenses"].append(second)
+        for photo in data["photos"][3:]:
+            photo["lens"] = "cam2"
     block, _ = contract.block_from_json(data)
     return blk, block
 
@@ -105,9 +111,9 @@ def _true_state(blk, block):
     state = model.State(
         frame.to_scaled(blk.stations),
         blk.rotations.copy(),
-        np.array([blk.focal]),
-        np.array([blk.pp]),
-        np.array([blk.k]),
+        np.full(len(block.lenses), blk.focal),
+        np.tile(blk.pp, (len(block.lenses), 1)),
+        np.tile(blk.k, (len(block.lenses), 1)),
         frame.to_scaled(blk.world[index]),
     )
     return frame, state
@@ -155,8 +161,9 @@ def test_block_jacobians_match_collinearity_and_finite_differences():
     assert np.allclose(point, -pose[:, :, :3])
 
 
-def test_the_pair_and_chunk_eliminations_agree_with_the_dense_normal_equations(monkeypatch):
-    blk, block = _small_block()
+@pytest.mark.parametrize("two_lenses", [False, True])
+def test_the_pair_and_chunk_eliminations_agree_with_the_dense_normal_equations(monkeypatch, two_lenses):
+    blk, block = _small_block(two_lenses)
     frame, state = _true_state(blk, block)
     active = participating(block, block.usable())
     prior = frame.to_scaled(block.point_world)

@@ -79,3 +79,38 @@ def test_utm_coordinates_give_the_same_block():
     out = adjust_json(far.to_json())
     for i, photo in enumerate(out["photos"]):
         assert np.abs(np.array(photo["position"]) - far.stations[i]).max() < 1e-6
+
+
+def test_two_lenses_each_solved_from_its_own_photos():
+    rng = np.random.default_rng(13)
+    blk = block_scenes.building(rng, n_photos=8, n_ties=250)
+    data = blk.to_json(solve={"focal_length": True, "distortion": ["k1"]}, lens_focal=1060.0)
+    tele = block_scenes.Block(
+        blk.stations,
+        blk.rotations,
+        blk.world,
+        blk.names,
+        blk.control,
+        focal=1400.0,
+        pp=blk.pp,
+        k=(0.03, 0.0, 0.0),
+    )
+    tele.seen = blk.seen & tele.seen
+    tele_json = tele.to_json()
+    data["lenses"].append(
+        {
+            "name": "tele",
+            "focal_length": 1350.0,
+            "principal_point": data["lenses"][0]["principal_point"],
+            "solve": {"focal_length": True, "distortion": ["k1"]},
+        }
+    )
+    for i in (1, 4, 6):
+        data["photos"][i] = dict(tele_json["photos"][i], lens="tele")
+    out = adjust_json(data)
+    lenses = {ln["name"]: ln for ln in out["lenses"]}
+    assert lenses["cam"]["focal_length"] == pytest.approx(blk.focal, rel=1e-10)
+    assert lenses["tele"]["focal_length"] == pytest.approx(1400.0, rel=1e-10)
+    assert lenses["tele"]["distortion"]["k1"] == pytest.approx(0.03, abs=1e-10)
+    assert abs(lenses["cam"]["distortion"]["k1"]) < 1e-10
+    _check_exact(blk, out)
