@@ -34,7 +34,7 @@ RESECTION_POINTS = 60  # at most this many well-spread points seed a resection (
 MIN_ANGLE_DEG = 0.05  # rays closer to parallel than this fix no point: it is left out
 MIN_RELATIVE = 5
 SETTLE_GROWTH = 1.5  # the oriented photos are adjusted together whenever their number grows by half
-SETTLE_ITERATIONS = 4
+SETTLE_ITERATIONS = 2
 NEIGHBOUR_SUSPICIOUS = 5 * pose_search.SUSPICIOUS
 # The control that places a relative block must span a triangle: its second singular value at least
 # this fraction of the first (a thinner one leaves the rotation about its long axis weak).
