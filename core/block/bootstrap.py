@@ -5,11 +5,17 @@
    closed-form seed and refinement, ``core.solve``), with the focal length solved too when its lens
    has none yet (six points or more).
 2. Every tie point seen in two or more oriented photos is intersected (triangulate.py).
-3. Photos that see four or more of the points now known are resected from them; 2. and 3. repeat
-   until no photo is added. Photos left over are reported as not connected to the block.
-4. When no photo sees enough control, the pair of photos with the most common points is oriented
-   relatively (relative.py), the block is grown from it as in 2.-3. in that pair's frame, and then
-   placed on its control by the 3D similarity of the control points intersected in it (similarity.py).
+3. Photos that see four or more of the points now known are resected from them: first by Boge's
+   refinement (``core.refine``) from the pose of the oriented photo sharing most of them, and by
+   ``core.solve`` when that does not converge to plausible residuals. 2. and 3. repeat until no
+   photo is added; photos left over are reported as not connected to the block.
+4. Whenever the number of oriented photos has grown by half, they are adjusted together for a few
+   iterations (lm.py), so that the errors of 2. and 3. do not accumulate across a large block.
+5. When that leaves photos out (no photo sees 4 control points, or the photos that do share no tie
+   points), the block is also grown from the pair of photos with the most common points, oriented
+   relatively (relative.py): in that pair's frame (the adjustments of 4. holding 7 parameters of the
+   pair as the datum) until 3 control points not on one line are intersected, then placed on them by a
+   3D similarity (similarity.py) and grown on. The attempt that orients more photos is kept.
 
 Everything is done in the adjustment's scaled frame (lm.Frame), fixed by the control points.
 """
@@ -302,7 +308,8 @@ def orient(block, usable):
     return second if second.oriented.sum() > first.oriented.sum() else first
 
 
-def _start(block, usable, frame, seen_control):
+def _start(block, frame, seen_control):
+    """A fresh state, nothing oriented, the observed control known."""
     state = _initial_state(block, frame)
     known = np.zeros(block.n_points, dtype=bool)
     known[seen_control] = True
@@ -310,7 +317,7 @@ def _start(block, usable, frame, seen_control):
 
 
 def _from_control(block, usable, frame, seen_control):
-    state, oriented, known, method = _start(block, usable, frame, seen_control)
+    state, oriented, known, method = _start(block, frame, seen_control)
     movable = block.point_kind == TIE
     settle = _settler(block, usable, frame)
     angles = _grow(block, state, usable, oriented, known, movable, method, "control", settle)
@@ -318,7 +325,7 @@ def _from_control(block, usable, frame, seen_control):
 
 
 def _from_pair(block, usable, frame, seen_control):
-    state, oriented, known, method = _start(block, usable, frame, seen_control)
+    state, oriented, known, method = _start(block, frame, seen_control)
     pair = _relative_start(block, state, usable, oriented, known, method)
     movable = np.ones(block.n_points, dtype=bool)  # the control points too, until the block is placed
     placed = []
