@@ -75,3 +75,15 @@ def test_detect_outliers_off_reports_none():
     _move(data, photo, name, 9.0, -7.0)
     data["detect_outliers"] = False
     assert adjust_json(data)["outliers"] == []
+
+
+def test_two_mistakes_in_two_photos_are_both_found():
+    blk, data = _block()
+    ties = [j for j in np.flatnonzero(~blk.control) if blk.seen[:, j].sum() >= 3]
+    wrong = []
+    for j, k in ((ties[3], 0), (ties[-4], 2)):
+        photo = f"IMG_{int(np.flatnonzero(blk.seen[:, j])[k])}"
+        _move(data, photo, blk.names[j], 8.0, 6.0)
+        wrong.append({"photo": photo, "name": blk.names[j]})
+    out = adjust_json(data)
+    assert sorted(out["outliers"], key=str) == sorted(wrong, key=str)
