@@ -132,9 +132,9 @@ def _resect(block, state, photo, obs, robust, start=None):
     lens = block.photo_lens[photo]
     focal = state.focal[lens]
     unknown_focal = not math.isfinite(focal)
-    if start is not None and not unknown_focal and _from_neighbour(block, state, photo, obs, start):
-        return True
     pick = obs[_spread(block.obs_xy[obs], RESECTION_POINTS)]
+    if start is not None and not unknown_focal and _from_neighbour(block, state, photo, pick, start):
+        return True
     problem = Problem(
         points_world=state.points[block.obs_point[pick]],
         points_photo=block.obs_xy[pick],
