@@ -11,8 +11,10 @@ Synthetic aerial blocks (rows x columns of vertical photos, 60 % forward and 30 
   with its default tolerances and finite differences, and converged tightly (complex-step
   derivatives, lsmr tolerance 1e-14, ftol = xtol = gtol = 1e-15): its time and its cost against ours.
 
-``--dense`` adds 100 photos x 5000 points with 90 % / 80 % overlap (every point in about 50 photos:
-300,000 observations), ours only (scipy takes minutes there). One thread (bench/__init__.py).
+``--dense`` adds 100 photos x 5000 points with 90 % / 80 % overlap (about 100,000 observations), and
+``--ring`` 100 photos in a ring around a building with 5000 tie points on its walls and roof, each
+seen in about half the photos (about 275,000 observations), ours only (scipy takes minutes there).
+One thread (bench/__init__.py).
 Memory: the peak of Python's and numpy's allocations (tracemalloc) during a second, untimed
 ``adjust_json``.
 """
@@ -80,7 +82,7 @@ def _scipy(blk, data, out, tight):
     return time.perf_counter() - t, cost, res.nfev
 
 
-def run(sizes, dense, scipy_up_to):
+def run(sizes, dense, ring, scipy_up_to):
     print(
         "| photos | points | observations | ours from nothing | peak memory | ours from truth (iterations) "
         "| scipy default | its cost - ours | scipy tight | its cost - ours |"
@@ -89,9 +91,15 @@ def run(sizes, dense, scipy_up_to):
     cases = [(r, c, n, 0.6, 0.3) for r, c, n in sizes]
     if dense:
         cases.append((10, 10, 5000, 0.9, 0.8))
+    if ring:
+        cases.append((1, 100, 5000, None, None))
     for rows, cols, n, overlap, side in cases:
         rng = np.random.default_rng(rows * 100 + cols)
-        blk = block_scenes.grid(rng, rows, cols, n, overlap=overlap, side=side)
+        if overlap is None:
+            blk = block_scenes.building(rng, n_photos=cols, n_ties=n, n_control=20)
+            overlap = 1.0  # ours only
+        else:
+            blk = block_scenes.grid(rng, rows, cols, n, overlap=overlap, side=side)
         data = blk.to_json(rng, noise_px=0.5)
         t = time.perf_counter()
         out = adjust_json(data)
@@ -124,9 +132,11 @@ def run(sizes, dense, scipy_up_to):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dense", action="store_true", help="add the 300,000-observation block")
+    parser.add_argument("--ring", action="store_true", help="add the 275,000-observation building ring")
+    parser.add_argument("--sizes", default="all", help="'all', or 'none' for the extra blocks alone")
     parser.add_argument("--scipy-up-to", type=int, default=200, help="largest block given to scipy")
     args = parser.parse_args(argv)
-    run(SIZES, args.dense, args.scipy_up_to)
+    run(SIZES if args.sizes == "all" else [], args.dense, args.ring, args.scipy_up_to)
 
 
 if __name__ == "__main__":

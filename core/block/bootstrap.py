@@ -224,7 +224,8 @@ def _grow(block, state, usable, oriented, known, movable, method, how, settle, p
             place = None
             _intersect_into(block, state, usable, oriented, movable, known, angles)
             rays[:] = -1
-        if added and oriented.sum() >= settle[1] * SETTLE_GROWTH:
+        # Once every photo is oriented the final adjustment follows at once: no settle before it.
+        if added and not oriented.all() and oriented.sum() >= settle[1] * SETTLE_GROWTH:
             settle[0](state, oriented, known, placed=place is None)
             settle[1] = oriented.sum()
             rays[:] = np.where(known, rays, -1)  # the settled points stand; the others are tried again
