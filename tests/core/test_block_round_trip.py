@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Noise-free blocks come back exactly: poses, lens and tie points to machine precision."""
+"""Noise-free blocks come back exactly (poses, lens and tie points to machine precision); units and offsets change nothing."""
+
+import copy
 
 import numpy as np
 import pytest
@@ -114,3 +116,25 @@ def test_two_lenses_each_solved_from_its_own_photos():
     assert lenses["tele"]["distortion"]["k1"] == pytest.approx(0.03, abs=1e-10)
     assert abs(lenses["cam"]["distortion"]["k1"]) < 1e-10
     _check_exact(blk, out)
+
+
+def test_a_block_in_mm_gives_the_block_in_pixels():
+    blk = SCENES["strip"]
+    rng = np.random.default_rng(2)
+    px = blk.to_json(rng, noise_px=0.5)
+    pixel_mm = 0.012
+    mm = copy.deepcopy(px)
+    w, h = blk.size
+    mm["lenses"][0]["focal_length"] = blk.focal * pixel_mm
+    del mm["lenses"][0]["principal_point"]  # the centre: the fiducial origin in mm
+    for photo in mm["photos"]:
+        photo["image_units"] = "mm"
+        del photo["image_size"]
+        for pt in photo["points"]:
+            u, v = pt["image"]
+            pt["image"] = [(u - w / 2) * pixel_mm, (h / 2 - v) * pixel_mm]
+    a, b = adjust_json(px), adjust_json(mm)
+    assert b["sigma0"] == pytest.approx(a["sigma0"] * pixel_mm, rel=1e-9)
+    for pa, pb in zip(a["photos"], b["photos"]):
+        assert np.allclose(pa["position"], pb["position"], atol=1e-7)
+        assert pb["image_units"] == "mm"
