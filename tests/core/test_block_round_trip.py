@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Noise-free blocks come back exactly (poses, lens and tie points to machine precision); units and offsets change nothing."""
+"""Noise-free blocks come back exactly (poses, lens, tie points); units and offsets change nothing."""
 
 import copy
 
