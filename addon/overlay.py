@@ -149,13 +149,33 @@ def draw_image_editor():
     draw_geometry(geo)
 
 
+def visible_span(area, region):
+    """The x range of the region left uncovered by the toolbar and the sidebar, which are drawn over
+    it when the regions overlap (the default): text centred on the whole region is cut."""
+    left, right = 0.0, float(region.width)
+    for r in area.regions if area is not None else ():
+        if r.type not in {"TOOLS", "UI"} or r.width <= 1:
+            continue
+        if r.x + r.width / 2 < region.x + region.width / 2:  # on the left
+            left = max(left, min(r.x + r.width - region.x, region.width / 2))
+        else:
+            right = min(right, max(r.x - region.x, region.width / 2))
+    return left, right
+
+
 def next_labels(context, cam, region):
     """The "Next click: NAME" line at the top of the photo, and the name beside the cursor."""
+    import blf
+
     tool = context.workspace.tools.from_space_image_mode("VIEW", create=False)
     if tool is None or tool.idname != picking.TOOL:
         return []
     text = control_list.next_text(context, cam)
-    out = [(region.width / 2 - 4.0 * len(text), region.height - 24.0, text, NEXT)]
+    left, right = visible_span(context.area, region)
+    blf.size(0, 13)  # draw_geometry's label size
+    width = blf.dimensions(0, text)[0]
+    # Centred in what is visible; from its left edge when wider, so that the name is never hidden.
+    out = [(max(left + 6.0, (left + right - width) / 2), region.height - 24.0, text, NEXT)]
     hover = control_list.hover(context)
     cp = control_list.next_control_point(context, cam)
     if hover.area == str(context.area.as_pointer()) and cp is not None and not hover.pair:
