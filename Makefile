@@ -64,8 +64,8 @@ test-gui: .venv/.installed $(ZIP)
 # The user guide's screenshots (README.md), taken from the real GUI by the test above.
 screenshots: test-gui
 	mkdir -p docs/screenshots
-	rm -f docs/screenshots/[01][0-9]-*.png
-	cp build/gui/[01][0-9]-*.png docs/screenshots/
+	rm -f docs/screenshots/[0-9][0-9]-*.png
+	cp build/gui/[0-9][0-9]-*.png docs/screenshots/
 
 # The installable extension, built and validated by Blender's own extension tool.
 build: $(ZIP)

@@ -84,7 +84,13 @@ build() {
 ensure() {
     mkdir -p "$(dirname "$ROOT")"
     exec 9>"$ROOT.lock"; flock 9        # two builds at once would wreck each other
-    [ "$(cat "$MARKER" 2>/dev/null)" = "$PKGS" ] && return 0
+    [ "$(cat "$MARKER" 2>/dev/null)" = "$PKGS" ] || install_packages
+    # Released: every process started later (Xvfb, Blender) would inherit it, and one left running
+    # would make the next run wait for it forever.
+    exec 9>&-
+}
+
+install_packages() {
     [ -f "$MARKER" ] || build           # marker with another list: just install more
     trap do_umount EXIT                 # apt needs proc/dev; leave nothing behind
     mount_base

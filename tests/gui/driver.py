@@ -5,43 +5,43 @@ It never blocks Blender's UI: the whole flow is one generator, advanced by a ``b
 callback; each ``yield`` returns control to Blender for that many seconds. The real input comes from
 the shell (tests/gui/run_gui.sh), which is a plain executor of commands written here:
 
-    OUT/cmd/NNNN         one line: "shot NAME" | "raw NAME" | "click X Y" | "key X Y KEYS" | "quit"
+    OUT/cmd/NNNN         one line: "shot NAME" | "grab NAME" | "raw NAME" | "click X Y" | "move X Y"
+                         | "key X Y KEYS" | "type TEXT" | "drag X1 Y1 X2 Y2" | "quit"
     OUT/cmd/NNNN.done    written by the shell once the command has been carried out
 
-X and Y are X11 screen coordinates (origin top-left). "shot NAME" saves the screen as OUT/NAME.png,
-"raw NAME" converts it to OUT/raw/NAME.rgb (8-bit RGB rows, top first) for the analyses below.
-Before each screenshot the driver waits until the editors have drawn again (counted by draw
-callbacks), so a screenshot always shows the state recorded next to it in OUT/NAME.json.
+X and Y are X11 screen coordinates (origin top-left). "shot NAME" saves the screen as OUT/NAME.png;
+"grab NAME" saves it as OUT/raw/NAME.rgb only, "raw NAME" converts OUT/NAME.png to OUT/raw/NAME.rgb
+(8-bit RGB rows, top first) for the analyses below (where the tabs and the buttons are).
+Before each screenshot the driver waits until every editor on the screen has drawn again (counted by
+draw callbacks), so a screenshot always shows the state recorded next to it in OUT/NAME.json.
 
-The flow (every step is checked here and recorded for tests/gui/test_gui.py):
+The walkthrough is what a new user does, by real clicks and keys only: Python here only READS
+Blender's state (to know where things are and to check them) and writes the command files. It
+starts Blender with no file (the factory startup scene) and the user's files on disk
+(OUT/input: the sample's photo and its control points, made by run_gui.sh):
 
-1. Screen: the timeline is closed and the largest area becomes an Image Editor showing the photo
-   of the scene camera's photo match, zoomed to fit the part the sidebar leaves visible, sidebar
-   open on another tab than "Photo Match"; the Properties area becomes a 3D View looking through
-   the camera. The tool "photo_resection.pick_points" is activated, live solve is turned off (so
-   that only Solve solves), one pair is removed and its control point made the active object.
-                                                                                  -> 01-start
-2. The "Photo Match" tab is found in the screenshot (the tab strip is split into tabs by its
-   background colour; their order is the region's category order) and clicked.    -> 02-tab
-3. A real click at the removed pair's pixel adds it again (the tool pairs the active Empty).
-                                                                                  -> 03-point-added
-4. The Solve button: the rows of the panel drawn in the operator-button colour are candidates; the
-   mouse hovers each (bottom first) and presses Ctrl+C, which copies a hovered operator button's
-   Python command; the one that copies "bpy.ops.resect.solve()" is Solve, and it is clicked.
-                                                                                  -> 04-solved
-5. Ctrl+Z over the Image Editor undoes the solve.                                -> 05-undone
-
-Later steps (see Flow.run): Live unticked by a click, the tool chosen by its icon, a point chosen in
-the list and picked, Solve, Ctrl+Z, Ctrl+S and File > Revert, a pick after it, an unknown lens
-solved, a live drag, Ctrl+Z, a hover; From Current Pose with three pairs in use; then a Solve that
-fails (two pairs in use) and two Ctrl+Z with the mouse still on Solve, which undo the two actions
-before it.                                                                     -> 15- to 18-
+ 01 the splash, 02 Escape closes it; 03 N opens the 3D View's sidebar, a click its Photo Match tab;
+ 04 New Photo Match (found by what Ctrl+C copies over it) opens the file browser, Ctrl+L and the
+    photo's path typed; 05 Return: the photo in an Image Editor with the picking tool; 06 its
+    sidebar's Photo Match tab; 07 Import (control points) through the file browser, path typed;
+ 08 Live unticked (Solve is what solves), Ctrl+Space and Shift+Home: the photo big;
+ 09 a click on the photo takes the point the header names; 10 a click on a row of the control-point
+    list chooses the next one, 11 a click takes it; 12 Solve with two pairs fails: the whole message
+    in the panel; 13 two Ctrl+Z on Solve undo the two clicks, 14 two Ctrl+Shift+Z redo them;
+ 15 a third point from the list, 16 From Current Pose; 17 Tab chooses the next point; more points by
+    the "next" flow, Tab and Shift+Tab; 18 Ctrl+Space back, Numpad 0 looks through the camera;
+ 19 Solve with the unknown lens: the focal length is freed and solved, the camera moves;
+ 20 Live ticked, a point dragged (mouse down, move, up): the camera follows; 21 Ctrl+Z;
+ 22 the mouse on an image point rings its Empty in the 3D View;
+ 23 Ctrl+S, a file name typed in the file browser; 24 Ctrl+O, the path typed: the file reopened;
+ 25 a click picks another point with the tool as it was (not chosen again).
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
 
 import ast
 import contextlib
+import csv
 import json
 import math
 import os
@@ -55,10 +55,14 @@ import bpy
 MODULE = "bl_ext.user_default.photo_resection"
 TOOL = "photo_resection.pick_points"
 CATEGORY = "Photo Match"
-SOLVE_COMMAND = "bpy.ops.resect.solve()"
-OUT = os.path.abspath(
-    os.environ.get("PR_GUI_OUT") or os.path.join(os.path.dirname(__file__), "..", "..", "build", "gui")
-)
+HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = os.path.abspath(os.environ.get("PR_GUI_OUT") or os.path.join(HERE, "..", "..", "build", "gui"))
+INPUT = os.path.join(OUT, "input")
+PHOTO = os.path.join(INPUT, "house_photo.png")
+CONTROL_CSV = os.path.join(INPUT, "control_points.csv")
+TRUTH_CSV = os.path.join(HERE, "..", "..", "examples", "house_points.csv")  # name,X,Y,Z,u,v
+SAVED = os.path.join(OUT, "saved")
+SAVE_NAME = "walkthrough.blend"
 POLL = 0.05  # seconds between two looks at the state
 GRAB_RADIUS = 10.0  # picking.GRAB_RADIUS: a click this close to a point drags it instead of adding one
 
@@ -94,11 +98,21 @@ def write_hello():
     os.replace(os.path.join(OUT, "hello.env.part"), os.path.join(OUT, "hello.env"))
 
 
+def read_truth():
+    """{name: (u, v)}: the sample's image points (its pairs file), where a user would click."""
+    with open(TRUTH_CSV, newline="") as f:
+        return {row["name"]: (float(row["u"]), float(row["v"])) for row in csv.DictReader(f)}
+
+
 # --- Waiting without blocking -----------------------------------------------------------------
 
 
-def wait_until(condition, timeout, what):
-    """Generator: poll condition() until it is truthy; returns its value or raises Failure."""
+SLACK = 3.0  # every wait may take this many times its nominal limit: a loaded machine only waits longer
+
+
+def wait_until(condition, timeout, what, slack=SLACK):
+    """Generator: poll condition() until it is truthy; returns its value or raises FlowError."""
+    timeout *= slack
     end = time.monotonic() + timeout
     while True:
         value = condition()
@@ -112,19 +126,30 @@ def wait_until(condition, timeout, what):
 _commands = {"n": 0}
 
 
-def command(line, timeout=30.0):
-    """Generator: have the shell carry out one command line and wait until it has."""
+def send(line):
+    """Write one command for the shell; returns the path whose .done says it was carried out."""
     _commands["n"] += 1
     path = os.path.join(OUT, "cmd", f"{_commands['n']:04d}")
     with open(path + ".part", "w") as f:
         f.write(line + "\n")
     os.replace(path + ".part", path)
+    return path
+
+
+def command(line, timeout=30.0):
+    """Generator: have the shell carry out one command line and wait until it has."""
+    path = send(line)
     yield from wait_until(lambda: os.path.exists(path + ".done"), timeout, f"the shell to do '{line}'")
 
 
 # Draw callbacks count the frames of the regions a screenshot must show up to date.
 frames = {}
 _draw_handles = []
+DRAWN = {
+    "IMAGE_EDITOR": (bpy.types.SpaceImageEditor, ("WINDOW", "UI")),
+    "VIEW_3D": (bpy.types.SpaceView3D, ("WINDOW", "UI")),
+    "FILE_BROWSER": (bpy.types.SpaceFileBrowser, ("WINDOW",)),
+}
 
 
 def _count(key):
@@ -135,25 +160,45 @@ def _count(key):
 
 
 def add_draw_counters():
-    for space, region in (
-        (bpy.types.SpaceImageEditor, "WINDOW"),
-        (bpy.types.SpaceImageEditor, "UI"),
-        (bpy.types.SpaceView3D, "WINDOW"),
-    ):
-        key = f"{space.__name__}/{region}"
-        handle = space.draw_handler_add(_count(key), (), region, "POST_PIXEL")
-        _draw_handles.append((space, handle, region))
+    for space, regions in DRAWN.values():
+        for region in regions:
+            key = f"{space.__name__}/{region}"
+            handle = space.draw_handler_add(_count(key), (), region, "POST_PIXEL")
+            _draw_handles.append((space, handle, region))
 
 
-def redraw(keys, what):
-    """Generator: tag every area for redraw and wait until each region in keys has drawn again."""
+def shown_keys():
+    """The counters of the editors on screen now (a sidebar only when it is open)."""
+    keys = []
+    for win in bpy.context.window_manager.windows:
+        for area in win.screen.areas:
+            if area.type not in DRAWN:
+                continue
+            space, regions = DRAWN[area.type]
+            for r in area.regions:
+                if r.type in regions and r.width > 1 and r.height > 1:
+                    keys.append(f"{space.__name__}/{r.type}")
+    return sorted(set(keys))
+
+
+def redraw(what, keys=None):
+    """Generator: tag every area for redraw and wait until each region shown has drawn twice more
+    (the second frame starts after the first was swapped to the screen)."""
+    keys = shown_keys() if keys is None else keys
     before = {k: frames.get(k, 0) for k in keys}
-    for area in window().screen.areas:
-        area.tag_redraw()
+    for win in bpy.context.window_manager.windows:
+        for area in win.screen.areas:
+            area.tag_redraw()
     yield from wait_until(
         lambda: all(frames.get(k, 0) > before[k] for k in keys), 10.0, f"a redraw of {keys} ({what})"
     )
-    # The frame is swapped to the screen after all regions are drawn, before timers run again.
+    before = {k: frames.get(k, 0) for k in keys}
+    for win in bpy.context.window_manager.windows:
+        for area in win.screen.areas:
+            area.tag_redraw()
+    yield from wait_until(
+        lambda: all(frames.get(k, 0) > before[k] for k in keys), 10.0, f"a second redraw ({what})"
+    )
     yield 0.1
 
 
@@ -164,8 +209,12 @@ def window():
     return bpy.context.window_manager.windows[0]
 
 
-def find_area(kind):
-    areas = [a for a in window().screen.areas if a.type == kind]
+def screen_height():
+    return window().height
+
+
+def find_area(kind, win=None):
+    areas = [a for a in (win or window()).screen.areas if a.type == kind]
     check(len(areas) == 1, f"expected one {kind} area, found {len(areas)}")
     return areas[0]
 
@@ -176,6 +225,22 @@ def find_region(area, kind):
 
 def rect(region):
     return [region.x, region.y, region.width, region.height]
+
+
+def to_screen(win, region, x, y):
+    """Region coordinates (origin bottom-left) -> X11 screen (origin top-left; Blender's y runs up)."""
+    return win.x + region.x + x, screen_height() - 1 - (win.y + region.y + y)
+
+
+def screen_box(win, region):
+    """(left, top, right, bottom) of a region on the screen, bottom and right exclusive."""
+    left = win.x + region.x
+    top = screen_height() - (win.y + region.y + region.height)
+    return [left, top, left + region.width, top + region.height]
+
+
+def photo_matches():
+    return [o for o in bpy.context.scene.objects if o.type == "CAMERA" and o.photo_match.is_photo_match]
 
 
 def photo_camera():
@@ -194,7 +259,8 @@ def max_diff(a, b):
 
 
 def categories(region):
-    """The sidebar's tab names in the region's order (RNA lists them in a failed assignment)."""
+    """The sidebar's tab names in the region's order (RNA lists them in a failed assignment, which
+    changes nothing)."""
     try:
         region.active_panel_category = "\x01 not a category"
     except TypeError as exc:
@@ -213,16 +279,29 @@ def last_operator():
     return ops[-1].bl_idname if len(ops) else None
 
 
+def file_browser():
+    """(window, area) of the file browser window, or None."""
+    for win in bpy.context.window_manager.windows[1:]:
+        for area in win.screen.areas:
+            if area.type == "FILE_BROWSER":
+                return win, area
+    return None
+
+
+def _addon(name):
+    """A module of the installed extension, to read state through the add-on's own rules."""
+    import importlib
+
+    return importlib.import_module(f"{MODULE}.addon.{name}")
+
+
 class Geometry:
     """Screen geometry of the Image Editor: region <-> X11 screen <-> photo pixels (sub-pixel)."""
 
     def __init__(self):
         win = window()
-        check(
-            (win.x, win.y) == (0, 0),
-            f"the Blender window is at ({win.x}, {win.y}), not (0, 0): screen coordinates would be off",
-        )
-        self.win_w, self.win_h = win.width, win.height
+        check((win.x, win.y) == (0, 0), f"the Blender window is at ({win.x}, {win.y}), not (0, 0)")
+        self.win = win
         self.area = find_area("IMAGE_EDITOR")
         self.space = self.area.spaces.active
         self.region = find_region(self.area, "WINDOW")
@@ -248,12 +327,12 @@ class Geometry:
             (t - self.view_origin[1]) / self.view_scale[1],
         )
 
-    # Region coordinates <-> X11 screen (origin top-left; Blender's window y runs upwards).
-    def to_screen(self, region, x, y):
-        return region.x + x, self.win_h - 1 - (region.y + y)
+    def pixel_to_screen(self, u, v):
+        return [round(c) for c in to_screen(self.win, self.region, *self.pixel_to_region(u, v))]
 
-    def from_screen(self, region, sx, sy):
-        return sx - region.x, self.win_h - 1 - sy - region.y
+    def screen_to_pixel(self, sx, sy):
+        x, y = sx - self.region.x, screen_height() - 1 - sy - self.region.y
+        return list(self.region_to_pixel(x, y))
 
     def visible(self):
         """The part of the image region not covered by the toolbar and sidebar, in region coordinates."""
@@ -264,10 +343,17 @@ class Geometry:
             x1 = min(x1, self.ui.x - self.region.x)
         return x0, 0, x1, y1
 
+    def spot(self):
+        """A screen point over the photo's editor, off every point: where keys are pressed."""
+        x0, y0, _, y1 = self.visible()
+        return [round(v) for v in to_screen(self.win, self.region, x0 + 40, y1 - 60)]
+
     def to_json(self):
         return {
-            "window": [self.win_w, self.win_h],
+            "window": [self.win.width, self.win.height],
             "image_region": rect(self.region),
+            "image_box": screen_box(self.win, self.region),
+            "sidebar_box": screen_box(self.win, self.ui),
             "sidebar_region": rect(self.ui),
             "toolbar_region": rect(self.tools),
             "image_size": list(self.size),
@@ -276,70 +362,128 @@ class Geometry:
         }
 
 
-def editor_state():
-    """Everything the test checks, read afresh from Blender."""
-    geo = Geometry()
-    cam = photo_camera()
-    pm = cam.photo_match
-    result = json.loads(pm.result_json) if pm.has_result and pm.result_json else None
-    active = bpy.context.view_layer.objects.active
+def view3d_state():
+    areas = [a for a in window().screen.areas if a.type == "VIEW_3D"]
+    if len(areas) != 1:
+        return None
+    area = areas[0]
     return {
-        "geometry": geo.to_json(),
-        "camera": cam.name,
-        "camera_matrix": matrix(cam),
-        "lens": cam.data.lens,
-        "has_result": pm.has_result,
-        "rms": result["rms"] if result else None,
-        "position": result["position"] if result else None,
-        "error": pm.error,
-        "live_solve": pm.live_solve,
-        "pairs": [
-            {
-                "name": p.name,
-                "control_point": p.control_point.name if p.control_point else None,
-                "world": list(p.control_point.matrix_world.translation) if p.control_point else None,
-                "image": list(p.image),
-                "enabled": p.enabled,
-            }
-            for p in pm.points
-        ],
-        "image_shown": geo.space.image.name if geo.space.image else None,
-        "photo": pm.image.name if pm.image else None,
-        "sidebar_open": geo.space.show_region_ui,
-        "sidebar_category": geo.ui.active_panel_category,
-        "active_tool": active_tool_id(),
-        "active_object": active.name if active else None,
-        "next_control": pm.next_control.name if pm.next_control else None,
-        "next_text": _addon("control_list").next_text(bpy.context, cam),
-        "held_out": [p.name for p in pm.points if p.held_out],
-        "focal_unknown": pm.focal_unknown,
-        "model_text": _addon("focal_policy").model_text(cam),
-        "solved": result["solved"] if result else None,
-        "warnings": result["warnings"] if result else None,
-        "solve_ms": 1000.0 * result["solve_seconds"] if result else None,
+        "box": screen_box(window(), find_region(area, "WINDOW")),
+        "sidebar_box": screen_box(window(), find_region(area, "UI")),
+        "perspective": area.spaces.active.region_3d.view_perspective,
+        "sidebar_open": area.spaces.active.show_region_ui,
+    }
+
+
+def panel_lines(text, region):
+    """The lines the panel shows for a message (ui.wrapped's rule) and how wide each is drawn, against
+    the width a label has in the sidebar: what a user sees cut if it does not fit."""
+    import blf
+
+    ui = _addon("ui")
+    scale = bpy.context.preferences.system.ui_scale
+    unit = 20.0 * scale
+    blf.size(0, 11.0 * scale)  # the UI font (widget text: 11 points)
+    width = int((region.width - 50) / (6.5 * scale))  # ui.wrap_width for this region
+    lines = ui._wrap(text, width)
+    # Tab strip, panel and box margins, the icon column: what is left for the text of a label.
+    room = region.width - 3.5 * unit
+    return {"lines": lines, "widths": [blf.dimensions(0, line)[0] for line in lines], "room": room}
+
+
+def text_width(text, size):
+    """How wide blf draws `text` at `size` (the overlay's labels: 13)."""
+    import blf
+
+    blf.size(0, size)
+    return blf.dimensions(0, text)[0]
+
+
+def scene_state():
+    """Everything the test checks that exists before a photo match does."""
+    objects = bpy.context.scene.objects
+    return {
         "filepath": bpy.data.filepath,
+        "objects": sorted(o.name for o in objects),
+        "photo_matches": [o.name for o in photo_matches()],
+        "control_points": sorted(o.name for o in objects if o.type == "EMPTY" and o.photo_control.is_control),
+        "windows": len(bpy.context.window_manager.windows),
+        "areas": [a.type for a in window().screen.areas],
+        "view3d": view3d_state(),
         "last_operator": last_operator(),
         "frames": dict(frames),
     }
 
 
-def _addon(name):
-    """A module of the installed extension, to read state through the add-on's own rules."""
-    import importlib
+def editor_state():
+    """The photo match and its editor, read afresh from Blender."""
+    out = scene_state()
+    if not photo_matches() or not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+        return out
+    geo = Geometry()
+    cam = photo_camera()
+    pm = cam.photo_match
+    result = json.loads(pm.result_json) if pm.has_result and pm.result_json else None
+    active = bpy.context.view_layer.objects.active
+    ui = _addon("ui")
+    out.update(
+        {
+            "geometry": geo.to_json(),
+            "camera": cam.name,
+            "camera_matrix": matrix(cam),
+            "lens": cam.data.lens,
+            "has_result": pm.has_result,
+            "rms": result["rms"] if result else None,
+            "position": result["position"] if result else None,
+            "seed_method": result["seed"]["method"] if result else None,
+            "error": pm.error,
+            "panel_error": ui.current_error(bpy.context, cam),
+            "live_solve": pm.live_solve,
+            "pairs": [
+                {
+                    "name": p.name,
+                    "control_point": p.control_point.name if p.control_point else None,
+                    "image": list(p.image),
+                    "enabled": p.enabled,
+                }
+                for p in pm.points
+            ],
+            "image_shown": geo.space.image.name if geo.space.image else None,
+            "photo": pm.image.name if pm.image else None,
+            "sidebar_open": geo.space.show_region_ui,
+            "sidebar_category": geo.ui.active_panel_category,
+            "active_tool": active_tool_id(),
+            "active_object": active.name if active else None,
+            "next_control": pm.next_control.name if pm.next_control else None,
+            "next_point": getattr(_addon("control_list").next_control_point(bpy.context, cam), "name", None),
+            "next_text": _addon("control_list").next_text(bpy.context, cam),
+            "next_text_width": text_width(_addon("control_list").next_text(bpy.context, cam), 13.0),
+            "held_out": [p.name for p in pm.points if p.held_out],
+            "focal_unknown": pm.focal_unknown,
+            "focal_hint": _addon("focal_policy").hint(cam),
+            "model_text": _addon("focal_policy").model_text(cam),
+            "solved": result["solved"] if result else None,
+            "warnings": result["warnings"] if result else None,
+            "solve_ms": 1000.0 * result["solve_seconds"] if result else None,
+        }
+    )
+    return out
 
-    return importlib.import_module(f"{MODULE}.addon.{name}")
+
+# --- Reading screenshots ------------------------------------------------------------------------
 
 
-def read_raw(name, geo):
+def read_raw(name):
     import numpy as np
 
+    win = window()
     path = os.path.join(OUT, "raw", name + ".rgb")
     data = np.fromfile(path, dtype=np.uint8)
     check(
-        data.size == geo.win_w * geo.win_h * 3,
-        f"{path}: {data.size} bytes, not a {geo.win_w} x {geo.win_h} RGB screenshot",
+        data.size == win.width * win.height * 3,
+        f"{path}: {data.size} bytes, not a {win.width} x {win.height} RGB screenshot",
     )
-    return data.reshape(geo.win_h, geo.win_w, 3).astype(int)
+    return data.reshape(win.height, win.width, 3).astype(int)
 
 
 def runs(mask, min_len):
@@ -355,37 +499,33 @@ def runs(mask, min_len):
     return out
 
 
-def find_tabs(shot, geo, unit):
-    """Screen rows of the sidebar's tabs: runs of rows of the tab strip that are not its background."""
-    ui = geo.ui
-    right = ui.x + ui.width
-    top, bottom = geo.win_h - ui.y - ui.height, geo.win_h - 1 - ui.y
-    columns = [right - round(unit * f) for f in (0.3, 0.5, 0.7)]
-    strip = shot[top : bottom + 1, columns]  # rows x 3 columns x RGB
-    # The background of each column: its most common colour (the strip below the last tab).
-    is_tab = None
-    for j in range(len(columns)):
-        colours, counts = _unique_rows(strip[:, j])
-        bg = colours[counts.argmax()]
-        differs = abs(strip[:, j] - bg).max(axis=1) > 2
-        is_tab = differs if is_tab is None else is_tab | differs
-    return [(top + a, top + b - 1) for a, b in runs(is_tab, min_len=round(unit * 0.5))], columns[1]
-
-
 def _unique_rows(pixels):
     import numpy as np
 
     return np.unique(pixels, axis=0, return_counts=True)
 
 
-def button_rows(shot, geo, unit, colour):
-    """Probe points (screen x, y) of the rows drawn in the operator-button colour, bottom row first."""
+def find_tabs(shot, box, unit):
+    """Screen rows of a sidebar's tabs: runs of rows of the tab strip that are not its background."""
+    left, top, right, bottom = box
+    columns = [right - round(unit * f) for f in (0.3, 0.5, 0.7)]
+    strip = shot[top:bottom, columns]  # rows x 3 columns x RGB
+    is_tab = None
+    for j in range(len(columns)):
+        colours, counts = _unique_rows(strip[:, j])
+        bg = colours[counts.argmax()]  # the strip below the last tab
+        differs = abs(strip[:, j] - bg).max(axis=1) > 2
+        is_tab = differs if is_tab is None else is_tab | differs
+    return [(top + a, top + b - 1) for a, b in runs(is_tab, min_len=round(unit * 0.5))], columns[1]
+
+
+def button_rows(shot, box, unit, colour):
+    """Probe points (screen x, y) of the rows drawn in the operator-button colour, top row first."""
     import numpy as np
 
-    ui = geo.ui
-    left, right = ui.x + round(unit * 0.4), ui.x + ui.width - round(unit * 1.4)  # panel, not tabs
-    top, bottom = geo.win_h - ui.y - ui.height, geo.win_h - 1 - ui.y
-    area = shot[top : bottom + 1, left:right]
+    left, top, right, bottom = box
+    left, right = left + round(unit * 0.4), right - round(unit * 1.4)  # the panel, not the tabs
+    area = shot[top:bottom, left:right]
     is_button = (abs(area - np.array(colour)).max(axis=2) <= 1).sum(axis=1) >= unit
     points = []
     for a, b in runs(is_button, min_len=round(unit * 0.6)):
@@ -393,23 +533,33 @@ def button_rows(shot, geo, unit, colour):
             continue  # a list box or a field block, not one row of buttons
         y = (a + b - 1) // 2
         row = abs(area[y] - np.array(colour)).max(axis=1) <= 1
-        x0, x1 = max(runs(row, 1), key=lambda r: r[1] - r[0])
-        points.append((left + (x0 + x1 - 1) // 2, top + y))
-    return sorted(points, key=lambda p: -p[1])
+        for x0, x1 in runs(row, round(unit)):  # every button of the row
+            points.append((left + (x0 + x1 - 1) // 2, top + y))
+    return points
+
+
+def probe_order(points, side):
+    """Buttons at the `side` ("left" or "right") end of their rows first (top row first), then the
+    others: the button looked for is usually there, and every probe costs a frame."""
+    rows = {}
+    for x, y in points:
+        rows.setdefault(y, []).append((x, y))
+    ends = [(min if side == "left" else max)(row) for _, row in sorted(rows.items())]
+    return ends + [p for p in points if p not in ends]
 
 
 # --- The flow ---------------------------------------------------------------------------------------
 
 
 class Flow:
-    """The steps of the test, as generators: `yield` hands control back to Blender for that long."""
+    """The steps of the walkthrough, as generators: `yield` hands control back to Blender for that long."""
 
     def __init__(self):
-        self.live_click = None
         self.t0 = time.monotonic()
-        self.result = {"ok": False, "error": None, "timings": {}, "notes": []}
+        self.result = {"ok": False, "error": None, "timings": {}, "notes": [], "probes": 0}
         self.unit = 20.0 * bpy.context.preferences.system.ui_scale  # U.widget_unit: one button row
-        self.keys = ["SpaceImageEditor/WINDOW", "SpaceImageEditor/UI"]  # regions each screenshot shows
+        self.truth = read_truth()
+        self.buttons = {}  # (command, sidebar box) -> screen point, checked again before each use
 
     def mark(self, step):
         self.result["timings"][step] = round(time.monotonic() - self.t0, 3)
@@ -417,25 +567,40 @@ class Flow:
     def run(self):
         try:
             yield from self.start()
-            yield from self.setup_screen()
-            yield from self.fit_photo()
-            yield from self.remove_pair()
-            yield from self.click_tab()
-            yield from self.untick_live()
-            yield from self.click_tool()
-            yield from self.choose_in_list()
-            yield from self.click_point()
-            yield from self.click_solve()
-            yield from self.undo()
-            yield from self.save_and_revert()
-            yield from self.pick_after_revert()
-            yield from self.unknown_lens()
+            yield from self.dismiss_splash()
+            yield from self.open_sidebar()
+            yield from self.new_photo_match()
+            yield from self.image_tab()
+            yield from self.import_control_points()
+            yield from self.make_room()
+            yield from self.pick_next("09-picked-next")
+            yield from self.choose_in_list("10-chosen-in-list", 3)
+            yield from self.pick_next("11-picked-chosen")
+            yield from self.failed_solve()
+            yield from self.undo_redo_after_error()
+            yield from self.choose_in_list(None, 4)
+            yield from self.pick_next("15-three-pairs")
+            yield from self.from_pose()
+            yield from self.step_with_tab("17-tab", 1)
+            yield from self.pick_next(None)
+            yield from self.pick_next(None)  # the point after it by name: the "next" flow
+            yield from self.step_with_tab(None, 1)
+            yield from self.pick_next(None)
+            yield from self.step_with_tab(None, 2)
+            yield from self.pick_next(None)
+            yield from self.step_with_tab(None, -1)  # Shift+Tab: the previous unpaired point
+            yield from self.pick_next(None)
+            yield from self.step_with_tab(None, 4)
+            yield from self.pick_next(None)
+            yield from self.pick_next(None)
+            yield from self.camera_view()
+            yield from self.solve_unknown_lens()
             yield from self.live_drag()
             yield from self.undo_drag()
             yield from self.hover_point()
-            yield from self.from_pose()
-            yield from self.failed_solve()
-            yield from self.undo_after_error()
+            yield from self.save()
+            yield from self.reopen()
+            yield from self.pick_after_reopen()
             self.result["ok"] = True
         except Exception as exc:
             self.result["error"] = f"{type(exc).__name__}: {exc}"
@@ -451,231 +616,282 @@ class Flow:
             space.draw_handler_remove(handle, region)
         bpy.ops.wm.quit_blender()
 
-    def screenshot(self, name, what, **extra):
+    def screenshot(self, name, what, state=None, **extra):
         """Wait for a redraw, record the state as NAME.json, then have the shell take NAME.png."""
-        yield from redraw(self.keys, what)
-        state = editor_state()
+        yield from redraw(what)
+        state = (state or editor)()
         state.update(extra)
         write_json(f"{name}.json", state)
         yield from command(f"shot {name}")
         self.mark(name)
         return state
 
-    def override(self, area, region=None):
-        win = window()
-        return bpy.context.temp_override(window=win, screen=win.screen, area=area, region=region)
+    # --- finding things on the screen by real input -------------------------------------------
 
-    def start(self):
-        yield from wait_until(lambda: bpy.context.window_manager.windows, 30.0, "Blender's window")
-        # The extension: installed and enabled by `extension install-file -e` (else enable it here).
-        enabled_by_install = bool(addon_utils.check(MODULE)[1])
-        if not enabled_by_install:
-            addon_utils.enable(MODULE, default_set=True)
-            check(addon_utils.check(MODULE)[1], f"{MODULE} cannot be enabled")
-        self.result.update(
-            enabled_by_install=enabled_by_install, blender=bpy.app.version_string, sample=bpy.data.filepath
-        )
-        self.mark("started")
-
-    def setup_screen(self):
-        """A big Image Editor with the photo, sidebar and our tool; a 3D View through the camera."""
-        pm = photo_camera().photo_match
-        check(pm.image is not None and pm.image.size[0] > 0, "the photo match has no photo with pixels")
-        check(len(pm.points) >= 5, f"the photo match has only {len(pm.points)} pairs")
-        if pm.has_result:  # start from an unsolved camera, so that undoing the solve shows
-            pm.has_result, pm.result_json = False, ""
-            self.result["notes"].append("the sample was solved already: its stored result was cleared")
-        self.result["live_solve_in_file"] = pm.live_solve
-
-        screen = window().screen
-        main = max(screen.areas, key=lambda a: a.width * a.height)
-        # The timeline below it goes: the sidebar gets its height, for the result box after Solve.
-        timeline = [a for a in screen.areas if a.type == "DOPESHEET_EDITOR" and a.x == main.x]
-        if timeline:
-            with self.override(timeline[0]):
-                bpy.ops.screen.area_close()
-            # The screen changes on its next refresh: only then are its areas safe to touch.
-            yield from redraw(["SpaceView3D/WINDOW"], "closing the timeline")
-            screen = window().screen
-            main = max(screen.areas, key=lambda a: a.width * a.height)
-        main.type = "IMAGE_EDITOR"
-        space = main.spaces.active
-        space.mode = "VIEW"
-        space.image = pm.image
-        space.show_region_ui = True
-        space.show_region_toolbar = True
-        view3d = next((a for a in screen.areas if a.type == "PROPERTIES"), None)
-        if view3d is not None:
-            view3d.type = "VIEW_3D"
-            view3d.spaces.active.show_region_ui = False
-            view3d.spaces.active.region_3d.view_perspective = "CAMERA"
-            self.keys.append("SpaceView3D/WINDOW")
-        else:
-            self.result["notes"].append("no Properties area to turn into a 3D View")
-        # Start from Blender's default tool: the user chooses ours by its icon (click_tool).
-        with self.override(main):
-            bpy.ops.wm.tool_set_by_id(name="builtin.sample", space_type="IMAGE_EDITOR")
-        check(active_tool_id() == "builtin.sample", f"the Image Editor's tool is {active_tool_id()!r}")
-        yield from redraw(self.keys, "the new editors")
-        if view3d is not None:
-            with self.override(view3d, find_region(view3d, "WINDOW")):
-                bpy.ops.view3d.view_center_camera()
-
-    def fit_photo(self):
-        """Zoom and pan so that the photo fits the part the toolbar and the sidebar leave visible."""
-        geo = Geometry()
-        with self.override(geo.area, geo.region):
-            bpy.ops.image.view_all(fit_view=True)
-        yield from redraw(self.keys, "view all")
-        geo = Geometry()
-        x0, y0, x1, y1 = geo.visible()
-        zoom = min((x1 - x0 - 2 * self.unit) / geo.size[0], (y1 - y0 - 2 * self.unit) / geo.size[1])
-        with self.override(geo.area, geo.region):
-            bpy.ops.image.view_zoom_ratio(ratio=zoom)
-        yield from redraw(self.keys, "zoom")
-        geo = Geometry()
-        cx, cy = geo.pixel_to_region(geo.size[0] / 2, geo.size[1] / 2)
-        tx, ty = (x0 + x1) / 2, (y0 + y1) / 2
-        with self.override(geo.area, geo.region):  # the offset is in photo pixels
-            bpy.ops.image.view_pan(offset=((cx - tx) / zoom, (cy - ty) / zoom))
-        yield from redraw(self.keys, "pan")
-        geo = Geometry()
-        cx, cy = geo.pixel_to_region(geo.size[0] / 2, geo.size[1] / 2)
-        check(
-            math.hypot(cx - tx, cy - ty) < 2.0,
-            f"the photo's centre is at region ({cx:.1f}, {cy:.1f}) after panning, not ({tx:.1f}, {ty:.1f})",
-        )
-
-    def remove_pair(self):
-        """Remove the two pairs nearest the middle of the view that are clear of the others; the camera
-        is the active object, the sidebar goes to another tab.                       -> 01-start
-
-        The one later by name ("removed") is chosen in the list and picked first, the other
-        ("removed2", the first unpaired by name, so the default next point) after the revert."""
-        geo = Geometry()
-        tabs = categories(geo.ui)
-        check(CATEGORY in tabs, f"no '{CATEGORY}' tab in the Image Editor's sidebar: {tabs}")
-        other = next(c for c in tabs if c != CATEGORY)
-        geo.ui.active_panel_category = other
-        self.tabs = tabs
-
-        pm = photo_camera().photo_match
-        pairs = [(p.name, p.control_point.name, tuple(p.image)) for p in pm.points if p.control_point]
-        on_screen = {name: geo.pixel_to_region(*uv) for name, _, uv in pairs}
-        x0, y0, x1, y1 = geo.visible()
-        u = self.unit
-
-        def clear(name):  # inside the view, off the navigation buttons, no other point in grab range
-            x, y = on_screen[name]
-            inside = x0 + 3 * u < x < x1 - 4 * u and y0 + 2 * u < y < y1 - 6 * u
-            far = all(math.dist((x, y), q) > 3 * GRAB_RADIUS for n, q in on_screen.items() if n != name)
-            return inside and far
-
-        candidates = [p for p in pairs if clear(p[0])]
-        check(candidates, f"no pair lies clear of the others inside the visible photo: {on_screen}")
-        middle = ((x0 + x1) / 2, (y0 + y1) / 2)
-        check(len(candidates) >= 2, f"fewer than two pairs lie clear of the others: {candidates}")
-        two = sorted(candidates, key=lambda p: math.dist(on_screen[p[0]], middle))[:2]
-        first, later = sorted(two, key=lambda p: p[1])
-        removed = []
-        for name, cp_name, pixel in (later, first):
-            index = next(i for i, p in enumerate(pm.points) if p.name == name)
-            pm.points.remove(index)
-            removed.append({"name": name, "control_point": cp_name, "image": list(pixel), "index": index})
-        pm.active_point = max(0, min(pm.active_point, len(pm.points) - 1))
-        for obj in bpy.context.view_layer.objects:
-            obj.select_set(False)
-        cam = photo_camera()
-        cam.select_set(True)
-        bpy.context.view_layer.objects.active = cam
-        self.removed, self.removed2 = removed
-        self.result.update(removed=self.removed, removed2=self.removed2, pairs_in_file=len(pairs), tabs=tabs)
-        state = yield from self.screenshot(
-            "01-start", "start", removed=self.removed, removed2=self.removed2, tabs=tabs
-        )
-        check(state["sidebar_category"] == other, f"the sidebar shows {state['sidebar_category']!r}")
-
-    def click_tab(self):
-        """Find the "Photo Match" tab in the screenshot and click it.                  -> 02-tab"""
-        yield from command("raw 01-start")
-        geo = Geometry()
-        found, tab_x = find_tabs(read_raw("01-start", geo), geo, self.unit)
-        check(
-            len(found) == len(self.tabs),
-            f"found {len(found)} tabs in the sidebar's tab strip at rows {found}, but it has {self.tabs}",
-        )
-        y_top, y_bottom = found[self.tabs.index(CATEGORY)]
-        tab_click = [tab_x, (y_top + y_bottom) // 2]
-        yield from command(f"click {tab_click[0]} {tab_click[1]}")
-        yield from wait_until(
-            lambda: Geometry().ui.active_panel_category == CATEGORY, 5.0, f"the sidebar to show '{CATEGORY}'"
-        )
-        yield from self.screenshot("02-tab", "tab", tab_rows=found, tab_click=tab_click)
-
-    def untick_live(self):
-        """The user unticks Live (a click must only add the point: Solve is what solves)."""
-        if not photo_camera().photo_match.live_solve:
-            return
-        at, _ = yield from self.find_prop("photo_match.live_solve", 0.6)
-        yield from command(f"click {at[0]} {at[1]}")
-        yield from wait_until(lambda: not photo_camera().photo_match.live_solve, 5.0, "the Live toggle")
-        self.live_click = at
-
-    def click_tool(self):
-        """Choose the picking tool by clicking its icon, the last one of the toolbar.     -> 03-tool"""
-        yield from command("raw 02-tab")
-        geo = Geometry()
-        shot = read_raw("02-tab", geo)
-        tools = geo.tools
-        top, bottom = geo.win_h - tools.y - tools.height, geo.win_h - 1 - tools.y
-        x = tools.x + tools.width // 2
-        column = shot[top : bottom + 1, x - 3 : x + 4]
-        colours, counts = _unique_rows(column.reshape(-1, 3))
-        bg = colours[counts.argmax()]
-        differs = (abs(column - bg).max(axis=2) > 8).any(axis=1)
-        icons = runs(differs, min_len=round(self.unit * 0.5))
-        check(len(icons) >= 2, f"found {len(icons)} tool icons in the toolbar column: {icons}")
-        a, b = icons[-1]
-        tool_click = [x, top + (a + b) // 2]
-        check(active_tool_id() != TOOL, "the picking tool is active before its icon was clicked")
-        yield from command(f"click {tool_click[0]} {tool_click[1]}")
-        yield from wait_until(
-            lambda: active_tool_id() == TOOL, 5.0, "the click on the icon to choose the tool"
-        )
-        yield from self.screenshot(
-            "03-tool", "tool", tool_click=tool_click, tool_icons=icons, live_click=self.live_click
-        )
-
-    def find_list_row(self, wanted):
-        """Screen (x, y) of the control-point list's row named `wanted`: hover rows, Ctrl+C copies names."""
-        geo = Geometry()
+    def probe(self, points, wanted, key="ctrl+c", timeout=2.0, confirm=True):
+        """Generator: hover each screen point and press `key` (Ctrl+C copies a hovered button's
+        command or a field's text, Ctrl+Shift+C a property's data path); returns (point, probes)
+        for the first whose copy matches `wanted` (a string, or a test on the text), confirmed by a
+        second press there, or (None, probes)."""
         wm = bpy.context.window_manager
-        ui = geo.ui
-        x = ui.x + round(ui.width * 0.35)
-        top, bottom = geo.win_h - ui.y - ui.height, geo.win_h - 1 - ui.y
+        matches = wanted if callable(wanted) else (lambda text: text == wanted)
         probes = []
-        y = top + round(self.unit * 0.5)
-        step = round(self.unit / 2)
-        while y < bottom:
-            sentinel = f"photo-resection list probe {y}"
+
+        def copy_at(x, y, wait):
+            self.result["probes"] += 1
+            sentinel = f"photo-resection probe {self.result['probes']}"
             wm.clipboard = sentinel
-            yield from command(f"key {x} {y} ctrl+c")
+            # The mouse first, then the key once Blender has seen it there: a key pressed with the
+            # move can reach Blender before the button under the mouse is highlighted (and copy nothing).
+            yield from command(f"move {x} {y}")
+            yield 0.15
+            yield from command(f"key {x} {y} {key}")
             copied = None
             with contextlib.suppress(FlowError):
                 copied = yield from wait_until(
-                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 1.0, "Ctrl+C"
+                    lambda: wm.clipboard if wm.clipboard != sentinel else None, wait, key, slack=1.0
                 )
-            probes.append([y, copied])
-            if copied == wanted:
-                return [x, y], probes
-            y += step  # half a row: every row gets a probe, whatever the list's offset
-        raise FlowError(f"no row of the control-point list copies {wanted!r}: {probes}")
+            return copied
 
-    def choose_in_list(self):
-        """Click the removed pair's control point in the list: the next click takes it. -> 04-chosen"""
-        wanted = self.removed["control_point"]
-        default = self.removed2["control_point"]
-        check(photo_camera().photo_match.next_control is None, "a next control point is set already")
+        for x, y in points:
+            copied = yield from copy_at(x, y, timeout)
+            probes.append([x, y, copied])
+            if copied is not None and matches(copied) and not confirm:
+                return [x, y], probes
+            if copied is not None and matches(copied):
+                # Again after the mouse has left and come back (Blender highlights the button anew):
+                # a late answer to an earlier press cannot pass.
+                yield from command(f"move {x} {y + round(3 * self.unit)}")
+                yield 0.2
+                yield from command(f"move {x} {y}")
+                yield 0.3
+                again = yield from copy_at(x, y, 5.0)
+                if again == copied:
+                    return [x, y], probes
+        return None, probes
+
+    def sidebar(self):
+        """(window, UI region) of the Photo Match sidebar in use: the Image Editor's, else the 3D View's."""
+        win = window()
+        for kind in ("IMAGE_EDITOR", "VIEW_3D"):
+            areas = [a for a in win.screen.areas if a.type == kind]
+            if areas:
+                return win, find_region(areas[0], "UI")
+        raise FlowError("no editor with a sidebar")
+
+    def button(self, wanted, shot=None, side="left"):
+        """Generator: screen (x, y) of the sidebar's operator button whose Ctrl+C copies `wanted`."""
+        win, ui = self.sidebar()
+        box = screen_box(win, ui)
+        key = (wanted, tuple(box))
+        if key in self.buttons:
+            at, _ = yield from self.probe([self.buttons[key]], wanted, confirm=False)
+            if at is not None:
+                return at
+        shot = shot or f"button-{self.result['probes']}"
+        yield from redraw("before finding a button")
+        yield from command(f"grab {shot}")
+        theme = bpy.context.preferences.themes[0].user_interface
+        colour = [round(255 * c) for c in theme.wcol_tool.inner[:3]]  # operator buttons
+        rows = probe_order(button_rows(read_raw(shot), box, self.unit, colour), side)
+        at, probes = yield from self.probe(rows, wanted)
+        check(at is not None, f"no button of the sidebar copies {wanted!r}: {probes}")
+        self.buttons[key] = at
+        return at
+
+    def find_prop(self, suffix, x_fraction, near=None):
+        """Screen (x, y) of the sidebar button whose data path (Ctrl+Shift+C) ends with `suffix`."""
+        win, ui = self.sidebar()
+        left, top, right, bottom = screen_box(win, ui)
+        x = left + round((right - left) * x_fraction)
+        ys = list(range(top + round(self.unit / 2), bottom, round(self.unit / 2)))
+        if near is not None:
+            ys.sort(key=lambda y: abs(y - near))
+        at, probes = yield from self.probe(
+            [(x, y) for y in ys], lambda t: t.endswith(suffix), key="ctrl+shift+c"
+        )
+        check(at is not None, f"no sidebar button at x {x} has a data path ending in {suffix!r}: {probes}")
+        return at
+
+    def find_list_row(self, wanted):
+        """Screen (x, y) of the control-point list's row named `wanted` (Ctrl+C copies a row's name).
+
+        The list is just below the Previous / Next buttons: one probe in the middle of each row from
+        there down (a row answers at once, so the wait for an answer can be long)."""
+        nxt = yield from self.button("bpy.ops.resect.step_control_point(direction=1)", side="right")
+        win, ui = self.sidebar()
+        left, top, right, bottom = screen_box(win, ui)
+        x = left + round((right - left) * 0.35)
+        ys = [nxt[1] + round(self.unit * (1.65 + k)) for k in range(8)]  # the middle of each row
+        at, probes = yield from self.probe([(x, y) for y in ys if y < bottom], wanted, timeout=1.5)
+        check(at is not None, f"no row of the control-point list copies {wanted!r}: {probes}")
+        return at, probes
+
+    def click_tab(self, win, ui, shot):
+        """Find the "Photo Match" tab of a sidebar in a screenshot and click it."""
+        tabs = categories(ui)
+        check(CATEGORY in tabs, f"no '{CATEGORY}' tab in the sidebar: {tabs}")
+        yield from redraw("before finding a tab")
+        yield from command(f"grab {shot}")
+        found, tab_x = find_tabs(read_raw(shot), screen_box(win, ui), self.unit)
+        check(len(found) == len(tabs), f"found {len(found)} tabs at rows {found}, but the sidebar has {tabs}")
+        y_top, y_bottom = found[tabs.index(CATEGORY)]
+        at = [tab_x, (y_top + y_bottom) // 2]
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: ui.active_panel_category == CATEGORY, 5.0, f"the '{CATEGORY}' tab")
+        return at, found, tabs
+
+    def file_browser_open(self, path, what):
+        """In the file browser just opened: Ctrl+L, the whole path typed, Return (Blender splits a
+        file's path into folder and name). Returns the file browser's (window, area)."""
+        fb = yield from wait_until(file_browser, 10.0, f"the file browser ({what})")
+        win, area = fb
+        yield from redraw(f"the file browser ({what})")
+        x, y = [round(v) for v in to_screen(win, find_region(area, "WINDOW"), 200, 200)]
+        yield from command(f"key {x} {y} ctrl+l")
+        yield 0.3
+        yield from command(f"type {path}")
+        yield from command(f"key {x} {y} Return")
+        params = area.spaces.active.params
+        name = os.path.basename(path)
+        yield from wait_until(lambda: params.filename == name, 10.0, f"the file browser to take '{path}'")
+        return win, area, [x, y]
+
+    def file_browser_accept(self, at, what, done):
+        """Return over the file browser (its Accept), then wait for `done()`."""
+        yield from command(f"key {at[0]} {at[1]} Return")
+        yield from wait_until(lambda: file_browser() is None, 10.0, f"the file browser to close ({what})")
+        return (yield from wait_until(done, 20.0, what))
+
+    # --- the steps ------------------------------------------------------------------------------
+
+    def start(self):
+        yield from wait_until(lambda: bpy.context.window_manager.windows, 30.0, "Blender's window")
+        enabled = bool(addon_utils.check(MODULE)[1])
+        check(enabled, f"{MODULE} is not enabled: `extension install-file -e` should have enabled it")
+        self.result.update(enabled_by_install=enabled, blender=bpy.app.version_string)
+        yield from wait_until(lambda: frames.get("SpaceView3D/WINDOW", 0) >= 2, 30.0, "the first frames")
+        self.mark("started")
+
+    def dismiss_splash(self):
+        """The splash over the new scene; Escape closes it.                     -> 01-splash, 02-empty"""
+        yield 1.0  # the splash opens with the first frames
+        yield from self.screenshot("01-splash", "the splash", scene_state)
+        view = find_area("VIEW_3D")
+        x, y = [round(v) for v in to_screen(window(), view, view.width // 4, view.height // 4)]
+        yield from command(f"key {x} {y} Escape")
+        yield 0.5
+        yield from self.screenshot("02-empty-scene", "the splash closed", scene_state, escape_at=[x, y])
+
+    def open_sidebar(self):
+        """N over the 3D View opens its sidebar; a click on its Photo Match tab.        -> 03-sidebar"""
+        view = find_area("VIEW_3D")
+        x, y = [round(v) for v in to_screen(window(), view, view.width // 2, view.height // 2)]
+        yield from command(f"key {x} {y} n")
+        ui = find_region(view, "UI")
+        yield from wait_until(lambda: view.spaces.active.show_region_ui and ui.width > 1, 5.0, "N to open it")
+        at, found, tabs = yield from self.click_tab(window(), ui, "tabs-3d-view")
+        yield from self.screenshot(
+            "03-sidebar", "the Photo Match tab", scene_state, tab_click=at, tab_rows=found, tabs=tabs
+        )
+
+    def new_photo_match(self):
+        """New Photo Match, the photo chosen in the file browser.   -> 04-file-browser, 05-new-photo-match"""
+        at = yield from self.button("bpy.ops.resect.new_photo_match()")
+        yield from command(f"click {at[0]} {at[1]}")
+        win, area, spot = yield from self.file_browser_open(PHOTO, "New Photo Match")
+        yield from self.screenshot("04-file-browser", "the photo's path typed", scene_state, button=at)
+        yield from self.file_browser_accept(spot, "New Photo Match", lambda: photo_matches())
+        # The new editor and its regions exist once the screen has been refreshed.
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"], 10.0, "an Image Editor"
+        )
+        yield from redraw("the new Image Editor")
+        yield from self.screenshot("05-new-photo-match", "New Photo Match")
+
+    def image_tab(self):
+        """The Image Editor's sidebar: a click on its Photo Match tab.               -> 06-image-tab"""
+        geo = Geometry()
+        at, found, tabs = yield from self.click_tab(window(), geo.ui, "tabs-image-editor")
+        cam = photo_camera()
+        hint = panel_lines(_addon("focal_policy").hint(cam), geo.ui)
+        yield from self.screenshot("06-image-tab", "the Photo Match tab", tab_click=at, tabs=tabs, hint=hint)
+
+    def import_control_points(self):
+        """Import (control points), the CSV chosen in the file browser.               -> 07-imported"""
+        at = yield from self.button("bpy.ops.resect.import_control_points()")
+        yield from command(f"click {at[0]} {at[1]}")
+        _, _, spot = yield from self.file_browser_open(CONTROL_CSV, "Import Control Points")
+        yield from self.file_browser_accept(
+            spot, "Import Control Points", lambda: len(scene_state()["control_points"]) >= len(self.truth)
+        )
+        yield from self.screenshot("07-imported", "imported", button=at)
+
+    def make_room(self):
+        """Live unticked (a click must only add the point: Solve solves); Ctrl+Space over the photo
+        gives it the whole window, Shift+Home fits it.                               -> 08-room"""
+        win, ui = self.sidebar()
+        solve = yield from self.button("bpy.ops.resect.solve()")
+        self.live_at = yield from self.find_prop("photo_match.live_solve", 0.6, near=solve[1])
+        yield from command(f"click {self.live_at[0]} {self.live_at[1]}")
+        yield from wait_until(lambda: not photo_camera().photo_match.live_solve, 5.0, "the Live toggle")
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
+        yield from wait_until(lambda: len(window().screen.areas) == 1, 5.0, "Ctrl+Space to maximize")
+        yield from redraw("maximized")
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} shift+Home")
+        yield from wait_until(lambda: Geometry().space.zoom[0] > 0.5, 5.0, "Shift+Home to fit the photo")
+        yield from self.screenshot("08-room", "room to pick", live_click=self.live_at)
+
+    def pick_next(self, shot):
+        """A click where the point that the header names is in the photo: it is paired there."""
+        cam = photo_camera()
+        name = _addon("control_list").next_control_point(bpy.context, cam).name
+        geo = Geometry()
+        click = geo.pixel_to_screen(*self.truth[name])
+        expected = geo.screen_to_pixel(*click)  # what the tool computes from that mouse position
+        count = len(cam.photo_match.points)
+        before = editor_state()
+        yield from self.seen_at(click)
+        yield from command(f"click {click[0]} {click[1]}")
+
+        def added():
+            pm = photo_camera().photo_match
+            new = [p for p in pm.points if p.control_point and p.control_point.name == name]
+            return list(new[0].image) if new and len(pm.points) == count + 1 else None
+
+        picked = yield from wait_until(added, 10.0, f"the click to pair '{name}'")
+        check(math.dist(picked, expected) < 0.01, f"'{name}' picked at {picked}, the mouse was at {expected}")
+        self.result.setdefault("picks", []).append({"name": name, "picked": picked, "true": self.truth[name]})
+        if shot:
+            yield from self.screenshot(
+                shot,
+                f"picked {name}",
+                click=click,
+                expected_pixel=expected,
+                picked_pixel=picked,
+                true_pixel=self.truth[name],
+                control_point=name,
+                next_before=before["next_text"],
+            )
+
+    def seen_at(self, at):
+        """Generator: the mouse moved to screen point `at`, until the picking tool has seen it there
+        (its hover operator records each mouse position over the photo): a press sent with the move
+        could reach Blender before the move and land where the mouse was."""
+        yield from command(f"move {at[0]} {at[1]}")
+        hover = bpy.context.window_manager.photo_match_hover
+        where = (at[0], screen_height() - 1 - at[1])  # window coordinates, y up
+        yield from wait_until(lambda: (hover.x, hover.y) == where, 5.0, f"the mouse to be seen at {at}")
+
+    def choose_in_list(self, shot, row):
+        """A click on a row of the control-point list (the row-th from the top, unpaired points first)
+        chooses the point the next click takes."""
+        cam = photo_camera()
+        unpaired = [o.name for o in _addon("control_list").unpaired(bpy.context.scene, cam)]
+        wanted = unpaired[row]
+        before = editor_state()
         at, probes = yield from self.find_list_row(wanted)
         yield from command(f"click {at[0]} {at[1]}")
 
@@ -684,315 +900,147 @@ class Flow:
             return cp is not None and cp.name == wanted
 
         yield from wait_until(chosen, 5.0, f"the list click to choose '{wanted}'")
-        yield from self.screenshot(
-            "04-chosen", "chosen in the list", list_click=at, list_probes=probes, default_next=default
-        )
+        if shot:
+            yield from self.screenshot(
+                shot, "chosen in the list", list_click=at, wanted=wanted, next_before=before["next_text"]
+            )
 
-    def click_point(self):
-        """Click where the removed pair was: the tool pairs the control point chosen. -> 05-point-added"""
-        cp_name, pixel = self.removed["control_point"], self.removed["image"]
-        geo = Geometry()
-        click = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*pixel))]
-        click_region = geo.from_screen(geo.region, *click)
-        expected = geo.region_to_pixel(*click_region)  # what the tool computes from that mouse position
-        count = len(photo_camera().photo_match.points)
-        yield from command(f"click {click[0]} {click[1]}")
-
-        def added():
-            pm = photo_camera().photo_match
-            new = [p for p in pm.points if p.control_point and p.control_point.name == cp_name]
-            done = last_operator() == "RESECT_OT_pick_point" and len(pm.points) == count + 1
-            return list(new[0].image) if new and done else None
-
-        picked = yield from wait_until(added, 10.0, f"the click to pair '{cp_name}' again")
-        state = yield from self.screenshot(
-            "05-point-added",
-            "point added",
-            click=click,
-            click_region=list(click_region),
-            intended_pixel=list(pixel),
-            expected_pixel=list(expected),
-            picked_pixel=picked,
-            control_point=cp_name,
-        )
-        error = math.dist(picked, pixel)
-        check(error <= 2.0, f"the picked pixel {picked} is {error:.2f} px from the intended {pixel}")
-        check(not state["has_result"], "the click solved the camera (live solve should be off)")
-
-    def click_solve(self):
-        """Find the Solve button by what Ctrl+C copies over it, and click it.         -> 06-solved"""
-        before = matrix(photo_camera())
-        yield from command("raw 05-point-added")
-        geo = Geometry()
-        theme = bpy.context.preferences.themes[0].user_interface
-        colour = [round(255 * c) for c in theme.wcol_tool.inner[:3]]  # operator buttons
-        wm = bpy.context.window_manager
-        probes, solve_at = [], None
-        for k, (x, y) in enumerate(button_rows(read_raw("05-point-added", geo), geo, self.unit, colour)[:15]):
-            sentinel = f"photo-resection gui probe {k}"
-            wm.clipboard = sentinel
-            yield from command(f"key {x} {y} ctrl+c")
-            copied = None
-            with contextlib.suppress(FlowError):
-                copied = yield from wait_until(
-                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 5.0, "Ctrl+C"
-                )
-            probes.append({"at": [x, y], "copied": copied})
-            if copied == SOLVE_COMMAND:
-                solve_at = [x, y]
-                break
-        check(solve_at is not None, f"no button of the sidebar copies {SOLVE_COMMAND!r}: {probes}")
-        yield from command(f"click {solve_at[0]} {solve_at[1]}")
-
-        def solved():
-            return photo_camera().photo_match.has_result and last_operator() == "RESECT_OT_solve"
-
-        yield from wait_until(solved, 20.0, "the Solve button to solve the camera")
-        state = yield from self.screenshot(
-            "06-solved",
-            "solved",
-            matrix_before=before,
-            solve_click=solve_at,
-            probes=probes,
-            button_colour=colour,
-        )
-        check(max_diff(state["camera_matrix"], before) > 1e-3, "Solve did not move the camera")
-        self.before_solve, self.solved = before, state["camera_matrix"]
-        self.solve_at = solve_at
-
-    def find_solve(self, shot, wanted=SOLVE_COMMAND):
-        """Screen (x, y) of the Solve button: the operator-coloured row whose Ctrl+C copies its command."""
-        yield from command(f"raw {shot}")
-        geo = Geometry()
-        theme = bpy.context.preferences.themes[0].user_interface
-        colour = [round(255 * c) for c in theme.wcol_tool.inner[:3]]  # operator buttons
-        wm = bpy.context.window_manager
-        probes = []
-        rows = button_rows(read_raw(shot, geo), geo, self.unit, colour)[:15]
-        left = geo.ui.x + round(geo.ui.width * 0.3)  # Solve is the left button of its row
-        for k, (x, y) in enumerate(p for row in rows for p in (row, (left, row[1]))):
-            sentinel = f"photo-resection gui probe {k}"
-            wm.clipboard = sentinel
-            yield from command(f"key {x} {y} ctrl+c")
-            copied = None
-            with contextlib.suppress(FlowError):
-                copied = yield from wait_until(
-                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 1.0, "Ctrl+C"
-                )
-            probes.append({"at": [x, y], "copied": copied})
-            if copied == wanted:
-                return [x, y], probes
-        raise FlowError(f"no button of the sidebar copies {wanted!r}: {probes}")
-
-    def from_pose(self):
-        """Three pairs in use: From Current Pose solves from the camera's pose.     -> 15-from-pose
-
-        Set-up (Python, until the walkthrough starts from an empty scene where picks give this):
-        every pair but three is unticked, without an undo step of its own."""
-        pm = photo_camera().photo_match
-        for p in list(pm.points)[3:]:
-            p.enabled = False
-        before = matrix(photo_camera())
-        yield from redraw(self.keys, "pairs unticked")
-        yield from command("shot 14b-three-pairs")
-        at, probes = yield from self.find_solve("14b-three-pairs", "bpy.ops.resect.solve(from_pose=True)")
-        yield from command(f"click {at[0]} {at[1]}")
-
-        def solved():
-            pm = photo_camera().photo_match
-            result = json.loads(pm.result_json) if pm.has_result and pm.result_json else {}
-            return result.get("seed", {}).get("method") == "initial"
-
-        yield from wait_until(solved, 10.0, "From Current Pose to solve")
-        result = json.loads(photo_camera().photo_match.result_json)
-        yield from self.screenshot(
-            "15-from-pose",
-            "solved from the current pose",
-            from_pose_click=at,
-            matrix_before=before,
-            used=sum(1 for r in result["residuals"] if r.get("enabled", True) and r.get("flag") != "check"),
-            seed_method=result["seed"]["method"],
-        )
+    def step_with_tab(self, shot, steps):
+        """Tab (or Shift+Tab) over the photo: the next (previous) unpaired point is chosen."""
+        cam = photo_camera()
+        cl = _addon("control_list")
+        before = editor_state()
+        spot = Geometry().spot()
+        key = "Tab" if steps > 0 else "shift+Tab"
+        for _ in range(abs(steps)):
+            current = cl.next_control_point(bpy.context, cam)
+            target = cl.step(bpy.context.scene, cam, current, 1 if steps > 0 else -1).name
+            yield from command(f"key {spot[0]} {spot[1]} {key}")
+            yield from wait_until(
+                lambda t=target: cl.next_control_point(bpy.context, photo_camera()).name == t,
+                5.0,
+                f"{key} to choose '{target}'",
+            )
+        if shot:
+            yield from self.screenshot(shot, key, key=key, next_before=before["next_text"], tab_at=spot)
 
     def failed_solve(self):
-        """Solve with two pairs in use fails: the whole message in the panel.       -> 16-solve-failed
-
-        Set-up (Python, as above): one more pair unticked."""
-        pm = photo_camera().photo_match
-        pm.points[2].enabled = False
-        yield from redraw(self.keys, "pairs unticked")
-        yield from command("shot 15b-two-pairs")
-        at, probes = yield from self.find_solve("15b-two-pairs")
+        """Solve with two pairs fails: the whole message in the panel.             -> 12-solve-failed"""
+        at = yield from self.button("bpy.ops.resect.solve()")
         yield from command(f"click {at[0]} {at[1]}")
         yield from wait_until(lambda: photo_camera().photo_match.error, 10.0, "Solve to fail")
-        yield 1.0
         self.error_at = at
+        _, ui = self.sidebar()
+        error = _addon("ui").current_error(bpy.context, photo_camera())
         yield from self.screenshot(
-            "16-solve-failed",
-            "failed",
-            solve_click=at,
-            panel_error=_addon("ui").current_error(bpy.context, photo_camera()),
+            "12-solve-failed", "failed", solve_click=at, message=panel_lines(error, ui)
         )
 
-    def undo_after_error(self):
-        """Ctrl+Z twice, the mouse still on Solve: the last two actions are undone.  -> 17-, 18-error-undo"""
+    def undo_redo_after_error(self):
+        """Ctrl+Z twice, the mouse still on Solve: the two picks are undone; Ctrl+Shift+Z twice redoes
+        them.                                                             -> 13-error-undo, 14-redo"""
         x, y = self.error_at
+        n = len(photo_camera().photo_match.points)
+        for k in (1, 2):
+            yield from command(f"key {x} {y} ctrl+z")
+            yield from wait_until(
+                lambda k=k: len(photo_camera().photo_match.points) == n - k, 5.0, f"Ctrl+Z {k}"
+            )
+        yield from self.screenshot("13-error-undo", "two Ctrl+Z after the failed solve", keys_at=[x, y])
+        for k in (1, 2):
+            yield from command(f"key {x} {y} ctrl+shift+z")
+            yield from wait_until(
+                lambda k=k: len(photo_camera().photo_match.points) == k, 5.0, f"Ctrl+Shift+Z {k}"
+            )
+        yield from self.screenshot("14-redo", "two Ctrl+Shift+Z", keys_at=[x, y])
 
-        def seed():
-            pm = photo_camera().photo_match
-            return json.loads(pm.result_json)["seed"]["method"] if pm.has_result else None
-
-        yield from command(f"key {x} {y} ctrl+z")
-        yield from wait_until(
-            lambda: seed() not in (None, "initial"), 5.0, "Ctrl+Z to undo From Current Pose"
-        )
-        yield from self.screenshot("17-error-undo1", "first Ctrl+Z after the failed solve")
-        yield from command(f"key {x} {y} ctrl+z")
-        yield from wait_until(lambda: not photo_camera().photo_match.live_solve, 5.0, "Ctrl+Z to undo Live")
-        yield from self.screenshot("18-error-undo2", "second Ctrl+Z after the failed solve")
-
-    def undo(self):
-        """Ctrl+Z over the Image Editor: the camera is back where it was before Solve. -> 07-undone"""
-        geo = Geometry()
-        x0, y0, _, _ = geo.visible()
-        hover = [round(v) for v in geo.to_screen(geo.region, x0 + 2 * self.unit, y0 + 2 * self.unit)]
-        yield from command(f"key {hover[0]} {hover[1]} ctrl+z")
-        yield from wait_until(lambda: not photo_camera().photo_match.has_result, 10.0, "Ctrl+Z to undo Solve")
-        state = yield from self.screenshot(
-            "07-undone",
-            "undone",
-            matrix_before_solve=self.before_solve,
-            matrix_solved=self.solved,
-            undo_hover=hover,
-        )
-        diff = max_diff(state["camera_matrix"], self.before_solve)
-        check(diff < 1e-5, f"after Ctrl+Z the camera matrix is {diff:.3g} off its value before the solve")
-
-    def save_and_revert(self):
-        """Ctrl+S saves the file; F3, "revert", Return: File > Revert reopens it.       -> 08-reverted"""
-        geo = Geometry()
-        x0, y0, _, _ = geo.visible()
-        hover = [round(v) for v in geo.to_screen(geo.region, x0 + 2 * self.unit, y0 + 2 * self.unit)]
-        yield from command(f"key {hover[0]} {hover[1]} ctrl+s")
-        yield from wait_until(lambda: not bpy.data.is_dirty, 10.0, "Ctrl+S to save the file")
-        saved_pairs = len(photo_camera().photo_match.points)
-        loads = _loads["n"]
-        yield from command(f"key {hover[0]} {hover[1]} F3")
-        yield 0.5
-        yield from command("type revert")
-        yield 0.5
-        yield from command(f"key {hover[0]} {hover[1]} Return")
-        confirmed = 0
-        end = time.monotonic() + 15.0
-        while _loads["n"] == loads:
-            check(time.monotonic() < end, "F3 > Revert did not reopen the file")
-            if confirmed < 2 and time.monotonic() > end - 13.0 + 2.0 * confirmed:
-                yield from command(f"key {hover[0]} {hover[1]} Return")  # the confirmation popup
-                confirmed += 1
-            yield POLL
-        # The file's windows and editors are new: wait until they have drawn.
-        yield 1.0
-        self.result["notes"].append(f"revert confirmed with {confirmed} extra Return(s)")
-        state = yield from self.screenshot(
-            "08-reverted", "reverted", saved_pairs=saved_pairs, loads=_loads["n"]
-        )
-        check(
-            len(state["pairs"]) == saved_pairs,
-            f"{len(state['pairs'])} pairs after revert, saved {saved_pairs}",
-        )
-
-    def pick_after_revert(self):
-        """A click on the photo after the revert pairs the next point (no tool chosen again). -> 09-..."""
-        check(active_tool_id() == TOOL, f"after revert the tool is {active_tool_id()!r}")
-        cp_name, pixel = self.removed2["control_point"], self.removed2["image"]
-        geo = Geometry()
-        click = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*pixel))]
-        count = len(photo_camera().photo_match.points)
-        yield from command(f"click {click[0]} {click[1]}")
-
-        def added():
-            pm = photo_camera().photo_match
-            new = [p for p in pm.points if p.control_point and p.control_point.name == cp_name]
-            return list(new[0].image) if new and len(pm.points) == count + 1 else None
-
-        picked = yield from wait_until(added, 10.0, f"a click after the revert to pair '{cp_name}'")
-        yield from self.screenshot(
-            "09-picked-after-revert",
-            "picked after revert",
-            click=click,
-            picked_pixel=picked,
-            control_point=cp_name,
-        )
-        error = math.dist(picked, pixel)
-        check(error <= 2.0, f"the picked pixel {picked} is {error:.2f} px from the intended {pixel}")
-
-    def find_prop(self, suffix, x_fraction):
-        """Screen (x, y) of the sidebar button whose data path (Ctrl+Shift+C) ends with `suffix`."""
-        geo = Geometry()
-        wm = bpy.context.window_manager
-        ui = geo.ui
-        x = ui.x + round(ui.width * x_fraction)
-        top, bottom = geo.win_h - ui.y - ui.height, geo.win_h - 1 - ui.y
-        probes = []
-        for y in range(top + round(self.unit / 2), bottom, round(self.unit / 2)):
-            sentinel = f"photo-resection path probe {y}"
-            wm.clipboard = sentinel
-            yield from command(f"key {x} {y} ctrl+shift+c")
-            copied = None
-            with contextlib.suppress(FlowError):
-                copied = yield from wait_until(
-                    lambda s=sentinel: wm.clipboard if wm.clipboard != s else None, 1.0, "Ctrl+Shift+C"
-                )
-            probes.append([y, copied])
-            if copied and copied.endswith(suffix):
-                return [x, y], probes
-        raise FlowError(f"no sidebar button at x {x} has a data path ending in {suffix!r}: {probes}")
-
-    def unknown_lens(self):
-        """Tick "Unknown" (the lens), then Solve: the focal length is solved.   -> 10-, 11-unknown-lens"""
-        at, probes = yield from self.find_prop("photo_match.focal_unknown", 0.83)
-        lens_before = photo_camera().data.lens
+    def from_pose(self):
+        """Three pairs: From Current Pose solves from the camera's pose.          -> 16-from-pose"""
+        before = matrix(photo_camera())
+        at = yield from self.button("bpy.ops.resect.solve(from_pose=True)")
+        stored = photo_camera().photo_match.result_json
         yield from command(f"click {at[0]} {at[1]}")
-        yield from wait_until(lambda: photo_camera().photo_match.focal_unknown, 5.0, "the Unknown toggle")
-        yield from self.screenshot(
-            "10-lens-unknown", "lens unknown", unknown_click=at, lens_before=lens_before
+        yield from wait_until(
+            lambda: photo_camera().photo_match.result_json != stored or photo_camera().photo_match.error,
+            10.0,
+            "From Current Pose",
         )
-        x, y = self.solve_at
-        # Onto the button first: a click straight after the toggle's can land before it is hovered.
-        yield from command(f"move {x} {y}")
-        yield 0.5
-        yield from command(f"click {x} {y}")
+        yield from self.screenshot(
+            "16-from-pose", "from the current pose", from_pose_click=at, matrix_before=before
+        )
+
+    def camera_view(self):
+        """Ctrl+Space: the layout back, with the 3D View; Numpad 0 there looks through the camera. -> 18-"""
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
+        yield from wait_until(lambda: len(window().screen.areas) > 1, 5.0, "Ctrl+Space to restore")
+        yield from redraw("the layout back")
+        spot = Geometry().spot()
+        zoom = Geometry().space.zoom[0]
+        yield from command(f"key {spot[0]} {spot[1]} shift+Home")
+        yield from wait_until(lambda: Geometry().space.zoom[0] < zoom, 5.0, "Shift+Home to fit the photo")
+        view = find_area("VIEW_3D")
+        region = find_region(view, "WINDOW")
+        x, y = [round(v) for v in to_screen(window(), region, region.width // 3, region.height // 3)]
+        yield from command(f"key {x} {y} KP_0")
+        yield from wait_until(
+            lambda: view.spaces.active.region_3d.view_perspective == "CAMERA", 5.0, "Numpad 0"
+        )
+        yield from self.screenshot("18-camera-view", "through the camera", numpad_at=[x, y])
+
+    def solve_unknown_lens(self):
+        """Solve: no EXIF, so the focal length is freed and solved with the pose.    -> 19-solved"""
+        before = matrix(photo_camera())
+        lens_before = photo_camera().data.lens
+        at = yield from self.button("bpy.ops.resect.solve()")
+        stored = photo_camera().photo_match.result_json
+        yield from command(f"click {at[0]} {at[1]}")
 
         def solved():
             pm = photo_camera().photo_match
-            result = json.loads(pm.result_json) if pm.has_result and pm.result_json else {}
-            return "focal_length" in result.get("solved", [])
+            return pm.has_result and pm.result_json != stored
 
-        yield from wait_until(solved, 20.0, "Solve to solve the focal length")
+        yield from wait_until(solved, 20.0, "Solve")
+        _, ui = self.sidebar()
+        result = json.loads(photo_camera().photo_match.result_json)
+        self.solve_at = at
         yield from self.screenshot(
-            "11-solved-unknown-lens", "solved with an unknown lens", lens_before=lens_before
+            "19-solved",
+            "solved with an unknown lens",
+            solve_click=at,
+            matrix_before=before,
+            lens_before=lens_before,
+            warning_lines=[panel_lines(w, ui) for w in result.get("warnings", [])],
         )
 
     def live_drag(self):
-        """Tick Live, then drag a point 40 px off: the camera follows while dragging; on release the
-        point is found wrong and held out, and the camera goes back.                    -> 12-dragged"""
-        at, probes = yield from self.find_prop("photo_match.live_solve", 0.6)
+        """Live ticked, then a point dragged 40 px: the camera follows while the mouse moves. -> 20-dragged"""
+        at = yield from self.find_prop("photo_match.live_solve", 0.6, near=self.solve_at[1])
         yield from command(f"click {at[0]} {at[1]}")
         yield from wait_until(lambda: photo_camera().photo_match.live_solve, 5.0, "the Live toggle")
         cam = photo_camera()
         before = matrix(cam)
-        name = next(
-            p.name for p in cam.photo_match.points if p.control_point.name == self.removed2["control_point"]
-        )
-        start_px = list(cam.photo_match.points[name].image)
         geo = Geometry()
-        x0, y0 = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*start_px))]
+        # The pair furthest from the others on the screen, so that the press grabs it alone.
+        names = [p.name for p in cam.photo_match.points]
+        spots = {n: geo.pixel_to_screen(*cam.photo_match.points[n].image) for n in names}
+        x0_, y0_, x1_, y1_ = geo.visible()
+        inside = [
+            n
+            for n in names
+            if geo.region.x + x0_ + 60 < spots[n][0] < geo.region.x + x1_ - 60
+            and screen_height() - geo.region.y - y1_ + 60 < spots[n][1] < screen_height() - geo.region.y - 60
+        ]
+        name = max(inside, key=lambda n: min(math.dist(spots[n], spots[m]) for m in names if m != n))
+        start_px = list(cam.photo_match.points[name].image)
+        x0, y0 = spots[name]
         x1, y1 = x0 + 40, y0 - 10
-        _commands["n"] += 1
-        path = os.path.join(OUT, "cmd", f"{_commands['n']:04d}")
-        with open(path + ".part", "w") as f:
-            f.write(f"drag {x0} {y0} {x1} {y1}\n")
-        os.replace(path + ".part", path)
+        # Onto the point first, until the tool reports it under the mouse (its hover operator uses
+        # the press's own rule): only then is a press there sure to grab it rather than add a point.
+        yield from self.seen_at([x0, y0])
+        hover = bpy.context.window_manager.photo_match_hover
+        check(hover.pair == name, f"the tool sees {hover.pair!r} under the mouse, not {name!r}")
+        path = send(f"drag {x0} {y0} {x1} {y1}")
         seen, end = [before], time.monotonic() + 30.0
         while not os.path.exists(path + ".done"):  # the camera's positions while the mouse moves
             check(time.monotonic() < end, "the drag did not finish")
@@ -1001,15 +1049,12 @@ class Flow:
                 seen.append(m)
             yield POLL
         yield from wait_until(
-            lambda: (
-                photo_camera().photo_match.points[name].held_out or last_operator() == "RESECT_OT_pick_point"
-            ),
-            20.0,
-            "the release after the drag",
+            lambda: last_operator() == "RESECT_OT_pick_point", 20.0, "the release after the drag"
         )
         yield 0.5
-        state = yield from self.screenshot(
-            "12-dragged",
+        self.drag = {"name": name, "start": start_px, "before": before}
+        yield from self.screenshot(
+            "20-dragged",
             "dragged",
             drag=[x0, y0, x1, y1],
             dragged_pair=name,
@@ -1018,31 +1063,31 @@ class Flow:
             matrices_during_drag=seen[1:],
             live_click=at,
         )
-        self.drag = {"name": name, "start": start_px, "before": before, "state": state}
 
     def undo_drag(self):
-        """Ctrl+Z: the point is back where it was, used again.                         -> 13-drag-undone"""
-        geo = Geometry()
-        x0, y0, _, _ = geo.visible()
-        hover = [round(v) for v in geo.to_screen(geo.region, x0 + 2 * self.unit, y0 + 2 * self.unit)]
+        """Ctrl+Z: the point is back where it was.                                   -> 21-drag-undone"""
+        spot = Geometry().spot()
         name = self.drag["name"]
-        yield from command(f"key {hover[0]} {hover[1]} ctrl+z")
-        yield from wait_until(
-            lambda: not photo_camera().photo_match.points[name].held_out, 10.0, "Ctrl+Z to undo the drag"
-        )
-        yield from self.screenshot("13-drag-undone", "drag undone", undo_hover=hover)
+
+        def back():
+            p = photo_camera().photo_match.points.get(name)
+            return p is not None and math.dist(p.image, self.drag["start"]) < 1e-3
+
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+z")
+        yield from wait_until(back, 10.0, "Ctrl+Z to undo the drag")
+        yield from self.screenshot("21-drag-undone", "drag undone", undo_at=spot)
 
     def hover_point(self):
-        """The mouse rests on an image point: its Empty is ringed in the 3D View.          -> 14-hover"""
+        """The mouse rests on an image point: its Empty is ringed in the 3D View.          -> 22-hover"""
         from bpy_extras import view3d_utils
 
         cam = photo_camera()
-        pair = cam.photo_match.points[self.drag["name"]]
-        geo = Geometry()
-        x, y = [round(v) for v in geo.to_screen(geo.region, *geo.pixel_to_region(*pair.image))]
+        name = self.drag["name"]
+        pair = cam.photo_match.points[name]
+        x, y = Geometry().pixel_to_screen(*pair.image)
         yield from command(f"move {x + 2} {y}")
         hover = bpy.context.window_manager.photo_match_hover
-        yield from wait_until(lambda: hover.pair == self.drag["name"], 5.0, "the hover to find the point")
+        yield from wait_until(lambda: hover.pair == name, 5.0, "the hover to find the point")
         view = find_area("VIEW_3D")
         region = find_region(view, "WINDOW")
         cp = bpy.context.scene.objects[pair.control_point.name]
@@ -1050,10 +1095,66 @@ class Flow:
             region, view.spaces.active.region_3d, cp.matrix_world.translation
         )
         check(p is not None, "the hovered point's Empty is not in front of the 3D View")
-        empty_screen = [round(region.x + p.x), round(geo.win_h - 1 - (region.y + p.y))]
+        empty_screen = [round(v) for v in to_screen(window(), region, p.x, p.y)]
         yield from self.screenshot(
-            "14-hover", "hover", hover_at=[x + 2, y], hover_pair=hover.pair, empty_screen=empty_screen
+            "22-hover", "hover", hover_at=[x + 2, y], hover_pair=hover.pair, empty_screen=empty_screen
         )
+
+    def save(self):
+        """Ctrl+S: the file browser; Ctrl+L, the folder typed; a click on the file name, typed. -> 23-saved"""
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+s")
+        fb = yield from wait_until(file_browser, 10.0, "Ctrl+S to open the file browser")
+        win, area = fb
+        yield from redraw("the save file browser")
+        x, y = [round(v) for v in to_screen(win, find_region(area, "WINDOW"), 200, 200)]
+        yield from command(f"key {x} {y} ctrl+l")
+        yield 0.3
+        yield from command(f"type {SAVED}/")
+        yield from command(f"key {x} {y} Return")
+        params = area.spaces.active.params
+        yield from wait_until(
+            lambda: os.path.normpath(params.directory.decode()) == os.path.normpath(SAVED), 10.0, "the folder"
+        )
+        execute = find_region(area, "EXECUTE")
+        fx, fy = [round(v) for v in to_screen(win, execute, execute.width * 0.3, execute.height / 2)]
+        yield from command(f"click {fx} {fy}")  # a click on a text field edits it
+        yield 0.3
+        yield from command(f"key {fx} {fy} ctrl+a")
+        yield from command(f"type {SAVE_NAME}")
+        yield from command(f"key {fx} {fy} Return")
+        yield from wait_until(lambda: params.filename == SAVE_NAME, 10.0, "the file name")
+        yield from redraw("the file name typed")
+        yield from command("shot 23a-save-browser")
+        path = os.path.join(SAVED, SAVE_NAME)
+        yield from self.file_browser_accept(
+            [fx, fy], "Save", lambda: bpy.data.filepath == path and not bpy.data.is_dirty
+        )
+        self.saved_pairs = len(photo_camera().photo_match.points)
+        yield from self.screenshot("23-saved", "saved", name_field=[fx, fy])
+
+    def reopen(self):
+        """Ctrl+O, the path typed in the file browser, Return: the file reopened.    -> 24-reopened"""
+        spot = Geometry().spot()
+        loads = _loads["n"]
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+o")
+        path = os.path.join(SAVED, SAVE_NAME)
+        _, _, at = yield from self.file_browser_open(path, "Open")
+        yield from command(f"key {at[0]} {at[1]} Return")
+        yield from wait_until(lambda: _loads["n"] > loads, 20.0, "Ctrl+O to open the file")
+        yield from wait_until(lambda: file_browser() is None and photo_matches(), 10.0, "the reopened file")
+        yield 0.5  # the file's editors are new: the draw counters count them from their first frame
+        yield from redraw("reopened")
+        yield from self.screenshot("24-reopened", "reopened", loads=_loads["n"], saved_pairs=self.saved_pairs)
+
+    def pick_after_reopen(self):
+        """A click on the photo pairs the next point: the tool works (not chosen again). -> 25-..."""
+        check(active_tool_id() == TOOL, f"after reopening the tool is {active_tool_id()!r}")
+        yield from self.pick_next("25-picked-after-reopen")
+
+
+def editor():
+    return editor_state()
 
 
 # --- Start --------------------------------------------------------------------------------------------
@@ -1068,6 +1169,7 @@ def _count_loads(_filepath=None):
 
 bpy.app.handlers.load_post.append(_count_loads)
 os.makedirs(os.path.join(OUT, "cmd"), exist_ok=True)
+os.makedirs(SAVED, exist_ok=True)
 write_hello()
 add_draw_counters()
 _flow = Flow().run()
@@ -1087,4 +1189,4 @@ def _tick():
         return None
 
 
-bpy.app.timers.register(_tick, first_interval=0.5, persistent=True)  # the flow goes on after Revert
+bpy.app.timers.register(_tick, first_interval=0.5, persistent=True)  # the flow goes on after Ctrl+O

@@ -8,14 +8,16 @@
 #   tests/gui/run_gui.sh --inside    in the chroot: installs the zip, starts Blender, drives it
 #
 # Env: PR_ZIP (default dist/photo_resection-<version>.zip), PR_SAMPLE (default
-# sample_blend/sample.blend), PR_GUI_TIMEOUT (seconds for the Blender session, default 400).
+# sample_blend/sample.blend), PR_GUI_TIMEOUT (seconds for the Blender session, default 800).
 #
-# Blender runs tests/gui/driver.py, which does the checks and writes commands for this script to
-# carry out: build/gui/cmd/NNNN holds one line ("shot NAME", "raw NAME", "click X Y", "move X Y",
-# "key X Y KEYS",
+# Blender starts with no file (a new scene, as a new user sees it) and runs tests/gui/driver.py,
+# which does the checks and writes commands for this script to carry out: build/gui/cmd/NNNN holds
+# one line ("shot NAME", "grab NAME", "raw NAME", "click X Y", "move X Y", "key X Y KEYS",
 # "type TEXT", "drag X1 Y1 X2 Y2" or "quit"); this script carries it out and answers with
-# build/gui/cmd/NNNN.done. Blender opens a copy of the sample (build/gui/work.blend): the flow saves it. Results:
-# build/gui/NN-name.png and .json per step, build/gui/result.json; logs: build/gui/*.log.
+# build/gui/cmd/NNNN.done. Before Blender starts, the user's files are written to build/gui/input:
+# the sample's photo (from PR_SAMPLE) and its control points (examples/house_points.csv without u, v);
+# the walkthrough saves its file to build/gui/saved. Results: build/gui/NN-name.png and .json per step,
+# build/gui/result.json; logs: build/gui/*.log.
 # Exit status 0 only if the driver reports {"ok": true} and Blender quit by itself.
 set -euo pipefail
 
@@ -24,7 +26,7 @@ ROOT=$(cd "$HERE/../.." && pwd)
 VERSION=$(sed -n 's/^version = "\(.*\)"/\1/p' "$ROOT/blender_manifest.toml")
 ZIP=${PR_ZIP:-dist/photo_resection-$VERSION.zip}
 SAMPLE=${PR_SAMPLE:-sample_blend/sample.blend}
-TIMEOUT=${PR_GUI_TIMEOUT:-400}
+TIMEOUT=${PR_GUI_TIMEOUT:-800}
 
 log() { echo "run_gui.sh: $*" >&2; }
 
@@ -43,7 +45,7 @@ fi
 ZIP=$2 SAMPLE=$3 TIMEOUT=$4
 cd "$ROOT"
 OUT=$ROOT/build/gui
-rm -rf "$OUT/cmd" "$OUT/raw" "$OUT/user" "$OUT"/*.png "$OUT"/*.json "$OUT"/*.log "$OUT/hello.env"
+rm -rf "$OUT/cmd" "$OUT/raw" "$OUT/user" "$OUT/input" "$OUT/saved" "$OUT"/*.png "$OUT"/*.json "$OUT"/*.log "$OUT/hello.env"
 mkdir -p "$OUT/cmd" "$OUT/raw"
 # Blender's user folders (config, extensions) of this run only: never the chroot's /root.
 export BLENDER_USER_RESOURCES=$OUT/user
@@ -53,10 +55,20 @@ blender -b --factory-startup --command extension install-file -r user_default -e
     >"$OUT/install.log" 2>&1 || { cat "$OUT/install.log" >&2; log "installing $ZIP failed"; exit 1; }
 log "installed $ZIP in $((SECONDS - T0)) s"
 
-# A copy of the sample: the flow saves and reverts its file.
-cp "$SAMPLE" "$OUT/work.blend"
+# The user's files, made before Blender starts: the sample's photo (the PNG packed in it, byte for
+# byte: no EXIF, so the lens is unknown) and its control points (name, X, Y, Z of the pairs file).
+# The walkthrough types these paths into Blender's file browser.
+mkdir -p "$OUT/input"
+blender -b "$SAMPLE" --python-expr "
+import bpy
+image = next(i for i in bpy.data.images if i.packed_file)
+open('$OUT/input/' + bpy.path.basename(image.filepath), 'wb').write(image.packed_file.data)
+" >"$OUT/prepare.log" 2>&1 || { cat "$OUT/prepare.log" >&2; log "extracting the photo failed"; exit 1; }
+cut -d, -f1-4 examples/house_points.csv >"$OUT/input/control_points.csv"
+log "prepared $(ls "$OUT/input" | tr '\n' ' ')"
+# A new empty scene: no file opened, and no startup file in this run's user folders (factory startup).
 xvfb-run -a -s '-screen 0 1600x900x24' \
-    blender -noaudio "$OUT/work.blend" --python tests/gui/driver.py >"$OUT/blender.log" 2>&1 &
+    blender -noaudio --python tests/gui/driver.py >"$OUT/blender.log" 2>&1 &
 XVFB_PID=$!
 BLENDER_PID=
 DEADLINE=$((SECONDS + TIMEOUT))
@@ -105,12 +117,13 @@ while :; do
     read -r action a b c <"$f" || true
     log "$((SECONDS - T0)) s: $action ${a:-} ${b:-} ${c:-}"
     case $action in
-        shot) import -window root "$OUT/$a.png" ;;
+        shot) import -window root -quality 10 "$OUT/$a.png" ;;  # zlib level 1: 3 times faster
+        grab) import -window root -depth 8 "rgb:$OUT/raw/$a.rgb" ;;
         raw) convert "$OUT/$a.png" -depth 8 "rgb:$OUT/raw/$a.rgb" ;;
         click) xdotool mousemove "$a" "$b" click 1 ;;
         move) xdotool mousemove "$a" "$b" ;;
         key) xdotool mousemove "$a" "$b" key "$c" ;;
-        type) xdotool type --delay 40 "$a" ;;
+        type) xdotool type --delay 12 "$a" ;;
         drag) # drag X1 Y1 "X2 Y2": onto the point, press, move there in 20 steps of 0.15 s, release;
             # halfway the mouse rests 3 s, as a user looking at the camera (a slow solve can then end
             # before the next events: Blender handles all queued events in one go, timers after them)

@@ -1,11 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""GUI end-to-end test: the built extension in a real Blender 4.3, driven by real clicks and keys.
+"""GUI end-to-end test: a new user's first session in a real Blender 4.3, by real clicks and keys.
 
-tests/gui/run_gui.sh installs the zip (PR_ZIP) in a Debian trixie chroot, opens the sample scene in
-Blender under Xvfb with tests/gui/driver.py, and carries out the driver's commands with xdotool and
-ImageMagick: click the "Photo Match" sidebar tab, click on the photo to add a point, click Solve,
-press Ctrl+Z. Each step leaves build/gui/NN-name.json (what Blender's state was) and NN-name.png (a
-screenshot of that state). This module runs it once and checks both. It needs root (chroot, mount).
+tests/gui/run_gui.sh installs the zip (PR_ZIP) in a Debian trixie chroot, writes the sample's photo
+and control points to disk, starts Blender with no file under Xvfb with tests/gui/driver.py, and
+carries out the driver's commands with xdotool and ImageMagick (the walkthrough is listed in the
+driver's docstring). Each step leaves build/gui/NN-name.json (Blender's state, read back) and
+NN-name.png (a screenshot of that state). This module runs it once and checks both: the state, and
+the pixels of the part of the screen where the user must see a change. It needs root (chroot, mount).
+
+The pixel thresholds are a fraction of the smallest value measured over several runs (the numbers
+are beside each one), so that the checks fail on what is missing, not on a slow machine.
 """
 
 import importlib.util
@@ -24,29 +28,37 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "build" / "gui"
 STEPS = [
-    "01-start",
-    "02-tab",
-    "03-tool",
-    "04-chosen",
-    "05-point-added",
-    "06-solved",
-    "07-undone",
-    "08-reverted",
-    "09-picked-after-revert",
-    "10-lens-unknown",
-    "11-solved-unknown-lens",
-    "12-dragged",
-    "13-drag-undone",
-    "14-hover",
-    "15-from-pose",
-    "16-solve-failed",
-    "17-error-undo1",
-    "18-error-undo2",
+    "01-splash",
+    "02-empty-scene",
+    "03-sidebar",
+    "04-file-browser",
+    "05-new-photo-match",
+    "06-image-tab",
+    "07-imported",
+    "08-room",
+    "09-picked-next",
+    "10-chosen-in-list",
+    "11-picked-chosen",
+    "12-solve-failed",
+    "13-error-undo",
+    "14-redo",
+    "15-three-pairs",
+    "16-from-pose",
+    "17-tab",
+    "18-camera-view",
+    "19-solved",
+    "20-dragged",
+    "21-drag-undone",
+    "22-hover",
+    "23-saved",
+    "24-reopened",
+    "25-picked-after-reopen",
 ]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
-TIMEOUT = 600  # seconds; a run takes about 10-20 s after the chroot is built (1-3 min, once)
-MODULE_TOOL = "photo_resection.pick_points"
+TIMEOUT = 900  # seconds, a safety net only; a run takes 3-5 min after the chroot is built (once)
+TOOL = "photo_resection.pick_points"
 CATEGORY = "Photo Match"
+PHOTO = "house_photo.png"
 
 
 @pytest.fixture(scope="module")
@@ -90,11 +102,8 @@ def run():
     assert result["ok"], f"the GUI flow failed: {result['error']}\n{result.get('traceback', '')}\n{output}"
     assert proc.returncode == 0, f"run_gui.sh exited with {proc.returncode}\n{output}"
     states = {step: json.loads((OUT / f"{step}.json").read_text()) for step in STEPS}
-    return {"seconds": seconds, "result": result, "states": states, "output": output}
-
-
-def _dist(a, b):
-    return math.dist(a, b)
+    shots = {step: cv2.imread(str(OUT / f"{step}.png")) for step in STEPS}
+    return {"seconds": seconds, "result": result, "states": states, "shots": shots, "output": output}
 
 
 def _max_diff(a, b):
@@ -107,291 +116,301 @@ def _pair(state, control_point):
     return pairs[0] if pairs else None
 
 
-def test_session_finishes_in_time(run):
-    assert run["seconds"] < 420, run["output"]
-    timings = run["result"]["timings"]
-    steps = [timings[s] for s in ["started", *STEPS, "end"]]
-    assert steps == sorted(steps) and timings["end"] < 300, timings
-
-
-def test_start_state(run):
-    result, start = run["result"], run["states"]["01-start"]
-    assert result["blender"].startswith("4.3")
-    assert result["enabled_by_install"], "`extension install-file -e` did not enable the extension"
-    assert start["active_tool"] == "builtin.sample"  # the user chooses ours by its icon
-    assert start["image_shown"] == start["photo"] is not None
-    assert start["sidebar_open"] and start["sidebar_category"] != CATEGORY
-    assert CATEGORY in start["tabs"]
-    assert start["live_solve"] is result["live_solve_in_file"] is True and start["has_result"] is False
-    removed, removed2 = start["removed"], start["removed2"]
-    assert len(start["pairs"]) == result["pairs_in_file"] - 2 >= 9
-    assert _pair(start, removed["control_point"]) is None and _pair(start, removed2["control_point"]) is None
-    assert start["active_object"] == start["camera"]
-    # Nothing chosen yet: the next click would take the first unpaired point by name.
-    assert removed2["control_point"] < removed["control_point"]
-    assert start["next_control"] is None
-    assert start["next_text"] == f"Next click: {removed2['control_point']} (2 unpaired)"
-    # The photo fits the part of the editor that the toolbar and the sidebar leave visible.
-    geo = start["geometry"]
-    assert geo["window"] == list(SCREEN)
-    x0, _, x1, _ = geo["visible"]
-    assert geo["image_size"][0] * geo["zoom"][0] <= x1 - x0
-
-
-def test_tab_click_opens_photo_match(run):
-    state = run["states"]["02-tab"]
-    assert state["sidebar_category"] == CATEGORY
-    assert len(state["tab_rows"]) == len(run["states"]["01-start"]["tabs"])
-    x, y = state["tab_click"]
-    sx, sy, sw, sh = state["geometry"]["sidebar_region"]
-    height = state["geometry"]["window"][1]
-    assert sx + sw - 20 <= x < sx + sw and height - sy - sh <= y < height - sy  # on the tab strip
-
-
-def test_the_tool_is_chosen_by_clicking_its_icon(run):
-    state = run["states"]["03-tool"]
-    assert state["active_tool"] == MODULE_TOOL
-    # Before it, Live was unticked by a click in the panel (so that only Solve solves).
-    assert state["live_solve"] is False and state["live_click"] is not None
-    tx, ty, tw, th = state["geometry"]["toolbar_region"]
-    x, y = state["tool_click"]
-    height = state["geometry"]["window"][1]
-    assert tx <= x < tx + tw and height - ty - th <= y < height - ty  # in the toolbar
-    # The tool's operator is not always kept in the operator list: then the last one is that of the
-    # Ctrl+Shift+C probes that found Live (untick_live), or none.
-    assert state["last_operator"] in (
-        "WM_OT_tool_set_by_id",
-        "WM_OT_tool_set_by_index",
-        "UI_OT_copy_data_path_button",
-        None,
-    )
-
-
-def test_a_click_in_the_list_chooses_the_next_control_point(run):
-    start, state = run["states"]["01-start"], run["states"]["04-chosen"]
-    wanted = start["removed"]["control_point"]
-    assert state["next_control"] == wanted
-    assert state["next_text"] == f"Next click: {wanted} (2 unpaired)"
-    assert [y for y, copied in state["list_probes"] if copied == wanted] == [state["list_click"][1]]
-    sx, sy, sw, sh = state["geometry"]["sidebar_region"]
-    x, y = state["list_click"]
-    height = state["geometry"]["window"][1]
-    assert sx <= x < sx + sw and height - sy - sh <= y < height - sy  # in the sidebar
-    assert state["pairs"] == start["pairs"]  # choosing changes no pair
-
-
-def test_click_adds_the_point(run):
-    start, state = run["states"]["01-start"], run["states"]["05-point-added"]
-    removed = start["removed"]
-    pair = _pair(state, removed["control_point"])
-    assert pair is not None, state["pairs"]
-    assert len(state["pairs"]) == len(start["pairs"]) + 1
-    assert state["last_operator"] == "RESECT_OT_pick_point"
-    # Where the removed pair was, to within the rounding of the click to whole screen pixels.
-    assert _dist(pair["image"], removed["image"]) <= 2.0, (pair["image"], removed["image"])
-    # Exactly the pixel under the click, so screen, region and photo coordinates agree.
-    assert _dist(pair["image"], state["expected_pixel"]) < 0.01, (pair["image"], state["expected_pixel"])
-    x0, y0, x1, y1 = state["geometry"]["visible"]
-    assert x0 < state["click_region"][0] < x1 and y0 < state["click_region"][1] < y1
-    assert state["has_result"] is False, "adding the point solved the camera"
-    assert state["camera_matrix"] == start["camera_matrix"]
-    # The choice moved on to the point still unpaired.
-    assert state["next_text"] == f"Next click: {start['removed2']['control_point']} (1 unpaired)"
-
-
-def _sample_truth():
+def _truth():
     path = ROOT / "sample_blend" / "make_sample.py"
-    if not path.is_file():
-        return None
     spec = importlib.util.spec_from_file_location("make_sample", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
-def test_solve_button_solves(run):
-    before, state = run["states"]["05-point-added"], run["states"]["06-solved"]
-    assert state["probes"][-1]["copied"] == "bpy.ops.resect.solve()"
-    assert state["solve_click"] == state["probes"][-1]["at"]
-    sx, sy, sw, sh = state["geometry"]["sidebar_region"]
-    x, y = state["solve_click"]
-    height = state["geometry"]["window"][1]
-    assert sx <= x < sx + sw and height - sy - sh <= y < height - sy  # in the sidebar
-    assert state["last_operator"] == "RESECT_OT_solve"
-    assert state["has_result"] is True and state["error"] == ""
-    assert state["matrix_before"] == before["camera_matrix"]
-    assert _max_diff(state["camera_matrix"], before["camera_matrix"]) > 1e-3
-    assert 0.0 < state["rms"] < 1.5
-    assert _dist(state["position"], [row[3] for row in state["camera_matrix"][:3]]) < 1e-6
-    truth = _sample_truth()
-    names = {p["control_point"] for p in state["pairs"]}
-    if truth and names == set(truth.CONTROL_POINTS):  # the sample of make_sample.py: the truth is known
-        assert _dist(state["position"], truth.TRUE_LOCATION) < 0.05
-        true_mw = truth.true_matrix_world()
-        assert _max_diff([r[:3] for r in state["camera_matrix"][:3]], [r[:3] for r in true_mw[:3]]) < 0.005
+# --- Pixels: how many differ in the part of the screen where the change must show -------------------
 
 
-def test_ctrl_z_undoes_the_solve(run):
-    added, solved, state = (run["states"][s] for s in ("05-point-added", "06-solved", "07-undone"))
-    assert state["has_result"] is False
-    assert _max_diff(state["camera_matrix"], added["camera_matrix"]) < 1e-5
-    assert _max_diff(state["camera_matrix"], solved["camera_matrix"]) > 1e-3
-    assert state["matrix_solved"] == solved["camera_matrix"]
-    # Only the solve is undone: the point added by the click stays.
-    assert state["pairs"] == added["pairs"]
-    assert state["lens"] == pytest.approx(added["lens"])
-
-
-def test_the_tool_picks_after_save_and_revert(run):
-    undone, state, picked = (run["states"][s] for s in ("07-undone", "08-reverted", "09-picked-after-revert"))
-    assert state["loads"] >= 1 and state["filepath"].endswith("work.blend")
-    assert state["pairs"] == undone["pairs"]  # what was saved
-    assert state["active_tool"] == MODULE_TOOL
-    removed2 = run["states"]["01-start"]["removed2"]
-    pair = _pair(picked, removed2["control_point"])
-    assert pair is not None and len(picked["pairs"]) == len(state["pairs"]) + 1
-    assert _dist(pair["image"], removed2["image"]) <= 2.0
-    assert picked["last_operator"] == "RESECT_OT_pick_point"
-    assert picked["next_text"] == "Every control point is paired in this photo"
-
-
-def test_an_unknown_lens_is_solved(run):
-    before, state, solved = (
-        run["states"][s] for s in ("09-picked-after-revert", "10-lens-unknown", "11-solved-unknown-lens")
-    )
-    assert before["focal_unknown"] is False and before["model_text"] == "Focal 28.0 mm: fixed (as set)"
-    assert state["focal_unknown"] is True
-    assert state["model_text"] == f"Focal {before['lens']:.1f} mm: solved (no EXIF)"
-    assert state["last_operator"] != "RESECT_OT_solve" and state["has_result"] is False
-    assert "focal_length" in solved["solved"] and solved["last_operator"] == "RESECT_OT_solve"
-    assert 0.0 < solved["rms"] < 1.5
-    truth = _sample_truth()
-    if truth is not None:
-        assert solved["lens"] == pytest.approx(truth.TRUE_LENS_MM, rel=0.01)
-    assert solved["solve_ms"] > 0.0  # shown in the summary line
-
-
-def test_a_live_drag_moves_the_camera_and_a_wrong_drop_is_held_out(run):
-    solved, state = run["states"]["11-solved-unknown-lens"], run["states"]["12-dragged"]
-    assert state["live_solve"] is True
-    name = state["dragged_pair"]
-    # While the mouse moved, the camera followed the point (solved live at least once).
-    during = state["matrices_during_drag"]
-    assert len(during) >= 1, "the camera did not move during the drag"
-    assert max(_max_diff(m, state["matrix_before_drag"]) for m in during) > 1e-4
-    # Dropped 40 px off, the pair is found wrong on release and held out; the camera goes back.
-    pair = next(p for p in state["pairs"] if p["name"] == name)
-    assert _dist(pair["image"], state["drag_start_pixel"]) > 10.0
-    assert state["held_out"] == [name]
-    assert _max_diff(state["camera_matrix"], state["matrix_before_drag"]) < 0.01
-    assert state["matrix_before_drag"] == solved["camera_matrix"]
-    assert state["live_solve"] is True  # never switched off
-
-
-def test_ctrl_z_undoes_the_drag(run):
-    dragged, state = run["states"]["12-dragged"], run["states"]["13-drag-undone"]
-    name = dragged["dragged_pair"]
-    pair = next(p for p in state["pairs"] if p["name"] == name)
-    assert _dist(pair["image"], dragged["drag_start_pixel"]) < 1e-3
-    assert state["held_out"] == []
-    assert _max_diff(state["camera_matrix"], dragged["matrix_before_drag"]) < 1e-5
-
-
-def test_hovering_an_image_point_rings_its_empty_in_the_3d_view(run):
-    state = run["states"]["14-hover"]
-    assert state["hover_pair"] == run["states"]["12-dragged"]["dragged_pair"]
-    before = cv2.imread(str(OUT / "13-drag-undone.png"))
-    after = cv2.imread(str(OUT / "14-hover.png"))
-    x, y = state["empty_screen"]
-    ring = np.s_[y - 16 : y + 17, x - 16 : x + 17]  # the ring has a 12 px radius
-    assert _changed(before[ring], after[ring]) > 30
-    # White: the highlight's colour (overlay.NEXT), absent there before.
-    white = (after[ring] > 240).all(axis=-1).sum() - (before[ring] > 240).all(axis=-1).sum()
-    assert white > 20, white
-
-
-def test_three_pairs_solve_from_the_current_pose(run):
-    hover, state = run["states"]["14-hover"], run["states"]["15-from-pose"]
-    assert state["seed_method"] == "initial" and state["used"] == 3
-    assert state["last_operator"] == "RESECT_OT_solve" and state["error"] == ""
-    assert state["matrix_before"] == hover["camera_matrix"]
-    # From the pose of 26 pairs, three (0.3 px noise) keep the camera within a few centimetres.
-    assert _dist(state["position"], [row[3] for row in hover["camera_matrix"][:3]]) < 0.1
-    truth = _sample_truth()
-    if truth is not None:
-        assert _dist(state["position"], truth.TRUE_LOCATION) < 0.1
-
-
-def test_two_ctrl_z_right_after_a_failed_solve_undo_two_actions(run):
-    hover, pose, failed, one, two = (
-        run["states"][s]
-        for s in ("14-hover", "15-from-pose", "16-solve-failed", "17-error-undo1", "18-error-undo2")
-    )
-    # The failure is shown in full in the panel; the camera stays where it was.
-    assert failed["last_operator"] == "RESECT_OT_solve" and failed["has_result"] is True
-    assert failed["panel_error"].startswith("4 enabled points are needed to find the camera, got 2")
-    assert failed["panel_error"].endswith("pair 2 more points")
-    assert failed["camera_matrix"] == pose["camera_matrix"]
-    # The mouse stays where Solve was clicked: the first Ctrl+Z undoes From Current Pose (every pair
-    # in use again, the solve of 26 pairs back), the second the Live toggle (no popup holds the keys).
-    assert one["live_solve"] is True and one["pairs"] == hover["pairs"]
-    assert one["camera_matrix"] == hover["camera_matrix"] and "focal_length" in one["solved"]
-    assert two["live_solve"] is False and two["has_result"] is True
-    assert two["pairs"] == hover["pairs"]
-
-
-def _png_size(path):
-    data = path.read_bytes()[:24]
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR", f"{path} is not a PNG"
-    return struct.unpack(">II", data[16:24])
-
-
-def _sidebar(image, state):
-    sx, sy, sw, sh = state["geometry"]["sidebar_region"]
-    height = state["geometry"]["window"][1]
-    return image[height - sy - sh : height - sy, sx : sx + sw]
+def _crop(image, box):
+    left, top, right, bottom = box
+    return image[top:bottom, left:right]
 
 
 def _changed(a, b):
     return int((a != b).any(axis=-1).sum())
 
 
+def changed_in(run, a, b, box):
+    return _changed(_crop(run["shots"][a], box), _crop(run["shots"][b], box))
+
+
+def header_box(state):
+    """The strip at the top of the photo's editor where the picking tool writes "Next click: ..."."""
+    left, top, _, _ = state["geometry"]["image_box"]
+    x0, _, x1, _ = state["geometry"]["visible"]
+    return [left + x0, top + 6, left + x1, top + 40]
+
+
+def view3d_box(state):
+    """The 3D View without its sidebar."""
+    left, top, right, bottom = state["view3d"]["box"]
+    if state["view3d"]["sidebar_open"]:
+        right = min(right, state["view3d"]["sidebar_box"][0])
+    return [left, top, right, bottom]
+
+
+def fits(message):
+    """Every line of a panel message is narrower than the room a label has: nothing is cut."""
+    return max(message["widths"]) < message["room"]
+
+
+# --- The walkthrough ---------------------------------------------------------------------------------
+
+
+def test_every_step_ran_in_order(run):
+    timings = run["result"]["timings"]
+    steps = [timings[s] for s in ["started", *STEPS, "end"]]
+    assert steps == sorted(steps), timings
+
+
 def test_screenshots(run):
-    states = run["states"]
-    shots = {}
     for step in STEPS:
         path = OUT / f"{step}.png"
-        assert path.is_file(), f"no screenshot {path}"
-        assert _png_size(path) == SCREEN
-        image = cv2.imread(str(path))
+        data = path.read_bytes()[:24]
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR", f"{path} is not a PNG"
+        assert struct.unpack(">II", data[16:24]) == SCREEN
+        image = run["shots"][step]
         assert image is not None and image.shape == (SCREEN[1], SCREEN[0], 3)
         assert image.std() > 10, f"{path} is blank"
-        shots[step] = image
-    for a, b in zip(STEPS, STEPS[1:]):
-        if (a, b) == ("07-undone", "08-reverted"):
-            continue  # the file was saved as it was shown: the same screen is right
-        if (a, b) in (
-            ("09-picked-after-revert", "10-lens-unknown"),
-            ("16-solve-failed", "17-error-undo1"),
-            ("17-error-undo1", "18-error-undo2"),
-        ):
-            assert _changed(shots[a], shots[b]) > 50  # a toggle and one line of the panel
-            continue
-        assert _changed(shots[a], shots[b]) > 500, f"{a}.png and {b}.png show the same screen"
-    start = states["01-start"]
-    # The tab click turned the sidebar to the Photo Match panel.
-    assert _changed(_sidebar(shots["01-start"], start), _sidebar(shots["02-tab"], start)) > 5000
-    # The click drew the new point's cross (and name) where it clicked.
-    x, y = states["05-point-added"]["click"]
-    box = np.s_[y - 8 : y + 9, x - 8 : x + 9]
-    assert _changed(shots["04-chosen"][box], shots["05-point-added"][box]) > 10
-    # The picking tool writes the next point's name at the top of the photo: only with the tool.
-    geo = start["geometry"]
-    rx, ry, rw, rh = geo["image_region"]
-    header = np.s_[geo["window"][1] - ry - rh : geo["window"][1] - ry - rh + 40, rx : rx + rw]
-    assert _changed(shots["02-tab"][header], shots["03-tool"][header]) > 200
-    assert _changed(shots["03-tool"][header], shots["04-chosen"][header]) > 50  # another name
-    # Solve added the result box to the panel; Ctrl+Z took it away: the panel is as before Solve.
-    assert _changed(_sidebar(shots["05-point-added"], start), _sidebar(shots["06-solved"], start)) > 5000
-    assert _changed(_sidebar(shots["06-solved"], start), _sidebar(shots["07-undone"], start)) > 5000
-    assert _changed(_sidebar(shots["05-point-added"], start), _sidebar(shots["07-undone"], start)) == 0
+
+
+def test_blender_starts_with_a_new_scene_and_escape_closes_the_splash(run):
+    result, splash, empty = run["result"], run["states"]["01-splash"], run["states"]["02-empty-scene"]
+    assert result["blender"].startswith("4.3") and result["enabled_by_install"]
+    assert splash["filepath"] == "" and splash["objects"] == ["Camera", "Cube", "Light"]
+    assert splash["photo_matches"] == [] and splash["windows"] == 1
+    assert empty["objects"] == splash["objects"]  # Escape changed nothing in the scene
+    # The splash (about 470 x 480 px in the middle) is gone: measured 159950 px changed.
+    w, h = SCREEN
+    middle = [w // 2 - 200, h // 2 - 200, w // 2 + 200, h // 2 + 200]
+    assert changed_in(run, "01-splash", "02-empty-scene", middle) > 60000
+
+
+def test_n_opens_the_sidebar_and_a_click_its_photo_match_tab(run):
+    empty, state = run["states"]["02-empty-scene"], run["states"]["03-sidebar"]
+    assert empty["view3d"]["sidebar_open"] is False and state["view3d"]["sidebar_open"] is True
+    assert state["tabs"][-1] == CATEGORY and len(state["tab_rows"]) == len(state["tabs"])
+    x, y = state["tab_click"]
+    left, top, right, bottom = state["view3d"]["sidebar_box"]
+    assert right - 25 <= x < right and top <= y < bottom  # on the tab strip
+    # The panel is drawn where the sidebar is: measured 61241 px changed.
+    assert changed_in(run, "02-empty-scene", "03-sidebar", state["view3d"]["sidebar_box"]) > 20000
+
+
+def test_new_photo_match_through_the_file_browser(run):
+    browser, state = run["states"]["04-file-browser"], run["states"]["05-new-photo-match"]
+    assert browser["windows"] == 2 and browser["photo_matches"] == []  # the path typed, not yet taken
+    assert state["windows"] == 1 and state["photo_matches"] == ["house_photo Camera"]
+    assert state["camera"] == "house_photo Camera" and state["active_object"] == state["camera"]
+    # The photo is shown in an Image Editor made beside the 3D View, with the picking tool.
+    assert sorted(state["areas"]) == sorted(
+        ["IMAGE_EDITOR", "VIEW_3D", "OUTLINER", "PROPERTIES", "DOPESHEET_EDITOR"]
+    )
+    assert state["image_shown"] == state["photo"] == PHOTO
+    assert state["active_tool"] == TOOL and state["sidebar_open"]
+    # No EXIF in the PNG: the lens is unknown, to be solved.
+    assert state["focal_unknown"] is True and state["lens"] == 50.0
+    assert state["next_text"] == "No control points: import or add them first"
+    # The photo fills the new editor: measured 478155 px changed there.
+    assert changed_in(run, "03-sidebar", "05-new-photo-match", state["geometry"]["image_box"]) > 100000
+
+
+def test_the_image_editors_photo_match_tab_shows_the_lens_hint_in_full(run):
+    state = run["states"]["06-image-tab"]
+    assert state["sidebar_category"] == CATEGORY
+    hint = state["hint"]
+    assert " ".join(hint["lines"]) == state["focal_hint"] and state["focal_hint"].startswith("No EXIF")
+    assert fits(hint), hint  # measured: the widest line 187 px of 218
+    # The tab's panels replace the Tool tab's: measured 181602 px changed in the sidebar.
+    assert changed_in(run, "05-new-photo-match", "06-image-tab", state["geometry"]["sidebar_box"]) > 40000
+
+
+def test_import_through_the_file_browser_names_the_next_point_above_the_photo(run):
+    before, state = run["states"]["06-image-tab"], run["states"]["07-imported"]
+    truth = _truth()
+    assert state["control_points"] == sorted(truth.CONTROL_POINTS) and before["control_points"] == []
+    first = sorted(truth.CONTROL_POINTS)[0]
+    assert state["next_text"] == f"Next click: {first} ({len(truth.CONTROL_POINTS)} unpaired)"
+    # The line at the top of the photo changed from "No control points ..." to "Next click: ...":
+    # measured 1656-1950 px changed in that strip.
+    assert changed_in(run, "06-image-tab", "07-imported", header_box(state)) > 300
+
+
+def test_live_unticked_and_the_photo_given_the_window(run):
+    state = run["states"]["08-room"]
+    assert state["live_solve"] is False and state["live_click"] is not None
+    assert state["areas"] == ["IMAGE_EDITOR"]  # Ctrl+Space
+    geo = state["geometry"]
+    assert geo["zoom"][0] > 0.9  # Shift+Home: the 1200 px photo at about 1:1
+    assert geo["image_size"][1] * geo["zoom"][1] <= geo["image_region"][3]
+
+
+def _check_pick(state, max_error):
+    pair = _pair(state, state["control_point"])
+    assert pair is not None and pair["image"] == state["picked_pixel"]
+    # Exactly the pixel under the mouse, so screen, region and photo coordinates agree ...
+    assert math.dist(state["picked_pixel"], state["expected_pixel"]) < 0.01
+    # ... and that is where the point is in the photo, to within the mouse's whole pixels.
+    assert math.dist(state["picked_pixel"], state["true_pixel"]) <= max_error
+    assert state["last_operator"] == "RESECT_OT_pick_point"
+
+
+def test_a_click_takes_the_point_the_header_names(run):
+    imported, state = run["states"]["07-imported"], run["states"]["09-picked-next"]
+    first = state["control_point"]
+    assert state["next_before"] == imported["next_text"] == f"Next click: {first} (26 unpaired)"
+    _check_pick(state, 1.0)  # zoom 1.02: half a screen pixel each way
+    assert len(state["pairs"]) == 1 and state["has_result"] is False
+    assert state["next_text"].startswith("Next click: ") and first not in state["next_text"]
+
+
+def test_a_click_in_the_list_chooses_the_next_point(run):
+    before, state, picked = (
+        run["states"][s] for s in ("09-picked-next", "10-chosen-in-list", "11-picked-chosen")
+    )
+    wanted = state["wanted"]
+    assert before["next_point"] != wanted
+    assert state["next_control"] == state["next_point"] == wanted
+    assert state["next_text"] == f"Next click: {wanted} (25 unpaired)"
+    left, top, right, bottom = state["geometry"]["sidebar_box"]
+    x, y = state["list_click"]
+    assert left <= x < right and top <= y < bottom
+    assert state["pairs"] == before["pairs"]  # choosing changes no pair
+    # The name above the photo changed: measured 1961-1977 px changed in that strip.
+    assert changed_in(run, "09-picked-next", "10-chosen-in-list", header_box(state)) > 500
+    assert picked["control_point"] == wanted
+    _check_pick(picked, 1.0)
+
+
+def test_solve_with_two_pairs_fails_with_the_whole_message_in_the_panel(run):
+    before, state = run["states"]["11-picked-chosen"], run["states"]["12-solve-failed"]
+    error = state["panel_error"]
+    assert (
+        error.startswith("4 enabled points are needed to find the camera, got 2") and error == state["error"]
+    )
+    assert error.endswith("pair 2 more points")
+    assert " ".join(state["message"]["lines"]) == error
+    assert fits(state["message"]), state["message"]  # measured: the widest line 194 px of 218
+    assert state["camera_matrix"] == before["camera_matrix"] and state["has_result"] is False
+    # The red box in the sidebar (the panel below moves down): measured 141996 px changed there.
+    assert changed_in(run, "11-picked-chosen", "12-solve-failed", state["geometry"]["sidebar_box"]) > 30000
+
+
+def test_two_ctrl_z_after_the_failed_solve_undo_the_two_clicks_and_redo_brings_them_back(run):
+    before, undone, redone = (run["states"][s] for s in ("11-picked-chosen", "13-error-undo", "14-redo"))
+    assert undone["pairs"] == [] and undone["panel_error"] == ""
+    assert redone["pairs"] == before["pairs"]
+
+
+def test_three_pairs_solve_from_the_current_pose(run):
+    three, state = run["states"]["15-three-pairs"], run["states"]["16-from-pose"]
+    assert len(three["pairs"]) == 3 and three["has_result"] is False
+    assert state["seed_method"] == "initial" and state["error"] == ""
+    assert state["matrix_before"] == three["camera_matrix"]
+    assert _max_diff(state["camera_matrix"], three["camera_matrix"]) > 1e-3
+    assert state["rms"] < 1e-6  # three pairs, six unknowns: an exact fit
+
+
+def test_tab_chooses_the_next_unpaired_point(run):
+    before, state = run["states"]["16-from-pose"], run["states"]["17-tab"]
+    assert state["next_before"] == before["next_text"]
+    assert state["next_point"] != before["next_point"]
+    assert state["next_text"] == f"Next click: {state['next_point']} (23 unpaired)"
+    # Measured 769-1293 px changed in the strip above the photo.
+    assert changed_in(run, "16-from-pose", "17-tab", header_box(state)) > 250
+
+
+def test_every_pick_is_where_the_point_is(run):
+    picks = run["result"]["picks"]
+    assert len(picks) >= 10 and len({p["name"] for p in picks}) == len(picks)
+    for p in picks:
+        assert math.dist(p["picked"], p["true"]) <= 2.0, p
+
+
+def test_solve_frees_the_unknown_lens_and_moves_the_camera(run):
+    view, state = run["states"]["18-camera-view"], run["states"]["19-solved"]
+    assert view["view3d"]["perspective"] == "CAMERA" and "VIEW_3D" in view["areas"]
+    assert state["last_operator"] == "RESECT_OT_solve" and state["error"] == ""
+    assert "focal_length" in state["solved"]
+    assert state["model_text"] == f"Focal {state['lens']:.1f} mm: solved (no EXIF)"
+    truth = _truth()
+    # The sample's lens is shifted and the solve assumes the principal point in the middle: the
+    # result is 2 % off (28.6 mm for 28 mm) with an RMS of 2.1 px (measured).
+    assert state["lens"] == pytest.approx(truth.TRUE_LENS_MM, rel=0.05)
+    assert 0.0 < state["rms"] < 3.0
+    assert math.dist(state["position"], truth.TRUE_LOCATION) < 0.5
+    assert all(fits(w) for w in state["warning_lines"])
+    assert state["matrix_before"] == view["camera_matrix"]
+    assert _max_diff(state["camera_matrix"], view["camera_matrix"]) > 0.1
+    # Through the camera, the 3D View shows it moved: measured 60046 px changed there.
+    assert changed_in(run, "18-camera-view", "19-solved", view3d_box(state)) > 15000
+
+
+def test_a_live_drag_moves_the_camera_and_a_wrong_drop_is_held_out(run):
+    solved, state = run["states"]["19-solved"], run["states"]["20-dragged"]
+    assert state["live_solve"] is True and state["matrix_before_drag"] == solved["camera_matrix"]
+    name = state["dragged_pair"]
+    during = state["matrices_during_drag"]
+    assert len(during) >= 1, "the camera did not move during the drag"
+    assert max(_max_diff(m, state["matrix_before_drag"]) for m in during) > 1e-4
+    # Dropped 40 screen px off, the pair is found wrong on release and held out; the camera goes back.
+    pair = next(p for p in state["pairs"] if p["name"] == name)
+    assert math.dist(pair["image"], state["drag_start_pixel"]) > 10.0
+    assert state["held_out"] == [name]
+    # Placed by the nine others, the camera is back near where the ten put it (measured 0.020 of
+    # its matrix, 2 cm), much nearer than where the drag had taken it (measured 0.080).
+    back = _max_diff(state["camera_matrix"], state["matrix_before_drag"])
+    assert back < 0.05 and back < 0.5 * _max_diff(during[-1], state["matrix_before_drag"])
+
+
+def test_the_next_point_is_named_in_full_above_the_photo_beside_the_3d_view(run):
+    for step in ("19-solved", "25-picked-after-reopen"):  # the editor is narrow there
+        state = run["states"][step]
+        x0, _, x1, _ = state["geometry"]["visible"]
+        assert state["next_text_width"] + 12 <= x1 - x0, (step, state["next_text"], x1 - x0)
+        # Written there (white on the sky): measured 493-515 white pixels in the strip.
+        strip = _crop(run["shots"][step], header_box(state))
+        assert (strip > 235).all(axis=-1).sum() > 150, step
+
+
+def test_ctrl_z_undoes_the_drag(run):
+    dragged, state = run["states"]["20-dragged"], run["states"]["21-drag-undone"]
+    pair = next(p for p in state["pairs"] if p["name"] == dragged["dragged_pair"])
+    assert math.dist(pair["image"], dragged["drag_start_pixel"]) < 1e-3
+    assert state["held_out"] == []
+    assert _max_diff(state["camera_matrix"], dragged["matrix_before_drag"]) < 1e-5
+
+
+def test_hovering_an_image_point_rings_its_empty_in_the_3d_view(run):
+    state = run["states"]["22-hover"]
+    assert state["hover_pair"] == run["states"]["20-dragged"]["dragged_pair"]
+    before, after = run["shots"]["21-drag-undone"], run["shots"]["22-hover"]
+    x, y = state["empty_screen"]
+    ring = np.s_[y - 16 : y + 17, x - 16 : x + 17]  # the ring has a 12 px radius
+    # Measured 233 px changed, 96 more white ones (overlay.NEXT, the highlight's colour).
+    assert _changed(before[ring], after[ring]) > 80
+    white = (after[ring] > 240).all(axis=-1).sum() - (before[ring] > 240).all(axis=-1).sum()
+    assert white > 25, white
+
+
+def test_ctrl_s_saves_under_the_typed_name_and_ctrl_o_reopens_it(run):
+    before, saved, reopened = (run["states"][s] for s in ("22-hover", "23-saved", "24-reopened"))
+    path = OUT / "saved" / "walkthrough.blend"
+    assert saved["filepath"] == str(path) and path.is_file()
+    assert before["filepath"] == "" and saved["pairs"] == before["pairs"]
+    assert reopened["loads"] >= 1 and reopened["filepath"] == str(path)
+    assert reopened["pairs"] == saved["pairs"] and reopened["camera_matrix"] == saved["camera_matrix"]
+    assert reopened["active_tool"] == TOOL
+
+
+def test_the_tool_picks_after_reopening(run):
+    reopened, state = run["states"]["24-reopened"], run["states"]["25-picked-after-reopen"]
+    assert len(state["pairs"]) == len(reopened["pairs"]) + 1
+    assert state["next_before"] == reopened["next_text"]
+    _check_pick(state, 2.0)  # zoom 0.55 in the Image Editor beside the 3D View
