@@ -238,7 +238,7 @@ def test_import_through_the_file_browser_names_the_next_point_above_the_photo(ru
     first = sorted(truth.CONTROL_POINTS)[0]
     assert state["next_text"] == f"Next click: {first} ({len(truth.CONTROL_POINTS)} unpaired)"
     # The line at the top of the photo changed from "No control points ..." to "Next click: ...":
-    # measured 1656-1950 px changed in that strip.
+    # measured 1656-1950 px changed in that strip (6 runs).
     assert changed_in(run, "06-image-tab", "07-imported", header_box(state)) > 300
 
 
@@ -282,7 +282,7 @@ def test_a_click_in_the_list_chooses_the_next_point(run):
     x, y = state["list_click"]
     assert left <= x < right and top <= y < bottom
     assert state["pairs"] == before["pairs"]  # choosing changes no pair
-    # The name above the photo changed: measured 1961-1977 px changed in that strip.
+    # The name above the photo changed: measured 1961-1977 px changed in that strip (6 runs).
     assert changed_in(run, "09-picked-next", "10-chosen-in-list", header_box(state)) > 500
     assert picked["control_point"] == wanted
     _check_pick(picked, 1.0)
@@ -322,7 +322,7 @@ def test_tab_chooses_the_next_unpaired_point(run):
     assert state["next_before"] == before["next_text"]
     assert state["next_point"] != before["next_point"]
     assert state["next_text"] == f"Next click: {state['next_point']} (23 unpaired)"
-    # Measured 769-1293 px changed in the strip above the photo.
+    # Measured 769-1293 px changed in the strip above the photo (6 runs).
     assert changed_in(run, "16-from-pose", "17-tab", header_box(state)) > 250
 
 
@@ -348,7 +348,7 @@ def test_solve_frees_the_unknown_lens_and_moves_the_camera(run):
     assert all(fits(w) for w in state["warning_lines"])
     assert state["matrix_before"] == view["camera_matrix"]
     assert _max_diff(state["camera_matrix"], view["camera_matrix"]) > 0.1
-    # Through the camera, the 3D View shows it moved: measured 60046 px changed there.
+    # Through the camera, the 3D View shows it moved: measured 53930-60046 px changed there.
     assert changed_in(run, "18-camera-view", "19-solved", view3d_box(state)) > 15000
 
 
