@@ -331,7 +331,8 @@ class RESECT_OT_solve(Reporting, bpy.types.Operator):
             self.report({"WARNING"}, lens_note)
         for warning in result.get("warnings", []):
             self.report({"WARNING"}, warning)
-        self.report({"INFO"}, solving.summary(result))
+        # Says so when an unknown focal length was freed (issue 14: the user must be told).
+        self.report({"INFO"}, solving.summary(result) + focal_policy.solve_note(cam, result))
         state.tag_redraw(context)
         return {"FINISHED"}
 

@@ -253,3 +253,15 @@ def test_solve_names_a_wrong_fixed_focal_length_instead_of_a_pair(api, tmp_image
     assert result["warnings"][0].startswith("the residuals follow a wrong focal length, not one wrong pair")
     ui = _module("ui")
     assert "RMS" in result["warnings"][0] and ui.px_words(result["warnings"][0]) == result["warnings"][0]
+
+
+def test_the_solve_button_says_when_it_freed_an_unknown_focal_length(api, tmp_image, capfd):
+    truth = helpers.true_camera(lens=28.0)
+    cam, _ = helpers.make_match(api, tmp_image(800, 600), truth, n=10, seed=5)
+    cam.data.lens = 50.0  # what New Photo Match leaves without EXIF
+    cam.photo_match.focal_unknown = True
+    bpy.context.view_layer.objects.active = cam
+    capfd.readouterr()
+    assert bpy.ops.resect.solve() == {"FINISHED"}
+    assert cam.data.lens == pytest.approx(28.0, rel=1e-4)
+    assert "focal length solved (no EXIF): 28.0 mm" in capfd.readouterr().out
