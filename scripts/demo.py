@@ -35,6 +35,7 @@ def main(argv):
     package = "bl_ext.user_default.photo_resection"
     api = importlib.import_module(package + ".addon.api")
     report_image = importlib.import_module(package + ".addon.report_image")
+    angles = importlib.import_module(package + ".core.parameters").ANGLES
 
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.sample))
     scene = bpy.context.scene
@@ -52,7 +53,7 @@ def main(argv):
     print(f"RMS {res['rms']:.3f} px, sigma0 {res['sigma0']:.3f} px")
     for axis, v, s in zip("XYZ", res["position"], std["position"]):
         print(f"  {axis}0    = {v:10.4f} m   +- {s:.4f} m")
-    for name, v, s in zip(("omega", "phi", "kappa"), res["omega_phi_kappa"], std["omega_phi_kappa"]):
+    for name, v, s in zip(angles, res["omega_phi_kappa"], std["omega_phi_kappa"]):
         print(f"  {name:5s} = {v:10.4f} deg +- {s:.4f} deg")
     print(
         f"  focal length {cam.data.lens:.3f} mm (sensor {cam.data.sensor_width:g} mm), "
