@@ -7,32 +7,17 @@ Parameters not asked for, or that the points cannot determine (diagnostics.plan)
 """
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from . import distortion, focal_seed, interior, pose_search, seed, selfcal, three_point
 from .diagnostics import PLANAR
-
-
-@dataclass
-class Fit:
-    station: np.ndarray  # scaled world frame
-    cam_to_world: np.ndarray
-    principal_distance: float
-    principal_point: np.ndarray  # photo frame
-    k: np.ndarray
-    iterations: int
-    converged: bool
-    cost: float  # weighted sum of squared residuals, image units
-    seed_method: str
-    seed_station: np.ndarray
-    seed_cam_to_world: np.ndarray
+from .fit import Fit
 
 
 def _pose_for_focal(ctx, c, pp, k, max_iter=100):
     """Best pose with the interior orientation fixed: (cost in image units^2, start, refinement)."""
-    reduced = distortion.undistort((ctx.photo - pp) / c, k)
+    reduced = distortion.undistort(interior.reduced_coordinates(ctx.photo, c, pp), k)
     rays = interior.rays(reduced)
     best, start, _ = pose_search.best_pose(
         ctx.world, reduced, rays, ctx.weights, ctx.eps_pos, ctx.eps_rot, max_iter=max_iter
@@ -53,7 +38,7 @@ def scan_costs(ctx, focals, pp, k):
     rays3, world3, owner, reds = [], [], [], []
     triples = None
     for j, f in enumerate(focals):
-        reduced = distortion.undistort((ctx.photo - pp) / f, k)
+        reduced = distortion.undistort(interior.reduced_coordinates(ctx.photo, f, pp), k)
         reds.append(reduced)
         rays = interior.rays(reduced)
         if triples is None or np.any(k):
@@ -141,19 +126,14 @@ def fit(problem, ctx, plan):
     else:
         best = _pose_for_focal(ctx, float(problem.principal_distance), pp0, k0)
         starts = [(float(problem.principal_distance), "given", best)] if best is not None else []
-    stages = [list(selfcal.POSE) + ([selfcal.FOCAL] if plan.focal else [])]
-    if plan.principal_point:
-        stages.append(stages[-1] + [selfcal.PPX, selfcal.PPY])
-    if plan.distortion:
-        ks = [selfcal.K1 + distortion.NAMES.index(k) for k in plan.distortion]
-        stages.append(stages[-1] + ks)
+    stages = selfcal.stages(plan)
     result = None
     for c0, how, (_, cand, first) in starts:
-        obs = (ctx.photo - pp0) / c0
+        obs = interior.reduced_coordinates(ctx.photo, c0, pp0)
         state = selfcal.State(first.station, first.cam_to_world, 1.0, np.zeros(2), k0)
         iterations, converged = 0, True
         for free in stages:
-            r = selfcal.refine(ctx.world, obs, ctx.weights, state, free, ctx.eps_pos, ctx.eps_rot)
+            r = selfcal.refine_state(ctx.world, obs, ctx.weights, state, free, ctx.eps_pos, ctx.eps_rot)
             state, iterations, converged = r.state, iterations + r.iterations, r.converged
         cost = r.cost * c0 * c0
         if not math.isfinite(cost) or state.f <= 0.0:
@@ -174,18 +154,6 @@ def fit(problem, ctx, plan):
                 seed_cam_to_world=cand.cam_to_world,
             )
     return result
-
-
-def normal_matrix(ctx, fit_, free):
-    """N in world and image units for the pose (local rotation) and the free interior parameters."""
-    c = fit_.principal_distance
-    state = selfcal.State(fit_.station, fit_.cam_to_world, 1.0, np.zeros(2), fit_.k)
-    jac = selfcal.jacobian(ctx.world, state, free)
-    # The scaled model is obs / c: pose and distortion columns scale by c, focal and principal point
-    # columns are already in image units per image unit; the station is in scaled world units.
-    factors = np.array([c / ctx.scale] * 3 + [c] * 3 + [1.0, 1.0, 1.0] + [c] * 3)[free]
-    jac = jac * factors[None, :]
-    return jac.T @ (jac * np.repeat(ctx.weights, 2)[:, None])
 
 
 def residuals(problem, fit_, station_world):

@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-from . import diagnostics, interior, solver, validation
+from . import interior, solver, validation
 from .errors import ResectionError
 from .problem import Problem
 
@@ -292,7 +292,7 @@ def solution_to_json(problem, solution, size):
 def diagnose_json(data):
     """The plain-language warnings for an input before solving it (no solve); raises like solve_json.
 
-    Checks the input as solve_json does, then says what the points cannot determine (diagnostics.py).
+    Checks the input as solve_json does, then says what the points cannot determine (solver.diagnose).
     """
     with np.errstate(all="ignore"):
         return _diagnose(data)
@@ -302,20 +302,7 @@ def _diagnose(data):
     problem, size = problem_from_json(data)
     validation.check_values(problem)
     outside = image_warnings(problem, size)
-    active = problem.enabled & ~problem.check
-    validation.check_geometry(problem, problem.initial_station is not None, active)
-    plan = diagnostics.plan(problem, np.flatnonzero(active))
-    warnings = outside + list(plan.warnings)
-    if plan.focal and problem.principal_distance is not None:
-        # The depths need a pose: a quick one with the current focal length is close enough.
-        try:
-            station, cam_to_world = solver.quick_pose(problem, active)
-        except ResectionError:
-            return warnings
-        depth = diagnostics.same_depth(problem, np.flatnonzero(active), station, cam_to_world)
-        if depth:
-            warnings.append(depth)
-    return warnings
+    return outside + solver.diagnose(problem)
 
 
 def solve_json(data):

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import distortion, interior, pose_search, seed, selfcal, three_point
+from . import collinearity, distortion, interior, pose_search, refine, seed, selfcal, three_point
 
 MIN_POINTS = 6
 # The swap search tests the flagged points pairwise; beyond this many it keeps the worst ones (largest
@@ -110,15 +110,14 @@ def _residual_model(world, obs, weights, state, inliers):
     point left out is predicted with the covariance sigma^2 (W^-1 + A N^-1 A^T). The inliers are in
     front of `state` (their fit needs it); for a point behind, the blocks are meaningless.
     """
-    q = (world - state.station) @ state.cam_to_world
+    q = collinearity.camera_coordinates(world, state.station, state.cam_to_world)
     front = q[:, 2] < 0.0
     q = np.where(front[:, None], q, (0.0, 0.0, -1.0))  # a finite stand-in for points behind
-    pred = state.p + state.f * distortion.distort(-q[:, :2] / q[:, 2:3], state.k)
+    pred = state.p + state.f * distortion.distort(collinearity.project(q), state.k)
     jac = selfcal.jacobian_from(q, state, list(selfcal.POSE))
     n = len(world)
     a = jac.reshape(n, 2, 6)
-    w_in = np.where(inliers, weights, 0.0)
-    normal = jac.T @ (jac * np.repeat(w_in, 2)[:, None])
+    normal = refine.normal_equations(jac, refine.pair_weights(np.where(inliers, weights, 0.0)))
     qxx = np.linalg.inv(normal)
     sign = np.where(inliers, -1.0, 1.0)
     aq = a @ qxx
@@ -157,7 +156,7 @@ def _test_statistics(world, obs, weights, state, inliers, sigma_s):
 def _fit_inliers(ctx, obs, state, inliers):
     """Least squares of the inliers from `state`; (state, sigma0 in scaled units) or None."""
     sel = np.flatnonzero(inliers)
-    r = selfcal.refine(
+    r = selfcal.refine_state(
         ctx.world[sel], obs[sel], ctx.weights[sel], state, list(selfcal.POSE), ctx.eps_pos, ctx.eps_rot
     )
     if not math.isfinite(r.cost) or 2 * len(sel) <= 6:
@@ -186,7 +185,7 @@ def _plain_fit(fit, obs, pred, q):
 
 
 def detect(ctx, fit):
-    """Wrong and swapped pairs among the active points of `ctx` (solver.Context), given the fit on all.
+    """Wrong and swapped pairs among the active points of `ctx` (fit.Context), given the fit on all.
 
     When the least-squares fit on all points leaves no residual beyond the critical value at the
     robust noise level, nothing is flagged and no robust search is needed (the common, fast case).
@@ -196,7 +195,7 @@ def detect(ctx, fit):
     if n < MIN_POINTS:
         return out
     c, k = fit.principal_distance, fit.k
-    obs = (ctx.photo - fit.principal_point) / c
+    obs = interior.reduced_coordinates(ctx.photo, c, fit.principal_point)
     pred = None
     if fit.station is not None:  # None: no least squares of all points exists (e.g. one is behind)
         state = selfcal.State(fit.station, fit.cam_to_world, 1.0, np.zeros(2), k)
@@ -218,10 +217,10 @@ def detect(ctx, fit):
     med, station, rot = start
     sigma_s = _robust_sigma(med, n)
     state = selfcal.State(station, rot, 1.0, np.zeros(2), k)
-    q = (ctx.world - station) @ rot
+    q = collinearity.camera_coordinates(ctx.world, station, rot)
     front = q[:, 2] < 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        pred = distortion.distort(-q[:, :2] / q[:, 2:3], k)
+        pred = distortion.distort(collinearity.project(q), k)
     sq = np.where(front, np.sum((obs - pred) ** 2, axis=1), np.inf)
     inliers = sq <= critical(n) * sigma_s**2
     if inliers.sum() < MIN_POINTS:

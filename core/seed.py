@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import collinearity, rampal, three_point
+from . import rampal, refine, three_point
 
 
 @dataclass
@@ -97,15 +97,6 @@ def triangle_orientation_batch(cam3, world3):
     with np.errstate(all="ignore"):
         rot = np.matmul(_frames_batch(world3), _frames_batch(cam3).transpose(0, 2, 1))
     return world3[:, 0] - np.matmul(rot, cam3[:, 0, :, None])[:, :, 0], rot
-
-
-def reprojection_cost(world, reduced, weights, station, cam_to_world):
-    """Weighted sum of squared reduced-coordinate residuals; infinite if a point is not in front."""
-    q = collinearity.camera_coordinates(world, station, cam_to_world)
-    if not np.all(q[:, 2] < 0.0):
-        return float("inf")
-    v = reduced - collinearity.project(q)
-    return float(np.sum(weights * np.sum(v * v, axis=1)))
 
 
 def choose_triples(world, reduced, count):
@@ -188,7 +179,7 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
         idx = list(tri)
         for dist in three_point.slant_distances(rays[idx], world[idx]):
             station, rot = triangle_orientation(rays[idx] * dist[:, None], world[idx])
-            cost = reprojection_cost(world, reduced, weights, station, rot)
+            cost = refine.reprojection_cost(world, reduced, weights, station, rot)
             if np.isfinite(cost):
                 found.append((Candidate(station, rot, "three-point", cost), idx, dist))
     found.sort(key=lambda f: f[0].cost)
@@ -209,7 +200,7 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
             for station, rot, method in _rampal_options(
                 world, rays, weights, idx, dist, side, plane, flatness
             ):
-                cost = reprojection_cost(world, reduced, weights, station, rot)
+                cost = refine.reprojection_cost(world, reduced, weights, station, rot)
                 if cost < cand.cost:
                     cand = Candidate(station, rot, method, cost)
         out.append(cand)

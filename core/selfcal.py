@@ -2,15 +2,15 @@
 """Least squares with interior orientation: Boge's iteration extended by self-calibration.
 
 The unknowns are the exterior orientation (station and a local rotation, as in refine.py) and any of
-the focal length, the principal point and the radial distortion k1, k2, k3 (distortion.py). Photo
+the focal length, the principal point and the radial distortion k1, k2, k3 (distortion.py), solved by
+the one Levenberg-Marquardt driver (refine.run) with the model here. Photo
 coordinates are expressed relative to a starting principal point pp0 and divided by a starting
 principal distance c0, so every parameter is of order one:
 
     obs = p + f * distort(x_u, k),   x_u = -q_xy / q_z,   q = M (P - X0),
 
 with f = c / c0 and p = (pp - pp0) / c0. The derivatives are taken in full (chain rule through the
-distortion); parameters not being solved are held at their values. Levenberg-Marquardt damping keeps
-a poor start from diverging, as in refine.py.
+distortion); parameters not being solved are held at their values.
 """
 
 import math
@@ -18,14 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import collinearity, distortion, rotation
+from . import collinearity, distortion, refine, rotation
 
 # Parameter layout: station (3), local rotation (3), f, px, py, k1, k2, k3.
 POSE = (0, 1, 2, 3, 4, 5)
 FOCAL, PPX, PPY, K1, K2, K3 = 6, 7, 8, 9, 10, 11
 NAMES = ("X0", "Y0", "Z0", "rx", "ry", "rz", "focal_length", "x0", "y0", "k1", "k2", "k3")
-# Steps below these (scaled units) count as converged for the interior parameters.
-INTRINSIC_TOLERANCE = 1e-12
 
 
 @dataclass
@@ -44,14 +42,6 @@ class State:
         return State(self.station.copy(), self.cam_to_world.copy(), self.f, self.p.copy(), self.k.copy())
 
 
-@dataclass
-class Result:
-    state: State
-    iterations: int
-    converged: bool
-    cost: float
-
-
 def predict(world, state):
     """Predicted scaled photo coordinates and camera coordinates; (None, q) if a point is behind."""
     q = collinearity.camera_coordinates(world, state.station, state.cam_to_world)
@@ -61,17 +51,16 @@ def predict(world, state):
     return state.p + state.f * distortion.distort(xu, state.k), q
 
 
-def cost(world, obs, weights, state):
-    return _evaluate(world, obs, weights, state)[0]
-
-
-def _evaluate(world, obs, weights, state):
-    """(cost, residuals (N, 2), camera coordinates q); the residuals are None if a point is behind."""
+def residuals(world, obs, state):
+    """(v, q): observed - predicted scaled photo coordinates and camera coordinates; v is None if a
+    point is behind the camera."""
     pred, q = predict(world, state)
-    if pred is None:
-        return math.inf, None, q
-    v = obs - pred
-    return float(weights @ np.sum(v * v, axis=1)), v, q
+    return (None, q) if pred is None else (obs - pred, q)
+
+
+def cost(world, obs, weights, state):
+    v, _ = residuals(world, obs, state)
+    return math.inf if v is None else refine.weighted_cost(v, weights)
 
 
 def jacobian(world, state, free):
@@ -94,59 +83,65 @@ def jacobian_from(q, state, free):
     return full.reshape(2 * n, 12)[:, free]
 
 
-def _apply(state, free, step):
-    new = state.copy()
-    full = np.zeros(12)
-    full[free] = step
-    new.station = state.station + full[:3]
-    new.cam_to_world = state.cam_to_world @ rotation.expm_so3(full[3:6])
-    new.f = state.f + full[FOCAL]
-    new.p = state.p + full[PPX : PPY + 1]
-    new.k = state.k + full[K1:]
-    return new, full
+def stages(plan):
+    """The free parameters of each stage of a self-calibration, by the plan (diagnostics.Plan).
+
+    The pose with the focal length (if free), then the principal point, then the distortion terms,
+    each stage starting from the last (calibrated.py); the last stage is the set solved, whose
+    standard errors are reported. Without interior parameters, the pose alone.
+    """
+    out = [list(POSE) + ([FOCAL] if plan.focal else [])]
+    if plan.principal_point:
+        out.append(out[-1] + [PPX, PPY])
+    if plan.distortion:
+        out.append(out[-1] + [K1 + distortion.NAMES.index(k) for k in plan.distortion])
+    return out
 
 
-def refine(world, obs, weights, state, free, eps_position, eps_rotation, max_iter=100):
+def solved_names(plan):
+    """The interior parameters solved by the plan, as the contract names them."""
+    names = ["focal_length"] if plan.focal else []
+    return names + (["principal_point"] if plan.principal_point else []) + list(plan.distortion)
+
+
+class Model:
+    """The collinearity equations with the interior orientation, for the parameters in `free`."""
+
+    def __init__(self, world, obs, weights, free):
+        self.world, self.obs, self.weights = world, obs, weights
+        self.free = np.asarray(sorted(free), dtype=int)
+        self.w2 = refine.pair_weights(weights)
+        self.size = len(self.free)
+
+    def evaluate(self, state):
+        """(cost, (v, q)), or (inf, None) when a point is behind the camera."""
+        v, q = residuals(self.world, self.obs, state)
+        if v is None:
+            return math.inf, None
+        return refine.weighted_cost(v, self.weights), (v, q)
+
+    def normal_equations(self, state, evaluation):
+        v, q = evaluation
+        return refine.normal_equations(jacobian_from(q, state, self.free), self.w2, v.reshape(-1))
+
+    def update(self, state, step):
+        new = state.copy()
+        full = np.zeros(12)
+        full[self.free] = step
+        new.station = state.station + full[:3]
+        new.cam_to_world = state.cam_to_world @ rotation.expm_so3(full[3:6])
+        new.f = state.f + full[FOCAL]
+        new.p = state.p + full[PPX : PPY + 1]
+        new.k = state.k + full[K1:]
+        return new
+
+    def finish(self, state):
+        new = state.copy()
+        new.cam_to_world = rotation.nearest_rotation(state.cam_to_world)
+        return new
+
+
+def refine_state(world, obs, weights, state, free, eps_position, eps_rotation, max_iter=100):
     """Iterate from `state` to the least-squares optimum over the parameters listed in `free`."""
-    free = np.asarray(sorted(free), dtype=int)
-    current, res, q = _evaluate(world, obs, weights, state)
-    if not math.isfinite(current):
-        return Result(state, 0, False, current)
-    w2 = np.repeat(weights, 2)[:, None]
-    lam, iterations, converged = 0.0, 0, False
-    while iterations < max_iter and not converged:
-        # The residuals and camera coordinates of the accepted state, kept from its cost evaluation.
-        v = res.reshape(-1)
-        jac = jacobian_from(q, state, free)
-        wj = jac * w2
-        normal = jac.T @ wj
-        rhs = v @ wj
-        scale = 1.0 / np.sqrt(np.maximum(normal.diagonal(), 1e-300))
-        scaled = normal * scale[:, None] * scale[None, :]
-        eye = np.eye(len(free))
-        while True:
-            iterations += 1
-            try:
-                step = np.linalg.solve(scaled + lam * eye, rhs * scale) * scale
-            except np.linalg.LinAlgError:
-                return Result(state, iterations, False, current)
-            new, full = _apply(state, free, step)
-            small = (
-                math.sqrt(full[:3] @ full[:3]) < eps_position
-                and math.sqrt(full[3:6] @ full[3:6]) < eps_rotation
-                and np.abs(full[6:]).max() < INTRINSIC_TOLERANCE
-            )
-            new_cost, new_res, new_q = _evaluate(world, obs, weights, new)
-            if new_cost <= current * (1.0 + 1e-14):
-                state, current, res, q = new, new_cost, new_res, new_q
-                lam = 0.0 if lam < 1e-6 else lam * 0.1
-                converged = small
-                break
-            if small:
-                converged = True
-                break
-            lam = max(lam * 10.0, 1e-4)
-            if lam > 1e12 or iterations >= max_iter:
-                return Result(state, iterations, False, current)
-    state.cam_to_world = rotation.nearest_rotation(state.cam_to_world)
-    return Result(state, iterations, converged, current)
+    model = Model(world, obs, weights, free)
+    return refine.run(model, state, eps_position, eps_rotation, max_iter)

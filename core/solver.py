@@ -9,7 +9,6 @@ stopping tests do not depend on the size of the coordinates.
 
 import dataclasses
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,53 +27,8 @@ from . import (
     validation,
 )
 from .errors import ResectionError
-from .problem import (
-    DEFAULT_POSITION_TOLERANCE_RELATIVE,
-    DEFAULT_ROTATION_TOLERANCE_ARCSEC,
-    Problem,
-    Solution,
-)
-
-ARCSEC = math.pi / (180.0 * 3600.0)
-
-
-@dataclass
-class Context:
-    """The active points, centred and scaled, and the checking values in those units."""
-
-    idx: np.ndarray
-    world: np.ndarray
-    weights: np.ndarray
-    photo: np.ndarray
-    centroid: np.ndarray
-    scale: float
-    eps_pos: float
-    eps_rot: float
-
-
-def _context(problem, active):
-    idx = np.flatnonzero(active)
-    world_raw = problem.points_world[idx]
-    centroid = world_raw.mean(axis=0)
-    scale = float(np.sqrt(np.mean(np.sum((world_raw - centroid) ** 2, axis=1))))
-    eps_pos = (
-        DEFAULT_POSITION_TOLERANCE_RELATIVE if problem.eps_position is None else problem.eps_position / scale
-    )
-    eps_rot = (
-        DEFAULT_ROTATION_TOLERANCE_ARCSEC
-        if problem.eps_rotation_arcsec is None
-        else problem.eps_rotation_arcsec
-    ) * ARCSEC
-    return Context(
-        idx,
-        (world_raw - centroid) / scale,
-        problem.weights[idx],
-        problem.points_photo[idx],
-        centroid,
-        scale,
-        eps_pos,
-        eps_rot,
-    )
+from .fit import Fit, context
+from .problem import Problem, Solution
 
 
 def _fit_pose(problem, ctx):
@@ -92,7 +46,7 @@ def _fit_pose(problem, ctx):
     )
     if best is None:
         raise ResectionError(_no_solution_message(problem, ctx.idx, starts, ctx.world))
-    return calibrated.Fit(
+    return Fit(
         station=best.station,
         cam_to_world=best.cam_to_world,
         principal_distance=c,
@@ -121,11 +75,36 @@ def _check_finite(fit, station, residuals, stats):
         )
 
 
-def quick_pose(problem, active):
+def _quick_pose(problem, active):
     """(station, cam_to_world) in world units for the interior orientation as given, no statistics."""
-    ctx = _context(problem, active)
+    ctx = context(problem, active)
     fit = _fit_pose(problem, ctx)
     return ctx.centroid + ctx.scale * fit.station, fit.cam_to_world
+
+
+def diagnose(problem: Problem) -> list:
+    """The plain-language warnings for a problem before solving it: what the points cannot determine.
+
+    Checks the input as :func:`solve` does (raising ResectionError the same way), then says which
+    requested interior parameters the points cannot determine (diagnostics.plan) and, when the focal
+    length is free, whether the points are all at one depth (from a quick pose with the focal length
+    given).
+    """
+    validation.check_values(problem)
+    active = problem.enabled & ~problem.check
+    validation.check_geometry(problem, problem.initial_station is not None, active)
+    plan = diagnostics.plan(problem, np.flatnonzero(active))
+    warnings = list(plan.warnings)
+    if plan.focal and problem.principal_distance is not None:
+        # The depths need a pose: a quick one with the current focal length is close enough.
+        try:
+            station, cam_to_world = _quick_pose(problem, active)
+        except ResectionError:
+            return warnings
+        depth = diagnostics.same_depth(problem, np.flatnonzero(active), station, cam_to_world)
+        if depth:
+            warnings.append(depth)
+    return warnings
 
 
 def solve(problem: Problem) -> Solution:
@@ -137,7 +116,7 @@ def solve(problem: Problem) -> Solution:
     have_initial = problem.initial_station is not None
     active = problem.enabled & ~problem.check
     validation.check_geometry(problem, have_initial, active)
-    ctx = _context(problem, active)
+    ctx = context(problem, active)
     plan = diagnostics.plan(problem, ctx.idx)
     warnings = list(plan.warnings)
     calibrating = plan.count > 0 or bool(np.any(problem.distortion))
@@ -170,7 +149,7 @@ def solve(problem: Problem) -> Solution:
         active = active.copy()
         active[drop] = False
         validation.check_geometry(problem, have_initial, active)
-        ctx = _context(problem, active)
+        ctx = context(problem, active)
         plan = diagnostics.plan(problem, ctx.idx)
         fit, failure = _first_fit(problem, ctx, plan, calibrating)
         if fit is None and blunders.station is not None and not calibrating:
@@ -180,23 +159,9 @@ def solve(problem: Problem) -> Solution:
         if fit is None:
             raise failure
 
-    free = list(selfcal.POSE)
-    solved = []
-    if plan.focal:
-        free.append(selfcal.FOCAL)
-        solved.append("focal_length")
-    if plan.principal_point:
-        free += [selfcal.PPX, selfcal.PPY]
-        solved.append("principal_point")
-    for k in plan.distortion:
-        free.append(selfcal.K1 + distortion.NAMES.index(k))
-        solved.append(k)
-    if calibrating:
-        normal = calibrated.normal_matrix(ctx, fit, free)
-    else:
-        normal = statistics.normal_matrix(
-            ctx.world, ctx.weights, fit.station, fit.cam_to_world, fit.principal_distance, ctx.scale
-        )
+    free = selfcal.stages(plan)[-1]
+    solved = selfcal.solved_names(plan)
+    normal = statistics.normal_matrix(ctx, fit, free)
     opk = rotation.opk_from_world_to_image(fit.cam_to_world.T)
     stats = statistics.compute(normal, fit.cost, len(ctx.idx), opk)
     if stats is None:
@@ -280,17 +245,17 @@ def _refit_from(problem, ctx, fit, blunders, robust_ctx):
     c = problem.principal_distance if fit is None else fit.principal_distance
     pp = problem.principal_point if fit is None else fit.principal_point
     k = problem.distortion if fit is None else fit.k
-    obs = (ctx.photo - pp) / c
+    obs = interior.reduced_coordinates(ctx.photo, c, pp)
     station = (robust_ctx.centroid + robust_ctx.scale * blunders.station - ctx.centroid) / ctx.scale
     state = selfcal.State(station, blunders.cam_to_world, 1.0, np.zeros(2), k)
-    r = selfcal.refine(ctx.world, obs, ctx.weights, state, list(selfcal.POSE), ctx.eps_pos, ctx.eps_rot)
+    r = selfcal.refine_state(ctx.world, obs, ctx.weights, state, selfcal.POSE, ctx.eps_pos, ctx.eps_rot)
     cost = r.cost * c * c
     if not math.isfinite(cost):
         return fit
     if fit is not None and cost >= fit.cost and not _degenerate(ctx, fit):
         return fit
     if fit is None:
-        return calibrated.Fit(
+        return Fit(
             station=r.state.station,
             cam_to_world=r.state.cam_to_world,
             principal_distance=float(c),
@@ -315,10 +280,7 @@ def _refit_from(problem, ctx, fit, blunders, robust_ctx):
 
 def _degenerate(ctx, fit):
     """True when the normal equations of the fit are singular (no camera is determined)."""
-    normal = statistics.normal_matrix(
-        ctx.world, ctx.weights, fit.station, fit.cam_to_world, fit.principal_distance, ctx.scale
-    )
-    return statistics.scaled_inverse(normal) is None
+    return statistics.scaled_inverse(statistics.normal_matrix(ctx, fit, selfcal.POSE)) is None
 
 
 def _first_fit(problem, ctx, plan, calibrating):
@@ -362,7 +324,7 @@ def _given_interior(problem):
     if problem.principal_distance is None:
         return None
     pp = np.asarray(problem.principal_point, dtype=float)
-    return calibrated.Fit(
+    return Fit(
         None,
         None,
         float(problem.principal_distance),

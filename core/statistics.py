@@ -3,8 +3,9 @@
 
 As in Boge (and Hallert), after the last iteration the normal matrix N = J^T W J of the full
 collinearity equations gives the cofactor matrix Q = N^-1, the unit-weight standard error
-sigma0 = sqrt(v^T W v / (2n - 6)) and the covariance sigma0^2 Q. N is formed in world and image
-units at the solution, for the station and the local rotation (always regular), then carried to
+sigma0 = sqrt(v^T W v / (2n - u)) for u unknowns and the covariance sigma0^2 Q. N is formed by the
+refinement's builder (refine.normal_equations) in world and image units at the solution, for the
+station, the local rotation (always regular) and any interior parameters solved, then carried to
 omega-phi-kappa by the Jacobian of the angles, which is singular only at phi = +-90 deg: there omega
 and kappa have no standard error (only their sum or difference is defined) and are reported as None.
 """
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import collinearity, rotation
+from . import collinearity, refine, rotation, selfcal
 
 # The normal equations count as singular when their Jacobi-scaled condition number exceeds this.
 SINGULAR_CONDITION = 1e13
@@ -30,12 +31,25 @@ class Statistics:
     full_correlation: list | None = None
 
 
-def normal_matrix(world, weights, station, cam_to_world, principal_distance, world_scale):
-    """N in world units (position) and radians (local rotation), image units for the observations."""
-    q = collinearity.camera_coordinates(world, station, cam_to_world)
-    jac = collinearity.jacobian(q, cam_to_world).reshape(-1, 6) * principal_distance
-    jac[:, :3] /= world_scale
-    return jac.T @ (jac * np.repeat(weights, 2)[:, None])
+def normal_matrix(ctx, fit, free):
+    """N in world and image units at the fit, for the pose (local rotation) and the free interior
+    parameters `free` (selfcal layout): the statistics' normal matrix, by the refinement's builder.
+    """
+    c = fit.principal_distance
+    if list(free) == list(selfcal.POSE) and not np.any(fit.k):
+        # The pose-only Jacobian, without the distortion's chain rule (the same numbers, faster).
+        q = collinearity.camera_coordinates(ctx.world, fit.station, fit.cam_to_world)
+        jac = collinearity.jacobian(q, fit.cam_to_world).reshape(-1, 6) * c
+        jac[:, :3] /= ctx.scale
+    else:
+        # The scaled model is obs / c: pose and distortion columns scale by c, focal and principal
+        # point columns are already in image units per image unit; the station is in scaled world
+        # units. (Each path keeps its own rounding: a self-calibration's N can be so ill-conditioned
+        # that one ulp more or less in J moves its standard errors by 1e-9.)
+        factors = np.array([c / ctx.scale] * 3 + [c] * 3 + [1.0, 1.0, 1.0] + [c] * 3)[list(free)]
+        state = selfcal.State(fit.station, fit.cam_to_world, 1.0, np.zeros(2), fit.k)
+        jac = selfcal.jacobian(ctx.world, state, free) * factors[None, :]
+    return refine.normal_equations(jac, refine.pair_weights(ctx.weights))
 
 
 def scaled_inverse(normal):

@@ -77,7 +77,7 @@ def test_the_batched_least_median_search_equals_the_loop():
 
 
 def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_time():
-    from core import calibrated, solver
+    from core import calibrated, fit, refine
     from core.problem import Problem
 
     rng = np.random.default_rng(4)
@@ -85,7 +85,7 @@ def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_tim
         kind = ("general", "planar", "oblique")[trial % 3]
         s = scenes.KINDS[kind](rng, int(rng.integers(4, 30)))
         photo = s.noisy(rng, 1.0)
-        ctx = solver._context(Problem(s.world, photo, None, solve_focal=True), np.ones(len(photo), bool))
+        ctx = fit.context(Problem(s.world, photo, None, solve_focal=True), np.ones(len(photo), bool))
         focals = list(np.geomspace(0.2, 5.0, 9) * s.principal_distance)
         fast = calibrated.scan_costs(ctx, focals, np.zeros(2), np.zeros(3))
         for f, got in zip(focals, fast):
@@ -96,7 +96,7 @@ def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_tim
                 idx = list(tri)
                 for dist in three_point.slant_distances(rays[idx], ctx.world[idx]):
                     station, rot = seed.triangle_orientation(rays[idx] * dist[:, None], ctx.world[idx])
-                    cost = seed.reprojection_cost(ctx.world, reduced, ctx.weights, station, rot)
+                    cost = refine.reprojection_cost(ctx.world, reduced, ctx.weights, station, rot)
                     if np.isfinite(cost):
                         best = min(best, cost * f**2)
             # The same sums, taken in one array: equal up to the order of the additions.

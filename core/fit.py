@@ -1,0 +1,73 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The solver's working frame and a camera fitted in it: the types shared by every stage of a solve.
+
+A :class:`Context` holds the active points centred on their centroid and scaled by their RMS spread,
+with Boge's checking values (epsilon1, epsilon2) in those units, so that raw UTM coordinates and
+local ones give the same iterations and the stopping tests are free of the size of the coordinates.
+A :class:`Fit` is a camera found for a context: the pose in its frame, the interior orientation in
+image units, and how it was found.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
+
+ARCSEC = math.pi / (180.0 * 3600.0)
+
+
+@dataclass
+class Context:
+    """The active points, centred and scaled, and the checking values in those units."""
+
+    idx: np.ndarray
+    world: np.ndarray
+    weights: np.ndarray
+    photo: np.ndarray
+    centroid: np.ndarray
+    scale: float
+    eps_pos: float
+    eps_rot: float
+
+
+def context(problem, active):
+    """The Context of the points of `problem` selected by the boolean mask `active`."""
+    idx = np.flatnonzero(active)
+    world_raw = problem.points_world[idx]
+    centroid = world_raw.mean(axis=0)
+    scale = float(np.sqrt(np.mean(np.sum((world_raw - centroid) ** 2, axis=1))))
+    eps_pos = (
+        DEFAULT_POSITION_TOLERANCE_RELATIVE if problem.eps_position is None else problem.eps_position / scale
+    )
+    eps_rot = (
+        DEFAULT_ROTATION_TOLERANCE_ARCSEC
+        if problem.eps_rotation_arcsec is None
+        else problem.eps_rotation_arcsec
+    ) * ARCSEC
+    return Context(
+        idx,
+        (world_raw - centroid) / scale,
+        problem.weights[idx],
+        problem.points_photo[idx],
+        centroid,
+        scale,
+        eps_pos,
+        eps_rot,
+    )
+
+
+@dataclass
+class Fit:
+    station: np.ndarray  # scaled world frame
+    cam_to_world: np.ndarray
+    principal_distance: float
+    principal_point: np.ndarray  # photo frame
+    k: np.ndarray
+    iterations: int
+    converged: bool
+    cost: float  # weighted sum of squared residuals, image units
+    seed_method: str
+    seed_station: np.ndarray
+    seed_cam_to_world: np.ndarray
