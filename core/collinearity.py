@@ -35,17 +35,17 @@ def jacobian(q, cam_to_world):
     dx/dd = (-x y, 1 + x^2, y), dy/dd = (-1 - y^2, x y, -x), with R = cam_to_world.
     """
     inv_z = 1.0 / q[:, 2]
-    x = -q[:, 0] * inv_z
-    y = -q[:, 1] * inv_z
+    xy = -q[:, :2] * inv_z[:, None]  # (x, y) of every point
+    x, y = xy[:, 0], xy[:, 1]
     r = cam_to_world
     jac = np.empty((len(q), 2, 6))
-    jac[:, 0, :3] = inv_z[:, None] * (r[:, 0] + x[:, None] * r[:, 2])
-    jac[:, 1, :3] = inv_z[:, None] * (r[:, 1] + y[:, None] * r[:, 2])
-    xy = x * y
-    jac[:, 0, 3] = -xy
+    # Both rows at once: (R e1 + x R e3) / q_z and (R e2 + y R e3) / q_z, element by element as above.
+    jac[:, :, :3] = inv_z[:, None, None] * (r[:, :2].T[None, :, :] + xy[:, :, None] * r[None, None, :, 2])
+    x_y = x * y
+    jac[:, 0, 3] = -x_y
     jac[:, 0, 4] = 1.0 + x * x
     jac[:, 0, 5] = y
     jac[:, 1, 3] = -1.0 - y * y
-    jac[:, 1, 4] = xy
+    jac[:, 1, 4] = x_y
     jac[:, 1, 5] = -x
     return jac

@@ -78,7 +78,8 @@ def pose_residuals(world, reduced, station, cam_to_world):
     q = collinearity.camera_coordinates(world, station, cam_to_world)
     if not (q[:, 2] < 0.0).all():
         return None, q
-    return reduced - collinearity.project(q), q
+    # reduced - project(q), with the sign folded in (the same numbers: IEEE negation is exact).
+    return reduced + q[:, :2] / q[:, 2:3], q
 
 
 def reprojection_cost(world, reduced, weights, station, cam_to_world):
@@ -135,7 +136,7 @@ def run(model, state, eps_position, eps_rotation, max_iter=100):
         while True:
             iterations += 1
             try:
-                step = np.linalg.solve(scaled + lam * eye, rhs * scale) * scale
+                step = np.linalg.solve(scaled + lam * eye if lam else scaled, rhs * scale) * scale
             except np.linalg.LinAlgError:
                 return Result(state, iterations, False, cost)
             dp, dr = step[:3], step[3:6]

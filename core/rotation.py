@@ -80,14 +80,17 @@ def skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+_EYE3 = np.eye(3)
+
+
 def expm_so3(v):
     """exp([v]x) by Rodrigues' formula, accurate for small and large angles."""
     theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
     k = skew(v)
     if theta < 1e-8:
         # Taylor terms beyond theta^2 are below double precision here.
-        return np.eye(3) + k + 0.5 * (k @ k)
-    return np.eye(3) + (math.sin(theta) / theta) * k + ((1.0 - math.cos(theta)) / theta**2) * (k @ k)
+        return _EYE3 + k + 0.5 * (k @ k)
+    return _EYE3 + (math.sin(theta) / theta) * k + ((1.0 - math.cos(theta)) / theta**2) * (k @ k)
 
 
 def nearest_rotation(a):
