@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import distortion, focal_seed, interior, pose_search, seed, selfcal, three_point
+from . import collinearity, distortion, focal_seed, interior, pose_search, seed, selfcal, three_point
 from .diagnostics import PLANAR
 from .fit import Fit
 
@@ -158,9 +158,9 @@ def fit(problem, ctx, plan):
 
 def residuals(problem, fit_, station_world):
     """Observed minus computed photo coordinates of every point (image units), NaN if behind."""
-    q = (problem.points_world - station_world) @ fit_.cam_to_world
+    q = collinearity.camera_coordinates(problem.points_world, station_world, fit_.cam_to_world)
     with np.errstate(divide="ignore", invalid="ignore"):
-        xu = -q[:, :2] / q[:, 2:3]
+        xu = collinearity.project(q)
         pred = fit_.principal_point + fit_.principal_distance * distortion.distort(xu, fit_.k)
     res = problem.points_photo - pred
     res[q[:, 2] >= 0.0] = np.nan

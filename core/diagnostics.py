@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import collinearity
 from .errors import ResectionError
 from .validation import name_list
 
@@ -111,7 +112,7 @@ def _image_extent(problem, photo):
 
 def same_depth(problem, idx, station, cam_to_world):
     """The warning for points all at nearly one distance from the camera, or None."""
-    q = (problem.points_world[idx] - station) @ cam_to_world
+    q = collinearity.camera_coordinates(problem.points_world[idx], station, cam_to_world)
     depth = -q[:, 2]
     spread = float(np.std(depth) / np.mean(depth))
     if spread >= SAME_DEPTH:

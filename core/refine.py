@@ -1,14 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Boge's iterative least squares with Levenberg-Marquardt damping: one driver for every camera model.
 
-Each iteration forms the normal equations N d = J^T W v from the full partial derivatives of the
-model's predictions (collinearity.py, Boge eqs. 1-19), solves them, and adds the corrections to the
-station, (locally) to the rotation and to any interior parameters. As in Boge, the process stops
-when successive changes fall below two checking values: epsilon1 for the position (scaled world
-units, fit.Context) and epsilon2 for the rotation (radians); interior parameters must also change by
-less than INTRINSIC_TOLERANCE. Pure Gauss-Newton steps are taken while they reduce the weighted sum
-of squares; where a step would increase it (a poor start), the normal equations are damped
-(N + lambda diag N, Levenberg-Marquardt), which is Gauss-Newton's own remedy for divergence.
+Each iteration linearises the collinearity equations into Boge's observation equations (his eqs.
+5-9), with every partial derivative evaluated in full (eqs. 10-19; collinearity.py gives them in the
+photo form), forms the normal equations N d = J^T W v "in the usual manner" (the text after his eq.
+19), solves them, and adds the corrections to the station, (locally) to the rotation and to any
+interior parameters. As in Boge, the process stops when successive changes fall below two checking
+values (his Table 1): epsilon1 for the position (here in scaled world units, fit.Context) and
+epsilon2 for the rotation (radians); interior parameters must also change by less than
+INTRINSIC_TOLERANCE. Pure Gauss-Newton steps are taken while they reduce the weighted sum of squares;
+where a step would increase it (a poor start), the normal equations are damped (N + lambda diag N:
+Marquardt, SIAM J. Appl. Math. 11, 1963), which is Gauss-Newton's own remedy for divergence.
 
 A model supplies what differs: the residuals and cost of a state, its normal equations, and the
 update of a state by a step. :class:`PoseModel` here is the exterior orientation alone, on reduced
