@@ -42,13 +42,20 @@ class State:
         return State(self.station.copy(), self.cam_to_world.copy(), self.f, self.p.copy(), self.k.copy())
 
 
-def predict(world, state):
-    """Predicted scaled photo coordinates and camera coordinates; (None, q) if a point is behind."""
+def _image(world, state):
+    """(x_u, x_d, q): ideal and distorted reduced coordinates and camera coordinates; x_u and x_d are
+    None if a point is behind the camera."""
     q = collinearity.camera_coordinates(world, state.station, state.cam_to_world)
     if not (q[:, 2] < 0.0).all():
-        return None, q
+        return None, None, q
     xu = collinearity.project(q)
-    return state.p + state.f * distortion.distort(xu, state.k), q
+    return xu, distortion.distort(xu, state.k), q
+
+
+def predict(world, state):
+    """Predicted scaled photo coordinates and camera coordinates; (None, q) if a point is behind."""
+    xu, xd, q = _image(world, state)
+    return (None, q) if xu is None else (state.p + state.f * xd, q)
 
 
 def residuals(world, obs, state):
@@ -69,17 +76,27 @@ def jacobian(world, state, free):
     return jacobian_from(q, state, free)
 
 
-def jacobian_from(q, state, free):
-    """The same from the camera coordinates q of the points."""
-    xu = collinearity.project(q)
-    d_xu, d_k = distortion.distort_jacobian(xu, state.k)
+def jacobian_from(q, state, free, xu=None, xd=None):
+    """The same from the camera coordinates q of the points (and x_u, x_d if known, see _image)."""
+    free = list(free)
+    if xu is None:
+        xu = collinearity.project(q)
+        xd = distortion.distort(xu, state.k)
     n = len(q)
     full = np.empty((n, 2, 12))
-    full[:, :, :6] = state.f * (d_xu @ collinearity.jacobian(q, state.cam_to_world))
-    full[:, :, FOCAL] = distortion.distort(xu, state.k)
+    pose = collinearity.jacobian(q, state.cam_to_world)
+    if np.any(state.k):
+        d_xu, d_k = distortion.distort_jacobian(xu, state.k)
+        full[:, :, :6] = state.f * (d_xu @ pose)
+        full[:, :, K1:] = state.f * d_k
+    else:
+        # Without distortion d(x_d)/d(x_u) is exactly the identity: the same numbers without it.
+        full[:, :, :6] = state.f * pose
+        if free[-1] >= K1:
+            full[:, :, K1:] = state.f * distortion.distort_jacobian(xu, state.k)[1]
+    full[:, :, FOCAL] = xd
     full[:, :, PPX] = (1.0, 0.0)
     full[:, :, PPY] = (0.0, 1.0)
-    full[:, :, K1:] = state.f * d_k
     return full.reshape(2 * n, 12)[:, free]
 
 
@@ -114,15 +131,17 @@ class Model:
         self.size = len(self.free)
 
     def evaluate(self, state):
-        """(cost, (v, q)), or (inf, None) when a point is behind the camera."""
-        v, q = residuals(self.world, self.obs, state)
-        if v is None:
+        """(cost, (v, q, x_u, x_d)), or (inf, None) when a point is behind the camera."""
+        xu, xd, q = _image(self.world, state)
+        if xu is None:
             return math.inf, None
-        return refine.weighted_cost(v, self.weights), (v, q)
+        v = self.obs - (state.p + state.f * xd)
+        return refine.weighted_cost(v, self.weights), (v, q, xu, xd)
 
     def normal_equations(self, state, evaluation):
-        v, q = evaluation
-        return refine.normal_equations(jacobian_from(q, state, self.free), self.w2, v.reshape(-1))
+        v, q, xu, xd = evaluation
+        jac = jacobian_from(q, state, self.free, xu, xd)
+        return refine.normal_equations(jac, self.w2, v.reshape(-1))
 
     def update(self, state, step):
         new = state.copy()
