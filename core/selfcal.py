@@ -52,10 +52,15 @@ def _image(world, state):
     return xu, distortion.distort(xu, state.k), q
 
 
+def _observed(state, xd):
+    """obs = p + f x_d: the model's scaled photo coordinates from the distorted reduced ones."""
+    return state.p + state.f * xd
+
+
 def predict(world, state):
     """Predicted scaled photo coordinates and camera coordinates; (None, q) if a point is behind."""
     xu, xd, q = _image(world, state)
-    return (None, q) if xu is None else (state.p + state.f * xd, q)
+    return (None, q) if xu is None else (_observed(state, xd), q)
 
 
 def residuals(world, obs, state):
@@ -92,7 +97,7 @@ def jacobian_from(q, state, free, xu=None, xd=None):
     else:
         # Without distortion d(x_d)/d(x_u) is exactly the identity: the same numbers without it.
         full[:, :, :6] = state.f * pose
-        if free[-1] >= K1:
+        if max(free) >= K1:
             full[:, :, K1:] = state.f * distortion.distort_jacobian(xu, state.k)[1]
     full[:, :, FOCAL] = xd
     full[:, :, PPX] = (1.0, 0.0)
@@ -135,7 +140,7 @@ class Model:
         xu, xd, q = _image(self.world, state)
         if xu is None:
             return math.inf, None
-        v = self.obs - (state.p + state.f * xd)
+        v = self.obs - _observed(state, xd)
         return refine.weighted_cost(v, self.weights), (v, q, xu, xd)
 
     def normal_equations(self, state, evaluation):
