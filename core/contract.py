@@ -87,6 +87,21 @@ def _require(data, key, what):
     return data[key]
 
 
+def convergence(data):
+    """The optional `convergence` {position, rotation} of an input: (position, arcsec), None if absent."""
+    eps_pos = eps_rot = None
+    if "convergence" in data:
+        conv = _mapping(data["convergence"], "convergence", {"position", "rotation"})
+        if "position" in conv:
+            eps_pos = _number(conv["position"], "convergence.position")
+        if "rotation" in conv:
+            eps_rot = _number(conv["rotation"], "convergence.rotation")
+        for v, key in ((eps_pos, "position"), (eps_rot, "rotation")):
+            if v is not None and v <= 0.0:
+                raise ResectionError(f"convergence.{key} must be positive, got {v}")
+    return eps_pos, eps_rot
+
+
 def problem_from_json(data):
     """The Problem of a JSON input dict, and the pixel image size (None for mm input)."""
     data = _mapping(data, "the input", INPUT_KEYS)
@@ -161,16 +176,7 @@ def problem_from_json(data):
             )
     photo = interior.pixel_to_photo(image, size) if size else image
 
-    eps_pos = eps_rot = None
-    if "convergence" in data:
-        conv = _mapping(data["convergence"], "convergence", {"position", "rotation"})
-        if "position" in conv:
-            eps_pos = _number(conv["position"], "convergence.position")
-        if "rotation" in conv:
-            eps_rot = _number(conv["rotation"], "convergence.rotation")
-        for v, key in ((eps_pos, "position"), (eps_rot, "rotation")):
-            if v is not None and v <= 0.0:
-                raise ResectionError(f"convergence.{key} must be positive, got {v}")
+    eps_pos, eps_rot = convergence(data)
     init_pos = init_opk = None
     if "initial" in data:
         init = _mapping(data["initial"], "initial", {"position", "omega_phi_kappa"})

@@ -175,13 +175,15 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
     """
     n = len(world)
     found = []
-    for tri in choose_triples(world, reduced, triple_count):
-        idx = list(tri)
-        for dist in three_point.slant_distances(rays[idx], world[idx]):
-            station, rot = triangle_orientation(rays[idx] * dist[:, None], world[idx])
-            cost = refine.reprojection_cost(world, reduced, weights, station, rot)
-            if np.isfinite(cost):
-                found.append((Candidate(station, rot, "three-point", cost), idx, dist))
+    triples = [list(tri) for tri in choose_triples(world, reduced, triple_count)]
+    # Every triple's quartic in one batch (for N = 4, four triples: one call instead of four).
+    owner, distances = three_point.slant_distances_batch(rays[triples], world[triples])
+    for k, dist in zip(owner.tolist(), distances):
+        idx = triples[k]
+        station, rot = triangle_orientation(rays[idx] * dist[:, None], world[idx])
+        cost = refine.reprojection_cost(world, reduced, weights, station, rot)
+        if np.isfinite(cost):
+            found.append((Candidate(station, rot, "three-point", cost), idx, dist))
     found.sort(key=lambda f: f[0].cost)
     distinct = []
     for item in found:

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .. import interior, rotation
-from ..contract import _flag, _mapping, _number, _require, _show, _vector
+from ..contract import _flag, _mapping, _number, _require, _show, _vector, convergence
 from ..errors import ResectionError
 from ..validation import MAX_DISTORTION, name_list
 from . import adjust, bootstrap, model, statistics
@@ -263,16 +263,7 @@ def block_from_json(data):
 
 
 def _options(data):
-    eps_pos = eps_rot = None
-    if "convergence" in data:
-        conv = _mapping(data["convergence"], "convergence", {"position", "rotation"})
-        if "position" in conv:
-            eps_pos = _number(conv["position"], "convergence.position")
-        if "rotation" in conv:
-            eps_rot = _number(conv["rotation"], "convergence.rotation")
-        for v, key in ((eps_pos, "position"), (eps_rot, "rotation")):
-            if v is not None and v <= 0.0:
-                raise ResectionError(f"convergence.{key} must be positive, got {v}")
+    eps_pos, eps_rot = convergence(data)
     return {
         "eps_position": eps_pos,
         "eps_rotation_arcsec": eps_rot,
