@@ -11,6 +11,14 @@ Example (see README.md for a runnable version)::
     result = api.solve(cam)      # the core's solve_json dict; raises ResectionError on bad input
     print(result["rms"], result["position"])
 
+Several photos in one adjustment: tie points (position unknown) are paired like control points,
+then ``api.solve_block()`` places every camera and moves every tie point's Empty::
+
+    tie = api.add_tie_point("corner")
+    api.add_image_point(cam_a, tie, uv_a)
+    api.add_image_point(cam_b, tie, uv_b)
+    block = api.solve_block()    # the core's adjust_json dict
+
 Pixel coordinates are the core's "px" convention: origin at the photo's top-left corner, v down.
 """
 
@@ -18,17 +26,19 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from . import photo_setup, report_image, solving, state
+from . import block, photo_setup, report_image, solving, state
 
 __all__ = [
     "ResectionError",
     "add_control_point",
     "add_image_point",
+    "add_tie_point",
     "export_camera",
     "image_points",
     "import_control_points",
     "new_photo_match",
     "solve",
+    "solve_block",
     "write_report_image",
 ]
 
@@ -38,6 +48,26 @@ def add_control_point(name, location):
 
     name is kept exactly (see README, Names); location three finite numbers, else ResectionError."""
     return photo_setup.add_control_point(bpy.context, name, location)
+
+
+def add_tie_point(name, location=None):
+    """An Empty marked as tie point (in the "Tie Points" collection): a point seen in several photos
+    whose position solve_block finds. Pair it in each photo with add_image_point(camera, tie, uv).
+
+    location (world, optional, the 3D cursor by default) only places the Empty until it is solved;
+    name is kept exactly. A bad name or location raises ResectionError and adds nothing."""
+    return photo_setup.add_tie_point(bpy.context, name, location)
+
+
+def solve_block():
+    """Solve every photo match of the scene in one adjustment and place every camera and tie point;
+    returns the core's adjust_json dict (photos, lenses, points, sigma0, outliers, warnings).
+
+    Photo matches with the same ``camera.photo_match.lens_group`` share one lens (an empty group: a
+    lens of its own). Needs two or more photo matches; on bad input raises ResectionError and leaves
+    the scene unchanged."""
+    result, _ = block.solve_block(bpy.context)
+    return result
 
 
 def new_photo_match(image_path):
@@ -88,7 +118,8 @@ def add_image_point(camera, control_point, uv):
                 rpt_("'{}' is linked from a library and cannot be marked").format(control_point.name)
             )
     photo_setup.check_pair(camera, control_point)
-    if control_point is not None and not control_point.photo_control.is_control:
+    cp = control_point
+    if cp is not None and not cp.photo_control.is_control and not cp.photo_control.is_tie:
         photo_setup.mark_control_point(bpy.context, control_point)
     return photo_setup.add_pair(camera, control_point, pixel).name
 

@@ -6,8 +6,9 @@ Image Editor's header text and the label beside the cursor all show what it retu
 picking tool uses it, so what is shown is what a click takes. In order:
 
 1. the one chosen in the control-point list (or stepped to with Tab / Shift+Tab), if it is still
-   unpaired in this photo;
-2. the active object, if it is an unpaired control point (chosen in the Outliner or 3D View);
+   unpaired in this photo; the list shows tie points too;
+2. the active object, if it is an unpaired control or tie point (chosen in the Outliner or 3D View:
+   New Tie Point makes the new one active, so it is the next click's point in every photo);
 3. the first unpaired control point by name.
 
 After a click has taken one, the choice moves on to the next unpaired point by name.
@@ -25,10 +26,11 @@ from .reporting import Reporting
 
 
 def _is_unpaired_control(obj, scene, paired):
+    # A tie point counts when chosen or active (rules 1 and 2), never by name (rule 3).
     return (
         obj is not None
         and obj.type == "EMPTY"
-        and obj.photo_control.is_control
+        and (obj.photo_control.is_control or obj.photo_control.is_tie)
         and scene.objects.get(obj.name) is obj
         and obj.name not in paired
     )
@@ -89,6 +91,8 @@ def photos_using(scene, cp):
 def next_text(context, cam):
     """'Next: NAME' (or why there is none): the header line of the Image Editor and the panel."""
     cp = next_control_point(context, cam)
+    if cp is not None and cp.photo_control.is_tie:
+        return iface_("Next click: tie point {name}").format(name=cp.name)
     if cp is not None:
         left = len(unpaired(context.scene, cam))
         return iface_("Next click: {name} ({left} unpaired)").format(name=cp.name, left=left)
@@ -98,7 +102,7 @@ def next_text(context, cam):
 
 
 class PR_UL_control_points(bpy.types.UIList):
-    """The scene's control points, unpaired first: paired (tick) or not in this photo, and how many
+    """The scene's control and tie points, unpaired first: paired (tick) or not in this photo, and how many
     photos use each"""
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
@@ -106,7 +110,8 @@ class PR_UL_control_points(bpy.types.UIList):
         paired = cam is not None and item.name in paired_names(cam)
         is_next = cam is not None and next_control_point(context, cam) == item
         split = layout.split(factor=0.8, align=True)
-        icon = "CHECKMARK" if paired else "FORWARD" if is_next else "DOT"
+        dot = "MESH_CUBE" if item.photo_control.is_tie else "DOT"  # tie points: as in the 3D View
+        icon = "CHECKMARK" if paired else "FORWARD" if is_next else dot
         # The name as a flat field: a click makes the row active (the next click's point).
         split.prop(item, "name", text="", emboss=False, icon=icon)
         n = len(photos_using(context.scene, item))
@@ -121,7 +126,7 @@ class PR_UL_control_points(bpy.types.UIList):
             flags = [self.bitflag_filter_item] * len(objects)
         scene = context.scene
         for i, obj in enumerate(objects):
-            is_control = obj.type == "EMPTY" and obj.photo_control.is_control
+            is_control = obj.type == "EMPTY" and (obj.photo_control.is_control or obj.photo_control.is_tie)
             if not is_control or scene.objects.get(obj.name) is not obj:
                 flags[i] = 0
         # Unpaired points first (by name), then the paired ones: what is left to click is on top.

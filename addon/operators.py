@@ -11,6 +11,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import ResectionError
 from . import (
+    block,
     focal_policy,
     georef,
     live,
@@ -372,6 +373,77 @@ class RESECT_OT_solve_all(Reporting, bpy.types.Operator):
         return {"FINISHED"}
 
 
+class RESECT_OT_new_tie_point(Reporting, bpy.types.Operator):
+    """Add a tie point (a point seen in several photos, position unknown): the next click on each
+    photo pairs it there, and Solve Block finds its position"""
+
+    bl_idname = "resect.new_tie_point"
+    bl_label = "New Tie Point"
+    bl_options = {"REGISTER", "UNDO"}
+
+    name: StringProperty(name="Name", default="Tie")
+
+    def run(self, context):
+        empty = photo_setup.add_tie_point(context, self.name)
+        # The active object is the next click's point in every photo (control_list.py, rule 2).
+        for obj in context.view_layer.objects:
+            obj.select_set(False)
+        if empty.name in context.view_layer.objects:
+            empty.select_set(True)
+            context.view_layer.objects.active = empty
+        cam = state.active_photo_match(context)
+        if cam is not None:
+            cam.photo_match.next_control = empty
+        self.report(
+            {"INFO"}, rpt_("Added tie point '{name}': click it in each photo").format(name=empty.name)
+        )
+        state.tag_redraw(context)
+        return {"FINISHED"}
+
+
+class RESECT_OT_solve_block(Reporting, bpy.types.Operator):
+    """Solve every photo match of the scene together: shared lenses, tie points and control in one
+    adjustment; places every camera and every tie point"""
+
+    bl_idname = "resect.solve_block"
+    bl_label = "Solve Block"
+    bl_options = {"REGISTER", "UNDO"}
+    failure = n_("Cannot solve the block: {error}")
+
+    @classmethod
+    def poll(cls, context):
+        why = block.ready(context.scene)
+        if why:
+            cls.poll_message_set(why)
+            return False
+        return True
+
+    def invoke(self, context, _event):
+        self.failure_level = "WARNING"  # as Solve: the status bar says it, no popup at the mouse
+        return self.execute(context)
+
+    def reason(self, exc):
+        return live.gui_message(exc)
+
+    def run(self, context):
+        result, messages = block.solve_block(context)
+        for msg in messages:
+            self.report({"INFO"}, msg)
+        for warning in result.get("warnings", []):
+            self.report({"WARNING"}, warning)
+        ties = [p for p in result["points"] if p["kind"] == "tie" and p["world"] is not None]
+        oriented = sum(1 for p in result["photos"] if p["oriented"])
+        sigma0 = result["sigma0"]
+        self.report(
+            {"INFO"},
+            rpt_("Block solved: {photos} photo(s) placed, {ties} tie point(s), sigma0 {sigma0}").format(
+                photos=oriented, ties=len(ties), sigma0="-" if sigma0 is None else f"{sigma0:.3f} px"
+            ),
+        )
+        state.tag_redraw(context)
+        return {"FINISHED"}
+
+
 class RESECT_OT_pair_remove(Reporting, bpy.types.Operator):
     """Remove the active pair from the photo match"""
 
@@ -512,6 +584,8 @@ classes = (
     RESECT_OT_mark_control_points,
     RESECT_OT_solve,
     RESECT_OT_solve_all,
+    RESECT_OT_new_tie_point,
+    RESECT_OT_solve_block,
     RESECT_OT_pair_remove,
     RESECT_OT_pair_auto,
 )

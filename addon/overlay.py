@@ -46,7 +46,10 @@ def reprojections(cam_obj, scene, size, undistorted=False):
     live = [
         i
         for i, pair in enumerate(pairs)
-        if pair.control_point is not None and pair.control_point.name in in_scene
+        if pair.control_point is not None
+        and pair.control_point.name in in_scene
+        # A tie point has no position to project until Solve Block has placed it.
+        and (not pair.control_point.photo_control.is_tie or pair.control_point.photo_control.placed)
     ]
     out = [None] * len(pairs)
     if not live:
@@ -88,7 +91,12 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
         x, y = to_region(*picked)
         colour = OUTLIER if pair.flag == "outlier" else CHECK if pair.is_check else PICKED
         colour = HELD_OUT if pair.held_out else colour if pair.enabled else DISABLED
-        lines[colour] += [(x - MARK, y), (x + MARK, y), (x, y - MARK), (x, y + MARK)]
+        cp = pair.control_point
+        if cp is not None and cp.photo_control.is_tie:  # a tie point: a diamond, not a cross
+            top, right, bottom, left = (x, y + MARK), (x + MARK, y), (x, y - MARK), (x - MARK, y)
+            lines[colour] += [top, right, right, bottom, bottom, left, left, top]
+        else:
+            lines[colour] += [(x - MARK, y), (x + MARK, y), (x, y - MARK), (x, y + MARK)]
         labels.append((x + MARK + 2, y + 2, pair.name + (" (held out)" if pair.held_out else ""), colour))
         if rp is None:
             continue

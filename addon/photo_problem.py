@@ -51,11 +51,13 @@ def principal_point(cam_obj, size):
     return float(pm.principal_point[0]), float(pm.principal_point[1])
 
 
-def problem_input(cam_obj, scene, detect_outliers=True, update=True):
+def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False):
     """The core input dict for a photo-match camera; raises ResectionError naming what is wrong.
 
     detect_outliers=False skips the search for wrong pairs (for live solving while dragging);
     update=False reads matrix_world as it is (a panel's draw must not update the scene).
+    Pairs with a tie point (position unknown) are left out of a single photo's input; ties=True
+    keeps them, one entry per pair in the order of the pairs (block.py reads them by position).
     """
     if not state.is_photo_match(cam_obj):
         raise ResectionError("select a photo-match camera first (Photo Match > New Photo Match)")
@@ -91,6 +93,8 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True):
                     cp.name, pair.name
                 )
             )
+        if not ties and state.is_tie_point(cp):
+            continue  # its world position is unknown: only a block (block.py) can use it
         points.append(
             {
                 "name": pair.name,

@@ -6,6 +6,7 @@ import os
 
 import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
+from mathutils import Vector
 
 from ..core import ResectionError, survey_files
 from . import exif, georef, photo_size, state
@@ -165,12 +166,25 @@ def new_photo_match(context, image, name=None):
     photo_size.record(cam, (width, height))
     if focal is not None:
         data.lens, data.sensor_width = focal
+    pm.lens_group = exif_lens_group(info, (width, height))
     pm.focal_source = source  # "" when the EXIF gave no focal length
     pm.exif_note = note  # why the EXIF was not used, for the panel
     # A neutral start: at the origin's side, looking at it; the solve replaces it.
     cam.location = (0.0, -10.0, 2.0)
     cam.rotation_euler = (1.4, 0.0, 0.0)
     return cam
+
+
+def exif_lens_group(info, size):
+    """The default lens group of a photo: its EXIF camera, focal length and pixel size, so that photos
+    of one camera and zoom setting share a lens in Solve Block; "" (a lens of its own) without them."""
+    if not info:
+        return ""
+    camera = " ".join(str(info[k]).strip() for k in ("make", "model") if info.get(k))
+    focal = info.get("focal_length_mm")
+    if not camera or not focal:
+        return ""
+    return f"{camera} {float(focal):g} mm {size[0]}x{size[1]}"
 
 
 def use_photo_resolution(scene, cam):
@@ -213,6 +227,26 @@ def add_control_point(context, name, location):
     return empty
 
 
+def add_tie_point(context, name, location=None):
+    """An Empty marked as tie point (its position is found by Solve Block) in the "Tie Points"
+    collection, at `location` (world, original coordinates) or the 3D cursor."""
+    check_name(name)
+    scene = context.scene
+    if location is None:
+        location = tuple(scene.cursor.location + Vector(georef.origin(scene)))
+    location = finite_vector(location, 3, rpt_("the location of tie point '{name}'").format(name=name))
+    empty = bpy.data.objects.new(name, None)
+    empty[SOURCE_NAME] = name
+    # Drawn as a small cube in the 3D View, where control points are spheres.
+    empty.empty_display_type = "CUBE"
+    empty.empty_display_size = 0.05
+    o = georef.origin(scene)
+    empty.location = Vector((location[0] - o[0], location[1] - o[1], location[2] - o[2]))
+    state.control_collection(scene, name=state.TIE_COLLECTION).objects.link(empty)
+    empty.photo_control.is_tie = True
+    return empty
+
+
 def read_survey_file(path):
     """The bytes of a survey file at a Blender path (// relative), at most the core's size limit."""
     return survey_files.read_file(bpy.path.abspath(path))
@@ -240,6 +274,7 @@ def mark_control_point(context, obj):
             rpt_("'{}' is not an Empty: only Empties can be control points").format(obj.name)
         )
     obj.photo_control.is_control = True
+    obj.photo_control.is_tie = False  # a tie point marked as control: its position is now known
     coll = state.control_collection(context.scene)
     if obj.name not in coll.objects:
         coll.objects.link(obj)

@@ -3,7 +3,9 @@
 
 - ``Object.photo_match`` (PR_PhotoMatch): on a camera, its photo, image points, settings and last
   result. One camera per photo; several photo matches can live in one scene.
-- ``Object.photo_control`` (PR_ControlPoint): on an Empty, marks it as a control point.
+- ``Object.photo_control`` (PR_ControlPoint): on an Empty, marks it as a control point (known
+  position) or a tie point (position unknown, found by Solve Block), and keeps a tie point's
+  standard errors from the last block adjustment.
 Update callbacks only tag redraws: they run whenever the property is set (by the UI, a script or
 one of our own operators, in the middle of its work), so anything more there, and above all an
 operator call, would run at times nobody chose.
@@ -172,6 +174,12 @@ class PR_PhotoMatch(bpy.types.PropertyGroup):
     )
     last_solve_ms: FloatProperty(default=0.0, description="How long the last solve took, milliseconds")
     error_input: StringProperty(default="", description="Digest of the input the last error was about")
+    lens_group: StringProperty(
+        name="Lens Group",
+        description="Photo matches with the same lens group share one lens (focal length, principal "
+        "point, distortion) in Solve Block; empty: a lens of its own",
+        default="",
+    )
     focal_unknown: BoolProperty(
         name="Lens Unknown",
         description="No trustworthy focal length (New Photo Match found none in EXIF): the solve frees it "
@@ -185,6 +193,21 @@ class PR_ControlPoint(bpy.types.PropertyGroup):
     """Marks an Empty as a control point: a known 3D position for photo matching."""
 
     is_control: BoolProperty(name="Control Point", default=False, update=_redraw)
+    is_tie: BoolProperty(
+        name="Tie Point",
+        description="A point seen in several photos whose position Solve Block finds",
+        default=False,
+        update=_redraw,
+    )
+    # After Solve Block: the tie point was placed (its position is known), and its standard errors.
+    placed: BoolProperty(default=False)
+    has_std_error: BoolProperty(default=False)
+    std_error: FloatVectorProperty(
+        name="Standard Error",
+        description="Standard errors of the adjusted position in X, Y, Z (world units)",
+        size=3,
+        precision=5,
+    )
 
 
 classes = (PR_ImagePoint, PR_PhotoMatch, PR_ControlPoint)

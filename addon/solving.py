@@ -42,22 +42,35 @@ def solve_camera(context, cam, detect_outliers=True, progress=False, initial=Non
         ) from exc
     result["image_size"] = data["image_size"]
     result["solve_seconds"] = time.perf_counter() - start
-    # Checks that need the solution, still before any write.
+    check_placement(scene, cam, result)
+    return result, place(context, cam, result, rescale)
+
+
+def check_placement(scene, cam, result):
+    """The checks that need the solution, before any write: raises ResectionError if `cam` cannot
+    show it (its parent, or a lens beyond Blender's limits)."""
     placement.local_matrix(cam, photo_problem.camera_matrix(result, scene))
     photo_problem.lens_settings(cam, result)
+
+
+def place(context, cam, result, rescale=None, resolution=True):
+    """Write a checked solution to `cam` (pose, lens, residuals, keyframes); returns the messages.
+
+    resolution=False leaves the render resolution alone (a block sets it for the scene camera only)."""
+    scene = context.scene
     messages = []
     for message in (
         placement.single_user_data(cam),
         lens.single_user_clip(cam),
         photo_size.apply_rescale(cam, rescale),
-        photo_setup.use_photo_resolution(scene, cam),
+        photo_setup.use_photo_resolution(scene, cam) if resolution else None,
         photo_problem.apply_result(cam, result),
         placement.keyframe(cam, scene.frame_current),
         lens.show_undistorted(cam, result),
     ):
         if message:
             messages.append(message)
-    return result, messages
+    return messages
 
 
 def diagnose(context, cam):

@@ -6,6 +6,7 @@ import contextlib
 import bpy
 
 CONTROL_COLLECTION = "Control Points"
+TIE_COLLECTION = "Tie Points"
 
 
 def tag_redraw(context=None):
@@ -70,11 +71,20 @@ def control_points(scene):
     )
 
 
-def control_collection(scene, create=True):
-    """The "Control Points" collection, linked to the scene (created on demand)."""
-    coll = bpy.data.collections.get(CONTROL_COLLECTION)
+def is_tie_point(obj):
+    return obj is not None and obj.type == "EMPTY" and obj.photo_control.is_tie
+
+
+def tie_points(scene):
+    """Tie-point Empties of the scene, by name."""
+    return sorted((o for o in scene.objects if is_tie_point(o)), key=lambda o: o.name)
+
+
+def control_collection(scene, create=True, name=CONTROL_COLLECTION):
+    """The "Control Points" (or `name`) collection, linked to the scene (created on demand)."""
+    coll = bpy.data.collections.get(name)
     if coll is None and create:
-        coll = bpy.data.collections.new(CONTROL_COLLECTION)
+        coll = bpy.data.collections.new(name)
     if coll is not None and create and coll.name not in scene.collection.children:
         scene.collection.children.link(coll)
     return coll

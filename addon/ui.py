@@ -4,7 +4,7 @@
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from . import control_list, focal_policy, georef, live, photo_problem, result_text, solving, state
+from . import block, control_list, focal_policy, georef, live, photo_problem, result_text, solving, state
 
 
 class PR_UL_pairs(bpy.types.UIList):
@@ -63,7 +63,9 @@ class PhotoMatchPanel:
                     depress=obj == cam,
                 )
                 op.camera = obj.name
-            box.operator("resect.solve_all", icon="FILE_REFRESH")
+            row = box.row(align=True)
+            row.operator("resect.solve_all", icon="FILE_REFRESH")
+            row.operator("resect.solve_block", icon="CON_CAMERASOLVER")
         if cam is None:
             draw_control_points(layout, context, None)
             layout.label(text="No photo match selected", icon="INFO")
@@ -90,6 +92,7 @@ class PhotoMatchPanel:
         # The camera model at a glance: focal length, fixed or solved, and where it came from.
         box = layout.box()
         box.label(text=focal_policy.model_text(cam), icon="CAMERA_DATA", translate=False)
+        box.prop(pm, "lens_group", text="Lens Group", icon="LINKED")
         row = box.row(align=True)
         row.prop(cam.data, "lens", text="mm")
         row.prop(pm, "solve_focal", text="Solve", toggle=True)
@@ -155,7 +158,10 @@ def draw_control_points(layout, context, cam):
     row = col.row(align=True)
     row.operator("resect.add_control_point", text="At Cursor").source = "CURSOR"
     row.operator("resect.add_control_point", text="At Vertices").source = "VERTICES"
-    col.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
+    row = col.row(align=True)
+    row.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
+    row.operator("resect.new_tie_point", text="New Tie Point", icon="MESH_CUBE")
+    draw_measures(layout, context)
     if georef.ORIGIN in scene:
         o = georef.origin(scene)
         text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])
@@ -177,6 +183,32 @@ def draw_control_points(layout, context, cam):
         else:
             text = iface_("{name} is in no photo yet").format(name=chosen.name)
         wrapped(box, text, wrap_width(context), "IMAGE_DATA")
+
+
+def draw_measures(layout, context):
+    """The active tie point's adjusted position and standard errors, and the distance between two
+    selected Empties with its standard error (block.distance)."""
+    scene = context.scene
+    obj = getattr(context, "active_object", None)
+    if state.is_tie_point(obj):
+        pc = obj.photo_control
+        box = layout.box()
+        col = box.column(align=True)
+        col.label(text=iface_("Tie point {name}").format(name=obj.name), icon="MESH_CUBE", translate=False)
+        if not pc.placed:
+            col.label(text="Not solved yet: pick it in two photos, then Solve Block")
+        else:
+            xyz = georef.world(obj, scene)
+            for axis, value, k in zip("XYZ", xyz, range(3)):
+                err = iface_(" ± {e:.4f}").format(e=pc.std_error[k]) if pc.has_std_error else ""
+                col.label(text=f"{axis} {value:.4f}{err}", translate=False)
+    selected = [o for o in getattr(context, "selected_objects", []) or [] if o.type == "EMPTY"]
+    if len(selected) == 2:
+        length, err = block.distance(selected[0], selected[1], scene)
+        text = iface_("Distance {a} - {b}: {d:.4f}").format(a=selected[0].name, b=selected[1].name, d=length)
+        if err is not None:
+            text += iface_(" ± {e:.4f}").format(e=err)
+        wrapped(layout.box(), text, wrap_width(context), "DRIVER_DISTANCE")
 
 
 def wrap_width(context):

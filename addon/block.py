@@ -1,0 +1,210 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Solve Block: every photo match of the scene in one adjustment (core.adjust_json), and back.
+
+`block_input` gathers each photo through photo_problem.problem_input (its pairs, photo size and
+interior), gives the photos of one lens group one lens, and names every point by its Empty's object
+name (unique in the .blend): a control point has its known world position (georef.world), a tie point
+none. `solve_block` checks everything the result needs before the first write, then places every
+oriented camera through the path a single Solve takes (solving.place) and moves every tie point's
+Empty to its adjusted position with its standard errors.
+"""
+
+import math
+import time
+
+import bpy
+import numpy as np
+from bpy.app.translations import pgettext_rpt as rpt_
+from mathutils import Vector
+
+from ..core import ResectionError, adjust_json
+from . import georef, photo_problem, photo_size, placement, solving, state
+
+
+def lens_name(cam):
+    """The block lens of a photo match: its lens group, or a lens of its own."""
+    group = cam.photo_match.lens_group.strip()
+    return group if group else rpt_("{camera} (own lens)").format(camera=cam.name)
+
+
+def ready(scene):
+    """Why Solve Block cannot run now (for poll), or "" when it can."""
+    cams = state.photo_matches(scene)
+    if len(cams) < 2:
+        return rpt_("Solve Block needs two or more photo matches (Solve places a single photo)")
+    if not any(len(cam.photo_match.points) for cam in cams):
+        return rpt_("Nothing to solve: pick control or tie points in the photos first")
+    return ""
+
+
+def block_input(context):
+    """(the core's adjust_json input, [(camera, {block point name: pair name}, rescale)]).
+
+    Raises ResectionError naming the photo when one cannot take part (no photo, a deleted Empty,
+    a camera that cannot be placed); nothing is changed."""
+    scene = context.scene
+    why = ready(scene)
+    if why:
+        raise ResectionError(why)
+    context.view_layer.update()  # matrix_world of Empties moved by a script
+    lenses, photos, controls, meta = {}, [], {}, []
+    remove_outliers = False
+    for cam in state.photo_matches(scene):
+        data = photo_problem.problem_input(cam, scene, update=False, ties=True)
+        placement.check(cam)
+        rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
+        name = lens_name(cam)
+        if name not in lenses:  # the first photo of a group (by name) gives its lens
+            lenses[name] = {
+                "name": name,
+                "focal_length": data["focal_length"],
+                "principal_point": data["principal_point"],
+                "distortion": data["distortion"],
+                "solve": data["solve"],
+            }
+        remove_outliers |= data["remove_outliers"]
+        names, points = {}, []
+        for pair, point in zip(cam.photo_match.points, data["points"]):
+            empty = pair.control_point
+            if not state.is_tie_point(empty):
+                controls[empty.name] = {"name": empty.name, "world": point["world"]}
+            names[empty.name] = pair.name
+            points.append(
+                {k: point[k] for k in ("image", "weight", "enabled", "check")} | {"name": empty.name}
+            )
+        photos.append(
+            {
+                "name": cam.name,
+                "lens": name,
+                "image_units": "px",
+                "image_size": data["image_size"],
+                "points": points,
+            }
+        )
+        meta.append((cam, names, rescale))
+    data = {
+        "lenses": list(lenses.values()),
+        "control_points": list(controls.values()),
+        "photos": photos,
+        "remove_outliers": remove_outliers,
+    }
+    return data, meta
+
+
+def photo_result(entry, result, names, image_size):
+    """One photo's part of the block result in the form a single Solve stores (apply_result and the
+    panel read it): residuals under the pair names, the block's figures alongside."""
+    out = dict(entry)
+    lens = next(ln for ln in result["lenses"] if ln["name"] == entry["lens"])
+    out["solved"] = lens["solved"]
+    lens_std = lens.get("std_errors") or {}
+    if lens_std:
+        out["std_errors"] = dict(out.get("std_errors") or {}) | lens_std
+    out["residuals"] = [dict(r, name=names.get(r["name"], r["name"])) for r in entry["residuals"]]
+    out["image_size"] = image_size
+    out["sigma0"] = result["sigma0"]
+    out["iterations"] = result["iterations"]
+    out["converged"] = result["converged"]
+    out["seed"] = {"method": entry.get("method") or "block"}
+    out["outliers"] = [
+        names.get(o["name"], o["name"]) for o in result["outliers"] if o["photo"] == entry["name"]
+    ]
+    out["warnings"] = list(result["warnings"])
+    out["block"] = True
+    return out
+
+
+def _adjust(data, context):
+    try:
+        with state.busy(context):
+            return adjust_json(data)
+    except ResectionError:
+        raise
+    except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
+        # A bug in the adjustment must not become a traceback or a half-placed block.
+        raise ResectionError(
+            rpt_(
+                "the block adjustment failed unexpectedly ({}: {exc}); the scene is unchanged. "
+                "Please report this with the .blend file"
+            ).format(type(exc).__name__, exc=exc)
+        ) from exc
+
+
+def solve_block(context):
+    """Adjust every photo match of the scene together and write the result; returns
+    (result, messages). Raises ResectionError and changes nothing when the block cannot be solved."""
+    scene = context.scene
+    data, meta = block_input(context)
+    start = time.perf_counter()
+    result = _adjust(data, context)
+    seconds = time.perf_counter() - start
+    by_name = {p["name"]: p for p in result["photos"]}
+    placed = []
+    for (cam, names, rescale), photo in zip(meta, data["photos"]):
+        entry = by_name[cam.name]
+        if not entry["oriented"]:
+            continue
+        r = photo_result(entry, result, names, photo["image_size"])
+        r["solve_seconds"] = seconds
+        solving.check_placement(scene, cam, r)
+        placed.append((cam, r, rescale))
+    if not placed:
+        raise ResectionError(rpt_("the block adjustment oriented none of the photos"))
+    ties = []
+    for point in result["points"]:
+        empty = bpy.data.objects.get(point["name"])
+        if point["kind"] != "tie" or point["world"] is None or not state.is_tie_point(empty):
+            continue
+        if empty.library is not None:
+            raise ResectionError(
+                rpt_("the tie point '{name}' is linked from a library and cannot be moved").format(
+                    name=empty.name
+                )
+            )
+        ties.append((empty, point))
+    # Every check is done: from here on only writes.
+    messages = []
+    for cam, r, rescale in placed:
+        messages += solving.place(context, cam, r, rescale, resolution=cam == scene.camera)
+    for empty, point in ties:
+        place_point(empty, scene, point["world"], point["std_errors"])
+    context.view_layer.update()  # matrix_world of the moved Empties, for georef.world and the panel
+    not_oriented = [p["name"] for p in result["photos"] if not p["oriented"]]
+    if not_oriented:
+        messages.append(
+            rpt_("Not oriented, left where they were: {names}").format(names=", ".join(not_oriented))
+        )
+    return result, messages
+
+
+def place_point(empty, scene, world, std):
+    """Move a tie point's Empty to `world` (original coordinates) through matrix_world, with its
+    standard errors (None when the block gave none)."""
+    local = Vector(georef.to_local(scene, world))
+    if empty.parent is None:
+        georef.set_exact(empty, scene, world)
+    else:
+        mw = empty.matrix_world.copy()
+        mw.translation = local
+        empty.matrix_world = mw
+    pc = empty.photo_control
+    pc.placed = True
+    pc.has_std_error = std is not None
+    if std is not None:
+        pc.std_error = std
+
+
+def distance(a, b, scene):
+    """(distance, standard error or None) between two Empties in world units.
+
+    The standard error combines the two points' standard errors in X, Y, Z (a control point has
+    none), neglecting the correlations between them, which the block does not keep."""
+    pa, pb = np.array(georef.world(a, scene)), np.array(georef.world(b, scene))
+    d = pb - pa
+    length = float(np.linalg.norm(d))
+    errors = [o.photo_control.std_error if o.photo_control.has_std_error else None for o in (a, b)]
+    if all(e is None for e in errors) or length == 0.0:
+        return length, None
+    g = d / length
+    var = sum(float(np.sum((g * np.array(e)) ** 2)) for e in errors if e is not None)
+    return length, math.sqrt(var)

@@ -1,0 +1,224 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Solve Block on the installed extension: tie points, lens groups, undo, save and reopen.
+
+A synthetic scene in float64: three cameras around the origin (the truth), control points and tie
+points seen by all of them, pixels projected here with a plain pinhole (not the add-on's projection).
+"""
+
+import importlib
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+from tests.blender import helpers
+from tests.blender.test_mistakes import snapshot
+
+SIZE = (800, 600)
+LENS_MM, SENSOR_MM = 30.0, 36.0
+STATIONS = [(6.0, -8.0, 3.0), (-2.0, -9.5, 2.5), (-8.0, -5.0, 3.5)]
+CONTROL = [(-1.0, -1.0, 0.0), (1.2, -0.8, 0.3), (0.9, 1.1, -0.2), (-1.1, 0.9, 0.8), (0.1, 0.2, 1.4)]
+TIES = [tuple(p) for p in np.random.default_rng(1).uniform(-1.0, 1.0, (16, 3)).round(3)]
+
+
+def module(api, name):
+    return importlib.import_module(api.__name__.rsplit(".", 1)[0] + "." + name)
+
+
+def look_at(station):
+    """cam_to_world rotation (columns: camera x, y, z axes) of a camera at `station` looking at 0."""
+    c = np.asarray(station, dtype=float)
+    z = c / np.linalg.norm(c)  # the camera looks down -z
+    x = np.cross((0.0, 0.0, 1.0), z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def pixel(station, rotation, world):
+    """Pinhole projection in pixels (top-left origin, v down), principal point at the centre."""
+    c = LENS_MM / SENSOR_MM * SIZE[0]
+    q = rotation.T @ (np.asarray(world, dtype=float) - np.asarray(station, dtype=float))
+    return (SIZE[0] / 2 + c * q[0] / -q[2], SIZE[1] / 2 - c * q[1] / -q[2])
+
+
+def make_block(api, tmp_image, n_photos=3, control=CONTROL, group="Camera A"):
+    """Photo matches of the truth with every control point paired; returns (cameras, truths)."""
+    cams, truths = [], []
+    for i, station in enumerate(STATIONS[:n_photos]):
+        cam = api.new_photo_match(tmp_image(*SIZE, name=f"photo{i}.png"))
+        cam.data.lens, cam.data.sensor_fit, cam.data.sensor_width = LENS_MM, "AUTO", SENSOR_MM
+        cam.photo_match.lens_group = group
+        cam.photo_match.live_solve = False
+        cams.append(cam)
+        truths.append((station, look_at(station)))
+    for k, xyz in enumerate(control):
+        empty = api.add_control_point(f"CP{k}", xyz)
+        for cam, (station, rot) in zip(cams, truths):
+            api.add_image_point(cam, empty, pixel(station, rot, xyz))
+    return cams, truths
+
+
+def add_ties(api, cams, truths, points=TIES):
+    ties = []
+    for k, xyz in enumerate(points):
+        tie = api.add_tie_point(f"Tie{k}")  # at the 3D cursor (the origin): far from its truth
+        for cam, (station, rot) in zip(cams, truths):
+            api.add_image_point(cam, tie, pixel(station, rot, xyz))
+        ties.append(tie)
+    return ties
+
+
+def pick_tie(api, cams, truths, xyz, name="Picked"):
+    """A tie point made with New Tie Point and picked with the picking tool in every photo."""
+    assert bpy.ops.resect.new_tie_point("EXEC_DEFAULT", name=name) == {"FINISHED"}
+    tie = bpy.context.view_layer.objects.active
+    assert tie.photo_control.is_tie and not tie.photo_control.is_control
+    for cam, (station, rot) in zip(cams, truths):
+        with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+            assert bpy.ops.resect.pick_point("EXEC_DEFAULT", pixel=pixel(station, rot, xyz)) == {"FINISHED"}
+        assert cam.photo_match.points[-1].control_point == tie
+    return tie
+
+
+def world(api, obj):
+    return np.array(module(api, "georef").world(obj, bpy.context.scene))
+
+
+def test_solve_block_places_every_camera_and_tie_point(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    ties = add_ties(api, cams, truths)
+    picked_truth = (-0.4, -0.2, 0.6)
+    ties.append(pick_tie(api, cams, truths, picked_truth))
+    truth_of = dict(zip([t.name for t in ties], [*TIES, picked_truth]))
+    assert "Tie Points" in bpy.data.collections
+    assert {o.name for o in bpy.data.collections["Tie Points"].objects} == set(truth_of)
+    # A single Solve leaves the tie pairs out (their positions are unknown) and still solves.
+    single = api.solve(cams[0])
+    assert {r["name"] for r in single["residuals"]} == {f"CP{k}" for k in range(len(CONTROL))}
+
+    result = api.solve_block()
+    assert result["converged"]
+    assert len(result["lenses"]) == 1  # one lens group: one lens
+    for cam, (station, rot), entry in zip(cams, truths, result["photos"]):
+        assert entry["name"] == cam.name and entry["oriented"]
+        assert np.max(np.abs(np.array(entry["position"]) - station)) < 1e-6
+        # Picked pixels are float32 in Blender (about 3e-5 px at 800 px): rotations to 1e-7.
+        assert np.max(np.abs(np.array(entry["rotation"]) - rot)) < 1e-7
+        mw = np.array(cam.matrix_world)
+        assert np.max(np.abs(mw[:3, 3] - station)) < 1e-5  # float32 in Blender
+        assert np.max(np.abs(mw[:3, :3] - rot)) < 1e-6
+        assert cam.photo_match.has_result
+        # Every pair has its residual from the block, tie pairs included (noise-free: tiny).
+        assert all(p.has_residual for p in cam.photo_match.points)
+        assert max(np.hypot(*p.residual) for p in cam.photo_match.points) < 1e-4
+        assert helpers.max_reprojection_px(bpy.context.scene, cam, api) < 2e-3  # Blender's projection
+    for tie in ties:
+        pc = tie.photo_control
+        assert pc.placed and pc.has_std_error
+        assert np.max(np.abs(world(api, tie) - truth_of[tie.name])) < 1e-6
+        assert np.max(np.abs(np.array(tie.matrix_world.translation) - truth_of[tie.name])) < 1e-5
+        assert all(e >= 0.0 for e in pc.std_error)
+
+
+def test_distance_between_two_tie_points_with_its_standard_error(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    rng = np.random.default_rng(4)
+    for cam in cams:  # half-pixel noise: standard errors that are not zero
+        for p in cam.photo_match.points:
+            p.image = (p.image[0] + rng.normal(0, 0.5), p.image[1] + rng.normal(0, 0.5))
+    ties = add_ties(api, cams, truths)
+    for cam in cams:
+        for p in cam.photo_match.points[len(CONTROL) :]:
+            p.image = (p.image[0] + rng.normal(0, 0.5), p.image[1] + rng.normal(0, 0.5))
+    result = api.solve_block()
+    points = {p["name"]: p for p in result["points"]}
+    a, b = ties[0], ties[1]
+    length, err = module(api, "block").distance(a, b, bpy.context.scene)
+    expected = np.linalg.norm(np.array(points[b.name]["world"]) - points[a.name]["world"])
+    assert length == pytest.approx(expected, abs=1e-9)
+    assert length == pytest.approx(np.linalg.norm(np.subtract(TIES[1], TIES[0])), abs=0.05)
+    sa, sb = np.array(a.photo_control.std_error), np.array(b.photo_control.std_error)
+    assert sa == pytest.approx(points[a.name]["std_errors"], rel=1e-5)
+    g = (world(api, b) - world(api, a)) / length
+    assert err == pytest.approx(np.sqrt(np.sum((g * sa) ** 2) + np.sum((g * sb) ** 2)), rel=1e-5)
+    assert 1e-5 < err < 0.05
+
+
+def test_lens_groups_share_a_lens_and_photos_without_one_have_their_own(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    cams[2].photo_match.lens_group = ""
+    result = api.solve_block()
+    lens_of = {p["name"]: p["lens"] for p in result["photos"]}
+    assert lens_of[cams[0].name] == lens_of[cams[1].name] == "Camera A"
+    assert lens_of[cams[2].name] != "Camera A"
+    assert len(result["lenses"]) == 2
+
+
+def test_solve_block_undo_and_save_reopen(api, tmp_image, tmp_path):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    pick_tie(api, cams, truths, (-0.4, -0.2, 0.6))
+    bpy.context.view_layer.update()
+    bpy.ops.ed.undo_push(message="before block")
+    before = snapshot()
+    assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}
+    after = snapshot()
+    assert after != before
+    bpy.ops.ed.undo()
+    assert snapshot() == before
+    assert not bpy.data.objects["Tie0"].photo_control.placed
+    bpy.ops.ed.redo()
+    assert snapshot() == after
+    path = str(tmp_path / "block.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    std = tuple(bpy.data.objects["Tie0"].photo_control.std_error)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    assert snapshot() == after
+    tie = bpy.data.objects["Tie0"]
+    assert tie.photo_control.is_tie and tie.photo_control.placed
+    assert tuple(tie.photo_control.std_error) == pytest.approx(std)
+    assert bpy.data.objects["Picked"].photo_control.is_tie
+    groups = {o.photo_match.lens_group for o in bpy.data.objects if o.type == "CAMERA"}
+    assert groups == {"Camera A"}
+
+
+def test_one_photo_is_refused_with_a_message_and_the_scene_untouched(api, tmp_image):
+    cams, truths = make_block(api, tmp_image, n_photos=1)
+    add_ties(api, cams, truths)
+    before = snapshot()
+    with pytest.raises(api.ResectionError, match="two or more photo matches"):
+        api.solve_block()
+    assert snapshot() == before
+    assert not bpy.ops.resect.solve_block.poll()
+    with pytest.raises(RuntimeError, match="two or more photo matches"):
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    assert snapshot() == before
+
+
+def test_no_control_is_refused_with_one_message_and_the_scene_untouched(api, tmp_image):
+    cams, truths = make_block(api, tmp_image, control=())
+    add_ties(api, cams, truths)
+    bpy.context.view_layer.update()
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    message = str(info.value)
+    assert "Cannot solve the block" in message and "control" in message, message
+    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
+    assert snapshot() == before
+    assert not bpy.data.objects["Tie0"].photo_control.placed
+
+
+def test_tie_point_api_refuses_bad_input_and_adds_nothing(api):
+    before = snapshot()
+    for name, location in [("", None), ("a\x00b", None), ("T", (0.0, float("nan"), 0.0)), ("T", (1, 2))]:
+        with pytest.raises(api.ResectionError):
+            api.add_tie_point(name, location)
+    assert snapshot() == before
+    tie = api.add_tie_point("T", (1.0, 2.0, 3.0))
+    bpy.context.view_layer.update()
+    assert tuple(tie.matrix_world.translation) == pytest.approx((1.0, 2.0, 3.0))
+    assert tie.users_collection[0].name == "Tie Points"
+    assert Vector(tie.location) == Vector((1.0, 2.0, 3.0))
