@@ -26,7 +26,7 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from . import block, photo_setup, report_image, solving, state
+from . import block, measure, photo_setup, report_image, solving, state
 
 __all__ = [
     "ResectionError",
@@ -36,6 +36,7 @@ __all__ = [
     "export_camera",
     "image_points",
     "import_control_points",
+    "measure_tie_points",
     "new_photo_match",
     "solve",
     "solve_block",
@@ -68,6 +69,14 @@ def solve_block():
     the scene unchanged."""
     result, _ = block.solve_block(bpy.context)
     return result
+
+
+def measure_tie_points():
+    """Intersect every tie point picked in two or more solved photos with the cameras and lenses held,
+    and move its Empty there; returns {name: (world xyz, standard errors xyz or None, intersection
+    angle in degrees)}. Raises ResectionError, changing nothing, when none can be measured."""
+    measured, _ = measure.measure(bpy.context)
+    return measured
 
 
 def new_photo_match(image_path):

@@ -37,11 +37,12 @@ def ready(scene):
     return ""
 
 
-def block_input(context):
+def block_input(context, own_lenses=False):
     """(the core's adjust_json input, [(camera, {block point name: pair name}, rescale)]).
 
-    Raises ResectionError naming the photo when one cannot take part (no photo, a deleted Empty,
-    a camera that cannot be placed); nothing is changed."""
+    own_lenses=True gives every photo its camera's lens as it is now, whatever its lens group (for
+    measuring with the cameras held, measure.py). Raises ResectionError naming the photo when one
+    cannot take part (no photo, a deleted Empty, a camera that cannot be placed); nothing is changed."""
     scene = context.scene
     why = ready(scene)
     if why:
@@ -53,7 +54,7 @@ def block_input(context):
         data = photo_problem.problem_input(cam, scene, update=False, ties=True)
         placement.check(cam)
         rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
-        name = lens_name(cam)
+        name = cam.name if own_lenses else lens_name(cam)
         if name not in lenses:  # the first photo of a group (by name) gives its lens
             lenses[name] = {
                 "name": name,

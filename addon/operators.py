@@ -15,6 +15,7 @@ from . import (
     focal_policy,
     georef,
     live,
+    measure,
     photo_editor,
     photo_problem,
     photo_setup,
@@ -444,6 +445,39 @@ class RESECT_OT_solve_block(Reporting, bpy.types.Operator):
         return {"FINISHED"}
 
 
+class RESECT_OT_measure_tie_points(Reporting, bpy.types.Operator):
+    """Measure every tie point picked in two or more solved photos: its 3D position and standard
+    errors from the photos, with the cameras held as they are"""
+
+    bl_idname = "resect.measure_tie_points"
+    bl_label = "Measure Tie Points"
+    bl_options = {"REGISTER", "UNDO"}
+    failure = n_("Cannot measure: {error}")
+
+    @classmethod
+    def poll(cls, context):
+        if not measure.measurable(context.scene):
+            cls.poll_message_set("Pick a tie point in two or more solved photos first")
+            return False
+        return True
+
+    def run(self, context):
+        measured, missed = measure.measure(context)
+        self.report(
+            {"INFO"},
+            rpt_("Measured {n} tie point(s): {names}").format(n=len(measured), names=", ".join(measured)),
+        )
+        if missed:
+            self.report(
+                {"WARNING"},
+                rpt_("Not measured (rays nearly parallel or behind a camera): {names}").format(
+                    names=", ".join(missed)
+                ),
+            )
+        state.tag_redraw(context)
+        return {"FINISHED"}
+
+
 class RESECT_OT_pair_remove(Reporting, bpy.types.Operator):
     """Remove the active pair from the photo match"""
 
@@ -586,6 +620,7 @@ classes = (
     RESECT_OT_solve_all,
     RESECT_OT_new_tie_point,
     RESECT_OT_solve_block,
+    RESECT_OT_measure_tie_points,
     RESECT_OT_pair_remove,
     RESECT_OT_pair_auto,
 )

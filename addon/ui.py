@@ -66,6 +66,7 @@ class PhotoMatchPanel:
             row = box.row(align=True)
             row.operator("resect.solve_all", icon="FILE_REFRESH")
             row.operator("resect.solve_block", icon="CON_CAMERASOLVER")
+            box.operator("resect.measure_tie_points", icon="DRIVER_DISTANCE")
         if cam is None:
             draw_control_points(layout, context, None)
             layout.label(text="No photo match selected", icon="INFO")

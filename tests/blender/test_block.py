@@ -222,3 +222,45 @@ def test_tie_point_api_refuses_bad_input_and_adds_nothing(api):
     assert tuple(tie.matrix_world.translation) == pytest.approx((1.0, 2.0, 3.0))
     assert tie.users_collection[0].name == "Tie Points"
     assert Vector(tie.location) == Vector((1.0, 2.0, 3.0))
+
+
+def test_measure_tie_points_with_the_cameras_held(api, tmp_image):
+    """Cameras solved photo by photo (Solve); a tie point picked afterwards is measured at once."""
+    cams, truths = make_block(api, tmp_image)
+    for cam in cams:
+        api.solve(cam)
+    assert not bpy.ops.resect.measure_tie_points.poll()  # no tie point yet
+    exact, noisy = (0.3, -0.4, 0.5), (-0.5, 0.6, -0.2)
+    rng = np.random.default_rng(7)
+    tie_exact = api.add_tie_point("Exact")
+    tie_noisy = api.add_tie_point("Noisy")
+    for cam, (station, rot) in zip(cams, truths):
+        api.add_image_point(cam, tie_exact, pixel(station, rot, exact))
+        u, v = pixel(station, rot, noisy)
+        api.add_image_point(cam, tie_noisy, (u + rng.normal(0, 0.5), v + rng.normal(0, 0.5)))
+    bpy.context.view_layer.update()
+    cameras_before = [cam.matrix_world.copy() for cam in cams]
+    assert bpy.ops.resect.measure_tie_points.poll()
+    assert bpy.ops.resect.measure_tie_points("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert [cam.matrix_world for cam in cams] == cameras_before  # held
+    assert np.max(np.abs(world(api, tie_exact) - exact)) < 1e-5
+    pc = tie_noisy.photo_control
+    assert pc.placed and pc.has_std_error
+    std = np.array(pc.std_error)
+    err = world(api, tie_noisy) - noisy
+    assert np.all(std > 1e-4) and np.all(std < 0.05), std
+    assert np.all(np.abs(err) < 4.0 * std), (err, std)
+    measured = api.measure_tie_points()
+    assert set(measured) == {"Exact", "Noisy"}
+    assert measured["Noisy"][2] > 20.0  # intersection angle, degrees
+
+
+def test_measure_is_refused_without_two_solved_photos(api, tmp_image):
+    cams, truths = make_block(api, tmp_image, n_photos=2)
+    add_ties(api, cams, truths)
+    api.solve(cams[0])
+    before = snapshot()
+    assert not bpy.ops.resect.measure_tie_points.poll()
+    with pytest.raises(api.ResectionError, match="two or more solved photos"):
+        api.measure_tie_points()
+    assert snapshot() == before
