@@ -21,7 +21,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.app.translations import pgettext_tip as tip_
 
 from ..core import ResectionError, lens_check, solve_json
-from . import focal_policy, lens, photo_problem, photo_setup, result_text
+from . import focal_policy, lens, photo_problem, photo_setup, result_text, state
 
 # A drag solve slower than this (seconds) is run at a lower rate, never at every mouse step.
 LIVE_BUDGET = 0.05
@@ -57,7 +57,12 @@ def set_error(context, cam, exc):
 
 
 def usable_pairs(cam, include=""):
-    return sum(1 for p in cam.photo_match.points if p.enabled and (not p.held_out or p.name == include))
+    """Pairs a single photo's solve can use: enabled, not held out, not a tie point (no position)."""
+    return sum(
+        1
+        for p in cam.photo_match.points
+        if p.enabled and (not p.held_out or p.name == include) and not state.is_tie_point(p.control_point)
+    )
 
 
 def solve(context, cam, detect_outliers=True, include="", pose_only=False, update=True):
@@ -70,8 +75,10 @@ def solve(context, cam, detect_outliers=True, include="", pose_only=False, updat
     data = photo_problem.problem_input(cam, context.scene, detect_outliers=detect_outliers, update=update)
     if pose_only:
         data["solve"] = {"focal_length": False, "principal_point": False, "distortion": []}
-    for pair, point in zip(cam.photo_match.points, data["points"]):
-        if pair.name == include and pair.enabled and not pair.is_check:
+    pairs = {p.name: p for p in cam.photo_match.points}  # tie pairs are not in data (by name)
+    for point in data["points"]:
+        pair = pairs.get(point["name"])
+        if pair is not None and pair.name == include and pair.enabled and not pair.is_check:
             point["enabled"] = True
     start = time.perf_counter()
     result = solve_json(data)

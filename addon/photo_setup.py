@@ -180,11 +180,15 @@ def exif_lens_group(info, size):
     of one camera and zoom setting share a lens in Solve Block; "" (a lens of its own) without them."""
     if not info:
         return ""
-    camera = " ".join(str(info[k]).strip() for k in ("make", "model") if info.get(k))
-    focal = info.get("focal_length_mm")
-    if not camera or not focal:
+    make, model = (str(info.get(k) or "").strip() for k in ("make", "model"))
+    camera = model if model.lower().startswith(make.lower()) else f"{make} {model}".strip()
+    if info.get("focal_length_mm"):
+        focal = f"{float(info['focal_length_mm']):g} mm"
+    elif info.get("focal_length_35mm"):
+        focal = f"{float(info['focal_length_35mm']):g} mm (35 mm equivalent)"
+    else:
         return ""
-    return f"{camera} {float(focal):g} mm {size[0]}x{size[1]}"
+    return f"{camera} {focal} {size[0]}x{size[1]}" if camera else ""
 
 
 def use_photo_resolution(scene, cam):

@@ -13,6 +13,8 @@ import pytest
 from mathutils import Vector
 
 from tests.blender import helpers
+from tests.blender.test_editor import _Recorder
+from tests.blender.test_exif import app1, camera_tags, jpeg, tiff_bytes  # noqa: F401  (jpeg: fixture)
 from tests.blender.test_mistakes import snapshot
 
 SIZE = (800, 600)
@@ -89,7 +91,12 @@ def test_solve_block_places_every_camera_and_tie_point(api, tmp_image):
     cams, truths = make_block(api, tmp_image)
     ties = add_ties(api, cams, truths)
     picked_truth = (-0.4, -0.2, 0.6)
+    for cam in cams:  # as a user picks: each click solves its photo alone (the tie pair left out)
+        cam.photo_match.live_solve = True
     ties.append(pick_tie(api, cams, truths, picked_truth))
+    for cam, (station, _) in zip(cams, truths):
+        assert cam.photo_match.has_result and not cam.photo_match.error
+        assert np.max(np.abs(np.array(cam.matrix_world)[:3, 3] - station)) < 1e-4
     truth_of = dict(zip([t.name for t in ties], [*TIES, picked_truth]))
     assert "Tie Points" in bpy.data.collections
     assert {o.name for o in bpy.data.collections["Tie Points"].objects} == set(truth_of)
@@ -264,3 +271,58 @@ def test_measure_is_refused_without_two_solved_photos(api, tmp_image):
     with pytest.raises(api.ResectionError, match="two or more solved photos"):
         api.measure_tie_points()
     assert snapshot() == before
+
+
+def test_photos_of_one_exif_camera_and_focal_length_join_one_lens_group(api, jpeg):  # noqa: F811
+    tags = camera_tags(focal=(24, 1), make="NIKON CORPORATION", model="NIKON D7000")
+    a = api.new_photo_match(jpeg(320, 240, app1(tiff_bytes(*tags)), name="a.jpg"))
+    b = api.new_photo_match(jpeg(320, 240, app1(tiff_bytes(*tags)), name="b.jpg"))
+    zoomed = camera_tags(focal=(35, 1), make="NIKON CORPORATION", model="NIKON D7000")
+    c = api.new_photo_match(jpeg(320, 240, app1(tiff_bytes(*zoomed)), name="c.jpg"))
+    canon = api.new_photo_match(jpeg(320, 240, app1(tiff_bytes(*camera_tags(f35=28))), name="d.jpg"))
+    bare = api.new_photo_match(jpeg(320, 240, name="e.jpg"))
+    assert (
+        a.photo_match.lens_group == b.photo_match.lens_group == "NIKON CORPORATION NIKON D7000 24 mm 320x240"
+    )
+    assert c.photo_match.lens_group == "NIKON CORPORATION NIKON D7000 35 mm 320x240"
+    assert canon.photo_match.lens_group == "Canon EOS 5D 28 mm (35 mm equivalent) 320x240"
+    assert bare.photo_match.lens_group == ""  # no EXIF: a lens of its own
+
+
+def _panel_labels(api):
+    from types import SimpleNamespace
+
+    ui = module(api, "ui")
+    log = []
+    ui.PhotoMatchPanel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
+    return log
+
+
+def test_panel_shows_the_block_buttons_the_tie_point_and_a_distance(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    ties = add_ties(api, cams, truths)
+    bpy.context.view_layer.objects.active = cams[0]
+    log = _panel_labels(api)
+    for op in ("resect.solve_block", "resect.new_tie_point", "resect.measure_tie_points"):
+        assert ("operator", op) in log
+    assert ("prop", "lens_group") in log
+    bpy.context.view_layer.objects.active = ties[0]
+    labels = [t for kind, t in _panel_labels(api) if kind == "label"]
+    assert "Not solved yet: pick it in two photos, then Solve Block" in labels
+    rng = np.random.default_rng(2)
+    for cam in cams:
+        for p in cam.photo_match.points:
+            p.image = (p.image[0] + rng.normal(0, 0.3), p.image[1] + rng.normal(0, 0.3))
+    api.solve_block()
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj in (ties[0], ties[1]))
+    bpy.context.view_layer.objects.active = ties[0]
+    labels = [t for kind, t in _panel_labels(api) if kind == "label"]
+    x, y, z = world(api, ties[0])
+    e = ties[0].photo_control.std_error
+    assert f"X {x:.4f} \u00b1 {e[0]:.4f}" in labels, labels
+    assert f"Z {z:.4f} \u00b1 {e[2]:.4f}" in labels
+    length, err = module(api, "block").distance(ties[0], ties[1], bpy.context.scene)
+    assert any(
+        t.startswith("Distance Tie0 - Tie1: ") and f"{length:.4f} \u00b1 {err:.4f}" in t for t in labels
+    )
