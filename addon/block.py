@@ -50,7 +50,14 @@ def block_input(context, own_lenses=False):
     context.view_layer.update()  # matrix_world of Empties moved by a script
     lenses, photos, controls, meta = {}, [], {}, []
     remove_outliers = False
-    for cam in state.photo_matches(scene):
+    cams = [cam for cam in state.photo_matches(scene) if len(cam.photo_match.points)]
+    if len(cams) < 2:
+        raise ResectionError(
+            rpt_("Solve Block needs pairs in two or more photo matches; only {names} has any").format(
+                names=", ".join(cam.name for cam in cams)
+            )
+        )
+    for cam in cams:  # a photo match without pairs is left out (solve_block says so)
         data = photo_problem.problem_input(cam, scene, update=False, ties=True)
         placement.check(cam)
         rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
@@ -170,6 +177,9 @@ def solve_block(context):
     for empty, point in ties:
         place_point(empty, scene, point["world"], point["std_errors"])
     context.view_layer.update()  # matrix_world of the moved Empties, for georef.world and the panel
+    left_out = sorted({cam.name for cam in state.photo_matches(scene)} - {cam.name for cam, _, _ in meta})
+    if left_out:
+        messages.append(rpt_("Left out (no pairs): {names}").format(names=", ".join(left_out)))
     not_oriented = [p["name"] for p in result["photos"] if not p["oriented"]]
     if not_oriented:
         messages.append(

@@ -403,8 +403,8 @@ def export_pairs(context, cam):
     """The pairs of a photo match as text (name,X,Y,Z,u,v), world coordinates in float64."""
     rows = []
     for pair in cam.photo_match.points:
-        if pair.control_point is None:
-            continue
+        if pair.control_point is None or state.is_tie_point(pair.control_point):
+            continue  # a tie point's position is unknown: not a row of known X, Y, Z
         xyz = georef.world(pair.control_point, context.scene)
         # A pair keeps its control point's full name unless the user renamed it.
         name = control_name(pair.control_point) if pair.name == pair.control_point.name else pair.name

@@ -326,3 +326,15 @@ def test_panel_shows_the_block_buttons_the_tie_point_and_a_distance(api, tmp_ima
     assert any(
         t.startswith("Distance Tie0 - Tie1: ") and f"{length:.4f} \u00b1 {err:.4f}" in t for t in labels
     )
+
+
+def test_a_photo_match_without_pairs_is_left_out_and_tie_pairs_are_not_exported(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    empty = api.new_photo_match(tmp_image(*SIZE, name="unused.png"))
+    assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}
+    empty = bpy.data.objects[empty.name]  # after an undo push, references are looked up again
+    assert not empty.photo_match.has_result
+    assert all(bpy.data.objects[c].photo_match.has_result for c in ("photo0 Camera", "photo1 Camera"))
+    text = module(api, "photo_setup").export_pairs(bpy.context, bpy.data.objects["photo0 Camera"])
+    assert "CP0" in text and "Tie" not in text
