@@ -6,7 +6,7 @@ import pytest
 
 from core import collinearity, fit, refine, selfcal, statistics
 from core.problem import Problem
-from tests import scenes
+from synth import scenes
 
 
 def _scaled(rng, kind, n):
