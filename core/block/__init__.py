@@ -13,6 +13,8 @@ Modules, from the bottom up:
 - :mod:`.statistics`: sigma0, standard errors and data snooping over all observations.
 - :mod:`.diagnostics`: plain words for what the block cannot determine.
 - :mod:`.contract`: ``adjust_json(dict) -> dict``.
+- :mod:`.colmap_text`, :mod:`.odm_export`: COLMAP's text model in and out, OpenDroneMap's gcp_list.txt
+  out.
 """
 
 from .contract import adjust_json  # noqa: E402

@@ -1,0 +1,87 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A block's control points as OpenDroneMap's ``gcp_list.txt``, for ODM to take the block over.
+
+The file is the one core/odm_gcp.py reads: the coordinate system on the first line, then one line
+``geo_x geo_y geo_z im_x im_y image_name gcp_name`` per image point of a control point. The image
+points are written as the adjust_json input holds them (pixels from the top-left of the image, y
+down: ODM's convention and ours), the world positions as surveyed, every number in its shortest exact
+form, so reading the file back gives the same doubles. Left out: tie points (ODM finds its own),
+disabled picks and check points (ODM would use a check point as control).
+"""
+
+from pathlib import Path
+
+from ..errors import ResectionError
+from ..exports import _target, _write_files
+from ..odm_gcp import check_odm_crs
+from ..validation import name_list
+from .contract import block_from_json
+
+FILE_NAME = "gcp_list.txt"
+
+
+def _field(name, what):
+    if not isinstance(name, str) or not name or any(c.isspace() for c in name):
+        # ODM splits a line at blanks: a name must be one field.
+        raise ResectionError(f"{what} {name!r}: ODM reads a name without blanks; rename it")
+    return name
+
+
+def odm_gcp_text(data, crs):
+    """The text of a gcp_list.txt for the block `data` (adjust_json input) in the coordinate system `crs`
+    (EPSG:<code>, a PROJ string or WGS84 UTM <zone><N|S>: that of the control points' world values).
+
+    ResectionError for a geographic or unknown coordinate system, photos in mm (ODM needs pixels),
+    names with blanks, or no image point of a control point at all.
+    """
+    if not isinstance(crs, str) or not crs.strip() or "\n" in crs:
+        raise ResectionError(f"the coordinate system must be one line of text, got {crs!r}")
+    check_odm_crs(crs.strip())
+    block_from_json(data)  # the adjust_json input's own checks and messages
+    world = {c["name"]: c["world"] for c in data.get("control_points", [])}
+    lines, mm = [crs.strip()], []
+    for photo in data.get("photos", []):
+        picks = [
+            p
+            for p in photo["points"]
+            if p["name"] in world and p.get("enabled", True) and not p.get("check", False)
+        ]
+        if not picks:
+            continue
+        if photo["image_units"] != "px":
+            mm.append(photo["name"])
+            continue
+        image = _field(photo["name"], "the photo")
+        for p in picks:
+            values = (*world[p["name"]], *p["image"])
+            numbers = " ".join(repr(float(v)) for v in values)
+            lines.append(f"{numbers} {image} {_field(p['name'], 'the control point')}")
+    if mm:
+        raise ResectionError(
+            f"the photos {name_list(mm)} have image points in mm: ODM's GCP file holds pixels; "
+            "give those photos in pixels (image_units 'px' and image_size)"
+        )
+    if len(lines) == 1:
+        raise ResectionError("no photo has an image point of a control point: the GCP file would be empty")
+    return "\n".join(lines) + "\n"
+
+
+def write_odm_gcp(data, crs, path, overwrite=False):
+    """Write :func:`odm_gcp_text` to `path` (a file, or a folder to hold gcp_list.txt); returns the path.
+
+    As core/exports.py: an existing file is replaced only with ``overwrite=True``, the text goes to a
+    temporary file beside it first, and every file-system error is a ResectionError with the file
+    as it was.
+    """
+    target = _target(path)
+    if target.is_dir():
+        target = target / FILE_NAME
+    text = odm_gcp_text(data, crs)
+    if target.exists() and not target.is_file():
+        raise ResectionError(f"{target} is not a regular file: give a file name for the GCP file")
+    if target.exists() and not overwrite:
+        raise ResectionError(f"{target} already exists: choose another name, or confirm overwriting it")
+    if not target.parent.is_dir():
+        raise ResectionError(f"cannot write {target}: the folder {target.parent} does not exist")
+    _write_files({Path(target): text})
+    return target
