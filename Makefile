@@ -81,6 +81,7 @@ demo: .venv/.installed .venv-bpy50/.installed $(ZIP)
 # .venv-cvnew holds the newest OpenCV wheel, timed beside the fastest one (4.11, in .venv).
 bench: .venv/.installed .venv-cvnew/.installed .venv-bpy50/.installed $(ZIP)
 	.venv/bin/python -m bench
+	.venv/bin/python -m bench.block
 	.venv-bpy50/bin/python -m bench.blender_drag --zip $(ZIP)
 
 clean:
