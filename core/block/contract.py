@@ -5,7 +5,9 @@ Input: ``lenses`` [{name, focal_length, principal_point, distortion, solve}], ``
 [{name, world, sigma (optional: one number or three, world units; without it the point is fixed)}],
 ``photos`` [{name, lens, image_units, image_size, points: [{name, image, weight, enabled, check}]}];
 a point name that is not a control point is a tie point. Optional: ``convergence``,
-``detect_outliers`` (default true), ``remove_outliers`` (default false), as for ``solve_json``.
+``detect_outliers`` (default true), ``remove_outliers`` (default false), as for ``solve_json``;
+``correlations`` (default false): add ``parameters`` and ``correlation_all``, the correlation matrix of
+every pose and free lens parameter of the block.
 
 Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
@@ -28,12 +30,21 @@ import numpy as np
 from .. import interior, rotation
 from ..contract import _flag, _mapping, _number, _require, _show, _vector
 from ..errors import ResectionError
+from ..parameters import POSE
 from ..validation import MAX_DISTORTION, name_list
 from . import adjust, bootstrap, model, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
 
-INPUT_KEYS = {"lenses", "control_points", "photos", "convergence", "detect_outliers", "remove_outliers"}
+INPUT_KEYS = {
+    "lenses",
+    "control_points",
+    "photos",
+    "convergence",
+    "detect_outliers",
+    "remove_outliers",
+    "correlations",
+}
 LENS_KEYS = {"name", "focal_length", "principal_point", "distortion", "solve"}
 SOLVE_KEYS = {"focal_length", "principal_point", "distortion"}
 CONTROL_KEYS = {"name", "world", "sigma"}
@@ -307,9 +318,26 @@ def adjust_json(data):
     """
     with np.errstate(all="ignore"):
         block, sizes = block_from_json(data)
+        wanted = _flag(data.get("correlations", False), "correlations")
         _check_tie_checks(block)
         result = adjust.run(block, **_options(data))
-        return _output(block, sizes, result)
+        out = _output(block, sizes, result)
+        if wanted:
+            out.update(_correlations(block, result))
+        return out
+
+
+def _correlations(block, result):
+    """``parameters`` (``<photo>.<X0 ... kappa>``, ``<lens>.<focal_length ... k3>``) and ``correlation_all``
+    (their correlation matrix, null where undefined), the names spelled as the single photo's."""
+    lay = result.layout
+    names = [f"{block.photo_names[p]}.{n}" for p in lay.photos for n in POSE]
+    for i, slots in enumerate(lay.lens_slots):
+        names += [f"{block.lenses[i].name}.{LENS_PARAMETERS[s]}" for s in slots]
+    pixel = [i for i, ln in enumerate(block.lenses) if ln.size]
+    corr = statistics.camera_correlation(result.stats, lay, result.state, pixel)
+    matrix = None if corr is None else [[_none_nan(x) for x in row] for row in corr.tolist()]
+    return {"parameters": names, "correlation_all": matrix}
 
 
 def _lens_output(block, lens_i, result):

@@ -115,3 +115,35 @@ def snooping(stats, lay, block):
     proj = np.einsum("oab,oa->ob", vecs, ev.residuals)
     t = np.sum(proj * proj * inv_vals, axis=1) / stats.sigma0**2
     return t, critical(len(lay.obs), stats.redundancy)
+
+
+def camera_correlation(stats, lay, state, pixel_lenses):
+    """The correlation matrix of every pose (X0, Y0, Z0, omega, phi, kappa per photo of the layout) and
+    every free lens parameter, in the layout's column order, from the full inverse of the reduced
+    camera system (schur.covariance's Q_cc: the camera block of N^-1, Triggs et al. 2000, eq. 23);
+    NaN for the angles at phi = +-90 deg and for held columns. y0 of a lens in `pixel_lenses` is
+    reported in pixels (v down), so its correlations change sign. None without covariance."""
+    if stats.covariance is None:
+        return None
+    n = lay.n_c
+    q = stats.covariance.q_cc[:n, :n]
+    g = np.eye(n)
+    undefined = []
+    for i, p in enumerate(lay.photos):
+        opk = rotation.opk_from_world_to_image(state.rotations[p].T)
+        if abs(np.cos(opk[1])) < 1e-9:
+            undefined += range(6 * i + 3, 6 * i + 6)
+        else:
+            g[6 * i + 3 : 6 * i + 6, 6 * i + 3 : 6 * i + 6] = np.linalg.inv(
+                rotation.local_from_opk_jacobian(*opk)
+            )
+    for lens in pixel_lenses:
+        slots = list(lay.lens_slots[lens])
+        if 2 in slots:
+            g[lay.lens_offset[lens] + slots.index(2)] *= -1.0
+    cof = g @ q @ g.T
+    cof[undefined, :] = np.nan
+    cof[:, undefined] = np.nan
+    d = np.diag(cof)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return cof / np.sqrt(np.outer(d, d))
