@@ -1,6 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Command line: ``python -m core solve INPUT.json`` prints the result as JSON.
 
+``adjust INPUT.json`` does the same for a block of photos; ``odm-gcp INPUT.json CRS`` prints the
+block's control points as OpenDroneMap's gcp_list.txt (core/block/odm_export.py), CRS being its
+coordinate system (e.g. EPSG:32633).
+
 On bad input nothing is printed on stdout, one line starting with ``error:`` goes to stderr and the
 exit code is 2. INPUT.json may be ``-`` for standard input. At most MAX_INPUT_BYTES are read (an
 endless stream ends there); numbers with more digits than a double holds, nesting deeper than the
@@ -14,11 +18,15 @@ import sys
 import warnings
 
 from .block import adjust_json
+from .block.odm_export import odm_gcp_text
 from .bounded_read import read_bounded
 from .contract import solve_json
 from .errors import ResectionError
 
-USAGE = "usage: python -m core solve|adjust INPUT.json   (INPUT.json may be - for standard input)"
+USAGE = (
+    "usage: python -m core solve|adjust INPUT.json, or python -m core odm-gcp INPUT.json CRS   "
+    "(INPUT.json may be - for standard input)"
+)
 # 32 MiB: about 230,000 points (README: measured times). Larger input is refused before it is parsed.
 MAX_INPUT_BYTES = 32 * 1024 * 1024
 # Integer literals longer than this cannot be a coordinate (a double holds at most ~309 digits):
@@ -97,6 +105,10 @@ def _write(text):
 
 
 def run(args):
+    if len(args) == 3 and args[0] == "odm-gcp":
+        data = _parse(_read(args[1], MAX_INPUT_BYTES), args[1])
+        _write(odm_gcp_text(data, args[2]))
+        return
     if len(args) != 2 or args[0] not in ("solve", "adjust"):
         raise ResectionError(USAGE)
     path = args[1]

@@ -2,6 +2,11 @@
 """OpenDroneMap's gcp_list.txt written from a block: read back by core/odm_gcp.py to the same doubles,
 and refused (nothing written) where ODM could not take it."""
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -11,6 +16,7 @@ from core.odm_gcp import image_sightings, odm_control_points, read_odm_gcp
 from synth import block_scenes
 
 CRS = "EPSG:32633"
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
@@ -111,3 +117,15 @@ def test_input_the_adjustment_refuses_is_refused_with_its_message(data):
     data["photos"][0]["lens"] = "nobody"
     with pytest.raises(ResectionError, match="nobody"):
         odm_gcp_text(data, CRS)
+
+
+def test_command_line_prints_the_file_or_one_error_line(data, tmp_path):
+    path = tmp_path / "block.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    run = [sys.executable, "-m", "core", "odm-gcp", str(path)]
+    proc = subprocess.run([*run, CRS], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == odm_gcp_text(data, CRS)
+    proc = subprocess.run([*run, "EPSG:4326"], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.startswith("error: ") and "geographic" in proc.stderr and proc.stderr.count("\n") == 1
