@@ -258,6 +258,14 @@ def solution_to_json(problem, solution, size):
         if not on:
             entry["enabled"] = False
         residuals.append(entry)
+    corr_all = solution.full_correlation
+    if size and corr_all is not None and "y0" in solution.parameter_names:
+        # v0 = h/2 - y0 (interior.py): in pixels the principal point's v runs against the photo's y,
+        # so its correlations with every other parameter change sign.
+        k = list(solution.parameter_names).index("y0")
+        corr_all = [
+            [-c if (i == k) != (j == k) else c for j, c in enumerate(row)] for i, row in enumerate(corr_all)
+        ]
     std = None
     if solution.std_position is not None:
         std = {"position": solution.std_position, "omega_phi_kappa": solution.std_opk_deg}
@@ -287,7 +295,7 @@ def solution_to_json(problem, solution, size):
         "std_errors": std,
         "correlation": solution.correlation,
         "parameters": list(solution.parameter_names),
-        "correlation_all": solution.full_correlation,
+        "correlation_all": corr_all,
         "outliers": list(solution.outliers),
         "swaps": [list(pair) for pair in solution.swaps],
         "check_rms": solution.check_rms,

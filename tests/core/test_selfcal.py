@@ -160,3 +160,34 @@ def test_focal_length_is_required_unless_solved(six_points):
     data.pop("focal_length")
     with pytest.raises(ResectionError, match="focal_length"):
         solve_json(data)
+
+
+def test_pixel_output_turns_the_principal_points_correlations_with_its_axis():
+    """In pixels v0 = h/2 - y0: every correlation of the principal point's v changes sign, and a pixel
+    solve reports what the same photo solved in a y-up frame reports, with that sign."""
+    scene = scenes.epnp_scene(np.random.default_rng(11), 15)
+    photo = scene.noisy(np.random.default_rng(12), 0.5)
+    size = (640, 480)
+    points = [
+        {"name": f"P{i}", "world": [float(v) for v in w], "image": [float(v) for v in p]}
+        for i, (w, p) in enumerate(zip(scene.world, photo))
+    ]
+    solve_all = {"focal_length": True, "principal_point": True, "distortion": ["k1"]}
+    up = solve_json({"image_units": "mm", "focal_length": 780.0, "points": points, "solve": solve_all})
+    pixels = [dict(p, image=[p["image"][0] + 320.0, 240.0 - p["image"][1]]) for p in points]
+    down = solve_json(
+        {
+            "image_units": "px",
+            "image_size": list(size),
+            "focal_length": 780.0,
+            "points": pixels,
+            "solve": solve_all,
+        }
+    )
+    assert up["parameters"] == down["parameters"]
+    k = up["parameters"].index("y0")
+    a, b = np.array(up["correlation_all"]), np.array(down["correlation_all"])
+    sign = np.ones(len(a))
+    sign[k] = -1.0
+    assert np.allclose(b, a * np.outer(sign, sign), atol=1e-6)
+    assert abs(a[k, up["parameters"].index("X0")]) > 1e-3  # the test has a sign to check
