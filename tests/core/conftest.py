@@ -1,4 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
+"""Fixtures of the core tests (the published Casa Grande example, small scenes) and hypothesis profiles."""
+
 import copy
 import json
 import os
