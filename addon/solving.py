@@ -9,7 +9,7 @@ import numpy as np
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError, diagnose_json, exports, solve_json
-from . import lens, photo_problem, photo_setup, photo_size, placement, result_text, state
+from . import lens, mesh_points, photo_problem, photo_setup, photo_size, placement, result_text, state
 
 
 def solve_camera(context, cam, detect_outliers=True, progress=False, initial=None):
@@ -54,6 +54,7 @@ def solve_camera(context, cam, detect_outliers=True, progress=False, initial=Non
         photo_problem.apply_result(cam, result),
         placement.keyframe(cam, scene.frame_current),
         lens.show_undistorted(cam, result),
+        mesh_points.reproject_derived(context, cam),
     ):
         if message:
             messages.append(message)
