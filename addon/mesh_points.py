@@ -49,14 +49,16 @@ def cast(context, origin, direction):
 def face_snap_points(context, obj, index, matrix):
     """World positions of the vertices and edge midpoints of face `index` of the evaluated `obj`."""
     evaluated = obj.evaluated_get(context.evaluated_depsgraph_get())
-    mesh = evaluated.to_mesh()
+    # A mesh object's evaluated data is its evaluated mesh: read in place (no copy of a large scan);
+    # curves, text and metaballs are turned into a temporary mesh.
+    mesh = evaluated.data if evaluated.type == "MESH" else evaluated.to_mesh()
     try:
-        if not 0 <= index < len(mesh.polygons):
+        if mesh is None or not 0 <= index < len(mesh.polygons):
             return []
-        ids = list(mesh.polygons[index].vertices)
-        corners = [matrix @ mesh.vertices[i].co for i in ids]
+        corners = [matrix @ mesh.vertices[i].co for i in mesh.polygons[index].vertices]
     finally:
-        evaluated.to_mesh_clear()
+        if evaluated.type != "MESH":
+            evaluated.to_mesh_clear()
     midpoints = [(a + b) / 2.0 for a, b in zip(corners, corners[1:] + corners[:1], strict=True)]
     return corners + midpoints
 
