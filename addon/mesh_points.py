@@ -47,7 +47,8 @@ def cast(context, origin, direction):
 
 
 def face_snap_points(context, obj, index, matrix):
-    """World positions of the vertices and edge midpoints of face `index` of the evaluated `obj`."""
+    """(world position, vertex index or None) of the vertices, then the edge midpoints, of face
+    `index` of the evaluated `obj`."""
     evaluated = obj.evaluated_get(context.evaluated_depsgraph_get())
     # A mesh object's evaluated data is its evaluated mesh: read in place (no copy of a large scan);
     # curves, text and metaballs are turned into a temporary mesh.
@@ -55,26 +56,27 @@ def face_snap_points(context, obj, index, matrix):
     try:
         if mesh is None or not 0 <= index < len(mesh.polygons):
             return []
-        corners = [matrix @ mesh.vertices[i].co for i in mesh.polygons[index].vertices]
+        ids = list(mesh.polygons[index].vertices)
+        corners = [matrix @ mesh.vertices[i].co for i in ids]
     finally:
         if evaluated.type != "MESH":
             evaluated.to_mesh_clear()
     midpoints = [(a + b) / 2.0 for a, b in zip(corners, corners[1:] + corners[:1], strict=True)]
-    return corners + midpoints
+    return list(zip(corners, ids, strict=True)) + [(m, None) for m in midpoints]
 
 
 def snap(context, region, rv3d, mouse, hit):
-    """The hit location, moved to the nearest vertex or edge midpoint of its face drawn within
-    SNAP_RADIUS of the mouse (region pixels), if there is one."""
+    """(location, vertex index or None): the hit location, or the nearest vertex or edge midpoint of
+    its face drawn within SNAP_RADIUS of the mouse (region pixels), if there is one."""
     location, obj, index, matrix = hit
-    best, best_d = location, SNAP_RADIUS
-    for point in face_snap_points(context, obj, index, matrix):
+    best, best_d = (location, None), SNAP_RADIUS
+    for point, vertex in face_snap_points(context, obj, index, matrix):
         xy = view3d_utils.location_3d_to_region_2d(region, rv3d, point)
         if xy is None:  # behind the view
             continue
         d = (xy - Vector(mouse)).length
         if d <= best_d:
-            best, best_d = point, d
+            best, best_d = (point, vertex), d
     return best
 
 
@@ -94,15 +96,25 @@ def unique_name(scene, base):
     return name
 
 
-def attach(empty, obj, matrix):
-    """Parent `empty` to the hit object, keeping its world position, so it follows the object.
+def attach(empty, obj, matrix, vertex=None):
+    """Parent `empty` to the hit object, keeping its world position, so it follows the object; to
+    the vertex it sits on (vertex parenting) when given one, so it follows edits of the mesh too.
 
     Instanced geometry is hit with the instance's matrix, not the object's: such a point stays
-    unparented (returns False), as there is no object of that instance to follow."""
+    unparented (returns False), as there is no object of that instance to follow. A vertex of a
+    mesh with modifiers is not followed: their vertices need not be the object's own."""
     mw = obj.matrix_world
     if any(abs(mw[i][j] - matrix[i][j]) > 1e-6 for i in range(4) for j in range(4)):
         empty.parent = None
         return False
+    if vertex is not None and obj.type == "MESH" and not obj.modifiers and vertex < len(obj.data.vertices):
+        empty.parent = obj
+        empty.parent_type = "VERTEX"
+        empty.parent_vertices[0] = vertex
+        # The parent's matrix is then a translation to the vertex (world): the Empty sits on it.
+        empty.matrix_parent_inverse.identity()
+        empty.matrix_basis = Matrix.Identity(4)
+        return True
     world = empty.matrix_world.copy()
     empty.parent = obj
     empty.matrix_parent_inverse = mw.inverted_safe()
@@ -110,13 +122,14 @@ def attach(empty, obj, matrix):
     return True
 
 
-def place(context, name, location, obj, matrix):
-    """A control point named `name` at a hit `location` (scene coordinates), attached to `obj`."""
+def place(context, name, location, obj, matrix, vertex=None):
+    """A control point named `name` at a hit `location` (scene coordinates), attached to `obj` (to
+    its vertex `vertex` when it sits on one)."""
     scene = context.scene
     o = georef.origin(scene)
     empty = photo_setup.add_control_point(context, name, [location[k] + o[k] for k in range(3)])
     empty.matrix_world = Matrix.Translation(location)
-    attach(empty, obj, matrix)
+    attach(empty, obj, matrix, vertex)
     return empty
 
 

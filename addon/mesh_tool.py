@@ -53,11 +53,12 @@ class RESECT_OT_place_control_point(Reporting, bpy.types.Operator):
         hit = mesh_points.cast(context, *mesh_points.view_ray(region, rv3d, mouse))
         if hit is None:
             raise ResectionError(rpt_("no surface under the mouse: click on a mesh to place a control point"))
-        location = mesh_points.snap(context, region, rv3d, mouse, hit) if self.snap else hit[0]
-        obj = hit[1]
-        empty = mesh_points.place(
-            context, mesh_points.unique_name(context.scene, obj.name), location, obj, hit[3]
+        location, vertex = (
+            mesh_points.snap(context, region, rv3d, mouse, hit) if self.snap else (hit[0], None)
         )
+        obj = hit[1]
+        name = mesh_points.unique_name(context.scene, obj.name)
+        empty = mesh_points.place(context, name, location, obj, hit[3], vertex)
         for other in context.selected_objects:
             other.select_set(False)
         empty.select_set(True)

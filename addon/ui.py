@@ -156,6 +156,7 @@ def draw_control_points(layout, context, cam):
     row.operator("resect.add_control_point", text="At Cursor").source = "CURSOR"
     row.operator("resect.add_control_point", text="At Vertices").source = "VERTICES"
     col.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
+    col.operator("resect.project_picks", text="Project Picks onto Mesh", icon="MOD_SHRINKWRAP")
     if georef.ORIGIN in scene:
         o = georef.origin(scene)
         text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])

@@ -110,6 +110,18 @@ def test_a_click_lands_on_the_surface_and_follows_the_object(house):
     # A second click on the same object gets the next name.
     (second,) = _click(_screen((1.2, -HY, 0.6)))
     assert second.name == "Walls.002"
+    # A point snapped to a vertex follows the vertex itself (vertex parenting): an edit of the mesh.
+    corner = Vector(T.CONTROL_POINTS["Wall FL base"])
+    (on_vertex,) = _click(_screen(corner + Vector((0.1, 0.0, 0.1))), snap=True)
+    bpy.context.view_layer.update()
+    assert on_vertex.parent == walls and on_vertex.parent_type == "VERTEX"
+    vertex = walls.data.vertices[on_vertex.parent_vertices[0]]
+    assert (walls.matrix_world @ vertex.co - on_vertex.matrix_world.translation).length < 1e-5
+    vertex.co.z -= 0.5
+    walls.data.update()
+    bpy.context.view_layer.update()
+    assert (walls.matrix_world @ vertex.co - on_vertex.matrix_world.translation).length < 1e-5
+    assert (on_vertex.matrix_world.translation - corner).length == pytest.approx(0.5, abs=1e-5)
     # Moving (and turning) the walls takes the point along, through matrix_world.
     local = walls.matrix_world.inverted() @ hit
     walls.matrix_world = (
@@ -118,6 +130,8 @@ def test_a_click_lands_on_the_surface_and_follows_the_object(house):
     bpy.context.view_layer.update()
     assert (empty.matrix_world.translation - walls.matrix_world @ local).length < 1e-5
     assert (empty.matrix_world.translation - hit).length > 1.0
+    moved_vertex = walls.matrix_world @ vertex.co
+    assert (on_vertex.matrix_world.translation - moved_vertex).length < 1e-5
     # The solve reads the moved position (georef.world, the one reader of control points).
     georef = importlib.import_module(MODULE + ".addon.georef")
     assert Vector(georef.world(empty, bpy.context.scene)) == empty.matrix_world.translation
@@ -125,8 +139,7 @@ def test_a_click_lands_on_the_surface_and_follows_the_object(house):
 
 def _miss():
     """A click where the view shows only sky (the ground hidden): refused, one message, nothing changed."""
-    _, region, _ = _view()
-    override, _, _ = _view()
+    override, region, _ = _view()
     before = snapshot()
     with bpy.context.temp_override(**override), pytest.raises(RuntimeError) as info:
         bpy.ops.resect.place_control_point("EXEC_DEFAULT", mouse=(1.0, region.height - 1.0))
