@@ -6,7 +6,8 @@ instanced geometry is hit; Blender answers from its own BVH of each mesh. A poin
 object is parented to it (its world position kept), so it follows when the object moves; every
 reader takes world positions through matrix_world (georef.world). A "derived" control point was
 cast through a solved camera from a pick on its photo (Project Picks onto Mesh): it carries the
-name of that camera in the DERIVED custom property and is cast again after each solve of it.
+name of that camera in the DERIVED custom property, is cast again after each solve of it, and its
+pair starts out of that camera's solve (it adds nothing to that pose, see project_picks).
 """
 
 import bpy
@@ -183,6 +184,10 @@ def project_picks(context, cam):
         empty = place(context, unique_name(context.scene, pair.name), location, obj, matrix)
         empty[DERIVED] = cam.name
         pair.control_point = empty
+        # Out of this photo's solve: cast through its camera, the point reprojects onto its pick
+        # whatever the pose, so it would only hold the camera where it is and shrink its standard
+        # errors. It is control for other photos of the model ("Use" puts it in anyway).
+        pair.enabled = False
         placed.append(empty.name)
     return placed, missed
 

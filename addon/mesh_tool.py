@@ -95,12 +95,19 @@ class RESECT_OT_project_picks(Reporting, bpy.types.Operator):
         if missed:
             self.report(
                 {"WARNING"},
-                rpt_("Projected {n} pick(s) onto the model; {m} missed it: {names}").format(
-                    n=len(placed), m=len(missed), names=", ".join(missed[:6])
-                ),
+                rpt_(
+                    "Projected {n} pick(s) onto the model (left out of this photo's solve); "
+                    "{m} missed it: {names}"
+                ).format(n=len(placed), m=len(missed), names=", ".join(missed[:6])),
             )
         else:
-            self.report({"INFO"}, rpt_("Projected {n} pick(s) onto the model").format(n=len(placed)))
+            self.report(
+                {"INFO"},
+                rpt_(
+                    "Projected {n} pick(s) onto the model; they are left out of this photo's solve "
+                    "(they reproject onto their picks whatever the pose) and serve as control for others"
+                ).format(n=len(placed)),
+            )
         state.tag_redraw(context)
         return {"FINISHED"}
 

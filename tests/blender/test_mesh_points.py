@@ -240,6 +240,7 @@ def test_project_picks_makes_derived_control_points_that_follow_the_solve(house)
     derived = {pair.name: pair.control_point for pair in pm.points if pair.name in picks}
     assert all(e is not None and e.get("photo_resection_derived") == cam.name for e in derived.values())
     assert all(e.parent is not None for e in derived.values())  # attached to the mesh hit
+    assert not any(pm.points[n].enabled for n in picks)  # out of this photo's solve (see README)
     bpy.context.view_layer.update()
 
     def errors():
@@ -250,16 +251,15 @@ def test_project_picks_makes_derived_control_points_that_follow_the_solve(house)
     rough = errors()
     print(f"\nderived points after the rough solve: max {max(rough) * 1000:.1f} mm off the truth")
     assert 0.005 < max(rough) < 0.3
-    # Every modelled pick as it was, all pairs in: each solve casts the derived points again.
+    # Every modelled pick as it was, all in: the solve casts the derived points again.
     for name in modelled:
         pm.points[name].enabled = True
     for name, uv in saved.items():
         pm.points[name].image = uv
-    for _ in range(4):
-        result = api.solve(cam)
+    result = api.solve(cam)
     bpy.context.view_layer.update()
     final = errors()
-    print(f"derived points after 4 full solves: max {max(final) * 1000:.2f} mm off the truth")
+    print(f"derived points after the full solve: max {max(final) * 1000:.2f} mm off the truth")
     # As close as the solve from the 26 modelled picks (0.3 px noise) allows: a few millimetres,
     # more on the ground far off at a grazing angle.
     assert max(final) < 0.02 and max(final) < max(rough) / 4
