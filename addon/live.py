@@ -21,7 +21,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.app.translations import pgettext_tip as tip_
 
 from ..core import ResectionError, lens_check, solve_json
-from . import focal_policy, lens, photo_problem, photo_setup, result_text
+from . import focal_policy, lens, mesh_points, photo_problem, photo_setup, result_text
 
 # A drag solve slower than this (seconds) is run at a lower rate, never at every mouse step.
 LIVE_BUDGET = 0.05
@@ -100,8 +100,9 @@ def lens_note(context, cam, result):
     return note
 
 
-def apply(context, cam, result):
-    """Place the camera from a result; returns the messages for the report."""
+def apply(context, cam, result, recast=True):
+    """Place the camera from a result; returns the messages for the report. `recast` casts the
+    derived control points again (mesh_points.py): after a full solve, not at every drag step."""
     messages = []
     changed = photo_setup.use_photo_resolution(context.scene, cam)
     if changed:
@@ -109,6 +110,9 @@ def apply(context, cam, result):
     photo_problem.apply_result(cam, result)
     cam.photo_match.last_solve_ms = 1000.0 * result["solve_seconds"]
     note = lens.show_undistorted(cam, result)
+    if note:
+        messages.append(note)
+    note = mesh_points.reproject_derived(context, cam) if recast else None
     if note:
         messages.append(note)
     return messages
@@ -137,7 +141,7 @@ class DragSolver:
         except ResectionError as exc:
             set_error(context, cam, exc)
             return
-        apply(context, cam, result)
+        apply(context, cam, result, recast=False)
         took = result["solve_seconds"]
         # Fast solves run at every step; a slow one waits as long again before the next.
         self.next_at = time.perf_counter() + (took if took > LIVE_BUDGET else 0.0)

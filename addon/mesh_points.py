@@ -5,8 +5,8 @@ A ray is cast with ``Scene.ray_cast`` on the evaluated depsgraph, so modifiers a
 instanced geometry is hit; Blender answers from its own BVH of each mesh. A point placed on an
 object is parented to it (its world position kept), so it follows when the object moves; every
 reader takes world positions through matrix_world (georef.world). A "derived" control point was
-cast through a solved camera from a pick on its photo (Project Picks onto Mesh): it carries the
-name of that camera in the DERIVED custom property, is cast again after each solve of it, and its
+cast through a solved camera from a pick on its photo (Project Picks onto Mesh): it carries
+that camera in the DERIVED custom property, is cast again after each solve of it, and its
 pair starts out of that camera's solve (it adds nothing to that pose, see project_picks).
 """
 
@@ -22,7 +22,8 @@ from . import georef, photo_problem, photo_setup, state
 
 # Ctrl-click snaps to a vertex or edge midpoint of the hit face within this many screen pixels.
 SNAP_RADIUS = 8.0
-# Custom property of a derived control point: the name of the camera it was cast through.
+# Custom property of a derived control point: the camera it was cast through (an ID property
+# pointing to the object, so renaming the camera keeps the link).
 DERIVED = "photo_resection_derived"
 # Object types a ray cast can hit (their evaluated form is a mesh).
 SURFACE_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT"}
@@ -149,7 +150,7 @@ def camera_ray(cam, pixel):
 
 
 def is_derived(empty, cam):
-    return empty is not None and empty.get(DERIVED) == cam.name
+    return empty is not None and empty.get(DERIVED) == cam
 
 
 def project_picks(context, cam):
@@ -182,7 +183,7 @@ def project_picks(context, cam):
     placed = []
     for pair, (location, obj, _index, matrix) in hits:
         empty = place(context, unique_name(context.scene, pair.name), location, obj, matrix)
-        empty[DERIVED] = cam.name
+        empty[DERIVED] = cam
         pair.control_point = empty
         # Out of this photo's solve: cast through its camera, the point reprojects onto its pick
         # whatever the pose, so it would only hold the camera where it is and shrink its standard
@@ -196,11 +197,12 @@ def reproject_derived(context, cam):
     """Cast the derived control points of `cam` again through the camera as it is now (after a solve).
 
     A point whose ray now misses the model stays where it was; returns a note naming them, or None."""
+    derived = [p for p in cam.photo_match.points if is_derived(p.control_point, cam)]
+    if derived:
+        context.view_layer.update()  # the camera's matrix_world as the solve has just placed it
     missed = []
-    for pair in cam.photo_match.points:
+    for pair in derived:
         empty = pair.control_point
-        if not is_derived(empty, cam):
-            continue
         hit = cast(context, *camera_ray(cam, tuple(pair.image)))
         if hit is None:
             missed.append(empty.name)

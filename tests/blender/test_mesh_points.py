@@ -210,13 +210,14 @@ def _rotation_error_deg(a, b):
     return math.degrees(2.0 * math.asin(min(1.0, chord)))
 
 
-def test_project_picks_makes_derived_control_points_that_follow_the_solve(house):
-    api = house
+def _rough_solve_and_projected_picks(api):
+    """The sample solved roughly (six modelled points picked 2 px off), then SURFACE_POINTS picked
+    on the photo only (at their true pixels) and projected onto the house. Returns (camera, names of
+    the picks, names of the modelled pairs, the six true picks {name: uv}, {pick: derived Empty})."""
     scene = bpy.context.scene
     cam = scene.camera
     truth = _true_camera()
     pm = cam.photo_match
-    # A rough first solve: six modelled points, picked 2 px off.
     modelled = [pair.name for pair in pm.points]
     saved = {name: tuple(pm.points[name].image) for name in modelled[:6]}
     for name in modelled[6:]:
@@ -238,17 +239,39 @@ def test_project_picks_makes_derived_control_points_that_follow_the_solve(house)
     bpy.context.view_layer.objects.active = cam
     assert bpy.ops.resect.project_picks("EXEC_DEFAULT", True) == {"FINISHED"}
     derived = {pair.name: pair.control_point for pair in pm.points if pair.name in picks}
-    assert all(e is not None and e.get("photo_resection_derived") == cam.name for e in derived.values())
+    return cam, picks, modelled, saved, derived
+
+
+def _errors(picks, derived):
+    """Distance of each derived point from the true surface point it was picked at."""
+    bpy.context.view_layer.update()
+    return [
+        (derived[n].matrix_world.translation - Vector(p)).length
+        for n, p in zip(picks, SURFACE_POINTS, strict=True)
+    ]
+
+
+def _reprojection_px(cam, picks, derived):
+    """Largest distance between a pick and Blender's projection of its derived point through cam."""
+    bpy.context.view_layer.update()
+    pm = cam.photo_match
+    worst = 0.0
+    for name in picks:
+        u, v = helpers.pixel_of(bpy.context.scene, cam, derived[name].matrix_world.translation)
+        worst = max(worst, math.hypot(u - pm.points[name].image[0], v - pm.points[name].image[1]))
+    return worst
+
+
+def test_project_picks_makes_derived_control_points_that_follow_the_solve(house, tmp_image):
+    api = house
+    scene = bpy.context.scene
+    cam, picks, modelled, saved, derived = _rough_solve_and_projected_picks(api)
+    pm = cam.photo_match
+    assert all(e is not None and e.get("photo_resection_derived") == cam for e in derived.values())
     assert all(e.parent is not None for e in derived.values())  # attached to the mesh hit
     assert not any(pm.points[n].enabled for n in picks)  # out of this photo's solve (see README)
-    bpy.context.view_layer.update()
 
-    def errors():
-        return [
-            (derived[n].matrix_world.translation - Vector(p)).length for n, p in zip(picks, SURFACE_POINTS)
-        ]
-
-    rough = errors()
+    rough = _errors(picks, derived)
     print(f"\nderived points after the rough solve: max {max(rough) * 1000:.1f} mm off the truth")
     assert 0.005 < max(rough) < 0.3
     # Every modelled pick as it was, all in: the solve casts the derived points again.
@@ -258,7 +281,7 @@ def test_project_picks_makes_derived_control_points_that_follow_the_solve(house)
         pm.points[name].image = uv
     result = api.solve(cam)
     bpy.context.view_layer.update()
-    final = errors()
+    final = _errors(picks, derived)
     print(f"derived points after the full solve: max {max(final) * 1000:.2f} mm off the truth")
     # As close as the solve from the 26 modelled picks (0.3 px noise) allows: a few millimetres,
     # more on the ground far off at a grazing angle.
@@ -269,10 +292,57 @@ def test_project_picks_makes_derived_control_points_that_follow_the_solve(house)
     assert pos_error < 0.05
     assert _rotation_error_deg(cam.matrix_world, true_mw) < 0.1
     # The derived points were cast through this camera: Blender's projection lands on their picks.
-    for name in picks:
-        pair = pm.points[name]
-        u, v = helpers.pixel_of(scene, cam, derived[name].matrix_world.translation)
-        assert math.hypot(u - pair.image[0], v - pair.image[1]) < 0.01, name
+    assert _reprojection_px(cam, picks, derived) < 0.01
+    # The derived points as control for another photo of the house, taken from elsewhere (picked
+    # exactly): its solve from them alone matches that photo's true camera.
+    station = Vector((4.0, -15.0, 3.5))
+    turn = (Vector((0.5, 0.0, 1.5)) - station).to_track_quat("-Z", "Y").to_euler()
+    truth = helpers.true_camera(lens=T.TRUE_LENS_MM, location=station, rotation=turn)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    other = api.new_photo_match(tmp_image(*T.RESOLUTION, name="other.png"))
+    other.data.lens, other.data.sensor_width = T.TRUE_LENS_MM, T.SENSOR_WIDTH_MM
+    for name, p in zip(picks, SURFACE_POINTS, strict=True):
+        ray = Vector(p) - station
+        if scene.ray_cast(depsgraph, station, ray.normalized(), distance=ray.length - 0.01)[0]:
+            continue  # hidden from this station
+        u, v = helpers.pixel_of(scene, truth, p)
+        if 10 < u < T.RESOLUTION[0] - 10 and 10 < v < T.RESOLUTION[1] - 10:
+            api.add_image_point(other, derived[name], (u, v))
+    other_true = truth.matrix_world.copy()
+    bpy.data.objects.remove(truth)
+    assert len(other.photo_match.points) >= 8
+    result = api.solve(other)
+    pos_error = (Vector(result["position"]) - other_true.translation).length
+    rot_error = _rotation_error_deg(other.matrix_world, other_true)
+    n = len(other.photo_match.points)
+    print(f"another photo from {n} derived points: {pos_error * 1000:.1f} mm, {rot_error:.4f} deg off")
+    assert pos_error < 0.05 and rot_error < 0.1
+
+
+def test_a_pick_on_the_photo_casts_the_derived_points_again(house):
+    """The picking tool's solve on release (live.release) re-casts them too, as the Solve button does."""
+    api = house
+    cam, picks, modelled, saved, derived = _rough_solve_and_projected_picks(api)
+    pm = cam.photo_match
+    rough = _errors(picks, derived)
+    for name in modelled:
+        pm.points[name].enabled = True
+    for name, uv in saved.items():
+        pm.points[name].image = uv
+    # A new control point, picked on the photo with the picking tool (its true pixel).
+    truth = _true_camera()
+    corner = (HX, 2.5, 0.3)
+    pixel = helpers.pixel_of(bpy.context.scene, truth, corner)
+    bpy.data.objects.remove(truth)
+    api.add_control_point("Extra", corner)
+    pm.next_control = bpy.data.objects["Extra"]
+    assert pm.live_solve
+    with bpy.context.temp_override(**helpers.image_editor(pm.image)):
+        assert bpy.ops.resect.pick_point("EXEC_DEFAULT", pixel=pixel) == {"FINISHED"}
+    assert pm.points[-1].control_point.name == "Extra" and pm.has_result
+    # Cast again through the moved camera (left where they were, they would stay as far off as before).
+    assert _reprojection_px(cam, picks, derived) < 0.01
+    assert max(_errors(picks, derived)) < max(rough) / 4
 
 
 def test_project_picks_refuses_without_open_picks(house):
