@@ -50,7 +50,9 @@ class RESECT_OT_place_control_point(Reporting, bpy.types.Operator):
 
     def run(self, context):
         region, rv3d, mouse = context.region, context.region_data, tuple(self.mouse)
-        hit = mesh_points.cast(context, *mesh_points.view_ray(region, rv3d, mouse))
+        # The first cast on a mesh builds Blender's BVH of it: seconds on a multi-million-face scan.
+        with state.busy(context):
+            hit = mesh_points.cast(context, *mesh_points.view_ray(region, rv3d, mouse))
         if hit is None:
             raise ResectionError(rpt_("no surface under the mouse: click on a mesh to place a control point"))
         location, vertex = (
@@ -91,7 +93,8 @@ class RESECT_OT_project_picks(Reporting, bpy.types.Operator):
 
     def run(self, context):
         cam = state.active_photo_match(context)
-        placed, missed = mesh_points.project_picks(context, cam)
+        with state.busy(context):
+            placed, missed = mesh_points.project_picks(context, cam)
         if missed:
             self.report(
                 {"WARNING"},
