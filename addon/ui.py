@@ -162,6 +162,7 @@ def draw_control_points(layout, context, cam):
     row = col.row(align=True)
     row.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
     row.operator("resect.new_tie_point", text="New Tie Point", icon="MESH_CUBE")
+    col.operator("resect.project_picks", text="Project Picks onto Mesh", icon="MOD_SHRINKWRAP")
     draw_measures(layout, context)
     if georef.ORIGIN in scene:
         o = georef.origin(scene)
