@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import distortion, rotation
+from .. import collinearity, distortion, rotation
 
 # The interior parameters of a lens, in the order of its unknowns.
 LENS_PARAMETERS = ("focal_length", "x0", "y0", "k1", "k2", "k3")
@@ -65,17 +65,7 @@ def jacobians(state, photos, lenses, q):
     x = -q[:, 0] * inv_z
     y = -q[:, 1] * inv_z
     xu = np.stack([x, y], axis=1)
-    r = state.rotations[photos]
-    geo = np.empty((len(q), 2, 6))  # collinearity.jacobian, one rotation per row
-    geo[:, 0, :3] = inv_z[:, None] * (r[:, :, 0] + x[:, None] * r[:, :, 2])
-    geo[:, 1, :3] = inv_z[:, None] * (r[:, :, 1] + y[:, None] * r[:, :, 2])
-    xy = x * y
-    geo[:, 0, 3] = -xy
-    geo[:, 0, 4] = 1.0 + x * x
-    geo[:, 0, 5] = y
-    geo[:, 1, 3] = -1.0 - y * y
-    geo[:, 1, 4] = xy
-    geo[:, 1, 5] = -x
+    geo = collinearity.jacobian(q, state.rotations[photos])  # one rotation per row
     k = state.k[lenses].T
     c = state.focal[lenses][:, None]
     d_xu, d_k = distortion.distort_jacobian(xu, k)
