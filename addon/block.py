@@ -123,19 +123,7 @@ def photo_result(entry, result, names, image_size):
 
 
 def _adjust(data, context):
-    try:
-        with state.busy(context):
-            return adjust_json(data)
-    except ResectionError:
-        raise
-    except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
-        # A bug in the adjustment must not become a traceback or a half-placed block.
-        raise ResectionError(
-            rpt_(
-                "the block adjustment failed unexpectedly ({}: {exc}); the scene is unchanged. "
-                "Please report this with the .blend file"
-            ).format(type(exc).__name__, exc=exc)
-        ) from exc
+    return solving.run_core(context, adjust_json, data, True, rpt_("the block adjustment"), rpt_("the scene"))
 
 
 def solve_block(context):

@@ -12,6 +12,24 @@ from ..core import ResectionError, diagnose_json, exports, solve_json
 from . import lens, mesh_points, photo_problem, photo_setup, photo_size, placement, result_text, state
 
 
+def run_core(context, fn, data, progress, what, unchanged):
+    """fn(data) (a core solve) with Blender's busy indicator; any error but the core's own message
+    becomes one ResectionError naming `what` failed and saying `unchanged` is unchanged: a bug in
+    the core must not become a traceback or a half-placed scene (nothing has been written yet)."""
+    try:
+        with state.busy(context, progress):
+            return fn(data)
+    except ResectionError:
+        raise
+    except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
+        raise ResectionError(
+            rpt_(
+                "{what} failed unexpectedly ({}: {exc}); {unchanged} is unchanged. "
+                "Please report this with the .blend file"
+            ).format(type(exc).__name__, exc=exc, what=what, unchanged=unchanged)
+        ) from exc
+
+
 def solve_camera(context, cam, detect_outliers=True, progress=False, initial=None):
     """Solve and place the camera. Returns (result, messages); raises ResectionError on bad input.
 
@@ -27,19 +45,7 @@ def solve_camera(context, cam, detect_outliers=True, progress=False, initial=Non
     placement.check(cam)
     rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
     start = time.perf_counter()
-    try:
-        with state.busy(context, progress):
-            result = solve_json(data)
-    except ResectionError:
-        raise
-    except (ArithmeticError, LookupError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
-        # A bug in the solver must not become a traceback or a half-placed camera: nothing was written.
-        raise ResectionError(
-            rpt_(
-                "the solver failed unexpectedly ({}: {exc}); the camera is unchanged. "
-                "Please report this with the .blend file"
-            ).format(type(exc).__name__, exc=exc)
-        ) from exc
+    result = run_core(context, solve_json, data, progress, rpt_("the solver"), rpt_("the camera"))
     result["image_size"] = data["image_size"]
     result["solve_seconds"] = time.perf_counter() - start
     check_placement(scene, cam, result)
