@@ -44,36 +44,26 @@ def save_png(pixels, path):
 def render_through(scene, cam, path, engine="BLENDER_WORKBENCH"):
     """Render the scene through `cam` at the photo's size into a PNG; restores the settings after."""
     render = scene.render
-    saved = (
-        scene.camera,
-        render.engine,
-        render.filepath,
-        render.image_settings.file_format,
-        render.film_transparent,
-        scene.view_settings.view_transform,
-    )
     size = state.image_size(cam.photo_match.image)
-    old_size = (render.resolution_x, render.resolution_y, render.resolution_percentage)
+    settings = [
+        (scene, "camera", cam),
+        (render, "engine", engine),
+        (render, "resolution_x", size[0]),
+        (render, "resolution_y", size[1]),
+        (render, "resolution_percentage", 100),
+        (render, "filepath", path),
+        (render.image_settings, "file_format", "PNG"),
+        (render, "film_transparent", False),
+        (scene.view_settings, "view_transform", "Standard"),
+    ]
+    saved = [(owner, name, getattr(owner, name)) for owner, name, _ in settings]
     try:
-        scene.camera = cam
-        render.engine = engine
-        render.resolution_x, render.resolution_y = size
-        render.resolution_percentage = 100
-        render.filepath = path
-        render.image_settings.file_format = "PNG"
-        render.film_transparent = False
-        scene.view_settings.view_transform = "Standard"
+        for owner, name, value in settings:
+            setattr(owner, name, value)
         bpy.ops.render.render(write_still=True)
     finally:
-        (
-            scene.camera,
-            render.engine,
-            render.filepath,
-            render.image_settings.file_format,
-            render.film_transparent,
-            scene.view_settings.view_transform,
-        ) = saved
-        render.resolution_x, render.resolution_y, render.resolution_percentage = old_size
+        for owner, name, value in saved:
+            setattr(owner, name, value)
     image = bpy.data.images.load(path)
     try:
         return image_pixels(image)

@@ -46,3 +46,44 @@ def test_report_image_memory_is_bounded(api, tmp_path):
     assert peak / (width * height) < 48.0
     img = bpy.data.images.load(str(tmp_path / "report_4mp.png"))
     assert tuple(img.size) == (width, height)
+
+
+def test_a_render_through_the_camera_leaves_the_scene_settings_as_they_were(api, tmp_path):
+    from importlib import import_module
+
+    report_image = import_module(api.__name__.rsplit(".", 1)[0] + ".report_image")
+    bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_blend" / "sample.blend"))
+    scene = bpy.context.scene
+    cam = scene.camera
+    other = bpy.data.objects.new("Other", bpy.data.cameras.new("Other"))
+    scene.collection.objects.link(other)
+    scene.camera = other
+    render = scene.render
+    render.engine, render.resolution_x, render.resolution_y = "CYCLES", 320, 200
+    render.resolution_percentage, render.film_transparent = 50, True
+    scene.view_settings.view_transform = "AgX"
+    before = (
+        scene.camera,
+        render.engine,
+        render.resolution_x,
+        render.resolution_y,
+        render.resolution_percentage,
+        render.filepath,
+        render.image_settings.file_format,
+        render.film_transparent,
+        scene.view_settings.view_transform,
+    )
+    pixels = report_image.render_through(scene, cam, str(tmp_path / "render.png"))
+    assert pixels.shape == (800, 1200, 4)
+    after = (
+        scene.camera,
+        render.engine,
+        render.resolution_x,
+        render.resolution_y,
+        render.resolution_percentage,
+        render.filepath,
+        render.image_settings.file_format,
+        render.film_transparent,
+        scene.view_settings.view_transform,
+    )
+    assert after == before
