@@ -17,6 +17,14 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "casa_grande.json"
 
+# pycolmap, COLMAP's own model reader and writer (the oracle of test_block_colmap.py), needs numpy 2:
+# it is in .venv (make test-core runs the file there) but not in the numpy 1.x environments (np124,
+# bpy 4.2 and 5.0) nor bpy 5.3's; there the file is left out rather than skipped.
+try:
+    import pycolmap  # noqa: F401
+except ImportError:
+    collect_ignore = ["test_block_colmap.py"]
+
 
 @pytest.fixture
 def casa():

@@ -3,13 +3,12 @@
 projection lands on our predictions); a model written by pycolmap's writer is read back here."""
 
 import numpy as np
+import pycolmap
 import pytest
 
 from core import ResectionError, adjust_json
 from core.block import colmap_text
 from synth import block_scenes
-
-pycolmap = pytest.importorskip("pycolmap")
 
 
 @pytest.fixture(scope="module")
