@@ -198,7 +198,8 @@ def draw_measures(layout, context):
         col = box.column(align=True)
         col.label(text=iface_("Tie point {name}").format(name=obj.name), icon="MESH_CUBE", translate=False)
         if not pc.placed:
-            col.label(text="Not solved yet: pick it in two photos, then Solve Block")
+            text = iface_("Not solved yet: pick it in two photos, then Solve Block")
+            wrapped(col, text, wrap_width(context), "INFO")
         else:
             xyz = georef.world(obj, scene)
             for axis, value, k in zip("XYZ", xyz, range(3)):

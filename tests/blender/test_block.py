@@ -308,7 +308,9 @@ def test_panel_shows_the_block_buttons_the_tie_point_and_a_distance(api, tmp_ima
     assert ("prop", "lens_group") in log
     bpy.context.view_layer.objects.active = ties[0]
     labels = [t for kind, t in _panel_labels(api) if kind == "label"]
-    assert "Not solved yet: pick it in two photos, then Solve Block" in labels
+    # Wrapped in full over lines that fit the default sidebar (about 42 characters).
+    assert "Not solved yet: pick it in two photos, then Solve Block" in " ".join(labels)
+    assert "Not solved yet: pick it in two photos, then Solve Block" not in labels
     rng = np.random.default_rng(2)
     for cam in cams:
         for p in cam.photo_match.points:
