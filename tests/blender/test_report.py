@@ -62,28 +62,21 @@ def test_a_render_through_the_camera_leaves_the_scene_settings_as_they_were(api,
     render.engine, render.resolution_x, render.resolution_y = "CYCLES", 320, 200
     render.resolution_percentage, render.film_transparent = 50, True
     scene.view_settings.view_transform = "AgX"
-    before = (
-        scene.camera,
-        render.engine,
-        render.resolution_x,
-        render.resolution_y,
-        render.resolution_percentage,
-        render.filepath,
-        render.image_settings.file_format,
-        render.film_transparent,
-        scene.view_settings.view_transform,
-    )
+
+    def settings():
+        return (
+            scene.camera,
+            render.engine,
+            render.resolution_x,
+            render.resolution_y,
+            render.resolution_percentage,
+            render.filepath,
+            render.image_settings.file_format,
+            render.film_transparent,
+            scene.view_settings.view_transform,
+        )
+
+    before = settings()
     pixels = report_image.render_through(scene, cam, str(tmp_path / "render.png"))
     assert pixels.shape == (800, 1200, 4)
-    after = (
-        scene.camera,
-        render.engine,
-        render.resolution_x,
-        render.resolution_y,
-        render.resolution_percentage,
-        render.filepath,
-        render.image_settings.file_format,
-        render.film_transparent,
-        scene.view_settings.view_transform,
-    )
-    assert after == before
+    assert settings() == before
