@@ -106,27 +106,25 @@ def test_bad_input_gives_one_clear_message(good, change, _, message):
     assert message in str(info.value)
 
 
-def test_the_command_line_adjusts_a_block_and_refuses_bad_input(good, tmp_path):
-    path = tmp_path / "block.json"
-    path.write_text(json.dumps(good))
-    proc = subprocess.run(
+def _adjust(path):
+    return subprocess.run(
         [sys.executable, "-m", "core", "adjust", str(path)],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=120,
     )
+
+
+def test_the_command_line_adjusts_a_block_and_refuses_bad_input(good, tmp_path):
+    path = tmp_path / "block.json"
+    path.write_text(json.dumps(good))
+    proc = _adjust(path)
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert len(out["photos"]) == len(good["photos"]) and out["converged"]
     bad = _edit(good, _set(["photos", 0, "lens"], "tele"))
     path.write_text(json.dumps(bad))
-    proc = subprocess.run(
-        [sys.executable, "-m", "core", "adjust", str(path)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    proc = _adjust(path)
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.startswith("error: photo IMG_0: unknown lens 'tele'")
