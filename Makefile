@@ -10,7 +10,7 @@ ZIP := dist/photo_resection-$(VERSION).zip
 VENV_PYTHON = $(PYTHON)
 VENV_VERSION = 3.11
 PIP := -m pip install --quiet --disable-pip-version-check
-SOURCES := blender_manifest.toml __init__.py $(wildcard addon/*.py core/*.py wheels/*.whl)
+SOURCES := blender_manifest.toml __init__.py $(wildcard addon/*.py core/*.py core/*/*.py wheels/*.whl)
 
 .PHONY: test lint test-core test-numpy124 test-blender test-gui \
 	build demo bench screenshots clean

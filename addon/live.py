@@ -20,7 +20,8 @@ import time
 from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.app.translations import pgettext_tip as tip_
 
-from ..core import ResectionError, lens_check, solve_json
+from ..core import ResectionError, solve_json
+from ..core.robustness import lens_check
 from . import focal_policy, lens, mesh_points, photo_problem, photo_setup, result_text, state
 
 # A drag solve slower than this (seconds) is run at a lower rate, never at every mouse step.

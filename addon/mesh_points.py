@@ -16,8 +16,9 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from bpy_extras import view3d_utils
 from mathutils import Matrix, Vector
 
-from ..core import ResectionError, interior
-from ..core.image_projection import pixel_to_undistorted
+from ..core import ResectionError
+from ..core.geometry import interior
+from ..core.geometry.image_projection import pixel_to_undistorted
 from . import georef, photo_problem, photo_setup, state
 
 # Ctrl-click snaps to a vertex or edge midpoint of the hit face within this many screen pixels.
@@ -137,7 +138,8 @@ def place(context, name, location, obj, matrix, vertex=None):
 
 def camera_ray(cam, pixel):
     """(station, direction) in scene coordinates of the ray through a photo pixel (u, v) of the
-    solved camera, the lens distortion of its photo match removed first (core/image_projection.py)."""
+    solved camera, the lens distortion of its photo match removed first
+    (core/geometry/image_projection.py)."""
     pm = cam.photo_match
     size = state.image_size(pm.image)
     c, pp = photo_problem.camera_interior(cam, size)

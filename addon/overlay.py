@@ -13,7 +13,7 @@ import gpu
 from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
-from ..core import image_projection
+from ..core.geometry import image_projection
 from . import control_list, photo_problem, picking, state
 
 PICKED = (1.0, 0.85, 0.1, 1.0)  # yellow: where the user put the point
@@ -39,7 +39,7 @@ def reprojections(cam_obj, scene, size, undistorted=False):
     """Pixel (u, v) of every pair's control point through the camera as it is now, or None.
 
     Through the lens distortion for the original photo; without it for the undistorted one. The
-    projection is the core's (core/image_projection.py), which also gives the solver's residuals.
+    projection is the core's (core/geometry/image_projection.py), which also gives the solver's residuals.
     """
     pairs = cam_obj.photo_match.points
     in_scene = set(scene.objects.keys())  # scene.objects.get searches the scene at every call
@@ -65,7 +65,8 @@ def reprojections(cam_obj, scene, size, undistorted=False):
 
 
 def undistorted_picks(cam_obj, size):
-    """The picked pixels of every pair in the undistorted photo's coordinates (core/image_projection.py)."""
+    """The picked pixels of every pair in the undistorted photo's coordinates
+    (core/geometry/image_projection.py)."""
     picks = [tuple(pair.image) for pair in cam_obj.photo_match.points]
     if not picks:
         return []

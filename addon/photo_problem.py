@@ -15,7 +15,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
 from ..core import ResectionError
-from ..core.rotation import opk_from_world_to_image
+from ..core.geometry.rotation import opk_from_world_to_image
 from . import camera_model, focal_policy, georef, placement, state
 
 
@@ -142,7 +142,7 @@ def initial_from_pose(cam_obj, scene):
 
     matrix_world's rotation is the camera-to-world matrix of the result (camera_matrix above), so
     omega, phi, kappa are those of its transpose, the world-to-image matrix M = R3 R2 R1
-    (core/rotation.py); the position goes back to the original system (georef.py)."""
+    (core/geometry/rotation.py); the position goes back to the original system (georef.py)."""
     rotation = cam_obj.matrix_world.to_quaternion().to_matrix()  # without the object's scale
     world_to_image = [[rotation[j][i] for j in range(3)] for i in range(3)]
     omega, phi, kappa = opk_from_world_to_image(world_to_image)

@@ -8,7 +8,8 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Vector
 
-from ..core import ResectionError, survey_files
+from ..core import ResectionError
+from ..core.formats import survey_files
 from . import exif, georef, photo_size, state
 
 DEFAULT_SENSOR_WIDTH = 36.0
@@ -257,7 +258,7 @@ def read_survey_file(path):
 
 
 def import_control_points(context, text):
-    """Control points from survey text (CSV or whitespace; core/survey_files.py), all or nothing.
+    """Control points from survey text (CSV or whitespace; core/formats/survey_files.py), all or nothing.
 
     The whole file is read before anything is created; Empties of the same name in the Control
     Points collection are moved, others added. A local origin is chosen for large coordinates.

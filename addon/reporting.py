@@ -14,7 +14,7 @@ from bpy.app.translations import pgettext_n as n_
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from ..core.survey_files import NOTHING_IMPORTED
+from ..core.formats.survey_files import NOTHING_IMPORTED
 from . import state
 
 

@@ -8,7 +8,8 @@ import bpy
 import numpy as np
 from bpy.app.translations import pgettext_rpt as rpt_
 
-from ..core import ResectionError, diagnose_json, exports, solve_json
+from ..core import ResectionError, diagnose_json, solve_json
+from ..core.formats import exports
 from . import lens, mesh_points, photo_problem, photo_setup, photo_size, placement, result_text, state
 
 
@@ -97,7 +98,7 @@ def summary(result):
 
 
 def export(cam, path, fmt, overwrite=False):
-    """Write the stored result of `cam` in an export format (core/exports.py); returns the paths.
+    """Write the stored result of `cam` in an export format (core/formats/exports.py); returns the paths.
 
     Refuses (ResectionError, nothing written) an unknown format, a path that is a folder where a
     file is written, and an existing export unless overwrite=True (the operator passes True once

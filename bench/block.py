@@ -14,7 +14,7 @@ For each block:
   with its default tolerances and finite differences, and converged tightly (complex-step
   derivatives, lsmr tolerance 1e-14, ftol = xtol = gtol = 1e-15);
 - COLMAP: pycolmap's Ceres bundle adjuster (``create_default_bundle_adjuster(...).solve()``) with its
-  default options, from the true block written as a COLMAP text model (core/block/colmap_text.py),
+  default options, from the true block written as a COLMAP text model (core/formats/colmap_text.py),
   the lens constant and the control points constant 3D points; the time of ``solve`` alone, beside
   the reading of the model and the set-up, and the linear solver Ceres chose.
 
@@ -38,9 +38,10 @@ from collections import Counter
 import numpy as np
 
 from core import adjust_json
-from core.block import colmap_text, contract, lm, model, schur
+from core.block import contract, lm, model, schur
 from core.block.observations import participating
-from core.exports import FLIP
+from core.formats import colmap_text
+from core.formats.exports import FLIP
 from core.problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
 from synth import block_oracle, block_scenes
 

@@ -6,6 +6,9 @@
 - :func:`solve` with :class:`Problem` -> :class:`Solution`: the typed API in the photo frame.
 - :func:`adjust_json`: a bundle adjustment over a block of photos (core/block/).
 - :class:`ResectionError`: the one exception raised for anything the user can fix.
+
+Layers, from the bottom up: ``geometry``, ``closed_forms``, ``adjustment`` (one photo), ``robustness``,
+``block`` (several photos), ``formats``; this package's own modules are the public API on top.
 """
 
 from .block import adjust_json

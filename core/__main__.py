@@ -2,7 +2,7 @@
 """Command line: ``python -m core solve INPUT.json`` prints the result as JSON.
 
 ``adjust INPUT.json`` does the same for a block of photos; ``odm-gcp INPUT.json CRS`` prints the
-block's control points as OpenDroneMap's gcp_list.txt (core/block/odm_export.py), CRS being its
+block's control points as OpenDroneMap's gcp_list.txt (core/formats/odm_export.py), CRS being its
 coordinate system (e.g. EPSG:32633).
 
 On bad input nothing is printed on stdout, one line starting with ``error:`` goes to stderr and the
@@ -18,10 +18,10 @@ import sys
 import warnings
 
 from .block import adjust_json
-from .block.odm_export import odm_gcp_text
-from .bounded_read import read_bounded
 from .contract import solve_json
 from .errors import ResectionError
+from .formats.bounded_read import read_bounded
+from .formats.odm_export import odm_gcp_text
 
 USAGE = (
     "usage: python -m core solve|adjust INPUT.json, or python -m core odm-gcp INPUT.json CRS   "

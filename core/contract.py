@@ -11,8 +11,10 @@ import numbers
 
 import numpy as np
 
-from . import interior, parameters, solver, validation
+from . import solver, validation
+from .adjustment import parameters
 from .errors import ResectionError
+from .geometry import interior
 from .problem import Problem
 
 INPUT_KEYS = {

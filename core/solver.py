@@ -12,24 +12,14 @@ import math
 
 import numpy as np
 
-from . import (
-    calibrated,
-    collinearity,
-    diagnostics,
-    distortion,
-    interior,
-    parameters,
-    pose_search,
-    robust,
-    rotation,
-    seed,
-    selfcal,
-    statistics,
-    validation,
-)
+from . import validation
+from .adjustment import calibrated, parameters, selfcal, statistics
+from .adjustment.fit import Fit, context
+from .closed_forms import pose_search, seed
 from .errors import ResectionError
-from .fit import Fit, context
+from .geometry import collinearity, distortion, interior, rotation
 from .problem import Problem, Solution
+from .robustness import diagnostics, robust
 
 
 def _fit_pose(problem, ctx):

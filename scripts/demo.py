@@ -35,7 +35,7 @@ def main(argv):
     package = "bl_ext.user_default.photo_resection"
     api = importlib.import_module(package + ".addon.api")
     report_image = importlib.import_module(package + ".addon.report_image")
-    angles = importlib.import_module(package + ".core.parameters").ANGLES
+    angles = importlib.import_module(package + ".core.adjustment.parameters").ANGLES
 
     bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.sample))
     scene = bpy.context.scene

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core import interior
-from core.distortion import distort
+from core.geometry import interior
+from core.geometry.distortion import distort
 from synth.scenes import look_at
 
 SIZE = (1200.0, 800.0)
@@ -125,7 +125,7 @@ def strip(rng, n_photos=8, n_points=400, n_control=10, overlap=0.6, height=300.0
     rotations = []
     for _ in range(n_photos):
         tilt = rng.normal(scale=0.02, size=3)
-        from core.rotation import expm_so3
+        from core.geometry.rotation import expm_so3
 
         rotations.append(expm_so3(tilt))
     half_y = 0.45 * height * SIZE[1] / focal
@@ -145,7 +145,7 @@ def strip(rng, n_photos=8, n_points=400, n_control=10, overlap=0.6, height=300.0
 
 def grid(rng, rows, cols, n_points, n_control=20, overlap=0.6, side=0.3, height=300.0, relief=20.0):
     """A block of rows x cols vertical photos (forward overlap `overlap`, side overlap `side`)."""
-    from core.rotation import expm_so3
+    from core.geometry.rotation import expm_so3
 
     focal = 1000.0
     fx, fy = height * SIZE[0] / focal, height * SIZE[1] / focal

@@ -131,7 +131,7 @@ def aerial_utm_scene(rng, n, relief=5.0):
     centre = np.array([430000.0 + rng.uniform(0, 2000), 3634000.0 + rng.uniform(0, 2000), 400.0])
     station = centre + np.array([rng.uniform(-50, 50), rng.uniform(-50, 50), height])
     tilt = np.radians(rng.uniform(-2.0, 2.0, 3))
-    from core import rotation  # local import: only the tests and the bench use this module
+    from core.geometry import rotation
 
     rot = rotation.world_to_image_from_opk(*tilt).T
     pts = []
@@ -226,7 +226,7 @@ BOGE_TESTS = {
 
 def boge_scene(tilt_deg, swing_deg, azimuth_deg):
     """The nine-point fictitious photo for one attitude (feet; photo coordinates in mm)."""
-    from core import rotation
+    from core.geometry import rotation
 
     m = rotation.world_to_image_from_tsa(*np.radians([tilt_deg, swing_deg, azimuth_deg]))
     rot = m.T
@@ -244,7 +244,7 @@ def boge_scene(tilt_deg, swing_deg, azimuth_deg):
 def boge_initial(test):
     """Boge's start for a test: position 1000 ft off in X, Y, Z; his approximate angles, signed as
     the true ones (his tables print magnitudes)."""
-    from core import rotation
+    from core.geometry import rotation
 
     (t, s, a), _, approx = BOGE_TESTS[test]
     true = np.degrees(

@@ -6,7 +6,7 @@
    has none yet (six points or more).
 2. Every tie point seen in two or more oriented photos is intersected (triangulate.py).
 3. Photos that see four or more of the points now known are resected from them: first by Boge's
-   refinement (``core.refine``) from the pose of the oriented photo sharing most of them, and by
+   refinement (``core.adjustment.refine``) from the pose of the oriented photo sharing most of them, and by
    ``core.solve`` when that does not converge to plausible residuals. 2. and 3. repeat until no
    photo is added; photos left over are reported as not connected to the block.
 4. Whenever the number of oriented photos has grown by half, they are adjusted together for a few
@@ -25,12 +25,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import distortion, pose_search, refine
+from ..adjustment import refine
+from ..closed_forms import pose_search, relative, similarity, triangulate
 from ..errors import ResectionError
+from ..geometry import distortion
 from ..problem import Problem
 from ..solver import solve
 from ..validation import name_list
-from . import lm, model, relative, schur, similarity, triangulate
+from . import lm, model, schur
 from .lm import Frame
 from .observations import TIE, participating
 
@@ -100,8 +102,8 @@ def _spread(xy, count):
 
 
 def _from_neighbour(block, state, photo, obs, start):
-    """Boge's refinement (core.refine) of the photo's pose from the pose of photo `start`; True if it
-    converges to residuals below NEIGHBOUR_SUSPICIOUS of the spread of the photo points (a wrong
+    """Boge's refinement (core.adjustment.refine) of the photo's pose from the pose of photo `start`;
+    True if it converges to residuals below NEIGHBOUR_SUSPICIOUS of the spread of the photo points (a wrong
     minimum leaves far more; the intersected points of a growing block, not yet adjusted, leave a few
     per cent, which the closed-form search could not improve on)."""
     lens = block.photo_lens[photo]

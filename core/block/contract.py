@@ -27,10 +27,10 @@ import math
 
 import numpy as np
 
-from .. import interior, rotation
+from ..adjustment.parameters import POSE
 from ..contract import _flag, _mapping, _number, _require, _show, _vector, convergence
 from ..errors import ResectionError
-from ..parameters import POSE
+from ..geometry import interior, rotation
 from ..validation import MAX_DISTORTION, name_list
 from . import adjust, bootstrap, model, statistics
 from .model import LENS_PARAMETERS

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Plain words for what a block cannot determine, in the same voice as core/diagnostics.py.
+"""Plain words for what a block cannot determine, in the same voice as core/robustness/diagnostics.py.
 
 Each function returns a list of warnings (strings); an error that leaves nothing to solve is raised
 where it is found (bootstrap.py, adjust.py).

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import rotation
+from ..geometry import rotation
 from . import model, schur
 
 INTERIOR_TOLERANCE = 1e-12

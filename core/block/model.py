@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import collinearity, distortion, rotation
+from ..geometry import collinearity, distortion, rotation
 
 # The interior parameters of a lens, in the order of its unknowns.
 LENS_PARAMETERS = ("focal_length", "x0", "y0", "k1", "k2", "k3")

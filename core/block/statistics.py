@@ -5,7 +5,7 @@
   3 n_free_points): every image observation counts twice, every weighted control point adds its three
   prior coordinates, and every unknown counts once (Mikhail 1976, ch. 4; Kraus, Photogrammetry vol. 2).
 - Covariances sigma0^2 Q from the reduced system (schur.covariance): poses (carried from the local
-  rotation to omega-phi-kappa as in core/statistics.py), lens parameters, tie points.
+  rotation to omega-phi-kappa as in core/adjustment/statistics.py), lens parameters, tie points.
 - Data snooping (Baarda 1968; Foerstner 1985 for the vector form): for every observation the
   cofactor of its residual is Q_vv = W^-1 - A Q A^T with A = [C_o, B_o] its rows of the design
   matrix, and T = v^T Q_vv^+ v / sigma0^2 is tested against the critical value of F(2, r) at
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import rotation
-from ..robust import critical
+from ..geometry import rotation
+from ..robustness.robust import critical
 from . import lm, schur
 from .observations import WEIGHTED
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The overlay draws through the core's one projection (core/image_projection.py), as it drew before.
+"""The overlay draws through the core's one projection (core/geometry/image_projection.py), as it drew before.
 
 The sample scene is shown through its true camera (make_sample.py), once without and once with a
 radial distortion. tests/data/overlay_sample.json holds what the overlay drew there before it used
@@ -63,7 +63,7 @@ def _max_difference(a, b):
 
 def test_the_overlay_shows_the_cores_projection_and_blenders(sample):
     truth, scene, cam, recorded = sample
-    overlay, projection = _module("addon.overlay"), _module("core.image_projection")
+    overlay, projection = _module("addon.overlay"), _module("core.geometry.image_projection")
     world = [tuple(p.control_point.matrix_world.translation) for p in cam.photo_match.points]
     mw = np.array(truth.true_matrix_world())
     c, pp = truth.true_principal_distance_px(), truth.true_principal_point()

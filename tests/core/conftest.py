@@ -37,7 +37,7 @@ def six_points():
     """A valid 6-point pixel problem from a synthetic camera."""
     import numpy as np
 
-    from core.interior import photo_to_pixel
+    from core.geometry.interior import photo_to_pixel
     from synth import scenes
 
     scene = scenes.epnp_scene(np.random.default_rng(11), 6)

@@ -15,7 +15,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from core import Problem, ResectionError, robust, solve
+from core import Problem, ResectionError, solve
+from core.robustness import robust
 from synth import scenes
 
 

@@ -7,7 +7,7 @@ import pycolmap
 import pytest
 
 from core import ResectionError, adjust_json
-from core.block import colmap_text
+from core.formats import colmap_text
 from synth import block_scenes
 
 

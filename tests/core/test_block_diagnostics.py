@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from core import ResectionError, adjust_json
-from core.interior import photo_to_pixel
+from core.geometry.interior import photo_to_pixel
 from synth import block_scenes
 
 

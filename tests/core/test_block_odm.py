@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""OpenDroneMap's gcp_list.txt written from a block: read back by core/odm_gcp.py to the same doubles,
+"""OpenDroneMap's gcp_list.txt written from a block: read back by core/formats/odm_gcp.py to the same doubles,
 and refused (nothing written) where ODM could not take it."""
 
 import json
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from core import ResectionError
-from core.block.odm_export import odm_gcp_text, write_odm_gcp
-from core.odm_gcp import image_sightings, odm_control_points, read_odm_gcp
+from core.formats.odm_export import odm_gcp_text, write_odm_gcp
+from core.formats.odm_gcp import image_sightings, odm_control_points, read_odm_gcp
 from synth import block_scenes
 
 CRS = "EPSG:32633"

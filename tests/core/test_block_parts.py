@@ -4,9 +4,10 @@
 import numpy as np
 import pytest
 
-from core import collinearity
-from core.block import contract, fivepoint, lm, model, relative, schur, similarity, triangulate
+from core.block import contract, lm, model, schur
 from core.block.observations import participating
+from core.closed_forms import fivepoint, relative, similarity, triangulate
+from core.geometry import collinearity
 from synth import block_scenes
 from synth.scenes import random_rotation
 

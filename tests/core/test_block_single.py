@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core import adjust_json, solve_json
-from core.interior import photo_to_pixel
+from core.geometry.interior import photo_to_pixel
 from synth import scenes
 
 

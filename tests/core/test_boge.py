@@ -61,7 +61,7 @@ def test_table5_initial_approximations(offset_ft, angle_error_deg):
     (t, s, a), _, _ = scenes.BOGE_TESTS[30]
     scene = scenes.boge_scene(t, s, a)
     m = scene.cam_to_world.T
-    from core.rotation import opk_from_world_to_image
+    from core.geometry.rotation import opk_from_world_to_image
 
     opk = np.degrees(opk_from_world_to_image(m)) + angle_error_deg
     sol = solve(_problem(scene, initial_station=scene.station + offset_ft, initial_opk_deg=np.array(opk)))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from core import solve_json
-from core.rampal import RampalTriangle
+from core.closed_forms.rampal import RampalTriangle
 from synth import scenes
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "casa_grande.json"

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from core import Problem, ResectionError, diagnose_json, solve, solve_json
-from core.interior import photo_to_pixel
+from core.geometry.interior import photo_to_pixel
 from synth import scenes
 
 W, H = 640, 480

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core import ResectionError, diagnose_json, solve_json
-from core.interior import photo_to_pixel
+from core.geometry.interior import photo_to_pixel
 from synth import scenes
 
 SIZE = (640, 480)

@@ -102,7 +102,7 @@ def test_a_good_geometry_gives_no_warning():
 def test_same_depth_is_said_before_solving():
     """diagnose_json warns without solving when the focal length is to be solved from flat depths."""
     from core import diagnose_json
-    from core.interior import photo_to_pixel
+    from core.geometry.interior import photo_to_pixel
 
     rng = np.random.default_rng(8)
     s = scenes.aerial_utm_scene(rng, 12, relief=0.5)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Exports (core/exports.py): OpenCV and COLMAP must reproject the control points onto their picks.
+"""Exports (core/formats/exports.py): OpenCV and COLMAP must reproject the control points onto their picks.
 
 OpenCV is the oracle for its own files (FileStorage reads them, projectPoints projects through them);
 COLMAP's text files are parsed back and projected with its camera models written out by hand.
@@ -13,9 +13,11 @@ import cv2
 import numpy as np
 import pytest
 
-from core import ResectionError, exports, rotation, solve_json
-from core.distortion import distort
-from core.interior import photo_to_pixel
+from core import ResectionError, solve_json
+from core.formats import exports
+from core.geometry import rotation
+from core.geometry.distortion import distort
+from core.geometry.interior import photo_to_pixel
 from synth import scenes
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "casa_grande.json"
@@ -322,7 +324,7 @@ def test_colmap_headers_as_colmap_writes_them():
     )
 
 
-# --- rotation vector and quaternion (core/rotation.py, used by the exports) ---------------------------
+# --- rotation vector and quaternion (core/geometry/rotation.py, used by the exports) -----------------------
 
 
 def _axes(rng):

@@ -5,7 +5,8 @@ import errno
 
 import pytest
 
-from core import ResectionError, exports, solve_json
+from core import ResectionError, solve_json
+from core.formats import exports
 from tests.core.test_exports import SIZE, _px_input
 
 FORMATS = ["json", "opencv-yaml", "opencv-json", "colmap"]

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core import ResectionError
-from core.fspy_file import image_header, load_fspy, read_fspy
+from core.formats.fspy_file import image_header, load_fspy, read_fspy
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "fspy"
 DEFAULTS = DATA / "defaults.fspy"

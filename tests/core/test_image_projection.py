@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The one image projection (core/image_projection.py): the solver's residuals, OpenCV's view of the
+"""The one image projection (core/geometry/image_projection.py): the solver's residuals, OpenCV's view of the
 exported camera and the projection agree, and its undistortion undoes its distortion.
 
 OpenCV (`cv2.projectPoints`) is the independent oracle; the scene is made here (a camera looking at
@@ -10,8 +10,9 @@ import cv2
 import numpy as np
 import pytest
 
-from core import exports, solve_json
-from core.image_projection import pixel_to_undistorted, world_to_photo, world_to_pixel
+from core import solve_json
+from core.formats import exports
+from core.geometry.image_projection import pixel_to_undistorted, world_to_photo, world_to_pixel
 
 SIZE = (1200, 800)
 K_TRUE = (-0.12, 0.03, -0.004)

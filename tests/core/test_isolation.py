@@ -32,8 +32,8 @@ print("ok")
 
 
 def test_every_core_module_imports_without_blender_scipy_or_opencv():
-    modules = ["core"] + [f"core.{m.name}" for m in pkgutil.iter_modules(core.__path__)]
-    assert len(modules) > 8
+    modules = ["core"] + [m.name for m in pkgutil.walk_packages(core.__path__, "core.")]
+    assert len(modules) > 40
     proc = subprocess.run(
         [sys.executable, "-c", BLOCKER, *modules],
         cwd=ROOT,

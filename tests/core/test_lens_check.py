@@ -4,8 +4,9 @@
 import numpy as np
 import pytest
 
-from core import lens_check, solve_json
-from core.interior import photo_to_pixel
+from core import solve_json
+from core.geometry.interior import photo_to_pixel
+from core.robustness import lens_check
 from synth import scenes
 
 

@@ -4,7 +4,8 @@
 import numpy as np
 import pytest
 
-from core import collinearity, fit, refine, selfcal, statistics
+from core.adjustment import fit, refine, selfcal, statistics
+from core.geometry import collinearity
 from core.problem import Problem
 from synth import scenes
 

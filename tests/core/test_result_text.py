@@ -31,7 +31,7 @@ def result():
     """A solved pixel photo with the focal length free, a check point and a disabled pair."""
     import numpy as np
 
-    from core.interior import photo_to_pixel
+    from core.geometry.interior import photo_to_pixel
     from synth import scenes
 
     scene = scenes.epnp_scene(np.random.default_rng(4), 12)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from core import rotation
+from core.geometry import rotation
 
 
 def test_opk_matrix_elements_match_the_printed_collinearity_coefficients():

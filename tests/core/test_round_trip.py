@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from core import Problem, solve
-from core.rotation import world_to_image_from_opk
+from core.geometry.rotation import world_to_image_from_opk
 from synth import scenes
 
 REL = 1e-9

@@ -7,7 +7,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from core import Problem, solve, solve_json
-from core.distortion import distort
+from core.geometry.distortion import distort
 from synth import scenes
 
 SIZES = {"general": (640, 480), "planar": (640, 480), "oblique": (640, 480), "aerial-utm": (230, 230)}

@@ -7,7 +7,9 @@ definition on many random inputs (exact equality, not a tolerance).
 
 import numpy as np
 
-from core import interior, robust, seed, three_point
+from core.closed_forms import seed, three_point
+from core.geometry import interior
+from core.robustness import robust
 from synth import scenes
 
 
@@ -78,7 +80,7 @@ def test_the_batched_least_median_search_equals_the_loop():
 
 
 def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_time():
-    from core import calibrated, fit, refine
+    from core.adjustment import calibrated, fit, refine
     from core.problem import Problem
 
     rng = np.random.default_rng(4)

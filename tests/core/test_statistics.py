@@ -36,7 +36,7 @@ def test_standard_errors_match_monte_carlo_scatter(kind):
 
 def test_std_errors_are_none_without_redundancy():
     """Three points with an initial approximation: 2n - 6 = 0, no sigma0 and no standard errors."""
-    from core.rotation import opk_from_world_to_image
+    from core.geometry.rotation import opk_from_world_to_image
 
     scene = scenes.epnp_scene(np.random.default_rng(1), 3)
     opk = np.degrees(opk_from_world_to_image(scene.cam_to_world.T)) + 0.5

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from core import ResectionError
-from core.survey_files import (
+from core.formats.survey_files import (
     ControlPointRow,
     ImagePointRow,
     odm_control_points,

@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import ResectionError, survey_files, text_table
-from core.survey_files import (
+from core import ResectionError
+from core.formats import survey_files, text_table
+from core.formats.survey_files import (
     ImagePointRow,
     read_control_points,
     read_image_points,

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Slant distances of three points (core/three_point.py): the true distances are among the solutions.
+"""Slant distances of three points (core/closed_forms/three_point.py): the true distances are among
+the solutions.
 
 Noise-free triples seen from the origin, so the truth is known: the distances from the origin to
 the three points. Besides random triples, the special cases each take their own way through the
@@ -13,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from core import three_point
+from core.closed_forms import three_point
 
 
 def _truth_found(world, tolerance=1e-12):

@@ -19,15 +19,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from core import ResectionError
-from core.fspy_camera import (
+from core.closed_forms.fspy_camera import (
     camera_from_fspy,
     depth_from_axis_reference,
     depth_from_camera_height,
     depth_from_plane_points,
     station_from_origin,
 )
-from core.fspy_file import load_fspy, read_fspy
-from core.vanishing import (
+from core.closed_forms.vanishing import (
     calibrate_one,
     calibrate_three,
     calibrate_two,
@@ -35,6 +34,7 @@ from core.vanishing import (
     focal_from_two,
     orthocentre,
 )
+from core.formats.fspy_file import load_fspy, read_fspy
 
 DEFAULTS = Path(__file__).resolve().parents[1] / "data" / "fspy" / "defaults.fspy"
 E = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}

@@ -16,7 +16,8 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from .errors import ResectionError
+from ..errors import ResectionError
+from ..validation import name_list
 from .text_table import (
     MAX_LISTED,
     LineError,
@@ -27,7 +28,6 @@ from .text_table import (
     raise_problems,
     split_fields,
 )
-from .validation import name_list
 
 _UNIT = re.compile(r"\s*[(\[][^()\[\]]*[)\]]$")  # "X (m)", "Easting [m]"
 

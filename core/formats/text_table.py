@@ -15,8 +15,8 @@ all: every malformed line is collected, with its line number, into one :class:`R
 import math
 import re
 
+from ..errors import ResectionError
 from .bounded_read import read_bounded
-from .errors import ResectionError
 
 # Larger survey files are refused before they are parsed: 8 MiB is about 130,000 points, read in a
 # few seconds (README, "What happens when things go wrong").

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import collinearity, distortion, refine, rotation
+from ..geometry import collinearity, distortion, rotation
+from . import refine
 
 # Parameter layout: station (3), local rotation (3), f, px, py, k1, k2, k3 (names: parameters.NAMES).
 POSE = (0, 1, 2, 3, 4, 5)

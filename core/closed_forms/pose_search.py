@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from . import refine, seed
+from ..adjustment import refine
+from . import seed
 
 # At most this many rival seeds (distinct closed-form solutions of similar cost) are refined.
 MAX_REFINED = 4

@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import collinearity, parameters
-from .errors import ResectionError
-from .validation import name_list
+from ..adjustment import parameters
+from ..errors import ResectionError
+from ..geometry import collinearity
+from ..validation import name_list
 
 # Thresholds, as fractions: below these the geometry is too weak for the named parameter.
 NEARLY_COLLINEAR = 0.05  # second / first singular value of the control (or image) spread
@@ -168,7 +169,7 @@ def _suspicious(problem, n, rms, principal_distance):
 
 def _candidate_rms(problem, idx, photo, **changes):
     """The RMS of the best camera for the active points with these photo coordinates, or None."""
-    from . import solver  # the solver imports this module
+    from .. import solver
 
     enabled = np.zeros(len(problem.names), dtype=bool)
     enabled[idx] = True

@@ -4,8 +4,8 @@
 COLMAP's camera frame is OpenCV's (x right, y down, z forward) and its images.txt holds the
 world-to-camera pose as a Hamilton quaternion QW QX QY QZ and a translation; its pixel convention is
 ours (the centre of the top-left pixel is (0.5, 0.5)), and its radial models are Brown's polynomial in
-coordinates divided by the focal length, as ours (core/exports.py says the same for one camera, and
-owns the conversions used here: FLIP and colmap_model; the quaternion is core/rotation.py's).
+coordinates divided by the focal length, as ours (core/formats/exports.py says the same for one camera, and
+owns the conversions used here: FLIP and colmap_model; the quaternion is core/geometry/rotation.py's).
 
 - :func:`read` turns a model into the input of ``adjust_json`` (one lens per COLMAP camera, one photo
   per image, one tie point per 3D point, named ``P<POINT3D_ID>``; add the control points), and gives
@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ResectionError
-from ..exports import FLIP, colmap_model
-from ..rotation import quaternion_from_matrix
+from ..geometry.rotation import quaternion_from_matrix
+from .exports import FLIP, colmap_model
 
 FILES = ("cameras.txt", "images.txt", "points3D.txt")
 # (focal parameters, then the indices of k1, k2, k3 after the principal point, and the indices that

@@ -25,7 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import collinearity, distortion, interior, pose_search, refine, seed, selfcal, three_point
+from ..adjustment import refine, selfcal
+from ..closed_forms import pose_search, seed, three_point
+from ..geometry import collinearity, distortion, interior
 
 MIN_POINTS = 6
 # The swap search tests the flagged points pairwise; beyond this many it keeps the worst ones (largest

@@ -18,10 +18,10 @@ Glossary and conventions
 
 Every problem (another format version, a truncated file, sizes that do not add up, a field above the
 limits below, invalid JSON, a missing key, a number that is not finite) raises
-:class:`~.errors.ResectionError` with a message naming the file and what is wrong.
+:class:`~core.errors.ResectionError` with a message naming the file and what is wrong.
 
 >>> from pathlib import Path
->>> p = Path(__file__).parents[1] / "tests" / "data" / "fspy" / "defaults.fspy"
+>>> p = Path(__file__).parents[2] / "tests" / "data" / "fspy" / "defaults.fspy"
 >>> project = load_fspy(p)
 >>> project.calibration_mode, project.image_format, project.image_size
 (2, 'png', (993, 577))
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ResectionError
+from ..errors import ResectionError
 
 MAGIC = b"fspy"
 VERSION = 1

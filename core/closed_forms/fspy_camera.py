@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The camera's position from an origin point and a reference distance, and fSpy projects solved.
 
-Glossary and conventions: as in :mod:`core.vanishing` (pixels u right, v down, pixel centre at 0.5;
-camera x right, y up, looking along -z; ``cam_to_world`` columns are the camera axes in the world).
+Glossary and conventions: as in :mod:`core.closed_forms.vanishing` (pixels u right, v down, pixel
+centre at 0.5; camera x right, y up, looking along -z; ``cam_to_world`` columns are the camera axes in
+the world).
 
 Position (fSpy's construction, from its published solver: facts, re-derived here). The world origin is
 seen at the image point ``origin_px``, so it lies on that pixel's ray: in the camera frame it is
@@ -26,8 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import ResectionError
 from . import vanishing
-from .errors import ResectionError
 
 FSPY_DEFAULT_DEPTH = 10.0
 
@@ -124,7 +125,8 @@ def depth_from_camera_height(cam_to_world, focal_px, principal_point_px, origin_
 
 @dataclass(frozen=True)
 class FspyCamera:
-    """The camera of an fSpy project, from its lines by :mod:`core.vanishing` and the construction above."""
+    """The camera of an fSpy project, from its lines by :mod:`core.closed_forms.vanishing` and the
+    construction above."""
 
     image_size: tuple[int, int]
     focal_px: float
@@ -166,7 +168,7 @@ def _finite_vp(point, label):
 
 
 def camera_from_fspy(project, sigma_px=0.0):
-    """Solve an :class:`~core.fspy_file.FspyProject` as fSpy does, with our closed forms.
+    """Solve an :class:`~core.formats.fspy_file.FspyProject` as fSpy does, with our closed forms.
 
     The vanishing points are least-squares fits (for fSpy's two segments: their intersection), the
     principal point follows the project's mode, the focal length comes from the two vanishing points

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """A block's control points as OpenDroneMap's ``gcp_list.txt``, for ODM to take the block over.
 
-The file is the one core/odm_gcp.py reads: the coordinate system on the first line, then one line
+The file is the one core/formats/odm_gcp.py reads: the coordinate system on the first line, then one line
 ``geo_x geo_y geo_z im_x im_y image_name gcp_name`` per image point of a control point. The image
 points are written as the adjust_json input holds them (pixels from the top-left of the image, y
 down: ODM's convention and ours), the world positions as surveyed, every number in its shortest exact
@@ -11,11 +11,11 @@ disabled picks and check points (ODM would use a check point as control).
 
 from pathlib import Path
 
+from ..block.contract import block_from_json
 from ..errors import ResectionError
-from ..exports import _target, _write_files
-from ..odm_gcp import check_odm_crs
 from ..validation import name_list
-from .contract import block_from_json
+from .exports import _target, _write_files
+from .odm_gcp import check_odm_crs
 
 FILE_NAME = "gcp_list.txt"
 
@@ -69,7 +69,7 @@ def odm_gcp_text(data, crs):
 def write_odm_gcp(data, crs, path, overwrite=False):
     """Write :func:`odm_gcp_text` to `path` (a file, or a folder to hold gcp_list.txt); returns the path.
 
-    As core/exports.py: an existing file is replaced only with ``overwrite=True``, the text goes to a
+    As core/formats/exports.py: an existing file is replaced only with ``overwrite=True``, the text goes to a
     temporary file beside it first, and every file-system error is a ResectionError with the file
     as it was.
     """

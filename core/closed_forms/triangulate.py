@@ -15,8 +15,8 @@ farthest from the mean direction): nearly parallel rays fix the point badly in d
 
 import numpy as np
 
-from .. import distortion
-from . import model
+from ..block import model
+from ..geometry import distortion
 
 REFINE_ITERATIONS = 5
 

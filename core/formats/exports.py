@@ -19,7 +19,7 @@ Every function takes the output dict of :func:`core.solve_json` and returns plai
 
 A "mm" result is converted to pixels with ``pixel_size_mm`` and ``image_size``, the fiducial centre
 being the image centre: ``u = w / 2 + x / pixel_size_mm``, ``v = h / 2 - y / pixel_size_mm`` (y up in
-mm, v down in pixels: :func:`core.interior.photo_to_pixel` of the photo coordinates in pixels); the
+mm, v down in pixels: :func:`core.geometry.interior.photo_to_pixel` of the photo coordinates in pixels); the
 focal length becomes ``focal_length / pixel_size_mm``, the distortion coefficients are unit-free and
 stay as they are.
 """
@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import interior, rotation
-from .errors import ResectionError
+from ..errors import ResectionError
+from ..geometry import interior, rotation
 
 REPORT_FORMAT = "photo_resection.report/1"
 FORMATS = ("json", "opencv-yaml", "opencv-json", "colmap")

@@ -11,7 +11,7 @@ so a photo solved here can be shown undistorted by Blender with the same k1, k2,
 
 import numpy as np
 
-from . import parameters
+from ..adjustment import parameters
 
 NAMES = parameters.DISTORTION  # k1, k2, k3
 

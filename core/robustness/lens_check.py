@@ -17,8 +17,8 @@ Input and output are those of the JSON contract (contract.py): `explain(data, re
 import copy
 import math
 
-from .contract import solve_json
-from .errors import ResectionError
+from ..contract import solve_json
+from ..errors import ResectionError
 
 # The freed lens must take the RMS below this fraction of the fixed-lens RMS...
 RMS_RATIO = 0.3

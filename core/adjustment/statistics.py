@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import collinearity, refine, rotation, selfcal
+from ..geometry import collinearity, rotation
+from . import refine, selfcal
 
 # The normal equations count as singular when their Jacobi-scaled condition number exceeds this.
 SINGULAR_CONDITION = 1e13

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import rampal, refine, three_point
+from ..adjustment import refine
+from . import rampal, three_point
 
 
 @dataclass

@@ -11,10 +11,10 @@ per photo (:func:`odm_image_points`), a photo being matched to the file's image 
 import re
 from dataclasses import dataclass
 
-from .errors import ResectionError
+from ..errors import ResectionError
+from ..validation import name_list
 from .point_tables import ImagePointRow
 from .text_table import LineError, data_lines, numeric_like, parse_number, raise_problems
-from .validation import name_list
 
 _ODM_NUMBERS = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")
 _ODM_FORMAT = "geo_x geo_y geo_z im_x im_y image_name [gcp_name]"

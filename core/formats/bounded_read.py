@@ -5,7 +5,7 @@ The command line's JSON input and the survey files are read here, so that a huge
 stream (``yes | python -m core solve -``) stops at the limit instead of filling the memory.
 """
 
-from .errors import ResectionError
+from ..errors import ResectionError
 
 
 def read_bounded(path, limit, too_large, stream=None):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
+from ..problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
 
 ARCSEC = math.pi / (180.0 * 3600.0)
 

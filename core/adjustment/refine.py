@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import collinearity, rotation
+from ..geometry import collinearity, rotation
 
 # Steps below these (scaled units) count as converged for the interior parameters.
 INTRINSIC_TOLERANCE = 1e-12

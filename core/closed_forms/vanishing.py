@@ -9,7 +9,7 @@ Glossary and conventions
 - homogeneous point / line: 3-vectors in pixel coordinates; the line through a and b is a x b and the
   point on lines l and m is l x m (Hartley & Zisserman, "Multiple View Geometry", 2nd ed., sec. 2.2.1).
   A vanishing point with third coordinate 0 is at infinity: the segments are parallel in the photo.
-- camera frame (as in core/interior.py): x right, y up, z backwards; the camera looks along -z. The
+- camera frame (as in core/geometry/interior.py): x right, y up, z backwards; the camera looks along -z. The
   pixel (u, v) lies on the ray ``(u - u0, -(v - v0), -f)`` for principal point (u0, v0) and focal
   length f in pixels.
 - ``cam_to_world`` (3x3): columns are the camera's x, y, z axes in world coordinates (Blender's
@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResectionError
+from ..errors import ResectionError
 
 AXIS_NAMES = ("x", "-x", "y", "-y", "z", "-z")
 # A vanishing point whose normalised third coordinate is below this is at infinity numerically.

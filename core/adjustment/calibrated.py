@@ -10,8 +10,10 @@ import math
 
 import numpy as np
 
-from . import collinearity, distortion, focal_seed, interior, pose_search, seed, selfcal, three_point
-from .diagnostics import PLANAR
+from ..closed_forms import focal_seed, pose_search, seed, three_point
+from ..geometry import collinearity, distortion, interior
+from ..robustness.diagnostics import PLANAR
+from . import selfcal
 from .fit import Fit
 
 
