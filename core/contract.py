@@ -7,13 +7,13 @@ frame and back, and writes every output key. Keys and conventions are documented
 """
 
 import math
-import numbers
 
 import numpy as np
 
 from . import solver, validation
 from .adjustment import parameters
 from .errors import ResectionError
+from .fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from .geometry import interior
 from .problem import Problem
 
@@ -36,68 +36,15 @@ DISTORTION = parameters.DISTORTION
 UNITS = ("mm", "px")
 
 
-def _show(value, limit=60):
-    """A short repr for messages: a huge or deeply nested value is cut, never expanded."""
-    try:
-        text = repr(value)
-    except (RecursionError, ValueError):  # ValueError: an int too long to print
-        text = f"a {type(value).__name__}"
-    return text if len(text) <= limit else text[: limit - 5] + " ...)"
-
-
-def _number(value, what):
-    if type(value) is float and math.isfinite(value):  # the common case, fast for a million points
-        return value
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ResectionError(f"{what} must be a number, got {_show(value)}")
-    try:
-        x = float(value)
-    except OverflowError:  # an integer with hundreds of digits
-        raise ResectionError(f"{what} is too large: beyond double precision (about 1.8e308)") from None
-    if not math.isfinite(x):
-        raise ResectionError(f"{what} must be a finite number, got {_show(value)}")
-    return x
-
-
-def _flag(value, what):
-    if not isinstance(value, bool):
-        raise ResectionError(f"{what} must be true or false, got {_show(value)}")
-    return value
-
-
-def _vector(value, length, what):
-    if not isinstance(value, (list, tuple)) or len(value) != length:
-        raise ResectionError(f"{what} must be a list of {length} numbers, got {_show(value)}")
-    return [_number(v, what) for v in value]
-
-
-def _mapping(value, what, keys):
-    if not isinstance(value, dict):
-        raise ResectionError(f"{what} must be an object, got {_show(value)}")
-    unknown = sorted(set(value) - keys)
-    if unknown:
-        raise ResectionError(
-            f"{what} has unknown key(s) {', '.join(_show(k, 40) for k in unknown[:5])}; known keys are "
-            f"{', '.join(sorted(keys))}"
-        )
-    return value
-
-
-def _require(data, key, what):
-    if key not in data:
-        raise ResectionError(f"{what} is missing the required field {key!r}")
-    return data[key]
-
-
 def convergence(data):
     """The optional `convergence` {position, rotation} of an input: (position, arcsec), None if absent."""
     eps_pos = eps_rot = None
     if "convergence" in data:
-        conv = _mapping(data["convergence"], "convergence", {"position", "rotation"})
+        conv = as_mapping(data["convergence"], "convergence", {"position", "rotation"})
         if "position" in conv:
-            eps_pos = _number(conv["position"], "convergence.position")
+            eps_pos = as_number(conv["position"], "convergence.position")
         if "rotation" in conv:
-            eps_rot = _number(conv["rotation"], "convergence.rotation")
+            eps_rot = as_number(conv["rotation"], "convergence.rotation")
         for v, key in ((eps_pos, "position"), (eps_rot, "rotation")):
             if v is not None and v <= 0.0:
                 raise ResectionError(f"convergence.{key} must be positive, got {v}")
@@ -106,10 +53,10 @@ def convergence(data):
 
 def problem_from_json(data):
     """The Problem of a JSON input dict, and the pixel image size (None for mm input)."""
-    data = _mapping(data, "the input", INPUT_KEYS)
-    units = _require(data, "image_units", "the input")
+    data = as_mapping(data, "the input", INPUT_KEYS)
+    units = required(data, "image_units", "the input")
     if units not in UNITS:
-        raise ResectionError(f"unknown image_units {_show(units)}: use 'mm' or 'px'")
+        raise ResectionError(f"unknown image_units {shown(units)}: use 'mm' or 'px'")
     size = None
     if units == "mm" and "image_size" in data:
         raise ResectionError(
@@ -120,51 +67,51 @@ def problem_from_json(data):
     if units == "px":
         if "image_size" not in data:
             raise ResectionError("image_units 'px' needs image_size [width, height] in pixels")
-        size = _vector(data["image_size"], 2, "image_size")
+        size = as_vector(data["image_size"], 2, "image_size")
         if min(size) <= 0.0:
-            raise ResectionError(f"image_size must be two positive numbers, got {_show(data['image_size'])}")
+            raise ResectionError(f"image_size must be two positive numbers, got {shown(data['image_size'])}")
     solve_focal = solve_pp = False
     solve_dist = ()
     if "solve" in data:
-        spec = _mapping(data["solve"], "solve", SOLVE_KEYS)
-        solve_focal = _flag(spec.get("focal_length", False), "solve.focal_length")
-        solve_pp = _flag(spec.get("principal_point", False), "solve.principal_point")
+        spec = as_mapping(data["solve"], "solve", SOLVE_KEYS)
+        solve_focal = as_flag(spec.get("focal_length", False), "solve.focal_length")
+        solve_pp = as_flag(spec.get("principal_point", False), "solve.principal_point")
         terms = spec.get("distortion", [])
         if not isinstance(terms, list) or any(t not in DISTORTION for t in terms):
-            raise ResectionError(f"solve.distortion must be a list of 'k1', 'k2', 'k3', got {_show(terms)}")
+            raise ResectionError(f"solve.distortion must be a list of 'k1', 'k2', 'k3', got {shown(terms)}")
         solve_dist = tuple(t for t in DISTORTION if t in terms)
     known = [0.0, 0.0, 0.0]
     if "distortion" in data:
-        dist = _mapping(data["distortion"], "distortion", set(DISTORTION))
-        known = [_number(dist.get(k, 0.0), f"distortion.{k}") for k in DISTORTION]
+        dist = as_mapping(data["distortion"], "distortion", set(DISTORTION))
+        known = [as_number(dist.get(k, 0.0), f"distortion.{k}") for k in DISTORTION]
     if "focal_length" in data or not solve_focal:
-        focal = _number(_require(data, "focal_length", "the input"), "focal_length")
+        focal = as_number(required(data, "focal_length", "the input"), "focal_length")
         if focal <= 0.0:
             raise ResectionError(f"focal_length must be positive, got {focal}")
     else:
         focal = None
     if "principal_point" in data:
-        pp = _vector(data["principal_point"], 2, "principal_point")
+        pp = as_vector(data["principal_point"], 2, "principal_point")
         pp_photo = interior.pixel_to_photo(pp, size) if size else np.array(pp)
     else:
         pp_photo = np.zeros(2)
 
-    points = _require(data, "points", "the input")
+    points = required(data, "points", "the input")
     if not isinstance(points, list):
         raise ResectionError(f"points must be a list of point objects, got {type(points).__name__}")
     names, world, image, weights, enabled, check = [], [], [], [], [], []
     for i, p in enumerate(points):
         where = f"point #{i + 1}"
-        p = _mapping(p, where, POINT_KEYS)
-        name = _require(p, "name", where)
+        p = as_mapping(p, where, POINT_KEYS)
+        name = required(p, "name", where)
         if not isinstance(name, str) or not name:
-            raise ResectionError(f"{where}: name must be a non-empty string, got {_show(name)}")
+            raise ResectionError(f"{where}: name must be a non-empty string, got {shown(name)}")
         where = f"point {name}"
-        world.append(_vector(_require(p, "world", where), 3, f"{where}: world"))
-        image.append(_vector(_require(p, "image", where), 2, f"{where}: image"))
-        weights.append(_number(p.get("weight", 1.0), f"{where}: weight"))
-        enabled.append(_flag(p.get("enabled", True), f"{where}: enabled"))
-        check.append(_flag(p.get("check", False), f"{where}: check"))
+        world.append(as_vector(required(p, "world", where), 3, f"{where}: world"))
+        image.append(as_vector(required(p, "image", where), 2, f"{where}: image"))
+        weights.append(as_number(p.get("weight", 1.0), f"{where}: weight"))
+        enabled.append(as_flag(p.get("enabled", True), f"{where}: enabled"))
+        check.append(as_flag(p.get("check", False), f"{where}: check"))
         names.append(name)
     image = np.array(image, dtype=float).reshape(-1, 2)
     if size and np.count_nonzero(enabled) >= 2:
@@ -181,10 +128,10 @@ def problem_from_json(data):
     eps_pos, eps_rot = convergence(data)
     init_pos = init_opk = None
     if "initial" in data:
-        init = _mapping(data["initial"], "initial", {"position", "omega_phi_kappa"})
-        init_pos = np.array(_vector(_require(init, "position", "initial"), 3, "initial.position"))
+        init = as_mapping(data["initial"], "initial", {"position", "omega_phi_kappa"})
+        init_pos = np.array(as_vector(required(init, "position", "initial"), 3, "initial.position"))
         init_opk = np.array(
-            _vector(_require(init, "omega_phi_kappa", "initial"), 3, "initial.omega_phi_kappa")
+            as_vector(required(init, "omega_phi_kappa", "initial"), 3, "initial.omega_phi_kappa")
         )
     problem = Problem(
         points_world=np.array(world, dtype=float).reshape(-1, 3),
@@ -204,8 +151,8 @@ def problem_from_json(data):
         distortion=known,
         image_size=tuple(size) if size else None,
         check=np.array(check, dtype=bool),
-        remove_outliers=_flag(data.get("remove_outliers", False), "remove_outliers"),
-        detect_outliers=_flag(data.get("detect_outliers", True), "detect_outliers"),
+        remove_outliers=as_flag(data.get("remove_outliers", False), "remove_outliers"),
+        detect_outliers=as_flag(data.get("detect_outliers", True), "detect_outliers"),
     )
     return problem, size
 

@@ -28,8 +28,9 @@ import math
 import numpy as np
 
 from ..adjustment.parameters import POSE
-from ..contract import _flag, _mapping, _number, _require, _show, _vector, convergence
+from ..contract import convergence
 from ..errors import ResectionError
+from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..validation import MAX_DISTORTION, name_list
 from . import adjust, bootstrap, model, statistics
@@ -56,16 +57,16 @@ UNITS = ("mm", "px")
 
 def _list(value, what, empty_ok=False):
     if not isinstance(value, list):
-        raise ResectionError(f"{what} must be a list, got {_show(value)}")
+        raise ResectionError(f"{what} must be a list, got {shown(value)}")
     if not value and not empty_ok:
         raise ResectionError(f"{what} is empty")
     return value
 
 
 def _name(item, where):
-    name = _require(item, "name", where)
+    name = required(item, "name", where)
     if not isinstance(name, str) or not name:
-        raise ResectionError(f"{where}: name must be a non-empty string, got {_show(name)}")
+        raise ResectionError(f"{where}: name must be a non-empty string, got {shown(name)}")
     return name
 
 
@@ -83,38 +84,38 @@ def _unique(names, what):
 
 def _lens(item, i):
     where = f"lens #{i + 1}"
-    item = _mapping(item, where, LENS_KEYS)
+    item = as_mapping(item, where, LENS_KEYS)
     name = _name(item, where)
     where = f"lens {name}"
     free = []
     if "solve" in item:
-        spec = _mapping(item["solve"], f"{where}: solve", SOLVE_KEYS)
-        if _flag(spec.get("focal_length", False), f"{where}: solve.focal_length"):
+        spec = as_mapping(item["solve"], f"{where}: solve", SOLVE_KEYS)
+        if as_flag(spec.get("focal_length", False), f"{where}: solve.focal_length"):
             free.append(0)
-        if _flag(spec.get("principal_point", False), f"{where}: solve.principal_point"):
+        if as_flag(spec.get("principal_point", False), f"{where}: solve.principal_point"):
             free += [1, 2]
         terms = spec.get("distortion", [])
         if not isinstance(terms, list) or any(t not in DISTORTION for t in terms):
             raise ResectionError(
-                f"{where}: solve.distortion must be a list of 'k1', 'k2', 'k3', got {_show(terms)}"
+                f"{where}: solve.distortion must be a list of 'k1', 'k2', 'k3', got {shown(terms)}"
             )
         free += [3 + DISTORTION.index(t) for t in DISTORTION if t in terms]
     focal = None
     if "focal_length" in item or 0 not in free:
-        focal = _number(_require(item, "focal_length", where), f"{where}: focal_length")
+        focal = as_number(required(item, "focal_length", where), f"{where}: focal_length")
         if focal <= 0.0:
             raise ResectionError(f"{where}: focal_length must be positive, got {focal:g}")
     k = np.zeros(3)
     if "distortion" in item:
-        dist = _mapping(item["distortion"], f"{where}: distortion", set(DISTORTION))
-        k = np.array([_number(dist.get(t, 0.0), f"{where}: distortion.{t}") for t in DISTORTION])
+        dist = as_mapping(item["distortion"], f"{where}: distortion", set(DISTORTION))
+        k = np.array([as_number(dist.get(t, 0.0), f"{where}: distortion.{t}") for t in DISTORTION])
         if np.any(np.abs(k) > MAX_DISTORTION):
             raise ResectionError(
                 f"{where}: distortion beyond any lens (|k| <= {MAX_DISTORTION:g}); Brown's coefficients "
                 "act on image coordinates divided by the focal length"
             )
     pp = (
-        _vector(item["principal_point"], 2, f"{where}: principal_point")
+        as_vector(item["principal_point"], 2, f"{where}: principal_point")
         if "principal_point" in item
         else None
     )
@@ -123,17 +124,17 @@ def _lens(item, i):
 
 def _control(item, i):
     where = f"control point #{i + 1}"
-    item = _mapping(item, where, CONTROL_KEYS)
+    item = as_mapping(item, where, CONTROL_KEYS)
     name = _name(item, where)
-    world = _vector(_require(item, "world", f"control point {name}"), 3, f"control point {name}: world")
+    world = as_vector(required(item, "world", f"control point {name}"), 3, f"control point {name}: world")
     sigma = None
     if "sigma" in item:
         raw = item["sigma"]
         what = f"control point {name}: sigma"
-        sigma = [_number(raw, what)] * 3 if not isinstance(raw, (list, tuple)) else _vector(raw, 3, what)
+        sigma = [as_number(raw, what)] * 3 if not isinstance(raw, (list, tuple)) else as_vector(raw, 3, what)
         if min(sigma) <= 0.0:
             raise ResectionError(
-                f"{what} must be positive (leave it out for a fixed point), got {_show(raw)}"
+                f"{what} must be positive (leave it out for a fixed point), got {shown(raw)}"
             )
     return name, world, sigma
 
@@ -153,22 +154,22 @@ def _plain_point(pt):
 
 
 def _point(pt, where, photo_where):
-    pt = _mapping(pt, where, POINT_KEYS)
+    pt = as_mapping(pt, where, POINT_KEYS)
     pname = _name(pt, where)
     pw = f"{photo_where}, point {pname}"
-    xy = _vector(_require(pt, "image", pw), 2, f"{pw}: image")
-    weight = _number(pt.get("weight", 1.0), f"{pw}: weight")
+    xy = as_vector(required(pt, "image", pw), 2, f"{pw}: image")
+    weight = as_number(pt.get("weight", 1.0), f"{pw}: weight")
     if weight <= 0.0:
         raise ResectionError(f"{pw}: weight must be positive (disable the point instead), got {weight:g}")
-    enabled = _flag(pt.get("enabled", True), f"{pw}: enabled")
-    check = _flag(pt.get("check", False), f"{pw}: check")
+    enabled = as_flag(pt.get("enabled", True), f"{pw}: enabled")
+    check = as_flag(pt.get("check", False), f"{pw}: check")
     return pname, xy, weight, enabled, check
 
 
 def block_from_json(data):
     """The Block of a JSON input, and the per-photo pixel size (None for mm photos)."""
-    data = _mapping(data, "the input", INPUT_KEYS)
-    lenses = [_lens(x, i) for i, x in enumerate(_list(_require(data, "lenses", "the input"), "lenses"))]
+    data = as_mapping(data, "the input", INPUT_KEYS)
+    lenses = [_lens(x, i) for i, x in enumerate(_list(required(data, "lenses", "the input"), "lenses"))]
     _unique([ln.name for ln in lenses], "the lenses")
     lens_index = {ln.name: i for i, ln in enumerate(lenses)}
     controls = [
@@ -176,30 +177,30 @@ def block_from_json(data):
         for i, x in enumerate(_list(data.get("control_points", []), "control_points", empty_ok=True))
     ]
     _unique([c[0] for c in controls], "the control points")
-    photos = _list(_require(data, "photos", "the input"), "photos")
+    photos = _list(required(data, "photos", "the input"), "photos")
     names, sizes, photo_lens = [], [], []
     point_names = [c[0] for c in controls]
     point_index = {n: i for i, n in enumerate(point_names)}
     obs_photo, obs_point, obs_xy, obs_w, obs_on, obs_check = [], [], [], [], [], []
     for p_i, photo in enumerate(photos):
         where = f"photo #{p_i + 1}"
-        photo = _mapping(photo, where, PHOTO_KEYS)
+        photo = as_mapping(photo, where, PHOTO_KEYS)
         name = _name(photo, where)
         where = f"photo {name}"
-        lens_name = _require(photo, "lens", where)
+        lens_name = required(photo, "lens", where)
         if not isinstance(lens_name, str) or lens_name not in lens_index:
             raise ResectionError(
-                f"{where}: unknown lens {_show(lens_name)}; the lenses are {name_list(sorted(lens_index))}"
+                f"{where}: unknown lens {shown(lens_name)}; the lenses are {name_list(sorted(lens_index))}"
             )
         lens = lenses[lens_index[lens_name]]
-        units = _require(photo, "image_units", where)
+        units = required(photo, "image_units", where)
         if units not in UNITS:
-            raise ResectionError(f"{where}: unknown image_units {_show(units)}: use 'mm' or 'px'")
+            raise ResectionError(f"{where}: unknown image_units {shown(units)}: use 'mm' or 'px'")
         size = None
         if units == "px":
-            size = tuple(_vector(_require(photo, "image_size", where), 2, f"{where}: image_size"))
+            size = tuple(as_vector(required(photo, "image_size", where), 2, f"{where}: image_size"))
             if min(size) <= 0.0:
-                raise ResectionError(f"{where}: image_size must be two positive numbers, got {_show(size)}")
+                raise ResectionError(f"{where}: image_size must be two positive numbers, got {shown(size)}")
         elif "image_size" in photo:
             raise ResectionError(
                 f"{where}: image_size is given with image_units 'mm'; it applies to pixels only"
@@ -210,7 +211,7 @@ def block_from_json(data):
                 "one lens is one camera, so its photos share them; give this photo its own lens"
             )
         lens.units, lens.size = units, size
-        pts = _list(_require(photo, "points", where), f"{where}: points")
+        pts = _list(required(photo, "points", where), f"{where}: points")
         first = len(obs_xy)
         seen = set()
         for k, pt in enumerate(pts):
@@ -278,8 +279,8 @@ def _options(data):
     return {
         "eps_position": eps_pos,
         "eps_rotation_arcsec": eps_rot,
-        "detect_outliers": _flag(data.get("detect_outliers", True), "detect_outliers"),
-        "remove_outliers": _flag(data.get("remove_outliers", False), "remove_outliers"),
+        "detect_outliers": as_flag(data.get("detect_outliers", True), "detect_outliers"),
+        "remove_outliers": as_flag(data.get("remove_outliers", False), "remove_outliers"),
     }
 
 
@@ -309,7 +310,7 @@ def adjust_json(data):
     """
     with np.errstate(all="ignore"):
         block, sizes = block_from_json(data)
-        wanted = _flag(data.get("correlations", False), "correlations")
+        wanted = as_flag(data.get("correlations", False), "correlations")
         _check_tie_checks(block)
         result = adjust.run(block, **_options(data))
         out = _output(block, sizes, result)
