@@ -163,7 +163,7 @@ def solve_block(context):
     for cam, r, rescale in placed:
         messages += solving.place(context, cam, r, rescale, resolution=cam == scene.camera)
     for empty, point in ties:
-        place_point(empty, scene, point["world"], point["std_errors"])
+        place_point(empty, scene, point["world"], point["std_errors"], point.get("covariance"))
     context.view_layer.update()  # matrix_world of the moved Empties, for georef.world and the panel
     left_out = sorted({cam.name for cam in state.photo_matches(scene)} - {cam.name for cam, _, _ in meta})
     if left_out:
@@ -176,9 +176,9 @@ def solve_block(context):
     return result, messages
 
 
-def place_point(empty, scene, world, std):
+def place_point(empty, scene, world, std, covariance=None):
     """Move a tie point's Empty to `world` (original coordinates) through matrix_world, with its
-    standard errors (None when the block gave none)."""
+    standard errors and 3x3 covariance (None when the block gave none)."""
     local = Vector(georef.to_local(scene, world))
     if empty.parent is None:
         georef.set_exact(empty, scene, world)
@@ -191,19 +191,35 @@ def place_point(empty, scene, world, std):
     pc.has_std_error = std is not None
     if std is not None:
         pc.std_error = std
+    pc.has_covariance = covariance is not None
+    if covariance is not None:
+        pc.covariance = [v for row in covariance for v in row]
 
 
 def distance(a, b, scene):
     """(distance, standard error or None) between two Empties in world units.
 
-    The standard error combines the two points' standard errors in X, Y, Z (a control point has
-    none), neglecting the correlations between them, which the block does not keep."""
+    The variance propagates each point's covariance along the direction g of the distance, g^T C g
+    (the law of propagation of variances, Mikhail & Ackermann 1976, ch. 3); with only standard
+    errors known the covariance is taken diagonal. A control point has none. The correlation between
+    the two points is neglected: the block does not keep the off-diagonal point blocks."""
     pa, pb = np.array(georef.world(a, scene)), np.array(georef.world(b, scene))
     d = pb - pa
     length = float(np.linalg.norm(d))
-    errors = [o.photo_control.std_error if o.photo_control.has_std_error else None for o in (a, b)]
-    if all(e is None for e in errors) or length == 0.0:
+    covs = [point_covariance(o) for o in (a, b)]
+    if all(c is None for c in covs) or length == 0.0:
         return length, None
     g = d / length
-    var = sum(float(np.sum((g * np.array(e)) ** 2)) for e in errors if e is not None)
-    return length, math.sqrt(var)
+    var = sum(float(g @ c @ g) for c in covs if c is not None)
+    return length, math.sqrt(max(var, 0.0))
+
+
+def point_covariance(empty):
+    """The 3x3 covariance of a solved tie point's Empty (diagonal from its standard errors when
+    only those are known), or None."""
+    pc = empty.photo_control
+    if pc.has_covariance:
+        return np.array(pc.covariance).reshape(3, 3)
+    if pc.has_std_error:
+        return np.diag(np.array(pc.std_error) ** 2)
+    return None

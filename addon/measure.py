@@ -31,7 +31,7 @@ def measurable(scene):
 
 def measure(context):
     """Intersect every tie point seen in two or more solved photos with the cameras held and move
-    its Empty there with its standard errors; returns ({name: (world, std, angle)}, names not
+    its Empty there with its standard errors; returns ({name: (world, std, angle, cov)}, names not
     measured). Raises ResectionError, changing nothing, when none can be measured."""
     scene = context.scene
     wanted = measurable(scene)
@@ -60,7 +60,7 @@ def measure(context):
                 names=", ".join(linked)
             )
         )
-    for name, (world, std, _) in measured.items():
-        block.place_point(empties[name], scene, world, std)
+    for name, (world, std, _, cov) in measured.items():
+        block.place_point(empties[name], scene, world, std, cov)
     context.view_layer.update()
     return measured, [n for n in wanted if n not in measured]

@@ -5,7 +5,8 @@
   result. One camera per photo; several photo matches can live in one scene.
 - ``Object.photo_control`` (PR_ControlPoint): on an Empty, marks it as a control point (known
   position) or a tie point (position unknown, found by Solve Block), and keeps a tie point's
-  standard errors from the last block adjustment.
+  standard errors and covariance from the last block adjustment.
+- ``Scene.photo_block`` (PR_BlockDisplay): how the block's tie points are shown (error ellipsoids).
 Update callbacks only tag redraws: they run whenever the property is set (by the UI, a script or
 one of our own operators, in the middle of its work), so anything more there, and above all an
 operator call, would run at times nobody chose.
@@ -15,6 +16,7 @@ import bpy
 from bpy.props import (
     BoolProperty,
     CollectionProperty,
+    EnumProperty,
     FloatProperty,
     FloatVectorProperty,
     IntProperty,
@@ -208,9 +210,50 @@ class PR_ControlPoint(bpy.types.PropertyGroup):
         size=3,
         precision=5,
     )
+    has_covariance: BoolProperty(default=False)
+    covariance: FloatVectorProperty(
+        name="Covariance",
+        description="Covariance matrix of the adjusted position, row by row (world units squared)",
+        size=9,
+        precision=8,
+    )
 
 
-classes = (PR_ImagePoint, PR_PhotoMatch, PR_ControlPoint)
+# Radius of the confidence ellipsoid in standard deviations: the square root of the chi-square
+# quantile with 3 degrees of freedom (a 3D normal's squared Mahalanobis distance is chi-square(3)).
+CONFIDENCE = {"68": 1.8724, "95": 2.7955, "99": 3.3682}
+
+
+class PR_BlockDisplay(bpy.types.PropertyGroup):
+    show_ellipsoids: BoolProperty(
+        name="Error Ellipsoids",
+        description="Draw each adjusted tie point's confidence ellipsoid in the 3D View",
+        default=False,
+        update=_redraw,
+    )
+    confidence: EnumProperty(
+        name="Confidence",
+        description="Probability that the true point lies inside its ellipsoid",
+        items=[
+            ("68", "68%", "About one standard deviation in each direction"),
+            ("95", "95%", "The usual confidence level of survey reports"),
+            ("99", "99%", "A cautious bound"),
+        ],
+        default="95",
+        update=_redraw,
+    )
+    exaggeration: FloatProperty(
+        name="Exaggeration",
+        description="Draw the ellipsoids this many times larger than they are, to see small ones",
+        default=1.0,
+        min=1.0,
+        max=1e6,
+        soft_max=1e4,
+        update=_redraw,
+    )
+
+
+classes = (PR_ImagePoint, PR_PhotoMatch, PR_ControlPoint, PR_BlockDisplay)
 
 
 def register():
@@ -218,9 +261,11 @@ def register():
         bpy.utils.register_class(cls)
     bpy.types.Object.photo_match = PointerProperty(type=PR_PhotoMatch)
     bpy.types.Object.photo_control = PointerProperty(type=PR_ControlPoint)
+    bpy.types.Scene.photo_block = PointerProperty(type=PR_BlockDisplay)
 
 
 def unregister():
+    del bpy.types.Scene.photo_block
     del bpy.types.Object.photo_control
     del bpy.types.Object.photo_match
     for cls in reversed(classes):

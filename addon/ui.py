@@ -205,6 +205,14 @@ def draw_measures(layout, context):
             for axis, value, k in zip("XYZ", xyz, range(3)):
                 err = iface_(" ± {e:.4f}").format(e=pc.std_error[k]) if pc.has_std_error else ""
                 col.label(text=f"{axis} {value:.4f}{err}", translate=False)
+    if any(state.is_tie_point(o) and o.photo_control.has_covariance for o in scene.objects):
+        display = scene.photo_block
+        col = layout.column(align=True)
+        col.prop(display, "show_ellipsoids")
+        sub = col.column(align=True)
+        sub.active = display.show_ellipsoids
+        sub.prop(display, "confidence")
+        sub.prop(display, "exaggeration")
     selected = [o for o in getattr(context, "selected_objects", []) or [] if o.type == "EMPTY"]
     if len(selected) == 2:
         length, err = block.distance(selected[0], selected[1], scene)

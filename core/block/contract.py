@@ -11,12 +11,12 @@ every pose and free lens parameter of the block.
 
 Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
-values and standard errors), ``points`` [{name, kind, world, std_errors, photos,
-intersection_angle, check_error (a control point checked in 2 or more photos: its intersection from
-the check observations minus its known position)}], ``sigma0``, ``redundancy``, ``outliers``
-[{photo, name}], ``warnings``,
-``iterations``, ``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of
-the single-photo contract (README.md).
+values and standard errors), ``points`` [{name, kind, world, std_errors, covariance (3x3, world
+units squared: the error ellipsoid), photos, intersection_angle, check_error (a control point
+checked in 2 or more photos: its intersection from the check observations minus its known
+position)}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``, ``iterations``,
+``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of the single-photo
+contract (README.md).
 
 A weighted control point's sigma is in world units against image observations of unit weight in
 image units (a priori sigma0 = 1 image unit): sigma 0.01 m beside weight-1 pixels means 0.01 m is
@@ -468,6 +468,7 @@ def _output(block, sizes, result):
         )
         photos.append(entry)
     check_pos = _check_points(block, result, in_layout)
+    pcov = statistics.point_covariance(stats, frame)
     pstd = statistics.point_std(stats, frame)
     free_pos = {int(j): i for i, j in enumerate(lay.free_points)}
     points = []
@@ -477,11 +478,13 @@ def _output(block, sizes, result):
     for j, name in enumerate(block.point_names):
         obs = used[bounds[j] : bounds[j + 1]]
         kind = int(block.point_kind[j])
+        cov = None
         if kind == TIE and j not in free_pos:
             world, std = None, None
         elif j in free_pos:
             world = _floats(frame.to_world(st.points[j]))
             std = None if pstd is None else _floats(pstd[free_pos[j]])
+            cov = None if pcov is None else [_floats(row) for row in pcov[free_pos[j]]]
         else:
             world, std = _floats(block.point_world[j]), None
         angle = result.orientation.angles[j]
@@ -491,6 +494,7 @@ def _output(block, sizes, result):
                 "kind": KIND_NAMES[kind],
                 "world": world,
                 "std_errors": std,
+                "covariance": cov,
                 "photos": [block.photo_names[p] for p in block.obs_photo[obs]],
                 "intersection_angle": None if not math.isfinite(angle) else float(np.degrees(angle)),
                 "check_error": None if check_pos[j] is None else _floats(check_pos[j] - block.point_world[j]),

@@ -10,6 +10,7 @@ sigma0 * sqrt(diag Q_pp), sigma0 from the tie observations' own residuals with r
 2 n_obs - 3 n_points; none without redundancy.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -25,8 +26,9 @@ EPS = 1e-12
 
 
 def intersect_held(data, poses):
-    """{tie point name: (world, std_errors or None, intersection angle in degrees)} of the block
-    input `data` with the photos in `poses` ({name: (station, cam_to_world)}, world) held."""
+    """{tie point name: (world, std_errors or None, intersection angle in degrees, 3x3 covariance
+    or None)} of the block input `data` with the photos in `poses` ({name: (station, cam_to_world)},
+    world) held."""
     blk, _ = block_from_json(data)
     oriented = np.array([name in poses for name in blk.photo_names], dtype=bool)
     stations = np.array([poses[n][0] if n in poses else (0.0, 0.0, 0.0) for n in blk.photo_names])
@@ -60,11 +62,12 @@ def intersect_held(data, poses):
     res = lm.adjust(blk, lay, st.copy(), prior, EPS, EPS)
     stats = statistics.compute(blk, lay, res.state, prior)
     redundancy = 2 * len(lay.obs) - 3 * lay.n_free
-    std = None
+    std = cov = None
     if stats.covariance is not None and redundancy > 0 and math.isfinite(stats.cost):
-        sigma0 = math.sqrt(stats.cost / redundancy)
-        q = np.diagonal(stats.covariance.q_pp, axis1=1, axis2=2)
-        std = sigma0 * scale * np.sqrt(np.maximum(q, 0.0))
+        # sigma0 of the point-only adjustment (its own redundancy), not the block's.
+        own = dataclasses.replace(stats, sigma0=math.sqrt(stats.cost / redundancy))
+        cov = statistics.point_covariance(own, frame)
+        std = statistics.point_std(own, frame)
     for i, j in enumerate(lay.free_points.tolist()):
         world = frame.to_world(res.state.points[j])
         if not np.all(np.isfinite(world)):
@@ -73,5 +76,6 @@ def intersect_held(data, poses):
             [float(v) for v in world],
             None if std is None else [float(v) for v in std[i]],
             math.degrees(float(angles[j])),
+            None if cov is None else cov[i].tolist(),
         )
     return out

@@ -80,12 +80,23 @@ def lens_std(stats, lay, lens):
     return dict(zip(slots, (stats.sigma0 * np.sqrt(d)).tolist()))
 
 
-def point_std(stats, frame):
-    """(n_free, 3) standard errors of the free points in world units, or None."""
+def point_covariance(stats, frame):
+    """(n_free, 3, 3) covariance matrices of the free points in world units, or None.
+
+    sigma0^2 times the points' cofactor blocks recovered from the reduced system (core/block/schur.py),
+    scaled back from the adjustment's frame (a translation and a scale, so no rotation is needed)."""
     if stats.sigma0 is None or stats.covariance is None:
         return None
-    d = np.diagonal(stats.covariance.q_pp, axis1=1, axis2=2)
-    return stats.sigma0 * frame.scale * np.sqrt(np.maximum(d, 0.0))
+    q = stats.covariance.q_pp
+    return (stats.sigma0 * frame.scale) ** 2 * 0.5 * (q + q.transpose(0, 2, 1))
+
+
+def point_std(stats, frame):
+    """(n_free, 3) standard errors of the free points in world units, or None."""
+    cov = point_covariance(stats, frame)
+    if cov is None:
+        return None
+    return np.sqrt(np.maximum(np.diagonal(cov, axis1=1, axis2=2), 0.0))
 
 
 def snooping(stats, lay, block):

@@ -145,11 +145,45 @@ def test_distance_between_two_tie_points_with_its_standard_error(api, tmp_image)
     expected = np.linalg.norm(np.array(points[b.name]["world"]) - points[a.name]["world"])
     assert length == pytest.approx(expected, abs=1e-9)
     assert length == pytest.approx(np.linalg.norm(np.subtract(TIES[1], TIES[0])), abs=0.05)
-    sa, sb = np.array(a.photo_control.std_error), np.array(b.photo_control.std_error)
+    sa = np.array(a.photo_control.std_error)
     assert sa == pytest.approx(points[a.name]["std_errors"], rel=1e-5)
+    ca, cb = (np.array(points[t.name]["covariance"]) for t in (a, b))
+    assert a.photo_control.has_covariance
+    assert np.array(a.photo_control.covariance).reshape(3, 3) == pytest.approx(ca, rel=1e-5, abs=1e-12)
     g = (world(api, b) - world(api, a)) / length
-    assert err == pytest.approx(np.sqrt(np.sum((g * sa) ** 2) + np.sum((g * sb) ** 2)), rel=1e-5)
+    # Propagated through the full covariances (the ellipsoids), not only the standard errors.
+    assert err == pytest.approx(np.sqrt(g @ ca @ g + g @ cb @ g), rel=1e-5)
     assert 1e-5 < err < 0.05
+
+
+def test_error_ellipsoids_are_drawn_from_each_tie_points_covariance(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    rng = np.random.default_rng(9)
+    ties = add_ties(api, cams, truths)
+    for cam in cams:
+        for p in cam.photo_match.points:
+            p.image = (p.image[0] + rng.normal(0, 0.5), p.image[1] + rng.normal(0, 0.5))
+    scene = bpy.context.scene
+    ellipsoids = module(api, "ellipsoids")
+    assert ellipsoids.scene_lines(scene) == []  # off by default
+    api.solve_block()
+    assert ellipsoids.scene_lines(scene) == []
+    scene.photo_block.show_ellipsoids = True
+    scene.photo_block.confidence = "95"
+    scene.photo_block.exaggeration = 10.0
+    lines = np.array(ellipsoids.scene_lines(scene))
+    per_point = 3 * 2 * ellipsoids.SEGMENTS
+    assert lines.shape == (per_point * len(ties), 3)
+    # Every drawn vertex of a point's rings lies on its 95 % ellipsoid, 10 times enlarged:
+    # (x - c)^T C^-1 (x - c) = (2.7955 * 10)^2, C from the block's output.
+    for i, tie in enumerate(ties):
+        cov = np.array(tie.photo_control.covariance).reshape(3, 3)
+        d = lines[i * per_point : (i + 1) * per_point] - np.array(tie.matrix_world.translation)
+        m = np.einsum("ni,ij,nj->n", d, np.linalg.inv(cov), d)
+        assert m == pytest.approx(np.full(len(m), 27.955**2), rel=1e-3)
+    # Hidden tie points are not drawn.
+    ties[0].hide_set(True)
+    assert len(ellipsoids.scene_lines(scene)) == per_point * (len(ties) - 1)
 
 
 def test_lens_groups_share_a_lens_and_photos_without_one_have_their_own(api, tmp_image):

@@ -66,3 +66,32 @@ def test_left_out_by_default_and_refused_when_not_a_flag(block):
     assert "correlation_all" not in out and "parameters" not in out
     with pytest.raises(ResectionError, match="correlations"):
         adjust_json({**plain, "correlations": "yes"})
+
+
+def test_tie_point_covariances_are_scipys_inverse_normal_matrix_blocks(block):
+    """Each tie point's reported covariance (its error ellipsoid) is sigma0^2 times the 3x3 block of
+    the inverse normal matrix J^T J of the independent model, at its own optimum."""
+    blk, data, out = block
+    control = {c["name"] for c in data["control_points"]}
+    start = {
+        p["name"]: p["world"] for p in out["points"] if p["world"] is not None and p["name"] not in control
+    }
+    _, res, _, free_names = block_oracle.solve(
+        data, blk.stations, blk.rotations, start, free_lens=("focal_length", "ppx", "ppy")
+    )
+    jac = res.jac.toarray()
+    q = np.linalg.inv(jac.T @ jac)
+    first = 6 * 8 + 3
+    ours = {p["name"]: p for p in out["points"]}
+    worst = 0.0
+    for i, name in enumerate(free_names):
+        theirs = out["sigma0"] ** 2 * q[first + 3 * i : first + 3 * i + 3, first + 3 * i : first + 3 * i + 3]
+        cov = np.array(ours[name]["covariance"])
+        assert cov == pytest.approx(cov.T, abs=0.0)
+        assert np.sqrt(np.diag(cov)) == pytest.approx(ours[name]["std_errors"], rel=1e-12)
+        worst = max(worst, np.abs(cov - theirs).max() / np.abs(theirs).max())
+    assert worst < 1e-6
+    # Not a trivial comparison: the ellipsoids are elongated and tilted (off-diagonal terms).
+    cov = np.array(ours[free_names[0]]["covariance"])
+    assert np.abs(cov[0, 1]) + np.abs(cov[0, 2]) + np.abs(cov[1, 2]) > 1e-3 * np.trace(cov)
+    assert all(p["covariance"] is None for p in out["points"] if p["name"] in control)
