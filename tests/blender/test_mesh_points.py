@@ -65,14 +65,14 @@ def _click(mouse, snap=False):
 
 # Corners of the house with a direction into a face that has them as a vertex (a click there,
 # a few pixels from the corner, is on that face). Vertex corners first, then two edge midpoints.
-HX, HY = T.HX, T.HY
+HX, HY = T.house.HX, T.house.HY
 CORNERS = [
     ("Wall FL base", T.CONTROL_POINTS["Wall FL base"], (0.03, 0.0, 0.03)),
     ("Wall FR base", T.CONTROL_POINTS["Wall FR base"], (-0.03, 0.0, 0.03)),
     ("Eave FR", T.CONTROL_POINTS["Eave FR"], (0.0, 0.03, 0.03)),
     ("Chimney FR", T.CONTROL_POINTS["Chimney FR"], (-0.03, 0.03, 0.0)),
     ("Side window top front", T.CONTROL_POINTS["Side window top front"], (0.0, 0.02, -0.02)),
-    ("front wall, left edge midpoint", (-HX, -HY, T.EAVE_Z / 2), (0.03, 0.0, 0.01)),
+    ("front wall, left edge midpoint", (-HX, -HY, T.house.EAVE_Z / 2), (0.03, 0.0, 0.01)),
     ("side wall, bottom edge midpoint", (HX, 0.0, 0.0), (0.0, 0.02, 0.03)),
 ]
 
@@ -175,7 +175,7 @@ def test_the_tool_is_greyed_out_without_a_mesh(house):
 
 def _roof_front(x, y):
     """A point on the front slope of the roof (its top surface) above (x, y)."""
-    return (x, y, T.ROOF_EDGE_Z + T.ROOF_THICK + T.SLOPE * (y + T.RY))
+    return (x, y, T.house.ROOF_EDGE_Z + T.house.ROOF_THICK + T.house.SLOPE * (y + T.house.RY))
 
 
 # Features on the model that are picked on the photo only (no control point): off every edge.
