@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Photo Resection. `make test` runs every test; `make demo` solves the sample scene in Blender.
+# Photo Resection. `make test` runs every test; `make demo` solves the sample scenes in Blender.
 # Every environment is created here from pinned requirements, so a fresh clone needs only Python 3.11
 # (`python3`), Python 3.13 (pyenv) and the package registries.
 
@@ -76,7 +76,8 @@ $(ZIP): .venv/.installed .venv-bpy50/.installed $(SOURCES)
 	.venv/bin/python $$(find .venv-bpy50 -name blender_ext.py | head -1) validate $@
 
 demo: .venv/.installed .venv-bpy50/.installed $(ZIP)
-	.venv-bpy50/bin/python scripts/demo.py --zip $(ZIP) --sample sample_blend/sample.blend --out build/demo
+	.venv-bpy50/bin/python scripts/demo.py --zip $(ZIP) --sample sample_blend/sample.blend --out build/demo \
+		--block sample_blend/block.blend
 
 # .venv-cvnew holds the newest OpenCV wheel, timed beside the fastest one (4.11, in .venv).
 bench: .venv/.installed .venv-cvnew/.installed .venv-bpy50/.installed $(ZIP)
