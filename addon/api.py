@@ -74,7 +74,8 @@ def solve_block():
 def measure_tie_points():
     """Intersect every tie point picked in two or more solved photos with the cameras and lenses held,
     and move its Empty there; returns {name: (world xyz, standard errors xyz or None, intersection
-    angle in degrees, 3x3 covariance or None)}. Raises ResectionError, changing nothing, when none can be measured."""
+    angle in degrees, 3x3 covariance or None)}. Raises ResectionError, changing nothing, when none
+    can be measured."""
     measured, _ = measure.measure(bpy.context)
     return measured
 
