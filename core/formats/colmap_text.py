@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ResectionError
 from ..geometry.rotation import quaternion_from_matrix
-from .exports import FLIP, colmap_model
+from .exports import FLIP, colmap_folder, colmap_model, write_files
 
 FILES = ("cameras.txt", "images.txt", "points3D.txt")
 # (focal parameters, then the indices of k1, k2, k3 after the principal point, and the indices that
@@ -188,13 +188,13 @@ def _text(value):
     return repr(float(value))
 
 
-def write(data, result, folder):
+def write(data, result, folder, overwrite=False):
     """Write the adjusted block (adjust_json's input `data` and output `result`) to `folder` as a
     COLMAP text model; returns the paths written. Photos not oriented are left out; every point with
-    a position becomes a 3D point with its track."""
+    a position becomes a 3D point with its track. As for one photo's export (exports.colmap_folder):
+    a folder that already holds a model is written into only with ``overwrite=True``, and each file
+    is written whole or not at all."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise ResectionError(f"{folder} is a file: the COLMAP export writes a folder")
     lens_ids = {lens["name"]: i + 1 for i, lens in enumerate(result["lenses"])}
     oriented = [p for p in result["photos"] if p["oriented"]]
     sizes = {p["name"]: p.get("image_size") for p in data["photos"]}
@@ -260,12 +260,6 @@ def write(data, result, folder):
         "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
         f"# Number of points: {len(points)}\n" + "".join(x + "\n" for x in points),
     }
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        paths = []
-        for name, text in texts.items():
-            (folder / name).write_text(text, encoding="utf-8")
-            paths.append(folder / name)
-    except OSError as exc:
-        raise ResectionError(f"cannot write the COLMAP model to {folder}: {exc.strerror or exc}") from None
-    return paths
+    files = colmap_folder(folder, texts, overwrite)
+    write_files(files)
+    return list(files)

@@ -304,7 +304,7 @@ COLMAP_FILES = ("cameras.txt", "images.txt", "points3D.txt")
 COLMAP_MODEL_FILES = (*COLMAP_FILES, "cameras.bin", "images.bin", "points3D.bin")
 
 
-def _target(path_or_folder):
+def target_path(path_or_folder):
     if isinstance(path_or_folder, bytes) or not isinstance(path_or_folder, (str, os.PathLike)):
         raise ResectionError(f"the export path must be a file or folder name, got {path_or_folder!r}")
     text = os.fspath(path_or_folder)
@@ -319,7 +319,7 @@ def _reason(exc):
     return exc.strerror or str(exc) if isinstance(exc, OSError) else str(exc)
 
 
-def _write_files(files):
+def write_files(files):
     """Write {path: text}, each to a temporary file beside it first, then moved into place, so a full
     disk or a refused permission leaves every existing file as it was. OSError -> ResectionError."""
     temps = []
@@ -364,32 +364,41 @@ def write(
     """
     if fmt not in FORMATS:
         raise ResectionError(f"unknown export format {fmt!r}: use one of {', '.join(FORMATS)}")
-    path = _target(path_or_folder)
+    path = target_path(path_or_folder)
     try:
         files = _files(result, path, fmt, image_size, image_name, pixel_size_mm, overwrite)
     except OSError as exc:  # e.g. a name too long for the file system
         raise ResectionError(f"cannot write {path}: {_reason(exc)}") from None
-    _write_files(files)
+    write_files(files)
     return list(files)
+
+
+def colmap_folder(path, texts, overwrite):
+    """{path: text} of a COLMAP text model ({file name: text}) in the folder `path`, created if need be.
+
+    A folder that already holds a COLMAP model (text or binary) is written into only with
+    ``overwrite=True``; a file of that name is refused."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ResectionError(f"{path} is a file: the COLMAP export writes a folder; give a folder name")
+    held = [name for name in COLMAP_MODEL_FILES if (path / name).exists()]
+    if held and not overwrite:
+        raise ResectionError(
+            f"the folder {path} already holds a COLMAP model ({', '.join(held)}): choose another "
+            "folder, or confirm overwriting it"
+        )
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ResectionError(f"cannot create the folder {path}: {_reason(exc)}") from None
+    return {path / name: texts[name] for name in COLMAP_FILES}
 
 
 def _files(result, path, fmt, image_size, image_name, pixel_size_mm, overwrite):
     """{path: text} of one export, after every check that can refuse it."""
     if fmt == "colmap":
         texts = colmap(result, image_size, image_name, pixel_size_mm=pixel_size_mm)
-        if path.exists() and not path.is_dir():
-            raise ResectionError(f"{path} is a file: the COLMAP export writes a folder; give a folder name")
-        held = [name for name in COLMAP_MODEL_FILES if (path / name).exists()]
-        if held and not overwrite:
-            raise ResectionError(
-                f"the folder {path} already holds a COLMAP model ({', '.join(held)}): choose another "
-                "folder, or confirm overwriting it"
-            )
-        try:
-            path.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ResectionError(f"cannot create the folder {path}: {_reason(exc)}") from None
-        files = {path / name: texts[name] for name in COLMAP_FILES}
+        files = colmap_folder(path, texts, overwrite)
     else:
         if fmt == "json":
             text = json.dumps(json_report(result), indent=2) + "\n"

@@ -14,7 +14,7 @@ from pathlib import Path
 from ..block.contract import block_from_json
 from ..errors import ResectionError
 from ..validation import name_list
-from .exports import _target, _write_files
+from .exports import target_path, write_files
 from .odm_gcp import check_odm_crs
 
 FILE_NAME = "gcp_list.txt"
@@ -73,7 +73,7 @@ def write_odm_gcp(data, crs, path, overwrite=False):
     temporary file beside it first, and every file-system error is a ResectionError with the file
     as it was.
     """
-    target = _target(path)
+    target = target_path(path)
     if target.is_dir():
         target = target / FILE_NAME
     text = odm_gcp_text(data, crs)
@@ -83,5 +83,5 @@ def write_odm_gcp(data, crs, path, overwrite=False):
         raise ResectionError(f"{target} already exists: choose another name, or confirm overwriting it")
     if not target.parent.is_dir():
         raise ResectionError(f"cannot write {target}: the folder {target.parent} does not exist")
-    _write_files({Path(target): text})
+    write_files({Path(target): text})
     return target

@@ -109,3 +109,19 @@ def test_an_unsupported_camera_model_is_named(tmp_path):
     (tmp_path / "cameras.txt").unlink()
     with pytest.raises(ResectionError, match="cameras.txt missing"):
         colmap_text.read(tmp_path)
+
+
+def test_an_existing_model_is_replaced_only_when_asked(adjusted, tmp_path):
+    data, out = adjusted
+    (tmp_path / "images.txt").write_text("# somebody's model\n", encoding="utf-8")
+    with pytest.raises(ResectionError, match="already holds a COLMAP model"):
+        colmap_text.write(data, out, tmp_path)
+    assert (tmp_path / "images.txt").read_text(encoding="utf-8") == "# somebody's model\n"
+    assert not (tmp_path / "cameras.txt").exists()
+    colmap_text.write(data, out, tmp_path, overwrite=True)
+    rec = pycolmap.Reconstruction()
+    rec.read_text(str(tmp_path))
+    assert rec.num_images() == 6
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    with pytest.raises(ResectionError, match="is a file"):
+        colmap_text.write(data, out, tmp_path / "file")
