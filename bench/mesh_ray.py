@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """One click of the Place Control Point tool on a large mesh (issue 12): the ray cast and the snap.
 
-Run by hand with a bpy interpreter:
+Part of ``make bench``; by hand with a bpy interpreter:
 ``.venv-bpy50/bin/python -m bench.mesh_ray --zip dist/photo_resection-0.1.0.zip [--faces 1000000 5000000]``.
 The extension is installed from the zip. For each size a grid of about that many quads with a
 rough random relief (a stand-in for a scan) is built with bmesh; then, over random rays from a
