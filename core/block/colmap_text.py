@@ -92,6 +92,10 @@ def _camera(fields, path, number):
     w, h, *params = _floats(fields[2:], path, number, 2 + N_PARAMS[model])
     n_focal, ks, zeros = MODELS[model]
     focal = params[:n_focal]
+    if not (w >= 1 and h >= 1 and focal[0] > 0):
+        raise ResectionError(
+            f"{path} line {number}: camera {cam_id} needs a positive width, height and focal length"
+        )
     if abs(focal[-1] - focal[0]) > 1e-9 * abs(focal[0]):
         raise ResectionError(
             f"{path} line {number}: camera {cam_id} has fx != fy, which this camera model lacks"
@@ -123,8 +127,10 @@ def read(folder):
     for number, line in _lines(folder / "cameras.txt"):
         if line:
             cam_id, lens, size = _camera(line.split(), folder / "cameras.txt", number)
+            if cam_id in cameras:
+                raise ResectionError(f"{folder / 'cameras.txt'} line {number}: camera {cam_id} twice")
             cameras[cam_id] = (lens, size)
-    photos, poses = [], {}
+    photos, poses, images = [], {}, {}
     lines = [x for x in _lines(folder / "images.txt")]
     i = 0
     path = folder / "images.txt"
@@ -140,6 +146,10 @@ def read(folder):
             )
         q_t = _floats(fields[1:8], path, number, 7)
         cam_id, name = fields[8], " ".join(fields[9:])
+        if fields[0] in images or name in poses:
+            raise ResectionError(f"{path} line {number}: image {fields[0]} ({name}) twice")
+        if np.linalg.norm(q_t[:4]) < 1e-12:
+            raise ResectionError(f"{path} line {number}: image {name} has a zero quaternion QW QX QY QZ")
         if cam_id not in cameras:
             raise ResectionError(
                 f"{path} line {number}: image {name} names camera {cam_id}, not in cameras.txt"
@@ -151,6 +161,7 @@ def read(folder):
                 f"{path} line {lines[i + 1][0]}: POINTS2D must be triples (X, Y, POINT3D_ID)"
             )
         points, seen = [], set()
+        images[fields[0]] = (name, xs[2::3])  # the POINT3D_ID of each POINT2D, for the tracks
         for k in range(0, len(xs), 3):
             pid = xs[k + 2]
             if pid == "-1" or pid in seen:
@@ -178,10 +189,44 @@ def read(folder):
     for number, line in _lines(path):
         if line:
             fields = line.split()
+            if len(fields) < 8 or len(fields) % 2:
+                raise ResectionError(
+                    f"{path} line {number}: expected POINT3D_ID X Y Z R G B ERROR and TRACK[] pairs"
+                )
+            if f"P{fields[0]}" in points:
+                raise ResectionError(f"{path} line {number}: point {fields[0]} twice")
             points[f"P{fields[0]}"] = _floats(fields[1:4], path, number, 3)
+            _check_track(fields, images, path, number)
+    # A partial images.txt or points3D.txt (cut short, or from two models) leaves an observation
+    # without its point or a track without its image: the tracks and POINTS2D must agree.
+    for photo in photos:
+        lost = [p["name"][1:] for p in photo["points"] if p["name"] not in points]
+        if lost:
+            raise ResectionError(
+                f"{folder / 'images.txt'}: image {photo['name']} sees the points {', '.join(lost[:5])}, "
+                "which points3D.txt lacks (is it complete?)"
+            )
     used = {c["lens"] for c in photos}
     lenses = [lens for lens, _ in cameras.values() if lens["name"] in used]
     return {"lenses": lenses, "control_points": [], "photos": photos}, {"photos": poses, "points": points}
+
+
+def _check_track(fields, images, path, number):
+    """Every (IMAGE_ID, POINT2D_IDX) of a point's track must name an image of images.txt and an
+    observation there of this point."""
+    pid = fields[0]
+    for image_id, index in zip(fields[8::2], fields[9::2]):
+        if image_id not in images:
+            raise ResectionError(
+                f"{path} line {number}: the track of point {pid} names image {image_id}, which "
+                "images.txt lacks (is it complete?)"
+            )
+        name, ids = images[image_id]
+        if not index.isdigit() or int(index) >= len(ids) or ids[int(index)] != pid:
+            raise ResectionError(
+                f"{path} line {number}: the track of point {pid} names observation {index} of image "
+                f"{name}, which images.txt does not give to this point (is it complete?)"
+            )
 
 
 def _text(value):
