@@ -10,8 +10,11 @@ from bpy.props import BoolProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import ResectionError
+from ..core.block import odm_export
 from . import (
     block,
+    block_export,
+    colmap_import,
     focal_policy,
     georef,
     live,
@@ -213,6 +216,108 @@ class RESECT_OT_import_gcp_list(ImportReporting, bpy.types.Operator, ImportHelpe
             ),
         )
         state.tag_redraw(context)
+        return {"FINISHED"}
+
+
+class RESECT_OT_import_colmap(ImportReporting, bpy.types.Operator, ImportHelper):
+    """Import a COLMAP text model (cameras.txt, images.txt, points3D.txt): a photo match per image at
+    its pose, a lens group per camera and a tie point per 3D point, picked in every image that sees it"""
+
+    bl_idname = "resect.import_colmap"
+    bl_label = "Import COLMAP Model"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filter_glob: StringProperty(default="cameras.txt;images.txt;points3D.txt", options={"HIDDEN"})
+    image_folder: StringProperty(
+        name="Photos",
+        description="The folder of the photos; empty: the images folder beside the model (COLMAP's "
+        "layout), then the model's own folder",
+        subtype="DIR_PATH",
+        default="",
+    )
+    refine_lenses: BoolProperty(
+        name="Refine Lenses",
+        description="Let Solve Block refine the focal length, principal point and distortion COLMAP "
+        "found (off: they are kept as they are)",
+        default=False,
+    )
+
+    def run(self, context):
+        model = colmap_import.read_model(self.filepath, self.image_folder)  # every check, no change
+        cams, ties, messages = colmap_import.build(context, model, self.refine_lenses)
+        for msg in messages:
+            self.report({"WARNING"}, msg)
+        activate(context, cams[0], self.report)
+        self.report(
+            {"INFO"},
+            rpt_("Imported {photos} photo match(es), {lenses} lens group(s) and {ties} tie point(s)").format(
+                photos=len(cams), lenses=len(model.lenses), ties=len(ties)
+            ),
+        )
+        state.tag_redraw(context)
+        return {"FINISHED"}
+
+
+def _poll_block(cls, context):
+    why = block.ready(context.scene)
+    if why:
+        cls.poll_message_set(why)
+        return False
+    return True
+
+
+class RESECT_OT_export_block_colmap(Reporting, bpy.types.Operator, ExportHelper):
+    """Export the block as a COLMAP text model with its tracks (a folder): the solved or imported
+    photo matches, their lenses, and every control and tie point whose position is known"""
+
+    bl_idname = "resect.export_block_colmap"
+    bl_label = "Export Block to COLMAP"
+    bl_options = {"REGISTER"}  # writes files, changes no Blender data
+
+    filename_ext = ""
+    failure = n_("Cannot export the block: {error}")
+    handled = (ResectionError, OSError)
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_block(cls, context)
+
+    def run(self, context):
+        written = block_export.export_colmap(context, self.filepath)
+        self.report({"INFO"}, rpt_("Wrote {path}").format(path=", ".join(written)))
+        return {"FINISHED"}
+
+
+class RESECT_OT_export_gcp_list(Reporting, bpy.types.Operator, ExportHelper):
+    """Export the block's control points with their image points as OpenDroneMap's gcp_list.txt"""
+
+    bl_idname = "resect.export_gcp_list"
+    bl_label = "Export GCP List (OpenDroneMap)"
+    bl_options = {"REGISTER"}  # writes a file, changes no Blender data
+
+    filename_ext = ".txt"
+    filter_glob: StringProperty(default="*.txt", options={"HIDDEN"})
+    crs: StringProperty(
+        name="Coordinate System",
+        description="The projected coordinate system of the control points, as ODM reads it: "
+        "EPSG:<code>, a PROJ string, or WGS84 UTM <zone><N|S>",
+        default="",
+    )
+    failure = n_("Cannot export the GCP list: {error}")
+    handled = (ResectionError, OSError)
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_block(cls, context)
+
+    def invoke(self, context, event):
+        if not self.filepath:  # ODM looks for this name
+            self.filepath = os.path.join(os.path.dirname(bpy.data.filepath), odm_export.FILE_NAME)
+        return super().invoke(context, event)
+
+    def run(self, context):
+        path = block_export.export_gcp_list(context, self.filepath, self.crs)
+        self.report({"INFO"}, rpt_("Wrote {path}").format(path=path))
         return {"FINISHED"}
 
 
@@ -614,6 +719,9 @@ classes = (
     RESECT_OT_add_control_point,
     RESECT_OT_import_control_points,
     RESECT_OT_import_gcp_list,
+    RESECT_OT_import_colmap,
+    RESECT_OT_export_block_colmap,
+    RESECT_OT_export_gcp_list,
     RESECT_OT_import_pairs,
     RESECT_OT_export_pairs,
     RESECT_OT_mark_control_points,

@@ -48,7 +48,9 @@ class PhotoMatchPanel:
         layout = self.layout
         scene = context.scene
         cam = state.active_photo_match(context)
-        layout.operator("resect.new_photo_match", icon="IMAGE_DATA")
+        row = layout.row(align=True)
+        row.operator("resect.new_photo_match", icon="IMAGE_DATA")
+        row.operator("resect.import_colmap", text="COLMAP", icon="IMPORT")
         matches = state.photo_matches(scene)
         if len(matches) > 1:
             box = layout.box()
@@ -67,6 +69,10 @@ class PhotoMatchPanel:
             row.operator("resect.solve_all", icon="FILE_REFRESH")
             row.operator("resect.solve_block", icon="CON_CAMERASOLVER")
             box.operator("resect.measure_tie_points", icon="DRIVER_DISTANCE")
+            row = box.row(align=True)
+            row.label(text="Export")
+            row.operator("resect.export_block_colmap", text="COLMAP", icon="EXPORT")
+            row.operator("resect.export_gcp_list", text="GCP List", icon="EXPORT")
         if cam is None:
             draw_control_points(layout, context, None)
             layout.label(text="No photo match selected", icon="INFO")
@@ -346,4 +352,25 @@ classes = (
     *_panels(CameraModelPanel, "camera_model", parent="photo_match"),
     *_panels(OptionsPanel, "options", parent="photo_match"),
 )
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def menu_import(self, _context):
+    self.layout.operator("resect.import_colmap", text="COLMAP Model as Photo Matches")
+
+
+def menu_export(self, _context):
+    self.layout.operator("resect.export_block_colmap", text="Photo Match Block to COLMAP")
+    self.layout.operator("resect.export_gcp_list", text="Photo Match GCP List (OpenDroneMap)")
+
+
+def register():
+    _register_classes()
+    bpy.types.TOPBAR_MT_file_import.append(menu_import)
+    bpy.types.TOPBAR_MT_file_export.append(menu_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_export.remove(menu_export)
+    bpy.types.TOPBAR_MT_file_import.remove(menu_import)
+    _unregister_classes()

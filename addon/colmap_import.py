@@ -1,0 +1,246 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Import COLMAP Model: a COLMAP text model as photo matches with their tie points.
+
+In two steps, so that a bad model changes nothing: `read_model` reads and checks everything (the
+core's reader, core/block/colmap_text.py, gives the lenses, the picks and COLMAP's poses in our
+frames: it owns the quaternion and the OpenCV-to-Blender axis flip), finds every photo file and
+checks that Blender can show each lens; `build` then only creates. Each COLMAP camera becomes a lens
+group (its intrinsics on every photo match that uses it), each image a photo match placed at COLMAP's
+pose, each 3D point seen in an image a tie point (an Empty in "Tie Points") picked in every image
+that sees it. A photo file that is missing or unreadable gets a blank image of the size in
+cameras.txt, so its picks keep their meaning, and a warning.
+"""
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
+
+from ..core import ResectionError
+from ..core.block import colmap_text
+from . import camera_model, georef, lens, photo_problem, photo_setup, photo_size, placement, state
+
+# The image NAME in images.txt, kept on the camera: Export Block to COLMAP writes it back.
+COLMAP_NAME = "photo_resection_colmap_name"
+# Where the photos of a model are looked for, relative to its folder (COLMAP's own layout is
+# project/images and project/sparse/0/*.txt), after the folder the user gives.
+IMAGE_FOLDERS = ("images", "../images", "../../images", ".")
+# Blender's progress indicator is updated every this many created objects.
+PROGRESS_STEP = 200
+
+
+@dataclass
+class Model:
+    """A COLMAP model read and checked, ready to build: nothing in Blender refers to it."""
+
+    folder: Path
+    lenses: dict  # core lens name -> lens dict (focal_length, principal_point, distortion)
+    photos: list  # core photo dicts (name, lens, image_size, points) with "pose" and "path" added
+    points: dict  # tie point name (P<id>) -> world position, only the points some image sees
+    notes: list = field(default_factory=list)  # warnings for the report
+
+
+def model_folder(path):
+    """The folder of a COLMAP text model from what the file browser gave: the folder itself, or one
+    of its three files."""
+    text = photo_setup.file_path(path, rpt_("COLMAP model"))
+    p = Path(bpy.path.abspath(text))
+    if p.is_dir():
+        return p
+    if not p.exists():
+        raise ResectionError(rpt_("'{path}' does not exist").format(path=p))
+    if p.name in colmap_text.FILES:
+        return p.parent
+    raise ResectionError(
+        rpt_("'{path}' is not a COLMAP text model: choose its folder or its cameras.txt").format(path=p)
+    )
+
+
+def find_photo(name, folders):
+    """The file of the image NAME of images.txt in the first folder that holds it, or None."""
+    for folder in folders:
+        candidate = Path(folder) / name
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def read_model(path, image_folder=""):
+    """Read and check the COLMAP text model at `path` (a folder or one of its files); returns a Model.
+
+    Raises ResectionError naming the file and line of a fault, a lens no Blender camera can show,
+    or a model without any observed point. Changes nothing in Blender."""
+    folder = model_folder(path)
+    block, colmap = colmap_text.read(folder)  # every parse and consistency check of the files
+    if not block["photos"]:
+        raise ResectionError(
+            rpt_("the COLMAP model in '{folder}' has no image that sees a 3D point").format(folder=folder)
+        )
+    minimum = bpy.types.Camera.bl_rna.properties["lens"].hard_min
+    sizes = {p["lens"]: p["image_size"] for p in block["photos"]}
+    for ln in block["lenses"]:
+        try:  # the lens Blender would need (with the default 36 mm sensor, fit AUTO)
+            camera_model.fit_lens(
+                ln["focal_length"],
+                "AUTO",
+                photo_setup.DEFAULT_SENSOR_WIDTH,
+                24.0,
+                *sizes[ln["name"]],
+                minimum=minimum,
+            )
+        except ValueError as exc:
+            raise ResectionError(rpt_("{lens}: {error}").format(lens=ln["name"], error=exc)) from None
+    folders = ([bpy.path.abspath(image_folder)] if image_folder.strip() else []) + [
+        os.path.normpath(folder / f) for f in IMAGE_FOLDERS
+    ]
+    photos, missing = [], []
+    for photo in block["photos"]:
+        found = find_photo(photo["name"], folders)
+        if found is None:
+            missing.append(photo["name"])
+        photos.append(dict(photo, pose=colmap["photos"][photo["name"]], path=found))
+    seen = {p["name"] for photo in photos for p in photo["points"]}
+    points = {name: xyz for name, xyz in colmap["points"].items() if name in seen}
+    model = Model(folder, {ln["name"]: ln for ln in block["lenses"]}, photos, points)
+    if missing:
+        model.notes.append(
+            rpt_(
+                "{n} photo file(s) not found ({names}): their photo matches show a blank image of the "
+                "size in cameras.txt; load the photo in the Image Editor (Image > Replace) to see it"
+            ).format(n=len(missing), names=_shown(missing))
+        )
+    unused = sorted(set(colmap["photos"]) - {p["name"] for p in photos})
+    if unused:
+        model.notes.append(
+            rpt_("{n} image(s) see no 3D point and were left out: {names}").format(
+                n=len(unused), names=_shown(unused)
+            )
+        )
+    return model
+
+
+def _shown(names, n=3):
+    return ", ".join(names[:n]) + (" ..." if len(names) > n else "")
+
+
+def _photo_image(photo, notes):
+    """The photo's Image: its file, or a blank one of the size in cameras.txt when the file cannot be
+    read. The blank image keeps the expected path, so a later Image > Reload finds the photo."""
+    width, height = (int(round(v)) for v in photo["image_size"])
+    if photo["path"] is not None:
+        try:
+            image = photo_setup.load_image(str(photo["path"]))
+        except ResectionError as exc:
+            notes.append(str(exc))
+        else:
+            if state.image_size(image) != (width, height):
+                notes.append(
+                    rpt_(
+                        "the photo '{photo}' is {w} x {h} px, but cameras.txt says {cw} x {ch}: its "
+                        "points are scaled to it at the first solve"
+                    ).format(photo=photo["name"], w=image.size[0], h=image.size[1], cw=width, ch=height)
+                )
+            return image
+    image = bpy.data.images.new(os.path.basename(photo["name"]), width, height)
+    image.generated_color = (0.5, 0.5, 0.5, 1.0)
+    image.filepath_raw = str(photo["path"] or photo["name"])
+    return image
+
+
+def _group_names(scene, lens_names):
+    """A lens group name for each COLMAP camera that no photo match of the scene uses yet."""
+    taken = {cam.photo_match.lens_group for cam in state.photo_matches(scene)}
+    out = {}
+    for name in lens_names:
+        group, k = f"COLMAP {name}", 1
+        while group in taken:
+            k += 1
+            group = f"COLMAP {name} ({k})"
+        taken.add(group)
+        out[name] = group
+    return out
+
+
+def _set_lens(cam, ln, size, refine):
+    """The COLMAP camera's intrinsics on a photo match, as apply_result writes a solved lens."""
+    data = cam.data
+    result = dict(ln, image_size=list(size))
+    data.lens, data.sensor_width, data.sensor_height, note = photo_problem.lens_settings(cam, result)
+    u0, v0 = ln["principal_point"]
+    data.shift_x, data.shift_y = camera_model.shift_from_principal_point(u0, v0, data.sensor_fit, *size)
+    pm = cam.photo_match
+    pm.use_image_centre = False
+    pm.principal_point = (u0, v0)
+    k = [float(ln["distortion"][name]) for name in ("k1", "k2", "k3")]
+    pm.k1, pm.k2, pm.k3 = k
+    # COLMAP adjusted these already: kept as they are unless the user asks to refine them.
+    pm.focal_unknown = False
+    pm.focal_source = "COLMAP"
+    pm.solve_focal = pm.solve_principal_point = refine
+    pm.solve_k1 = refine and k[0] != 0.0
+    pm.solve_k2 = refine and k[1] != 0.0
+    pm.solve_k3 = refine and k[2] != 0.0
+    return note
+
+
+def build(context, model, refine=False):
+    """Create the photo matches and tie points of a checked Model; returns (cameras, tie points,
+    messages). Only creation happens here: every check was made by read_model."""
+    scene = context.scene
+    messages = list(model.notes)
+    stations = [p["pose"]["position"] for p in model.photos]
+    georef.choose_origin(scene, stations + list(model.points.values()))
+    wm = context.window_manager
+    total = len(model.points) + sum(1 + len(p["points"]) for p in model.photos)
+    wm.progress_begin(0, max(total, 1))
+    done = 0
+    try:
+        ties = {}
+        for name, xyz in model.points.items():
+            empty = photo_setup.add_tie_point(context, name, xyz)
+            empty.photo_control.placed = True  # its position is COLMAP's, not the 3D cursor
+            ties[name] = empty
+            done += 1
+            if done % PROGRESS_STEP == 0:
+                wm.progress_update(done)
+        groups = _group_names(scene, model.lenses)
+        cams, lens_notes = [], set()
+        for photo in model.photos:
+            size = tuple(int(round(v)) for v in photo["image_size"])
+            image = _photo_image(photo, messages)
+            stem = os.path.splitext(os.path.basename(photo["name"]))[0]
+            cam = photo_setup.new_photo_match(context, image, name=stem)
+            cam[COLMAP_NAME] = photo["name"]
+            pm = cam.photo_match
+            pm.lens_group = groups[photo["lens"]]
+            photo_size.record(cam, size)  # the picks are in the pixels of cameras.txt
+            note = _set_lens(cam, model.lenses[photo["lens"]], size, refine)
+            if note:
+                lens_notes.add(note)
+            placement.write_pose(cam, photo_problem.camera_matrix(photo["pose"], scene))
+            _add_picks(cam, photo["points"], ties)
+            if any((pm.k1, pm.k2, pm.k3)) and photo["path"] is not None:
+                note = lens.show_undistorted(cam, model.lenses[photo["lens"]] | {"image_size": list(size)})
+                if note:
+                    lens_notes.add(note)
+            cams.append(cam)
+            done += 1 + len(photo["points"])
+            wm.progress_update(done)
+    finally:
+        wm.progress_end()
+    return cams, list(ties.values()), messages + sorted(lens_notes)
+
+
+def _add_picks(cam, points, ties):
+    """The photo's observations as pairs with their tie points, in bulk (the names are unique: the
+    reader keeps one observation of a point per image)."""
+    pairs = cam.photo_match.points
+    for _ in points:
+        pairs.add()
+    pairs.foreach_set("image", [c for p in points for c in p["image"]])
+    for pair, p in zip(pairs, points):
+        empty = ties[p["name"]]
+        pair.name = photo_setup.control_name(empty)
+        pair.control_point = empty

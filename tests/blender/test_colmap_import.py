@@ -1,0 +1,277 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Import COLMAP Model on the installed extension, and the block's exports to COLMAP and ODM.
+
+The model is a synthetic building (synth/block_scenes.py) written with its true poses, lens and tie
+points by the core's COLMAP writer of this checkout (tests/core/test_block_colmap.py checks that writer
+against pycolmap's own reader; pycolmap needs numpy 2, which bpy 5.0 does not have). The operator
+reads it with the installed extension; the cameras are checked against the truth of the generator and
+against Blender's own projection, and again after Solve Block with the control from a gcp_list.txt.
+"""
+
+import importlib
+from pathlib import Path
+
+import addon_utils
+import bpy
+import numpy as np
+import pytest
+
+from core.block import colmap_text, odm_export
+from synth import block_scenes
+from tests.blender import helpers
+from tests.blender.env import MODULE
+from tests.blender.test_editor import _Recorder
+from tests.blender.test_mistakes import assert_refused, snapshot
+
+CRS = "EPSG:32633"
+
+
+def make_model(tmp_path, tmp_image, k=(0.0, 0.0, 0.0), missing=(5,), n_ties=60):
+    """The building block written as a COLMAP model in tmp/sparse/0 with its photos in tmp/images
+    (COLMAP's layout), but for the photos `missing`. Returns (block, adjust_json input, model folder)."""
+    blk = block_scenes.building(np.random.default_rng(3), n_photos=6, n_ties=n_ties)
+    blk.k = k
+    blk.project()
+    data = blk.to_json()
+    images = tmp_path / "images"
+    images.mkdir()
+    for i, photo in enumerate(data["photos"]):
+        photo["name"] = f"IMG_{i}.png"
+        if i not in missing:
+            Path(tmp_image(*map(int, block_scenes.SIZE), name=photo["name"])).rename(images / photo["name"])
+    truth = {
+        "lenses": [
+            {
+                "name": "cam",
+                "focal_length": blk.focal,
+                "principal_point": data["lenses"][0]["principal_point"],
+                "distortion": dict(zip(("k1", "k2", "k3"), k)),
+            }
+        ],
+        "photos": [
+            {
+                "name": p["name"],
+                "lens": "cam",
+                "image_units": "px",
+                "oriented": True,
+                "position": blk.stations[i].tolist(),
+                "rotation": blk.rotations[i].tolist(),
+                "residuals": [],
+            }
+            for i, p in enumerate(data["photos"])
+        ],
+        # The control points are not 3D points of the model: their picks are written with ID -1,
+        # as COLMAP writes a feature without a point, and come back through the gcp_list.txt.
+        "points": [
+            {"name": n, "world": blk.world[j].tolist()} for j, n in enumerate(blk.names) if n[0] == "T"
+        ],
+    }
+    folder = tmp_path / "sparse" / "0"
+    colmap_text.write(data, truth, folder)
+    return blk, data, folder
+
+
+def import_model(path, **props):
+    assert bpy.ops.resect.import_colmap("EXEC_DEFAULT", True, filepath=str(path), **props) == {"FINISHED"}
+    return sorted(
+        (o for o in bpy.data.objects if o.type == "CAMERA"),
+        key=lambda o: o.get("photo_resection_colmap_name"),
+    )
+
+
+def pose_error(cam, blk, i):
+    mw = np.array(cam.matrix_world)
+    return np.abs(mw[:3, 3] - blk.stations[i]).max(), np.abs(mw[:3, :3] - blk.rotations[i]).max()
+
+
+def test_each_image_becomes_a_photo_match_at_colmap_pose_with_its_tie_points(api, tmp_path, tmp_image):
+    blk, data, folder = make_model(tmp_path, tmp_image)
+    cams = import_model(folder / "cameras.txt")
+    scene = bpy.context.scene
+    assert [c["photo_resection_colmap_name"] for c in cams] == [p["name"] for p in data["photos"]]
+    assert scene.camera == cams[0]
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (1200, 800)
+    assert {c.photo_match.lens_group for c in cams} == {"COLMAP camera 1"}
+    ties = bpy.data.collections["Tie Points"].objects
+    seen = {p["name"] for photo in data["photos"] for p in photo["points"] if p["name"][0] == "T"}
+    assert len(ties) == len(seen)
+    for i, cam in enumerate(cams):
+        pm = cam.photo_match
+        dx, dr = pose_error(cam, blk, i)
+        assert dx < 1e-5 and dr < 1e-6  # float32 in Blender, 22 m from the origin
+        assert not pm.solve_focal and not pm.use_image_centre
+        assert tuple(pm.principal_point) == pytest.approx(data["lenses"][0]["principal_point"])
+        picks = [p for p in data["photos"][i]["points"] if p["name"][0] == "T"]
+        assert len(pm.points) == len(picks) > 10
+        # Blender's own projection of every tie point's Empty lands on its pick: the frames, the
+        # lens and the principal point (the shift) were converted right.
+        assert helpers.max_reprojection_px(scene, cam, api) < 1e-3
+        size = tuple(pm.image.size)
+        assert size == (1200, 800)
+        assert (pm.image.source == "GENERATED") == (i == 5)  # the missing photo: a blank of its size
+    assert all(o.photo_control.is_tie and o.photo_control.placed for o in ties)
+
+
+def test_solve_block_after_the_import_finds_the_true_cameras_and_the_exports_read_back(
+    api, tmp_path, tmp_image
+):
+    k = (-0.05, 0.01, 0.0)
+    blk, data, folder = make_model(tmp_path, tmp_image, k=k)
+    assert (folder / "cameras.txt").read_text().splitlines()[-1].split()[1] == "RADIAL"
+    cams = import_model(folder, refine_lenses=True)
+    for cam in cams:
+        assert (cam.photo_match.k1, cam.photo_match.k2) == pytest.approx(k[:2], rel=1e-6)
+        assert cam.photo_match.solve_k1 and cam.photo_match.solve_k2 and not cam.photo_match.solve_k3
+    gcp = tmp_path / "gcp_list.txt"
+    gcp.write_text(odm_export.odm_gcp_text(data, CRS))
+    assert bpy.ops.resect.import_gcp_list("EXEC_DEFAULT", True, filepath=str(gcp)) == {"FINISHED"}
+    for cam in cams:  # moved away from COLMAP's poses: Solve Block must find them again
+        cam.location = (0.0, -30.0, 5.0)
+    assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}
+    for i, cam in enumerate(cams):
+        dx, dr = pose_error(cam, blk, i)
+        assert dx < 1e-5 and dr < 1e-6
+        # The lens is solved from picks held in float32 (about 6e-5 px at 1200 px).
+        assert cam.photo_match.k1 == pytest.approx(k[0], abs=1e-5)
+        assert cam.data.lens / cam.data.sensor_width * 1200 == pytest.approx(blk.focal, rel=1e-6)
+
+    out = tmp_path / "export"
+    assert bpy.ops.resect.export_block_colmap("EXEC_DEFAULT", filepath=str(out)) == {"FINISHED"}
+    back, colmap = colmap_text.read(out)
+    assert sorted(colmap["photos"]) == sorted(p["name"] for p in data["photos"])
+    for i, photo in enumerate(data["photos"]):
+        pose = colmap["photos"][photo["name"]]
+        assert np.abs(np.array(pose["position"]) - blk.stations[i]).max() < 1e-5
+        assert np.abs(np.array(pose["rotation"]) - blk.rotations[i]).max() < 1e-6
+    assert back["lenses"][0]["distortion"]["k1"] == pytest.approx(k[0], abs=1e-5)
+    # Control and tie points are 3D points with their tracks: every pick but none is lost.
+    assert sum(len(p["points"]) for p in back["photos"]) == sum(len(p["points"]) for p in data["photos"])
+
+    out_gcp = tmp_path / "again" / "gcp_list.txt"
+    out_gcp.parent.mkdir()
+    assert bpy.ops.resect.export_gcp_list("EXEC_DEFAULT", filepath=str(out_gcp), crs=CRS) == {"FINISHED"}
+    assert out_gcp.read_text().splitlines()[0] == CRS
+    wrote, given = _gcp_rows(out_gcp), _gcp_rows(gcp)
+    assert wrote.keys() == given.keys()
+    for key, (xyz, uv) in given.items():
+        assert wrote[key][0] == xyz  # the surveyed position, exactly
+        assert np.abs(np.subtract(wrote[key][1], uv)).max() < 1e-4  # picks are float32 in Blender
+
+
+def _gcp_rows(path):
+    """{(image, point): ((x, y, z), (u, v))} of a gcp_list.txt."""
+    rows = {}
+    for line in path.read_text().splitlines()[1:]:
+        *numbers, image, name = line.split()
+        values = [float(v) for v in numbers]
+        rows[image, name] = (tuple(values[:3]), tuple(values[3:]))
+    return rows
+
+
+def test_undo_gives_back_the_empty_scene_and_redo_the_import(api, tmp_path, tmp_image):
+    _, _, folder = make_model(tmp_path, tmp_image)
+    bpy.ops.ed.undo_push(message="before the import")
+    before = snapshot()
+    import_model(folder)
+    after = snapshot()
+    assert len(after["objects"]) > 60
+    bpy.ops.ed.undo()
+    assert snapshot() == before
+    assert not [o for o in bpy.data.objects if o.type in {"CAMERA", "EMPTY"}]
+    bpy.ops.ed.redo()
+    assert snapshot() == after
+
+
+def _edit(path, change):
+    path.write_text(change(path.read_text()))
+
+
+def _truncate(text):
+    return text[: len(text) // 2]
+
+
+def _last_images_cut(text):
+    """images.txt cut at a line end, its last two images lost: only the tracks can tell."""
+    lines = text.splitlines()
+    return "\n".join(lines[:-4]) + "\n"
+
+
+def _one_point_lost(text):
+    lines = text.splitlines()
+    return "\n".join(lines[:-1]) + "\n"
+
+
+def _track_to_a_missing_image(text):
+    lines = text.splitlines()
+    lines[-1] += " 99 0"
+    return "\n".join(lines) + "\n"
+
+
+def _nan_point(text):
+    lines = text.splitlines()
+    fields = lines[-1].split()
+    fields[2] = "nan"
+    lines[-1] = " ".join(fields)
+    return "\n".join(lines) + "\n"
+
+
+def _nan_quaternion(text):
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if not line.startswith("#"))
+    fields = lines[i].split()
+    fields[1] = "NaN"
+    lines[i] = " ".join(fields)
+    return "\n".join(lines) + "\n"
+
+
+HOSTILE = {
+    "truncated images.txt": ("images.txt", _truncate, ("images.txt",)),
+    "images.txt cut at a line end": ("images.txt", _last_images_cut, ("which images.txt lacks",)),
+    "a point lost from points3D.txt": ("points3D.txt", _one_point_lost, ("which points3D.txt lacks",)),
+    "unknown camera model": ("cameras.txt", lambda t: t.replace("SIMPLE_PINHOLE", "FOV"), ("model FOV",)),
+    "fx != fy": (
+        "cameras.txt",
+        lambda t: t.replace("SIMPLE_PINHOLE 1200 800 1100.0", "PINHOLE 1200 800 1100.0 1101.0"),
+        ("fx != fy",),
+    ),
+    "track naming a missing image": ("points3D.txt", _track_to_a_missing_image, ("names image 99",)),
+    "NaN in points3D.txt": ("points3D.txt", _nan_point, ("points3D.txt line", "finite")),
+    "NaN in a quaternion": ("images.txt", _nan_quaternion, ("images.txt line", "finite")),
+    "no points3D.txt": ("points3D.txt", None, ("points3D.txt missing",)),
+}
+
+
+@pytest.mark.parametrize("case", list(HOSTILE))
+def test_a_bad_model_is_refused_with_one_message_and_the_scene_untouched(api, tmp_path, tmp_image, case):
+    name, change, words = HOSTILE[case]
+    _, _, folder = make_model(tmp_path, tmp_image)
+    if change is None:
+        (folder / name).unlink()
+    else:
+        _edit(folder / name, change)
+    assert_refused(bpy.ops.resect.import_colmap, "Nothing imported", *words, filepath=str(folder))
+
+
+def test_a_path_that_does_not_exist_is_refused(api, tmp_path):
+    assert_refused(bpy.ops.resect.import_colmap, "does not exist", filepath=str(tmp_path / "nowhere" / "x"))
+
+
+def test_the_panel_and_the_file_menus_offer_the_import_and_the_exports(api, tmp_path, tmp_image):
+    from types import SimpleNamespace
+
+    ui = importlib.import_module(f"{MODULE}.addon.ui")
+    log = []
+    ui.PhotoMatchPanel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
+    assert ("operator", "resect.import_colmap") in log
+    assert ("operator", "resect.export_block_colmap") not in log  # no block yet
+    _, _, folder = make_model(tmp_path, tmp_image)
+    import_model(folder)
+    log = []
+    ui.PhotoMatchPanel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
+    assert ("operator", "resect.export_block_colmap") in log and ("operator", "resect.export_gcp_list") in log
+    menus = (bpy.types.TOPBAR_MT_file_import, bpy.types.TOPBAR_MT_file_export)
+    for menu, fn in zip(menus, (ui.menu_import, ui.menu_export)):
+        assert fn in menu._dyn_ui_initialize()
+    addon_utils.disable(MODULE, default_set=True)
+    for menu, fn in zip(menus, (ui.menu_import, ui.menu_export)):
+        assert fn not in menu._dyn_ui_initialize()
