@@ -27,8 +27,6 @@ COLMAP_NAME = "photo_resection_colmap_name"
 # Where the photos of a model are looked for, relative to its folder (COLMAP's own layout is
 # project/images and project/sparse/0/*.txt), after the folder the user gives.
 IMAGE_FOLDERS = ("images", "../images", "../../images", ".")
-# Blender's progress indicator is updated every this many created objects.
-PROGRESS_STEP = 200
 
 
 @dataclass
@@ -197,14 +195,10 @@ def build(context, model, refine=False):
     wm.progress_begin(0, max(total, 1))
     done = 0
     try:
-        ties = {}
-        for name, xyz in model.points.items():
-            empty = photo_setup.add_tie_point(context, name, xyz)
-            empty.photo_control.placed = True  # its position is COLMAP's, not the 3D cursor
-            ties[name] = empty
-            done += 1
-            if done % PROGRESS_STEP == 0:
-                wm.progress_update(done)
+        # Their positions are COLMAP's: known (placed), not the 3D cursor's guess.
+        ties = dict(zip(model.points, photo_setup.add_tie_points(context, model.points.items(), placed=True)))
+        done += len(ties)
+        wm.progress_update(done)
         groups = _group_names(scene, model.lenses)
         cams, lens_notes = [], set()
         for photo in model.photos:

@@ -234,21 +234,42 @@ def add_control_point(context, name, location):
 def add_tie_point(context, name, location=None):
     """An Empty marked as tie point (its position is found by Solve Block) in the "Tie Points"
     collection, at `location` (world, original coordinates) or the 3D cursor."""
-    check_name(name)
     scene = context.scene
     if location is None:
         location = tuple(scene.cursor.location + Vector(georef.origin(scene)))
-    location = finite_vector(location, 3, rpt_("the location of tie point '{name}'").format(name=name))
-    empty = bpy.data.objects.new(name, None)
-    empty[SOURCE_NAME] = name
-    # Drawn as a small cube in the 3D View, where control points are spheres.
-    empty.empty_display_type = "CUBE"
-    empty.empty_display_size = 0.05
-    o = georef.origin(scene)
-    empty.location = Vector((location[0] - o[0], location[1] - o[1], location[2] - o[2]))
-    state.control_collection(scene, name=state.TIE_COLLECTION).objects.link(empty)
-    empty.photo_control.is_tie = True
-    return empty
+    return add_tie_points(context, [(name, location)])[0]
+
+
+def add_tie_points(context, rows, placed=False):
+    """Tie points for (name, world location) rows, all checked before the first is made; returns the
+    Empties in the order of `rows`. placed=True: the locations are known (imported), not guesses.
+
+    Made in the order of their names and linked last: Blender keeps its objects sorted by name and
+    searches that list from its end for each new one, so thousands of names made in that order take
+    linear time, not quadratic."""
+    checked = []
+    for name, location in rows:
+        check_name(name)
+        what = rpt_("the location of tie point '{name}'").format(name=name)
+        checked.append((name, finite_vector(location, 3, what)))
+    o = georef.origin(context.scene)
+    made = {}
+    for k in sorted(range(len(checked)), key=lambda k: checked[k][0]):
+        name, location = checked[k]
+        empty = bpy.data.objects.new(name, None)
+        empty[SOURCE_NAME] = name
+        # Drawn as a small cube in the 3D View, where control points are spheres.
+        empty.empty_display_type = "CUBE"
+        empty.empty_display_size = 0.05
+        empty.location = Vector((location[0] - o[0], location[1] - o[1], location[2] - o[2]))
+        empty.photo_control.is_tie = True
+        empty.photo_control.placed = placed
+        made[k] = empty
+    collection = state.control_collection(context.scene, name=state.TIE_COLLECTION)
+    out = [made[k] for k in range(len(checked))]
+    for empty in out:
+        collection.objects.link(empty)
+    return out
 
 
 def read_survey_file(path):

@@ -1,0 +1,93 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Import COLMAP Model inside Blender (bpy module): seconds for models of growing size.
+
+Run with a bpy interpreter: ``.venv-bpy50/bin/python -m bench.blender_colmap --zip dist/...zip``.
+The models are aerial blocks (synth/block_scenes.grid) written with their true poses by the core's
+COLMAP writer; the photo files are left out, so every photo match gets a blank image of its size (as
+for a model whose photos are elsewhere). Timed: the operator as a user runs it (reading, checks,
+Empties, photo matches, picks), in a fresh scene each time.
+"""
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+_RUN = tempfile.mkdtemp(prefix="pr-bench-colmap-")
+os.environ["BLENDER_USER_RESOURCES"] = os.path.join(_RUN, "user")
+
+import bpy  # noqa: E402  (after Blender's user folder is set)
+import numpy as np  # noqa: E402
+
+from core.block import colmap_text  # noqa: E402
+from synth import block_scenes  # noqa: E402
+
+MODULE = "bl_ext.user_default.photo_resection"
+SIZES = ((2, 5, 1000), (4, 10, 5000), (5, 20, 20000))  # rows, columns, points
+
+
+def _install(zip_path):
+    import addon_utils
+
+    result = bpy.ops.extensions.package_install_files(
+        filepath=os.path.abspath(zip_path), repo="user_default", enable_on_install=True
+    )
+    if result != {"FINISHED"}:
+        sys.exit(f"error: could not install {zip_path}")
+    addon_utils.enable(MODULE, default_set=True, handle_error=None)
+
+
+def _model(rows, cols, n_points, folder):
+    blk = block_scenes.grid(np.random.default_rng(0), rows, cols, n_points)
+    data = blk.to_json()
+    truth = {
+        "lenses": [
+            {
+                "name": "cam",
+                "focal_length": blk.focal,
+                "principal_point": data["lenses"][0]["principal_point"],
+                "distortion": {"k1": 0.0, "k2": 0.0, "k3": 0.0},
+            }
+        ],
+        "photos": [
+            {
+                "name": p["name"],
+                "lens": "cam",
+                "image_units": "px",
+                "oriented": True,
+                "position": blk.stations[i].tolist(),
+                "rotation": blk.rotations[i].tolist(),
+                "residuals": [],
+            }
+            for i, p in enumerate(data["photos"])
+        ],
+        "points": [{"name": n, "world": blk.world[j].tolist()} for j, n in enumerate(blk.names)],
+    }
+    colmap_text.write(data, truth, folder)
+    return len(data["photos"]), sum(len(p["points"]) for p in data["photos"])
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--zip", required=True)
+    args = parser.parse_args(argv)
+    _install(args.zip)
+    print(f"Blender {bpy.app.version_string} (bpy module), Import COLMAP Model:")
+    for rows, cols, n_points in SIZES:
+        folder = Path(_RUN) / f"model_{rows}x{cols}_{n_points}"
+        photos, picks = _model(rows, cols, n_points, folder)
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        import addon_utils
+
+        addon_utils.enable(MODULE, default_set=True, handle_error=None)
+        start = time.perf_counter()
+        result = bpy.ops.resect.import_colmap("EXEC_DEFAULT", filepath=str(folder))
+        seconds = time.perf_counter() - start
+        ties = len(bpy.data.collections["Tie Points"].objects)
+        print(f"  {photos:4d} photos, {ties:6d} tie points, {picks:7d} picks: {seconds:6.2f} s  [{result}]")
+
+
+if __name__ == "__main__":
+    main()
