@@ -19,17 +19,20 @@ import pytest
 from core.block import colmap_text, odm_export
 from synth import block_scenes
 from tests.blender import helpers
-from tests.blender.env import MODULE
+from tests.blender.env import MODULE, reset
 from tests.blender.test_editor import _Recorder
 from tests.blender.test_mistakes import assert_refused, snapshot
 
 CRS = "EPSG:32633"
 
 
-def make_model(tmp_path, tmp_image, k=(0.0, 0.0, 0.0), missing=(5,), n_ties=60):
+def make_model(tmp_path, tmp_image, k=(0.0, 0.0, 0.0), missing=(5,), n_ties=60, offset=(0.0, 0.0, 0.0)):
     """The building block written as a COLMAP model in tmp/sparse/0 with its photos in tmp/images
-    (COLMAP's layout), but for the photos `missing`. Returns (block, adjust_json input, model folder)."""
+    (COLMAP's layout), but for the photos `missing`; `offset` moves the whole block (georeferenced
+    coordinates). Returns (block, adjust_json input, model folder)."""
     blk = block_scenes.building(np.random.default_rng(3), n_photos=6, n_ties=n_ties)
+    blk.stations = blk.stations + offset
+    blk.world = blk.world + offset
     blk.k = k
     blk.project()
     data = blk.to_json()
@@ -166,6 +169,103 @@ def _gcp_rows(path):
         values = [float(v) for v in numbers]
         rows[image, name] = (tuple(values[:3]), tuple(values[3:]))
     return rows
+
+
+def _cameras_line(folder, fields):
+    path = folder / "cameras.txt"
+    lines = path.read_text().splitlines()
+    lines[-1] = " ".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        "SIMPLE_RADIAL {f} {cx} {cy} {k1}",
+        "RADIAL {f} {cx} {cy} {k1} 0",
+        "OPENCV {f} {f} {cx} {cy} {k1} 0 0 0",
+        "FULL_OPENCV {f} {f} {cx} {cy} {k1} 0 0 0 0 0 0 0",
+    ],
+)
+def test_the_radial_camera_models_give_the_same_lens(api, tmp_path, tmp_image, model):
+    blk, data, folder = make_model(tmp_path, tmp_image, k=(-0.05, 0.0, 0.0))
+    cx, cy = data["lenses"][0]["principal_point"]
+    line = model.format(f=blk.focal, cx=cx, cy=cy, k1=-0.05)
+    _cameras_line(folder, ["1", line.split()[0], "1200", "800", *line.split()[1:]])
+    cams = import_model(folder)
+    for cam in cams:
+        pm = cam.photo_match
+        assert (pm.k1, pm.k2, pm.k3) == pytest.approx((-0.05, 0.0, 0.0), abs=1e-9)
+        assert cam.data.lens / cam.data.sensor_width * 1200 == pytest.approx(blk.focal, rel=1e-6)
+        assert tuple(pm.principal_point) == pytest.approx((cx, cy))
+
+
+@pytest.mark.parametrize(
+    ("line", "words"),
+    [
+        ("OPENCV 1100 1100 612 408 -0.05 0 0.001 0", "tangential"),
+        ("PINHOLE 1100 1090 612 408", "fx != fy"),
+        ("SIMPLE_PINHOLE 0 612 408", "positive"),
+        ("SIMPLE_PINHOLE 1100 612", "finite numbers"),
+    ],
+)
+def test_a_lens_the_add_on_cannot_hold_is_refused_by_name(api, tmp_path, tmp_image, line, words):
+    _, _, folder = make_model(tmp_path, tmp_image)
+    _cameras_line(folder, ["1", line.split()[0], "1200", "800", *line.split()[1:]])
+    assert_refused(bpy.ops.resect.import_colmap, "Nothing imported", "camera", words, filepath=str(folder))
+
+
+def test_georeferenced_coordinates_keep_their_precision_through_a_local_origin(api, tmp_path, tmp_image):
+    offset = np.array([512345.0, 5412345.0, 240.0])
+    blk, _, folder = make_model(tmp_path, tmp_image, offset=offset)
+    cams = import_model(folder)
+    scene = bpy.context.scene
+    origin = np.array(scene["photo_resection_origin"])
+    assert np.abs(origin - offset).max() < 100.0
+    for i, cam in enumerate(cams):
+        mw = np.array(cam.matrix_world)
+        assert np.abs(mw[:3, 3] + origin - blk.stations[i]).max() < 1e-5
+        assert np.abs(mw[:3, :3] - blk.rotations[i]).max() < 1e-6
+        assert helpers.max_reprojection_px(scene, cam, api) < 1e-3
+
+
+def test_a_second_import_keeps_its_own_tie_points_and_lens_group(api, tmp_path, tmp_image):
+    _, _, folder = make_model(tmp_path, tmp_image)
+    first = import_model(folder)
+    photos = tmp_path / "elsewhere"
+    (tmp_path / "images").rename(photos)
+    assert bpy.ops.resect.import_colmap(
+        "EXEC_DEFAULT", True, filepath=str(folder), image_folder=str(photos)
+    ) == {"FINISHED"}
+    second = [o for o in bpy.data.objects if o.type == "CAMERA" and o not in first]
+    assert len(second) == 6
+    assert {c.photo_match.lens_group for c in second} == {"COLMAP camera 1 (2)"}
+    assert sum(c.photo_match.image.source == "GENERATED" for c in second) == 1  # found in image_folder
+    for new, old in zip(sorted(second, key=lambda c: c.name), first):
+        assert [p.name for p in new.photo_match.points] == [p.name for p in old.photo_match.points]
+        assert not {p.control_point for p in new.photo_match.points} & {
+            p.control_point for p in old.photo_match.points
+        }
+
+
+def test_the_exports_refuse_what_colmap_or_odm_cannot_take(api, tmp_path, tmp_image):
+    _, _, folder = make_model(tmp_path, tmp_image)
+    import_model(folder)
+    target = tmp_path / "gcp_list.txt"
+    assert_refused(bpy.ops.resect.export_gcp_list, "coordinate system", filepath=str(target), crs="")
+    assert_refused(
+        bpy.ops.resect.export_gcp_list,
+        "no photo has an image point of a control point",
+        filepath=str(target),
+        crs=CRS,
+    )
+    assert not target.exists()
+    api = reset()
+    for i in range(2):  # two photo matches never solved: their cameras stand nowhere yet
+        cam = api.new_photo_match(tmp_image(400, 300, name=f"p{i}.png"))
+        api.add_image_point(cam, api.add_tie_point(f"t{i}"), (10.0, 20.0))
+    assert_refused(bpy.ops.resect.export_block_colmap, "Solve Block first", filepath=str(tmp_path / "out"))
+    assert not (tmp_path / "out").exists()
 
 
 def test_undo_gives_back_the_empty_scene_and_redo_the_import(api, tmp_path, tmp_image):
