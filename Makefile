@@ -83,6 +83,7 @@ bench: .venv/.installed .venv-cvnew/.installed .venv-bpy50/.installed $(ZIP)
 	.venv/bin/python -m bench
 	.venv/bin/python -m bench.block
 	.venv-bpy50/bin/python -m bench.blender_drag --zip $(ZIP)
+	.venv-bpy50/bin/python -m bench.blender_colmap --zip $(ZIP)
 
 clean:
 	rm -rf .venv .venv-np124 .venv-bpy42 .venv-bpy50 .venv-bpy53 .venv-cvnew build dist .pytest_cache .ruff_cache
