@@ -27,6 +27,7 @@ COLMAP_NAME = "photo_resection_colmap_name"
 # Where the photos of a model are looked for, relative to its folder (COLMAP's own layout is
 # project/images and project/sparse/0/*.txt), after the folder the user gives.
 IMAGE_FOLDERS = ("images", "../images", "../../images", ".")
+SENSOR_HEIGHT = 24.0  # mm, with photo_setup's 36 mm width: the full-frame sensor of every import
 
 
 @dataclass
@@ -84,7 +85,7 @@ def read_model(path, image_folder=""):
                 ln["focal_length"],
                 "AUTO",
                 photo_setup.DEFAULT_SENSOR_WIDTH,
-                24.0,
+                SENSOR_HEIGHT,
                 *sizes[ln["name"]],
                 minimum=minimum,
             )
@@ -123,9 +124,11 @@ def _shown(names, n=3):
     return ", ".join(names[:n]) + (" ..." if len(names) > n else "")
 
 
-def _photo_image(photo, notes):
+def _photo_image(photo, notes, resized):
     """The photo's Image: its file, or a blank one of the size in cameras.txt when the file cannot be
-    read. The blank image keeps the expected path, so a later Image > Reload finds the photo."""
+    read (the reason goes to `notes`). A photo of another size than cameras.txt's is named in
+    `resized`: its picks are scaled to it at the first solve (photo_size.py), or refused there if its
+    shape differs."""
     width, height = (int(round(v)) for v in photo["image_size"])
     if photo["path"] is not None:
         try:
@@ -134,12 +137,7 @@ def _photo_image(photo, notes):
             notes.append(str(exc))
         else:
             if state.image_size(image) != (width, height):
-                notes.append(
-                    rpt_(
-                        "the photo '{photo}' is {w} x {h} px, but cameras.txt says {cw} x {ch}: its "
-                        "points are scaled to it at the first solve"
-                    ).format(photo=photo["name"], w=image.size[0], h=image.size[1], cw=width, ch=height)
-                )
+                resized.append(photo["name"])
             return image
     image = bpy.data.images.new(os.path.basename(photo["name"]), width, height)
     image.generated_color = (0.5, 0.5, 0.5, 1.0)
@@ -164,6 +162,10 @@ def _group_names(scene, lens_names):
 def _set_lens(cam, ln, size, refine):
     """The COLMAP camera's intrinsics on a photo match, as apply_result writes a solved lens."""
     data = cam.data
+    # The sensor read_model checked the lens with (not one from the photo's EXIF): the field of view
+    # is COLMAP's whatever the sensor, and lens_settings cannot refuse it now.
+    data.sensor_fit = "AUTO"
+    data.sensor_width, data.sensor_height = photo_setup.DEFAULT_SENSOR_WIDTH, SENSOR_HEIGHT
     result = dict(ln, image_size=list(size))
     data.lens, data.sensor_width, data.sensor_height, note = photo_problem.lens_settings(cam, result)
     u0, v0 = ln["principal_point"]
@@ -200,10 +202,10 @@ def build(context, model, refine=False):
         done += len(ties)
         wm.progress_update(done)
         groups = _group_names(scene, model.lenses)
-        cams, lens_notes = [], set()
+        cams, lens_notes, resized = [], set(), []
         for photo in model.photos:
             size = tuple(int(round(v)) for v in photo["image_size"])
-            image = _photo_image(photo, messages)
+            image = _photo_image(photo, messages, resized)
             stem = os.path.splitext(os.path.basename(photo["name"]))[0]
             cam = photo_setup.new_photo_match(context, image, name=stem)
             cam[COLMAP_NAME] = photo["name"]
@@ -215,7 +217,7 @@ def build(context, model, refine=False):
                 lens_notes.add(note)
             placement.write_pose(cam, photo_problem.camera_matrix(photo["pose"], scene))
             _add_picks(cam, photo["points"], ties)
-            if any((pm.k1, pm.k2, pm.k3)) and photo["path"] is not None:
+            if any((pm.k1, pm.k2, pm.k3)) and image.source == "FILE":  # a blank one has no clip
                 note = lens.show_undistorted(cam, model.lenses[photo["lens"]] | {"image_size": list(size)})
                 if note:
                     lens_notes.add(note)
@@ -224,6 +226,13 @@ def build(context, model, refine=False):
             wm.progress_update(done)
     finally:
         wm.progress_end()
+    if resized:
+        messages.append(
+            rpt_(
+                "{n} photo(s) have another size than cameras.txt says ({names}): their points are "
+                "scaled to the photo at the first solve (refused if its shape differs)"
+            ).format(n=len(resized), names=_shown(resized))
+        )
     return cams, list(ties.values()), messages + sorted(lens_notes)
 
 

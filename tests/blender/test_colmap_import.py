@@ -248,6 +248,25 @@ def test_a_second_import_keeps_its_own_tie_points_and_lens_group(api, tmp_path, 
         }
 
 
+def test_an_unreadable_or_resized_photo_is_imported_with_a_warning(api, tmp_path, tmp_image, capsys):
+    _, _, folder = make_model(tmp_path, tmp_image)
+    (tmp_path / "images" / "IMG_1.png").write_bytes(b"not a PNG")
+    Path(tmp_image(600, 400, name="half.png")).replace(tmp_path / "images" / "IMG_2.png")
+    cams = import_model(folder)
+    out = capsys.readouterr().out
+    assert "IMG_1.png" in out and ("cannot be read" in out or "no pixels" in out)
+    assert "another size than cameras.txt says (IMG_2.png)" in out
+    blank = cams[1].photo_match.image
+    assert blank.source == "GENERATED" and tuple(blank.size) == (1200, 800)
+    assert len(bpy.data.images) == 6  # the unreadable file left no Image behind
+    # The half-size photo: its picks (in cameras.txt's pixels) are scaled to it at the first solve.
+    photo_size = importlib.import_module(f"{MODULE}.addon.photo_size")
+    assert photo_size.picked_size(cams[2]) == (1200, 800) and tuple(cams[2].photo_match.image.size) == (
+        600,
+        400,
+    )
+
+
 def test_the_exports_refuse_what_colmap_or_odm_cannot_take(api, tmp_path, tmp_image):
     _, _, folder = make_model(tmp_path, tmp_image)
     import_model(folder)
