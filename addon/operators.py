@@ -105,6 +105,43 @@ class RESECT_OT_activate_photo_match(Reporting, bpy.types.Operator):
         return {"FINISHED"}
 
 
+def _photo_match_items(_self, context):
+    # Blender keeps only the strings Python holds on to: the list lives on the function.
+    _photo_match_items.items = [(cam.name, cam.name, "") for cam in state.photo_matches(context.scene)] or [
+        ("", "", "")
+    ]
+    return _photo_match_items.items
+
+
+class RESECT_OT_find_photo_match(Reporting, bpy.types.Operator):
+    """Find a photo match by name and switch to it (for scenes with many, e.g. a COLMAP import)"""
+
+    bl_idname = "resect.find_photo_match"
+    bl_label = "Find Photo Match"
+    bl_options = {"REGISTER", "UNDO"}
+    bl_property = "camera"
+
+    camera: EnumProperty(name="Camera", items=_photo_match_items)
+
+    @classmethod
+    def poll(cls, context):
+        if not state.photo_matches(context.scene):
+            cls.poll_message_set("The scene has no photo matches")
+            return False
+        return True
+
+    def invoke(self, context, _event):
+        context.window_manager.invoke_search_popup(self)
+        return {"RUNNING_MODAL"}
+
+    def run(self, context):
+        cam = context.scene.objects.get(self.camera)
+        if not state.is_photo_match(cam):
+            raise ResectionError(rpt_("'{name}' is not a photo-match camera").format(name=self.camera))
+        activate(context, cam, self.report)
+        return {"FINISHED"}
+
+
 class RESECT_OT_add_control_point(Reporting, bpy.types.Operator):
     """Add control points: an Empty at the 3D cursor, or one at each selected mesh vertex"""
 
@@ -716,6 +753,7 @@ classes = (
     RESECT_OT_export_camera,
     RESECT_OT_new_photo_match,
     RESECT_OT_activate_photo_match,
+    RESECT_OT_find_photo_match,
     RESECT_OT_add_control_point,
     RESECT_OT_import_control_points,
     RESECT_OT_import_gcp_list,

@@ -39,6 +39,10 @@ class PR_UL_pairs(bpy.types.UIList):
             row.label(text="-")
 
 
+# More photo matches than this (a COLMAP import) are found by name instead of listed.
+LISTED_MATCHES = 12
+
+
 class PhotoMatchPanel:
     bl_region_type = "UI"
     bl_category = "Photo Match"
@@ -54,8 +58,14 @@ class PhotoMatchPanel:
         matches = state.photo_matches(scene)
         if len(matches) > 1:
             box = layout.box()
-            box.label(text="Photo matches")
-            for obj in matches:
+            row = box.row()
+            if len(matches) <= LISTED_MATCHES:
+                row.label(text="Photo matches")
+            else:  # a long list would push the rest off the panel: the active one and a search
+                row.label(text=iface_("Photo matches: {n}").format(n=len(matches)), translate=False)
+                row.operator("resect.find_photo_match", text="", icon="VIEWZOOM")
+            shown = matches if len(matches) <= LISTED_MATCHES else [cam] if cam else []
+            for obj in shown:
                 row = box.row()
                 op = row.operator(
                     "resect.activate_photo_match",
@@ -69,8 +79,7 @@ class PhotoMatchPanel:
             row.operator("resect.solve_all", icon="FILE_REFRESH")
             row.operator("resect.solve_block", icon="CON_CAMERASOLVER")
             box.operator("resect.measure_tie_points", icon="DRIVER_DISTANCE")
-            row = box.row(align=True)
-            row.label(text="Export")
+            row = box.row(align=True)  # the block to COLMAP or ODM (tooltips say which)
             row.operator("resect.export_block_colmap", text="COLMAP", icon="EXPORT")
             row.operator("resect.export_gcp_list", text="GCP List", icon="EXPORT")
         if cam is None:

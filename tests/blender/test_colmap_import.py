@@ -26,11 +26,13 @@ from tests.blender.test_mistakes import assert_refused, snapshot
 CRS = "EPSG:32633"
 
 
-def make_model(tmp_path, tmp_image, k=(0.0, 0.0, 0.0), missing=(5,), n_ties=60, offset=(0.0, 0.0, 0.0)):
+def make_model(
+    tmp_path, tmp_image, k=(0.0, 0.0, 0.0), missing=(5,), n_ties=60, offset=(0.0, 0.0, 0.0), n_photos=6
+):
     """The building block written as a COLMAP model in tmp/sparse/0 with its photos in tmp/images
     (COLMAP's layout), but for the photos `missing`; `offset` moves the whole block (georeferenced
     coordinates). Returns (block, adjust_json input, model folder)."""
-    blk = block_scenes.building(np.random.default_rng(3), n_photos=6, n_ties=n_ties)
+    blk = block_scenes.building(np.random.default_rng(3), n_photos=n_photos, n_ties=n_ties)
     blk.stations = blk.stations + offset
     blk.world = blk.world + offset
     blk.k = k
@@ -388,9 +390,27 @@ def test_the_panel_and_the_file_menus_offer_the_import_and_the_exports(api, tmp_
     log = []
     ui.PhotoMatchPanel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
     assert ("operator", "resect.export_block_colmap") in log and ("operator", "resect.export_gcp_list") in log
+    assert sum(entry == ("operator", "resect.activate_photo_match") for entry in log) == 6
+    assert ("operator", "resect.find_photo_match") not in log
     menus = (bpy.types.TOPBAR_MT_file_import, bpy.types.TOPBAR_MT_file_export)
     for menu, fn in zip(menus, (ui.menu_import, ui.menu_export)):
         assert fn in menu._dyn_ui_initialize()
     addon_utils.disable(MODULE, default_set=True)
     for menu, fn in zip(menus, (ui.menu_import, ui.menu_export)):
         assert fn not in menu._dyn_ui_initialize()
+
+
+def test_many_photo_matches_are_found_by_name_instead_of_listed(api, tmp_path, tmp_image):
+    from types import SimpleNamespace
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_photos=16, missing=range(16))
+    cams = import_model(folder)
+    ui = importlib.import_module(f"{MODULE}.addon.ui")
+    log = []
+    ui.PhotoMatchPanel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
+    assert ("operator", "resect.find_photo_match") in log
+    assert sum(entry == ("operator", "resect.activate_photo_match") for entry in log) == 1  # the active one
+    assert ("label", "Photo matches: 16") in log
+    target = cams[7]
+    assert bpy.ops.resect.find_photo_match("EXEC_DEFAULT", True, camera=target.name) == {"FINISHED"}
+    assert bpy.context.scene.camera == target and bpy.context.view_layer.objects.active == target
