@@ -26,14 +26,17 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from . import block, measure, photo_setup, report_image, solving, state
+from . import block, block_export, colmap_import, measure, photo_setup, report_image, solving, state
 
 __all__ = [
     "ResectionError",
     "add_control_point",
     "add_image_point",
     "add_tie_point",
+    "export_block_colmap",
     "export_camera",
+    "export_gcp_list",
+    "import_colmap",
     "image_points",
     "import_control_points",
     "measure_tie_points",
@@ -69,6 +72,33 @@ def solve_block():
     the scene unchanged."""
     result, _ = block.solve_block(bpy.context)
     return result
+
+
+def import_colmap(path, image_folder="", refine_lenses=False):
+    """A COLMAP text model (its folder or cameras.txt) as photo matches with their tie points, all or
+    nothing; returns {"cameras", "tie_points", "warnings"}. The photos are looked for in image_folder,
+    else beside the model; refine_lenses=True lets solve_block refine COLMAP's lenses. A bad model
+    raises ResectionError and adds nothing."""
+    model = colmap_import.read_model(path, image_folder)
+    cams, ties, warnings = colmap_import.build(bpy.context, model, bool(refine_lenses))
+    photo_setup.use_photo_resolution(bpy.context.scene, cams[0])
+    if bpy.context.scene.camera is None:
+        bpy.context.scene.camera = cams[0]
+    return {"cameras": cams, "tie_points": ties, "warnings": warnings}
+
+
+def export_block_colmap(folder, overwrite=False):
+    """Write the block (the solved or imported photo matches, their lenses, control and placed tie
+    points with their tracks) as a COLMAP text model in `folder`; returns the paths written. A folder
+    that holds a model already is replaced only with overwrite=True."""
+    return block_export.export_colmap(bpy.context, photo_setup.file_path(folder, "export"), overwrite)
+
+
+def export_gcp_list(path, crs, overwrite=False):
+    """Write the block's control points with their image points as OpenDroneMap's gcp_list.txt in the
+    projected coordinate system `crs` (EPSG:<code>, a PROJ string or WGS84 UTM <zone><N|S>); returns the
+    path. An existing file is replaced only with overwrite=True."""
+    return block_export.export_gcp_list(bpy.context, photo_setup.file_path(path, "export"), crs, overwrite)
 
 
 def measure_tie_points():

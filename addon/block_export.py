@@ -81,21 +81,30 @@ def _result(context, data, meta):
     return {"lenses": data["lenses"], "photos": photos, "points": points}
 
 
-def export_colmap(context, folder):
+def export_colmap(context, folder, overwrite=False):
     """Write the block as a COLMAP text model in `folder`; returns the paths written.
-    Raises ResectionError (nothing written) when no photo match is oriented."""
+    Raises ResectionError (nothing written) when no photo match is oriented, or when the folder holds
+    a model already and overwrite is False."""
     data, meta = block.block_input(context)
     data = _by_file_name(data, meta)
     result = _result(context, data, meta)
     if not any(p["oriented"] for p in result["photos"]):
         raise ResectionError(rpt_("no photo match is solved yet: Solve Block first"))
     path = bpy.path.abspath(folder)
-    return [str(p) for p in colmap_text.write(data, result, path.rstrip(os.sep) or path)]
+    path = path.rstrip(os.sep) or path
+    held = [name for name in colmap_text.FILES if os.path.exists(os.path.join(path, name))]
+    if held and not overwrite:
+        raise ResectionError(
+            rpt_("'{folder}' holds a COLMAP model already ({files}): choose another folder").format(
+                folder=path, files=", ".join(held)
+            )
+        )
+    return [str(p) for p in colmap_text.write(data, result, path)]
 
 
-def export_gcp_list(context, path, crs):
+def export_gcp_list(context, path, crs, overwrite=False):
     """Write the block's control points with their image points as ODM's gcp_list.txt; returns the
-    path written."""
+    path written (an existing file is replaced only with overwrite=True)."""
     data, meta = block.block_input(context)
     data = _by_file_name(data, meta)
-    return str(odm_export.write_odm_gcp(data, crs, bpy.path.abspath(path), overwrite=True))
+    return str(odm_export.write_odm_gcp(data, crs, bpy.path.abspath(path), overwrite=overwrite))

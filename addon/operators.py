@@ -320,7 +320,7 @@ class RESECT_OT_export_block_colmap(Reporting, bpy.types.Operator, ExportHelper)
         return _poll_block(cls, context)
 
     def run(self, context):
-        written = block_export.export_colmap(context, self.filepath)
+        written = block_export.export_colmap(context, self.filepath, overwrite=True)  # the browser asked
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=", ".join(written)))
         return {"FINISHED"}
 
@@ -353,7 +353,7 @@ class RESECT_OT_export_gcp_list(Reporting, bpy.types.Operator, ExportHelper):
         return super().invoke(context, event)
 
     def run(self, context):
-        path = block_export.export_gcp_list(context, self.filepath, self.crs)
+        path = block_export.export_gcp_list(context, self.filepath, self.crs, overwrite=True)
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=path))
         return {"FINISHED"}
 

@@ -414,3 +414,28 @@ def test_many_photo_matches_are_found_by_name_instead_of_listed(api, tmp_path, t
     target = cams[7]
     assert bpy.ops.resect.find_photo_match("EXEC_DEFAULT", True, camera=target.name) == {"FINISHED"}
     assert bpy.context.scene.camera == target and bpy.context.view_layer.objects.active == target
+
+
+def test_the_scripting_api_imports_and_exports_without_replacing_by_surprise(api, tmp_path, tmp_image):
+    blk, data, folder = make_model(tmp_path, tmp_image)
+    with pytest.raises(api.ResectionError, match="does not exist"):
+        api.import_colmap(tmp_path / "nowhere")
+    out = api.import_colmap(folder)
+    assert len(out["cameras"]) == 6 and len(out["tie_points"]) == len(
+        bpy.data.collections["Tie Points"].objects
+    )
+    assert any("IMG_5.png" in w for w in out["warnings"])  # the photo file that is missing
+    gcp = tmp_path / "gcp_list.txt"
+    gcp.write_text(odm_export.odm_gcp_text(data, CRS))
+    assert bpy.ops.resect.import_gcp_list("EXEC_DEFAULT", filepath=str(gcp)) == {"FINISHED"}
+    with pytest.raises(api.ResectionError, match="already exists"):
+        api.export_gcp_list(gcp, CRS)
+    assert api.export_gcp_list(tmp_path / "new.txt", CRS).endswith("new.txt")
+    written = api.export_block_colmap(tmp_path / "model")  # the imported cameras stand at COLMAP's poses
+    assert len(written) == 3
+    with pytest.raises(api.ResectionError, match="holds a COLMAP model already"):
+        api.export_block_colmap(tmp_path / "model")
+    _, colmap = colmap_text.read(tmp_path / "model")
+    for i, photo in enumerate(data["photos"]):
+        assert np.abs(np.array(colmap["photos"][photo["name"]]["position"]) - blk.stations[i]).max() < 1e-5
+    assert len(api.export_block_colmap(tmp_path / "model", overwrite=True)) == 3
