@@ -336,16 +336,30 @@ def _nan_point(text):
     return "\n".join(lines) + "\n"
 
 
-def _nan_quaternion(text):
+def _first_image(text, change):
     lines = text.splitlines()
     i = next(k for k, line in enumerate(lines) if not line.startswith("#"))
-    fields = lines[i].split()
-    fields[1] = "NaN"
-    lines[i] = " ".join(fields)
+    lines[i] = change(lines[i].split())
     return "\n".join(lines) + "\n"
 
 
+def _zero_quaternion(text):
+    return _first_image(text, lambda f: " ".join([f[0], "0", "0", "0", "0", *f[5:]]))
+
+
+def _nan_quaternion(text):
+    return _first_image(text, lambda f: " ".join([f[0], "NaN", *f[2:]]))
+
+
+def _image_twice(text):
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if not line.startswith("#"))
+    return "\n".join(lines + lines[i : i + 2]) + "\n"
+
+
 HOSTILE = {
+    "zero quaternion": ("images.txt", _zero_quaternion, ("zero quaternion",)),
+    "an image twice": ("images.txt", _image_twice, ("IMG_0.png) twice",)),
     "truncated images.txt": ("images.txt", _truncate, ("images.txt",)),
     "images.txt cut at a line end": ("images.txt", _last_images_cut, ("which images.txt lacks",)),
     "a point lost from points3D.txt": ("points3D.txt", _one_point_lost, ("which points3D.txt lacks",)),
