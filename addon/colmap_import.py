@@ -91,9 +91,10 @@ def read_model(path, image_folder=""):
             )
         except ValueError as exc:
             raise ResectionError(rpt_("{lens}: {error}").format(lens=ln["name"], error=exc)) from None
-    folders = ([bpy.path.abspath(image_folder)] if image_folder.strip() else []) + [
-        os.path.normpath(folder / f) for f in IMAGE_FOLDERS
-    ]
+    given = bpy.path.abspath(image_folder) if image_folder.strip() else None
+    if given is not None and not os.path.isdir(given):
+        raise ResectionError(rpt_("the photo folder '{folder}' does not exist").format(folder=given))
+    folders = ([given] if given else []) + [os.path.normpath(folder / f) for f in IMAGE_FOLDERS]
     photos, missing = [], []
     for photo in block["photos"]:
         found = find_photo(photo["name"], folders)

@@ -387,8 +387,15 @@ def test_a_bad_model_is_refused_with_one_message_and_the_scene_untouched(api, tm
     assert_refused(bpy.ops.resect.import_colmap, "Nothing imported", *words, filepath=str(folder))
 
 
-def test_a_path_that_does_not_exist_is_refused(api, tmp_path):
+def test_a_path_that_does_not_exist_is_refused(api, tmp_path, tmp_image):
     assert_refused(bpy.ops.resect.import_colmap, "does not exist", filepath=str(tmp_path / "nowhere" / "x"))
+    _, _, folder = make_model(tmp_path, tmp_image)
+    assert_refused(
+        bpy.ops.resect.import_colmap,
+        "photo folder",
+        filepath=str(folder),
+        image_folder=str(tmp_path / "nope"),
+    )
 
 
 def test_the_panel_and_the_file_menus_offer_the_import_and_the_exports(api, tmp_path, tmp_image):
