@@ -91,6 +91,7 @@ def read_model(path, image_folder=""):
             )
         except ValueError as exc:
             raise ResectionError(rpt_("{lens}: {error}").format(lens=ln["name"], error=exc)) from None
+    image_folder = os.fspath(image_folder or "")
     given = bpy.path.abspath(image_folder) if image_folder.strip() else None
     if given is not None and not os.path.isdir(given):
         raise ResectionError(rpt_("the photo folder '{folder}' does not exist").format(folder=given))

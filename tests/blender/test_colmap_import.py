@@ -441,7 +441,7 @@ def test_the_scripting_api_imports_and_exports_without_replacing_by_surprise(api
     blk, data, folder = make_model(tmp_path, tmp_image)
     with pytest.raises(api.ResectionError, match="does not exist"):
         api.import_colmap(tmp_path / "nowhere")
-    out = api.import_colmap(folder)
+    out = api.import_colmap(folder, image_folder=tmp_path / "images")
     assert len(out["cameras"]) == 6 and len(out["tie_points"]) == len(
         bpy.data.collections["Tie Points"].objects
     )
