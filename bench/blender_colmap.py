@@ -78,15 +78,34 @@ def main(argv=None):
     for rows, cols, n_points in SIZES:
         folder = Path(_RUN) / f"model_{rows}x{cols}_{n_points}"
         photos, picks = _model(rows, cols, n_points, folder)
-        bpy.ops.wm.read_factory_settings(use_empty=True)
-        import addon_utils
-
-        addon_utils.enable(MODULE, default_set=True, handle_error=None)
+        _fresh()
         start = time.perf_counter()
         result = bpy.ops.resect.import_colmap("EXEC_DEFAULT", filepath=str(folder))
         seconds = time.perf_counter() - start
         ties = len(bpy.data.collections["Tie Points"].objects)
-        print(f"  {photos:4d} photos, {ties:6d} tie points, {picks:7d} picks: {seconds:6.2f} s  [{result}]")
+        # The same through the scripting API, then Blender's own update of the new objects apart
+        # (bpy.ops runs it after every operator that finished).
+        api = _fresh()
+        start = time.perf_counter()
+        api.import_colmap(folder)
+        ours = time.perf_counter() - start
+        start = time.perf_counter()
+        bpy.context.view_layer.update()
+        update = time.perf_counter() - start
+        print(
+            f"  {photos:4d} photos, {ties:6d} tie points, {picks:7d} picks: operator {seconds:6.2f} s "
+            f"[{result}]; through the API: import {ours:5.2f} s, then Blender's update {update:5.2f} s"
+        )
+
+
+def _fresh():
+    import importlib
+
+    import addon_utils
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    addon_utils.enable(MODULE, default_set=True, handle_error=None)
+    return importlib.import_module(MODULE + ".addon.api")
 
 
 if __name__ == "__main__":
