@@ -39,6 +39,10 @@ class PR_UL_pairs(bpy.types.UIList):
             row.label(text="-")
 
 
+# More photo matches than this (a COLMAP import) are found by name instead of listed.
+LISTED_MATCHES = 12
+
+
 class PhotoMatchPanel:
     bl_region_type = "UI"
     bl_category = "Photo Match"
@@ -48,12 +52,20 @@ class PhotoMatchPanel:
         layout = self.layout
         scene = context.scene
         cam = state.active_photo_match(context)
-        layout.operator("resect.new_photo_match", icon="IMAGE_DATA")
+        row = layout.row(align=True)
+        row.operator("resect.new_photo_match", icon="IMAGE_DATA")
+        row.operator("resect.import_colmap", text="COLMAP", icon="IMPORT")
         matches = state.photo_matches(scene)
         if len(matches) > 1:
             box = layout.box()
-            box.label(text="Photo matches")
-            for obj in matches:
+            row = box.row()
+            if len(matches) <= LISTED_MATCHES:
+                row.label(text="Photo matches")
+            else:  # a long list would push the rest off the panel: the active one and a search
+                row.label(text=iface_("Photo matches: {n}").format(n=len(matches)), translate=False)
+                row.operator("resect.find_photo_match", text="", icon="VIEWZOOM")
+            shown = matches if len(matches) <= LISTED_MATCHES else [cam] if cam else []
+            for obj in shown:
                 row = box.row()
                 op = row.operator(
                     "resect.activate_photo_match",
@@ -67,6 +79,9 @@ class PhotoMatchPanel:
             row.operator("resect.solve_all", icon="FILE_REFRESH")
             row.operator("resect.solve_block", icon="CON_CAMERASOLVER")
             box.operator("resect.measure_tie_points", icon="DRIVER_DISTANCE")
+            row = box.row(align=True)  # the block to COLMAP or ODM (tooltips say which)
+            row.operator("resect.export_block_colmap", text="COLMAP", icon="EXPORT")
+            row.operator("resect.export_gcp_list", text="GCP List", icon="EXPORT")
         if cam is None:
             draw_control_points(layout, context, None)
             layout.label(text="No photo match selected", icon="INFO")
@@ -354,4 +369,25 @@ classes = (
     *_panels(CameraModelPanel, "camera_model", parent="photo_match"),
     *_panels(OptionsPanel, "options", parent="photo_match"),
 )
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def menu_import(self, _context):
+    self.layout.operator("resect.import_colmap", text="COLMAP Model as Photo Matches")
+
+
+def menu_export(self, _context):
+    self.layout.operator("resect.export_block_colmap", text="Photo Match Block to COLMAP")
+    self.layout.operator("resect.export_gcp_list", text="Photo Match GCP List (OpenDroneMap)")
+
+
+def register():
+    _register_classes()
+    bpy.types.TOPBAR_MT_file_import.append(menu_import)
+    bpy.types.TOPBAR_MT_file_export.append(menu_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_export.remove(menu_export)
+    bpy.types.TOPBAR_MT_file_import.remove(menu_import)
+    _unregister_classes()
