@@ -5,9 +5,19 @@ It pulls data out of Blender into plain lists, calls the numeric core (``..core`
 result back; the core never imports anything from here.
 """
 
-from . import control_list, mesh_tool, operators, overlay, picking, properties, ui
+from . import (
+    bake_texture,
+    control_list,
+    mesh_tool,
+    operators,
+    overlay,
+    picking,
+    project_photo,
+    properties,
+    ui,
+)
 
-_modules = (properties, control_list, operators, picking, mesh_tool, ui, overlay)
+_modules = (properties, control_list, operators, picking, mesh_tool, project_photo, bake_texture, ui, overlay)
 
 
 def register():

@@ -26,18 +26,21 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from . import block, measure, photo_setup, report_image, solving, state
+from . import bake_texture, block, measure, photo_setup, report_image, solving, state
+from . import project_photo as project_photo_module
 
 __all__ = [
     "ResectionError",
     "add_control_point",
     "add_image_point",
     "add_tie_point",
+    "bake_photo_texture",
     "export_camera",
     "image_points",
     "import_control_points",
     "measure_tie_points",
     "new_photo_match",
+    "project_photo",
     "solve",
     "solve_block",
     "write_report_image",
@@ -178,3 +181,23 @@ def write_report_image(camera, path):
     """A PNG of the photo with the picked points, reprojections, exaggerated residual vectors, the
     point names and a caption (RMS, sigma0, standard errors); raises if the camera was never solved."""
     return report_image.write_for(_camera(camera), bpy.context.scene, path)
+
+
+def project_photo(camera, objects):
+    """Give `objects` (meshes) a material showing the photo of the solved `camera` through its lens
+    (focal length, shift, distortion), masked where the camera does not see the surface; returns
+    (material, the objects that got it). Raises ResectionError, changing nothing, if the camera was
+    never solved or no object has a surface."""
+    cam = _camera(camera)
+    objs = [_object(o, "object") for o in objects]
+    return project_photo_module.project(bpy.context, cam, objs)
+
+
+def bake_photo_texture(cameras, object, size):  # noqa: A002  (the documented keyword)
+    """Bake the photos of the solved `cameras` into the UV map of the mesh `object` (a new one by
+    Smart UV Project if it has none it can use) as a size x size image packed in the .blend, and
+    give the object a material showing it; returns the image. Raises ResectionError on bad input."""
+    cams = [_camera(c) for c in cameras]
+    obj = _object(object, "object")
+    image, _mat, _notes = bake_texture.bake(bpy.context, cams, obj, size)
+    return image

@@ -1,0 +1,248 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The photo on the model (project_photo.py, bake_texture.py) on the sample house, the installed extension.
+
+The sample's photo was rendered by Cycles from a known camera (sample_blend/make_sample.py); the
+house's meshes are the model. After a solve from the sample's picks, a render through the solved
+camera of the model wearing the photo (projected, or baked into a texture) must give the photo back:
+the mean absolute difference over the pixels the model covers, away from its outline (the coverage
+mask eroded), is measured, printed and held below 2 % of the intensity range. Comparison images go
+to docs/ when PR_DOCS_IMAGES is set.
+"""
+
+import importlib
+import os
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+from tests.blender.env import MODULE, ROOT
+from tests.blender.test_mesh_points import SAMPLE, T
+
+HOUSE = ("Walls", "Roof", "Chimney", "Front frames", "Side frames", "Step", "Path")
+LIMIT = 0.02  # of the intensity range 0..1
+ERODE_PX = 3  # the coverage mask is eroded by this many pixels of the full-size photo
+DOCS = ROOT / "docs"
+
+
+@pytest.fixture
+def solved(api):
+    bpy.ops.wm.open_mainfile(filepath=str(SAMPLE))
+    api = importlib.import_module(MODULE + ".addon.api")
+    cam = bpy.context.scene.camera
+    api.solve(cam)
+    return api, cam
+
+
+def _top_down(image):
+    w, h = image.size
+    buf = np.empty(w * h * 4, dtype=np.float32)
+    image.pixels.foreach_get(buf)
+    return buf.reshape(h, w, 4)[::-1].astype(float)
+
+
+def _render(path, percentage=100):
+    """The scene rendered through its camera to a PNG (colours unchanged), read back (rows from the top)."""
+    scene = bpy.context.scene
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.render.dither_intensity = 0.0
+    scene.render.film_transparent = True
+    scene.render.resolution_percentage = percentage
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(str(path))
+    pixels = _top_down(image)
+    bpy.data.images.remove(image)
+    return pixels
+
+
+def _box_down(pixels, factor):
+    h, w = pixels.shape[0] // factor, pixels.shape[1] // factor
+    return pixels[: h * factor, : w * factor].reshape(h, factor, w, factor, -1).mean(axis=(1, 3))
+
+
+def _erode(mask, n):
+    out = mask.copy()
+    for _ in range(n):
+        out[1:-1, 1:-1] &= out[:-2, 1:-1] & out[2:, 1:-1] & out[1:-1, :-2] & out[1:-1, 2:]
+        out[[0, -1], :] = False
+        out[:, [0, -1]] = False
+    return out
+
+
+def _difference(render, photo, erode):
+    """(mean absolute difference over the eroded coverage, the mask, the difference image)."""
+    covered = _erode(render[..., 3] > 0.999, erode)
+    diff = np.abs(render[..., :3] - photo[..., :3]).mean(axis=2)
+    return float(diff[covered].mean()), covered, diff
+
+
+def _save_docs(name, render, photo, diff, covered):
+    """Photo | render | difference (x10) side by side, half size, when PR_DOCS_IMAGES is set."""
+    if not os.environ.get("PR_DOCS_IMAGES"):
+        return
+    h, w = render.shape[:2]
+    heat = np.clip(diff * 10.0, 0.0, 1.0) * covered
+    panels = [
+        photo[..., :3],
+        np.where(render[..., 3:] > 0, render[..., :3], 0.0),
+        np.stack([heat] * 3, axis=2),
+    ]
+    strip = np.concatenate(panels, axis=1)
+    factor = max(1, round(w / 300))
+    strip = _box_down(strip, factor)
+    out = np.ones((*strip.shape[:2], 4))
+    out[..., :3] = strip
+    image = bpy.data.images.new(name, out.shape[1], out.shape[0])
+    image.pixels.foreach_set(out[::-1].astype(np.float32).ravel())
+    image.filepath_raw = str(DOCS / f"{name}.png")
+    image.file_format = "PNG"
+    image.save()
+    bpy.data.images.remove(image)
+
+
+def _select(names):
+    for obj in bpy.context.scene.objects:
+        obj.select_set(obj.name in names)
+    bpy.context.view_layer.objects.active = bpy.data.objects[names[0]]
+
+
+def _cycles(samples=16):
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+
+
+def test_project_photo_through_the_solved_camera_gives_the_photo_back(solved, tmp_path):
+    api, cam = solved
+    photo = _top_down(cam.photo_match.image)
+    meshes = [o.name for o in bpy.context.scene.objects if o.type == "MESH"]
+    _select(meshes)
+    assert bpy.ops.resect.project_photo("EXEC_DEFAULT", True) == {"FINISHED"}
+    mat = bpy.data.materials["Photo of " + cam.name]
+    for name in meshes:
+        assert all(s.link == "OBJECT" and s.material == mat for s in bpy.data.objects[name].material_slots)
+    _cycles()
+    render = _render(tmp_path / "projected.png", 50)
+    mad, covered, diff = _difference(render, _box_down(photo, 2), ERODE_PX // 2 + 1)
+    print(
+        f"\nProject Photo, Cycles at 600 x 400: mean |render - photo| = {mad * 100:.2f} % over "
+        f"{covered.mean() * 100:.0f} % of the frame"
+    )
+    _save_docs("project_photo_compare", render, _box_down(photo, 2), diff, covered)
+    assert covered.mean() > 0.5
+    assert mad < LIMIT
+
+
+def _look_from(location, target):
+    data = bpy.data.cameras.new("Witness")
+    data.lens = 24.0
+    obj = bpy.data.objects.new("Witness", data)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.location = location
+    obj.rotation_euler = (Vector(target) - Vector(location)).to_track_quat("-Z", "Y").to_euler()
+    bpy.context.view_layer.update()
+    return obj
+
+
+def test_faces_the_camera_does_not_see_are_masked(solved, tmp_path):
+    from bpy_extras.object_utils import world_to_camera_view
+
+    api, cam = solved
+    scene = bpy.context.scene
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    mat, targets = api.project_photo(cam, meshes)
+    assert len(targets) == len(meshes)
+    mat.node_tree.nodes["Not seen"].inputs["Color"].default_value = (1.0, 0.0, 1.0, 1.0)
+    station = cam.matrix_world.translation.copy()
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+
+    def hidden(point):
+        """Something stands between the solved camera and the point (Blender's own ray cast)."""
+        ray = Vector(point) - station
+        return scene.ray_cast(depsgraph, station, ray.normalized(), distance=ray.length - 0.05)[0]
+
+    def top(x, y):
+        """The surface point seen from straight above (x, y)."""
+        hit, location, *_ = scene.ray_cast(depsgraph, Vector((x, y, 50.0)), Vector((0.0, 0.0, -1.0)))
+        assert hit
+        return tuple(location)
+
+    # The truth of each point, from the geometry alone: hidden, or facing away, or seen.
+    ground_behind = top(0.5, T.HY + 1.5)
+    back_slope = top(0.0, T.HY * 0.5)  # the roof's slope that faces +y, away from the camera
+    assert ground_behind[2] == pytest.approx(0.0) and hidden(ground_behind)
+    assert station.y < -T.HY  # the camera is in front: the back slope turns its back to it
+    seen = {
+        "the ground in front of the house": top(4.0, -T.HY - 4.0),
+        "the front roof slope": top(1.0, -T.HY * 0.5),
+        "the path": top(0.0, -7.0),
+    }
+    for label, point in seen.items():
+        assert not hidden(point), label
+    # A witness camera high above the house sees the roof's two slopes and the ground around it.
+    scene.camera = _look_from((1.0, 6.0, 32.0), (0.0, 0.0, 1.0))
+    _cycles(8)
+    scene.render.resolution_x, scene.render.resolution_y = 480, 360
+    render = _render(tmp_path / "witness.png")
+    _save_docs("project_photo_mask", render, render, np.zeros(render.shape[:2]), render[..., 3] > 0)
+
+    def colour(world):
+        v = world_to_camera_view(scene, scene.camera, Vector(world))
+        col, row = int(v.x * 480), int((1.0 - v.y) * 360)
+        assert 2 <= col < 478 and 2 <= row < 358 and v.z > 0, world
+        return render[row - 2 : row + 3, col - 2 : col + 3, :3].mean(axis=(0, 1))
+
+    magenta = np.array([1.0, 0.0, 1.0])
+    for label, point in (
+        ("the ground behind the house (hidden by it)", ground_behind),
+        ("the back roof slope", back_slope),
+    ):
+        assert np.abs(colour(point) - magenta).max() < 0.05, label
+    for label, point in seen.items():
+        assert np.abs(colour(point) - magenta).max() > 0.3, label
+
+
+def test_bake_photo_texture_reproduces_the_photo(solved, tmp_path):
+    api, cam = solved
+    photo = _top_down(cam.photo_match.image)
+    # The house as one mesh, as a scan or a CAD model would come.
+    _select(HOUSE)
+    bpy.ops.object.join()
+    house = bpy.context.view_layer.objects.active
+    assert house.name in HOUSE
+    image = api.bake_photo_texture([cam], house, 2048)
+    assert image.packed_file is not None and tuple(image.size) == (2048, 2048)
+    mat = house.material_slots[0].material
+    assert mat.name == "Baked photo of " + house.name
+    assert house.data.uv_layers.get("Photo UV") is not None
+    # Only the house in the render (the ground is not baked), flat texture colours: Workbench.
+    bpy.data.objects["Ground"].hide_render = True
+    scene = bpy.context.scene
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.light = "FLAT"
+    scene.display.shading.color_type = "TEXTURE"
+    # Anti-aliasing would filter the photo a second time (the photo's pixels are already Cycles'
+    # filtered samples): the render that should give them back samples each pixel's centre once.
+    # The anti-aliased figure is printed too.
+    scene.display.render_aa = "8"
+    smoothed, _, _ = _difference(_render(tmp_path / "baked_aa.png"), photo, ERODE_PX)
+    scene.display.render_aa = "OFF"
+    render = _render(tmp_path / "baked.png")
+    mad, covered, diff = _difference(render, photo, ERODE_PX)
+    print(
+        f"\nBake Photo Texture (2048 px), Workbench at 1200 x 800: mean |render - photo| = "
+        f"{mad * 100:.2f} % over {covered.mean() * 100:.0f} % of the frame "
+        f"({smoothed * 100:.2f} % with 8 x anti-aliasing)"
+    )
+    _save_docs("bake_photo_texture_compare", render, photo, diff, covered)
+    assert covered.mean() > 0.1
+    assert mad < LIMIT
