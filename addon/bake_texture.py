@@ -101,10 +101,17 @@ def smart_uv(context, obj):
     map (what the mesh's own materials use) is left as it was."""
     mesh = obj.data
     layer = mesh.uv_layers.get(UV_NAME) or mesh.uv_layers.new(name=UV_NAME, do_init=False)
-    render = next((uv for uv in mesh.uv_layers if uv.active_render), None)
+    if layer is None:  # Blender's limit of UV maps per mesh
+        raise ResectionError(
+            rpt_("'{}' has no room for another UV map: remove one, or give it one in 0..1").format(obj.name)
+        )
+    name = layer.name
+    # By name: edit mode reallocates the mesh's layers, so no reference to one may outlive it.
+    render = next((uv.name for uv in mesh.uv_layers if uv.active_render), None)
     mesh.uv_layers.active = layer
+    del layer
     view_layer = context.view_layer
-    active, selected = view_layer.objects.active, [o for o in context.selected_objects]
+    active, selected = view_layer.objects.active, list(context.selected_objects)
     for o in selected:
         o.select_set(False)
     obj.select_set(True)
@@ -119,9 +126,9 @@ def smart_uv(context, obj):
         for o in selected:
             o.select_set(True)
         view_layer.objects.active = active
-    if render is not None:
-        render.active_render = True
-    return layer.name
+    if render is not None and render in mesh.uv_layers:
+        mesh.uv_layers[render].active_render = True
+    return name
 
 
 def camera_weights(view, photo, tree, points, normals, progress=None):

@@ -246,3 +246,133 @@ def test_bake_photo_texture_reproduces_the_photo(solved, tmp_path):
     _save_docs("bake_photo_texture_compare", render, photo, diff, covered)
     assert covered.mean() > 0.1
     assert mad < LIMIT
+
+
+def test_the_material_maps_through_the_lens_distortion_as_the_overlay_does(solved, tmp_path):
+    """With distortion and shift, the material's photo position of a surface point is the overlay's
+    (core/image_projection.py): the photo is swapped for a gradient whose colour is its own (u, v)."""
+    api, cam = solved
+    core = importlib.import_module(MODULE + ".core.image_projection")
+    pm = cam.photo_match
+    pm.k1, pm.k2, pm.k3 = -0.12, 0.05, 0.01
+    scene = bpy.context.scene
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    mat, _ = api.project_photo(cam, meshes)
+    w, h = pm.image.size
+    gradient = bpy.data.images.new("gradient", w, h, float_buffer=True)
+    gradient.colorspace_settings.name = "Non-Color"
+    cols, rows = np.meshgrid((np.arange(w) + 0.5) / w, (np.arange(h) + 0.5) / h)
+    rgba = np.stack([cols, rows, np.zeros_like(cols), np.ones_like(cols)], axis=2)  # v up, as UV
+    gradient.pixels.foreach_set(rgba.astype(np.float32).ravel())
+    photo_node = mat.node_tree.nodes["Photo"]
+    photo_node.image = gradient
+    photo_node.interpolation = "Linear"
+    mat.node_tree.nodes["Not seen"].inputs["Color"].default_value = (5.0, 5.0, 5.0, 1.0)
+    _cycles(1)
+    scene.cycles.filter_width = 0.01  # each pixel's value at its centre
+    scene.view_settings.view_transform = "Raw"
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.resolution_percentage = 25
+    scene.render.film_transparent = True
+    scene.render.filepath = str(tmp_path / "uv.exr")
+    bpy.ops.render.render(write_still=True)
+    out = bpy.data.images.load(str(tmp_path / "uv.exr"))
+    render = _top_down(out)
+    rh, rw = render.shape[:2]
+    # The surface point at each sampled pixel centre, by Blender's own camera frame and ray cast.
+    frame = [cam.matrix_world @ c for c in cam.data.view_frame(scene=scene)]  # tr, br, bl, tl
+    tr, br, _bl, tl = frame
+    station = cam.matrix_world.translation
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    errors = []
+    for row in range(4, rh - 4, 6):
+        for col in range(4, rw - 4, 6):
+            value = render[row, col]
+            if value[3] < 0.999 or value[0] > 2.0:  # sky, or masked
+                continue
+            a, b = (col + 0.5) / rw, (row + 0.5) / rh
+            target = tl + (tr - tl) * a + (br - tr) * b
+            hit, location, *_ = scene.ray_cast(depsgraph, station, (target - station).normalized())
+            if not hit:
+                continue
+            expected = core.world_to_pixel([tuple(location)], *_core_view(cam, scene), (pm.k1, pm.k2, pm.k3))[
+                0
+            ]
+            got = (value[0] * w, (1.0 - value[1]) * h)
+            errors.append(np.hypot(got[0] - expected[0], got[1] - expected[1]))
+    errors = np.array(errors)
+    print(
+        f"\nmaterial vs overlay projection (k1 -0.12, k2 0.05, k3 0.01): {len(errors)} pixels, "
+        f"median {np.median(errors):.3f} px, 99th percentile {np.percentile(errors, 99):.3f} px"
+    )
+    assert len(errors) > 800
+    assert np.median(errors) < 0.05 and np.percentile(errors, 99) < 0.5
+
+
+def _core_view(cam, scene):
+    """(station, cam_to_world, principal distance, principal point, size) of the camera, the overlay's."""
+    problem = importlib.import_module(MODULE + ".addon.photo_problem")
+    size = tuple(cam.photo_match.image.size)
+    c, pp = problem.camera_interior(cam, size)
+    station, cam_to_world = problem.camera_pose(cam)
+    return station, cam_to_world, c, pp, size
+
+
+def _slots(names):
+    return {
+        n: [(s.link, s.material.name if s.material else None) for s in bpy.data.objects[n].material_slots]
+        for n in names
+    }
+
+
+def test_refusals_change_nothing(api):
+    bpy.ops.wm.open_mainfile(filepath=str(SAMPLE))
+    api = importlib.import_module(MODULE + ".addon.api")
+    cam = bpy.context.scene.camera
+    _select(list(HOUSE))
+    before = (_slots(HOUSE), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys()))
+    assert not bpy.ops.resect.project_photo.poll()  # not solved yet
+    assert not bpy.ops.resect.bake_photo_texture.poll()
+    with pytest.raises(api.ResectionError, match="not been solved"):
+        api.project_photo(cam, [bpy.data.objects["Walls"]])
+    with pytest.raises(api.ResectionError, match="not been solved"):
+        api.bake_photo_texture([cam], bpy.data.objects["Step"], 256)
+    api.solve(cam)
+    with pytest.raises(api.ResectionError, match="meshes"):
+        api.project_photo(cam, [bpy.data.objects["Wall FL base"]])  # an Empty: no surface
+    with pytest.raises(api.ResectionError, match="texture size"):
+        api.bake_photo_texture([cam], bpy.data.objects["Step"], 4)
+    with pytest.raises(api.ResectionError, match="mesh"):
+        api.bake_photo_texture([cam], bpy.data.objects["Wall FL base"], 256)
+    with pytest.raises(api.ResectionError, match="no solved"):
+        api.bake_photo_texture([], bpy.data.objects["Step"], 256)
+    assert (_slots(HOUSE), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys())) == before
+    for obj in bpy.context.scene.objects:
+        obj.select_set(False)
+    assert not bpy.ops.resect.project_photo.poll()  # nothing selected
+    _select(list(HOUSE))
+    assert bpy.ops.resect.project_photo.poll()
+
+
+def test_both_commands_undo_in_one_step(solved):
+    api, cam = solved
+    names = ["Step", "Path"]
+    _select(names)
+    bpy.ops.ed.undo_push(message="start")
+    start = (_slots(names), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys()))
+    uvs = [uv.name for uv in bpy.data.objects["Step"].data.uv_layers]
+    assert bpy.ops.resect.project_photo("EXEC_DEFAULT", True) == {"FINISHED"}
+    projected = (_slots(names), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys()))
+    assert projected != start
+    assert bpy.ops.resect.bake_photo_texture("EXEC_DEFAULT", True, size="512") == {"FINISHED"}
+    step = bpy.data.objects["Step"]  # the active object
+    assert step.material_slots[0].material.name == "Baked photo of Step"
+    assert bpy.data.images["Step photo texture"].packed_file is not None
+    assert "Photo UV" in step.data.uv_layers
+    bpy.ops.ed.undo()
+    assert (_slots(names), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys())) == projected
+    assert "Photo UV" not in bpy.data.objects["Step"].data.uv_layers
+    bpy.ops.ed.undo()
+    assert (_slots(names), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys())) == start
+    assert [uv.name for uv in bpy.data.objects["Step"].data.uv_layers] == uvs
