@@ -172,7 +172,10 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
         raise ResectionError(rpt_("select a mesh object to bake the photo texture of"))
     if obj.library is not None or obj.data.library is not None:
         raise ResectionError(rpt_("'{}' is linked from a library and cannot be baked").format(obj.name))
-    size = int(size)
+    try:
+        size = int(size)
+    except (TypeError, ValueError):
+        size = 0
     if not 16 <= size <= 8192:
         raise ResectionError(rpt_("the texture size must be between 16 and 8192 pixels, not {}").format(size))
     views = [(cam, camera_view.solved_view(cam)) for cam in cams]
@@ -241,8 +244,8 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
                 p=100 * (1 - share), obj=obj.name
             )
         )
-    image = _image(rpt_("{} photo texture").format(obj.name), size, colour)
-    mat = _material(rpt_("Baked photo of {}").format(obj.name), image, uv_name)
+    image = _image(f"{obj.name} photo texture", size, colour)
+    mat = _material(f"Baked photo of {obj.name}", image, uv_name)
     project_photo.assign(obj, mat)
     report(1.0)
     return image, mat, notes
@@ -326,6 +329,14 @@ class RESECT_OT_bake_photo_texture(Reporting, bpy.types.Operator):
 
     def invoke(self, context, event):
         return context.window_manager.invoke_props_dialog(self)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(self, "size")
+        layout.prop(self, "cameras")
+        obj = context.active_object
+        if obj is not None and obj.type == "MESH" and not obj.data.uv_layers:
+            layout.label(text="No UV map: Smart UV Project will make one", icon="INFO")
 
     def run(self, context):
         obj = context.active_object

@@ -227,7 +227,7 @@ def project(context, cam, objects, progress=None):
     context.view_layer.update()
     tree = camera_view.scene_tree(context)
     depth = depth_image(view, tree, f"{cam.name} depth", progress)
-    name = rpt_("Photo of {}").format(cam.name)
+    name = f"Photo of {cam.name}"
     mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
     build_material(mat, cam, view, depth)
     for obj in targets:

@@ -146,6 +146,9 @@ class PhotoMatchPanel:
             row = layout.row(align=True)
             row.operator("resect.export_camera", icon="EXPORT", text="Export")
             row.operator("resect.write_report_image", text="Report Image", icon="IMAGE_DATA")
+            row = layout.row(align=True)
+            row.operator("resect.project_photo", text="Project Photo", icon="MOD_UVPROJECT")
+            row.operator("resect.bake_photo_texture", text="Bake Texture", icon="TEXTURE")
 
 
 def draw_control_points(layout, context, cam):

@@ -83,20 +83,13 @@ def _difference(render, photo, erode):
     return float(diff[covered].mean()), covered, diff
 
 
-def _save_docs(name, render, photo, diff, covered):
-    """Photo | render | difference (x10) side by side, half size, when PR_DOCS_IMAGES is set."""
+def _save_docs(name, *panels):
+    """The panels (height, width, 3 or 4) side by side, about 300 px wide each, as docs/NAME.png,
+    when PR_DOCS_IMAGES is set."""
     if not os.environ.get("PR_DOCS_IMAGES"):
         return
-    h, w = render.shape[:2]
-    heat = np.clip(diff * 10.0, 0.0, 1.0) * covered
-    panels = [
-        photo[..., :3],
-        np.where(render[..., 3:] > 0, render[..., :3], 0.0),
-        np.stack([heat] * 3, axis=2),
-    ]
-    strip = np.concatenate(panels, axis=1)
-    factor = max(1, round(w / 300))
-    strip = _box_down(strip, factor)
+    strip = np.concatenate([p[..., :3] for p in panels], axis=1)
+    strip = _box_down(strip, max(1, round(panels[0].shape[1] / 300)))
     out = np.ones((*strip.shape[:2], 4))
     out[..., :3] = strip
     image = bpy.data.images.new(name, out.shape[1], out.shape[0])
@@ -105,6 +98,12 @@ def _save_docs(name, render, photo, diff, covered):
     image.file_format = "PNG"
     image.save()
     bpy.data.images.remove(image)
+
+
+def _compare_panels(render, photo, diff, covered):
+    """Photo | render (black where the model is not) | |difference| x 10 over the measured pixels."""
+    heat = np.clip(diff * 10.0, 0.0, 1.0) * covered
+    return photo, np.where(render[..., 3:] > 0, render[..., :3], 0.0), np.stack([heat] * 3, axis=2)
 
 
 def _select(names):
@@ -137,7 +136,7 @@ def test_project_photo_through_the_solved_camera_gives_the_photo_back(solved, tm
         f"\nProject Photo, Cycles at 600 x 400: mean |render - photo| = {mad * 100:.2f} % over "
         f"{covered.mean() * 100:.0f} % of the frame"
     )
-    _save_docs("project_photo_compare", render, _box_down(photo, 2), diff, covered)
+    _save_docs("project_photo_compare", *_compare_panels(render, _box_down(photo, 2), diff, covered))
     assert covered.mean() > 0.5
     assert mad < LIMIT
 
@@ -193,7 +192,11 @@ def test_faces_the_camera_does_not_see_are_masked(solved, tmp_path):
     _cycles(8)
     scene.render.resolution_x, scene.render.resolution_y = 480, 360
     render = _render(tmp_path / "witness.png")
-    _save_docs("project_photo_mask", render, render, np.zeros(render.shape[:2]), render[..., 3] > 0)
+    if os.environ.get("PR_DOCS_IMAGES"):  # the masked faces from behind the house, for README
+        scene.camera = _look_from((-15.0, -6.0, 8.0), (0.0, 0.0, 1.5))
+        behind = _render(tmp_path / "behind.png")
+        scene.camera = _look_from((1.0, 6.0, 32.0), (0.0, 0.0, 1.0))
+        _save_docs("project_photo_mask", behind, render)
 
     def colour(world):
         v = world_to_camera_view(scene, scene.camera, Vector(world))
@@ -243,7 +246,7 @@ def test_bake_photo_texture_reproduces_the_photo(solved, tmp_path):
         f"{mad * 100:.2f} % over {covered.mean() * 100:.0f} % of the frame "
         f"({smoothed * 100:.2f} % with 8 x anti-aliasing)"
     )
-    _save_docs("bake_photo_texture_compare", render, photo, diff, covered)
+    _save_docs("bake_photo_texture_compare", *_compare_panels(render, photo, diff, covered))
     assert covered.mean() > 0.1
     assert mad < LIMIT
 
@@ -376,3 +379,24 @@ def test_both_commands_undo_in_one_step(solved):
     bpy.ops.ed.undo()
     assert (_slots(names), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys())) == start
     assert [uv.name for uv in bpy.data.objects["Step"].data.uv_layers] == uvs
+
+
+def test_the_commands_are_in_the_panel_and_unregistered_with_the_extension(solved):
+    import addon_utils
+
+    from tests.blender.env import enable
+    from tests.blender.test_editor import _draw_panel
+
+    api, cam = solved
+    bpy.context.view_layer.objects.active = cam
+    drawn = {name for kind, name in _draw_panel() if kind == "operator"}
+    assert {"resect.project_photo", "resect.bake_photo_texture"} <= drawn
+    classes = [
+        c
+        for m in ("project_photo", "bake_texture")
+        for c in importlib.import_module(f"{MODULE}.addon.{m}").classes
+    ]
+    assert len(classes) == 2 and all(c.is_registered for c in classes)
+    addon_utils.disable(MODULE, default_set=True)
+    assert not any(c.is_registered for c in classes)
+    enable()
