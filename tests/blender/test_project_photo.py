@@ -400,3 +400,62 @@ def test_the_commands_are_in_the_panel_and_unregistered_with_the_extension(solve
     addon_utils.disable(MODULE, default_set=True)
     assert not any(c.is_registered for c in classes)
     enable()
+
+
+def _second_photo(api, tmp_path):
+    """A second photo of the house from the front left (rendered as the sample's photo was) and its
+    photo match, solved from the sample's control points it sees (picked at their true pixels)."""
+    from tests.blender import helpers
+
+    scene = bpy.context.scene
+    truth = helpers.true_camera(lens=24.0, location=(-11.0, -10.0, 3.2), rotation=(1.42, 0.0, -0.78))
+    scene.camera = truth
+    scene.render.resolution_x, scene.render.resolution_y = 600, 400
+    scene.render.resolution_percentage = 100
+    path = str(tmp_path / "second.png")
+    T.render_photo(scene, path)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    seen = []
+    for name, point in T.CONTROL_POINTS.items():
+        ray = Vector(point) - truth.location
+        hit = scene.ray_cast(depsgraph, truth.location, ray.normalized(), distance=ray.length - 0.02)[0]
+        u, v = helpers.pixel_of(scene, truth, point)
+        if not hit and 5 < u < 595 and 5 < v < 395:
+            seen.append((name, (u, v)))
+    assert len(seen) >= 8
+    second = api.new_photo_match(path)
+    second.data.lens, second.data.sensor_width = 24.0, 36.0
+    for name, uv in seen:
+        api.add_image_point(second, bpy.data.objects[name], uv)
+    api.solve(second)
+    bpy.data.objects.remove(truth)
+    return second
+
+
+def test_two_photos_blend_into_one_texture_that_each_camera_sees_right(solved, tmp_path):
+    api, cam = solved
+    scene = bpy.context.scene
+    second = _second_photo(api, tmp_path)
+    _select(HOUSE)
+    bpy.ops.object.join()
+    house = bpy.context.view_layer.objects.active
+    api.bake_photo_texture([cam, second], house, 2048)
+    bpy.data.objects["Ground"].hide_render = True
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.light = "FLAT"
+    scene.display.shading.color_type = "TEXTURE"
+    scene.display.render_aa = "OFF"
+    results = {}
+    for view, size in ((cam, (1200, 800)), (second, (600, 400))):
+        scene.camera = view
+        scene.render.resolution_x, scene.render.resolution_y = size
+        render = _render(tmp_path / f"{view.name}.png")
+        mad, covered, diff = _difference(render, _top_down(view.photo_match.image), ERODE_PX)
+        results[view.name] = mad
+        print(f"\ntwo photos baked, seen through '{view.name}': mean |render - photo| = {mad * 100:.2f} %")
+        if view == second:
+            _save_docs(
+                "bake_two_photos_compare",
+                *_compare_panels(render, _top_down(view.photo_match.image), diff, covered),
+            )
+    assert all(mad < LIMIT for mad in results.values()), results
