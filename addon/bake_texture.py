@@ -208,7 +208,7 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
     report(0.1)
     texels = tri_of >= 0
     t = tri_of[texels]
-    points = np.einsum("nk,nkj->nj", bary[texels], tris[t])
+    points = np.einsum("nk,nkj->nj", bary[texels].astype(float), tris[t])
     face_normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     face_normals /= np.maximum(np.linalg.norm(face_normals, axis=1, keepdims=True), 1e-300)
     normals = face_normals[t]
@@ -227,7 +227,7 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
         total_w += w
         total_c += w[:, None] * c
     seen = total_w > 0
-    colour = np.zeros((size, size, 4))
+    colour = np.empty((size, size, 4), dtype=np.float32)
     colour[...] = project_photo.NOT_SEEN
     filled = np.zeros((size, size), dtype=bool)
     texel_colour = np.where(seen[:, None], total_c / np.maximum(total_w, 1e-300)[:, None], 0.0)

@@ -38,14 +38,15 @@ class _Nodes:
     """A small builder of shader math, so the tree reads like the equations."""
 
     def __init__(self, tree):
-        self.tree, self.x = tree, -1600
+        self.tree, self.count = tree, 0
 
     def node(self, kind, **props):
         n = self.tree.nodes.new(kind)
         for key, value in props.items():
             setattr(n, key, value)
-        n.location = (self.x, 0)
-        self.x += 60
+        # In the order made, in columns of four, so the node editor shows the chain left to right.
+        n.location = (-4200 + 200 * (self.count // 4), -200 * (self.count % 4))
+        self.count += 1
         return n
 
     def link(self, out, socket):
@@ -66,7 +67,9 @@ class _Nodes:
     def vector(self, op, a, b=(0.0, 0.0, 0.0)):
         n = self.node("ShaderNodeVectorMath", operation=op)
         self._in(n.inputs[0], a)
-        if len(n.inputs) > 1 and op not in {"LENGTH", "NORMALIZE"}:
+        if op == "SCALE":
+            self._in(n.inputs["Scale"], b)
+        elif op not in {"LENGTH", "NORMALIZE"}:
             self._in(n.inputs[1], b)
         return n.outputs["Value" if op in {"LENGTH", "DOT_PRODUCT"} else "Vector"]
 
@@ -154,9 +157,7 @@ def build_material(mat, cam, view, depth):
     # which Cycles and EEVEE flip towards the viewer) against the direction to the station.
     geo = b.node("ShaderNodeNewGeometry")
     flip = b.math("MULTIPLY_ADD", geo.outputs["Backfacing"], -2.0, 1.0)
-    normal = b.vector("SCALE", geo.outputs["True Normal"])
-    normal.node.inputs["Scale"].default_value = 1.0
-    b.link(flip, normal.node.inputs["Scale"])
+    normal = b.vector("SCALE", geo.outputs["True Normal"], flip)
     to_station = b.vector("SUBTRACT", tuple(view.station), geo.outputs["Position"])
     distance = b.vector("LENGTH", to_station)
     cos = b.vector("DOT_PRODUCT", normal, b.vector("NORMALIZE", to_station))

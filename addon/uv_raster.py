@@ -16,8 +16,8 @@ def rasterise(uv_triangles, size):
     """(triangle, barycentrics, overlapped) per texel: triangle index (size, size), -1 for texels no
     triangle covers; barycentric weights (size, size, 3); the number of texels that more than one
     triangle covers (a UV map that overlaps itself)."""
-    tri_of = np.full((size, size), -1, dtype=np.int64)
-    bary = np.zeros((size, size, 3))
+    tri_of = np.full((size, size), -1, dtype=np.int32)
+    bary = np.zeros((size, size, 3), dtype=np.float32)  # 4096 px: 200 MB, not 400
     overlapped = 0
     px = np.asarray(uv_triangles, dtype=float) * size - 0.5  # texel-centre coordinates
     for t, (a, b, c) in enumerate(px):
