@@ -185,6 +185,8 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
     notes = []
     context.view_layer.update()
     depsgraph = context.evaluated_depsgraph_get()
+    if not len(obj.evaluated_get(depsgraph).data.polygons):
+        raise ResectionError(rpt_("'{}' has no faces to bake the photo texture onto").format(obj.name))
     uv_name, found = _usable_uv(obj, depsgraph, size)
     if uv_name is None:
         had = obj.data.uv_layers.active.name if obj.data.uv_layers.active else None
@@ -321,6 +323,9 @@ class RESECT_OT_bake_photo_texture(Reporting, bpy.types.Operator):
         obj = context.active_object
         if obj is None or obj.type != "MESH":
             cls.poll_message_set("Make the mesh to bake the photo texture of the active object")
+            return False
+        if context.mode != "OBJECT":
+            cls.poll_message_set("Switch to Object Mode to bake the photo texture")
             return False
         if not solved_cameras(context.scene):
             cls.poll_message_set("Solve a photo-match camera first: its photo is what is baked")

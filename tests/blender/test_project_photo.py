@@ -350,6 +350,12 @@ def test_refusals_change_nothing(api):
         api.bake_photo_texture([cam], bpy.data.objects["Wall FL base"], 256)
     with pytest.raises(api.ResectionError, match="no solved"):
         api.bake_photo_texture([], bpy.data.objects["Step"], 256)
+    empty_mesh = bpy.data.objects.new("No faces", bpy.data.meshes.new("No faces"))
+    bpy.context.scene.collection.objects.link(empty_mesh)
+    with pytest.raises(api.ResectionError, match="no faces"):
+        api.bake_photo_texture([cam], empty_mesh, 256)
+    assert not empty_mesh.data.uv_layers
+    bpy.data.objects.remove(empty_mesh)
     assert (_slots(HOUSE), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys())) == before
     for obj in bpy.context.scene.objects:
         obj.select_set(False)
