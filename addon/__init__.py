@@ -5,9 +5,9 @@ It pulls data out of Blender into plain lists, calls the numeric core (``..core`
 result back; the core never imports anything from here.
 """
 
-from . import control_list, mesh_tool, operators, overlay, picking, properties, ui
+from . import control_list, line_tool, mesh_tool, operators, overlay, picking, properties, ui
 
-_modules = (properties, control_list, operators, picking, mesh_tool, ui, overlay)
+_modules = (properties, control_list, operators, picking, line_tool, mesh_tool, ui, overlay)
 
 
 def register():

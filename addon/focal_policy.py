@@ -4,8 +4,9 @@
 New Photo Match marks the lens unknown (``focal_unknown``) when the photo's EXIF gives no focal
 length: Blender's default 50 mm is then a guess. The solve frees an unknown focal length as soon as
 there are enough pairs to determine it (``MIN_PAIRS_FREE``), until then holds it and says what is
-needed. The user unticks "Lens Unknown" when the value is right; "Solve" frees it whatever its
-source. A camera made by a script keeps the lens the script gave it.
+needed. Lines on the photo free it too once two axes have two lines each (two vanishing points fix
+the focal length, Caprile & Torre 1990). The user unticks "Lens Unknown" when the value is right;
+"Solve" frees it whatever its source. A camera made by a script keeps the lens the script gave it.
 """
 
 from bpy.app.translations import pgettext_iface as iface_
@@ -23,12 +24,27 @@ def usable(pm):
     return sum(1 for p in pm.points if p.enabled and not p.held_out and not p.is_check)
 
 
+def vanishing_axes(pm):
+    """How many world axes have two or more enabled lines: each gives a vanishing point."""
+    counts = {}
+    for line in pm.lines:
+        if line.enabled and not line.use_through and line.direction != "POINTS":
+            axis = line.direction.lstrip("-")
+            counts[axis] = counts.get(axis, 0) + 1
+    return sum(1 for n in counts.values() if n >= 2)
+
+
+def determined(pm):
+    """Whether the pairs or the lines can determine an unknown focal length."""
+    return usable(pm) >= MIN_PAIRS_FREE or vanishing_axes(pm) >= 2
+
+
 def solve_focal(cam):
     """True when the focal length is a parameter of the next solve."""
     pm = cam.photo_match
     if pm.solve_focal:
         return True
-    return not is_known(pm) and usable(pm) >= MIN_PAIRS_FREE
+    return not is_known(pm) and determined(pm)
 
 
 def model_text(cam):
@@ -40,7 +56,7 @@ def model_text(cam):
     if is_known(pm):
         source = iface_("EXIF") if pm.focal_source else iface_("as set")
         return iface_("Focal {mm:.1f} mm: fixed ({source})").format(mm=lens, source=source)
-    if usable(pm) >= MIN_PAIRS_FREE:
+    if determined(pm):
         return iface_("Focal {mm:.1f} mm: solved (no EXIF)").format(mm=lens)
     return iface_("Focal unknown: solved from {n} pairs").format(n=MIN_PAIRS_FREE)
 
@@ -51,7 +67,7 @@ def hint(cam):
     if pm.solve_focal or is_known(pm):
         return ""
     n = usable(pm)
-    if n >= MIN_PAIRS_FREE:
+    if determined(pm):
         return ""
     return iface_(
         "No EXIF focal length: {mm:.0f} mm is a guess. It is solved once {n} pairs are spread over "

@@ -66,6 +66,16 @@ def usable_pairs(cam, include=""):
     )
 
 
+def has_lines(cam):
+    """Whether the photo match has enabled lines: then the core decides if the camera is determined."""
+    return any(line.enabled for line in cam.photo_match.lines)
+
+
+def solvable(cam):
+    """Worth a live solve: four usable pairs, or lines (with priors and pairs, checked by the core)."""
+    return usable_pairs(cam) >= MIN_PAIRS or has_lines(cam)
+
+
 def solve(context, cam, detect_outliers=True, include="", pose_only=False, update=True):
     """Solve without touching the scene: the result dict; raises ResectionError.
 
@@ -136,16 +146,17 @@ class DragSolver:
     def step(self, context, cam):
         """A quick solve (no search for wrong pairs) if its turn has come; on failure the camera stays."""
         now = time.perf_counter()
-        if now < self.next_at or usable_pairs(cam) < MIN_PAIRS:
+        if now < self.next_at or not solvable(cam):
             self.skipped += now < self.next_at
             return
         try:
             # The last solve's interior orientation is on the camera: hold it while dragging.
             # A drag moves only a picked pixel and the camera: the Empties are as the last update
             # left them, so the scene update (2-3 ms for 200 pairs) is left to Blender's redraw.
-            result = solve(
-                context, cam, detect_outliers=False, pose_only=cam.photo_match.has_result, update=False
-            )
+            # Lines fix the focal length and the principal point through their vanishing points: a
+            # drag of a line must move them too (a lines-only solve is small: milliseconds).
+            hold = cam.photo_match.has_result and not has_lines(cam)
+            result = solve(context, cam, detect_outliers=False, pose_only=hold, update=False)
         except ResectionError as exc:
             set_error(context, cam, exc)
             return
@@ -193,3 +204,17 @@ def release(context, cam, pair_name):
     apply(context, cam, result)
     note = focal_policy.solve_note(cam, result)
     return ("INFO", result_text.solved(result, rpt_) + note)
+
+
+def release_lines(context, cam):
+    """The full solve after a line, the origin or the reference distance was drawn or moved:
+    (level, message) for the report, or None when there is nothing to solve from yet."""
+    if not solvable(cam):
+        return None
+    try:
+        result = solve(context, cam, detect_outliers=True)
+    except ResectionError as exc:
+        set_error(context, cam, exc)
+        return ("WARNING", rpt_("Not solved: {error}").format(error=gui_message(exc)))
+    apply(context, cam, result)
+    return ("INFO", result_text.solved(result, rpt_) + focal_policy.solve_note(cam, result))

@@ -13,6 +13,7 @@ from ..core import ResectionError
 from . import (
     block,
     focal_policy,
+    fspy_import,
     georef,
     live,
     measure,
@@ -606,7 +607,58 @@ class RESECT_OT_write_report_image(Reporting, bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
+class RESECT_OT_import_fspy(ImportReporting, bpy.types.Operator, ImportHelper):
+    """Import an fSpy project: its photo, vanishing lines, origin and reference distance become a photo
+    match, placed as fSpy places it and then solved by least squares"""
+
+    bl_idname = "resect.import_fspy"
+    bl_label = "Import fSpy Project"
+    bl_options = {"REGISTER", "UNDO"}
+
+    filename_ext = ".fspy"
+    filter_glob: StringProperty(default="*.fspy", options={"HIDDEN"})
+    handled = (ResectionError, OSError)
+
+    def run(self, context):
+        cam, fspy, result, messages = fspy_import.import_fspy(context, self.filepath)
+        activate(context, cam, self.report)
+        photo_editor.show(context, cam.photo_match.image)
+        for msg in messages:
+            self.report({"INFO"}, msg)
+        text = rpt_("fSpy's camera: focal length {f:.2f} px").format(f=fspy.focal_px)
+        if result is not None:
+            text += "; " + solving.summary(result)
+        self.report({"INFO"}, text)
+        state.tag_redraw(context)
+        return {"FINISHED"}
+
+
+class RESECT_OT_focal_prior_from_lens(Reporting, bpy.types.Operator):
+    """Use the camera's lens (from EXIF, or as set) as the focal length prior"""
+
+    bl_idname = "resect.focal_prior_from_lens"
+    bl_label = "Prior from Lens"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_photo_match(cls, context)
+
+    def run(self, context):
+        cam = state.active_photo_match(context)
+        priors = cam.photo_match.priors
+        priors.use_focal, priors.focal_mm = True, cam.data.lens
+        self.report({"INFO"}, rpt_("Focal length prior {mm:.2f} mm").format(mm=cam.data.lens))
+        return {"FINISHED"}
+
+
+def menu_import(self, context):
+    self.layout.operator(RESECT_OT_import_fspy.bl_idname, text="fSpy Project (.fspy)")
+
+
 classes = (
+    RESECT_OT_import_fspy,
+    RESECT_OT_focal_prior_from_lens,
     RESECT_OT_write_report_image,
     RESECT_OT_export_camera,
     RESECT_OT_new_photo_match,
@@ -625,4 +677,14 @@ classes = (
     RESECT_OT_pair_remove,
     RESECT_OT_pair_auto,
 )
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register, _unregister = bpy.utils.register_classes_factory(classes)
+
+
+def register():
+    _register()
+    bpy.types.TOPBAR_MT_file_import.append(menu_import)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_import.remove(menu_import)
+    _unregister()

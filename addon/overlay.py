@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Overlays: picked points with names, reprojections and exaggerated residual vectors.
+"""Overlays: picked points with names, reprojections and exaggerated residual vectors, and the
+lines, origin and reference distance drawn on the photo (line_overlay.py).
 
 Drawn in the Image Editor over the photo and in the 3D View's camera view of a photo-match camera.
 The geometry (region coordinates of every mark) is computed separately from the GPU calls, so it is
@@ -14,7 +15,7 @@ from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
 from ..core.geometry import image_projection
-from . import control_list, photo_problem, picking, state
+from . import control_list, line_overlay, photo_problem, picking, state
 
 PICKED = (1.0, 0.85, 0.1, 1.0)  # yellow: where the user put the point
 REPROJECTED = (0.2, 0.9, 1.0, 1.0)  # cyan: where the solved camera sees the control point
@@ -107,7 +108,10 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
         scale = pm.residual_scale
         tip = to_region(rp[0] + scale * (picked[0] - rp[0]), rp[1] + scale * (picked[1] - rp[1]))
         lines[RESIDUAL] += [(rx, ry), tip]
-    return {"lines": lines, "labels": labels}
+    drawn = line_overlay.geometry(pm, to_region)  # the lines, origin and reference distance
+    for c, coords in drawn["lines"].items():
+        lines.setdefault(c, []).extend(coords)
+    return {"lines": lines, "labels": labels + drawn["labels"]}
 
 
 def draw_geometry(geo):

@@ -2,7 +2,9 @@
 """From a photo-match camera to the core's input and back: the one place Blender meets the core.
 
 `problem_input` reads the pairs (control points through matrix_world, so parented Empties work),
-the photo's size and the camera's interior orientation into the core's JSON contract ("px" units).
+the photo's size and the camera's interior orientation into the core's JSON contract ("px" units),
+with the lines drawn on the photo and the camera priors (`lines_input`, `priors_input`: the
+contract of docs issue 11, "lines" and "priors"); `apply_result` also writes each line's residuals.
 `apply_result` writes a solution to the camera: matrix_world, lens and shift, so that Blender's own
 projection of every control point lands on its picked pixel.
 """
@@ -105,7 +107,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
                 "check": bool(pair.is_check),
             }
         )
-    return {
+    data = {
         "image_units": "px",
         "image_size": list(size),
         "focal_length": camera_principal_distance(cam_obj, size),
@@ -120,6 +122,101 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
         "remove_outliers": bool(pm.remove_outliers),
         "detect_outliers": bool(detect_outliers),
     }
+    # Only photos with lines or priors carry the keys: the input of a point-only photo is unchanged.
+    lines = lines_input(cam_obj)
+    if lines:
+        data["lines"] = lines
+    priors = priors_input(cam_obj, scene, size)
+    if priors:
+        data["priors"] = priors
+        if "focal_length" in priors:
+            data["solve"]["focal_length"] = True  # the prior weighs it (sigma 0: held at the value)
+        if "principal_point" in priors:
+            data["solve"]["principal_point"] = True
+    return data
+
+
+def _point_name(cam_obj, empty, line, what):
+    """The pair name of a control point a line refers to: the core knows points by their pairs."""
+    if empty is None:
+        raise ResectionError(
+            rpt_("line '{line}' has no {what}: choose a control point or an axis").format(
+                line=line.name, what=what
+            )
+        )
+    pair = next((p for p in cam_obj.photo_match.points if p.control_point == empty), None)
+    if pair is None:
+        raise ResectionError(
+            rpt_(
+                "line '{line}': the control point '{point}' is not paired in this photo: pick it first"
+            ).format(line=line.name, point=empty.name)
+        )
+    return pair.name
+
+
+def lines_input(cam_obj):
+    """The contract's "lines" of a photo match: endpoints in px, direction (axis or two points)."""
+    out = []
+    for line in cam_obj.photo_match.lines:
+        entry = {
+            "name": line.name,
+            "endpoints": [[float(v) for v in line.endpoint_a], [float(v) for v in line.endpoint_b]],
+            "sigma": float(line.sigma),
+            "enabled": bool(line.enabled),
+        }
+        if line.use_through:
+            entry["through"] = [
+                _point_name(cam_obj, line.through_a, line, rpt_("first point to run through")),
+                _point_name(cam_obj, line.through_b, line, rpt_("second point to run through")),
+            ]
+        elif line.direction == "POINTS":
+            entry["direction"] = [
+                _point_name(cam_obj, line.direction_from, line, rpt_("point its direction starts at")),
+                _point_name(cam_obj, line.direction_to, line, rpt_("point its direction points to")),
+            ]
+        else:
+            entry["direction"] = line.direction
+        out.append(entry)
+    return out
+
+
+def focal_mm_to_px(cam_obj, size, mm):
+    """A focal length in mm as pixels of this photo, with the camera's sensor (camera_model.py)."""
+    cam = cam_obj.data
+    return camera_model.principal_distance_px(mm, cam.sensor_fit, cam.sensor_width, cam.sensor_height, *size)
+
+
+def priors_input(cam_obj, scene, size):
+    """The contract's "priors" of a photo match: only those switched on (world units as the points')."""
+    pm = cam_obj.photo_match
+    pr, ref = pm.priors, pm.reference
+    out = {}
+    if pr.use_focal:
+        out["focal_length"] = {
+            "value": focal_mm_to_px(cam_obj, size, pr.focal_mm),
+            "sigma": focal_mm_to_px(cam_obj, size, pr.focal_sigma_mm),
+        }
+    if pr.use_centre:
+        out["principal_point"] = {"value": [size[0] / 2.0, size[1] / 2.0], "sigma": float(pr.centre_sigma_px)}
+    if pr.use_roll:
+        out["roll"] = {"value": 0.0, "sigma": float(pr.roll_sigma_deg)}
+    if pr.use_height:
+        # The plane is given in the scene's coordinates; the core works in the original ones.
+        out["height"] = {
+            "value": float(pr.height),
+            "sigma": float(pr.height_sigma),
+            "plane": float(pr.height_plane) + georef.origin(scene)[2],
+        }
+    if ref.use_origin:
+        out["origin"] = {"image": [float(v) for v in ref.origin]}
+    if ref.use_distance:
+        out["reference"] = {
+            "axis": ref.axis,
+            "image": [[float(v) for v in ref.point_a], [float(v) for v in ref.point_b]],
+            "length": float(ref.length),
+            "sigma": float(ref.sigma),
+        }
+    return out
 
 
 def camera_matrix(result, scene=None):
@@ -198,6 +295,14 @@ def apply_result(cam_obj, result):
         if pair.has_residual:
             pair.residual = res["image"]
         pair.flag = (res.get("flag") or "") if res else ""
+    lines = {r["name"]: r for r in result.get("lines", [])}
+    for line in pm.lines:
+        res = lines.get(line.name)
+        line.has_residual = bool(res and res.get("residuals") is not None)
+        if line.has_residual:
+            line.residual = res["residuals"]
+            line.rms = float(res.get("rms") or 0.0)
+        line.flag = (res.get("flag") or "") if res else ""
     pm.result_json = json.dumps(result)
     pm.has_result = True
     pm.error = ""

@@ -17,6 +17,8 @@ from . import control_list, live, photo_setup, state
 from .reporting import Reporting
 
 TOOL = "photo_resection.pick_points"
+LINE_TOOL = "photo_resection.draw_lines"  # the Draw Lines tool beside it (line_tool.py)
+TOOLS = (TOOL, LINE_TOOL)
 
 # A click within this many screen pixels of a point grabs or deletes it.
 GRAB_RADIUS = 10.0
@@ -233,7 +235,7 @@ class PR_TL_pick_points(bpy.types.WorkSpaceTool):
 
 
 def reactivate_tool():
-    """Choose the picking tool again where the file shows it as active.
+    """Choose the picking (or Draw Lines) tool again where the file shows it as active.
 
     A tool's key map is attached to the workspace when the tool is chosen, and that attachment is
     not stored in the .blend: after opening or reverting a file the toolbar shows our tool active
@@ -242,13 +244,13 @@ def reactivate_tool():
     wm = bpy.context.window_manager
     for window in wm.windows:
         tool = window.workspace.tools.from_space_image_mode("VIEW", create=False)
-        if tool is None or tool.idname != TOOL:
+        if tool is None or tool.idname not in TOOLS:
             continue
         for area in window.screen.areas:
             if area.type == "IMAGE_EDITOR" and area.spaces.active.mode == "VIEW":
                 region = next(r for r in area.regions if r.type == "WINDOW")
                 with bpy.context.temp_override(window=window, screen=window.screen, area=area, region=region):
-                    bpy.ops.wm.tool_set_by_id(name=TOOL, space_type="IMAGE_EDITOR")
+                    bpy.ops.wm.tool_set_by_id(name=tool.idname, space_type="IMAGE_EDITOR")
                 break
     return None  # a one-shot timer
 

@@ -3,6 +3,8 @@
 
 - ``Object.photo_match`` (PR_PhotoMatch): on a camera, its photo, image points, settings and last
   result. One camera per photo; several photo matches can live in one scene.
+  Its lines (PR_Line), origin and reference distance (PR_Reference) and camera priors (PR_Priors)
+  are what the Draw Lines tool (line_tool.py) and the panel edit; photo_problem.py reads them.
 - ``Object.photo_control`` (PR_ControlPoint): on an Empty, marks it as a control point (known
   position) or a tie point (position unknown, found by Solve Block), and keeps a tie point's
   standard errors from the last block adjustment.
@@ -15,6 +17,7 @@ import bpy
 from bpy.props import (
     BoolProperty,
     CollectionProperty,
+    EnumProperty,
     FloatProperty,
     FloatVectorProperty,
     IntProperty,
@@ -91,6 +94,206 @@ class PR_ImagePoint(bpy.types.PropertyGroup):
     )
 
 
+# A line's world direction: an axis (the sign does not matter to the solve) or two control points.
+DIRECTIONS = (
+    ("x", "X", "Along the world X axis (drawn red)"),
+    ("y", "Y", "Along the world Y axis (drawn green)"),
+    ("z", "Z", "Along the world Z axis (drawn blue)"),
+    ("-x", "-X", "Along the world X axis, pointing the other way"),
+    ("-y", "-Y", "Along the world Y axis, pointing the other way"),
+    ("-z", "-Z", "Along the world Z axis, pointing the other way"),
+    ("POINTS", "Points", "Parallel to the line from one control point to another (drawn grey)"),
+)
+AXES = (
+    ("x", "X", "The world X axis"),
+    ("y", "Y", "The world Y axis"),
+    ("z", "Z", "The world Z axis"),
+)
+
+
+class PR_Line(bpy.types.PropertyGroup):
+    """A straight edge drawn on the photo: a segment along a known world direction."""
+
+    # `name` (inherited) is unique within the photo match (line_tool.add_line).
+    endpoint_a: FloatVectorProperty(
+        name="Start",
+        description="First endpoint in pixels (top-left origin, v down)",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
+    endpoint_b: FloatVectorProperty(
+        name="End",
+        description="Second endpoint in pixels (top-left origin, v down)",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
+    direction: EnumProperty(
+        name="Direction", description="The world direction of this edge", items=DIRECTIONS, update=_redraw
+    )
+    direction_from: PointerProperty(
+        type=bpy.types.Object,
+        name="From",
+        description="Control point the direction starts at",
+        poll=_is_empty,
+    )
+    direction_to: PointerProperty(
+        type=bpy.types.Object, name="To", description="Control point the direction points to", poll=_is_empty
+    )
+    use_through: BoolProperty(
+        name="Through Points",
+        description="The edge lies on the 3D line through two control points (its direction follows)",
+        default=False,
+        update=_redraw,
+    )
+    through_a: PointerProperty(
+        type=bpy.types.Object,
+        name="Through",
+        description="First control point on the edge's 3D line",
+        poll=_is_empty,
+    )
+    through_b: PointerProperty(
+        type=bpy.types.Object,
+        name="And",
+        description="Second control point on the edge's 3D line",
+        poll=_is_empty,
+    )
+    sigma: FloatProperty(
+        name="Sigma",
+        description="Standard deviation of the endpoints across the line, in pixels",
+        default=1.0,
+        min=1e-3,
+        soft_max=20.0,
+    )
+    enabled: BoolProperty(name="Use", description="Use this line in the solve", default=True, update=_redraw)
+    # After a solve: the signed distances of both endpoints from the predicted image line (px).
+    has_residual: BoolProperty(default=False)
+    residual: FloatVectorProperty(name="Residual", size=2, precision=3)
+    rms: FloatProperty(name="RMS", precision=3)
+    flag: StringProperty(default="", description="After a solve: the core's flag (e.g. 'outlier')")
+
+
+class PR_Reference(bpy.types.PropertyGroup):
+    """The world origin's pixel and a reference distance: the position and scale without control points."""
+
+    use_origin: BoolProperty(
+        name="Origin",
+        description="The world origin is at a pixel of the photo",
+        default=False,
+        update=_redraw,
+    )
+    origin: FloatVectorProperty(
+        name="Origin Pixel",
+        description="Where the world origin is on the photo, in pixels (top-left origin, v down)",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
+    use_distance: BoolProperty(
+        name="Reference Distance",
+        description="A known length along an axis from the origin: the scale of the scene",
+        default=False,
+        update=_redraw,
+    )
+    point_a: FloatVectorProperty(
+        name="Start",
+        description="First end of the reference distance, in pixels",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
+    point_b: FloatVectorProperty(
+        name="End",
+        description="Second end of the reference distance, in pixels",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
+    axis: EnumProperty(
+        name="Axis",
+        description="The axis the reference distance runs along (on the line through the origin)",
+        items=AXES,
+        default="x",
+        update=_redraw,
+    )
+    length: FloatProperty(
+        name="Length",
+        description="The real length between the two ends, in the scene's units",
+        default=1.0,
+        min=0.0,
+        subtype="DISTANCE",
+        unit="LENGTH",
+    )
+    sigma: FloatProperty(
+        name="Sigma",
+        description="Standard deviation of the length, in the scene's units (0: exact)",
+        default=0.0,
+        min=0.0,
+        subtype="DISTANCE",
+        unit="LENGTH",
+    )
+
+
+class PR_Priors(bpy.types.PropertyGroup):
+    """What is known about the camera before the solve, each with its standard deviation (0: fixed)."""
+
+    use_focal: BoolProperty(
+        name="Focal Length Prior",
+        description="Weigh the focal length towards a known value (from EXIF or the lens)",
+        default=False,
+    )
+    focal_mm: FloatProperty(
+        name="Focal Length", description="The known focal length", default=50.0, min=0.1, unit="CAMERA"
+    )
+    focal_sigma_mm: FloatProperty(
+        name="Sigma", description="Its standard deviation (0: fixed)", default=1.0, min=0.0, unit="CAMERA"
+    )
+    use_centre: BoolProperty(
+        name="Principal Point at Centre",
+        description="Weigh the principal point towards the centre of the photo",
+        default=False,
+    )
+    centre_sigma_px: FloatProperty(
+        name="Sigma", description="Standard deviation in pixels (0: fixed)", default=10.0, min=0.0
+    )
+    use_roll: BoolProperty(
+        name="Zero Roll",
+        description="The horizon is level: weigh the roll about the view axis towards 0",
+        default=False,
+    )
+    roll_sigma_deg: FloatProperty(
+        name="Sigma", description="Standard deviation in degrees (0: fixed)", default=1.0, min=0.0
+    )
+    use_height: BoolProperty(
+        name="Camera Height",
+        description="The camera is at a known height above a plane Z = constant",
+        default=False,
+    )
+    height: FloatProperty(
+        name="Height",
+        description="Camera height above the plane",
+        default=1.6,
+        subtype="DISTANCE",
+        unit="LENGTH",
+    )
+    height_sigma: FloatProperty(
+        name="Sigma",
+        description="Its standard deviation (0: fixed)",
+        default=0.1,
+        min=0.0,
+        subtype="DISTANCE",
+        unit="LENGTH",
+    )
+    height_plane: FloatProperty(
+        name="Plane Z",
+        description="The height of the plane the camera height is measured from",
+        default=0.0,
+        subtype="DISTANCE",
+        unit="LENGTH",
+    )
+
+
 class PR_PhotoMatch(bpy.types.PropertyGroup):
     """A photo matched by a camera: the image, the pairs, the settings and the last result."""
 
@@ -98,6 +301,16 @@ class PR_PhotoMatch(bpy.types.PropertyGroup):
     image: PointerProperty(type=bpy.types.Image, name="Photo", update=_redraw)
     points: CollectionProperty(type=PR_ImagePoint)
     active_point: IntProperty(name="Active Pair", default=0, update=_redraw)
+    lines: CollectionProperty(type=PR_Line)
+    active_line: IntProperty(name="Active Line", default=0, update=_redraw)
+    new_line_direction: EnumProperty(
+        name="New Lines",
+        description="The axis of the next line drawn (keys 1, 2, 3 or Shift+X, Y, Z in the Draw Lines tool)",
+        items=DIRECTIONS[:3],
+        default="x",
+    )
+    reference: PointerProperty(type=PR_Reference)
+    priors: PointerProperty(type=PR_Priors)
     principal_point: FloatVectorProperty(
         name="Principal Point",
         description="Principal point in pixels (top-left origin, v down); the camera's shift follows it",
@@ -210,7 +423,7 @@ class PR_ControlPoint(bpy.types.PropertyGroup):
     )
 
 
-classes = (PR_ImagePoint, PR_PhotoMatch, PR_ControlPoint)
+classes = (PR_ImagePoint, PR_Line, PR_Reference, PR_Priors, PR_PhotoMatch, PR_ControlPoint)
 
 
 def register():

@@ -43,9 +43,20 @@ def check(result, translate=_same):
 def headline(result, translate=_same):
     """'RMS 0.40 px, 26 pairs, 12 ms': how the last solve went, at a glance."""
     _ = translate
+    ms = 1000.0 * result.get("solve_seconds", 0.0)
+    lines = lines_used(result)
+    if lines:
+        return _("RMS {rms:.2f} px, {n} pairs, {k} lines, {ms:.0f} ms").format(
+            rms=result["rms"], n=pairs_used(result), k=lines, ms=ms
+        )
     return _("RMS {rms:.2f} px, {n} pairs, {ms:.0f} ms").format(
-        rms=result["rms"], n=pairs_used(result), ms=1000.0 * result.get("solve_seconds", 0.0)
+        rms=result["rms"], n=pairs_used(result), ms=ms
     )
+
+
+def lines_used(result):
+    """How many lines the solve used (those with residuals)."""
+    return sum(1 for r in result.get("lines", []) if r.get("residuals") is not None)
 
 
 def position(result, translate=_same, errors=True):
@@ -80,7 +91,14 @@ def interior(result, translate=_same):
     lines = [_("focal length {f:.2f} px").format(f=result["focal_length"]) + _error(err, 2, _)]
     if "principal_point" in solved:
         u0, v0 = result["principal_point"]
-        lines.append(_("principal point {u0:.1f}, {v0:.1f} px").format(u0=u0, v0=v0))
+        pp_err = std.get("principal_point") or [None, None]
+        lines.append(
+            _("principal point {u0:.1f}").format(u0=u0)
+            + _error(pp_err[0], 1, _)
+            + _(", {v0:.1f}").format(v0=v0)
+            + _error(pp_err[1], 1, _)
+            + " px"
+        )
     dist = result.get("distortion") or {}
     if any(dist.values()):
         lines.append(_("k1 {k1:.5f}  k2 {k2:.5f}  k3 {k3:.5f}").format(**dist))
@@ -91,6 +109,32 @@ def flagged(result, translate=_same):
     """'flagged: A, B' for the pairs found wrong or swapped, else ''."""
     _ = translate
     return _("flagged: {names}").format(names=", ".join(result["outliers"])) if result.get("outliers") else ""
+
+
+def constraints(result):
+    """The core's words on which constraints fixed what ("focal length: from the vanishing points of
+    x and y"), one a line; the core's own text, as its warnings are."""
+    words = result.get("constraints") or []
+    return [words] if isinstance(words, str) else [str(w) for w in words]
+
+
+def line_residuals(result, translate=_same):
+    """[(line, is_alert)]: each line's RMS residual in px, the worst (or a flagged one) marked."""
+    _ = translate
+    lines = [r for r in result.get("lines", []) if r.get("rms") is not None]
+    if not lines:
+        return []
+    worst = max(lines, key=lambda r: r["rms"])["name"] if len(lines) > 1 else None
+    out = []
+    for r in lines:
+        text = _("line {name}: {rms:.2f} px").format(name=r["name"], rms=r["rms"])
+        alert = bool(r.get("flag")) or r["name"] == worst
+        if r.get("flag"):
+            text += _(" ({flag})").format(flag=r["flag"])
+        elif r["name"] == worst:
+            text += _(" (worst)")
+        out.append((text, alert))
+    return out
 
 
 def run(result, translate=_same):
@@ -108,6 +152,8 @@ def details(result, translate=_same):
     lines += [(line, False) for line in interior(result, translate)]
     if flagged(result, translate):
         lines.append((flagged(result, translate), True))
+    lines += [(line, False) for line in constraints(result)]
+    lines += line_residuals(result, translate)
     lines.append((run(result, translate), False))
     return lines
 

@@ -4,7 +4,22 @@
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
-from . import block, control_list, focal_policy, georef, live, photo_problem, result_text, solving, state
+from . import (
+    block,
+    control_list,
+    focal_policy,
+    georef,
+    line_overlay,
+    live,
+    photo_problem,
+    picking,
+    result_text,
+    solving,
+    state,
+)
+
+# Blender's collection colour icons nearest the axis colours of the overlay (line_overlay.py).
+AXIS_ICONS = {"x": "COLLECTION_COLOR_01", "y": "COLLECTION_COLOR_04", "z": "COLLECTION_COLOR_05"}
 
 
 class PR_UL_pairs(bpy.types.UIList):
@@ -37,6 +52,71 @@ class PR_UL_pairs(bpy.types.UIList):
             row.label(text=iface_("{r:.1f} px").format(r=r), translate=False)
         else:
             row.label(text="-")
+
+
+class PR_UL_lines(bpy.types.UIList):
+    """Lines drawn on the photo: their axis (as the overlay colours them) and residual after a solve"""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        split = layout.split(factor=0.6, align=True)
+        row = split.row(align=True)
+        row.prop(item, "enabled", text="")
+        sub = row.row()
+        worst = item.name == line_overlay.worst_line(data) and len(data.lines) > 1
+        sub.alert = worst or bool(item.flag)
+        axis = item.direction.lstrip("-") if not item.use_through else ""
+        sub.label(text=item.name, icon=AXIS_ICONS.get(axis, "COLLECTION_COLOR_NONE"), translate=False)
+        row = split.row(align=True)
+        row.prop(item, "direction", text="")
+        row.label(text=iface_("{r:.1f} px").format(r=item.rms) if item.has_residual else "-", translate=False)
+
+
+def draw_lines(layout, context, cam, width):
+    """The lines of the photo (the Draw Lines tool draws them), the origin and the reference distance."""
+    pm = cam.photo_match
+    layout.label(text=iface_("Lines in {name}").format(name=cam.name), icon="IPO_LINEAR", translate=False)
+    row = layout.row(align=True)
+    row.operator("wm.tool_set_by_id", text="Draw Lines", icon="GREASEPENCIL").name = picking.LINE_TOOL
+    row.prop(pm, "new_line_direction", expand=True)
+    layout.template_list("PR_UL_lines", "", pm, "lines", pm, "active_line", rows=3)
+    if 0 <= pm.active_line < len(pm.lines):
+        line = pm.lines[pm.active_line]
+        col = layout.column(align=True)
+        col.prop(line, "name", text="Line")
+        col.prop(line, "use_through")
+        if line.use_through:
+            col.prop(line, "through_a")
+            col.prop(line, "through_b")
+        else:
+            col.prop(line, "direction")
+            if line.direction == "POINTS":
+                col.prop(line, "direction_from")
+                col.prop(line, "direction_to")
+        col.prop(line, "sigma")
+        if line.has_residual:
+            text = iface_("Residuals {a:.2f}, {b:.2f} px").format(a=line.residual[0], b=line.residual[1])
+            col.label(text=text, translate=False)
+    ref = pm.reference
+    box = layout.box()
+    col = box.column(align=True)
+    row = col.row(align=True)
+    row.prop(ref, "use_origin")
+    if ref.use_origin:
+        row.prop(ref, "origin", text="")
+    col.prop(ref, "use_distance")
+    if ref.use_distance:
+        row = col.row(align=True)
+        row.prop(ref, "axis", expand=True)
+        col.prop(ref, "length")
+        col.prop(ref, "sigma")
+    if not (ref.use_origin and ref.use_distance) and pm.lines:
+        wrapped(
+            box,
+            iface_("Draw Lines, Mode Origin / Reference: click the origin, drag a known length"),
+            width,
+            "INFO",
+        )
+    layout.operator("resect.import_fspy", icon="IMPORT")
 
 
 class PhotoMatchPanel:
@@ -133,6 +213,7 @@ class PhotoMatchPanel:
         row = layout.row(align=True)
         row.operator("resect.import_pairs", icon="IMPORT", text="Import")
         row.operator("resect.export_pairs", icon="EXPORT", text="Export")
+        draw_lines(layout, context, cam, width)
 
         # What the points cannot determine, said before solving (diagnostics only, no solve).
         notes = [px_words(live.gui_message(n)) for n in solving.diagnose(context, cam)]
@@ -313,6 +394,28 @@ class CameraModelPanel(SubPanel):
             row.prop(pm, k)
 
 
+class PriorsPanel(SubPanel):
+    """What is known about the camera before the solve: each a toggle, a value and a sigma (0: fixed)."""
+
+    bl_label = "Camera Priors"
+
+    def draw(self, context):
+        pr = state.active_photo_match(context).photo_match.priors
+        layout = self.layout
+        for use, values in (
+            ("use_focal", ("focal_mm", "focal_sigma_mm")),
+            ("use_centre", ("centre_sigma_px",)),
+            ("use_roll", ("roll_sigma_deg",)),
+            ("use_height", ("height", "height_sigma", "height_plane")),
+        ):
+            col = layout.column(align=True)
+            col.prop(pr, use)
+            if getattr(pr, use):
+                for name in values:
+                    col.prop(pr, name)
+        layout.operator("resect.focal_prior_from_lens", icon="CAMERA_DATA")
+
+
 class OptionsPanel(SubPanel):
     """Display and blunder options."""
 
@@ -342,8 +445,10 @@ def _panels(mixin, name, parent=None):
 
 classes = (
     PR_UL_pairs,
+    PR_UL_lines,
     *_panels(PhotoMatchPanel, "photo_match"),
     *_panels(CameraModelPanel, "camera_model", parent="photo_match"),
+    *_panels(PriorsPanel, "priors", parent="photo_match"),
     *_panels(OptionsPanel, "options", parent="photo_match"),
 )
 register, unregister = bpy.utils.register_classes_factory(classes)

@@ -1,0 +1,258 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Lines on the photo: the Draw Lines tool, its state in the .blend, the overlay, the panel, and the
+camera solved from lines, an origin and a reference distance (issue 11)."""
+
+import importlib
+from types import SimpleNamespace
+
+import bpy
+import pytest
+
+from tests.blender import helpers
+from tests.blender.env import MODULE, enable
+from tests.blender.test_editor import _Recorder
+
+
+def _module(name):
+    return importlib.import_module(f"{MODULE}.addon.{name}")
+
+
+class _View2D:
+    """Region = photo pixels with v flipped (region y up): what the Image Editor does at zoom 1 with
+    the photo at the region's corner. Headless, Blender's own view2d answers NaN (never drawn)."""
+
+    def __init__(self, size):
+        self.size = size
+
+    def region_to_view(self, x, y):
+        return x / self.size[0], y / self.size[1]
+
+    def view_to_region(self, s, t, clip=True):
+        return s * self.size[0], t * self.size[1]
+
+
+class _Context:
+    """bpy.context with the region's view2d and the window manager's modal handler stood in for."""
+
+    def __init__(self, size):
+        self.region = SimpleNamespace(view2d=_View2D(size), width=size[0], height=size[1], type="WINDOW")
+        self.modal = []
+        self.status = []
+        wm = bpy.context.window_manager
+        self.window_manager = SimpleNamespace(modal_handler_add=self.modal.append, windows=wm.windows)
+        self.workspace = SimpleNamespace(status_text_set=self.status.append)
+
+    def __getattr__(self, name):
+        return getattr(bpy.context, name)
+
+
+def _event(kind, x=0.0, y=0.0, value="PRESS", shift=False):
+    return SimpleNamespace(type=kind, value=value, mouse_region_x=x, mouse_region_y=y, shift=shift)
+
+
+def _match(api, tmp_image, size=(800, 600)):
+    cam = api.new_photo_match(tmp_image(*size))
+    bpy.context.view_layer.objects.active = cam
+    return cam
+
+
+def _lines(cam):
+    return [
+        (ln.name, ln.direction, tuple(ln.endpoint_a), tuple(ln.endpoint_b)) for ln in cam.photo_match.lines
+    ]
+
+
+def _op(cam, undo, op, **kwargs):
+    """An operator of the tool in an Image Editor, then the undo step Blender pushes after it.
+
+    (An operator called with undo=True inside a temp_override of an Image Editor crashes bpy 5.0
+    headless; the step is pushed outside it, as Blender's window manager pushes it after a click.)"""
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        result = op("EXEC_DEFAULT", **kwargs)
+    bpy.ops.ed.undo_push(message=undo)
+    return result
+
+
+TWO_LINES = [("L1", "x", (100.0, 500.0), (400.0, 450.0)), ("L2", "z", (120.0, 100.0), (110.0, 400.0))]
+
+
+def test_lines_drawn_with_the_operator_are_undone_saved_and_reopened(api, tmp_image, tmp_path):
+    cam = _match(api, tmp_image)
+    cam.photo_match.live_solve = False
+    name = cam.name
+    bpy.ops.ed.undo_push(message="start")
+    draw, axis = bpy.ops.resect.draw_line, bpy.ops.resect.line_axis
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        assert draw.poll()
+    assert _op(cam, "L1", draw, pixel_a=(100, 500), pixel_b=(400, 450)) == {"FINISHED"}
+    assert _op(cam, "axis", axis, axis="z") == {"FINISHED"}
+    assert _op(cam, "L2", draw, pixel_a=(120, 100), pixel_b=(110, 400)) == {"FINISHED"}
+    with (
+        pytest.raises(RuntimeError, match="two distinct endpoints"),
+        bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)),
+    ):
+        draw("EXEC_DEFAULT", pixel_a=(5, 5), pixel_b=(5, 5))
+    _op(cam, "origin", draw, mode="ORIGIN", pixel_a=(400, 300))
+    _op(cam, "reference", draw, mode="REFERENCE", pixel_a=(400, 300), pixel_b=(600, 280))
+    cam = bpy.data.objects[name]
+    assert _lines(cam) == TWO_LINES
+    ref = cam.photo_match.reference
+    assert ref.use_origin and tuple(ref.origin) == (400.0, 300.0)
+    assert ref.use_distance and (tuple(ref.point_a), tuple(ref.point_b)) == ((400.0, 300.0), (600.0, 280.0))
+
+    bpy.ops.ed.undo()  # the reference distance
+    bpy.ops.ed.undo()  # the origin
+    cam = bpy.data.objects[name]
+    assert not cam.photo_match.reference.use_origin and not cam.photo_match.reference.use_distance
+    bpy.ops.ed.undo()  # the second line
+    cam = bpy.data.objects[name]
+    assert [n for n, *_ in _lines(cam)] == ["L1"]
+    bpy.ops.ed.redo()
+    cam = bpy.data.objects[name]
+    assert _lines(cam) == TWO_LINES
+
+    cam.photo_match.lines[0].sigma = 0.5
+    cam.photo_match.priors.use_roll = True
+    path = str(tmp_path / "lines.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    enable()
+    bpy.ops.wm.open_mainfile(filepath=path)
+    cam = bpy.data.objects[name]
+    assert _lines(cam) == TWO_LINES
+    assert cam.photo_match.lines[0].sigma == pytest.approx(0.5)
+    assert cam.photo_match.priors.use_roll
+
+
+def test_the_modal_drag_draws_moves_rekeys_and_cancels(api, tmp_image):
+    line_tool = _module("line_tool")
+    cam = _match(api, tmp_image)
+    cam.photo_match.live_solve = False
+    h = 600
+    ctx = _Context((800, 600))
+    reports = []
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        # Press, drag, release: a line from the press to the release (region y up, pixels v down).
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 100, 100), "LINE", lambda *a: reports.append(a))
+        assert drag.handle(ctx, _event("MOUSEMOVE", 250, 110)) == {"RUNNING_MODAL"}
+        assert drag.handle(ctx, _event("TWO", value="PRESS")) == {"RUNNING_MODAL"}  # the axis while drawing
+        assert drag.handle(ctx, _event("MOUSEMOVE", 300, 120)) == {"RUNNING_MODAL"}
+        assert drag.handle(ctx, _event("LEFTMOUSE", 300, 120, value="RELEASE")) == {"FINISHED"}
+        assert _lines(cam) == [("L1", "y", (100.0, h - 100.0), (300.0, h - 120.0))]
+        assert any("Line 'L1' along Y" in s for s in ctx.status if s)
+        # Shift+Z while drawing the next one; the New Lines axis follows the last key.
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 500, 100), "LINE", print)
+        drag.handle(ctx, _event("Z", value="PRESS", shift=True))
+        drag.handle(ctx, _event("MOUSEMOVE", 510, 400))
+        assert drag.handle(ctx, _event("LEFTMOUSE", 510, 400, value="RELEASE")) == {"FINISHED"}
+        assert _lines(cam)[1] == ("L2", "z", (500.0, h - 100.0), (510.0, h - 400.0))
+        assert cam.photo_match.new_line_direction == "z"
+        # A press within the grab radius of an endpoint drags that endpoint (by the offset moved).
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 303, 118), "LINE", print)
+        drag.handle(ctx, _event("MOUSEMOVE", 353, 218))
+        drag.handle(ctx, _event("LEFTMOUSE", 353, 218, value="RELEASE"))
+        assert _lines(cam)[0][3] == (350.0, h - 220.0) and len(cam.photo_match.lines) == 2
+        # Esc puts the endpoint and the axis back.
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 350, 220), "LINE", print)
+        drag.handle(ctx, _event("MOUSEMOVE", 600, 50))
+        drag.handle(ctx, _event("THREE"))
+        assert drag.handle(ctx, _event("ESC")) == {"CANCELLED"}
+        assert _lines(cam)[0] == ("L1", "y", (100.0, h - 100.0), (350.0, h - 220.0))
+        # A click without a drag draws nothing.
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 700, 500), "LINE", print)
+        assert drag.handle(ctx, _event("LEFTMOUSE", 700, 500, value="RELEASE")) == {"CANCELLED"}
+        assert len(cam.photo_match.lines) == 2
+        # Mode Origin: a click puts the origin; Mode Reference: a drag draws the reference distance.
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 400, 300), "ORIGIN", print)
+        assert drag.handle(ctx, _event("LEFTMOUSE", 400, 300, value="RELEASE")) == {"FINISHED"}
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", 400, 250), "REFERENCE", print)
+        drag.handle(ctx, _event("MOUSEMOVE", 600, 240))
+        drag.handle(ctx, _event("LEFTMOUSE", 600, 240, value="RELEASE"))
+        ref = cam.photo_match.reference
+        assert ref.use_origin and tuple(ref.origin) == (400.0, h - 300.0)
+        assert ref.use_distance and (tuple(ref.point_a), tuple(ref.point_b)) == (
+            (400.0, h - 250.0),
+            (600.0, h - 240.0),
+        )
+        # Ctrl-click / X over a segment (not only its ends) deletes it; over the origin removes it.
+        delete = _module("line_tool").RESECT_OT_delete_line.invoke
+        log = []
+        stand_in = SimpleNamespace(report=lambda level, text: log.append(text))
+        assert delete(stand_in, ctx, _event("X", 505, 250)) == {"FINISHED"}  # the middle of L2
+        assert [n for n, *_ in _lines(cam)] == ["L1"] and log[-1] == "Deleted line 'L2'"
+        assert delete(stand_in, ctx, _event("X", 401, 301)) == {"FINISHED"}
+        assert not ref.use_origin
+        assert delete(stand_in, ctx, _event("X", 780, 20)) == {"CANCELLED"}
+        assert log[-1] == "No line under the mouse"
+    assert not reports  # live solve off: nothing reported
+
+
+def test_tool_keymap_binds_drawing_deleting_and_axis_keys(api):
+    km = [
+        k
+        for config in bpy.context.window_manager.keyconfigs
+        for k in config.keymaps
+        if "Draw Lines" in k.name
+    ]
+    assert km
+    items = [(i.idname, i.type, i.shift, i.ctrl) for k in km for i in k.keymap_items]
+    assert ("resect.draw_line", "LEFTMOUSE", False, False) in items
+    assert ("resect.delete_line", "LEFTMOUSE", False, True) in items
+    assert ("resect.delete_line", "X", False, False) in items
+    for key, shift in (
+        ("ONE", False),
+        ("TWO", False),
+        ("THREE", False),
+        ("X", True),
+        ("Y", True),
+        ("Z", True),
+    ):
+        assert ("resect.line_axis", key, shift, False) in items
+    # No wheel, middle button or trackpad binding: zoom and pan stay Blender's.
+    assert not {t for _, t, _, _ in items} & {"WHEELUPMOUSE", "WHEELDOWNMOUSE", "MIDDLEMOUSE", "TRACKPADPAN"}
+
+
+def test_overlay_colours_lines_by_axis_and_marks_origin_and_reference(api, tmp_image):
+    line_overlay = _module("line_overlay")
+    cam = _match(api, tmp_image)
+    pm = cam.photo_match
+    line_tool = _module("line_tool")
+    for direction in ("x", "-y", "z", "POINTS"):
+        line_tool.add_line(cam, (10, 10), (100, 20), direction=direction)
+    pm.lines[3].enabled = True
+    pm.reference.use_origin, pm.reference.origin = True, (50, 60)
+    geo = line_overlay.geometry(pm, lambda u, v: (u, v))
+    assert (10, 10) in geo["lines"][line_overlay.AXIS_X] and (100, 20) in geo["lines"][line_overlay.AXIS_X]
+    assert line_overlay.AXIS_Y in geo["lines"] and line_overlay.AXIS_Z in geo["lines"]
+    assert line_overlay.OTHER in geo["lines"]  # the direction between two control points: grey
+    assert line_overlay.AXIS_X[:3] == pytest.approx((1.0, 0.2, 0.322))  # red, as Blender's X
+    assert any(text == "Origin" for *_, text, _ in geo["labels"])
+    pm.lines[0].enabled = False
+    assert line_overlay.DIMMED in line_overlay.geometry(pm, lambda u, v: (u, v))["lines"]
+
+
+def _draw_panel(panel):
+    log = []
+    panel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
+    return log
+
+
+def test_panels_show_lines_reference_and_priors(api, tmp_image):
+    ui = _module("ui")
+    cam = _match(api, tmp_image)
+    _module("line_tool").add_line(cam, (10, 10), (100, 20))
+    log = _draw_panel(ui.PhotoMatchPanel)
+    assert ("list", "PR_UL_lines") in log and ("operator", "resect.import_fspy") in log
+    assert ("prop", "use_origin") in log and ("prop", "use_distance") in log
+    cam.photo_match.reference.use_distance = True
+    assert ("prop", "length") in _draw_panel(ui.PhotoMatchPanel)
+    log = _draw_panel(ui.PriorsPanel)
+    assert {("prop", p) for p in ("use_focal", "use_centre", "use_roll", "use_height")} <= set(log)
+    cam.photo_match.priors.use_height = True
+    assert ("prop", "height_plane") in _draw_panel(ui.PriorsPanel)
+
+
+def test_lengths_are_in_the_scenes_length_unit(api, tmp_image):
+    pm = _match(api, tmp_image).photo_match
+    for group, name in ((pm.reference, "length"), (pm.priors, "height"), (pm.priors, "height_plane")):
+        assert group.bl_rna.properties[name].unit == "LENGTH", name
