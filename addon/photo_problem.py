@@ -199,7 +199,7 @@ def priors_input(cam_obj, scene, size):
     if pr.use_centre:
         out["principal_point"] = {"value": [size[0] / 2.0, size[1] / 2.0], "sigma": float(pr.centre_sigma_px)}
     if pr.use_roll:
-        out["roll"] = {"value": 0.0, "sigma": float(pr.roll_sigma_deg)}
+        out["roll"] = {"value": float(pr.roll_deg), "sigma": float(pr.roll_sigma_deg)}
     if pr.use_height:
         # The plane is given in the scene's coordinates; the core works in the original ones.
         out["height"] = {

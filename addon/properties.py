@@ -262,6 +262,9 @@ class PR_Priors(bpy.types.PropertyGroup):
         description="The horizon is level: weigh the roll about the view axis towards 0",
         default=False,
     )
+    roll_deg: FloatProperty(
+        name="Roll", description="The roll about the view axis in degrees (0: the horizon level)", default=0.0
+    )
     roll_sigma_deg: FloatProperty(
         name="Sigma", description="Standard deviation in degrees (0: fixed)", default=1.0, min=0.0
     )

@@ -405,7 +405,7 @@ class PriorsPanel(SubPanel):
         for use, values in (
             ("use_focal", ("focal_mm", "focal_sigma_mm")),
             ("use_centre", ("centre_sigma_px",)),
-            ("use_roll", ("roll_sigma_deg",)),
+            ("use_roll", ("roll_deg", "roll_sigma_deg")),
             ("use_height", ("height", "height_sigma", "height_plane")),
         ):
             col = layout.column(align=True)

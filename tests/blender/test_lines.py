@@ -6,6 +6,7 @@ import importlib
 from types import SimpleNamespace
 
 import bpy
+import numpy as np
 import pytest
 
 from tests.blender import helpers
@@ -256,3 +257,138 @@ def test_lengths_are_in_the_scenes_length_unit(api, tmp_image):
     pm = _match(api, tmp_image).photo_match
     for group, name in ((pm.reference, "length"), (pm.priors, "height"), (pm.priors, "height_plane")):
         assert group.bl_rna.properties[name].unit == "LENGTH", name
+
+
+# --- Solved from lines (the core's least squares) ---------------------------------------------
+
+CUBE = 1.0  # half size of the box whose edges are drawn
+
+
+def _box_edges():
+    """The 12 edges of a box on the ground (z 0 .. 2 CUBE), as (axis, a, b), away from the corners."""
+    c, lo, hi = CUBE, 0.1, 0.9
+    edges = []
+    for y in (-c, c):
+        for z in (0.0, 2 * c):
+            edges.append(("x", (-c + lo, y, z), (-c + 2 * c * hi, y, z)))
+    for x in (-c, c):
+        for z in (0.0, 2 * c):
+            edges.append(("y", (x, -c + lo, z), (x, -c + 2 * c * hi, z)))
+    for x in (-c, c):
+        for y in (-c, c):
+            edges.append(("z", (x, y, 2 * c * lo), (x, y, 2 * c * hi)))
+    return edges
+
+
+def _lines_scene(api, tmp_image, noise=0.0, seed=3):
+    """A photo match of helpers.true_camera() with the box's edges as lines, the origin and a 2-unit
+    reference distance along X, all projected by Blender itself; the lens is left unknown (50 mm)."""
+    truth = helpers.true_camera(lens=35.0)
+    cam = _match(api, tmp_image)
+    scene = bpy.context.scene
+    rng = np.random.default_rng(seed)
+    line_tool = _module("line_tool")
+
+    def px(p):
+        u, v = helpers.pixel_of(scene, truth, p)
+        return (u + rng.normal(0.0, noise), v + rng.normal(0.0, noise)) if noise else (u, v)
+
+    for axis, a, b in _box_edges():
+        line_tool.add_line(cam, px(a), px(b), direction=axis)
+    ref = cam.photo_match.reference
+    ref.use_origin, ref.origin = True, helpers.pixel_of(scene, truth, (0.0, 0.0, 0.0))
+    ref.use_distance, ref.axis, ref.length = True, "x", 2.0
+    ref.point_a, ref.point_b = ref.origin, helpers.pixel_of(scene, truth, (2.0, 0.0, 0.0))
+    cam.data.sensor_width, cam.data.sensor_height = truth.data.sensor_width, truth.data.sensor_height
+    cam.photo_match.solve_focal = True
+    return cam, truth
+
+
+def test_lines_origin_and_reference_alone_give_the_true_camera(api, tmp_image):
+    cam, truth = _lines_scene(api, tmp_image)
+    assert len(cam.photo_match.points) == 0
+    result = api.solve(cam)
+    assert result["converged"]
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
+    assert cam.data.lens == pytest.approx(35.0, rel=1e-5)
+    assert max(abs(r) for line in result["lines"] for r in line["residuals"]) < 1e-5
+    # The panel's result box: the constraints in words, each line's residual.
+    labels = [text for kind, text in _draw_panel(_module("ui").PhotoMatchPanel) if kind == "label"]
+    assert any(t.startswith("line L1: ") for t in labels)
+    for words in result["constraints"]:
+        assert words in labels
+    assert any(t.startswith("focal length ") for t in labels)
+
+
+def test_noisy_lines_flag_the_worst_and_give_standard_errors(api, tmp_image):
+    cam, truth = _lines_scene(api, tmp_image, noise=0.5)
+    result = api.solve(cam)
+    std = result["std_errors"]
+    assert std is not None and std["focal_length"] > 0
+    err = [abs(a - b) for a, b in zip(cam.matrix_world.translation, truth.matrix_world.translation)]
+    assert all(e < 4 * s + 1e-9 for e, s in zip(err, std["position"])), (err, std["position"])
+    worst = max(result["lines"], key=lambda r: r["rms"])["name"]
+    assert _module("line_overlay").worst_line(cam.photo_match) == worst
+    labels = [text for kind, text in _draw_panel(_module("ui").PhotoMatchPanel) if kind == "label"]
+    assert any(t.startswith(f"line {worst}: ") and t.endswith("(worst)") for t in labels)
+
+
+def test_dragging_an_endpoint_solves_live_and_undo_restores(api, tmp_image):
+    line_tool = _module("line_tool")
+    cam, truth = _lines_scene(api, tmp_image)
+    name = cam.name
+    api.solve(cam)
+    solved = cam.matrix_world.copy()
+    bpy.ops.ed.undo_push(message="solved")
+    h = 600
+    ctx = _Context((800, 600))
+    reports = []
+    u, v = cam.photo_match.lines[0].endpoint_b
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        drag = line_tool.LineDrag(ctx, _event("LEFTMOUSE", u, h - v), "LINE", lambda *a: reports.append(a))
+        drag.handle(ctx, _event("MOUSEMOVE", u + 4.0, h - v - 3.0))
+        # The camera follows the drag (the live solve), before the release.
+        moved = cam.matrix_world.copy()
+        assert not helpers.matrix_close(moved, solved, 1e-6)
+        assert drag.handle(ctx, _event("LEFTMOUSE", u + 4.0, h - v - 3.0, value="RELEASE")) == {"FINISHED"}
+    assert reports and reports[-1][0] == {"INFO"} and reports[-1][1].startswith("Solved: ")
+    assert cam.photo_match.lines[0].has_residual and cam.photo_match.lines[0].rms > 0.1
+    bpy.ops.ed.undo_push(message="dragged")
+    bpy.ops.ed.undo()
+    cam = bpy.data.objects[name]
+    assert tuple(cam.photo_match.lines[0].endpoint_b) == pytest.approx((u, v))
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
+
+
+def test_a_line_without_scale_says_what_is_missing_and_leaves_the_camera(api, tmp_image):
+    cam, _ = _lines_scene(api, tmp_image)
+    cam.photo_match.reference.use_distance = False
+    before = cam.matrix_world.copy()
+    with pytest.raises(api.ResectionError, match="scale"):
+        api.solve(cam)
+    assert helpers.matrix_close(cam.matrix_world, before, 0.0)
+
+
+def test_the_sample_house_solves_from_its_lines_and_two_control_points(api):
+    import importlib.util
+
+    from tests.blender.env import ROOT
+
+    spec = importlib.util.spec_from_file_location("house_lines", ROOT / "sample_blend" / "house_lines.py")
+    house_lines = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(house_lines)
+    ms = house_lines.load_make_sample()
+    bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_blend" / "sample.blend"))
+    cam = bpy.context.scene.camera
+    lines = house_lines.add_to(cam, _module("line_tool").add_line, ms)
+    assert sorted({line.direction for line in lines}) == ["x", "y", "z"]
+    keep = {"Wall FL base", "Ridge R"}
+    for pair in cam.photo_match.points:
+        pair.enabled = pair.name in keep
+    cam.photo_match.solve_focal = True
+    result = api.solve(cam)
+    true_mw = ms.true_matrix_world()
+    pos_error = float(np.linalg.norm(np.array(result["position"]) - [row[3] for row in true_mw[:3]]))
+    focal_error = abs(result["focal_length"] - ms.true_principal_distance_px())
+    assert pos_error < 0.1, pos_error
+    assert focal_error < 0.01 * ms.true_principal_distance_px(), focal_error

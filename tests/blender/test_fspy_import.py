@@ -1,0 +1,159 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Import of fSpy projects: fSpy's real default project (tests/data/fspy, byte-identical to the one in
+/work/shared/data/fspy) and variants of it, solved by our adjustment; damaged files refused whole."""
+
+import importlib
+import json
+import math
+import os
+import struct
+import tempfile
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+from core.closed_forms.fspy_camera import camera_from_fspy
+from core.formats.fspy_file import read_fspy
+from tests.blender.env import MODULE
+
+DEFAULTS = Path(__file__).resolve().parents[1] / "data" / "fspy" / "defaults.fspy"
+RAW = DEFAULTS.read_bytes()
+
+
+def _split(raw):
+    _, state_size, image_size = struct.unpack_from("<III", raw, 4)
+    return json.loads(raw[16 : 16 + state_size]), raw[16 + state_size :]
+
+
+def _pack(state, image, version=1):
+    body = json.dumps(state).encode()
+    return b"fspy" + struct.pack("<III", version, len(body), len(image)) + body + image
+
+
+def _variant(tmp_path, name, edit):
+    state, image = _split(RAW)
+    edit(state)
+    path = tmp_path / f"{name}.fspy"
+    path.write_bytes(_pack(state, image))
+    return path
+
+
+def _import(path):
+    return bpy.ops.resect.import_fspy("EXEC_DEFAULT", filepath=str(path))
+
+
+def _camera_focal_px(cam):
+    photo_problem = importlib.import_module(f"{MODULE}.addon.photo_problem")
+    return photo_problem.camera_principal_distance(cam, tuple(cam.photo_match.image.size))
+
+
+def _angle_deg(a, b):
+    """The rotation angle between two rotation matrices, degrees."""
+    c = (np.trace(np.asarray(a).T @ np.asarray(b)) - 1.0) / 2.0
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def _cam_to_world(cam):
+    return np.array(cam.matrix_world.to_3x3().normalized())
+
+
+def _check_as_fspy(cam, fspy, scale=1.0):
+    """The Blender camera is fSpy's (closed form): focal within 1e-3 relative, rotation 0.05 deg."""
+    assert _camera_focal_px(cam) == pytest.approx(fspy.focal_px, rel=1e-3)
+    assert _angle_deg(_cam_to_world(cam), fspy.cam_to_world) < 0.05
+    station = np.array(cam.matrix_world.translation)
+    assert np.linalg.norm(station - scale * fspy.station) <= 1e-3 * np.linalg.norm(scale * fspy.station)
+
+
+def _only_photo_match():
+    cams = [o for o in bpy.data.objects if o.type == "CAMERA" and o.photo_match.is_photo_match]
+    assert len(cams) == 1
+    return cams[0]
+
+
+def test_fspy_default_project_gives_fspys_camera_then_our_least_squares(api):
+    fspy = camera_from_fspy(read_fspy(RAW))
+    assert _import(DEFAULTS) == {"FINISHED"}
+    cam = _only_photo_match()
+    pm = cam.photo_match
+    # The photo is packed into the .blend, with fSpy's lines along X and Y, and the origin.
+    assert pm.image.packed_file is not None and tuple(pm.image.size) == (993, 577)
+    assert [line.direction for line in pm.lines] == ["x", "x", "y", "y"]
+    assert pm.reference.use_origin and pm.reference.use_distance
+    assert pm.use_image_centre and not pm.solve_principal_point and pm.solve_focal
+    # Then solved by the least squares: for two segments per vanishing point it is fSpy's camera.
+    assert pm.has_result, pm.error
+    _check_as_fspy(cam, fspy)
+    assert bpy.context.scene.camera == cam
+
+
+def _with_reference(state):
+    base = state["calibrationSettingsBase"]
+    base["referenceDistanceAxis"] = "zPositive"
+    base["referenceDistance"] = 250
+    base["referenceDistanceUnit"] = "Centimeters"
+
+
+def test_a_reference_distance_in_centimetres_scales_to_the_scenes_metres(api, tmp_path):
+    path = _variant(tmp_path, "room", _with_reference)
+    project = read_fspy(path.read_bytes())
+    fspy = camera_from_fspy(project)
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    assert cam.photo_match.has_result, cam.photo_match.error
+    # 250 cm is 2.5 Blender units in a metric scene of unit scale 1.
+    assert cam.photo_match.reference.length == pytest.approx(2.5)
+    _check_as_fspy(cam, fspy, scale=0.01)
+
+
+def test_principal_point_from_the_third_vanishing_point_is_solved(api, tmp_path):
+    def third(state):
+        state["calibrationSettings2VP"]["principalPointMode"] = "FromThirdVanishingPoint"
+
+    path = _variant(tmp_path, "third", third)
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    pm = cam.photo_match
+    assert len(pm.lines) == 6 and pm.solve_principal_point
+    assert pm.has_result, pm.error
+    _check_as_fspy(cam, fspy)
+    u0, v0 = json.loads(pm.result_json)["principal_point"]
+    assert np.hypot(u0 - fspy.principal_point_px[0], v0 - fspy.principal_point_px[1]) < 0.5
+
+
+def _scene_state():
+    return (
+        sorted(o.name for o in bpy.data.objects),
+        sorted(i.name for i in bpy.data.images),
+        sorted(c.name for c in bpy.data.cameras),
+        bpy.context.scene.render.resolution_x,
+    )
+
+
+@pytest.mark.parametrize(
+    ("name", "damage", "words"),
+    [
+        ("truncated", lambda raw: raw[: len(raw) // 2], "truncated"),
+        ("version", lambda raw: raw[:4] + struct.pack("<I", 2) + raw[8:], "version 2"),
+        ("notfspy", lambda raw: b"PK\x03\x04" + raw[4:], "not an fSpy project"),
+        ("json", lambda raw: raw[:16] + b"!" + raw[17:], "not valid JSON"),
+    ],
+)
+def test_a_damaged_project_is_refused_with_one_message_and_the_scene_untouched(
+    api, tmp_path, capsys, name, damage, words
+):
+    path = tmp_path / f"{name}.fspy"
+    path.write_bytes(damage(RAW))
+    before = _scene_state()
+    folder = tempfile.gettempdir()  # where an unsaved .blend's imported photo goes
+    files = set(os.listdir(folder))
+    with pytest.raises(RuntimeError) as info:
+        _import(path)
+    message = str(info.value)
+    assert "Nothing imported:" in message and words in message
+    assert message.count("Nothing imported") == 1
+    assert _scene_state() == before
+    assert set(os.listdir(folder)) == files  # no photo written either
