@@ -34,7 +34,7 @@ def stale_picks(cam, data):
         return None
     sx, sy = new[0] / old[0], new[1] / old[1]
     pm = cam.photo_match
-    if abs(sx - sy) * max(old) > 1.0 and len(pm.points):
+    if abs(sx - sy) * max(old) > 1.0 and (len(pm.points) or len(pm.lines)):
         raise ResectionError(
             rpt_(
                 "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
@@ -45,6 +45,15 @@ def stale_picks(cam, data):
         )
     for point in data["points"]:
         point["image"] = [point["image"][0] * sx, point["image"][1] * sy]
+    # The lines' endpoints, the origin and the reference distance were drawn on the same photo.
+    for line in data.get("lines", []):
+        line["endpoints"] = [[u * sx, v * sy] for u, v in line["endpoints"]]
+    priors = data.get("priors", {})
+    if "origin" in priors:
+        u, v = priors["origin"]["image"]
+        priors["origin"]["image"] = [u * sx, v * sy]
+    if "reference" in priors:
+        priors["reference"]["image"] = [[u * sx, v * sy] for u, v in priors["reference"]["image"]]
     if not pm.use_image_centre:
         data["principal_point"] = [data["principal_point"][0] * sx, data["principal_point"][1] * sy]
     return old, new
@@ -61,9 +70,16 @@ def apply_rescale(cam, rescale):
     sx, sy = new[0] / old[0], new[1] / old[1]
     for pair in pm.points:
         pair.image = (pair.image[0] * sx, pair.image[1] * sy)
+    for line in pm.lines:
+        line.endpoint_a = (line.endpoint_a[0] * sx, line.endpoint_a[1] * sy)
+        line.endpoint_b = (line.endpoint_b[0] * sx, line.endpoint_b[1] * sy)
+    ref = pm.reference
+    for name in ("origin", "point_a", "point_b"):
+        u, v = getattr(ref, name)
+        setattr(ref, name, (u * sx, v * sy))
     pm.principal_point = (pm.principal_point[0] * sx, pm.principal_point[1] * sy)
     record(cam, new)
-    if not len(pm.points):
+    if not len(pm.points) and not len(pm.lines):
         return None
     return rpt_(
         "The photo '{photo}' is now {width} x {height} px; its {n} points were picked on "

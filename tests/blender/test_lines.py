@@ -392,3 +392,36 @@ def test_the_sample_house_solves_from_its_lines_and_two_control_points(api):
     focal_error = abs(result["focal_length"] - ms.true_principal_distance_px())
     assert pos_error < 0.1, pos_error
     assert focal_error < 0.01 * ms.true_principal_distance_px(), focal_error
+
+
+def test_disabling_removes_the_tool_its_key_map_and_the_import_menu(api):
+    import addon_utils
+
+    from tests.blender.test_registration import _tool_ids
+
+    def keymaps():
+        configs = bpy.context.window_manager.keyconfigs
+        return [
+            km.name
+            for c in (configs.default, configs.addon, configs.user)
+            for km in c.keymaps
+            if "Draw Lines" in km.name
+        ]
+
+    def import_entries():
+        return [
+            f
+            for f in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()
+            if getattr(f, "__name__", "") == "menu_import"
+        ]
+
+    tools = _tool_ids()
+    assert tools.index("photo_resection.draw_lines") == tools.index("photo_resection.pick_points") + 1
+    assert keymaps() and len(import_entries()) == 1
+    classes = list(_module("line_tool").classes)
+    addon_utils.disable(MODULE, default_set=True)
+    assert "photo_resection.draw_lines" not in _tool_ids()
+    assert keymaps() == [] and import_entries() == []
+    assert not any(c.is_registered for c in classes)
+    enable()
+    assert "photo_resection.draw_lines" in _tool_ids() and len(import_entries()) == 1
