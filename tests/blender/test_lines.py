@@ -293,8 +293,10 @@ def _lines_scene(api, tmp_image, noise=0.0, seed=3):
         u, v = helpers.pixel_of(scene, truth, p)
         return (u + rng.normal(0.0, noise), v + rng.normal(0.0, noise)) if noise else (u, v)
 
+    # Lines alone cannot tell a camera from its mirror turned 180 deg about Z: the core takes the
+    # first axis's sign as pointing into the scene, as fSpy does. Here -X runs away from the camera.
     for axis, a, b in _box_edges():
-        line_tool.add_line(cam, px(a), px(b), direction=axis)
+        line_tool.add_line(cam, px(a), px(b), direction="-x" if axis == "x" else axis)
     ref = cam.photo_match.reference
     ref.use_origin, ref.origin = True, helpers.pixel_of(scene, truth, (0.0, 0.0, 0.0))
     ref.use_distance, ref.axis, ref.length = True, "x", 2.0
@@ -311,7 +313,8 @@ def test_lines_origin_and_reference_alone_give_the_true_camera(api, tmp_image):
     assert result["converged"]
     assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
     assert cam.data.lens == pytest.approx(35.0, rel=1e-5)
-    assert max(abs(r) for line in result["lines"] for r in line["residuals"]) < 1e-5
+    # Noise-free but for Blender's float32 projection (about 1e-5 px at 800 px).
+    assert max(abs(r) for line in result["lines"] for r in line["residuals"]) < 1e-4
     # The panel's result box: the constraints in words, each line's residual.
     labels = [text for kind, text in _draw_panel(_module("ui").PhotoMatchPanel) if kind == "label"]
     assert any(t.startswith("line L1: ") for t in labels)
@@ -336,7 +339,7 @@ def test_noisy_lines_flag_the_worst_and_give_standard_errors(api, tmp_image):
 def test_dragging_an_endpoint_solves_live_and_undo_restores(api, tmp_image):
     line_tool = _module("line_tool")
     cam, truth = _lines_scene(api, tmp_image)
-    name = cam.name
+    name, truth_name = cam.name, truth.name
     api.solve(cam)
     solved = cam.matrix_world.copy()
     bpy.ops.ed.undo_push(message="solved")
@@ -357,12 +360,13 @@ def test_dragging_an_endpoint_solves_live_and_undo_restores(api, tmp_image):
     bpy.ops.ed.undo()
     cam = bpy.data.objects[name]
     assert tuple(cam.photo_match.lines[0].endpoint_b) == pytest.approx((u, v))
-    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
+    assert helpers.matrix_close(cam.matrix_world, bpy.data.objects[truth_name].matrix_world, 1e-4)
 
 
 def test_a_line_without_scale_says_what_is_missing_and_leaves_the_camera(api, tmp_image):
     cam, _ = _lines_scene(api, tmp_image)
     cam.photo_match.reference.use_distance = False
+    bpy.context.view_layer.update()
     before = cam.matrix_world.copy()
     with pytest.raises(api.ResectionError, match="scale"):
         api.solve(cam)
