@@ -43,15 +43,18 @@ def check(result, translate=_same):
 def headline(result, translate=_same):
     """'RMS 0.40 px, 26 pairs, 12 ms': how the last solve went, at a glance."""
     _ = translate
-    ms = 1000.0 * result.get("solve_seconds", 0.0)
+    return _("RMS {rms:.2f} px, {used}, {ms:.0f} ms").format(
+        rms=result["rms"], used=used(result, translate), ms=1000.0 * result.get("solve_seconds", 0.0)
+    )
+
+
+def used(result, translate=_same):
+    """'26 pairs', or '2 pairs, 8 lines' when lines were solved too."""
+    _ = translate
     lines = lines_used(result)
     if lines:
-        return _("RMS {rms:.2f} px, {n} pairs, {k} lines, {ms:.0f} ms").format(
-            rms=result["rms"], n=pairs_used(result), k=lines, ms=ms
-        )
-    return _("RMS {rms:.2f} px, {n} pairs, {ms:.0f} ms").format(
-        rms=result["rms"], n=pairs_used(result), ms=ms
-    )
+        return _("{n} pairs, {k} lines").format(n=pairs_used(result), k=lines)
+    return _("{n} pairs").format(n=pairs_used(result))
 
 
 def lines_used(result):
@@ -178,11 +181,11 @@ def caption(result, name, residual_scale, translate=_same):
 def status(result, translate=_same):
     """One line for the status bar and the Info log (the standard errors are in the panel)."""
     _ = translate
-    return _("Solved: {fit}, {n} pairs; {position}; {attitude}; {run}").format(
+    return _("Solved: {fit}, {used}; {position}; {attitude}; {run}").format(
         fit=", ".join(
             [fit(result, translate)] + ([check(result, translate)] if check(result, translate) else [])
         ),
-        n=pairs_used(result),
+        used=used(result, translate),
         position=", ".join(position(result, translate, errors=False)),
         attitude=", ".join(attitude(result, translate, errors=False)),
         run=run(result, translate),

@@ -336,6 +336,22 @@ def test_noisy_lines_flag_the_worst_and_give_standard_errors(api, tmp_image):
     assert any(t.startswith(f"line {worst}: ") and t.endswith("(worst)") for t in labels)
 
 
+def test_a_line_on_the_wrong_axis_is_the_one_marked_worst(api, tmp_image):
+    line_overlay = _module("line_overlay")
+    cam, _ = _lines_scene(api, tmp_image, noise=0.3)
+    wrong = cam.photo_match.lines[5]
+    assert wrong.direction == "y"
+    wrong.direction = "z"  # a Y edge assigned to Z
+    result = api.solve(cam)
+    by_rms = sorted(result["lines"], key=lambda r: r["rms"])
+    assert by_rms[-1]["name"] == wrong.name and by_rms[-1]["rms"] > 5 * by_rms[-2]["rms"]
+    assert line_overlay.worst_line(cam.photo_match) == wrong.name
+    geo = line_overlay.geometry(cam.photo_match, lambda u, v: (u, v))
+    assert [text for *_, text, colour in geo["labels"] if colour == line_overlay.WORST] == [
+        f"{wrong.name} {wrong.rms:.1f} px"
+    ]
+
+
 def test_dragging_an_endpoint_solves_live_and_undo_restores(api, tmp_image):
     line_tool = _module("line_tool")
     cam, truth = _lines_scene(api, tmp_image)
