@@ -93,15 +93,10 @@ def interior(result, translate=_same):
     err = std.get("focal_length") if "focal_length" in solved else None
     lines = [_("focal length {f:.2f} px").format(f=result["focal_length"]) + _error(err, 2, _)]
     if "principal_point" in solved:
-        u0, v0 = result["principal_point"]
+        # One coordinate a line, each with its standard error: the sidebar is narrow.
         pp_err = std.get("principal_point") or [None, None]
-        lines.append(
-            _("principal point {u0:.1f}").format(u0=u0)
-            + _error(pp_err[0], 1, _)
-            + _(", {v0:.1f}").format(v0=v0)
-            + _error(pp_err[1], 1, _)
-            + " px"
-        )
+        for name, value, e in zip(("u0", "v0"), result["principal_point"], pp_err):
+            lines.append(_("{name} {value:.1f} px").format(name=name, value=value) + _error(e, 1, _))
     dist = result.get("distortion") or {}
     if any(dist.values()):
         lines.append(_("k1 {k1:.5f}  k2 {k2:.5f}  k3 {k3:.5f}").format(**dist))
@@ -153,6 +148,10 @@ def details(result, translate=_same):
         lines.append((check(result, translate), False))
     lines += [(line, False) for line in position(result, translate) + attitude(result, translate)]
     lines += [(line, False) for line in interior(result, translate)]
+    if "principal_point" not in result.get("solved", []):
+        u0, v0 = result["principal_point"]
+        text = translate("u0, v0 {u0:.1f}, {v0:.1f} px (fixed)").format(u0=u0, v0=v0)
+        lines.append((text, False))
     if flagged(result, translate):
         lines.append((flagged(result, translate), True))
     lines += [(line, False) for line in constraints(result)]

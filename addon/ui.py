@@ -223,7 +223,7 @@ class PhotoMatchPanel:
             for note in notes:
                 wrapped(box, note, width, "INFO")
         if result is not None:
-            draw_result(layout.box(), result)
+            draw_result(layout.box(), result, width)
             row = layout.row(align=True)
             row.operator("resect.export_camera", icon="EXPORT", text="Export")
             row.operator("resect.write_report_image", text="Report Image", icon="IMAGE_DATA")
@@ -350,11 +350,14 @@ def _wrap(text, width):
     return lines + [line] if line else lines
 
 
-def draw_result(box, result):
+def draw_result(box, result, width=38):
     box.label(text="Last solve: details", icon="CHECKMARK" if result["converged"] else "ERROR")
     col = box.column(align=True)
     for line, alert in result_text.details(result, iface_):
-        col.label(text=line, icon="ERROR" if alert else "NONE", translate=False)
+        # The core's words on the constraints can be longer than the sidebar: wrapped, not cut.
+        for k, part in enumerate(_wrap(line, width) or [line]):
+            icon = "ERROR" if alert and k == 0 else "BLANK1" if alert else "NONE"
+            col.label(text=part, icon=icon, translate=False)
 
 
 class SubPanel:

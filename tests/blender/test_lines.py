@@ -318,8 +318,8 @@ def test_lines_origin_and_reference_alone_give_the_true_camera(api, tmp_image):
     # The panel's result box: the constraints in words, each line's residual.
     labels = [text for kind, text in _draw_panel(_module("ui").PhotoMatchPanel) if kind == "label"]
     assert any(t.startswith("line L1: ") for t in labels)
-    for words in result["constraints"]:
-        assert words in labels
+    shown = " ".join(labels)  # long lines are wrapped to the sidebar's width
+    assert result["constraints"] and all(words in shown for words in result["constraints"])
     assert any(t.startswith("focal length ") for t in labels)
 
 
