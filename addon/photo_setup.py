@@ -167,6 +167,7 @@ def new_photo_match(context, image, name=None):
     photo_size.record(cam, (width, height))
     if focal is not None:
         data.lens, data.sensor_width = focal
+    pm.priors.focal_mm = data.lens  # the focal length prior, when switched on, starts at the EXIF lens
     pm.lens_group = exif_lens_group(info, (width, height))
     pm.focal_source = source  # "" when the EXIF gave no focal length
     pm.exif_note = note  # why the EXIF was not used, for the panel
