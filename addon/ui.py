@@ -116,7 +116,6 @@ def draw_lines(layout, context, cam, width):
             width,
             "INFO",
         )
-    layout.operator("resect.import_fspy", icon="IMPORT")
 
 
 class PhotoMatchPanel:
@@ -128,7 +127,9 @@ class PhotoMatchPanel:
         layout = self.layout
         scene = context.scene
         cam = state.active_photo_match(context)
-        layout.operator("resect.new_photo_match", icon="IMAGE_DATA")
+        row = layout.row(align=True)
+        row.operator("resect.new_photo_match", icon="IMAGE_DATA")
+        row.operator("resect.import_fspy", text="fSpy", icon="IMPORT")
         matches = state.photo_matches(scene)
         if len(matches) > 1:
             box = layout.box()

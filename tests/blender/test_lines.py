@@ -240,10 +240,11 @@ def _draw_panel(panel):
 
 def test_panels_show_lines_reference_and_priors(api, tmp_image):
     ui = _module("ui")
+    assert ("operator", "resect.import_fspy") in _draw_panel(ui.PhotoMatchPanel)  # before any photo match
     cam = _match(api, tmp_image)
     _module("line_tool").add_line(cam, (10, 10), (100, 20))
     log = _draw_panel(ui.PhotoMatchPanel)
-    assert ("list", "PR_UL_lines") in log and ("operator", "resect.import_fspy") in log
+    assert ("list", "PR_UL_lines") in log
     assert ("prop", "use_origin") in log and ("prop", "use_distance") in log
     cam.photo_match.reference.use_distance = True
     assert ("prop", "length") in _draw_panel(ui.PhotoMatchPanel)
