@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import solver, validation
+from . import line_input, line_solver, solver, validation
 from .adjustment import parameters
 from .errors import ResectionError
 from .fields import as_flag, as_mapping, as_number, as_vector, required, shown
@@ -29,6 +29,8 @@ INPUT_KEYS = {
     "distortion",
     "remove_outliers",
     "detect_outliers",
+    "lines",
+    "priors",
 }
 POINT_KEYS = {"name", "world", "image", "weight", "enabled", "check"}
 SOLVE_KEYS = {"focal_length", "principal_point", "distortion"}
@@ -54,6 +56,13 @@ def convergence(data):
 def problem_from_json(data):
     """The Problem of a JSON input dict, and the pixel image size (None for mm input)."""
     data = as_mapping(data, "the input", INPUT_KEYS)
+    if "lines" in data or "priors" in data:
+        # With lines and priors the control points are optional, and so is a focal length (then solved).
+        data = {k: v for k, v in data.items() if k not in ("lines", "priors")}
+        data.setdefault("points", [])
+        if "focal_length" not in data:
+            spec = data.get("solve", {})
+            data["solve"] = {**spec, "focal_length": True} if isinstance(spec, dict) else spec
     units = required(data, "image_units", "the input")
     if units not in UNITS:
         raise ResectionError(f"unknown image_units {shown(units)}: use 'mm' or 'px'")
@@ -268,6 +277,59 @@ def _diagnose(data):
     return outside + solver.diagnose(problem)
 
 
+def lines_from_json(data, problem, size):
+    """The Segments and PhotoPriors of an input (empty when it has none)."""
+    worlds = dict(zip(problem.names, problem.points_world))
+    segments = line_input.segments_from_json(data.get("lines", []), size, worlds)
+    spec = line_input.priors_from_json(data.get("priors"), size, worlds)
+    if spec.distances or spec.axes:
+        raise ResectionError(
+            "priors.distances and priors.axes are for a block (adjust_json): in one photo, give the points' "
+            "world coordinates instead"
+        )
+    return segments, spec
+
+
+def _vector_out(r, size):
+    r = np.asarray(r, dtype=float)
+    if r.ndim == 0:
+        return float(r)
+    return _floats(interior.photo_vectors_to_pixel(r) if size else r)
+
+
+def line_result_to_json(problem, result, size):
+    """The output of a solve with lines: the usual keys, with lines, priors and constraints."""
+    out = solution_to_json(problem, result.solution, size)
+    out["lines"] = []
+    for entry in result.lines:
+        # The residuals are signed distances (left of the predicted line positive, as seen on the photo):
+        # the same numbers in the photo and the pixel frames.
+        line = {
+            "name": entry["name"],
+            "residuals": _floats(entry["residuals"]),
+            "rms": entry["rms"],
+            "flag": entry["flag"],
+        }
+        if not entry["enabled"]:
+            line["enabled"] = False
+        out["lines"].append(line)
+    out["priors"] = []
+    for entry in result.priors:
+        norm = entry["normalised"]
+        if norm is not None and np.ndim(norm):
+            norm = _floats(norm)
+        out["priors"].append(
+            {"name": entry["name"], "residual": _vector_out(entry["residual"], size), "normalised": norm}
+        )
+    out["constraints"] = list(result.constraints)
+    return out
+
+
+def _solve_lines(data, problem, size):
+    segments, spec = lines_from_json(data, problem, size)
+    return line_result_to_json(problem, line_solver.solve(problem, segments, spec), size)
+
+
 def solve_json(data):
     """Solve the resection described by a JSON-style dict; returns the output dict.
 
@@ -279,6 +341,9 @@ def solve_json(data):
         problem, size = problem_from_json(data)
         validation.check_values(problem)
         outside = image_warnings(problem, size)
-        out = solution_to_json(problem, solver.solve(problem), size)
+        if isinstance(data, dict) and ("lines" in data or "priors" in data):
+            out = _solve_lines(data, problem, size)
+        else:
+            out = solution_to_json(problem, solver.solve(problem), size)
     out["warnings"] = outside + out["warnings"]
     return out

@@ -76,17 +76,18 @@ def _nan_to_none(matrix):
     return [[None if x != x else x for x in row] for row in matrix.tolist()]
 
 
-def compute(normal, weighted_ssr, n_points, opk):
+def compute(normal, weighted_ssr, n_points, opk, redundancy=None):
     """Statistics from N, the weighted residual sum of squares v^T W v (image units^2) and the angles.
 
     N is (6 + m) square: station, local rotation, then m interior parameters (passed through as they
-    are). The redundancy is 2n - 6 - m.
+    are). The redundancy is 2n - 6 - m, unless given (observations other than points: lines.py).
     """
     size = normal.shape[0]
     q_local = scaled_inverse(normal)
     if q_local is None:
         return None
-    redundancy = 2 * n_points - size
+    if redundancy is None:
+        redundancy = 2 * n_points - size
     sigma0 = float(np.sqrt(weighted_ssr / redundancy)) if redundancy > 0 else None
     to_local = rotation.local_from_opk_jacobian(*opk)
     g = np.eye(size)

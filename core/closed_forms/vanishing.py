@@ -28,6 +28,7 @@ principal point at the orthocentre of the triangle of their vanishing points (H&
 normalised (H&Z sec. 8.6.1, Result 8.20).
 """
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -304,10 +305,11 @@ def rotation_from_directions(camera_dirs, axes):
     nearest rotation (the orthogonal Procrustes solution) absorbs any small departure from 90 deg.
     """
     cam = [np.asarray(d, dtype=float) for d in camera_dirs]
-    world = [axis_vector(a) for a in axes]
-    lines = [a.lstrip("-") for a in axes]
-    if len(set(lines)) != len(lines):
-        raise ResectionError(f"each vanishing point needs its own axis, got {', '.join(axes)}")
+    # An axis is a name ("x", "-y") or a world unit vector (a direction between two points).
+    world = [axis_vector(a) if isinstance(a, str) else np.asarray(a, dtype=float) for a in axes]
+    if any(np.linalg.norm(np.cross(a, b)) < 1e-9 for a, b in itertools.combinations(world, 2)):
+        shown = ", ".join(a if isinstance(a, str) else "a direction" for a in axes)
+        raise ResectionError(f"each vanishing point needs its own axis, got {shown}")
     if len(cam) == 2:
         c3 = np.cross(cam[0], cam[1])
         if np.linalg.norm(c3) < 1e-9:

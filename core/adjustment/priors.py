@@ -1,0 +1,99 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Camera priors as pseudo-observations: known values with a standard deviation, one row each.
+
+A prior says "this function of the camera is observed to be `value`, with standard deviation
+`sigma`"; its whitened row is (value - computed) / sigma, stacked with the points and the segments in
+lines.Model (the usual treatment of prior information as extra observations: Förstner & Wrobel,
+"Photogrammetric Computer Vision", 2016, sec. 4.2.7; Mikhail, "Observations and Least Squares", 1976,
+ch. 7). A focal length or principal point given as fixed (sigma 0) is held out of the unknowns
+instead (solve.py); a fixed roll, height or reference distance, which are functions of several
+unknowns, is a row with the tiny FIXED_SIGMA (relative to its value) instead of a hard constraint.
+
+The functions (world frame, image units):
+
+- focal_length: c; principal_point: (x0, y0) in the photo frame (y up);
+- roll: the horizon's tilt, atan2(x_cam . up, y_cam . up) in degrees with up = world +Z: zero when
+  the camera's x axis is horizontal (its y axis then points as far up as it can);
+- height: Z0 - plane, the camera's height above the plane Z = plane;
+- reference: fSpy's reference distance: the two image points' rays meet (nearest approach) the world
+  line through the origin along the axis at parameters s1, s2; the computed length is |s2 - s1|.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# A fixed soft prior's standard deviation, relative to its natural size (1 deg for the roll).
+FIXED_SIGMA = 1e-6
+
+
+def roll_deg(cam_to_world):
+    """The roll (degrees) of a camera: atan2(x_cam . up, y_cam . up), up = +Z."""
+    return math.degrees(math.atan2(cam_to_world[2, 0], cam_to_world[2, 1]))
+
+
+def _wrap_deg(a):
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def axis_parameters(station, cam_to_world, rays_cam, origin, axis):
+    """Parameters s of the points of the line origin + s axis nearest each camera ray (world frame)."""
+    out = []
+    for ray in rays_cam:
+        r = cam_to_world @ ray
+        a = np.stack([r, -axis], axis=1)
+        # Least squares in (t, s) of station + t r = origin + s axis.
+        t_s = np.linalg.lstsq(a, origin - station, rcond=None)[0]
+        out.append(float(t_s[1]))
+    return out
+
+
+@dataclass
+class Prior:
+    name: str  # "focal_length", "principal_point", "roll", "height", "reference"
+    value: object
+    sigma: float
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class Priors:
+    """The priors of one photo, with the scaled frames they are computed in (lines.py)."""
+
+    items: list
+    centroid: np.ndarray
+    scale: float
+    c0: float
+    pp0: np.ndarray
+
+    def computed(self, prior, state):
+        """The computed value of a prior (its units: image units, degrees, world units)."""
+        if prior.name == "focal_length":
+            return self.c0 * state.f
+        if prior.name == "principal_point":
+            return self.pp0 + self.c0 * state.p
+        if prior.name == "roll":
+            return roll_deg(state.cam_to_world)
+        if prior.name == "height":
+            return self.centroid[2] + self.scale * state.station[2] - prior.extra["plane"]
+        if prior.name == "reference":
+            scaled = (prior.extra["image"] - self.pp0) / self.c0
+            rays = [np.array([x - state.p[0], y - state.p[1], -state.f]) for x, y in scaled]
+            origin = -self.centroid / self.scale
+            s = axis_parameters(state.station, state.cam_to_world, rays, origin, prior.extra["axis"])
+            return self.scale * abs(s[1] - s[0])
+        raise ValueError(prior.name)
+
+    def residual(self, prior, state):
+        """value - computed, in the prior's units (the roll wrapped to +-180 deg)."""
+        r = np.asarray(prior.value, dtype=float) - self.computed(prior, state)
+        return _wrap_deg(r) if prior.name == "roll" else r
+
+    def rows(self, state):
+        out = [np.atleast_1d(self.residual(p, state)) / p.sigma for p in self.items]
+        return np.concatenate(out) if out else np.zeros(0)
+
+    @property
+    def count(self):
+        return sum(2 if p.name == "principal_point" else 1 for p in self.items)

@@ -1,0 +1,188 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What lines and priors cannot determine, said in plain words; a segment on the wrong axis named.
+
+Each test builds an input a user could draw, and checks the one message (or warning) the user sees,
+and that no camera comes back where none is determined: never a NaN, never a silently wrong camera.
+"""
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+
+from core import ResectionError
+from core.contract import solve_json
+from tests.core.lines_scenes import (
+    SIZE,
+    Camera,
+    house_camera,
+    house_edges,
+    look_at,
+    room_camera,
+    room_edges,
+    segments,
+)
+
+
+def lines_input(cam, lines, **priors):
+    origin = cam.project(np.zeros(3))[0]
+    ref = cam.project(np.array([[1.0, 0, 0], [3.0, 0, 0]]))
+    p = {
+        "origin": {"image": origin.tolist()},
+        "reference": {"axis": "x", "image": ref.tolist(), "length": 2.0},
+    }
+    p.update(priors)
+    return {
+        "image_units": "px",
+        "image_size": list(SIZE),
+        "principal_point": cam.pp.tolist(),
+        "lines": lines,
+        "priors": p,
+    }
+
+
+def level_camera():
+    """A level camera looking horizontally: vertical edges are parallel in the photo."""
+    station = (-12.0, -14.0, 3.0)
+    return Camera(station, look_at(station, (4.0, 4.0, 3.0)), 1500.0)
+
+
+def test_parallel_vanishing_lines_leave_the_focal_length_undetermined_and_ask_for_a_prior():
+    cam = level_camera()
+    lines = [line for line in segments(cam, house_edges()) if line["direction"] != "y"]
+    with pytest.raises(ResectionError, match=r"lines along z are parallel.*focal length.*prior"):
+        solve_json(lines_input(cam, lines))
+    # With the focal length given, the same lines give the camera.
+    out = solve_json(lines_input(cam, lines, focal_length={"value": 1500.0, "sigma": 0}))
+    assert np.linalg.norm(np.array(out["position"]) - cam.station) < 1e-9 * np.linalg.norm(cam.station)
+
+
+def test_two_point_perspective_with_an_unknown_principal_point_asks_for_it():
+    cam = house_camera()
+    data = lines_input(cam, [line for line in segments(cam, house_edges()) if line["direction"] != "z"])
+    del data["principal_point"]
+    data["solve"] = {"principal_point": True}
+    with pytest.raises(
+        ResectionError, match=r"principal point is undetermined.*two-point perspective.*prior"
+    ):
+        solve_json(data)
+    # The same with a principal point prior is solved (the prior holds it).
+    data["priors"]["principal_point"] = {"sigma": 5.0}
+    out = solve_json(data)
+    assert all(math.isfinite(x) for x in out["principal_point"])
+
+
+def test_directions_that_cannot_be_perpendicular_are_refused():
+    cam = house_camera()
+    lines = segments(cam, house_edges())
+    # The front's horizontal edges assigned to y as well as x: the "two" directions are one.
+    xs = [line for line in lines if line["direction"] == "x"]
+    bad = [dict(line, direction="y") for line in xs[:2]] + xs[2:]
+    with pytest.raises(ResectionError, match="perpendicular"):
+        solve_json(lines_input(cam, bad))
+
+
+def test_a_known_focal_length_that_makes_the_axes_oblique_is_warned_about():
+    cam = house_camera()
+    lines = [line for line in segments(cam, house_edges()) if line["direction"] != "z"]
+    out = solve_json(lines_input(cam, lines, focal_length={"value": 900.0, "sigma": 0}))
+    assert any("not perpendicular as assigned" in w for w in out["warnings"])
+
+
+def test_axes_swapped_give_a_rolled_camera_and_a_warning():
+    cam = house_camera()
+    lines = [line for line in segments(cam, house_edges()) if line["direction"] != "z"]
+    swapped = [dict(line, direction="z") if line["direction"] == "y" else line for line in lines]
+    out = solve_json(lines_input(cam, swapped))
+    assert any("rolled" in w and "swapped" in w for w in out["warnings"])
+
+
+def test_without_a_reference_the_scale_is_undetermined():
+    cam = house_camera()
+    data = lines_input(cam, segments(cam, house_edges()))
+    del data["priors"]["reference"]
+    with pytest.raises(ResectionError, match=r"scale is undetermined: add a reference distance"):
+        solve_json(data)
+
+
+def test_without_an_origin_or_points_the_position_is_undetermined():
+    cam = house_camera()
+    data = lines_input(cam, segments(cam, house_edges()))
+    data["priors"] = {}
+    with pytest.raises(ResectionError, match=r"position is undetermined.*origin"):
+        solve_json(data)
+
+
+def test_lines_of_one_direction_alone_leave_the_rotation_undetermined():
+    cam = house_camera()
+    xs = [line for line in segments(cam, house_edges()) if line["direction"] == "x"]
+    with pytest.raises(ResectionError, match="rotation"):
+        solve_json(lines_input(cam, xs, focal_length={"value": 1500.0, "sigma": 0}))
+
+
+@pytest.mark.parametrize("scene", ["room", "house"])
+@pytest.mark.parametrize("wrong", [1, 4])
+def test_a_segment_on_the_wrong_axis_is_found_and_named(scene, wrong):
+    rng = np.random.default_rng(wrong)
+    cam, edges = (room_camera(), room_edges()) if scene == "room" else (house_camera(), house_edges())
+    lines = segments(cam, edges, noise=0.5, rng=rng)
+    for line in lines:
+        line["sigma"] = 0.5
+    lines = sorted(lines, key=lambda line: line["direction"].lstrip("-"))
+    z = [i for i, line in enumerate(lines) if line["direction"] == "z"]
+    victim = lines[z[wrong % len(z)]]
+    true_axis = victim["direction"]
+    victim["direction"] = "-y" if scene == "room" else "y"
+    out = solve_json(lines_input(cam, lines))
+    flagged = [line["name"] for line in out["lines"] if line["flag"] == "outlier"]
+    assert flagged == [victim["name"]]
+    message = next(w for w in out["warnings"] if victim["name"] in w)
+    assert f"assign it to {true_axis.lstrip('-')}" in message
+    # Left out on request, the others give the camera again.
+    data = lines_input(cam, lines)
+    data["remove_outliers"] = True
+    again = solve_json(data)
+    assert abs(again["focal_length"] - cam.focal) < abs(out["focal_length"] - cam.focal)
+    assert abs(again["focal_length"] - cam.focal) / cam.focal < 0.01
+
+
+def test_clean_noisy_lines_flag_nothing():
+    cam = house_camera()
+    for seed in range(5):
+        lines = segments(cam, house_edges(), noise=1.0, rng=np.random.default_rng(100 + seed))
+        out = solve_json(lines_input(cam, lines))
+        assert not [line for line in out["lines"] if line["flag"]]
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (lambda d: d["lines"][0].update(endpoints=[[1, 2], [1, 2]]), "endpoints coincide"),
+        (lambda d: d["lines"][0].update(direction="w"), "direction must be one of"),
+        (lambda d: d["lines"][0].update(direction=["A", "B"]), "no control point named"),
+        (lambda d: d["lines"][1].update(name=d["lines"][0]["name"]), "two lines are named"),
+        (lambda d: d["lines"][0].update(sigma=0), "sigma must be positive"),
+        (lambda d: d["lines"][0].update(endpoints=[[1, 2], [float("nan"), 2]]), "finite"),
+        (lambda d: d["priors"].update(focal_length={"value": -3}), "must be positive"),
+        (lambda d: d["priors"]["reference"].update(axis="q"), "axis must be"),
+        (lambda d: d["priors"].update(distances=[{"from": "A", "to": "B", "value": 1.0}]), "for a block"),
+        (lambda d: d.update(distortion={"k1": 0.1}), "without lens distortion"),
+        (lambda d: d["lines"][0].pop("direction"), "give its direction"),
+    ],
+)
+def test_bad_line_input_gets_one_clear_message(change, words):
+    cam = house_camera()
+    data = lines_input(cam, segments(cam, house_edges()))
+    data = copy.deepcopy(data)
+    change(data)
+    with pytest.raises(ResectionError, match=words):
+        solve_json(data)
+
+
+def test_every_output_number_is_finite_json():
+    cam = room_camera()
+    out = solve_json(lines_input(cam, segments(cam, room_edges(), noise=0.5)))
+    text = json.dumps(out, allow_nan=False)  # raises on NaN or infinity
+    assert "lines" in json.loads(text)

@@ -1,0 +1,123 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""fSpy's closed form as the oracle: two lines per vanishing point give fSpy's camera in our least squares.
+
+The oracle is fSpy's published two-vanishing-point construction (focal length from the two vanishing
+points and the principal point, rotation from their directions, the origin 10 units in front of the
+camera), written from its facts in tests/core/test_vanishing.py without importing anything from core.
+With two segments per vanishing point, the origin's pixel and one reference distance, our adjustment
+has exactly as many rows as unknowns (4 + 2 + 1 = 7), so its least squares must be fSpy's camera.
+"""
+
+import copy
+
+import numpy as np
+import pytest
+
+from core.contract import solve_json
+from tests.core.lines_scenes import house_camera, house_edges, room_camera, room_edges, segments
+from tests.core.test_vanishing import STATE, fspy_oracle, rot_err
+
+FSPY_AXES = {
+    "x": "xPositive",
+    "-x": "xNegative",
+    "y": "yPositive",
+    "-y": "yNegative",
+    "z": "zPositive",
+    "-z": "zNegative",
+}
+
+
+def fspy_state(lines_by_vp, axes, origin_px, w, h):
+    """A copy of fSpy's default state with our two segments per vanishing point (relative coordinates)."""
+    state = copy.deepcopy(STATE)
+
+    def rel(seg):
+        return [{"x": u / w, "y": v / h} for u, v in seg]
+
+    state["controlPointsStateBase"]["firstVanishingPoint"]["lineSegments"] = [rel(s) for s in lines_by_vp[0]]
+    state["controlPointsState2VP"]["secondVanishingPoint"]["lineSegments"] = [rel(s) for s in lines_by_vp[1]]
+    state["controlPointsStateBase"]["origin"] = {"x": origin_px[0] / w, "y": origin_px[1] / h}
+    state["calibrationSettingsBase"]["firstVanishingPointAxis"] = FSPY_AXES[axes[0]]
+    state["calibrationSettingsBase"]["secondVanishingPointAxis"] = FSPY_AXES[axes[1]]
+    state["calibrationSettingsBase"]["referenceDistanceAxis"] = None
+    return state
+
+
+def project(f, pp, cam_to_world, station, world):
+    q = (np.atleast_2d(world) - station) @ cam_to_world
+    return np.stack([pp[0] - f * q[:, 0] / q[:, 2], pp[1] + f * q[:, 1] / q[:, 2]], axis=1)
+
+
+def ours(lines_by_vp, axes, origin_px, oracle, w, h, ref_axis="x"):
+    """Our solve of the same lines and origin, with a reference distance measured on the oracle's camera
+    (fSpy's default depth of 10 then holds for both)."""
+    f, pp, r, c = oracle
+    a = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}[ref_axis]
+    ref_px = project(f, pp, r, c, np.array([0.7 * a, 2.2 * a]))
+    lines = []
+    for k, (segs, axis) in enumerate(zip(lines_by_vp, axes)):
+        for i, s in enumerate(segs):
+            lines.append(
+                {
+                    "name": f"vp{k + 1}_{i + 1}",
+                    "endpoints": [list(map(float, e)) for e in s],
+                    "direction": axis,
+                }
+            )
+    data = {
+        "image_units": "px",
+        "image_size": [w, h],
+        "lines": lines,
+        "priors": {
+            "origin": {"image": list(map(float, origin_px))},
+            "reference": {"axis": ref_axis, "image": ref_px.tolist(), "length": 1.5},
+        },
+    }
+    return solve_json(data)
+
+
+def assert_same(out, oracle, tol=1e-9):
+    f, pp, r, c = oracle
+    assert abs(out["focal_length"] - f) / f < tol
+    assert np.allclose(out["principal_point"], pp, atol=tol * f)
+    assert rot_err(np.array(out["rotation"]), r) < tol
+    assert np.linalg.norm(np.array(out["position"]) - c) < tol * np.linalg.norm(c)
+
+
+def test_fspy_default_project_gives_fspy_camera():
+    w, h = 993, 577
+    cp = STATE["controlPointsStateBase"]
+    segs = [
+        [[(p["x"] * w, p["y"] * h) for p in s] for s in cp["firstVanishingPoint"]["lineSegments"]],
+        [
+            [(p["x"] * w, p["y"] * h) for p in s]
+            for s in STATE["controlPointsState2VP"]["secondVanishingPoint"]["lineSegments"]
+        ],
+    ]
+    origin = (cp["origin"]["x"] * w, cp["origin"]["y"] * h)
+    oracle = fspy_oracle(STATE, w, h)
+    out = ours(segs, ["x", "y"], origin, oracle, w, h)
+    assert_same(out, oracle)
+    # Zero redundancy: no standard deviation of unit weight, every line fitted exactly.
+    assert out["sigma0"] is None
+    assert max(abs(r) for line in out["lines"] for r in line["residuals"]) < 1e-9
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("scene", ["room", "house"])
+def test_two_noisy_lines_per_vanishing_point_give_fspy_camera(scene, seed):
+    rng = np.random.default_rng(seed)
+    cam, edges = (room_camera(), room_edges()) if scene == "room" else (house_camera(), house_edges())
+    lines = segments(cam, edges, noise=1.0, rng=rng)
+    axes = ["-x", "-y"] if scene == "room" else ["x", "y"]
+    picked = []
+    for axis in axes:
+        mine = [line["endpoints"] for line in lines if line["direction"] == axis]
+        picked.append([mine[0], mine[-1]])  # two far-apart edges, as an fSpy user picks them
+    origin = cam.project(np.zeros(3))[0] + rng.normal(0, 1.0, 2)
+    w, h = cam.size
+    oracle = fspy_oracle(fspy_state(picked, axes, origin, w, h), w, h)
+    # The noisy fSpy camera is not the truth, but close to it.
+    assert abs(oracle[0] - cam.focal) / cam.focal < 0.1
+    out = ours(picked, axes, origin, oracle, w, h, ref_axis="z")
+    assert_same(out, oracle)
