@@ -27,13 +27,15 @@ import math
 
 import numpy as np
 
+from .. import line_input
+from ..adjustment import lines, priors, selfcal
 from ..adjustment.parameters import POSE
 from ..contract import convergence
 from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..validation import MAX_DISTORTION, name_list
-from . import adjust, bootstrap, model, statistics
+from . import adjust, bootstrap, camera_rows, model, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
 
@@ -49,7 +51,7 @@ INPUT_KEYS = {
 LENS_KEYS = {"name", "focal_length", "principal_point", "distortion", "solve"}
 SOLVE_KEYS = {"focal_length", "principal_point", "distortion"}
 CONTROL_KEYS = {"name", "world", "sigma"}
-PHOTO_KEYS = {"name", "lens", "image_units", "image_size", "points"}
+PHOTO_KEYS = {"name", "lens", "image_units", "image_size", "points", "lines", "priors"}
 POINT_KEYS = {"name", "image", "weight", "enabled", "check"}
 DISTORTION = ("k1", "k2", "k3")
 UNITS = ("mm", "px")
@@ -182,6 +184,7 @@ def block_from_json(data):
     point_names = [c[0] for c in controls]
     point_index = {n: i for i, n in enumerate(point_names)}
     obs_photo, obs_point, obs_xy, obs_w, obs_on, obs_check = [], [], [], [], [], []
+    line_specs = []
     for p_i, photo in enumerate(photos):
         where = f"photo #{p_i + 1}"
         photo = as_mapping(photo, where, PHOTO_KEYS)
@@ -236,6 +239,7 @@ def block_from_json(data):
         names.append(name)
         sizes.append(size)
         photo_lens.append(lens_index[lens_name])
+        line_specs.append(_photo_lines(photo, where, size, controls, lens))
         lens.photos.append(p_i)
     _unique(names, "the photos")
     for ln in lenses:
@@ -270,8 +274,54 @@ def block_from_json(data):
         obs_enabled=np.array(obs_on, dtype=bool),
         obs_check=np.array(obs_check, dtype=bool),
         point_index=point_index,
+        camera_rows=[camera_rows.build(p, *spec) if spec else None for p, spec in enumerate(line_specs)],
     )
     return block, sizes
+
+
+# The priors a photo of a block may have: those on its camera alone (camera_rows.py).
+BLOCK_PRIORS = ("focal_length", "principal_point", "roll")
+
+
+def _photo_lines(photo, where, size, controls, lens):
+    """(Segments, PhotoPriors) of a block photo, or None; fixed lens priors lock the lens's values."""
+    if "lines" not in photo and "priors" not in photo:
+        return None
+    worlds = {c[0]: c[1] for c in controls}
+    segments = line_input.segments_from_json(photo.get("lines", []), size, worlds, where)
+    spec = line_input.priors_from_json(photo.get("priors"), size, worlds, where)
+    other = [
+        key
+        for key in ("height", "origin", "reference", "distances", "axes")
+        if getattr(spec, key) not in (None, [])
+    ]
+    if other:
+        raise ResectionError(
+            f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}); "
+            "give control points instead"
+        )
+    through = [s.name for s in segments if s.through is not None]
+    if through:
+        raise ResectionError(
+            f"{where}: line {through[0]} is on a 3D line (through): in a block only lines along a direction "
+            "are supported yet"
+        )
+    if segments and (np.any(lens.k) or any(slot >= 3 for slot in lens.free)):
+        raise ResectionError(
+            f"{where}: lines are solved for a lens without distortion, and lens {lens.name} has (or solves) "
+            "k1-k3: undistort the photo first, or leave its lines out"
+        )
+    if spec.focal_length is not None and spec.focal_length[1] == 0.0:
+        lens.focal = spec.focal_length[0]  # fixed: held out of the unknowns
+        lens.free = tuple(s for s in lens.free if s != 0)
+    elif spec.focal_length is not None and lens.focal is None:
+        lens.focal = spec.focal_length[0]  # the prior starts an unknown focal length
+    if spec.principal_point is not None and spec.principal_point[1] == 0.0:
+        lens.pp = (
+            list(interior.photo_to_pixel(spec.principal_point[0], size)) if size else spec.principal_point[0]
+        )
+        lens.free = tuple(s for s in lens.free if s not in (1, 2))
+    return segments, spec
 
 
 def _options(data):
@@ -397,6 +447,28 @@ def _check_points(block, result, in_layout):
     return out
 
 
+def _camera_rows_output(rows, st, p, lens, size):
+    """A photo's "lines" (residuals in image units, left of the predicted line positive) and "priors"."""
+    state = selfcal.State(st.stations[p], st.rotations[p], st.focal[lens], st.pp[lens])
+    out = {"lines": [], "priors": []}
+    if rows.lines is not None:
+        res = lines.line_residuals(rows.lines, state)
+        for name, r in zip(rows.lines.names, res):
+            out["lines"].append(
+                {"name": name, "residuals": _floats(r), "rms": float(np.sqrt(np.mean(r * r))), "flag": None}
+            )
+    pri = priors.Priors(rows.priors, np.zeros(3), 1.0, 1.0, np.zeros(2))
+    for item in rows.priors:
+        r = np.asarray(pri.residual(item, state), dtype=float)
+        if item.name == "principal_point" and size:
+            r = interior.photo_vectors_to_pixel(r)
+        value = float(r) if r.ndim == 0 else _floats(r)
+        norm = float(r / item.sigma) if r.ndim == 0 else _floats(r / item.sigma)
+        fixed = item.name == "roll" and item.sigma <= priors.FIXED_SIGMA
+        out["priors"].append({"name": item.name, "residual": value, "normalised": None if fixed else norm})
+    return out
+
+
 def _output(block, sizes, result):
     _finite(block, result)
     st, lay, stats = result.state, result.layout, result.stats
@@ -466,6 +538,8 @@ def _output(block, sizes, result):
                 else None,
             }
         )
+        if block.camera_rows and block.camera_rows[p] is not None:
+            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size))
         photos.append(entry)
     check_pos = _check_points(block, result, in_layout)
     pstd = statistics.point_std(stats, frame)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import rotation
-from . import model, schur
+from . import camera_rows, model, schur
 
 INTERIOR_TOLERANCE = 1e-12
 
@@ -45,6 +45,7 @@ class Evaluation:
     cam_jac: np.ndarray | None = None
     point_jac: np.ndarray | None = None
     prior_res: np.ndarray | None = None
+    extra: list | None = None  # camera-only rows: (layout photo, rows, Jacobian) (camera_rows.py)
 
 
 def prior_residuals(lay, state, prior_scaled):
@@ -74,10 +75,13 @@ def evaluate(block, lay, state, prior_scaled, with_jacobians=True):
             cam[lay.held_mask[lay.obs_local_photo][:, None, :].repeat(2, axis=1)] = 0.0
     w = block.obs_weight[o]
     prior = prior_residuals(lay, state, prior_scaled)
-    cost = float(w @ np.sum(res * res, axis=1) + np.sum(lay.prior_w * prior * prior))
+    extra = camera_rows.evaluate(block, lay, state, with_jacobians) if block.camera_rows else []
+    cost = float(w @ np.sum(res * res, axis=1) + np.sum(lay.prior_w * prior * prior)) + camera_rows.cost(
+        extra
+    )
     if not math.isfinite(cost):
         return None
-    return Evaluation(res, cost, cam, pts, prior)
+    return Evaluation(res, cost, cam, pts, prior, extra)
 
 
 def apply(block, lay, state, dc, dp):
@@ -141,7 +145,7 @@ def adjust(block, lay, state, prior_scaled, eps_position, eps_rotation, max_iter
     w = block.obs_weight[lay.obs]
     lam, nu, iterations, converged = 0.0, 2.0, 0, False
     while iterations < max_iter and not converged:
-        normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res)
+        normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra)
         while True:
             iterations += 1
             out = schur.step(lay, normal, lam)

@@ -49,6 +49,8 @@ class Block:
     obs_enabled: np.ndarray  # (n_obs,) bool
     obs_check: np.ndarray  # (n_obs,) bool
     point_index: dict = field(default_factory=dict)  # name -> index
+    # Per photo: its segments along directions and its camera priors (camera_rows.PhotoRows) or None.
+    camera_rows: list = field(default_factory=list)
 
     @property
     def n_photos(self):

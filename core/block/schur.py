@@ -193,11 +193,12 @@ class Normal:
     y: np.ndarray  # (n_obs, K, 3): C_o^T w_o B_o, the blocks of W
 
 
-def assemble(lay, res, cam_jac, point_jac, weights, prior_res):
+def assemble(lay, res, cam_jac, point_jac, weights, prior_res, extra=None):
     """The normal equations from residuals (n_obs, 2), C (n_obs, 2, K), B (n_obs, 2, 3) and weights.
 
     prior_res (n_free, 3): prior minus current position of weighted control (scaled frame; 0 for ties);
-    lay.prior_w must be in the same frame.
+    lay.prior_w must be in the same frame. extra: camera-only whitened rows [(layout photo, v (m,),
+    C (m, K))] (camera_rows.py), which add to U and g_c only.
     """
     n1 = lay.n_c + 1
     u = np.zeros((n1, n1))
@@ -210,6 +211,10 @@ def assemble(lay, res, cam_jac, point_jac, weights, prior_res):
         idx = lay.cam_cols[i]
         u.flat[flat[i].ravel()] += (c.T @ (c * np.repeat(weights[a:b], 2)[:, None])).ravel()
         g_c[idx] += c.T @ wr[a:b].reshape(-1)
+    for i, v, c in extra or ():
+        idx = lay.cam_cols[i]
+        u.flat[flat[i].ravel()] += (c.T @ c).ravel()
+        np.add.at(g_c, idx, c.T @ v)
     u[-1, :] = 0.0
     u[:, -1] = 0.0
     g_c[-1] = 0.0

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..geometry import rotation
 from ..robustness.robust import critical
-from . import lm, schur
+from . import camera_rows, lm, schur
 from .observations import WEIGHTED
 
 # A residual cofactor below this fraction of W^-1 belongs to an observation that nothing checks.
@@ -43,10 +43,12 @@ def compute(block, lay, state, prior_scaled):
     """Statistics at the solution `state`; covariance None when the reduced system is singular."""
     ev = lm.evaluate(block, lay, state, prior_scaled)
     w = block.obs_weight[lay.obs]
-    normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res)
+    normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra)
     cov = schur.covariance(lay, normal)
     n_weighted = int(np.count_nonzero(block.point_kind[lay.free_points] == WEIGHTED))
-    redundancy = 2 * len(lay.obs) + 3 * n_weighted - lay.n_c - 3 * lay.n_free
+    # Camera-only rows (segments, camera priors: camera_rows.py) count once each.
+    extra = camera_rows.count(ev.extra)
+    redundancy = 2 * len(lay.obs) + 3 * n_weighted + extra - lay.n_c - 3 * lay.n_free
     sigma0 = float(np.sqrt(ev.cost / redundancy)) if redundancy > 0 else None
     return Stats(sigma0, redundancy, ev.cost, ev.residuals, cov, ev)
 

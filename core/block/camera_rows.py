@@ -1,0 +1,128 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Rows of the block that depend on one photo's camera only: its line segments and its priors.
+
+A segment along a world direction (an axis, or the direction between two control points) and the
+priors on the focal length, the principal point (both of the photo's lens) and the roll involve the
+photo's rotation and lens columns but no point: in the normal equations they add to
+the camera block U and g_c only (schur.assemble), so the Schur elimination of the points is as before.
+The residual models are those of the single photo (core/adjustment/lines.py, priors.py), whitened,
+in image units here (no reduction by a starting principal distance). Their derivatives are central
+differences in the block's own parameters (the scaled station, the local rotation, the lens values).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..adjustment import lines, priors, selfcal
+from . import model
+
+# Central-difference steps: radians and scaled world units, and a fraction of the focal length.
+POSE_STEP = 1e-6
+LENS_STEP = 1e-6
+
+
+@dataclass
+class PhotoRows:
+    """The camera-only observations of one photo (block index), in its photo frame: segments along
+    directions and the priors focal_length, principal_point and roll."""
+
+    photo: int
+    lines: lines.Lines | None
+    priors: list  # priors.Prior: focal_length, principal_point, roll, height
+
+    @property
+    def count(self):
+        n = self.lines.rows if self.lines is not None else 0
+        return n + sum(2 if p.name == "principal_point" else 1 for p in self.priors)
+
+
+def build(photo, segments, spec):
+    """The PhotoRows of a photo from its enabled direction Segments and PhotoPriors (or None if empty)."""
+    on = [s for s in segments if s.enabled]
+    line_set = None
+    if on:
+        n = len(on)
+        line_set = lines.Lines(
+            [s.name for s in on],
+            np.array([s.ends for s in on]).reshape(n, 2, 2),
+            np.array([s.sigma for s in on], dtype=float),
+            np.array([s.direction for s in on]).reshape(n, 3),
+            np.full((n, 2, 3), np.nan),
+            np.zeros(n, dtype=bool),
+        )
+    items = []
+    if spec.focal_length is not None and spec.focal_length[1] > 0.0:
+        items.append(priors.Prior("focal_length", spec.focal_length[0], spec.focal_length[1]))
+    if spec.principal_point is not None and spec.principal_point[1] > 0.0:
+        items.append(priors.Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
+    if spec.roll is not None:
+        items.append(priors.Prior("roll", spec.roll[0], spec.roll[1] or priors.FIXED_SIGMA))
+    if line_set is None and not items:
+        return None
+    return PhotoRows(photo, line_set, items)
+
+
+def _rows(rows, station, cam_to_world, interior):
+    """The whitened rows (observed - computed) of one photo for its camera values."""
+    state = selfcal.State(station, cam_to_world, interior[0], interior[1:3])
+    out = [] if rows.lines is None else [lines.line_rows(rows.lines, state, 1.0)]
+    # These priors need no world frame (no height): the identity frame, image units.
+    pri = priors.Priors(rows.priors, np.zeros(3), 1.0, 1.0, np.zeros(2))
+    out.append(pri.rows(state))
+    return np.concatenate(out)
+
+
+def evaluate(block, lay, state, with_jacobians=True):
+    """[(layout photo index, rows (m,), Jacobian (m, K) of the computed values or None)]."""
+    out = []
+    position = {int(p): i for i, p in enumerate(lay.photos)}
+    for rows in block.camera_rows:
+        if rows is None or rows.photo not in position:
+            continue
+        i, p = position[rows.photo], rows.photo
+        lens = block.photo_lens[p]
+        interior = state.interior(lens)
+        v = _rows(rows, state.stations[p], state.rotations[p], interior)
+        jac = None
+        if with_jacobians:
+            jac = np.zeros((len(v), lay.width))
+            for k in range(6):
+                step = np.zeros(6)
+                step[k] = POSE_STEP
+                plus = _rows(
+                    rows,
+                    state.stations[p] + step[:3],
+                    model.update_rotation(state.rotations[p], step[3:]),
+                    interior,
+                )
+                minus = _rows(
+                    rows,
+                    state.stations[p] - step[:3],
+                    model.update_rotation(state.rotations[p], -step[3:]),
+                    interior,
+                )
+                jac[:, k] = -(plus - minus) / (2.0 * POSE_STEP)
+            for col, slot in enumerate(lay.lens_slots[lens]):
+                h = LENS_STEP * abs(interior[0])
+                up, down = interior.copy(), interior.copy()
+                up[slot] += h
+                down[slot] -= h
+                plus = _rows(rows, state.stations[p], state.rotations[p], up)
+                minus = _rows(rows, state.stations[p], state.rotations[p], down)
+                jac[:, 6 + col] = -(plus - minus) / (2.0 * h)
+        out.append((i, v, jac))
+    return out
+
+
+def cost(extra):
+    return float(sum(v @ v for _, v, _ in extra)) if extra else 0.0
+
+
+def count(extra):
+    return int(sum(len(v) for _, v, _ in extra)) if extra else 0
+
+
+def finite(extra):
+    return all(np.all(np.isfinite(v)) for _, v, _ in extra) and math.isfinite(cost(extra))
