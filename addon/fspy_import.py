@@ -27,6 +27,7 @@ import numpy as np
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
+from ..core.adjustment.priors import roll_deg
 from ..core.closed_forms import vanishing
 from ..core.closed_forms.fspy_camera import camera_from_fspy
 from ..core.formats.fspy_file import load_fspy
@@ -133,6 +134,15 @@ def import_fspy(context, path):
     stem = os.path.splitext(os.path.basename(path))[0] or "fSpy"
     placement_scale = scale_to_scene(project, scene)
     messages = list(project.warnings) + list(fspy.warnings)
+    sensor = (
+        max(project.sensor.width_mm, project.sensor.height_mm),
+        min(project.sensor.width_mm, project.sensor.height_mm),
+    )
+    try:  # the last check before the first change: can a Blender camera show fSpy's focal length?
+        minimum = bpy.types.Camera.bl_rna.properties["lens"].hard_min
+        camera_model.fit_lens(fspy.focal_px, "AUTO", *sensor, *fspy.image_size, minimum=minimum)
+    except ValueError as exc:
+        raise ResectionError(str(exc)) from None
 
     image = photo_setup.load_image(_write_photo(project, stem))
     image.pack()
@@ -140,8 +150,7 @@ def import_fspy(context, path):
     data = cam.data
     # fSpy's sensor: its longer side on the photo's longer side (Blender's 'AUTO' fit does so).
     data.sensor_fit = "AUTO"
-    data.sensor_width = max(project.sensor.width_mm, project.sensor.height_mm)
-    data.sensor_height = min(project.sensor.width_mm, project.sensor.height_mm)
+    data.sensor_width, data.sensor_height = sensor
     pm = cam.photo_match
     pm.focal_unknown = False
     pm.focal_source = rpt_("from the fSpy project {name}").format(name=os.path.basename(path))
@@ -159,8 +168,10 @@ def import_fspy(context, path):
         for a, b in project.to_pixels(lines.segments).tolist():
             add_line(cam, tuple(a), tuple(b), direction=lines.axis)
     if project.calibration_mode == 1:
-        # The horizon of fSpy's one-point mode: the roll its camera has, held (fSpy's known focal).
+        # fSpy's one-point mode: its known focal length, held, and its horizon as the roll of fSpy's
+        # camera (the core's definition), held: with the one vanishing point they fix the rotation.
         pm.priors.use_roll = True
+        pm.priors.roll_deg = roll_deg(fspy.cam_to_world)
         pm.priors.roll_sigma_deg = 0.0
     ref = pm.reference
     ref.use_origin, ref.origin = True, tuple(project.to_pixels(project.origin))

@@ -124,6 +124,24 @@ def test_principal_point_from_the_third_vanishing_point_is_solved(api, tmp_path)
     assert np.hypot(u0 - fspy.principal_point_px[0], v0 - fspy.principal_point_px[1]) < 0.5
 
 
+def test_one_vanishing_point_mode_holds_the_focal_length_and_the_horizon(api, tmp_path):
+    def one(state):
+        state["globalSettings"]["calibrationMode"] = "OneVanishingPoint"
+        state["controlPointsState1VP"]["horizon"] = [{"x": 0.2, "y": 0.55}, {"x": 0.8, "y": 0.47}]
+        _with_reference(state)
+
+    path = _variant(tmp_path, "one", one)
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    pm = cam.photo_match
+    assert len(pm.lines) == 2 and not pm.solve_focal and pm.priors.use_roll
+    assert pm.has_result, pm.error
+    # fSpy's 24 mm on its 35 mm film preset (36 mm across the photo's longer side).
+    assert cam.data.lens / cam.data.sensor_width == pytest.approx(24.0 / 36.0, rel=1e-6)
+    _check_as_fspy(cam, fspy, scale=0.01)
+
+
 def _scene_state():
     return (
         sorted(o.name for o in bpy.data.objects),
