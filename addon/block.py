@@ -80,15 +80,30 @@ def block_input(context, own_lenses=False):
             points.append(
                 {k: point[k] for k in ("image", "weight", "enabled", "check")} | {"name": empty.name}
             )
-        photos.append(
-            {
-                "name": cam.name,
-                "lens": name,
-                "image_units": "px",
-                "image_size": data["image_size"],
-                "points": points,
-            }
-        )
+        photo = {
+            "name": cam.name,
+            "lens": name,
+            "image_units": "px",
+            "image_size": data["image_size"],
+            "points": points,
+        }
+        # Lines and priors as the single photo has them; a block knows points by their Empties'
+        # names, where a photo's input names them by its pairs. The core says which priors a block
+        # cannot take (an origin or a reference distance: the control points place a block).
+        by_pair = {pair: empty for empty, pair in names.items()}
+        if "lines" in data:
+            photo["lines"] = [
+                {
+                    k: [by_pair.get(n, n) for n in v]
+                    if k in ("direction", "through") and isinstance(v, list)
+                    else v
+                    for k, v in line.items()
+                }
+                for line in data["lines"]
+            ]
+        if "priors" in data:
+            photo["priors"] = data["priors"]
+        photos.append(photo)
         meta.append((cam, names, rescale))
     data = {
         "lenses": list(lenses.values()),

@@ -446,3 +446,32 @@ def test_disabling_removes_the_tool_its_key_map_and_the_import_menu(api):
     assert not any(c.is_registered for c in classes)
     enable()
     assert "photo_resection.draw_lines" in _tool_ids() and len(import_entries()) == 1
+
+
+def test_solve_block_takes_each_photos_lines(api, tmp_image):
+    scene = bpy.context.scene
+    truth_a = helpers.true_camera()
+    truth_b = helpers.true_camera(location=(-5.0, -8.0, 2.5), rotation=(1.3, 0.0, -0.55))
+    cam_a, empties = helpers.make_match(api, tmp_image(800, 600, "a.png"), truth_a, n=6, seed=1)
+    cam_b = api.new_photo_match(tmp_image(800, 600, "b.png"))
+    cam_b.data.lens, cam_b.data.sensor_width = truth_b.data.lens, truth_b.data.sensor_width
+    for empty in empties:
+        api.add_image_point(cam_b, empty, helpers.pixel_of(scene, truth_b, empty.matrix_world.translation))
+    line_tool = _module("line_tool")
+    for axis, a, b in _box_edges():
+        pa, pb = helpers.pixel_of(scene, truth_a, a), helpers.pixel_of(scene, truth_a, b)
+        line_tool.add_line(cam_a, pa, pb, direction=axis)
+    # A line along the direction between two control points names them by their pairs.
+    line = line_tool.add_line(
+        cam_a,
+        helpers.pixel_of(scene, truth_a, empties[0].matrix_world.translation),
+        helpers.pixel_of(scene, truth_a, empties[1].matrix_world.translation),
+        direction="POINTS",
+    )
+    line.direction_from, line.direction_to = empties[0], empties[1]
+    result = api.solve_block()
+    assert result["converged"]
+    for cam, truth in ((cam_a, truth_a), (cam_b, truth_b)):
+        assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-3), cam.name
+    assert all(ln.has_residual for ln in cam_a.photo_match.lines)
+    assert max(ln.rms for ln in cam_a.photo_match.lines) < 1e-3
