@@ -142,6 +142,33 @@ def test_one_vanishing_point_mode_holds_the_focal_length_and_the_horizon(api, tm
     _check_as_fspy(cam, fspy, scale=0.01)
 
 
+def test_manual_principal_point_is_held_where_fspy_has_it(api, tmp_path):
+    def manual(state):
+        state["calibrationSettings2VP"]["principalPointMode"] = "Manual"
+        state["controlPointsStateBase"]["principalPoint"] = {"x": 0.53, "y": 0.47}
+
+    path = _variant(tmp_path, "manual", manual)
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    pm = cam.photo_match
+    assert not pm.use_image_centre and not pm.solve_principal_point
+    assert tuple(pm.principal_point) == pytest.approx((0.53 * 993, 0.47 * 577))
+    assert pm.has_result, pm.error
+    _check_as_fspy(cam, fspy)
+
+
+def test_the_import_is_one_undo_step(api):
+    bpy.ops.ed.undo_push(message="before")
+    before = _scene_state()
+    assert bpy.ops.resect.import_fspy("EXEC_DEFAULT", True, filepath=str(DEFAULTS)) == {"FINISHED"}
+    assert _scene_state() != before
+    bpy.ops.ed.undo()
+    assert _scene_state() == before
+    bpy.ops.ed.redo()
+    assert _only_photo_match().photo_match.has_result
+
+
 def _scene_state():
     return (
         sorted(o.name for o in bpy.data.objects),
