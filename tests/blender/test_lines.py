@@ -232,6 +232,31 @@ def test_overlay_colours_lines_by_axis_and_marks_origin_and_reference(api, tmp_i
     assert line_overlay.DIMMED in line_overlay.geometry(pm, lambda u, v: (u, v))["lines"]
 
 
+def test_lines_are_drawn_in_their_axis_colours_offscreen(api, tmp_image):
+    line_overlay = _module("line_overlay")
+    w, h = 400, 300
+    cam = _match(api, tmp_image, size=(w, h))
+    line_tool = _module("line_tool")
+    segments = {"x": ((40, 50), (360, 50)), "y": ((40, 150), (360, 150)), "z": ((200, 200), (200, 290))}
+    for axis, (a, b) in segments.items():
+        line_tool.add_line(cam, a, b, direction=axis)
+    scene = bpy.context.scene
+    # gpu works in background mode once one render has run (see test_editor's overlay test).
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.render.resolution_x = scene.render.resolution_y = 4
+    bpy.ops.render.render()
+    scene.render.resolution_x, scene.render.resolution_y = w, h
+    layer = _module("report_image").overlay_pixels(cam, scene)
+    rgb = layer[..., :3] * layer[..., 3:4]
+    for axis, ((u0, v0), (u1, v1)) in segments.items():
+        # A quarter along the segment, clear of its label at the middle; rows are bottom-up.
+        u, v = u0 + (u1 - u0) / 4, v0 + (v1 - v0) / 4
+        patch = rgb[int(h - v) - 1 : int(h - v) + 2, int(u) - 1 : int(u) + 2].reshape(-1, 3)
+        want = np.array(line_overlay.COLOURS[axis][:3])
+        assert np.min(np.linalg.norm(patch - want, axis=1)) < 0.15, (axis, patch)
+    assert rgb[:5, :5].max() == 0  # nothing drawn away from the lines
+
+
 def _draw_panel(panel):
     log = []
     panel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
