@@ -71,7 +71,8 @@ def hint(cam):
         return ""
     return iface_(
         "No EXIF focal length: {mm:.0f} mm is a guess. It is solved once {n} pairs are spread over "
-        "the photo ({have} now); or untick 'Unknown' if {mm:.0f} mm is right"
+        "the photo ({have} now), or two axes have two lines each; or untick 'Unknown' if {mm:.0f} mm "
+        "is right"
     ).format(mm=cam.data.lens, n=MIN_PAIRS_FREE, have=n)
 
 
