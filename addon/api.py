@@ -26,16 +26,18 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from . import block, measure, photo_setup, report_image, solving, state
+from . import block, fspy_import, line_tool, measure, photo_setup, properties, report_image, solving, state
 
 __all__ = [
     "ResectionError",
     "add_control_point",
     "add_image_point",
+    "add_line",
     "add_tie_point",
     "export_camera",
     "image_points",
     "import_control_points",
+    "import_fspy",
     "measure_tie_points",
     "new_photo_match",
     "solve",
@@ -178,3 +180,34 @@ def write_report_image(camera, path):
     """A PNG of the photo with the picked points, reprojections, exaggerated residual vectors, the
     point names and a caption (RMS, sigma0, standard errors); raises if the camera was never solved."""
     return report_image.write_for(_camera(camera), bpy.context.scene, path)
+
+
+AXIS_DIRECTIONS = tuple(d for d, *_ in properties.DIRECTIONS if d != "POINTS")
+
+
+def add_line(camera, start, end, direction="x"):
+    """A line on the photo from pixel `start` to pixel `end` (u, v) along a world axis ("x", "-x",
+    ... "-z"; the sign as the Draw Lines tool reads it, see README); returns its name.
+
+    Anything else (not numbers, equal endpoints, another direction) raises ResectionError and adds
+    nothing. Lines solve with api.solve like pairs, with the origin, reference and priors of
+    ``camera.photo_match.reference`` and ``.priors``."""
+    _camera(camera)
+    a = photo_setup.finite_vector(start, 2, "the line's start (u, v)")
+    b = photo_setup.finite_vector(end, 2, "the line's end (u, v)")
+    if a == b:
+        raise ResectionError(rpt_("a line needs two distinct endpoints, got {a} twice").format(a=a))
+    if direction not in AXIS_DIRECTIONS:
+        raise ResectionError(
+            rpt_("direction must be one of {names}, got {d!r}").format(
+                names=", ".join(AXIS_DIRECTIONS), d=direction
+            )
+        )
+    return line_tool.add_line(camera, a, b, direction=direction).name
+
+
+def import_fspy(path):
+    """A photo match from an fSpy project (.fspy), placed as fSpy places it and solved by least
+    squares; returns the camera. A file that cannot be read raises ResectionError, nothing changed."""
+    cam, _, _, _ = fspy_import.import_fspy(bpy.context, photo_setup.file_path(path, "fSpy project"))
+    return cam

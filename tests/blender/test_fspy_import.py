@@ -202,3 +202,13 @@ def test_a_damaged_project_is_refused_with_one_message_and_the_scene_untouched(
     assert message.count("Nothing imported") == 1
     assert _scene_state() == before
     assert set(os.listdir(folder)) == files  # no photo written either
+
+
+def test_scripting_api_imports_a_project(api, tmp_path):
+    cam = api.import_fspy(str(DEFAULTS))
+    assert cam.photo_match.has_result and len(cam.photo_match.lines) == 4
+    with pytest.raises(api.ResectionError, match="truncated"):
+        bad = tmp_path / "cut.fspy"
+        bad.write_bytes(RAW[:100])
+        api.import_fspy(str(bad))
+    assert len([o for o in bpy.data.objects if o.type == "CAMERA"]) == 1

@@ -500,3 +500,17 @@ def test_solve_block_takes_each_photos_lines(api, tmp_image):
         assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-3), cam.name
     assert all(ln.has_residual for ln in cam_a.photo_match.lines)
     assert max(ln.rms for ln in cam_a.photo_match.lines) < 1e-3
+
+
+def test_scripting_api_adds_lines_and_refuses_bad_ones(api, tmp_image):
+    cam = _match(api, tmp_image)
+    assert api.add_line(cam, (10, 20), (300, 40), "-y") == "L1"
+    for args, words in (
+        (((10, 20), (10, 20), "x"), "two distinct endpoints"),
+        (((10, 20), (30, float("nan")), "x"), "finite"),
+        (((10, 20), (30, 40), "w"), "direction must be one of"),
+        (((10, 20), "ab", "x"), "must be 2 numbers"),
+    ):
+        with pytest.raises(api.ResectionError, match=words):
+            api.add_line(cam, *args)
+    assert _lines(cam) == [("L1", "-y", (10.0, 20.0), (300.0, 40.0))]
