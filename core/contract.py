@@ -274,6 +274,9 @@ def _diagnose(data):
     problem, size = problem_from_json(data)
     validation.check_values(problem)
     outside = image_warnings(problem, size)
+    if isinstance(data, dict) and ("lines" in data or "priors" in data):
+        # What lines and priors determine is known only by solving them (line_solver.py): its warnings.
+        return outside + _solve_lines(data, problem, size)["warnings"]
     return outside + solver.diagnose(problem)
 
 

@@ -186,3 +186,16 @@ def test_every_output_number_is_finite_json():
     out = solve_json(lines_input(cam, segments(cam, room_edges(), noise=0.5)))
     text = json.dumps(out, allow_nan=False)  # raises on NaN or infinity
     assert "lines" in json.loads(text)
+
+
+def test_diagnose_json_of_lines_says_what_the_solve_would():
+    from core.contract import diagnose_json
+
+    cam = house_camera()
+    lines = [line for line in segments(cam, house_edges()) if line["direction"] != "z"]
+    warned = diagnose_json(lines_input(cam, lines, focal_length={"value": 900.0, "sigma": 0}))
+    assert any("not perpendicular as assigned" in w for w in warned)
+    data = lines_input(cam, lines)
+    del data["priors"]["reference"]
+    with pytest.raises(ResectionError, match="scale is undetermined"):
+        diagnose_json(data)
