@@ -352,6 +352,8 @@ def test_lines_origin_and_reference_alone_give_the_true_camera(api, tmp_image):
 def test_noisy_lines_flag_the_worst_and_give_standard_errors(api, tmp_image):
     cam, truth = _lines_scene(api, tmp_image, noise=0.5)
     result = api.solve(cam)
+    # What the panel shows: a converged solve, without "the refinement stopped" warning.
+    assert result["converged"], result["warnings"]
     std = result["std_errors"]
     assert std is not None and std["focal_length"] > 0
     err = [abs(a - b) for a, b in zip(cam.matrix_world.translation, truth.matrix_world.translation)]
