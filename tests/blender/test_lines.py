@@ -516,3 +516,30 @@ def test_scripting_api_adds_lines_and_refuses_bad_ones(api, tmp_image):
         with pytest.raises(api.ResectionError, match=words):
             api.add_line(cam, *args)
     assert _lines(cam) == [("L1", "-y", (10.0, 20.0), (300.0, 40.0))]
+
+
+def test_a_line_through_two_control_points_and_one_along_two_others(api, tmp_image):
+    scene = bpy.context.scene
+    truth = helpers.true_camera()
+    cam, empties = helpers.make_match(api, tmp_image(800, 600), truth, n=6, seed=4)
+    a, b, c, d = (e.matrix_world.translation for e in empties[:4])
+    line_tool = _module("line_tool")
+    on = line_tool.add_line(
+        cam, helpers.pixel_of(scene, truth, a.lerp(b, 0.2)), helpers.pixel_of(scene, truth, a.lerp(b, 0.7))
+    )
+    on.use_through, on.through_a, on.through_b = True, empties[0], empties[1]
+    along = line_tool.add_line(
+        cam, helpers.pixel_of(scene, truth, c), helpers.pixel_of(scene, truth, c + (d - c) * 0.5)
+    )
+    along.direction, along.direction_from, along.direction_to = "POINTS", empties[2], empties[3]
+    data = _module("photo_problem").problem_input(cam, scene)
+    pair_names = [p.name for p in cam.photo_match.points]
+    assert data["lines"][0]["through"] == pair_names[:2] and "direction" not in data["lines"][0]
+    assert data["lines"][1]["direction"] == pair_names[2:4]
+    result = api.solve(cam)
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
+    assert max(abs(r) for line in result["lines"] for r in line["residuals"]) < 1e-3
+    # A line naming a control point that is not paired in this photo is refused by name.
+    cam.photo_match.points.remove(3)
+    with pytest.raises(api.ResectionError, match="not paired in this photo"):
+        api.solve(cam)
