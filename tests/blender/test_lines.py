@@ -543,3 +543,26 @@ def test_a_line_through_two_control_points_and_one_along_two_others(api, tmp_ima
     cam.photo_match.points.remove(3)
     with pytest.raises(api.ResectionError, match="not paired in this photo"):
         api.solve(cam)
+
+
+def test_priors_reach_the_core_in_its_units_and_a_height_gives_the_scale(api, tmp_image):
+    cam, truth = _lines_scene(api, tmp_image)
+    pm = cam.photo_match
+    pr = pm.priors
+    pr.use_focal, pr.focal_mm, pr.focal_sigma_mm = True, 35.0, 0.36
+    pr.use_centre, pr.centre_sigma_px = True, 5.0
+    pr.use_roll, pr.roll_sigma_deg = True, 2.0
+    pm.reference.use_distance = False
+    pr.use_height, pr.height, pr.height_sigma = True, 3.0, 0.0  # the true camera is 3 above Z = 0
+    data = _module("photo_problem").problem_input(cam, bpy.context.scene)
+    priors = data["priors"]
+    # 35 mm on the 36 mm sensor across 800 px: 777.8 px; its sigma 0.36 mm: 8 px.
+    assert priors["focal_length"] == pytest.approx({"value": 35.0 / 36.0 * 800, "sigma": 8.0})
+    assert priors["principal_point"] == {"value": [400.0, 300.0], "sigma": 5.0}
+    assert priors["roll"] == {"value": 0.0, "sigma": 2.0}
+    assert priors["height"] == {"value": 3.0, "sigma": 0.0, "plane": 0.0}
+    assert data["solve"]["focal_length"] and data["solve"]["principal_point"]
+    assert "reference" not in priors
+    result = api.solve(cam)
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-3)
+    assert any("height" in words for words in result["constraints"])
