@@ -18,7 +18,8 @@ from core.closed_forms.fspy_camera import camera_from_fspy
 from core.formats.fspy_file import read_fspy
 from tests.blender.env import MODULE
 
-DEFAULTS = Path(__file__).resolve().parents[1] / "data" / "fspy" / "defaults.fspy"
+DATA = Path(__file__).resolve().parents[1] / "data" / "fspy"
+DEFAULTS = DATA / "defaults.fspy"
 RAW = DEFAULTS.read_bytes()
 
 
@@ -73,14 +74,18 @@ def _only_photo_match():
     return cams[0]
 
 
-def test_fspy_default_project_gives_fspys_camera_then_our_least_squares(api):
-    fspy = camera_from_fspy(read_fspy(RAW))
-    assert _import(DEFAULTS) == {"FINISHED"}
+@pytest.mark.parametrize("path", sorted(DATA.glob("*.fspy")), ids=lambda p: p.name)
+def test_fspy_projects_give_fspys_camera_then_our_least_squares(api, path):
+    project = read_fspy(path.read_bytes())
+    fspy = camera_from_fspy(project)
+    assert _import(path) == {"FINISHED"}
     cam = _only_photo_match()
     pm = cam.photo_match
-    # The photo is packed into the .blend, with fSpy's lines along X and Y, and the origin.
-    assert pm.image.packed_file is not None and tuple(pm.image.size) == (993, 577)
-    assert [line.direction for line in pm.lines] == ["x", "x", "y", "y"]
+    # The photo is packed into the .blend, with fSpy's lines along their axes, and the origin.
+    assert pm.image.packed_file is not None and tuple(pm.image.size) == project.image_size
+    assert [line.direction for line in pm.lines] == [
+        v.axis for v in project.vanishing_points for _ in range(2)
+    ]
     assert pm.reference.use_origin and pm.reference.use_distance
     assert pm.use_image_centre and not pm.solve_principal_point and pm.solve_focal
     # Then solved by the least squares: for two segments per vanishing point it is fSpy's camera.
