@@ -4,9 +4,9 @@
 `problem_input` reads the pairs (control points through matrix_world, so parented Empties work),
 the photo's size and the camera's interior orientation into the core's JSON contract ("px" units),
 with the lines drawn on the photo and the camera priors (`lines_input`, `priors_input`: the
-contract of docs issue 11, "lines" and "priors"); `apply_result` also writes each line's residuals.
-`apply_result` writes a solution to the camera: matrix_world, lens and shift, so that Blender's own
-projection of every control point lands on its picked pixel.
+contract's "lines" and "priors", issue 11). `apply_result` writes a solution to the camera:
+matrix_world, lens and shift, so that Blender's own projection of every control point lands on its
+picked pixel, and each line's residuals to the line.
 """
 
 import json
