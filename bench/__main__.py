@@ -28,7 +28,7 @@ import numpy as np
 from core import Problem, ResectionError, solve
 from synth import scenes
 
-from . import THREADS
+from . import THREADS, lines
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -424,6 +424,7 @@ def main(argv):
         accuracy(rng, sizes=(6,), count=20)
         focal(rng, count=10)
         blunders(rng, count=20)
+        lines.run(rng, count=10)
     elif "--speed" in argv:
         speed(rng)
         robust_speed(rng)
@@ -433,6 +434,8 @@ def main(argv):
     elif "--figures" in argv:  # the accuracy and blunder figures only
         accuracy(rng)
         blunders(rng)
+    elif "--lines" in argv:  # fSpy's closed form against our least squares of lines (bench/lines.py)
+        lines.run(rng)
     else:
         speed(rng)
         robust_speed(rng)
@@ -440,6 +443,7 @@ def main(argv):
         accuracy(rng)
         focal(rng)
         blunders(rng)
+        lines.run(rng)
     boge()
     print(f"Load average at the end (1, 5, 15 min): {os.getloadavg()}")
 

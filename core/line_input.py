@@ -64,8 +64,27 @@ class PhotoPriors:
         return any(v is not None for v in values) or bool(self.distances or self.axes)
 
 
-def _to_photo(points, size):
-    return interior.pixel_to_photo(points, size) if size else np.asarray(points, dtype=float)
+# An image position this far past the photo's edge (in widths / heights) cannot have been drawn on it,
+# as for the points (contract.OUTSIDE_REFUSED); mm positions beyond this are refused.
+OUTSIDE = 1.0
+MAX_MM = 1e6
+
+
+def _to_photo(points, size, what):
+    """Image positions in the photo frame; one error when they cannot lie on the photo."""
+    p = np.asarray(points, dtype=float)
+    if size:
+        w, h = size
+        past = np.maximum(np.maximum(-p, p - np.array([w, h])), 0.0)
+        if np.any(past > OUTSIDE * np.array([w, h])):
+            raise ResectionError(
+                f"{what} lies far outside the {w:g} x {h:g} pixel photo, so it cannot have been drawn on it: "
+                "check image_size, the order of u and v, and the units"
+            )
+        return interior.pixel_to_photo(p, size)
+    if np.any(np.abs(p) > MAX_MM):
+        raise ResectionError(f"{what} is beyond {MAX_MM:g} image units from the centre: check the units")
+    return p
 
 
 def _sigma(spec, where, default=None):
@@ -153,7 +172,15 @@ def segments_from_json(items, size, worlds, where_photo="the input"):
         enabled = as_flag(item.get("enabled", True), f"{where}: enabled")
         out.append(
             Segment(
-                name, _to_photo(ends, size), direction, label, sigma, enabled, through, through_names, axis
+                name,
+                _to_photo(ends, size, f"{where}: an endpoint"),
+                direction,
+                label,
+                sigma,
+                enabled,
+                through,
+                through_names,
+                axis,
             )
         )
     return out
@@ -178,12 +205,18 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
     if "principal_point" in spec:
         pp = as_mapping(spec["principal_point"], "priors.principal_point", {"value", "sigma"})
         if "value" in pp:
-            value = _to_photo(as_vector(pp["value"], 2, "priors.principal_point: value"), size)
+            value = _to_photo(
+                as_vector(pp["value"], 2, "priors.principal_point: value"), size, "priors.principal_point"
+            )
         else:
             value = np.zeros(2)  # the image centre is the photo frame's origin
         out.principal_point = (np.asarray(value, dtype=float), _sigma(pp, "priors.principal_point"))
     if "roll" in spec:
         out.roll = _value_sigma(spec["roll"], "priors.roll")
+        if abs(out.roll[0]) > 180.0:
+            raise ResectionError(
+                f"priors.roll: value must be an angle from -180 to 180 deg, got {out.roll[0]:g}"
+            )
     if "height" in spec:
         h = as_mapping(spec["height"], "priors.height", {"value", "sigma", "plane"})
         value = as_number(required(h, "value", "priors.height"), "priors.height: value")
@@ -195,7 +228,9 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
         out.height = (value, _sigma(h, "priors.height"), plane)
     if "origin" in spec:
         o = as_mapping(spec["origin"], "priors.origin", {"image", "sigma"})
-        point = _to_photo(as_vector(required(o, "image", "priors.origin"), 2, "priors.origin: image"), size)
+        point = _to_photo(
+            as_vector(required(o, "image", "priors.origin"), 2, "priors.origin: image"), size, "priors.origin"
+        )
         sigma = _sigma(o, "priors.origin", DEFAULT_SIGMA)
         if not sigma > 0.0:
             raise ResectionError(f"priors.origin: sigma must be positive (image units), got {sigma:g}")
@@ -220,7 +255,7 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
             raise ResectionError(f"priors.reference: length must be positive, got {length:g}")
         out.reference = {
             "axis": axis,
-            "image": np.asarray(_to_photo(image, size), dtype=float),
+            "image": np.asarray(_to_photo(image, size, "priors.reference: an image point"), dtype=float),
             "length": length,
             "sigma": _sigma(r, "priors.reference"),
         }

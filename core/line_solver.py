@@ -266,9 +266,15 @@ def _undetermined_message(names, spec, groups_found, have_points):
                 "so the "
                 "focal length is undetermined: give a focal length prior (for example from EXIF)"
             )
+        single = [g.label for g in groups_found if len(g.members) == 1]
+        hint = (
+            f" (the lines along {', '.join(single)}: one segment each, a vanishing point needs two)"
+            if single
+            else ""
+        )
         return (
             "the focal length is undetermined: draw lines along two perpendicular axes, or give a focal "
-            "length prior"
+            f"length prior{hint}"
         )
     if any(n in names for n in parameters.STATION):
         if spec.origin is not None and not have_points and spec.reference is None and spec.height is None:
@@ -306,6 +312,10 @@ def solve(problem, segments, spec):
         if how and not any(c.startswith(how.split(":")[0]) for c in constraints):
             constraints.append(how)
     warnings = list(st.warnings)
+    if not any(s.enabled for s in segments) and not len(idx):
+        raise ResectionError(
+            "there is nothing to solve from: draw lines along the axes, or add control points"
+        )
     if st.cam_to_world is None:
         pts_world = obs_world
         pts_photo = obs_photo
@@ -324,6 +334,7 @@ def solve(problem, segments, spec):
         st.cam_to_world, st.station, st.focal, st.principal_point = r0, c0_station, f0, pp0
         constraints.append(how)
 
+    _check_focal(problem, st.focal, segments, obs_photo)
     if spec.origin is not None:
         obs_world = np.r_[obs_world, np.zeros((1, 3))]
         obs_photo = np.r_[obs_photo, spec.origin[0][None]]
@@ -394,6 +405,7 @@ def solve(problem, segments, spec):
         missing = line_checks.undetermined(normal, names) or names
         raise ResectionError(_undetermined_message(missing, spec, st.directions, len(idx) > 0))
     warnings += _roll_warning(spec, state)
+    warnings += _reference_warning(spec, setup, state)
     return _result(
         problem,
         setup,
@@ -431,6 +443,66 @@ def _prior_items(spec, interior, scale):
             )
         )
     return items
+
+
+# A focal length outside this range of the photo's half-diagonal is no lens (fields of view of 179.9
+# and 0.1 deg).
+FOCAL_RANGE = (1e-3, 1e3)
+# Reference image points farther than this many origin sigmas from the axis line through the origin
+# get a warning; priors more than this many sigmas off the solution too.
+OFF_LINE_SIGMAS = 5.0
+PRIOR_SIGMAS = 4.0
+
+
+def _check_focal(problem, focal, segments, photo):
+    """One error for a focal length that no lens has, for the size of this photo."""
+    if problem.image_size is not None:
+        half = 0.5 * float(np.hypot(*problem.image_size))
+    else:
+        ends = [s.ends for s in segments] + [photo]
+        pts = np.concatenate([np.reshape(e, (-1, 2)) for e in ends])
+        half = float(np.max(np.linalg.norm(pts, axis=1))) if len(pts) else 0.0
+    if half > 0.0 and not FOCAL_RANGE[0] * half <= focal <= FOCAL_RANGE[1] * half:
+        fov = math.degrees(2.0 * math.atan(half / focal))
+        raise ResectionError(
+            f"the focal length {focal:.4g} is no lens for this photo (a diagonal field of view of {fov:.3g} "
+            "deg): "
+            "check its value and units (mm or px)"
+        )
+
+
+def _reference_warning(spec, setup, state):
+    """A warning when the reference's image points are off the image of its axis through the origin."""
+    if spec.reference is None or spec.origin is None:
+        return []
+    origin = (-setup.centroid / setup.scale - state.station) @ state.cam_to_world
+    axis = vanishing.axis_vector(spec.reference["axis"]) @ state.cam_to_world
+    line = np.cross(lines.homogeneous(origin[None], state)[0], lines.homogeneous(axis[None], state)[0])
+    ends = ((spec.reference["image"] - setup.pp0) / setup.c0)[None]
+    off = float(np.max(np.abs(lines.signed_distances(ends, line[None])))) * setup.c0
+    if off > OFF_LINE_SIGMAS * spec.origin[1]:
+        return [
+            f"the reference distance's image points are {off:.3g} image units off the "
+            f"{spec.reference['axis']} axis "
+            "through the origin: place them on that line"
+        ]
+    return []
+
+
+def _prior_warnings(prior_out):
+    out = []
+    for entry in prior_out:
+        norm = entry["normalised"]
+        if norm is None or entry["name"] == "origin":
+            continue
+        size = float(np.linalg.norm(np.atleast_1d(norm)))
+        if size > PRIOR_SIGMAS:
+            out.append(
+                f"the {entry['name'].replace('_', ' ')} prior is {size:.1f} standard deviations off the "
+                "solution: "
+                "it contradicts the lines and points; check its value and sigma"
+            )
+    return out
 
 
 def _roll_warning(spec, state):
@@ -552,6 +624,7 @@ def _result(
                 "normalised": float(np.linalg.norm(r) * math.sqrt(setup.obs_weights[k])),
             }
         )
+    warnings += _prior_warnings(prior_out)
     v = residuals[idx] if len(idx) else np.zeros((0, 2))
     if len(idx):
         rms = float(np.sqrt(np.sum(v * v) / len(idx)))

@@ -66,7 +66,7 @@ def homogeneous(q, state):
     return np.stack([f * q[:, 0] - p[0] * q[:, 2], f * q[:, 1] - p[1] * q[:, 2], -q[:, 2]], axis=1)
 
 
-def _signed_distances(ends, line):
+def signed_distances(ends, line):
     """Signed distances (n, 2) of both endpoints from the homogeneous lines (n, 3), left positive."""
     norm = np.hypot(line[:, 0], line[:, 1])
     norm = np.where(norm > 0.0, norm, 1.0)  # a line at infinity (never for a fitted camera)
@@ -87,12 +87,12 @@ def line_residuals(lines, state):
     if d.any():
         vp = homogeneous(lines.directions[d] @ state.cam_to_world, state)
         mid = lines.ends[d].mean(axis=1)
-        out[d] = _signed_distances(lines.ends[d], np.cross(np.c_[mid, np.ones(len(mid))], vp))
+        out[d] = signed_distances(lines.ends[d], np.cross(np.c_[mid, np.ones(len(mid))], vp))
     t = lines.is_through
     if t.any():
         a = homogeneous((lines.through[t, 0] - state.station) @ state.cam_to_world, state)
         b = homogeneous((lines.through[t, 1] - state.station) @ state.cam_to_world, state)
-        out[t] = _signed_distances(lines.ends[t], np.cross(a, b))
+        out[t] = signed_distances(lines.ends[t], np.cross(a, b))
     return out
 
 

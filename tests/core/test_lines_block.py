@@ -9,7 +9,7 @@ import pytest
 from core import ResectionError
 from core.block.contract import adjust_json
 from core.contract import solve_json
-from tests.core.lines_scenes import SIZE, Camera, house_camera, house_edges, look_at, segments
+from synth.line_scenes import SIZE, Camera, house_camera, house_edges, look_at, segments
 
 CONTROL = {
     "C1": [0, 0, 0],

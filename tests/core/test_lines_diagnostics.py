@@ -14,7 +14,7 @@ import pytest
 
 from core import ResectionError
 from core.contract import solve_json
-from tests.core.lines_scenes import (
+from synth.line_scenes import (
     SIZE,
     Camera,
     house_camera,
@@ -199,3 +199,60 @@ def test_diagnose_json_of_lines_says_what_the_solve_would():
     del data["priors"]["reference"]
     with pytest.raises(ResectionError, match="scale is undetermined"):
         diagnose_json(data)
+
+
+def test_a_direction_with_one_segment_is_named_when_the_focal_length_is_undetermined():
+    cam = house_camera()
+    lines = segments(cam, house_edges())
+    few = [line for line in lines if line["direction"] == "x"] + [
+        next(line for line in lines if line["direction"] == "y")
+    ]
+    with pytest.raises(ResectionError, match=r"focal length is undetermined.*lines along y: one segment"):
+        solve_json(lines_input(cam, few))
+
+
+def test_reference_points_off_the_axis_line_are_warned_about():
+    cam = house_camera()
+    data = lines_input(cam, segments(cam, house_edges()))
+    ref = np.array(data["priors"]["reference"]["image"])
+    data["priors"]["reference"]["image"] = (ref + [0.0, 40.0]).tolist()  # 40 px below the x axis
+    out = solve_json(data)
+    assert any("off the x axis through the origin" in w for w in out["warnings"])
+    clean = solve_json(lines_input(cam, segments(cam, house_edges())))
+    assert not any("off the x axis" in w for w in clean["warnings"])
+
+
+def test_a_prior_that_contradicts_the_lines_is_warned_about():
+    cam = house_camera()
+    lines = segments(cam, house_edges(), noise=0.5, rng=np.random.default_rng(2))
+    out = solve_json(lines_input(cam, lines, focal_length={"value": 1300.0, "sigma": 5.0}))
+    assert any("focal length prior is" in w and "contradicts" in w for w in out["warnings"])
+    fits = solve_json(lines_input(cam, lines, focal_length={"value": 1500.0, "sigma": 5.0}))
+    assert not any("contradicts" in w for w in fits["warnings"])
+
+
+@pytest.mark.parametrize(
+    "where, words",
+    [
+        ("endpoint", "endpoint lies far outside"),
+        ("origin", "priors.origin lies far outside"),
+        ("focal", "no lens for this photo"),
+        ("roll", "from -180 to 180"),
+        ("nothing", "nothing to solve from"),
+    ],
+)
+def test_impossible_values_are_refused_in_words(where, words):
+    cam = house_camera()
+    data = lines_input(cam, segments(cam, house_edges()))
+    if where == "endpoint":
+        data["lines"][0]["endpoints"][0] = [1e300, 5.0]
+    elif where == "origin":
+        data["priors"]["origin"]["image"] = [960.0, -3000.0]
+    elif where == "focal":
+        data["priors"]["focal_length"] = {"value": 1e-9, "sigma": 0}
+    elif where == "roll":
+        data["priors"]["roll"] = {"value": 1e308, "sigma": 1.0}
+    else:
+        data["lines"] = [dict(line, enabled=False) for line in data["lines"]]
+    with pytest.raises(ResectionError, match=words):
+        solve_json(data)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from core.contract import solve_json
-from tests.core.lines_scenes import house_camera, house_edges, room_camera, room_edges, segments
+from synth.line_scenes import house_camera, house_edges, room_camera, room_edges, segments
 from tests.core.test_vanishing import STATE, fspy_oracle, rot_err
 
 FSPY_AXES = {

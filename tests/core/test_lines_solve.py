@@ -15,7 +15,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from core.contract import solve_json
-from tests.core.lines_scenes import SIZE, house_camera, house_edges, room_camera, room_edges, segments
+from synth.line_scenes import SIZE, house_camera, house_edges, room_camera, room_edges, segments
 
 AXES = {"x": [1.0, 0, 0], "y": [0, 1.0, 0], "z": [0, 0, 1.0]}
 

@@ -6,7 +6,7 @@ import pytest
 
 from core.closed_forms import line_start, vanishing
 from core.line_input import PhotoPriors, segments_from_json
-from tests.core.lines_scenes import SIZE, house_camera, house_edges, room_camera, room_edges, segments
+from synth.line_scenes import SIZE, house_camera, house_edges, room_camera, room_edges, segments
 
 E = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
 

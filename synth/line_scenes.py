@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Synthetic scenes for the line tests: a room and a house, their edges projected through a known camera.
+"""Synthetic scenes with straight edges: a room and a house, projected through a known camera.
 
-Every number here is the truth the tests compare against; nothing is computed by the code under test.
+For the line tests (tests/core/test_lines_*.py) and the benchmark (bench/lines.py). Every number here
+is the truth they compare against; nothing is computed by the code under test.
 The camera convention is the core's: cam_to_world's columns are the camera axes (x right, y up, the
 camera looks along -z), pixels u right and v down with the image centre at (w / 2, h / 2).
 """
@@ -57,7 +58,7 @@ def room_edges():
     shelves, seen from the opposite corner: -x and -y point into the scene (fSpy's sign)."""
     e = []
     for z in (0.0, 0.9, 2.1, 3.0):
-        e.append((f"wall_y0_x_{z}", "-x", (0.3, 0.0, z), (5.5, 0.0, z)))
+        e.append((f"wall_y0_x_{z}", "-x", (0.3, 0.0, z), (3.6, 0.0, z)))
     for z in (0.0, 1.0, 2.2, 3.0):
         e.append((f"wall_x0_y_{z}", "-y", (0.0, 0.4, z), (0.0, 4.6, z)))
     for x in (0.0, 1.5, 2.5, 4.0):
