@@ -59,6 +59,18 @@ class Lines:
         """The number of rows: one per direction segment, two per through segment."""
         return int(len(self.names) + np.count_nonzero(self.is_through))
 
+    def subset(self, mask):
+        """The segments selected by a boolean mask."""
+        names = [n for n, m in zip(self.names, mask) if m]
+        return Lines(
+            names,
+            self.ends[mask],
+            self.sigma[mask],
+            self.directions[mask],
+            self.through[mask],
+            self.is_through[mask],
+        )
+
 
 def homogeneous(q, state):
     """The homogeneous scaled photo point of camera-frame vectors q (n, 3) (module docstring)."""
@@ -106,6 +118,54 @@ def line_rows(lines, state, c0):
     return np.concatenate([first, second])
 
 
+def _skew(v):
+    """[v]x for every row of v (n, 3): [v]x w = v x w."""
+    z = np.zeros(len(v))
+    return np.stack(
+        [
+            np.stack([z, -v[:, 2], v[:, 1]], 1),
+            np.stack([v[:, 2], z, -v[:, 0]], 1),
+            np.stack([-v[:, 1], v[:, 0], z], 1),
+        ],
+        axis=1,
+    )
+
+
+def direction_jacobian(lines, state):
+    """d(r_1)/d(the 12 selfcal parameters) of every direction segment (scaled units), analytically.
+
+    r_1 = -s (e_1 . l_xy + l_3) / |l_xy| with l = m x v (the sign s fixed by the drawing order), v = K q
+    for q = M d: dr/dl = -s (e / |l_xy| - (e . l) (l_x, l_y, 0) / |l_xy|^3) with e = (e_1, 1);
+    dl/dv = [m]x; dv/dq = [[f, 0, -p_x], [0, f, -p_y], [0, 0, -1]], dv/df = (q_x, q_y, 0),
+    dv/dp = (-q_z, 0, 0), (0, -q_z, 0); and q turns with the local rotation w as q + q x w, so
+    dq/dw = [q]x (collinearity.py). The station does not enter.
+    """
+    d = ~lines.is_through
+    ends = lines.ends[d]
+    q = lines.directions[d] @ state.cam_to_world
+    v = homogeneous(q, state)
+    mid = np.c_[ends.mean(axis=1), np.ones(len(q))]
+    line = np.cross(mid, v)
+    norm = np.hypot(line[:, 0], line[:, 1])
+    norm = np.where(norm > 0.0, norm, 1.0)
+    e = np.c_[ends[:, 0], np.ones(len(q))]
+    along = -line[:, 1] * (ends[:, 1, 0] - ends[:, 0, 0]) + line[:, 0] * (ends[:, 1, 1] - ends[:, 0, 1])
+    sign = np.where(along >= 0.0, -1.0, 1.0)
+    el = np.sum(e * line, axis=1)
+    lxy = np.c_[line[:, :2], np.zeros(len(q))]
+    dr_dl = sign[:, None] * (e / norm[:, None] - (el / norm**3)[:, None] * lxy)
+    dr_dv = np.einsum("ni,nij->nj", dr_dl, _skew(mid))
+    f, p = state.f, state.p
+    dv_dq = np.array([[f, 0.0, -p[0]], [0.0, f, -p[1]], [0.0, 0.0, -1.0]])
+    dr_dq = dr_dv @ dv_dq
+    out = np.zeros((len(q), 12))
+    out[:, 3:6] = np.einsum("ni,nij->nj", dr_dq, _skew(q))
+    out[:, selfcal.FOCAL] = dr_dv[:, 0] * q[:, 0] + dr_dv[:, 1] * q[:, 1]
+    out[:, selfcal.PPX] = -dr_dv[:, 0] * q[:, 2]
+    out[:, selfcal.PPY] = -dr_dv[:, 1] * q[:, 2]
+    return out
+
+
 class Model:
     """Points, segments and priors of one photo, for the parameters `free` (selfcal layout).
 
@@ -118,6 +178,8 @@ class Model:
         self.free = np.asarray(sorted(free), dtype=int)
         self.size = len(self.free)
         self.sqrt_w2 = np.sqrt(refine.pair_weights(weights))  # (2N, 1)
+        self.n_direction = int(np.count_nonzero(~lines.is_through))
+        self._through = lines.subset(lines.is_through)
 
     def _point_rows(self, state):
         if len(self.world) == 0:
@@ -130,6 +192,13 @@ class Model:
     def other_rows(self, state):
         """The whitened rows of the segments and the priors."""
         rows = [line_rows(self.lines, state, self.c0)]
+        if self.priors is not None:
+            rows.append(self.priors.rows(state))
+        return np.concatenate(rows)
+
+    def _numeric_rows(self, state):
+        """The rows differentiated numerically: segments on 3D lines and the priors."""
+        rows = [line_rows(self._through, state, self.c0)]
         if self.priors is not None:
             rows.append(self.priors.rows(state))
         return np.concatenate(rows)
@@ -148,22 +217,27 @@ class Model:
         return (cost if math.isfinite(cost) else math.inf), (v, q)
 
     def jacobian(self, state, q=None):
-        """d(computed)/d(free), whitened: analytic for the points, central differences for the rest."""
+        """d(computed)/d(free), whitened: analytic for the points and the direction segments, central
+        differences for the rest."""
         if q is None:
             q = self._point_rows(state)[1]
         parts = []
         if len(self.world):
             jp = selfcal.jacobian_from(q, state, self.free) * self.c0 * self.sqrt_w2
             parts.append(jp)
-        cols = []
-        for j in range(self.size):
-            step = np.zeros(self.size)
-            step[j] = DIFF_STEP
-            plus = self.other_rows(self.update(state, step))
-            minus = self.other_rows(self.update(state, -step))
-            # Rows are observed - computed: the derivative of the computed value is minus theirs.
-            cols.append(-(plus - minus) / (2.0 * DIFF_STEP))
-        parts.append(np.stack(cols, axis=1))
+        d = ~self.lines.is_through
+        # Rows are observed - computed, r_1 sqrt(2) c0 / sigma: the computed value's derivative is minus.
+        factor = -math.sqrt(2.0) * self.c0 / self.lines.sigma[d]
+        parts.append(direction_jacobian(self.lines, state)[:, self.free] * factor[:, None])
+        if self._through.rows or (self.priors is not None and self.priors.count):
+            cols = []
+            for j in range(self.size):
+                step = np.zeros(self.size)
+                step[j] = DIFF_STEP
+                plus = self._numeric_rows(self.update(state, step))
+                minus = self._numeric_rows(self.update(state, -step))
+                cols.append(-(plus - minus) / (2.0 * DIFF_STEP))
+            parts.append(np.stack(cols, axis=1))
         return np.concatenate(parts, axis=0)
 
     def normal_equations(self, state, evaluation):

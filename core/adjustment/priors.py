@@ -40,12 +40,13 @@ def _wrap_deg(a):
 def axis_parameters(station, cam_to_world, rays_cam, origin, axis):
     """Parameters s of the points of the line origin + s axis nearest each camera ray (world frame)."""
     out = []
+    b = origin - station
     for ray in rays_cam:
         r = cam_to_world @ ray
-        a = np.stack([r, -axis], axis=1)
-        # Least squares in (t, s) of station + t r = origin + s axis.
-        t_s = np.linalg.lstsq(a, origin - station, rcond=None)[0]
-        out.append(float(t_s[1]))
+        # Least squares in (t, s) of station + t r = origin + s axis: the 2x2 normal equations.
+        rr, ra, aa = r @ r, r @ axis, axis @ axis
+        det = rr * aa - ra * ra
+        out.append(float((ra * (r @ b) - rr * (axis @ b)) / det) if det > 0.0 else math.nan)
     return out
 
 
