@@ -430,18 +430,14 @@ def _prior_items(spec, interior, scale):
     if interior.pp_free and spec.principal_point is not None:
         items.append(priors.Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
     if spec.roll is not None:
-        items.append(priors.Prior("roll", spec.roll[0], spec.roll[1] or priors.FIXED_SIGMA))
+        items.append(priors.soft("roll", spec.roll[0], spec.roll[1], 1.0))
     if spec.height is not None:
         value, sigma, plane = spec.height
-        items.append(priors.Prior("height", value, sigma or priors.FIXED_SIGMA * value, {"plane": plane}))
+        items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
     if spec.reference is not None:
         ref = spec.reference
         extra = {"axis": vanishing.axis_vector(ref["axis"]), "image": ref["image"]}
-        items.append(
-            priors.Prior(
-                "reference", ref["length"], ref["sigma"] or priors.FIXED_SIGMA * ref["length"], extra
-            )
-        )
+        items.append(priors.soft("reference", ref["length"], ref["sigma"], ref["length"], extra))
     return items
 
 
@@ -608,9 +604,8 @@ def _result(
     prior_out = []
     for p in setup.prior_items:
         r = pri.residual(p, state)
-        fixed = p.sigma <= priors.FIXED_SIGMA * max(1.0, abs(float(np.max(np.abs(np.atleast_1d(p.value))))))
         prior_out.append(
-            {"name": p.name, "residual": r, "normalised": None if fixed else _number(r / p.sigma)}
+            {"name": p.name, "residual": r, "normalised": None if p.fixed else _number(r / p.sigma)}
         )
     if "origin" in setup.obs_names:
         k = setup.obs_names.index("origin")

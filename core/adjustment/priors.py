@@ -7,7 +7,9 @@ lines.Model (the usual treatment of prior information as extra observations: Fö
 "Photogrammetric Computer Vision", 2016, sec. 4.2.7; Mikhail, "Observations and Least Squares", 1976,
 ch. 7). A focal length or principal point given as fixed (sigma 0) is held out of the unknowns
 instead (solve.py); a fixed roll, height or reference distance, which are functions of several
-unknowns, is a row with the tiny FIXED_SIGMA (relative to its value) instead of a hard constraint.
+unknowns, is a row with the small FIXED_SIGMA (relative to its value) instead of a hard constraint: no
+smaller, since the normal equations square the weights, and a row a million times heavier than the
+others leaves the directions it does not fix to rounding error (the refinement then crawls).
 
 The functions (world frame, image units):
 
@@ -25,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # A fixed soft prior's standard deviation, relative to its natural size (1 deg for the roll).
-FIXED_SIGMA = 1e-6
+FIXED_SIGMA = 1e-4
 
 
 def roll_deg(cam_to_world):
@@ -56,6 +58,14 @@ class Prior:
     value: object
     sigma: float
     extra: dict = field(default_factory=dict)
+    fixed: bool = False  # given with sigma 0: sigma is then FIXED_SIGMA of its size
+
+
+def soft(name, value, sigma, natural, extra=None):
+    """A Prior from the input's (value, sigma): sigma 0 (fixed) becomes FIXED_SIGMA * natural."""
+    if sigma > 0.0:
+        return Prior(name, value, sigma, extra or {})
+    return Prior(name, value, FIXED_SIGMA * natural, extra or {}, fixed=True)
 
 
 @dataclass

@@ -58,7 +58,7 @@ def build(photo, segments, spec):
     if spec.principal_point is not None and spec.principal_point[1] > 0.0:
         items.append(priors.Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
     if spec.roll is not None:
-        items.append(priors.Prior("roll", spec.roll[0], spec.roll[1] or priors.FIXED_SIGMA))
+        items.append(priors.soft("roll", spec.roll[0], spec.roll[1], 1.0))
     if line_set is None and not items:
         return None
     return PhotoRows(photo, line_set, items)

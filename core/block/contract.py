@@ -464,8 +464,9 @@ def _camera_rows_output(rows, st, p, lens, size):
             r = interior.photo_vectors_to_pixel(r)
         value = float(r) if r.ndim == 0 else _floats(r)
         norm = float(r / item.sigma) if r.ndim == 0 else _floats(r / item.sigma)
-        fixed = item.name == "roll" and item.sigma <= priors.FIXED_SIGMA
-        out["priors"].append({"name": item.name, "residual": value, "normalised": None if fixed else norm})
+        out["priors"].append(
+            {"name": item.name, "residual": value, "normalised": None if item.fixed else norm}
+        )
     return out
 
 

@@ -180,12 +180,22 @@ def orthogonality_warnings(groups, focal, pp):
     return out
 
 
+def _camera_direction(vp, focal, p):
+    """A vanishing point's camera direction for the start: its least-squares point even when the test
+    counts it at infinity within the noise (a far point is a better start than the parallel
+    direction, which is off by f / distance), the segments' direction only when there is no point."""
+    if vp.point is None:
+        return vp.camera_direction(focal, p)
+    d = np.array([vp.point[0] - p[0], -(vp.point[1] - p[1]), -focal])
+    return d / np.linalg.norm(d)
+
+
 def rotations(groups, focal, pp, roll=None):
     """Candidate cam_to_world matrices (the fSpy-sign one first) and how they were found, or ([], None)."""
     usable = [g for g in groups if g.vp is not None]
     p = v_down(pp)
     if len(usable) >= 2:
-        cams = [g.vp.camera_direction(focal, p) for g in usable]
+        cams = [_camera_direction(g.vp, focal, p) for g in usable]
         worlds = [g.vector for g in usable]
         out = []
         for signs in itertools.product((1.0, -1.0), repeat=min(len(cams), 2)):

@@ -253,3 +253,71 @@ def test_noisy_room_with_points_a_through_line_and_priors_is_at_the_independent_
     names = [p["name"] for p in out["priors"]]
     assert names == ["focal_length", "roll", "reference", "origin"]
     assert out["lines"][-1]["name"] == "ceiling" and len(out["lines"][-1]["residuals"]) == 2
+
+
+def test_the_direction_segments_derivatives_are_those_of_their_residuals():
+    """The analytic derivatives (lines.direction_jacobian) against central differences of the residuals."""
+    from core.adjustment import lines as line_model
+    from core.adjustment import selfcal
+    from core.geometry import rotation
+    from core.line_input import segments_from_json
+
+    cam = room_camera(pp_offset=(20.0, 10.0))
+    segs = segments_from_json(segments(cam, room_edges(), noise=1.0), SIZE, {})
+    c0, pp0 = 1100.0, np.array([5.0, -3.0])
+    n = len(segs)
+    model_lines = line_model.Lines(
+        [s.name for s in segs],
+        np.array([(s.ends - pp0) / c0 for s in segs]),
+        np.ones(n),
+        np.array([s.direction for s in segs]),
+        np.full((n, 2, 3), np.nan),
+        np.zeros(n, dtype=bool),
+    )
+    state = selfcal.State(np.array([0.1, 0.2, 0.3]), cam.cam_to_world, 1.05, np.array([0.01, -0.02]))
+    analytic = line_model.direction_jacobian(model_lines, state)
+    h = 1e-6
+
+    def r1(s):
+        return line_model.line_residuals(model_lines, s)[:, 0]
+
+    for j in range(9):
+        a, b = state.copy(), state.copy()
+        if j < 3:
+            a.station[j] += h
+            b.station[j] -= h
+        elif j < 6:
+            w = np.zeros(3)
+            w[j - 3] = h
+            a.cam_to_world = state.cam_to_world @ rotation.expm_so3(w)
+            b.cam_to_world = state.cam_to_world @ rotation.expm_so3(-w)
+        elif j == 6:
+            a.f += h
+            b.f -= h
+        else:
+            a.p[j - 7] += h
+            b.p[j - 7] -= h
+        numeric = (r1(a) - r1(b)) / (2 * h)
+        assert np.abs(analytic[:, j] - numeric).max() < 1e-8 * np.abs(analytic).max()
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_noise_free_cameras_are_recovered(seed):
+    """Cameras moved at random about the scenes (as bench/lines.py does), noise-free: the truth."""
+    from synth.line_scenes import Camera, look_at, roll
+
+    rng = np.random.default_rng(seed)
+    kind = "room" if seed % 2 else "house"
+    if kind == "room":
+        station = np.array([5.2, 4.4, 1.6]) + rng.uniform(-0.3, 0.3, 3)
+        target = np.array([1.0, 0.8, 1.2]) + rng.uniform(-0.4, 0.4, 3)
+    else:
+        station = np.array([-12.0, -14.0, 1.7]) + rng.uniform(-2.0, 2.0, 3) * [1, 1, 0.4]
+        target = np.array([4.0, 4.0, 3.0]) + rng.uniform(-1.5, 1.5, 3)
+    cam = Camera(station, roll(look_at(station, target), rng.uniform(-5, 5)), rng.uniform(900.0, 1800.0))
+    edges = room_edges() if kind == "room" else house_edges()
+    out = solve_json(lines_input(cam, segments(cam, edges)))
+    assert abs(out["focal_length"] - cam.focal) / cam.focal < 1e-9
+    assert np.linalg.norm(np.array(out["position"]) - cam.station) < 1e-9 * np.linalg.norm(cam.station)
+    assert rot_err(out["rotation"], cam.cam_to_world) < 1e-9
+    assert not out["warnings"]
