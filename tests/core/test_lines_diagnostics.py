@@ -256,3 +256,24 @@ def test_impossible_values_are_refused_in_words(where, words):
         data["lines"] = [dict(line, enabled=False) for line in data["lines"]]
     with pytest.raises(ResectionError, match=words):
         solve_json(data)
+
+
+def test_a_wrong_control_point_among_lines_is_named():
+    cam = house_camera()
+    rng = np.random.default_rng(4)
+    world = {"A": [10.0, 0, 6], "B": [0, 8, 0], "C": [5, 0, 3], "D": [0, 4, 5], "E": [2, 0, 1], "F": [0, 6, 2]}
+    pts = []
+    for name, w in world.items():
+        image = cam.project(np.array(w))[0] + rng.normal(0, 0.5, 2)
+        if name == "C":
+            image = image + [25.0, -18.0]
+        pts.append({"name": name, "world": w, "image": image.tolist()})
+    lines = segments(cam, house_edges(), noise=0.5, rng=rng)
+    for line in lines:
+        line["sigma"] = 0.5
+    data = {"image_units": "px", "image_size": list(SIZE), "principal_point": cam.pp.tolist(), "points": pts}
+    data["lines"] = lines
+    out = solve_json(data)
+    assert out["outliers"] == ["C"]
+    assert any("the pair C looks wrong" in w for w in out["warnings"])
+    assert not [line for line in out["lines"] if line["flag"]]
