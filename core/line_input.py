@@ -25,7 +25,8 @@ DEFAULT_SIGMA = 1.0
 @dataclass
 class Segment:
     """A segment on the photo: endpoints (2, 2) in the photo frame, its world direction (unit, signed
-    as given), a label for messages ("x", "A->B"), and for a segment on a 3D line its two points."""
+    as given), a label for messages (the axis name "x", or "A->B"), and for a segment on a 3D line its
+    two points."""
 
     name: str
     ends: np.ndarray
@@ -35,7 +36,6 @@ class Segment:
     enabled: bool = True
     through: np.ndarray | None = None  # (2, 3) world points
     through_names: tuple | None = None
-    axis: str | None = None  # the axis name when the direction is one
 
 
 @dataclass
@@ -139,7 +139,6 @@ def segments_from_json(items, size, worlds, where_photo="the input"):
         if "through" in item:
             a, b = _point_pair(item["through"], worlds, f"{where}: through")
             through, through_names = np.array([a, b]), tuple(item["through"])
-        axis = None
         if "direction" in item:
             d = item["direction"]
             if isinstance(d, str):
@@ -148,7 +147,7 @@ def segments_from_json(items, size, worlds, where_photo="the input"):
                         f"{where}: direction must be one of {', '.join(vanishing.AXIS_NAMES)} or two control "
                         f"point names [from, to], got {shown(d)}"
                     )
-                axis, direction, label = d, vanishing.axis_vector(d), d
+                direction, label = vanishing.axis_vector(d), d
             else:
                 a, b = _point_pair(d, worlds, f"{where}: direction")
                 direction, label = (b - a) / np.linalg.norm(b - a), f"{d[0]}->{d[1]}"
@@ -180,7 +179,6 @@ def segments_from_json(items, size, worlds, where_photo="the input"):
                 enabled,
                 through,
                 through_names,
-                axis,
             )
         )
     return out

@@ -234,10 +234,22 @@ def solve(problem, segments, spec):
         st = line_start.start(segments, spec, known_focal, known_pp, obs_world, obs_photo)
     if st.focal is None and interior.focal is not None:
         st = line_start.start(segments, spec, (interior.focal, None), known_pp, obs_world, obs_photo)
-    constraints = [c for c in st.constraints]
+    constraints = list(st.constraints)
     for how in (interior.focal_how, interior.pp_how):
-        if how and not any(c.startswith(how.split(":")[0]) for c in constraints):
+        if not how:
+            continue
+        same = [i for i, c in enumerate(constraints) if c.startswith(how.split(":")[0])]
+        if not same:
             constraints.append(how)
+        elif "prior" in how:
+            # A soft prior joins what the lines say: "focal length: from ... and the prior 1500 +- 20".
+            constraints[same[0]] += " and" + how.split(":", 1)[1]
+    if (
+        interior.pp_free
+        and spec.principal_point is None
+        and not any(c.startswith("principal") for c in constraints)
+    ):
+        constraints.append("principal point: solved with the rest, from the image centre")
     warnings = list(st.warnings)
     if not any(s.enabled for s in segments) and not len(idx):
         raise ResectionError(

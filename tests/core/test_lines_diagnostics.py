@@ -261,7 +261,8 @@ def test_impossible_values_are_refused_in_words(where, words):
 def test_a_wrong_control_point_among_lines_is_named():
     cam = house_camera()
     rng = np.random.default_rng(4)
-    world = {"A": [10.0, 0, 6], "B": [0, 8, 0], "C": [5, 0, 3], "D": [0, 4, 5], "E": [2, 0, 1], "F": [0, 6, 2]}
+    world = {"A": [10.0, 0, 6], "B": [0, 8, 0], "C": [5, 0, 3], "D": [0, 4, 5]}
+    world.update({"E": [2, 0, 1], "F": [0, 6, 2]})
     pts = []
     for name, w in world.items():
         image = cam.project(np.array(w))[0] + rng.normal(0, 0.5, 2)

@@ -321,3 +321,17 @@ def test_random_noise_free_cameras_are_recovered(seed):
     assert np.linalg.norm(np.array(out["position"]) - cam.station) < 1e-9 * np.linalg.norm(cam.station)
     assert rot_err(out["rotation"], cam.cam_to_world) < 1e-9
     assert not out["warnings"]
+
+
+def test_the_constraints_say_what_fixed_what():
+    cam = house_camera()
+    data = lines_input(cam, segments(cam, house_edges()), focal_length={"value": 1490.0, "sigma": 20.0})
+    out = solve_json(data)
+    assert out["constraints"] == [
+        "principal point: fixed",
+        "focal length: from the vanishing points of x and y and the prior 1490 +- 20",
+        "rotation: from the vanishing points of x and y and z",
+        "position: from the origin; scale: from the reference distance",
+    ]
+    assert [p["name"] for p in out["priors"]] == ["focal_length", "reference", "origin"]
+    assert out["priors"][1]["normalised"] is None  # the reference is fixed (no sigma given)
