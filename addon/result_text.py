@@ -43,9 +43,23 @@ def check(result, translate=_same):
 def headline(result, translate=_same):
     """'RMS 0.40 px, 26 pairs, 12 ms': how the last solve went, at a glance."""
     _ = translate
-    return _("RMS {rms:.2f} px, {n} pairs, {ms:.0f} ms").format(
-        rms=result["rms"], n=pairs_used(result), ms=1000.0 * result.get("solve_seconds", 0.0)
+    return _("RMS {rms:.2f} px, {used}, {ms:.0f} ms").format(
+        rms=result["rms"], used=used(result, translate), ms=1000.0 * result.get("solve_seconds", 0.0)
     )
+
+
+def used(result, translate=_same):
+    """'26 pairs', or '2 pairs, 8 lines' when lines were solved too."""
+    _ = translate
+    lines = lines_used(result)
+    if lines:
+        return _("{n} pairs, {k} lines").format(n=pairs_used(result), k=lines)
+    return _("{n} pairs").format(n=pairs_used(result))
+
+
+def lines_used(result):
+    """How many lines the solve used (those with residuals)."""
+    return sum(1 for r in result.get("lines", []) if r.get("residuals") is not None)
 
 
 def position(result, translate=_same, errors=True):
@@ -79,8 +93,10 @@ def interior(result, translate=_same):
     err = std.get("focal_length") if "focal_length" in solved else None
     lines = [_("focal length {f:.2f} px").format(f=result["focal_length"]) + _error(err, 2, _)]
     if "principal_point" in solved:
-        u0, v0 = result["principal_point"]
-        lines.append(_("principal point {u0:.1f}, {v0:.1f} px").format(u0=u0, v0=v0))
+        # One coordinate a line, each with its standard error: the sidebar is narrow.
+        pp_err = std.get("principal_point") or [None, None]
+        for name, value, e in zip(("u0", "v0"), result["principal_point"], pp_err):
+            lines.append(_("{name} {value:.1f} px").format(name=name, value=value) + _error(e, 1, _))
     dist = result.get("distortion") or {}
     if any(dist.values()):
         lines.append(_("k1 {k1:.5f}  k2 {k2:.5f}  k3 {k3:.5f}").format(**dist))
@@ -91,6 +107,32 @@ def flagged(result, translate=_same):
     """'flagged: A, B' for the pairs found wrong or swapped, else ''."""
     _ = translate
     return _("flagged: {names}").format(names=", ".join(result["outliers"])) if result.get("outliers") else ""
+
+
+def constraints(result):
+    """The core's words on which constraints fixed what ("focal length: from the vanishing points of
+    x and y"), one a line; the core's own text, as its warnings are."""
+    words = result.get("constraints") or []
+    return [words] if isinstance(words, str) else [str(w) for w in words]
+
+
+def line_residuals(result, translate=_same):
+    """[(line, is_alert)]: each line's RMS residual in px, the worst (or a flagged one) marked."""
+    _ = translate
+    lines = [r for r in result.get("lines", []) if r.get("rms") is not None]
+    if not lines:
+        return []
+    worst = max(lines, key=lambda r: r["rms"])["name"] if len(lines) > 1 else None
+    out = []
+    for r in lines:
+        text = _("line {name}: {rms:.2f} px").format(name=r["name"], rms=r["rms"])
+        alert = bool(r.get("flag")) or r["name"] == worst
+        if r.get("flag"):
+            text += _(" ({flag})").format(flag=r["flag"])
+        elif r["name"] == worst:
+            text += _(" (worst)")
+        out.append((text, alert))
+    return out
 
 
 def run(result, translate=_same):
@@ -106,8 +148,14 @@ def details(result, translate=_same):
         lines.append((check(result, translate), False))
     lines += [(line, False) for line in position(result, translate) + attitude(result, translate)]
     lines += [(line, False) for line in interior(result, translate)]
+    if "principal_point" not in result.get("solved", []):
+        u0, v0 = result["principal_point"]
+        text = translate("u0, v0 {u0:.1f}, {v0:.1f} px (fixed)").format(u0=u0, v0=v0)
+        lines.append((text, False))
     if flagged(result, translate):
         lines.append((flagged(result, translate), True))
+    lines += [(line, False) for line in constraints(result)]
+    lines += line_residuals(result, translate)
     lines.append((run(result, translate), False))
     return lines
 
@@ -132,11 +180,11 @@ def caption(result, name, residual_scale, translate=_same):
 def status(result, translate=_same):
     """One line for the status bar and the Info log (the standard errors are in the panel)."""
     _ = translate
-    return _("Solved: {fit}, {n} pairs; {position}; {attitude}; {run}").format(
+    return _("Solved: {fit}, {used}; {position}; {attitude}; {run}").format(
         fit=", ".join(
             [fit(result, translate)] + ([check(result, translate)] if check(result, translate) else [])
         ),
-        n=pairs_used(result),
+        used=used(result, translate),
         position=", ".join(position(result, translate, errors=False)),
         attitude=", ".join(attitude(result, translate, errors=False)),
         run=run(result, translate),
