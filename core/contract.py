@@ -99,20 +99,7 @@ def problem_from_json(data):
     points = required(data, "points", "the input")
     if not isinstance(points, list):
         raise ResectionError(f"points must be a list of point objects, got {type(points).__name__}")
-    names, world, image, weights, enabled, check = [], [], [], [], [], []
-    for i, p in enumerate(points):
-        where = f"point #{i + 1}"
-        p = as_mapping(p, where, POINT_KEYS)
-        name = required(p, "name", where)
-        if not isinstance(name, str) or not name:
-            raise ResectionError(f"{where}: name must be a non-empty string, got {shown(name)}")
-        where = f"point {name}"
-        world.append(as_vector(required(p, "world", where), 3, f"{where}: world"))
-        image.append(as_vector(required(p, "image", where), 2, f"{where}: image"))
-        weights.append(as_number(p.get("weight", 1.0), f"{where}: weight"))
-        enabled.append(as_flag(p.get("enabled", True), f"{where}: enabled"))
-        check.append(as_flag(p.get("check", False), f"{where}: check"))
-        names.append(name)
+    names, world, image, weights, enabled, check = _plain_points(points) or _points(points)
     image = np.array(image, dtype=float).reshape(-1, 2)
     if size and np.count_nonzero(enabled) >= 2:
         # Converted to the photo frame, pixels this close to each other become equal: say why.
@@ -155,6 +142,58 @@ def problem_from_json(data):
         detect_outliers=as_flag(data.get("detect_outliers", True), "detect_outliers"),
     )
     return problem, size
+
+
+def _points(points):
+    """(names, world, image, weights, enabled, check) of the point objects, each field checked in turn:
+    the first bad one raises its ResectionError."""
+    names, world, image, weights, enabled, check = [], [], [], [], [], []
+    for i, p in enumerate(points):
+        where = f"point #{i + 1}"
+        p = as_mapping(p, where, POINT_KEYS)
+        name = required(p, "name", where)
+        if not isinstance(name, str) or not name:
+            raise ResectionError(f"{where}: name must be a non-empty string, got {shown(name)}")
+        where = f"point {name}"
+        world.append(as_vector(required(p, "world", where), 3, f"{where}: world"))
+        image.append(as_vector(required(p, "image", where), 2, f"{where}: image"))
+        weights.append(as_number(p.get("weight", 1.0), f"{where}: weight"))
+        enabled.append(as_flag(p.get("enabled", True), f"{where}: enabled"))
+        check.append(as_flag(p.get("check", False), f"{where}: check"))
+        names.append(name)
+    return names, world, image, weights, enabled, check
+
+
+def _float_rows(rows, length):
+    """rows as an (N, length) float array if each is a list or tuple of `length` finite floats, else None."""
+    if not all(type(r) in (list, tuple) and len(r) == length for r in rows):
+        return None
+    if not all(type(v) is float for r in rows for v in r):
+        return None
+    a = np.array(rows, dtype=float).reshape(-1, length)
+    return a if np.isfinite(a).all() else None
+
+
+def _plain_points(points):
+    """What _points gives, taken in whole columns when every point is plain (strings, floats and
+    booleans, as the add-on writes them); None otherwise, and _points then checks (and names) each."""
+    if not points or not all(
+        type(p) is dict and p.keys() <= POINT_KEYS and "world" in p and "image" in p for p in points
+    ):
+        return None
+    names = [p.get("name") for p in points]
+    if not all(type(n) is str and n for n in names):
+        return None
+    world = _float_rows([p["world"] for p in points], 3)
+    image = _float_rows([p["image"] for p in points], 2)
+    weights = [p.get("weight", 1.0) for p in points]
+    enabled = [p.get("enabled", True) for p in points]
+    check = [p.get("check", False) for p in points]
+    if world is None or image is None or _float_rows([weights], len(weights)) is None:
+        return None
+    if not all(type(f) is bool for f in enabled) or not all(type(f) is bool for f in check):
+        return None
+    return names, world, image, weights, enabled, check
 
 
 # A pixel this far outside the photo (in image widths / heights past an edge) is no pick of it.

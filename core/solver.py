@@ -22,8 +22,12 @@ from .problem import Problem, Solution
 from .robustness import diagnostics, robust
 
 
-def _fit_pose(problem, ctx):
-    """The exterior orientation with the interior one known and no distortion (Rampal + Boge)."""
+def _fit_pose(problem, ctx, give_up_rms=None):
+    """The exterior orientation with the interior one known and no distortion (Rampal + Boge).
+
+    give_up_rms: an RMS (image units) at or above which the refined rivals of the best seed triple
+    are final; None searches in full.
+    """
     c = float(problem.principal_distance)
     reduced = interior.reduced_coordinates(ctx.photo, c, problem.principal_point)
     rays = interior.rays(reduced)
@@ -32,8 +36,12 @@ def _fit_pose(problem, ctx):
         m = rotation.world_to_image_from_opk(*np.radians(problem.initial_opk_deg))
         station = (np.asarray(problem.initial_station, dtype=float) - ctx.centroid) / ctx.scale
         initial = seed.Candidate(station, m.T, "initial", float("nan"))
+    give_up = None
+    if give_up_rms is not None:
+        # RMS >= give_up_rms whenever the weighted reduced cost reaches this (cost <= max w * sum v^2).
+        give_up = float(np.max(ctx.weights)) * len(ctx.idx) * (give_up_rms / c) ** 2
     best, best_start, starts = pose_search.best_pose(
-        ctx.world, reduced, rays, ctx.weights, ctx.eps_pos, ctx.eps_rot, initial=initial
+        ctx.world, reduced, rays, ctx.weights, ctx.eps_pos, ctx.eps_rot, initial=initial, give_up=give_up
     )
     if best is None:
         raise ResectionError(_no_solution_message(problem, ctx.idx, starts, ctx.world))
@@ -103,6 +111,15 @@ def solve(problem: Problem) -> Solution:
 
     Raises ResectionError on bad input or when no camera fits the points.
     """
+    return solve_bounded(problem, None)
+
+
+def solve_bounded(problem: Problem, give_up_rms) -> Solution:
+    """:func:`solve`, with the pose search cut short once its RMS is known to be >= give_up_rms.
+
+    For a caller that only asks whether some camera fits far better than give_up_rms (the mirror
+    check): the answer is then a camera, not necessarily the best one. None is :func:`solve`.
+    """
     validation.check_values(problem)
     have_initial = problem.initial_station is not None
     active = problem.enabled & ~problem.check
@@ -113,7 +130,7 @@ def solve(problem: Problem) -> Solution:
     calibrating = plan.count > 0 or bool(np.any(problem.distortion))
     if calibrating and have_initial:
         warnings.append("the initial approximation is not used when interior parameters are solved")
-    fit, failure = _first_fit(problem, ctx, plan, calibrating)
+    fit, failure = _first_fit(problem, ctx, plan, calibrating, give_up_rms)
     blunders = robust.Blunders()
     if problem.detect_outliers:
         blunders = _search(problem, ctx, fit, calibrating)
@@ -274,10 +291,10 @@ def _degenerate(ctx, fit):
     return statistics.scaled_inverse(statistics.normal_matrix(ctx, fit, selfcal.POSE)) is None
 
 
-def _first_fit(problem, ctx, plan, calibrating):
+def _first_fit(problem, ctx, plan, calibrating, give_up_rms=None):
     """(fit, None), or (None, the ResectionError) when no camera fits all the points of `ctx`."""
     try:
-        return _fit(problem, ctx, plan, calibrating), None
+        return _fit(problem, ctx, plan, calibrating, give_up_rms), None
     except ResectionError as error:
         return None, error
 
@@ -330,9 +347,9 @@ def _given_interior(problem):
     )
 
 
-def _fit(problem, ctx, plan, calibrating):
+def _fit(problem, ctx, plan, calibrating, give_up_rms=None):
     if not calibrating:
-        return _fit_pose(problem, ctx)
+        return _fit_pose(problem, ctx, give_up_rms)
     fit = calibrated.fit(problem, ctx, plan)
     if fit is None:
         raise ResectionError("no camera fits these points: check the pairs")

@@ -4,7 +4,9 @@
 The distinct closed-form solutions (seed.py) are refined best first; rivals of similar seed cost are
 all refined and the lowest optimum kept. When the best optimum still leaves residuals that no
 plausible noise explains (more than SUSPICIOUS of the spread of the photo points), the seed triple
-was a poor one (for instance nearly critical for an oblique view): seeds from more triples are tried.
+was a poor one (for instance nearly critical for an oblique view): seeds from more triples are tried,
+unless the caller only needs to know whether the cost can fall below a bound far under the one found
+(`give_up`: the mirror check, robustness/diagnostics.py).
 """
 
 import math
@@ -40,27 +42,28 @@ def _run(world, reduced, weights, starts, at_least, eps_pos, eps_rot, max_iter):
     return best, best_start
 
 
-def best_pose(world, reduced, rays, weights, eps_pos, eps_rot, initial=None, max_iter=100):
+def best_pose(world, reduced, rays, weights, eps_pos, eps_rot, initial=None, max_iter=100, give_up=None):
     """(refinement, its start, every start tried); the refinement is None if every start failed.
 
     `initial` is an optional seed.Candidate from the user, tried first (and alone, if it works).
+    `give_up`: a cost at or above which the refined rivals are final (no seeds from more triples).
     """
     starts = [initial] if initial is not None else []
-    if initial is not None and len(world) < 4:
+    best = None
+    if initial is not None:
+        # The user's start is refined first and kept whenever it leads to a camera: the closed-form
+        # seeds are then not needed (the seeds of more triples still are for a suspicious optimum).
         best, best_start = _run(world, reduced, weights, starts, 1, eps_pos, eps_rot, max_iter)
+        if len(world) < 4:
+            return best, best_start, starts
+    if best is None:
+        cands = seed.closed_form_candidates(world, reduced, rays, weights)
+        starts += cands
+        best, best_start = _run(
+            world, reduced, weights, cands, rival_count(cands), eps_pos, eps_rot, max_iter
+        )
+    if give_up is not None and best is not None and best.cost >= give_up:
         return best, best_start, starts
-    cands = seed.closed_form_candidates(world, reduced, rays, weights)
-    starts += cands
-    best, best_start = _run(
-        world,
-        reduced,
-        weights,
-        starts,
-        len(starts) - len(cands) + rival_count(cands),
-        eps_pos,
-        eps_rot,
-        max_iter,
-    )
     if len(world) > 4 and (best is None or _suspicious(best.cost, reduced, weights)):
         more = seed.closed_form_candidates(world, reduced, rays, weights, triple_count=4)
         starts += more

@@ -156,6 +156,10 @@ MIRROR_RATIO = 3.0  # the mirrored input must fit this many times better (RMS)
 MIRROR_GATE = 2e-4  # RMS / principal distance below which a fit is never suspicious
 MIRROR_GATE_PX = 1.5  # ... and in pixels, for pixel input
 MIRROR_MIN_POINTS = 5  # with 4 points (2 degrees of freedom) a mirror image can fit by chance
+# The mirrored input's pose search stops after the rivals of its best seed triple when they leave an
+# RMS at least this many times the solve's own (MIRROR_RATIO^2 = 9 times the cost that would warn):
+# the seeds of more triples recover a poor triple's start, not a factor of nine in the cost.
+MIRROR_GIVE_UP = 1.0
 _MIRROR_RUNNING = contextvars.ContextVar("mirror_check_running", default=False)
 
 
@@ -167,8 +171,11 @@ def _suspicious(problem, n, rms, principal_distance):
     return problem.image_size is None or rms > MIRROR_GATE_PX
 
 
-def _candidate_rms(problem, idx, photo, **changes):
-    """The RMS of the best camera for the active points with these photo coordinates, or None."""
+def _candidate_rms(problem, idx, photo, give_up_rms=None, **changes):
+    """The RMS of the best camera for the active points with these photo coordinates, or None.
+
+    The pose search may stop once the RMS is known to be at least give_up_rms (solver.solve_bounded).
+    """
     from .. import solver
 
     enabled = np.zeros(len(problem.names), dtype=bool)
@@ -187,7 +194,7 @@ def _candidate_rms(problem, idx, photo, **changes):
     token = _MIRROR_RUNNING.set(True)
     try:
         with np.errstate(all="ignore"):
-            return float(solver.solve(candidate).rms)
+            return float(solver.solve_bounded(candidate, give_up_rms).rms)
     except (ResectionError, FloatingPointError, np.linalg.LinAlgError):
         return None
     finally:
@@ -207,7 +214,7 @@ def mirrored(problem, idx, rms, fit):
     pp = np.asarray(fit.principal_point, dtype=float)
     photo = problem.points_photo.copy()
     photo[:, 1] = 2.0 * pp[1] - photo[:, 1]
-    fits = {"mirrored": _candidate_rms(problem, idx, photo)}
+    fits = {"mirrored": _candidate_rms(problem, idx, photo, MIRROR_GIVE_UP * rms)}
     active = problem.points_photo[idx]
     if problem.image_size is None and np.all(active >= 0.0) and len(idx) >= MIRROR_MIN_POINTS + 1:
         # Pixels (top-left origin, v down) given as "mm" (centre origin, y up): flip y and let the
