@@ -44,9 +44,11 @@ def set_exact(empty, scene, xyz):
     empty.location = Vector((xyz[0] - o[0], xyz[1] - o[1], xyz[2] - o[2]))
 
 
-def world(empty, scene):
-    """The control point's world coordinates in float64, in the original (georeferenced) system."""
-    o = origin(scene)
+def world(empty, scene, scene_origin=None):
+    """The control point's world coordinates in float64, in the original (georeferenced) system.
+
+    scene_origin: origin(scene), read once by a caller that reads many points."""
+    o = origin(scene) if scene_origin is None else scene_origin
     loc = empty.matrix_world.translation
     local = (loc.x + o[0], loc.y + o[1], loc.z + o[2])
     exact = empty.get(EXACT)

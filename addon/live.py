@@ -66,16 +66,20 @@ def usable_pairs(cam, include=""):
     )
 
 
-def solve(context, cam, detect_outliers=True, include="", pose_only=False, update=True):
+def solve(context, cam, detect_outliers=True, include="", pose_only=False, update=True, start=None):
     """Solve without touching the scene: the result dict; raises ResectionError.
 
     `include` names a held-out pair to use all the same (to test it again after it was moved);
     `pose_only` holds the interior orientation at the camera's current values; `update=False`
-    reads the Empties' matrix_world as they are (see DragSolver.step).
+    reads the Empties' matrix_world as they are (see DragSolver.step). `start`, a result of the
+    same photo, is the refinement's start for a pose-only solve without distortion (the core's
+    `initial`: no closed-form seeds are searched when it converges).
     """
     data = photo_problem.problem_input(cam, context.scene, detect_outliers=detect_outliers, update=update)
     if pose_only:
         data["solve"] = {"focal_length": False, "principal_point": False, "distortion": []}
+        if start is not None and not any(data["distortion"].values()):
+            data["initial"] = {"position": start["position"], "omega_phi_kappa": start["omega_phi_kappa"]}
     pairs = {p.name: p for p in cam.photo_match.points}  # tie pairs are not in data (by name)
     for point in data["points"]:
         pair = pairs.get(point["name"])
@@ -132,6 +136,22 @@ class DragSolver:
     def __init__(self):
         self.next_at = 0.0
         self.skipped = 0
+        self.last = None  # this drag's last result: the start of the next step's refinement
+
+    def _solve(self, context, cam):
+        pose_only = cam.photo_match.has_result
+        # The last solve's interior orientation is on the camera: hold it while dragging.
+        # A drag moves only a picked pixel and the camera: the Empties are as the last update
+        # left them, so the scene update (2-3 ms for 200 pairs) is left to Blender's redraw.
+        start = self.last or (photo_problem.last_result(cam) if pose_only else None)
+        if start is not None and not {"position", "omega_phi_kappa", "rms"} <= start.keys():
+            start = None
+        result = solve(context, cam, detect_outliers=False, pose_only=pose_only, update=False, start=start)
+        if start is not None and not _continues(start, result):
+            # The refinement from the last pose did not settle where a small move leads: the full
+            # search of the closed-form seeds decides.
+            result = solve(context, cam, detect_outliers=False, pose_only=pose_only, update=False)
+        return result
 
     def step(self, context, cam):
         """A quick solve (no search for wrong pairs) if its turn has come; on failure the camera stays."""
@@ -140,19 +160,28 @@ class DragSolver:
             self.skipped += now < self.next_at
             return
         try:
-            # The last solve's interior orientation is on the camera: hold it while dragging.
-            # A drag moves only a picked pixel and the camera: the Empties are as the last update
-            # left them, so the scene update (2-3 ms for 200 pairs) is left to Blender's redraw.
-            result = solve(
-                context, cam, detect_outliers=False, pose_only=cam.photo_match.has_result, update=False
-            )
+            result = self._solve(context, cam)
         except ResectionError as exc:
+            self.last = None
             set_error(context, cam, exc)
             return
+        self.last = result
         apply(context, cam, result, recast=False)
         took = result["solve_seconds"]
         # Fast solves run at every step; a slow one waits as long again before the next.
         self.next_at = time.perf_counter() + (took if took > LIVE_BUDGET else 0.0)
+
+
+# A drag step's RMS above this many times the last one's (plus a pixel) is a jump, not a small move.
+JUMP = 2.0
+
+
+def _continues(start, result):
+    """True if a result refined from `start` is one a small move of a pair leads to: the refinement
+    converged from that start and the RMS did not jump."""
+    if result.get("seed", {}).get("method") != "initial" or not result.get("converged"):
+        return False
+    return result["rms"] <= JUMP * start["rms"] + 1.0
 
 
 def release(context, cam, pair_name):

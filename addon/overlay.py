@@ -43,18 +43,19 @@ def reprojections(cam_obj, scene, size, undistorted=False):
     """
     pairs = cam_obj.photo_match.points
     in_scene = set(scene.objects.keys())  # scene.objects.get searches the scene at every call
+    points = [pair.control_point for pair in pairs]
     live = [
         i
-        for i, pair in enumerate(pairs)
-        if pair.control_point is not None
-        and pair.control_point.name in in_scene
+        for i, cp in enumerate(points)
+        if cp is not None
+        and cp.name in in_scene
         # A tie point has no position to project until Solve Block has placed it.
-        and (not pair.control_point.photo_control.is_tie or pair.control_point.photo_control.placed)
+        and (not cp.photo_control.is_tie or cp.photo_control.placed)
     ]
     out = [None] * len(pairs)
     if not live:
         return out
-    world = [tuple(pairs[i].control_point.matrix_world.translation) for i in live]
+    world = [tuple(points[i].matrix_world.translation) for i in live]
     station, cam_to_world = photo_problem.camera_pose(cam_obj)
     c, pp, k = _interior(cam_obj, size, undistorted)
     pixels = image_projection.world_to_pixel(world, station, cam_to_world, c, pp, size, k)
@@ -88,6 +89,7 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
         return {"lines": lines, "labels": labels}
     reproj = reprojections(cam_obj, scene, size, undistorted) if pm.has_result else [None] * len(pm.points)
     picks = undistorted_picks(cam_obj, size) if undistorted else [tuple(p.image) for p in pm.points]
+    scale = pm.residual_scale
     for pair, rp, picked in zip(pm.points, reproj, picks):
         x, y = to_region(*picked)
         colour = OUTLIER if pair.flag == "outlier" else CHECK if pair.is_check else PICKED
@@ -104,7 +106,6 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
         rx, ry = to_region(*rp)
         d = MARK * 0.7
         lines[REPROJECTED] += [(rx - d, ry - d), (rx + d, ry + d), (rx - d, ry + d), (rx + d, ry - d)]
-        scale = pm.residual_scale
         tip = to_region(rp[0] + scale * (picked[0] - rp[0]), rp[1] + scale * (picked[1] - rp[1]))
         lines[RESIDUAL] += [(rx, ry), tip]
     return {"lines": lines, "labels": labels}

@@ -81,6 +81,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     points = []
     # One set of names: scene.objects.get searches the whole scene at every call.
     in_scene = set(scene.objects.keys())
+    scene_origin = georef.origin(scene)
     for pair in pm.points:
         cp = pair.control_point
         if cp is None:
@@ -98,7 +99,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
         points.append(
             {
                 "name": pair.name,
-                "world": list(georef.world(cp, scene)),
+                "world": list(georef.world(cp, scene, scene_origin)),
                 "image": [float(pair.image[0]), float(pair.image[1])],
                 "weight": float(pair.weight),
                 "enabled": bool(pair.enabled) and not pair.held_out,

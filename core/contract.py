@@ -6,6 +6,7 @@ structure (missing fields, wrong types, unknown keys and units), converts pixel 
 frame and back, and writes every output key. Keys and conventions are documented in README.md.
 """
 
+import itertools
 import math
 
 import numpy as np
@@ -166,9 +167,9 @@ def _points(points):
 
 def _float_rows(rows, length):
     """rows as an (N, length) float array if each is a list or tuple of `length` finite floats, else None."""
-    if not all(type(r) in (list, tuple) and len(r) == length for r in rows):
+    if not set(map(type, rows)) <= {list, tuple} or not set(map(len, rows)) <= {length}:
         return None
-    if not all(type(v) is float for r in rows for v in r):
+    if not set(map(type, itertools.chain.from_iterable(rows))) <= {float}:
         return None
     a = np.array(rows, dtype=float).reshape(-1, length)
     return a if np.isfinite(a).all() else None

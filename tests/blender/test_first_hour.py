@@ -196,6 +196,42 @@ def test_a_drag_solves_only_the_pose_and_the_release_frees_the_unknown_lens(api,
     assert level in ("INFO", "WARNING")
 
 
+def test_a_drag_step_refines_from_the_last_pose_to_the_camera_of_the_full_search(api, tmp_image):
+    """The warm start skips the seed search, not the answer: the camera is the full search's."""
+    live = _module("live")
+    truth = helpers.true_camera()
+    cam, _ = helpers.make_match(api, tmp_image(800, 600), truth, n=12, seed=11, noise=0.5)
+    api.solve(cam)
+    pm = cam.photo_match
+    drag = live.DragSolver()
+    for _ in range(3):
+        pm.points[0].image = (pm.points[0].image[0] + 2.0, pm.points[0].image[1] - 1.0)
+        drag.step(bpy.context, cam)
+        warm = _module("photo_problem").last_result(cam)
+        full = live.solve(bpy.context, cam, detect_outliers=False, pose_only=True, update=False)
+        assert warm["seed"]["method"] == "initial"
+        assert max(abs(a - b) for a, b in zip(warm["position"], full["position"])) < 1e-6
+        assert warm["rms"] == pytest.approx(full["rms"], rel=1e-9)
+
+
+def test_a_drag_step_from_a_wrong_pose_falls_back_to_the_full_search(api, tmp_image):
+    live = _module("live")
+    truth = helpers.true_camera()
+    cam, points = helpers.make_match(api, tmp_image(800, 600), truth, n=12, seed=12, noise=0.5)
+    api.solve(cam)
+    full = live.solve(bpy.context, cam, detect_outliers=False, pose_only=True, update=False)
+    drag = live.DragSolver()
+    # A start on the far side of the control, looking away from it: every point behind the camera.
+    centre = [sum(p.matrix_world.translation[i] for p in points) / len(points) for i in range(3)]
+    behind = [2.0 * c - s for c, s in zip(centre, full["position"])]
+    drag.last = dict(full, position=behind)
+    drag.step(bpy.context, cam)
+    got = _module("photo_problem").last_result(cam)
+    assert got["seed"]["method"] != "initial"
+    assert max(abs(a - b) for a, b in zip(got["position"], full["position"])) < 1e-6
+    assert not any("initial approximation" in w for w in got["warnings"])
+
+
 def test_an_error_is_shown_only_while_the_input_is_unchanged(api, tmp_image):
     ui, live = _module("ui"), _module("live")
     _, cam, _ = _match_without(api, tmp_image, 6, [], seed=7)
