@@ -3,7 +3,9 @@
 
 While dragging, only the pose is solved once the photo match has a result: the focal length,
 principal point and distortion are held at their last solved values (a pose-only solve of 26 pairs
-takes about 10 ms, one that frees the focal length about 1 s). A solve that still takes longer than
+takes about 2 ms, one that frees the focal length about 1 s). Each step refines from the last pose
+(the core's initial approximation: no closed-form seed search), and falls back to the full search
+when that refinement does not converge or its RMS jumps. A solve that still takes longer than
 the live budget is not repeated at every mouse step: the next one waits until as much time has
 passed again as the last one took (so the solver gets at most about half of the time, and the
 camera still follows). Live Solve is never switched off here.
