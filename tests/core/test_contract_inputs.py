@@ -119,3 +119,42 @@ def test_distortion_at_the_bound_is_accepted():
     for k in (-0.3, 100.0):
         out = solve_json(dict(data, distortion={"k1": k}))
         assert out["distortion"]["k1"] == k
+
+
+def test_plain_points_and_points_checked_one_by_one_give_the_same_problem():
+    """Floats, lists and booleans are read in whole columns; anything else (integers, tuples, a
+    numpy scalar, a point without optional keys) field by field: the same Problem either way."""
+    from core.contract import problem_from_json
+
+    data = _pixel_problem(3, n=8)
+    for p in data["points"]:
+        p.update(weight=1.0, enabled=True, check=False)
+    plain, _ = problem_from_json(data)
+    other = dict(data, points=[dict(p) for p in data["points"]])
+    other["points"][0]["world"] = tuple(other["points"][0]["world"])
+    other["points"][1]["image"] = [int(round(c)) for c in other["points"][1]["image"]]
+    other["points"][2]["weight"] = np.float64(1.0)
+    for key in ("weight", "enabled", "check"):
+        del other["points"][3][key]
+    checked, _ = problem_from_json(other)
+    for field in ("points_world", "weights", "enabled", "check"):
+        assert np.array_equal(getattr(plain, field), getattr(checked, field))
+    expected = plain.points_photo.copy()
+    expected[1] = problem_from_json(dict(data, points=[other["points"][1]]))[0].points_photo[0]
+    assert np.array_equal(checked.points_photo, expected) and plain.names == checked.names
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"world": [1.0, 2.0, True]}, "point P0: world must be a number, got True"),
+        ({"image": [1.0, float("nan")]}, "point P0: image must be a finite number, got nan"),
+        ({"enabled": 1}, "point P0: enabled must be true or false, got 1"),
+        ({"name": ""}, "point #1: name must be a non-empty string, got ''"),
+    ],
+)
+def test_a_bad_field_among_plain_points_is_named_as_before(bad, message):
+    data = _pixel_problem(4, n=6)
+    data["points"][0] = dict(data["points"][0], **bad)
+    with pytest.raises(ResectionError, match="^" + message.replace("(", r"\(").replace(")", r"\)") + "$"):
+        solve_json(data)

@@ -154,3 +154,27 @@ def test_pixels_given_as_mm_are_named(kind):
         out = solve_json({"image_units": "mm", "focal_length": 800.0, "points": points})
         named += any("pixels given as 'mm'" in w and "image_units 'px'" in w for w in out["warnings"])
     assert named >= 8
+
+
+def test_the_mirrored_search_cut_short_says_what_the_full_search_says(monkeypatch):
+    """The mirrored pose search stops after its best triple's rivals when they fit no better than
+    the camera found (diagnostics.MIRROR_GIVE_UP): the same warnings as refining every seed."""
+    from core.robustness import diagnostics
+
+    rng = np.random.default_rng(17)
+    cases = []
+    for trial in range(40):
+        kind = sorted(scenes.KINDS)[trial % 4]
+        scene = scenes.KINDS[kind](rng, int(rng.integers(6, 25)))
+        photo = scene.noisy(rng, float(rng.uniform(0.2, 2.0)))
+        how = ["v up", "world z", "u mirrored", None][trial // 4 % 4]
+        world, photo = _mirror(scene, photo, how) if how else (scene.world, photo)
+        if trial % 8 == 7:
+            photo[:2] += rng.uniform(20.0, 60.0, (2, 2)) * scene.pixel_size
+        cases.append(Problem(world, photo, scene.principal_distance))
+    cut = [solve(p).warnings for p in cases]
+    monkeypatch.setattr(diagnostics, "MIRROR_GIVE_UP", float("inf"))
+    full = [solve(p).warnings for p in cases]
+    assert cut == full
+    named = sum(any(word in x for x in w for word in MIRROR_WORDS) for w in full)
+    assert named >= 15, named
