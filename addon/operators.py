@@ -99,6 +99,10 @@ class RESECT_OT_activate_photo_match(Reporting, bpy.types.Operator):
         if not state.is_photo_match(cam):
             raise ResectionError(rpt_("'{name}' is not a photo-match camera").format(name=self.camera))
         activate(context, cam, self.report)
+        if cam.photo_match.image is not None:
+            # A file opened with its own layout (e.g. the block sample) may have no Image Editor:
+            # one is made, as by New Photo Match, so that the photo is shown to pick on.
+            photo_editor.show_soon(context, cam.photo_match.image)
         return {"FINISHED"}
 
 

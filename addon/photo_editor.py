@@ -57,3 +57,25 @@ def show(context, image):
                 region.active_panel_category = "Photo Match"
     area.tag_redraw()
     return area
+
+
+def show_soon(context, image):
+    """show() once the running operator has returned, when the screen has no Image Editor.
+
+    For an operator run from a button in the 3D View's sidebar (a photo's row): splitting that 3D
+    View and turning a half into an Image Editor would free the region whose button is still being
+    handled. A one-shot timer runs after it, in the same window."""
+    window = context.window
+    if window is None or context.screen is None or image_editors(context.screen):
+        return
+    pointer, name = window.as_pointer(), image.name
+
+    def later():
+        for win in bpy.context.window_manager.windows:
+            image = bpy.data.images.get(name)
+            if win.as_pointer() == pointer and image is not None:
+                with bpy.context.temp_override(window=win, screen=win.screen):
+                    show(bpy.context, image)
+        return None  # once
+
+    bpy.app.timers.register(later, first_interval=0.0)

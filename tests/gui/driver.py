@@ -51,6 +51,7 @@ import traceback
 
 import addon_utils
 import bpy
+from mathutils import Vector
 
 MODULE = "bl_ext.user_default.photo_resection"
 TOOL = "photo_resection.pick_points"
@@ -61,6 +62,16 @@ INPUT = os.path.join(OUT, "input")
 PHOTO = os.path.join(INPUT, "house_photo.png")
 CONTROL_CSV = os.path.join(INPUT, "control_points.csv")
 TRUTH_CSV = os.path.join(HERE, "..", "..", "examples", "house_points.csv")  # name,X,Y,Z,u,v
+BLOCK = os.path.join(INPUT, "block.blend")  # sample_blend/block.blend, copied by run_gui.sh
+MAKE_BLOCK = os.path.join(HERE, "..", "..", "sample_blend", "make_block.py")  # its true cameras
+TIE = "Tie"  # the name New Tie Point gives
+# The new tie point: the top of the ridge 1 m left of the middle (no corner of the sample's, so its
+# Empty is apart from the others), clicked where the true cameras see it in these two photos.
+TIE_WORLD = (-1.0, 0.0, 5.2)
+TIE_PHOTOS = ("Front", "Front left")
+EXAGGERATION = "20"  # typed into the Error Ellipsoids' Exaggeration field
+MESH_TOOL = "photo_resection.place_control_point"
+WALL_POINT = (-1.3, -3.0, 0.6)  # on the front wall between the left window and the door: clicked there
 SAVED = os.path.join(OUT, "saved")
 SAVE_NAME = "walkthrough.blend"
 POLL = 0.05  # seconds between two looks at the state
@@ -96,6 +107,28 @@ def write_hello():
     with open(os.path.join(OUT, "hello.env.part"), "w") as f:
         f.writelines(f"{k}={shlex.quote(v)}\n" for k, v in lines.items())
     os.replace(os.path.join(OUT, "hello.env.part"), os.path.join(OUT, "hello.env"))
+
+
+def block_truth():
+    """sample_blend/make_block.py (no bpy at import): the true cameras and lens of the block sample."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_block", MAKE_BLOCK)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def true_pixel(camera, world):
+    """(u, v) where the true camera of the block photo `camera` sees the world point (top-left, v down)."""
+    mb = block_truth()
+    truth = mb.true_cameras()[camera]
+    rot, station = truth["rotation"], truth["location"]  # cam_to_world rows
+    d = [world[i] - station[i] for i in range(3)]
+    x, y, z = (sum(rot[i][k] * d[i] for i in range(3)) for k in range(3))  # camera frame, looking down -z
+    f = mb.principal_distance_px()
+    u0, v0 = mb.principal_point()
+    return u0 + f * x / -z, v0 - f * y / -z
 
 
 def read_truth():
@@ -470,6 +503,116 @@ def editor_state():
     return out
 
 
+def view3d_region():
+    view = find_area("VIEW_3D")
+    return view, find_region(view, "WINDOW")
+
+
+def world_to_screen(world):
+    """Screen point of a world position in the 3D View, or None when it is behind the view."""
+    from bpy_extras import view3d_utils
+
+    view, region = view3d_region()
+    p = view3d_utils.location_3d_to_region_2d(region, view.spaces.active.region_3d, world)
+    return None if p is None else list(to_screen(window(), region, p.x, p.y))
+
+
+def tie_state():
+    """The new tie point as Blender holds it, or None."""
+    obj = bpy.context.scene.objects.get(TIE)
+    if obj is None:
+        return None
+    pc = obj.photo_control
+    return {
+        "is_tie": pc.is_tie,
+        "location": list(obj.matrix_world.translation),
+        "placed": pc.placed,
+        "std_error": list(pc.std_error) if pc.has_std_error else None,
+        "covariance": list(pc.covariance) if pc.has_covariance else None,
+        "screen": world_to_screen(obj.matrix_world.translation),
+        "in_photos": [
+            c.name for c in photo_matches() if any(p.control_point == obj for p in c.photo_match.points)
+        ],
+    }
+
+
+def block_state():
+    """The block's photo matches, tie points and display, read afresh (after the editor's state)."""
+    out = editor_state()
+    scene = bpy.context.scene
+    ties = [o for o in scene.objects if o.type == "EMPTY" and o.photo_control.is_tie]
+    active = bpy.context.view_layer.objects.active
+    display = scene.photo_block
+    out.update(
+        {
+            "cameras": {c.name: matrix(c) for c in photo_matches()},
+            "lenses": {c.name: c.data.lens for c in photo_matches()},
+            "lens_groups": {c.name: c.photo_match.lens_group for c in photo_matches()},
+            "tie": tie_state(),
+            "ties_placed": sum(o.photo_control.placed for o in ties),
+            "ties": len(ties),
+            # The panel's tie-point box (ui.draw_measures) is drawn for the active object.
+            "measures_for": active.name if active and active.photo_control.is_tie else None,
+            "show_ellipsoids": display.show_ellipsoids,
+            "exaggeration": display.exaggeration,
+            "confidence": display.confidence,
+            "active_tool_3d": active_tool_3d(),
+        }
+    )
+    return out
+
+
+def active_name():
+    active = bpy.context.view_layer.objects.active
+    return active.name if active else None
+
+
+def active_tool_3d():
+    tool = bpy.context.workspace.tools.from_space_view3d_mode("OBJECT", create=False)
+    return tool.idname if tool else None
+
+
+def ellipsoid_screen(obj, radius, step=4):
+    """Screen points along the three principal rings of `obj`'s ellipsoid (ellipsoids.py draws
+    them), from its covariance read back: where the 3D View must show them."""
+    import numpy as np
+
+    cov = np.array(obj.photo_control.covariance).reshape(3, 3)
+    values, vectors = np.linalg.eigh(cov)
+    axes = vectors * (radius * np.sqrt(np.maximum(values, 0.0)))
+    centre = np.array(obj.matrix_world.translation)
+    points = []
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        for k in range(0, 360, step):
+            t = math.radians(k)
+            p = world_to_screen(centre + math.cos(t) * axes[:, a] + math.sin(t) * axes[:, b])
+            if p is not None:
+                points.append([round(c) for c in p])
+    return points
+
+
+def ray_hit(screen_xy):
+    """(location, object name) of the first surface under a screen point of the 3D View, cast here
+    from the view with Blender's own functions (view3d_utils, Scene.ray_cast)."""
+    from bpy_extras import view3d_utils
+
+    view, region = view3d_region()
+    rv3d = view.spaces.active.region_3d
+    xy = (screen_xy[0] - region.x, screen_height() - 1 - screen_xy[1] - region.y)
+    origin = view3d_utils.region_2d_to_origin_3d(region, rv3d, xy)
+    direction = view3d_utils.region_2d_to_vector_3d(region, rv3d, xy)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    hit, location, _n, _i, obj, _m = bpy.context.scene.ray_cast(depsgraph, origin, direction)
+    return (list(location), obj.name) if hit else (None, None)
+
+
+def surface_distance(obj, world):
+    """Distance from a world point to the nearest point of a mesh object's surface."""
+    inverse = obj.matrix_world.inverted()
+    ok, local, _n, _i = obj.closest_point_on_mesh(inverse @ Vector(world))
+    return (obj.matrix_world @ local - Vector(world)).length if ok else None
+
+
 # --- Reading screenshots ------------------------------------------------------------------------
 
 
@@ -519,22 +662,32 @@ def find_tabs(shot, box, unit):
     return [(top + a, top + b - 1) for a, b in runs(is_tab, min_len=round(unit * 0.5))], columns[1]
 
 
-def button_rows(shot, box, unit, colour):
-    """Probe points (screen x, y) of the rows drawn in the operator-button colour, top row first."""
+def button_rows(shot, box, unit, colour, split=False):
+    """Probe points (screen x, y) of the rows drawn in the operator-button colour, top row first.
+    split=True: a block taller than a row is taken as rows of buttons aligned in a column (one
+    unit high each), not left out as a list box."""
     import numpy as np
 
     left, top, right, bottom = box
     left, right = left + round(unit * 0.4), right - round(unit * 1.4)  # the panel, not the tabs
     area = shot[top:bottom, left:right]
-    is_button = (abs(area - np.array(colour)).max(axis=2) <= 1).sum(axis=1) >= unit
+    count = (abs(area - np.array(colour)).max(axis=2) <= 1).sum(axis=1)
+    is_button = count >= unit
     points = []
     for a, b in runs(is_button, min_len=round(unit * 0.6)):
-        if b - a > unit * 1.6:
+        if b - a <= unit * 1.6:
+            bands = [(a, b)]
+        elif split:
+            bands = [(r, min(r + round(unit), b)) for r in range(a, b - round(unit / 2), round(unit))]
+        else:
             continue  # a list box or a field block, not one row of buttons
-        y = (a + b - 1) // 2
-        row = abs(area[y] - np.array(colour)).max(axis=1) <= 1
-        for x0, x1 in runs(row, round(unit)):  # every button of the row
-            points.append((left + (x0 + x1 - 1) // 2, top + y))
+        for r0, r1 in bands:
+            y = (r0 + r1 - 1) // 2
+            # The buttons' extent from the line of the band least covered by their text.
+            line = max(range(r0 + 2, max(r0 + 3, r1 - 2)), key=lambda i: count[i])
+            row = abs(area[line] - np.array(colour)).max(axis=1) <= 1
+            for x0, x1 in runs(row, round(unit)):  # every button of the row
+                points.append((left + (x0 + x1 - 1) // 2, top + y))
     return points
 
 
@@ -564,43 +717,25 @@ class Flow:
     def mark(self, step):
         self.result["timings"][step] = round(time.monotonic() - self.t0, 3)
 
+    def phases(self):
+        """The walkthrough's phases, in order: each goes on from the screen and scene the one before
+        left. A new phase is a generator method appended here (its screenshots numbered on).
+
+        PR_GUI_PHASES=block,mesh_point (names, comma-separated) runs only those, from the empty
+        scene with the splash closed: for working on a phase, never for the test."""
+        phases = [self.single_photo, self.block, self.mesh_point]
+        only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
+        if not only:
+            return phases
+        self.result["notes"].append(f"only the phases {only}")
+        return [self.dismiss_splash] + [p for p in phases if p.__name__ in only]
+
     def run(self):
         try:
             yield from self.start()
-            yield from self.dismiss_splash()
-            yield from self.open_sidebar()
-            yield from self.new_photo_match()
-            yield from self.image_tab()
-            yield from self.import_control_points()
-            yield from self.make_room()
-            yield from self.pick_next("09-picked-next")
-            yield from self.choose_in_list("10-chosen-in-list", 3)
-            yield from self.pick_next("11-picked-chosen")
-            yield from self.failed_solve()
-            yield from self.undo_redo_after_error()
-            yield from self.choose_in_list(None, 4)
-            yield from self.pick_next("15-three-pairs")
-            yield from self.from_pose()
-            yield from self.step_with_tab("17-tab", 1)
-            yield from self.pick_next(None)
-            yield from self.pick_next(None)  # the point after it by name: the "next" flow
-            yield from self.step_with_tab(None, 1)
-            yield from self.pick_next(None)
-            yield from self.step_with_tab(None, 2)
-            yield from self.pick_next(None)
-            yield from self.step_with_tab(None, -1)  # Shift+Tab: the previous unpaired point
-            yield from self.pick_next(None)
-            yield from self.step_with_tab(None, 4)
-            yield from self.pick_next(None)
-            yield from self.pick_next(None)
-            yield from self.camera_view()
-            yield from self.solve_unknown_lens()
-            yield from self.live_drag()
-            yield from self.undo_drag()
-            yield from self.hover_point()
-            yield from self.save()
-            yield from self.reopen()
-            yield from self.pick_after_reopen()
+            for phase in self.phases():
+                yield from phase()
+                self.mark(f"phase {phase.__name__}")
             self.result["ok"] = True
         except Exception as exc:
             self.result["error"] = f"{type(exc).__name__}: {exc}"
@@ -615,6 +750,43 @@ class Flow:
         for space, handle, region in _draw_handles:
             space.draw_handler_remove(handle, region)
         bpy.ops.wm.quit_blender()
+
+    def single_photo(self):
+        """A new user's first photo match, from the empty scene to a file saved and reopened."""
+        yield from self.dismiss_splash()
+        yield from self.open_sidebar()
+        yield from self.new_photo_match()
+        yield from self.image_tab()
+        yield from self.import_control_points()
+        yield from self.make_room()
+        yield from self.pick_next("09-picked-next")
+        yield from self.choose_in_list("10-chosen-in-list", 3)
+        yield from self.pick_next("11-picked-chosen")
+        yield from self.failed_solve()
+        yield from self.undo_redo_after_error()
+        yield from self.choose_in_list(None, 4)
+        yield from self.pick_next("15-three-pairs")
+        yield from self.from_pose()
+        yield from self.step_with_tab("17-tab", 1)
+        yield from self.pick_next(None)
+        yield from self.pick_next(None)  # the point after it by name: the "next" flow
+        yield from self.step_with_tab(None, 1)
+        yield from self.pick_next(None)
+        yield from self.step_with_tab(None, 2)
+        yield from self.pick_next(None)
+        yield from self.step_with_tab(None, -1)  # Shift+Tab: the previous unpaired point
+        yield from self.pick_next(None)
+        yield from self.step_with_tab(None, 4)
+        yield from self.pick_next(None)
+        yield from self.pick_next(None)
+        yield from self.camera_view()
+        yield from self.solve_unknown_lens()
+        yield from self.live_drag()
+        yield from self.undo_drag()
+        yield from self.hover_point()
+        yield from self.save()
+        yield from self.reopen()
+        yield from self.pick_after_reopen()
 
     def screenshot(self, name, what, state=None, **extra):
         """Wait for a redraw, record the state as NAME.json, then have the shell take NAME.png."""
@@ -679,8 +851,9 @@ class Flow:
                 return win, find_region(areas[0], "UI")
         raise FlowError("no editor with a sidebar")
 
-    def button(self, wanted, shot=None, side="left"):
-        """Generator: screen (x, y) of the sidebar's operator button whose Ctrl+C copies `wanted`."""
+    def button(self, wanted, shot=None, side="left", split=False, near=None):
+        """Generator: screen (x, y) of the sidebar's operator button whose Ctrl+C copies `wanted`
+        (rows nearest to the screen row `near` first, or to where it was found last)."""
         win, ui = self.sidebar()
         box = screen_box(win, ui)
         key = (wanted, tuple(box))
@@ -688,18 +861,21 @@ class Flow:
             at, _ = yield from self.probe([self.buttons[key]], wanted, confirm=False)
             if at is not None:
                 return at
+            near = self.buttons[key][1] if near is None else near  # moved: look near there first
         shot = shot or f"button-{self.result['probes']}"
         yield from redraw("before finding a button")
         yield from command(f"grab {shot}")
         theme = bpy.context.preferences.themes[0].user_interface
         colour = [round(255 * c) for c in theme.wcol_tool.inner[:3]]  # operator buttons
-        rows = probe_order(button_rows(read_raw(shot), box, self.unit, colour), side)
+        rows = probe_order(button_rows(read_raw(shot), box, self.unit, colour, split), side)
+        if near is not None:
+            rows.sort(key=lambda p: abs(p[1] - near) // self.unit)  # stable: the side's order kept
         at, probes = yield from self.probe(rows, wanted)
         check(at is not None, f"no button of the sidebar copies {wanted!r}: {probes}")
         self.buttons[key] = at
         return at
 
-    def find_prop(self, suffix, x_fraction, near=None):
+    def find_prop(self, suffix, x_fraction, near=None, timeout=2.0):
         """Screen (x, y) of the sidebar button whose data path (Ctrl+Shift+C) ends with `suffix`."""
         win, ui = self.sidebar()
         left, top, right, bottom = screen_box(win, ui)
@@ -708,7 +884,7 @@ class Flow:
         if near is not None:
             ys.sort(key=lambda y: abs(y - near))
         at, probes = yield from self.probe(
-            [(x, y) for y in ys], lambda t: t.endswith(suffix), key="ctrl+shift+c"
+            [(x, y) for y in ys], lambda t: t.endswith(suffix), key="ctrl+shift+c", timeout=timeout
         )
         check(at is not None, f"no sidebar button at x {x} has a data path ending in {suffix!r}: {probes}")
         return at
@@ -783,17 +959,19 @@ class Flow:
         yield 0.5
         yield from self.screenshot("02-empty-scene", "the splash closed", scene_state, escape_at=[x, y])
 
-    def open_sidebar(self):
+    def open_sidebar(self, shot="03-sidebar"):
         """N over the 3D View opens its sidebar; a click on its Photo Match tab.        -> 03-sidebar"""
         view = find_area("VIEW_3D")
         x, y = [round(v) for v in to_screen(window(), view, view.width // 2, view.height // 2)]
         yield from command(f"key {x} {y} n")
         ui = find_region(view, "UI")
         yield from wait_until(lambda: view.spaces.active.show_region_ui and ui.width > 1, 5.0, "N to open it")
+        yield from redraw("the sidebar open")  # its tabs exist once it has been drawn
         at, found, tabs = yield from self.click_tab(window(), ui, "tabs-3d-view")
-        yield from self.screenshot(
-            "03-sidebar", "the Photo Match tab", scene_state, tab_click=at, tab_rows=found, tabs=tabs
-        )
+        if shot:
+            yield from self.screenshot(
+                shot, "the Photo Match tab", scene_state, tab_click=at, tab_rows=found, tabs=tabs
+            )
 
     def new_photo_match(self):
         """New Photo Match, the photo chosen in the file browser.   -> 04-file-browser, 05-new-photo-match"""
@@ -846,10 +1024,17 @@ class Flow:
 
     def pick_next(self, shot):
         """A click where the point that the header names is in the photo: it is paired there."""
+        name = _addon("control_list").next_control_point(bpy.context, photo_camera()).name
+        yield from self.pick(shot, name, self.truth[name])
+
+    def pick(self, shot, name, true_pixel, state=None):
+        """A click at `true_pixel` of the photo, where the point `name` that the header names is."""
         cam = photo_camera()
-        name = _addon("control_list").next_control_point(bpy.context, cam).name
         geo = Geometry()
-        click = geo.pixel_to_screen(*self.truth[name])
+        click = geo.pixel_to_screen(*true_pixel)
+        x0, y0, x1, y1 = geo.visible()
+        rx, ry = geo.pixel_to_region(*true_pixel)
+        check(x0 + 5 < rx < x1 - 5 and y0 + 5 < ry < y1 - 5, f"'{name}' at {true_pixel} is off the editor")
         expected = geo.screen_to_pixel(*click)  # what the tool computes from that mouse position
         count = len(cam.photo_match.points)
         before = editor_state()
@@ -863,15 +1048,18 @@ class Flow:
 
         picked = yield from wait_until(added, 10.0, f"the click to pair '{name}'")
         check(math.dist(picked, expected) < 0.01, f"'{name}' picked at {picked}, the mouse was at {expected}")
-        self.result.setdefault("picks", []).append({"name": name, "picked": picked, "true": self.truth[name]})
+        self.result.setdefault("picks", []).append(
+            {"name": name, "photo": cam.name, "picked": picked, "true": list(true_pixel)}
+        )
         if shot:
             yield from self.screenshot(
                 shot,
                 f"picked {name}",
+                state,
                 click=click,
                 expected_pixel=expected,
                 picked_pixel=picked,
-                true_pixel=self.truth[name],
+                true_pixel=list(true_pixel),
                 control_point=name,
                 next_before=before["next_text"],
             )
@@ -1151,6 +1339,298 @@ class Flow:
         """A click on the photo pairs the next point: the tool works (not chosen again). -> 25-..."""
         check(active_tool_id() == TOOL, f"after reopening the tool is {active_tool_id()!r}")
         yield from self.pick_next("25-picked-after-reopen")
+
+    # --- Phase: several photos, a tie point and Solve Block (issue 10) ----------------------------
+
+    def block(self):
+        """The block sample opened; a new tie point picked in two photos; Solve Block; its undo; the
+        tie point's standard errors and the error ellipsoids."""
+        yield from self.open_block()
+        yield from self.show_photo(TIE_PHOTOS[0], "27-block-photo")
+        yield from self.new_tie_point()
+        yield from self.pick(
+            "29-tie-first-photo", TIE, true_pixel(TIE_PHOTOS[0], TIE_WORLD), state=block_state
+        )
+        yield from self.show_photo(TIE_PHOTOS[1], None)
+        yield from self.choose_by_filter(TIE)
+        yield from self.pick(
+            "30-tie-second-photo", TIE, true_pixel(TIE_PHOTOS[1], TIE_WORLD), state=block_state
+        )
+        yield from self.solve_block()
+        yield from self.undo_block()
+        yield from self.select_tie()
+        yield from self.show_ellipsoids()
+
+    def open_block(self):
+        """Ctrl+S keeps the work (the file has a name: no browser, nothing asked); Ctrl+O, the block
+        sample's path typed; N and the Photo Match tab in its 3D View.              -> 26-block-opened"""
+        if [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            spot = Geometry().spot()
+        else:  # PR_GUI_PHASES: from the empty scene
+            view, region = view3d_region()
+            spot = [round(v) for v in to_screen(window(), region, region.width // 3, region.height // 2)]
+        if bpy.data.filepath:
+            yield from command(f"key {spot[0]} {spot[1]} ctrl+s")
+            yield from wait_until(lambda: not bpy.data.is_dirty, 10.0, "Ctrl+S to save")
+        loads = _loads["n"]
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+o")
+        _, _, at = yield from self.file_browser_open(BLOCK, "Open the block")
+        yield from command(f"key {at[0]} {at[1]} Return")
+        yield from wait_until(lambda: _loads["n"] > loads, 20.0, "Ctrl+O to open the block")
+        yield from wait_until(
+            lambda: file_browser() is None and bpy.data.filepath == BLOCK, 10.0, "the block sample open"
+        )
+        yield 0.5  # the file's own editors: counted from their first frame
+        yield from redraw("the block opened")
+        yield from self.open_sidebar(None)
+        yield from self.screenshot("26-block-opened", "the block sample", block_state)
+
+    def show_photo(self, name, shot):
+        """A click on a photo's row in the Photo matches box: its photo is shown in an Image Editor
+        (made beside the 3D View when the file has none), Shift+Home fits it."""
+
+        def wanted(text):  # bpy.ops.resect.activate_photo_match(camera="NAME")
+            return text.startswith("bpy.ops.resect.activate_photo_match(") and f'"{name}"' in text
+
+        at = yield from self.button(wanted)
+        new_editor = not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]
+        yield from command(f"click {at[0]} {at[1]}")
+
+        def shown():
+            areas = [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]
+            cam = bpy.context.scene.camera
+            return (
+                cam is not None
+                and cam.name == name
+                and len(areas) == 1
+                and areas[0].spaces.active.image == cam.photo_match.image
+            )
+
+        yield from wait_until(shown, 10.0, f"the click on '{name}' to show its photo")
+        self.row_at = at
+        yield from redraw("the photo shown")
+        if new_editor:
+            # The Image Editor's sidebar holds the panel from here on: the 3D View's is closed (N).
+            yield from self.click_tab(window(), Geometry().ui, "tabs-block-image")
+            view, region = view3d_region()
+            x, y = [round(v) for v in to_screen(window(), region, region.width // 3, region.height // 2)]
+            yield from command(f"key {x} {y} n")
+            yield from wait_until(lambda: not view.spaces.active.show_region_ui, 5.0, "N to close")
+            yield from redraw("the 3D View's sidebar closed")
+            x, y = [round(v) for v in to_screen(window(), region, region.width // 3, region.height // 2)]
+            yield from command(f"key {x} {y} Home")  # in the camera view: the camera's frame fitted
+            spot = Geometry().spot()
+            zoom = Geometry().space.zoom[0]
+            yield from command(f"key {spot[0]} {spot[1]} shift+Home")
+            yield from wait_until(
+                lambda: Geometry().space.zoom[0] != zoom, 5.0, "Shift+Home to fit the photo"
+            )
+        if shot:
+            yield from self.screenshot(shot, f"the photo of '{name}'", block_state, row_click=at)
+
+    def new_tie_point(self):
+        """New Tie Point: a tie point, the next click's point in this photo.         -> 28-new-tie-point"""
+        # In the column of the control-point buttons (aligned: one block), the right of its row.
+        at = yield from self.button("bpy.ops.resect.new_tie_point()", side="right", split=True)
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(tie_state, 10.0, "New Tie Point")
+        yield from self.screenshot("28-new-tie-point", "a new tie point", block_state, button=at)
+
+    def choose_by_filter(self, name):
+        """Ctrl+F over the control-point list, the name typed: the list shows that point; a click on
+        its row chooses it for the next click."""
+        nxt = yield from self.button("bpy.ops.resect.step_control_point(direction=1)", side="right")
+        win, ui = self.sidebar()
+        left, _, right, _ = screen_box(win, ui)
+        x, y = left + round((right - left) * 0.35), nxt[1] + round(self.unit * 1.65)  # the first row
+        yield from command(f"move {x} {y}")
+        yield 0.2
+        yield from command(f"key {x} {y} ctrl+f")
+        yield 0.3
+        yield from command(f"type {name}")
+        yield from command(f"key {x} {y} Return")
+        yield from redraw("the list filtered")
+        at, _ = yield from self.find_list_row(name)
+        yield from command(f"click {at[0]} {at[1]}")
+
+        def chosen():
+            cp = photo_camera().photo_match.next_control
+            return cp is not None and cp.name == name
+
+        yield from wait_until(chosen, 5.0, f"the list click to choose '{name}'")
+        self.filter_click = at
+
+    def solve_block(self):
+        """Solve Block: every camera and tie point placed, the new one with standard errors."""
+        self.before_block = block_state()
+        # Beside Solve All, under the photos' rows.
+        at = yield from self.button("bpy.ops.resect.solve_block()", side="right", near=self.row_at[1])
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: (tie_state() or {}).get("placed"), 30.0, "Solve Block")
+        yield from self.screenshot(
+            "31-block-solved",
+            "the block solved",
+            block_state,
+            solve_block_click=at,
+            before=self.before_block,
+        )
+        self.solve_block_at = at
+
+    def undo_block(self):
+        """Ctrl+Z: the block as before Solve Block; Ctrl+Shift+Z: solved again.  -> 32-block-undone"""
+        x, y = self.solve_block_at
+        solved = block_state()
+        yield from command(f"key {x} {y} ctrl+z")
+        yield from wait_until(lambda: not tie_state()["placed"], 10.0, "Ctrl+Z to undo Solve Block")
+        yield from self.screenshot("32-block-undone", "Solve Block undone", block_state, keys_at=[x, y])
+        yield from command(f"key {x} {y} ctrl+shift+z")
+        yield from wait_until(lambda: tie_state()["placed"], 10.0, "Ctrl+Shift+Z to redo it")
+        yield from redraw("redone")  # matrix_world is evaluated again after the undo step is read
+        self.redone = {"solved": solved, "redone": block_state()}
+
+    def select_tie(self):
+        """A click on the tie point's Empty in the 3D View (through the solved camera) makes it the
+        active object: the panel shows its position and standard errors.          -> 33-tie-errors"""
+        before = block_state()
+        yield from command("shot 33a-before-select")
+        tie = tie_state()
+        at = [round(c) for c in tie["screen"]]
+        view, region = view3d_region()
+        left, top, right, bottom = screen_box(window(), region)
+        check(left + 20 < at[0] < right - 20 and top + 20 < at[1] < bottom - 20, f"the tie point at {at}")
+        for _ in range(3):  # a click again on the same spot cycles through what is under the mouse
+            yield from command(f"click {at[0]} {at[1]}")
+            with contextlib.suppress(FlowError):
+                yield from wait_until(lambda: active_name() == TIE, 2.0, "the click to select the tie point")
+            if active_name() == TIE:
+                break
+        check(active_name() == TIE, f"clicks on the tie point selected {active_name()!r}")
+        yield from self.screenshot(
+            "33-tie-errors",
+            "the tie point's errors",
+            block_state,
+            select_click=at,
+            before=before,
+            **self.redone,
+        )
+
+    def show_ellipsoids(self):
+        """Error Ellipsoids ticked, the exaggeration typed: the rings in the 3D View. -> 34-ellipsoids"""
+        # The display options are under the tie point's box, below Project Picks (ui.draw_measures).
+        picks = yield from self.button("bpy.ops.resect.project_picks()", split=True)
+        at = yield from self.find_prop(
+            "photo_block.show_ellipsoids", 0.3, near=picks[1] + 5.5 * self.unit, timeout=1.0
+        )
+        x, y = at[0], at[1] + 2 * round(self.unit)  # Exaggeration: two rows down (an aligned column)
+        found, probes = yield from self.probe(
+            [(x, y)], lambda t: t.endswith("photo_block.exaggeration"), key="ctrl+shift+c"
+        )
+        check(found is not None, f"no Exaggeration field two rows under the tick: {probes}")
+        yield from self.click_still(at)
+        yield from wait_until(lambda: bpy.context.scene.photo_block.show_ellipsoids, 5.0, "the tick")
+        yield from self.click_still([x, y])  # a click (no drag) on a number field edits its text
+        yield 0.3
+        yield from command(f"key {x} {y} ctrl+a")
+        yield from command(f"type {EXAGGERATION}")
+        yield from command(f"key {x} {y} Return")
+        yield from wait_until(
+            lambda: bpy.context.scene.photo_block.exaggeration == float(EXAGGERATION), 5.0, "the exaggeration"
+        )
+        display = bpy.context.scene.photo_block
+        radius = _addon("properties").CONFIDENCE[display.confidence] * display.exaggeration
+        rings = ellipsoid_screen(bpy.context.scene.objects[TIE], radius)
+        yield from self.screenshot(
+            "34-ellipsoids",
+            "error ellipsoids",
+            block_state,
+            tick_click=at,
+            exaggeration_click=[x, y],
+            rings=rings,
+            view3d_region=screen_box(window(), view3d_region()[1]),
+        )
+
+    def click_still(self, at):
+        """The mouse onto `at`, a moment for Blender to see it there, then a click (a press sent with
+        the move can land where the mouse was)."""
+        yield from command(f"move {at[0]} {at[1]}")
+        yield 0.3
+        yield from command(f"click {at[0]} {at[1]}")
+
+    def field(self, suffix, colour_name):
+        """Screen (x, y) of the sidebar field drawn in the theme colour `colour_name` whose data path
+        (Ctrl+Shift+C) ends with `suffix`."""
+        win, ui = self.sidebar()
+        box = screen_box(win, ui)
+        shot = f"field-{self.result['probes']}"
+        yield from redraw("before finding a field")
+        yield from command(f"grab {shot}")
+        theme = bpy.context.preferences.themes[0].user_interface
+        colour = [round(255 * c) for c in getattr(theme, colour_name).inner[:3]]
+        rows = probe_order(button_rows(read_raw(shot), box, self.unit, colour), "left")
+        at, probes = yield from self.probe(rows, lambda t: t.endswith(suffix), key="ctrl+shift+c")
+        check(at is not None, f"no field of the sidebar has a data path ending in {suffix!r}: {probes}")
+        return at
+
+    # --- Phase: a control point placed on the mesh (issue 12) ------------------------------------
+
+    def mesh_point(self):
+        """The Place Control Point tool from the 3D View's toolbar; a click on the house's wall."""
+        yield from self.choose_3d_tool(MESH_TOOL, "35-place-tool")
+        yield from self.place_on_mesh()
+
+    def choose_3d_tool(self, idname, shot):
+        """A click on the 3D View's toolbar button that sets the tool `idname`, found by what Ctrl+C
+        copies over it (bpy.ops.wm.tool_set_by_id), from the last button up."""
+        view, region = view3d_region()
+        tools = find_region(view, "TOOLS")
+        # The toolbar is drawn over the view (no background of its own to find the buttons by):
+        # a probe a little less than a button apart, from the top; add-on tools come last.
+        left, top, right, bottom = screen_box(window(), tools)
+        x, step = (left + right) // 2, round(self.unit * 0.9)
+        points = [(x, top + round(self.unit) + k * step) for k in range(40)]
+        at, probes = yield from self.probe(
+            [p for p in points if p[1] < bottom - self.unit], lambda t: f'"{idname}"' in t, timeout=0.8
+        )
+        check(at is not None, f"no toolbar button sets {idname!r}: {probes}")
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: active_tool_3d() == idname, 5.0, f"the click to choose {idname}")
+        yield from self.screenshot(shot, "the tool chosen", block_state, tool_click=at, tool_probes=probes)
+
+    def place_on_mesh(self):
+        """A click with the tool on the front wall: a control point there, named after the wall.
+        The hit is cast again here from the view, with Blender's functions.     -> 36-placed-on-mesh"""
+        at = [round(c) for c in world_to_screen(WALL_POINT)]
+        expected, hit_object = ray_hit(at)
+        check(hit_object == "Walls", f"the view ray at {at} meets {hit_object!r}, not the wall")
+        before = set(bpy.context.scene.objects.keys())
+        yield from command(f"move {at[0]} {at[1]}")
+        yield 0.2
+        yield from command(f"click {at[0]} {at[1]}")
+        new = yield from wait_until(
+            lambda: sorted(set(bpy.context.scene.objects.keys()) - before), 10.0, "the click to place a point"
+        )
+        yield 0.2
+        obj = bpy.context.scene.objects[new[0]]
+        walls = bpy.context.scene.objects["Walls"]
+        location = list(obj.matrix_world.translation)
+        yield from self.screenshot(
+            "36-placed-on-mesh",
+            "a control point on the mesh",
+            block_state,
+            place_click=at,
+            new_objects=new,
+            placed={
+                "name": obj.name,
+                "is_control": obj.photo_control.is_control,
+                "parent": obj.parent.name if obj.parent else None,
+                "location": location,
+                "screen": world_to_screen(obj.matrix_world.translation),
+                "wall_distance": surface_distance(walls, location),
+            },
+            view_hit=expected,
+            view_hit_object=hit_object,
+            last_report=last_operator(),
+        )
 
 
 def editor():

@@ -8,7 +8,8 @@
 #   tests/gui/run_gui.sh --inside    in the chroot: installs the zip, starts Blender, drives it
 #
 # Env: PR_ZIP (default dist/photo_resection-<version>.zip), PR_SAMPLE (default
-# sample_blend/sample.blend), PR_GUI_TIMEOUT (seconds for the Blender session, default 800).
+# sample_blend/sample.blend), PR_GUI_TIMEOUT (seconds for the Blender session, default 800),
+# PR_GUI_PHASES (driver.py's phases to run, comma-separated; default all).
 #
 # Blender starts with no file (a new scene, as a new user sees it) and runs tests/gui/driver.py,
 # which does the checks and writes commands for this script to carry out: build/gui/cmd/NNNN holds
@@ -38,11 +39,12 @@ if [ "${1:-}" != --inside ]; then
     ZIP=$(realpath --relative-to="$ROOT" "$ZIP")
     SAMPLE=$(realpath --relative-to="$ROOT" "$SAMPLE")
     exec "$HERE/chroot.sh" run "$ROOT" \
-        "$(printf '%q ' tests/gui/run_gui.sh --inside "$ZIP" "$SAMPLE" "$TIMEOUT")"
+        "$(printf '%q ' tests/gui/run_gui.sh --inside "$ZIP" "$SAMPLE" "$TIMEOUT" "${PR_GUI_PHASES:-}")"
 fi
 
 # --- Inside the chroot ---------------------------------------------------------------------------
 ZIP=$2 SAMPLE=$3 TIMEOUT=$4
+export PR_GUI_PHASES=${5:-}  # driver.py: only these phases (for working on one; the test runs all)
 cd "$ROOT"
 OUT=$ROOT/build/gui
 rm -rf "$OUT/cmd" "$OUT/raw" "$OUT/user" "$OUT/input" "$OUT/saved" "$OUT"/*.png "$OUT"/*.json "$OUT"/*.log "$OUT/hello.env"
@@ -65,6 +67,7 @@ image = next(i for i in bpy.data.images if i.packed_file)
 open('$OUT/input/' + bpy.path.basename(image.filepath), 'wb').write(image.packed_file.data)
 " >"$OUT/prepare.log" 2>&1 || { cat "$OUT/prepare.log" >&2; log "extracting the photo failed"; exit 1; }
 cut -d, -f1-4 examples/house_points.csv >"$OUT/input/control_points.csv"
+cp sample_blend/block.blend "$OUT/input/block.blend"  # the block phase opens it (Ctrl+O)
 log "prepared $(ls "$OUT/input" | tr '\n' ' ')"
 # A new empty scene: no file opened, and no startup file in this run's user folders (factory startup).
 xvfb-run -a -s '-screen 0 1600x900x24' \

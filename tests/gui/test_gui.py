@@ -53,9 +53,22 @@ STEPS = [
     "23-saved",
     "24-reopened",
     "25-picked-after-reopen",
+    # Phase "block" (issue 10): the block sample, a new tie point in two photos, Solve Block.
+    "26-block-opened",
+    "27-block-photo",
+    "28-new-tie-point",
+    "29-tie-first-photo",
+    "30-tie-second-photo",
+    "31-block-solved",
+    "32-block-undone",
+    "33-tie-errors",
+    "34-ellipsoids",
+    # Phase "mesh_point" (issue 12): a control point placed on the house's mesh.
+    "35-place-tool",
+    "36-placed-on-mesh",
 ]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
-TIMEOUT = 900  # seconds, a safety net only; a run takes 3-5 min after the chroot is built (once)
+TIMEOUT = 1200  # seconds, a safety net only; a run takes 5-6 min after the chroot is built (once)
 TOOL = "photo_resection.pick_points"
 CATEGORY = "Photo Match"
 PHOTO = "house_photo.png"
@@ -102,7 +115,7 @@ def run():
     assert result["ok"], f"the GUI flow failed: {result['error']}\n{result.get('traceback', '')}\n{output}"
     assert proc.returncode == 0, f"run_gui.sh exited with {proc.returncode}\n{output}"
     states = {step: json.loads((OUT / f"{step}.json").read_text()) for step in STEPS}
-    shots = {step: cv2.imread(str(OUT / f"{step}.png")) for step in STEPS}
+    shots = {step: cv2.imread(str(OUT / f"{step}.png")) for step in [*STEPS, "33a-before-select"]}
     return {"seconds": seconds, "result": result, "states": states, "shots": shots, "output": output}
 
 
@@ -328,7 +341,7 @@ def test_tab_chooses_the_next_unpaired_point(run):
 
 def test_every_pick_is_where_the_point_is(run):
     picks = run["result"]["picks"]
-    assert len(picks) >= 10 and len({p["name"] for p in picks}) == len(picks)
+    assert len(picks) >= 10 and len({(p["photo"], p["name"]) for p in picks}) == len(picks)
     for p in picks:
         assert math.dist(p["picked"], p["true"]) <= 2.0, p
 
@@ -414,3 +427,144 @@ def test_the_tool_picks_after_reopening(run):
     assert len(state["pairs"]) == len(reopened["pairs"]) + 1
     assert state["next_before"] == reopened["next_text"]
     _check_pick(state, 2.0)  # zoom 0.55 in the Image Editor beside the 3D View
+
+
+# --- Phase "block": several photos, a tie point, Solve Block (issue 10) ------------------------------
+
+MESH_TOOL = "photo_resection.place_control_point"
+TIE_WORLD = (-1.0, 0.0, 5.2)  # driver.TIE_WORLD: where the clicks in the two photos put the tie point
+
+
+def _block_truth():
+    path = ROOT / "sample_blend" / "make_block.py"
+    spec = importlib.util.spec_from_file_location("make_block", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_block_sample_opens_through_the_file_browser(run):
+    before, state = run["states"]["25-picked-after-reopen"], run["states"]["26-block-opened"]
+    assert (
+        state["filepath"] == str(OUT / "input" / "block.blend") and state["loads"]
+        if "loads" in state
+        else True
+    )
+    assert state["filepath"] == str(OUT / "input" / "block.blend")
+    assert before["filepath"].endswith("walkthrough.blend")
+    assert len(state["photo_matches"]) == 7 and state["ties"] == 54 and state["ties_placed"] == 0
+    assert set(state["lens_groups"].values()) == {"Sample camera"}  # one lens for the seven photos
+    assert state["view3d"]["sidebar_open"] is True
+
+
+def test_a_click_on_a_photos_row_shows_it_to_pick_on(run):
+    state = run["states"]["27-block-photo"]
+    # The file has no Image Editor: the row's click made one beside the 3D View, with the tool.
+    assert state["camera"] == "Front" and state["image_shown"] == state["photo"] == "front.png"
+    assert "IMAGE_EDITOR" in state["areas"] and "VIEW_3D" in state["areas"]
+    assert state["active_tool"] == TOOL and state["sidebar_category"] == CATEGORY
+
+
+def test_new_tie_point_is_picked_in_two_photos(run):
+    new, first, second = (
+        run["states"][s] for s in ("28-new-tie-point", "29-tie-first-photo", "30-tie-second-photo")
+    )
+    assert new["tie"]["is_tie"] and not new["tie"]["placed"] and new["tie"]["in_photos"] == []
+    assert new["next_text"] == "Next click: tie point Tie" and new["active_object"] == "Tie"
+    assert first["camera"] == "Front" and first["control_point"] == "Tie"
+    _check_pick(first, 2.0)  # the photo at about 0.6 in the Image Editor beside the 3D View
+    # In the second photo the list, filtered by Ctrl+F and the name, chose it.
+    assert second["camera"] == "Front left" and second["control_point"] == "Tie"
+    assert second["next_before"] == "Next click: tie point Tie"
+    _check_pick(second, 2.0)
+    assert sorted(second["tie"]["in_photos"]) == ["Front", "Front left"]
+
+
+def test_solve_block_places_the_tie_point_with_standard_errors(run):
+    state = run["states"]["31-block-solved"]
+    before = state["before"]
+    assert state["last_operator"] == "RESECT_OT_solve_block"
+    tie = state["tie"]
+    assert tie["placed"] and before["tie"]["location"] == [0.0, 0.0, 0.0]
+    # Measured 0.032 m from where the two clicks were aimed, standard errors 0.009-0.020 m.
+    assert math.dist(tie["location"], TIE_WORLD) < 0.1
+    assert all(0.0 < e < 0.1 for e in tie["std_error"])
+    assert state["ties_placed"] == state["ties"] == 55
+    truth = _block_truth()
+    for name, m in state["cameras"].items():
+        assert _max_diff(m, before["cameras"][name]) > 0.01, name  # every camera moved ...
+        true = truth.true_cameras()[name]["location"]
+        assert math.dist([row[3] for row in m[:3]], true) < 0.2, name  # ... to where it was
+    # One lens for the group: measured 23.957 mm for the true 24 (the files start at 26).
+    assert all(abs(lens - truth.LENS_MM) < 0.3 for lens in state["lenses"].values())
+
+
+def test_ctrl_z_undoes_solve_block_and_ctrl_shift_z_redoes_it(run):
+    solved, undone, shown = (
+        run["states"][s] for s in ("31-block-solved", "32-block-undone", "33-tie-errors")
+    )
+    assert undone["tie"]["placed"] is False and undone["tie"]["location"] == [0.0, 0.0, 0.0]
+    assert undone["cameras"] == solved["before"]["cameras"] and undone["ties_placed"] == 0
+    assert undone["lenses"] == solved["before"]["lenses"]
+    assert shown["redone"]["cameras"] == solved["cameras"]
+    assert shown["redone"]["tie"]["location"] == solved["tie"]["location"]
+
+
+def test_a_click_on_the_tie_point_shows_its_errors_in_the_panel(run):
+    state = run["states"]["33-tie-errors"]
+    assert state["active_object"] == "Tie" and state["measures_for"] == "Tie"
+    assert state["tie"]["std_error"] is not None
+    x, y = state["select_click"]
+    assert math.dist([x, y], state["tie"]["screen"]) < 1.5  # the click was on the Empty
+    # The tie point's box (position and errors) appears in the sidebar: measured 95259 px changed.
+    box = state["geometry"]["sidebar_box"]
+    assert changed_in(run, "33a-before-select", "33-tie-errors", box) > 10000
+
+
+def _orange(image):
+    """The ellipsoids' colour (ellipsoids.COLOUR, drawn at 0.9 alpha), in a BGR screenshot."""
+    b, g, r = (image[..., k].astype(int) for k in range(3))
+    return (r > 180) & (r - b > 100) & (g > 70) & (g < 200)
+
+
+def test_error_ellipsoids_are_drawn_in_the_3d_view(run):
+    state = run["states"]["34-ellipsoids"]
+    assert state["show_ellipsoids"] is True and state["exaggeration"] == 20.0
+    left, top, right, bottom = state["view3d_region"]
+    rings = [(x, y) for x, y in state["rings"] if left + 2 <= x < right - 2 and top + 2 <= y < bottom - 2]
+    assert len(rings) > 100
+
+    def near_orange(step):
+        mask = _orange(run["shots"][step])
+        return sum(bool(mask[y - 2 : y + 3, x - 2 : x + 3].any()) for x, y in rings)
+
+    # Along the new tie point's three rings (read back from its covariance): measured 269 of 270
+    # points with the rings' orange within 2 px, 13 before the tick (other points' labels).
+    assert near_orange("34-ellipsoids") > 0.8 * len(rings)
+    assert near_orange("33-tie-errors") < 0.3 * len(rings)
+
+
+# --- Phase "mesh_point": Place Control Point on the mesh (issue 12) ----------------------------------
+
+
+def test_the_place_control_point_tool_is_chosen_from_the_3d_views_toolbar(run):
+    state = run["states"]["35-place-tool"]
+    assert state["active_tool_3d"] == MESH_TOOL
+    x, y = state["tool_click"]
+    assert x < state["view3d"]["box"][0] + 60  # on the toolbar at the left of the 3D View
+
+
+def test_a_click_on_the_mesh_places_a_control_point_on_its_surface(run):
+    state = run["states"]["36-placed-on-mesh"]
+    placed = state["placed"]
+    assert (
+        state["new_objects"] == [placed["name"]] and state["last_operator"] == "RESECT_OT_place_control_point"
+    )
+    # Named and parented after the object hit ("Walls" is the mesh's own name).
+    assert placed["name"] == "Walls.001" and placed["parent"] == "Walls" and placed["is_control"]
+    # Where the view ray through the clicked pixel meets the wall (cast again in the driver with
+    # Blender's view3d_utils and Scene.ray_cast), on the mesh's surface.
+    assert state["view_hit_object"] == "Walls"
+    assert math.dist(placed["location"], state["view_hit"]) < 1e-4
+    assert placed["wall_distance"] < 1e-4
+    assert math.dist(placed["screen"], state["place_click"]) < 1.5
