@@ -36,6 +36,15 @@ starts Blender with no file (the factory startup scene) and the user's files on 
  23 Ctrl+S, a file name typed in the file browser; 24 Ctrl+O, the path typed: the file reopened;
  25 a click picks another point with the tool as it was (not chosen again).
 
+Phase "block" (issue 10): 26 Ctrl+S, Ctrl+O and the block sample's path typed, N and the tab in its
+3D View; 27 a click on a photo's row (Photo matches) shows it in an Image Editor made beside the 3D
+View; 28 New Tie Point; 29 a click on the photo picks it; the second photo's row, Ctrl+F over the
+control-point list and the name typed, a click on its row; 30 a click picks it there; 31 Solve Block;
+32 Ctrl+Z undoes it (Ctrl+Shift+Z redoes it); 33 a click on the tie point's Empty in the 3D View: its
+position and standard errors in the panel; 34 Error Ellipsoids ticked, the exaggeration typed.
+Phase "mesh_point" (issue 12): 35 the Place Control Point tool from the 3D View's toolbar; 36 a click
+on the house's wall places a control point there. Phases are listed in Flow.phases.
+
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
 
@@ -1392,7 +1401,8 @@ class Flow:
         def wanted(text):  # bpy.ops.resect.activate_photo_match(camera="NAME")
             return text.startswith("bpy.ops.resect.activate_photo_match(") and f'"{name}"' in text
 
-        at = yield from self.button(wanted)
+        # Near the row clicked last (the rows are the photos by name), else from the top.
+        at = yield from self.button(wanted, near=getattr(self, "row_at", [0, None])[1])
         new_editor = not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]
         yield from command(f"click {at[0]} {at[1]}")
 
@@ -1431,7 +1441,11 @@ class Flow:
     def new_tie_point(self):
         """New Tie Point: a tie point, the next click's point in this photo.         -> 28-new-tie-point"""
         # In the column of the control-point buttons (aligned: one block), the right of its row.
-        at = yield from self.button("bpy.ops.resect.new_tie_point()", side="right", split=True)
+        # (Looked for first about 20 rows under the photo's row: where it is at the sidebar's width.)
+        at = yield from self.button(
+            "bpy.ops.resect.new_tie_point()", side="right", split=True, near=self.row_at[1] + 20 * self.unit
+        )
+        self.new_tie_at = at
         yield from command(f"click {at[0]} {at[1]}")
         yield from wait_until(tie_state, 10.0, "New Tie Point")
         yield from self.screenshot("28-new-tie-point", "a new tie point", block_state, button=at)
@@ -1439,7 +1453,11 @@ class Flow:
     def choose_by_filter(self, name):
         """Ctrl+F over the control-point list, the name typed: the list shows that point; a click on
         its row chooses it for the next click."""
-        nxt = yield from self.button("bpy.ops.resect.step_control_point(direction=1)", side="right")
+        nxt = yield from self.button(
+            "bpy.ops.resect.step_control_point(direction=1)",
+            side="right",
+            near=self.new_tie_at[1] + 5 * self.unit,
+        )
         win, ui = self.sidebar()
         left, _, right, _ = screen_box(win, ui)
         x, y = left + round((right - left) * 0.35), nxt[1] + round(self.unit * 1.65)  # the first row
@@ -1517,7 +1535,9 @@ class Flow:
     def show_ellipsoids(self):
         """Error Ellipsoids ticked, the exaggeration typed: the rings in the 3D View. -> 34-ellipsoids"""
         # The display options are under the tie point's box, below Project Picks (ui.draw_measures).
-        picks = yield from self.button("bpy.ops.resect.project_picks()", split=True)
+        picks = yield from self.button(
+            "bpy.ops.resect.project_picks()", split=True, near=self.new_tie_at[1] + self.unit
+        )
         at = yield from self.find_prop(
             "photo_block.show_ellipsoids", 0.3, near=picks[1] + 5.5 * self.unit, timeout=1.0
         )
