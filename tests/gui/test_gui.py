@@ -68,7 +68,7 @@ STEPS = [
     "36-placed-on-mesh",
 ]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
-TIMEOUT = 1200  # seconds, a safety net only; a run takes 5-6 min after the chroot is built (once)
+TIMEOUT = 1200  # seconds, a safety net only; a run takes 3-5 min after the chroot is built (once)
 TOOL = "photo_resection.pick_points"
 CATEGORY = "Photo Match"
 PHOTO = "house_photo.png"
