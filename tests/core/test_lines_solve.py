@@ -181,7 +181,16 @@ def independent_optimum(data, cam, free_pp, points=(), through=(), sigma_ref=0.0
         return np.array(out)
 
     x0 = np.r_[cam.station, np.zeros(3), cam.focal, cam.pp if free_pp else []]
-    sol = least_squares(fun, x0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000)
+    # Central differences (MINPACK's forward ones stop early on these scales with scipy 1.11).
+    opts = {
+        "jac": "3-point",
+        "x_scale": "jac",
+        "xtol": 1e-15,
+        "ftol": 1e-15,
+        "gtol": 1e-15,
+        "max_nfev": 20000,
+    }
+    sol = least_squares(fun, x0, method="trf", **opts)
     station, r, f, pp = unpack(sol.x)
     return station, r, f, pp, float(sol.fun @ sol.fun), len(sol.fun) - len(x0)
 
