@@ -64,9 +64,10 @@ class PhotoPriors:
         return any(v is not None for v in values) or bool(self.distances or self.axes)
 
 
-# An image position this far past the photo's edge (in widths / heights) cannot have been drawn on it,
-# as for the points (contract.OUTSIDE_REFUSED); mm positions beyond this are refused.
-OUTSIDE = 1.0
+# An image position this far past the photo's edge (in its longer side) cannot have been drawn on it.
+# Wider than for a picked point (contract.OUTSIDE_REFUSED): a segment may run on past the photo's edge
+# and an origin lie outside it (as fSpy allows). mm positions beyond MAX_MM are refused.
+OUTSIDE = 10.0
 MAX_MM = 1e6
 
 
@@ -76,7 +77,7 @@ def _to_photo(points, size, what):
     if size:
         w, h = size
         past = np.maximum(np.maximum(-p, p - np.array([w, h])), 0.0)
-        if np.any(past > OUTSIDE * np.array([w, h])):
+        if np.any(past > OUTSIDE * max(w, h)):
             raise ResectionError(
                 f"{what} lies far outside the {w:g} x {h:g} pixel photo, so it cannot have been drawn on it: "
                 "check image_size, the order of u and v, and the units"
@@ -234,7 +235,7 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
             raise ResectionError(f"priors.origin: sigma must be positive (image units), got {sigma:g}")
         out.origin = (np.asarray(point, dtype=float), sigma)
     if "reference" in spec:
-        r = as_mapping(spec["reference"], "priors.reference", {"axis", "image", "length", "sigma"})
+        r = as_mapping(spec["reference"], "priors.reference", {"axis", "image", "length", "sigma", "anchor"})
         axis = required(r, "axis", "priors.reference")
         if axis not in ("x", "y", "z"):
             raise ResectionError(f"priors.reference: axis must be 'x', 'y' or 'z', got {shown(axis)}")
@@ -251,11 +252,18 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
         length = as_number(required(r, "length", "priors.reference"), "priors.reference: length")
         if not length > 0.0:
             raise ResectionError(f"priors.reference: length must be positive, got {length:g}")
+        anchor = None
+        if "anchor" in r:
+            # fSpy's anchor: a point of the plane through the origin normal to the axis, on the line.
+            anchor = _to_photo(
+                as_vector(r["anchor"], 2, "priors.reference: anchor"), size, "priors.reference: anchor"
+            )
         out.reference = {
             "axis": axis,
             "image": np.asarray(_to_photo(image, size, "priors.reference: an image point"), dtype=float),
             "length": length,
             "sigma": _sigma(r, "priors.reference"),
+            "anchor": None if anchor is None else np.asarray(anchor, dtype=float),
         }
     if "distances" in spec:
         items = spec["distances"]

@@ -381,6 +381,10 @@ def _prior_items(spec, interior, scale):
         items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
     if spec.reference is not None:
         ref = spec.reference
-        extra = {"axis": vanishing.axis_vector(ref["axis"]), "image": ref["image"]}
+        extra = {
+            "axis": vanishing.axis_vector(ref["axis"]),
+            "image": ref["image"],
+            "anchor": ref.get("anchor"),
+        }
         items.append(priors.soft("reference", ref["length"], ref["sigma"], ref["length"], extra))
     return items

@@ -18,7 +18,9 @@ The functions (world frame, image units):
   the camera's x axis is horizontal (its y axis then points as far up as it can);
 - height: Z0 - plane, the camera's height above the plane Z = plane;
 - reference: fSpy's reference distance: the two image points' rays meet (nearest approach) the world
-  line through the origin along the axis at parameters s1, s2; the computed length is |s2 - s1|.
+  line along the axis through the origin, or through the anchor (the point where the anchor pixel's
+  ray meets the plane through the origin normal to the axis), at parameters s1, s2; the computed
+  length is |s2 - s1|.
 """
 
 import math
@@ -91,10 +93,24 @@ class Priors:
         if prior.name == "reference":
             scaled = (prior.extra["image"] - self.pp0) / self.c0
             rays = [np.array([x - state.p[0], y - state.p[1], -state.f]) for x, y in scaled]
-            origin = -self.centroid / self.scale
-            s = axis_parameters(state.station, state.cam_to_world, rays, origin, prior.extra["axis"])
+            through = self.reference_point(prior, state)
+            s = axis_parameters(state.station, state.cam_to_world, rays, through, prior.extra["axis"])
             return self.scale * abs(s[1] - s[0])
         raise ValueError(prior.name)
+
+    def reference_point(self, prior, state):
+        """The scaled world point the reference's axis line passes through: the origin, or the anchor."""
+        origin = -self.centroid / self.scale
+        anchor = prior.extra.get("anchor")
+        if anchor is None:
+            return origin
+        x, y = (anchor - self.pp0) / self.c0
+        ray = state.cam_to_world @ np.array([x - state.p[0], y - state.p[1], -state.f])
+        n = prior.extra["axis"]
+        denom = float(n @ ray)
+        # On the plane n . (X - origin) = 0; a ray parallel to it (never for a solved camera) stays put.
+        t = float(n @ (origin - state.station)) / denom if denom != 0.0 else 0.0
+        return state.station + t * ray
 
     def residual(self, prior, state):
         """value - computed, in the prior's units (the roll wrapped to +-180 deg)."""

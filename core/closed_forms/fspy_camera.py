@@ -138,7 +138,7 @@ class FspyCamera:
     warnings: tuple[str, ...] = field(default=())
 
 
-def _fspy_focal_px(project, size):
+def fspy_focal_px(project, size):
     """fSpy's 1-VP focal length: relative f = 2 F / (the sensor's longer side), in units of half the
     image's longer side (its 'image plane' frame)."""
     sw, sh = project.sensor.width_mm, project.sensor.height_mm
@@ -207,7 +207,7 @@ def camera_from_fspy(project, sigma_px=0.0):
     if project.calibration_mode == 2:
         cal = vanishing.calibrate_two(vps[0], axes[0], vps[1], axes[1], p, image_size=size)
     else:
-        f = _fspy_focal_px(project, size)
+        f = fspy_focal_px(project, size)
         sensor_aspect = project.sensor.width_mm / project.sensor.height_mm
         if abs(sensor_aspect - w / h) >= 0.01 and abs(sensor_aspect - h / w) >= 0.01:
             warnings.append("the photo's proportions differ from the sensor's: the focal length may be off")
@@ -236,7 +236,7 @@ def camera_from_fspy(project, sigma_px=0.0):
     if ref.axis is None:
         depth = FSPY_DEFAULT_DEPTH
     else:
-        handles = _fspy_handles(project, cal, vps, axes, size)
+        handles = fspy_handles(project, cal, vps, axes, size)
         depth = depth_from_axis_reference(
             cal.cam_to_world,
             cal.focal_px,
@@ -251,7 +251,7 @@ def camera_from_fspy(project, sigma_px=0.0):
     return FspyCamera(size, cal.focal_px, p, cal.cam_to_world, station, depth, tuple(vps), tuple(warnings))
 
 
-def _fspy_handles(project, cal, vps, axes, size):
+def fspy_handles(project, cal, vps, axes, size):
     """fSpy's handles: anchor + offset * (unit vector towards the axis's vanishing point), both in
     relative coordinates (0..1), then to pixels."""
     ref = project.reference

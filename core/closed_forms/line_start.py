@@ -282,8 +282,9 @@ def position(cands, focal, pp, priors, world, photo):
             if priors.reference is not None:
                 ref = priors.reference
                 image = v_down(ref["image"])
+                anchor = o if ref.get("anchor") is None else v_down(ref["anchor"])
                 depth = fspy_camera.depth_from_axis_reference(
-                    r, focal, p, o, ref["axis"], o, image, ref["length"]
+                    r, focal, p, o, ref["axis"], anchor, image, ref["length"]
                 )
                 how = "position: from the origin; scale: from the reference distance"
             elif priors.height is not None:

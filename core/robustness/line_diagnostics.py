@@ -112,19 +112,25 @@ def check_focal(problem, focal, segments, photo):
 
 
 def reference_warning(spec, setup, state):
-    """A warning when the reference's image points are off the image of its axis through the origin."""
+    """A warning when the reference's image points are off the image of its axis line (through the
+    origin, or through the anchor)."""
     if spec.reference is None or spec.origin is None:
         return []
-    origin = (-setup.centroid / setup.scale - state.station) @ state.cam_to_world
     axis = vanishing.axis_vector(spec.reference["axis"]) @ state.cam_to_world
-    line = np.cross(lines.homogeneous(origin[None], state)[0], lines.homogeneous(axis[None], state)[0])
+    vp = lines.homogeneous(axis[None], state)[0]
+    if spec.reference.get("anchor") is None:
+        origin = (-setup.centroid / setup.scale - state.station) @ state.cam_to_world
+        through = lines.homogeneous(origin[None], state)[0]
+    else:
+        through = np.append((spec.reference["anchor"] - setup.pp0) / setup.c0, 1.0)
+    line = np.cross(through, vp)
     ends = ((spec.reference["image"] - setup.pp0) / setup.c0)[None]
     off = float(np.max(np.abs(lines.signed_distances(ends, line[None])))) * setup.c0
     if off > OFF_LINE_SIGMAS * spec.origin[1]:
         return [
             f"the reference distance's image points are {off:.3g} image units off the "
             f"{spec.reference['axis']} axis "
-            "through the origin: place them on that line"
+            "through the origin (or the anchor): place them on that line"
         ]
     return []
 

@@ -247,7 +247,7 @@ def test_impossible_values_are_refused_in_words(where, words):
     if where == "endpoint":
         data["lines"][0]["endpoints"][0] = [1e300, 5.0]
     elif where == "origin":
-        data["priors"]["origin"]["image"] = [960.0, -3000.0]
+        data["priors"]["origin"]["image"] = [960.0, -30000.0]  # 10 times the longer side is the limit
     elif where == "focal":
         data["priors"]["focal_length"] = {"value": 1e-9, "sigma": 0}
     elif where == "roll":

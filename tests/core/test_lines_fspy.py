@@ -13,6 +13,7 @@ import copy
 import numpy as np
 import pytest
 
+from core import ResectionError
 from core.contract import solve_json
 from synth.line_scenes import house_camera, house_edges, room_camera, room_edges, segments
 from tests.core.test_vanishing import STATE, fspy_oracle, rot_err
@@ -121,3 +122,68 @@ def test_two_noisy_lines_per_vanishing_point_give_fspy_camera(scene, seed):
     assert abs(oracle[0] - cam.focal) / cam.focal < 0.1
     out = ours(picked, axes, origin, oracle, w, h, ref_axis="z")
     assert_same(out, oracle)
+
+
+# --- fSpy projects as our input: the same camera from the same clicks ------------------------------
+
+
+@pytest.mark.parametrize("pp_mode", ["Default", "Manual", "FromThirdVanishingPoint"])
+@pytest.mark.parametrize("seed", range(6))
+def test_an_fspy_project_solved_as_lines_and_priors_gives_fspy_camera(seed, pp_mode):
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import pack, png_of_size, synthetic_state
+
+    ref_axis = ["xPositive", "yPositive", "zPositive"][seed % 3]
+    s, cam = synthetic_state(seed, pp_mode=pp_mode, ref_axis=ref_axis)
+    w, h = cam.size
+    data, warnings = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
+    assert not warnings
+    try:
+        out = solve_json(data)
+    except ResectionError as error:
+        # Two segments parallel within their noise (sigma 1 px): fSpy intersects them anyway, far off;
+        # we say the focal length is undetermined. Only where the intersection is that far.
+        assert "parallel in the photo" in str(error)
+        assert far_intersection(data, w, h)
+        return
+    assert_same(out, fspy_oracle(s, w, h), tol=1e-8)
+    assert any("scale: from the reference distance" in c for c in out["constraints"])
+
+
+def far_intersection(data, w, h):
+    """True when some axis's two segments meet more than 5 image diagonals from the centre."""
+    by_axis = {}
+    for line in data["lines"]:
+        by_axis.setdefault(line["direction"], []).append(np.array(line["endpoints"]))
+    for a, b in by_axis.values():
+        la = np.cross(np.append(a[0], 1), np.append(a[1], 1))
+        lb = np.cross(np.append(b[0], 1), np.append(b[1], 1))
+        p = np.cross(la, lb)
+        if abs(p[2]) < 1e-300 or np.linalg.norm(p[:2] / p[2] - [w / 2, h / 2]) > 5 * np.hypot(w, h):
+            return True
+    return False
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_an_fspy_one_vanishing_point_project_gives_fspy_camera(seed):
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import pack, png_of_size, synthetic_state
+
+    s, cam = synthetic_state(seed, mode="OneVanishingPoint", pp_mode="Manual", ref_axis="zPositive")
+    w, h = cam.size
+    data, _ = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
+    out = solve_json(data)
+    assert_same(out, fspy_oracle(s, w, h), tol=1e-8)
+
+
+def test_an_fspy_project_without_a_reference_asks_for_the_scale():
+    from core.formats.fspy_file import load_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import DEFAULTS
+
+    data, warnings = input_from_fspy(load_fspy(DEFAULTS))
+    assert any("no reference distance" in w for w in warnings)
+    with pytest.raises(ResectionError, match="scale is undetermined"):
+        solve_json(data)
