@@ -42,10 +42,12 @@ def report(
     st,
     constraints,
     warnings,
+    clean,
 ):
     """The LineResult at the solution `state` of the adjustment (line_solver.solve's pieces): the
     Solution (points' residuals, statistics, interior), every segment's residuals, every prior's, and
-    a warning for each flagged point or segment."""
+    a warning for each flagged point or segment (its better axis judged at `clean`, the least squares
+    without the flagged ones)."""
     station = setup.centroid + setup.scale * state.station
     focal = setup.c0 * state.f
     pp = setup.pp0 + setup.c0 * state.p
@@ -72,13 +74,15 @@ def report(
             what = (
                 f"the pair {setup.obs_names[i]}" if setup.obs_names[i] != "origin" else "the origin's pixel"
             )
-            warnings.append(
-                f"{what} looks wrong (it fits {math.sqrt(ratio):.1f} times worse than the noise allows): "
-                "check it"
+            size = (
+                "the others fit exactly without it"
+                if math.isinf(ratio)
+                else (f"it fits {math.sqrt(ratio):.1f} times worse than the noise allows")
             )
+            warnings.append(f"{what} looks wrong ({size}): check it")
             continue
         seg = setup.segments[i]
-        better = line_diagnostics.better_axis(setup, state, seg)
+        better = line_diagnostics.better_axis(setup, clean, seg)
         hint = (
             f": it runs towards the {better} vanishing point; assign it to {better}"
             if better

@@ -191,7 +191,8 @@ def _adjust(setup, state, point_on, line_on, max_iter=100):
 
 
 def _snoop(setup, state, point_on, line_on):
-    """The flagged groups, worst first: a list of (kind, index, T, F / critical)."""
+    """(flagged, state): the flagged groups, worst first, as (kind, index, T, F / critical), and the
+    least squares of the others (against which a flagged segment's better axis is judged)."""
     point_on, line_on = point_on.copy(), line_on.copy()
     flagged = []
     limit = int(MAX_FLAGGED_SHARE * (point_on.sum() + line_on.sum()))
@@ -204,14 +205,14 @@ def _snoop(setup, state, point_on, line_on):
         jac = model.jacobian(state)
         groups, kinds = _groups(model, point_on, line_on)
         tests = line_checks.snoop(jac, v, groups)
-        ratios = [f / crit if math.isfinite(f) and crit > 0 else 0.0 for _, f, crit in tests]
+        ratios = [f / crit if crit > 0 and not math.isnan(f) else 0.0 for _, f, crit in tests]
         worst = int(np.argmax(ratios)) if ratios else -1
         if worst < 0 or ratios[worst] <= 1.0:
             break
         kind, i = kinds[worst]
         flagged.append((kind, i, tests[worst][0], ratios[worst]))
         (point_on if kind == "point" else line_on)[i] = False
-    return flagged
+    return flagged, state
 
 
 def solve(problem, segments, spec):
@@ -331,7 +332,7 @@ def solve(problem, segments, spec):
             line_diagnostics.undetermined_message(missing, spec, st.directions, len(idx) > 0)
         )
 
-    flagged = _snoop(setup, state, point_on, line_on) if problem.detect_outliers else []
+    flagged, clean = _snoop(setup, state, point_on, line_on) if problem.detect_outliers else ([], state)
     if flagged and problem.remove_outliers:
         for kind, i, _, _ in flagged:
             (point_on if kind == "point" else line_on)[i] = False
@@ -365,6 +366,7 @@ def solve(problem, segments, spec):
         st,
         constraints,
         warnings,
+        clean,
     )
 
 

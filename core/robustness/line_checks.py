@@ -16,6 +16,8 @@ import math
 import numpy as np
 
 ALPHA = 0.001
+# Whitened residuals (in units of their sigmas) below this RMS are rounding error: nothing to test.
+ROUNDING = 1e-8
 # As statistics.SINGULAR_CONDITION: an eigenvalue of the scaled N this far below the largest is zero.
 SINGULAR_CONDITION = 1e13
 
@@ -92,6 +94,8 @@ def snoop(jac, v, groups):
     except np.linalg.LinAlgError:
         return [(math.nan, math.nan, math.nan)] * len(groups)
     omega = float(v @ v)
+    if r <= 0 or omega <= ROUNDING**2 * n:
+        return [(math.nan, math.nan, math.nan)] * len(groups)
     out = []
     for rows in groups:
         a = jac[rows]
@@ -104,7 +108,8 @@ def snoop(jac, v, groups):
         proj = vec.T @ v[rows]
         t = float(np.sum(proj * proj / w))
         s2 = max(omega - t, 0.0) / (r - d)
-        f = t / (d * s2) if s2 > 0.0 else math.inf
+        # Without the group the others fit exactly: it holds the whole misfit (a blunder).
+        f = t / (d * s2) if s2 > 0.0 else (math.inf if t > 0.0 else 0.0)
         out.append((t, f, f_critical(ALPHA / len(groups), d, r - d)))
     return out
 

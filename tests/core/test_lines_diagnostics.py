@@ -278,3 +278,23 @@ def test_a_wrong_control_point_among_lines_is_named():
     assert out["outliers"] == ["C"]
     assert any("the pair C looks wrong" in w for w in out["warnings"])
     assert not [line for line in out["lines"] if line["flag"]]
+
+
+@pytest.mark.parametrize("wrong, given", [(0, "y"), (7, "y")])
+def test_a_wrong_segment_among_three_per_direction_is_named_with_its_axis(wrong, given):
+    """Few segments: the wrong one holds the whole misfit (the others fit exactly without it)."""
+    cam = house_camera()
+    lines = segments(cam, house_edges(), noise=0.5, rng=np.random.default_rng(1))
+    for line in lines:
+        line["sigma"] = 0.5
+    by = {a: [line for line in lines if line["direction"] == a] for a in "xyz"}
+    chosen = copy.deepcopy(by["x"][:3] + by["y"][:3] + by["z"][:4])
+    true_axis = chosen[wrong]["direction"]
+    chosen[wrong]["direction"] = given
+    data = lines_input(cam, chosen)
+    out = solve_json(data)
+    assert [line["name"] for line in out["lines"] if line["flag"]] == [chosen[wrong]["name"]]
+    assert any(f"assign it to {true_axis}" in w for w in out["warnings"])
+    data["remove_outliers"] = True
+    again = solve_json(data)
+    assert abs(again["focal_length"] - cam.focal) / cam.focal < 0.03
