@@ -436,6 +436,7 @@ def main(argv):
         blunders(rng)
     elif "--lines" in argv:  # fSpy's closed form against our least squares of lines (bench/lines.py)
         lines.run(rng)
+        lines.speed(rng)
     else:
         speed(rng)
         robust_speed(rng)
@@ -444,6 +445,7 @@ def main(argv):
         focal(rng)
         blunders(rng)
         lines.run(rng)
+        lines.speed(rng)
     boge()
     print(f"Load average at the end (1, 5, 15 min): {os.getloadavg()}")
 

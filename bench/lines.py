@@ -18,7 +18,9 @@ than 20 % off.
 """
 
 import math
+import statistics
 import sys
+import time
 
 import numpy as np
 
@@ -137,5 +139,43 @@ def run(rng, count=100):
     print()
 
 
+def speed(rng, repeat=20):
+    """Print the median time of one solve_json of every visible edge (the default camera of each scene),
+    with and without data snooping (off while an endpoint is dragged)."""
+    print("### Speed of a solve from lines (median of", repeat, "calls, 1 px noise)\n")
+    print("| scene | segments | with snooping ms | without ms |")
+    print("|---|---:|---:|---:|")
+    for kind in ("room", "house"):
+        cam = line_scenes.room_camera() if kind == "room" else line_scenes.house_camera()
+        edges = line_scenes.room_edges() if kind == "room" else line_scenes.house_edges()
+        lines = line_scenes.segments(cam, edges, noise=1.0, rng=rng)
+        cells = []
+        for detect in (True, False):
+            origin = cam.project(np.zeros(3))[0]
+            ref = cam.project(np.array([[1.0, 0, 0], [3.0, 0, 0]]))
+            data = {
+                "image_units": "px",
+                "image_size": list(cam.size),
+                "principal_point": cam.pp.tolist(),
+                "lines": lines,
+                "priors": {
+                    "origin": {"image": origin.tolist()},
+                    "reference": {"axis": "x", "image": ref.tolist(), "length": 2.0},
+                },
+                "detect_outliers": detect,
+            }
+            solve_json(data)
+            times = []
+            for _ in range(repeat):
+                t = time.perf_counter()
+                solve_json(data)
+                times.append(time.perf_counter() - t)
+            cells.append(f"{1000 * statistics.median(times):.1f}")
+        print(f"| {kind} | {len(lines)} | {cells[0]} | {cells[1]} |")
+    print()
+
+
 if __name__ == "__main__":
-    run(np.random.default_rng(2026), count=int(sys.argv[1]) if len(sys.argv) > 1 else 100)
+    rng = np.random.default_rng(2026)
+    run(rng, count=int(sys.argv[1]) if len(sys.argv) > 1 else 100)
+    speed(rng)
