@@ -105,15 +105,15 @@ def _robust_vp(segments, group):
         ends = np.array([v_down(segments[i].ends) for i in members])
         sig = np.array([segments[i].sigma for i in members])
         label = f"the lines along {group.label}"
-        vp = vanishing.fit_vanishing_point(
-            ends, weights=1.0 / sig**2, sigma_px=float(np.median(sig)), label=label
-        )
+        fit = {"weights": 1.0 / sig**2, "sigma_px": float(np.median(sig)), "label": label}
+        vp = vanishing.fit_vanishing_point(ends, leave_one_out=False, **fit)
         if len(members) < 4 or vp.at_infinity:
             return vp
         chi2 = float(np.sum(2.0 * (vp.residuals / sig) ** 2))
         if chi2 <= _chi2_999(len(members) - 2):
             return vp
-        del members[vp.worst]
+        # The segment to leave out: the one whose removal fits the others best (leave-one-out fits).
+        del members[vanishing.fit_vanishing_point(ends, **fit).worst]
 
 
 def _perpendicular(a, b):

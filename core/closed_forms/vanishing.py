@@ -102,7 +102,7 @@ def _as_segments(segments, label):
     return s
 
 
-def fit_vanishing_point(segments, weights=None, sigma_px=1.0, label="the segments"):
+def fit_vanishing_point(segments, weights=None, sigma_px=1.0, label="the segments", leave_one_out=True):
     """The vanishing point of segments (n, 2, 2) in pixels, by least squares, with the worst segment.
 
     The lines through the segments are normalised (Hartley's normalisation of the endpoints, H&Z sec.
@@ -113,6 +113,8 @@ def fit_vanishing_point(segments, weights=None, sigma_px=1.0, label="the segment
     segment counts more than a short one, as its direction is better known). ``at_infinity`` is decided
     by a chi-square test (95 %) of the hypothesis "all segments parallel" with endpoint noise
     ``sigma_px`` (0: only exactly parallel segments count as parallel).
+    ``leave_one_out`` False skips the deletion residuals (a refit per segment): ``worst`` is then the
+    largest residual.
 
     >>> vp = fit_vanishing_point([[[0, 0], [1, 1]], [[0, 2], [1, 2.5]], [[0, 4], [2, 4]]], sigma_px=0)
     >>> bool(vp.at_infinity), vp.point.round(9).tolist(), bool(vp.residuals.max() < 1e-9)
@@ -188,7 +190,7 @@ def fit_vanishing_point(segments, weights=None, sigma_px=1.0, label="the segment
     # The worst segment is the one whose removal leaves the best fit of the others (the smallest RMS
     # residual of the rest): unlike the largest residual, this does not favour long segments.
     deletion = rms_without = None
-    if n >= 3 and not at_infinity:
+    if n >= 3 and not at_infinity and leave_one_out:
         deletion, rms_without = np.empty(n), np.empty(n)
         for i in range(n):
             keep = np.arange(n) != i
