@@ -209,6 +209,8 @@ class Model:
         return None if pts is None else np.concatenate([pts, self.other_rows(state)])
 
     def evaluate(self, state):
+        if not state.f > 0.0:
+            return math.inf, None  # no camera: a step there is refused like a point behind the camera
         pts, q = self._point_rows(state)
         if pts is None:
             return math.inf, None

@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from core import ResectionError
@@ -76,6 +76,20 @@ line = st.fixed_dictionaries(
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Found by this test: the refinement walked to a negative focal length (now refused as no camera).
+@example(
+    drawn=[
+        {"endpoints": ((0.0, 0.0), (3.0, 0.0)), "direction": "z"},
+        {"endpoints": ((0.0, 0.0), (841.0, 0.0)), "direction": "y"},
+        {"endpoints": ((0.0, 3.0), (0.0, 0.0)), "direction": "z"},
+        {"endpoints": ((0.0, 991.0), (31.0, 988.0)), "direction": "y"},
+        {"endpoints": ((0.0, 698.0), (290.0, 0.0)), "direction": "x"},
+    ],
+    keep=0,
+    focal=None,
+    roll=None,
+    free_pp=False,
+)
 @given(
     drawn=st.lists(line, min_size=0, max_size=9),
     keep=st.integers(0, 20),
