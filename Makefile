@@ -83,6 +83,7 @@ demo: .venv/.installed .venv-bpy50/.installed $(ZIP)
 bench: .venv/.installed .venv-cvnew/.installed .venv-bpy50/.installed $(ZIP)
 	.venv/bin/python -m bench
 	.venv/bin/python -m bench.block
+	.venv/bin/python -m bench.lines
 	.venv-bpy50/bin/python -m bench.blender_drag --zip $(ZIP)
 	.venv-bpy50/bin/python -m bench.mesh_ray --zip $(ZIP)
 	.venv-bpy50/bin/python -m bench.blender_colmap --zip $(ZIP)
