@@ -175,7 +175,69 @@ def speed(rng, repeat=20):
     print()
 
 
+# Corners of the house scene's front and side walls (synth/line_scenes.house_edges), as control points.
+CORNERS = {"A": (0.0, 0.0, 0.0), "B": (10.0, 0.0, 0.0), "C": (0.0, 8.0, 6.0), "D": (10.0, 0.0, 6.0)}
+
+
+def _mixed(cam, lines, names, noise, rng):
+    """A solve from every line and the control points `names` (focal length unknown), or None."""
+    world = np.array([CORNERS[n] for n in names])
+    image = cam.project(world) + rng.normal(0, noise, (len(names), 2))
+    data = {
+        "image_units": "px",
+        "image_size": list(cam.size),
+        "principal_point": cam.pp.tolist(),
+        "solve": {"focal_length": True},
+        "points": [
+            {"name": n, "world": list(w), "image": i.tolist(), "weight": 1.0 / noise**2}
+            for n, w, i in zip(names, world.tolist(), image)
+        ],
+        "lines": [dict(line, sigma=noise) for line in lines],
+        "detect_outliers": False,
+    }
+    try:
+        out = solve_json(data)
+    except ResectionError:
+        return None
+    return out["focal_length"], np.array(out["rotation"]), np.array(out["position"])
+
+
+def mixed(rng, count=100):
+    """Print the errors of a camera from points and lines together with fewer than four control
+    points (the focal length unknown): 2 and 3 wall corners plus every visible edge of the house."""
+    print(f"### Points and lines together, fewer than four control points ({count} cameras per row)\n")
+    print("House scene, focal length unknown, every visible edge as a line; median / 90th percentile.\n")
+    print("| noise px | control points | focal | rotation deg | position m | fail |")
+    print("|---:|---|---:|---:|---:|---:|")
+    for noise in NOISES:
+        for names in (("A", "B"), ("A", "B", "C")):
+            errors, fail = [], 0
+            while len(errors) + fail < count:
+                cam = _camera(rng, "house")
+                try:
+                    lines = line_scenes.segments(cam, line_scenes.house_edges(), noise=noise, rng=rng)
+                except AssertionError:
+                    continue
+                got = _mixed(cam, lines, names, noise, rng)
+                if got is None or abs(got[0] - cam.focal) / cam.focal > FAIL_FOCAL:
+                    fail += 1
+                    continue
+                f, r, p = got
+                errors.append(
+                    (
+                        100 * abs(f - cam.focal) / cam.focal,
+                        _rotation_deg(r, cam.cam_to_world),
+                        float(np.linalg.norm(p - cam.station)),
+                    )
+                )
+            e = np.array(errors)
+            cells = [f"{np.median(e[:, k]):.3f} / {np.percentile(e[:, k], 90):.3f}" for k in range(3)]
+            print(f"| {noise:g} | {len(names)} | {cells[0]} % | {cells[1]} | {cells[2]} | {fail} |")
+    print()
+
+
 if __name__ == "__main__":
     rng = np.random.default_rng(2026)
     run(rng, count=int(sys.argv[1]) if len(sys.argv) > 1 else 100)
+    mixed(rng, count=int(sys.argv[1]) if len(sys.argv) > 1 else 100)
     speed(rng)
