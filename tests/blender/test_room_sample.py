@@ -117,12 +117,13 @@ def test_noise_free_lines_give_the_true_camera(api, free_pp):
     result = api.solve(cam)
     assert result["converged"], result["warnings"]
     focal, rot, pos = _errors(room, result)
-    # The endpoints are stored as float32 (about 3e-5 px at 640 px): that, not the solve, limits.
-    assert focal < 1e-3 and rot < 1e-4 and pos.max() < 1e-5, (focal, rot, pos)
+    # The endpoints are stored as float32 (about 3e-5 px at 640 px): that, not the solve, limits
+    # (measured: 1e-5 px, 1e-5 deg, 1e-6 m).
+    assert focal < 1e-4 and rot < 5e-5 and pos.max() < 5e-6, (focal, rot, pos)
     if free_pp:
         assert "principal_point" in result["solved"]
-        assert np.allclose(result["principal_point"], room.true_principal_point(), atol=1e-3)
-    assert max(abs(r) for line in result["lines"] for r in line["residuals"]) < 1e-3
+        assert np.allclose(result["principal_point"], room.true_principal_point(), atol=5e-4)
+    assert max(abs(r) for line in result["lines"] for r in line["residuals"]) < 1e-4
 
 
 @pytest.mark.parametrize("free_pp", [False, True], ids=["pp-at-centre", "pp-free"])
