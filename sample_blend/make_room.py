@@ -9,7 +9,7 @@ edges converge too (three vanishing points), and renders the photo with Cycles. 
 stretches of the room's edges the true camera sees (checked by ray casts when the file is built:
 the build stops if one is hidden or leaves the frame); each becomes a line on the photo match,
 its endpoints the true projections plus NOISE_PX of seeded Gaussian noise (a user drawing them).
-The origin and the two ends of the reference distance (the back wall's floor edge, ROOM_X long)
+The origin and the two ends of the reference distance (REFERENCE_LENGTH along the back wall's floor edge)
 are the exact projections: only the lines carry noise, so the solve's standard errors account for
 all of it.
 
