@@ -49,7 +49,7 @@ class PhotoPriors:
     origin: tuple | None = None  # (photo-frame point, sigma)
     reference: dict | None = None  # axis, image (2, 2) photo frame, length, sigma
     distances: list = field(default_factory=list)  # (from, to, value, sigma)
-    axes: list = field(default_factory=list)  # (from, to, axis)
+    axes: list = field(default_factory=list)  # (from, to, axis, sigma degrees)
 
     @property
     def any(self):
@@ -285,14 +285,14 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
             raise ResectionError(f"priors.axes must be a list, got {shown(items)}")
         for i, d in enumerate(items):
             where = f"priors.axes #{i + 1}"
-            d = as_mapping(d, where, {"from", "to", "axis"})
+            d = as_mapping(d, where, {"from", "to", "axis", "sigma"})
             a, b = required(d, "from", where), required(d, "to", where)
             axis = required(d, "axis", where)
             if not (isinstance(a, str) and isinstance(b, str)) or a == b:
                 raise ResectionError(f"{where}: from and to must be two different point names")
             if axis not in ("x", "y", "z"):
                 raise ResectionError(f"{where}: axis must be 'x', 'y' or 'z', got {shown(axis)}")
-            out.axes.append((a, b, axis))
+            out.axes.append((a, b, axis, _sigma(d, where)))  # sigma in degrees
     return out
 
 

@@ -32,7 +32,7 @@ from ..geometry import distortion
 from ..problem import Problem
 from ..solver import solve
 from ..validation import name_list
-from . import lm, model, schur
+from . import lm, model, point_priors, schur
 from .lm import Frame
 from .observations import TIE, participating
 
@@ -407,10 +407,12 @@ def _observation_of(block, sel, photo):
 
 
 def _place(block, state, frame, known, oriented, seen_control, final):
-    """Move the relatively oriented block onto its control by a 3D similarity (Umeyama 1991).
+    """Move the relatively oriented block onto its control by a 3D similarity (Umeyama 1991), or,
+    with fewer than 3 control points not on one line, onto its control and its priors between points
+    (point_priors.place).
 
-    False when fewer than 3 control points not on one line are intersected yet; with `final`, that
-    is an error: the block has no datum.
+    False when these do not fix the similarity yet; with `final`, that is an error: the block has no
+    datum.
     """
     placed = seen_control[known[seen_control]]
     target = frame.to_scaled(block.point_world[placed])
@@ -418,20 +420,27 @@ def _place(block, state, frame, known, oriented, seen_control, final):
     if len(placed) >= 3:
         sv = np.linalg.svd(target - target.mean(axis=0), compute_uv=False)
         collinear = sv[1] <= PLACE_SPREAD * sv[0]
-    if not final and (len(placed) < 3 or collinear):
-        return False
-    if len(placed) < 3 or collinear:
-        names = [block.point_names[j] for j in placed]
-        have = (
-            f" ({name_list(names)}, on one line)"
-            if len(placed) >= 3
-            else (f" ({name_list(names)})" if names else "")
-        )
-        raise ResectionError(
-            f"the datum is missing: the block needs 3 control points not on one line, each seen in 2 or "
-            f"more oriented photos, and has {len(placed)}{have}: pick more control points in the photos"
-        )
-    s, r, t = similarity.umeyama(state.points[placed], target)
+    if len(placed) >= 3 and not collinear:
+        s, r, t = similarity.umeyama(state.points[placed], target)
+    else:
+        # Fewer control points than a similarity needs: distances and axes between points may fix the rest.
+        ups = state.rotations[oriented][:, :, 1]
+        sim = point_priors.place(state.points, known, placed, target, block.point_priors, frame.scale, ups)
+        if sim is None and not final:
+            return False
+        if sim is None:
+            names = [block.point_names[j] for j in placed]
+            have = (
+                f" ({name_list(names)}, on one line)"
+                if len(placed) >= 3
+                else (f" ({name_list(names)})" if names else "")
+            )
+            raise ResectionError(
+                f"the datum is missing: the block needs 3 control points not on one line, each seen in 2 or "
+                f"more oriented photos, and has {len(placed)}{have}: pick more control points in the photos, "
+                "or give priors.distances and priors.axes between points that fix the scale and the rotation"
+            )
+        s, r, t = sim
     idx = np.flatnonzero(oriented)
     state.stations[idx] = s * state.stations[idx] @ r.T + t
     state.rotations[idx] = np.einsum("ij,pjk->pik", r, state.rotations[idx])

@@ -35,7 +35,7 @@ from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..validation import MAX_DISTORTION, name_list
-from . import adjust, bootstrap, camera_rows, model, statistics
+from . import adjust, bootstrap, camera_rows, model, point_priors, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
 
@@ -184,7 +184,7 @@ def block_from_json(data):
     point_names = [c[0] for c in controls]
     point_index = {n: i for i, n in enumerate(point_names)}
     obs_photo, obs_point, obs_xy, obs_w, obs_on, obs_check = [], [], [], [], [], []
-    line_specs = []
+    line_specs, distances, axes = [], [], []
     for p_i, photo in enumerate(photos):
         where = f"photo #{p_i + 1}"
         photo = as_mapping(photo, where, PHOTO_KEYS)
@@ -239,7 +239,11 @@ def block_from_json(data):
         names.append(name)
         sizes.append(size)
         photo_lens.append(lens_index[lens_name])
-        line_specs.append(_photo_lines(photo, where, size, controls, lens))
+        spec = _photo_lines(photo, where, size, controls, lens)
+        line_specs.append(spec)
+        if spec:
+            distances += [(name, d) for d in spec[1].distances]
+            axes += [(name, a) for a in spec[1].axes]
         lens.photos.append(p_i)
     _unique(names, "the photos")
     for ln in lenses:
@@ -275,11 +279,13 @@ def block_from_json(data):
         obs_check=np.array(obs_check, dtype=bool),
         point_index=point_index,
         camera_rows=[camera_rows.build(p, *spec) if spec else None for p, spec in enumerate(line_specs)],
+        point_priors=point_priors.from_specs(distances, axes, point_index),
     )
     return block, sizes
 
 
-# The priors a photo of a block may have: those on its camera alone (camera_rows.py).
+# The priors a photo of a block may have on its camera alone (camera_rows.py); besides them, distances
+# and axes between two points of the block (point_priors.py), given in any photo (once: each counts).
 BLOCK_PRIORS = ("focal_length", "principal_point", "roll")
 
 
@@ -290,15 +296,11 @@ def _photo_lines(photo, where, size, controls, lens):
     worlds = {c[0]: c[1] for c in controls}
     segments = line_input.segments_from_json(photo.get("lines", []), size, worlds, where)
     spec = line_input.priors_from_json(photo.get("priors"), size, worlds, where)
-    other = [
-        key
-        for key in ("height", "origin", "reference", "distances", "axes")
-        if getattr(spec, key) not in (None, [])
-    ]
+    other = [key for key in ("height", "origin", "reference") if getattr(spec, key) not in (None, [])]
     if other:
         raise ResectionError(
-            f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}); "
-            "give control points instead"
+            f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}, "
+            "and distances and axes between points); give control points instead"
         )
     through = [s.name for s in segments if s.through is not None]
     if through:
@@ -591,6 +593,17 @@ def _output(block, sizes, result):
         "converged": bool(result.converged),
         "warnings": list(result.warnings) + _outlier_warnings(block, result),
     }
+    if block.point_priors:
+        worlds = [p["world"] for p in points]
+        out["priors"] = point_priors.output(
+            block.point_priors, [None if w is None else np.array(w) for w in worlds]
+        )
+        out["warnings"] += [
+            f"priors.{'distances' if e['name'] == 'distance' else 'axes'} {e['from']}-{e['to']} (photo "
+            f"{e['photo']}) took no part: a point of it is not in the adjustment (a tie point needs 2 photos)"
+            for e in out["priors"]
+            if e["residual"] is None
+        ]
     return out
 
 

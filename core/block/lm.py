@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import rotation
-from . import camera_rows, model, schur
+from . import camera_rows, model, point_priors, schur
 
 INTERIOR_TOLERANCE = 1e-12
 
@@ -46,6 +46,7 @@ class Evaluation:
     point_jac: np.ndarray | None = None
     prior_res: np.ndarray | None = None
     extra: list | None = None  # camera-only rows: (layout photo, rows, Jacobian) (camera_rows.py)
+    point_rows: tuple | None = None  # priors between points: (rows, Jacobian (m, 2, 3)) (point_priors.py)
 
 
 def prior_residuals(lay, state, prior_scaled):
@@ -79,9 +80,14 @@ def evaluate(block, lay, state, prior_scaled, with_jacobians=True):
     cost = float(w @ np.sum(res * res, axis=1) + np.sum(lay.prior_w * prior * prior)) + camera_rows.cost(
         extra
     )
+    point_rows = None
+    if lay.point_priors:
+        pa, pb = (state.points[[getattr(p, k) for p in lay.point_priors]] for k in ("a", "b"))
+        point_rows = point_priors.residuals(lay.point_priors, pa, pb, lay.scale)
+        cost += float(point_rows[0] @ point_rows[0])
     if not math.isfinite(cost):
         return None
-    return Evaluation(res, cost, cam, pts, prior, extra)
+    return Evaluation(res, cost, cam, pts, prior, extra, point_rows)
 
 
 def apply(block, lay, state, dc, dp):
@@ -145,7 +151,9 @@ def adjust(block, lay, state, prior_scaled, eps_position, eps_rotation, max_iter
     w = block.obs_weight[lay.obs]
     lam, nu, iterations, converged = 0.0, 2.0, 0, False
     while iterations < max_iter and not converged:
-        normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra)
+        normal = schur.assemble(
+            lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra, ev.point_rows
+        )
         while True:
             iterations += 1
             out = schur.step(lay, normal, lam)

@@ -51,6 +51,8 @@ class Block:
     point_index: dict = field(default_factory=dict)  # name -> index
     # Per photo: its segments along directions and its camera priors (camera_rows.PhotoRows) or None.
     camera_rows: list = field(default_factory=list)
+    # Distances and axes between two points (point_priors.PointPrior).
+    point_priors: list = field(default_factory=list)
 
     @property
     def n_photos(self):

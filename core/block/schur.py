@@ -22,17 +22,20 @@ Levenberg-Marquardt damping multiplies the diagonal of U and of every V_j by (1 
 sec. 6.1, eq. 23): Q_cc = S^-1, Q_cp = -Q_cc W V^-1 and Q_pp,j = V_j^-1 + V_j^-1 W_j^T Q_cc W_j V_j^-1.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .observations import TIE, WEIGHTED
+from ..errors import ResectionError
+from .observations import CONTROL, TIE, WEIGHTED
 
 # Points per chunk of the Schur complement: G of a chunk holds at most about this many numbers.
 CHUNK_ELEMENTS = 3_000_000
 # The reduced system counts as singular beyond this Jacobi-scaled condition (statistics.py's value).
 SINGULAR_CONDITION = 1e13
 _BLOCK = 128  # rows per block of the triangular solves
+# A block with priors between points is solved densely (module docstring) up to this many unknowns.
+DENSE_LIMIT = 4000
 # Points seen in at most this many photos are eliminated pair by pair, longer tracks chunk by chunk.
 SHORT_TRACK = 8
 
@@ -59,6 +62,9 @@ class Layout:
     short: np.ndarray | None = None  # (n_obs,) bool: the observation's point has a short track
     held: np.ndarray | None = None  # camera columns held at their values
     held_mask: np.ndarray | None = None  # (n_photos, K) bool: the slots of those columns
+    scale: float = 1.0  # world units per scaled unit (lm.Frame)
+    point_priors: list = field(default_factory=list)  # point_priors.PointPrior between known points
+    prior_fp: np.ndarray | None = None  # (m, 2) their points' free indices, n_free for fixed control
 
     @property
     def n_free(self):
@@ -114,10 +120,13 @@ def layout(block, active_obs, oriented, scale, held=(), free_control=False):
         cam_cols=cam_cols,
         n_c=n_c,
         chunks=[],
+        scale=scale,
     )
     position = {int(p): i for i, p in enumerate(photos)}
     lay.held = np.array([6 * position[p] + k for p, k in held if p in position], dtype=int)
     lay.held_mask = np.isin(cam_cols, lay.held)
+    if not free_control:
+        _point_priors(block, lay)
     if lay.n_free:
         track = np.bincount(lay.obs_fp, minlength=lay.n_free + 1)[:-1]
         short = track <= SHORT_TRACK
@@ -125,6 +134,22 @@ def layout(block, active_obs, oriented, scale, held=(), free_control=False):
         lay.pairs = pairs(lay, strict=True)
         lay.chunks = _chunks(lay, ~short)
     return lay
+
+
+def _point_priors(block, lay):
+    """The priors between points (point_priors.py) whose two points take part: free, or fixed control."""
+    position = {int(j): i for i, j in enumerate(lay.free_points)}
+    for p in block.point_priors:
+        fps = [position.get(j, lay.n_free if block.point_kind[j] == CONTROL else -1) for j in (p.a, p.b)]
+        if -1 not in fps and min(fps) < lay.n_free:
+            lay.point_priors.append(p)
+            lay.prior_fp = np.vstack([lay.prior_fp, [fps]]) if lay.prior_fp is not None else np.array([fps])
+    if lay.point_priors and lay.n_c + 3 * lay.n_free > DENSE_LIMIT:
+        raise ResectionError(
+            "priors.distances and priors.axes are solved with dense normal equations, for blocks of up to "
+            f"{DENSE_LIMIT} unknowns, and this block has {lay.n_c + 3 * lay.n_free}: "
+            "give control points instead"
+        )
 
 
 def pairs(lay, strict):
@@ -191,14 +216,17 @@ class Normal:
     v: np.ndarray  # (n_free, 3, 3)
     g_p: np.ndarray  # (n_free, 3)
     y: np.ndarray  # (n_obs, K, 3): C_o^T w_o B_o, the blocks of W
+    coupling: list | None = None  # priors between points: (free a, free b, 3x3 block of N), a != b
 
 
-def assemble(lay, res, cam_jac, point_jac, weights, prior_res, extra=None):
+def assemble(lay, res, cam_jac, point_jac, weights, prior_res, extra=None, point_rows=None):
     """The normal equations from residuals (n_obs, 2), C (n_obs, 2, K), B (n_obs, 2, 3) and weights.
 
     prior_res (n_free, 3): prior minus current position of weighted control (scaled frame; 0 for ties);
     lay.prior_w must be in the same frame. extra: camera-only whitened rows [(layout photo, v (m,),
-    C (m, K))] (camera_rows.py), which add to U and g_c only.
+    C (m, K))] (camera_rows.py), which add to U and g_c only. point_rows: the whitened rows of the
+    priors between points (v (m,), D (m, 2, 3) for the rows' two points, lay.prior_fp), which add to
+    V_j and g_p, and couple two free points (Normal.coupling: then step and covariance are dense).
     """
     n1 = lay.n_c + 1
     u = np.zeros((n1, n1))
@@ -228,7 +256,19 @@ def assemble(lay, res, cam_jac, point_jac, weights, prior_res, extra=None):
     v[:, [0, 1, 2], [0, 1, 2]] += lay.prior_w
     g_p += lay.prior_w * prior_res
     y = contract(np.swapaxes(cam_jac, 1, 2), np.swapaxes(wb, 1, 2))
-    return Normal(u, g_c, v, g_p, y)
+    coupling = None
+    if point_rows is not None and lay.point_priors:
+        rv, rd = point_rows
+        row_fp = np.repeat(lay.prior_fp, [p.rows for p in lay.point_priors], axis=0)
+        coupling = []
+        for fps, r, d in zip(row_fp, rv, rd):
+            for k in (0, 1):
+                if fps[k] < lay.n_free:
+                    v[fps[k]] += np.outer(d[k], d[k])
+                    g_p[fps[k]] += d[k] * r
+            if max(fps) < lay.n_free:
+                coupling.append((fps[0], fps[1], np.outer(d[0], d[1])))
+    return Normal(u, g_c, v, g_p, y, coupling)
 
 
 def contract(a, b):
@@ -341,8 +381,65 @@ def back_substitute(lay, normal, vinv, dc):
     return _apply(vinv, normal.g_p - wt)
 
 
+def _dense(lay, normal):
+    """The full normal matrix N (cameras then points, 3 per free point) and right-hand side, for a
+    block whose priors couple points (Normal.coupling): the point blocks are then not block-diagonal,
+    and the small blocks such priors are meant for are solved without the Schur elimination (the same
+    equations, so the same step and cofactors). Also the observations' (rows, cols) of W in N."""
+    n1, nf = lay.n_c + 1, lay.n_free
+    size = n1 + 3 * (nf + 1)  # a padding row for the unused camera column and for fixed points
+    n = np.zeros((size, size))
+    n[:n1, :n1] = normal.u
+    rows = lay.cam_cols[lay.obs_local_photo]
+    cols = n1 + 3 * lay.obs_fp[:, None] + np.arange(3)
+    w = np.zeros((size, size))
+    np.add.at(w, (rows[:, :, None], cols[:, None, :]), normal.y)
+    n += w + w.T
+    idx = n1 + 3 * np.arange(nf)[:, None] + np.arange(3)
+    n[idx[:, :, None], idx[:, None, :]] += normal.v
+    for a, b, block in normal.coupling:
+        n[np.ix_(idx[a], idx[b])] += block
+        n[np.ix_(idx[b], idx[a])] += block.T
+    g = np.concatenate([normal.g_c, normal.g_p.ravel(), np.zeros(3)])
+    keep = np.r_[np.arange(lay.n_c), idx.ravel()].astype(int)
+    return n, g, keep, rows, cols
+
+
+def _dense_step(lay, normal, lam):
+    n, g, keep, _, _ = _dense(lay, normal)
+    s = n[np.ix_(keep, keep)]
+    s[np.diag_indices(len(keep))] *= 1.0 + lam
+    held = lay.held
+    s[held, held] = 1.0
+    factor = cholesky(s)
+    if factor is None:
+        return None
+    x = cho_solve(factor, g[keep])
+    return x[: lay.n_c], x[lay.n_c :].reshape(-1, 3)
+
+
+def _dense_covariance(lay, normal):
+    n, _, keep, rows, cols = _dense(lay, normal)
+    s = n[np.ix_(keep, keep)]
+    s[lay.held, lay.held] = 1.0
+    factor = cholesky(s)
+    if factor is None:
+        return None
+    chol, scale = factor
+    inv_chol = _lower_solve(chol, np.eye(len(s)))
+    q = np.zeros_like(n)
+    q[np.ix_(keep, keep)] = (inv_chol.T @ inv_chol) * scale[:, None] * scale[None, :]
+    n1 = lay.n_c + 1
+    idx = n1 + 3 * np.arange(lay.n_free)[:, None] + np.arange(3)
+    return Covariance(
+        q[:n1, :n1].copy(), q[idx[:, :, None], idx[:, None, :]], q[rows[:, :, None], cols[:, None, :]]
+    )
+
+
 def step(lay, normal, lam):
     """(dc, dp) of the damped normal equations, or None when they are singular."""
+    if normal.coupling:
+        return _dense_step(lay, normal, lam)
     out = reduced(lay, normal, lam)
     if out is None:
         return None
@@ -365,6 +462,8 @@ class Covariance:
 
 def covariance(lay, normal):
     """The cofactor matrices (Triggs et al. 2000, eq. 23), or None when S is singular."""
+    if normal.coupling:
+        return _dense_covariance(lay, normal)
     out = reduced(lay, normal, 0.0)
     if out is None:
         return None

@@ -43,11 +43,15 @@ def compute(block, lay, state, prior_scaled):
     """Statistics at the solution `state`; covariance None when the reduced system is singular."""
     ev = lm.evaluate(block, lay, state, prior_scaled)
     w = block.obs_weight[lay.obs]
-    normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra)
+    normal = schur.assemble(
+        lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra, ev.point_rows
+    )
     cov = schur.covariance(lay, normal)
     n_weighted = int(np.count_nonzero(block.point_kind[lay.free_points] == WEIGHTED))
     # Camera-only rows (segments, camera priors: camera_rows.py) count once each.
     extra = camera_rows.count(ev.extra)
+    # Priors between points (distances: one row, axes: two) count once each row.
+    extra += sum(p.rows for p in lay.point_priors)
     redundancy = 2 * len(lay.obs) + 3 * n_weighted + extra - lay.n_c - 3 * lay.n_free
     sigma0 = float(np.sqrt(ev.cost / redundancy)) if redundancy > 0 else None
     return Stats(sigma0, redundancy, ev.cost, ev.residuals, cov, ev)
