@@ -270,7 +270,7 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
         if not isinstance(items, list):
             raise ResectionError(f"priors.distances must be a list, got {shown(items)}")
         for i, d in enumerate(items):
-            where = f"priors.distances #{i + 1}"
+            where = f"{where_photo}: priors.distances #{i + 1}"
             d = as_mapping(d, where, {"from", "to", "value", "sigma"})
             a, b = required(d, "from", where), required(d, "to", where)
             if not (isinstance(a, str) and isinstance(b, str)) or a == b:
@@ -284,7 +284,7 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
         if not isinstance(items, list):
             raise ResectionError(f"priors.axes must be a list, got {shown(items)}")
         for i, d in enumerate(items):
-            where = f"priors.axes #{i + 1}"
+            where = f"{where_photo}: priors.axes #{i + 1}"
             d = as_mapping(d, where, {"from", "to", "axis", "sigma"})
             a, b = required(d, "from", where), required(d, "to", where)
             axis = required(d, "axis", where)
