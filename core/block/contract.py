@@ -8,6 +8,8 @@ a point name that is not a control point is a tie point. Optional: ``convergence
 ``detect_outliers`` (default true), ``remove_outliers`` (default false), as for ``solve_json``;
 ``correlations`` (default false): add ``parameters`` and ``correlation_all``, the correlation matrix of
 every pose and free lens parameter of the block.
+Each photo may have ``lines`` along directions and ``priors`` (focal_length, principal_point, roll
+on its camera; distances and axes between two points of the block, point_priors.py).
 
 Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
@@ -15,7 +17,8 @@ values and standard errors), ``points`` [{name, kind, world, std_errors, covaria
 units squared: the error ellipsoid), photos, intersection_angle, check_error (a control point
 checked in 2 or more photos: its intersection from the check observations minus its known
 position)}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``, ``iterations``,
-``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of the single-photo
+``converged``, and with priors between points ``priors`` [{name, from, to, photo, residual,
+normalised}]. Conventions (image units, pixel frame, omega-phi-kappa) are those of the single-photo
 contract (README.md).
 
 A weighted control point's sigma is in world units against image observations of unit weight in

@@ -20,6 +20,13 @@ sparsity of the block and the memory is linear in the number of observations.
 Levenberg-Marquardt damping multiplies the diagonal of U and of every V_j by (1 + lambda) (Marquardt
 1963; Triggs et al. sec. 4.3). The covariances are recovered from the same elimination (Triggs et al.
 sec. 6.1, eq. 23): Q_cc = S^-1, Q_cp = -Q_cc W V^-1 and Q_pp,j = V_j^-1 + V_j^-1 W_j^T Q_cc W_j V_j^-1.
+
+A prior between two free points (a distance or an axis, point_priors.py) puts a 3x3 block off the
+diagonal of V, which the elimination above cannot take. Such a block is solved without it: the full
+N is formed and factored densely (_dense), the same equations and so the same step and cofactors,
+for blocks of up to DENSE_LIMIT unknowns (the blocks measured by hand, where such priors are used;
+moving the coupled points to the camera side instead would change the column layout of every
+observation). A prior between a free point and a fixed control point adds to V_j only.
 """
 
 from dataclasses import dataclass, field
