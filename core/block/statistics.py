@@ -4,7 +4,8 @@
 - sigma0 = sqrt(v^T W v / r) with the redundancy r = 2 n_obs + 3 n_weighted - (6 n_photos + n_lens +
   3 n_free_points): every image observation counts twice, every weighted control point adds its three
   prior coordinates, each camera-only row (lines, camera priors) and each row of a prior between
-  points (point_priors.py) once, and every unknown counts once (Mikhail 1976, ch. 4; Kraus, Photogrammetry vol. 2).
+  points (point_priors.py) once, and every unknown counts once (Mikhail 1976, ch. 4; Kraus,
+  Photogrammetry vol. 2).
 - Covariances sigma0^2 Q from the reduced system (schur.covariance): poses (carried from the local
   rotation to omega-phi-kappa as in core/adjustment/statistics.py), lens parameters, tie points.
 - Data snooping (Baarda 1968; Foerstner 1985 for the vector form): for every observation the
