@@ -38,7 +38,13 @@ class Adjustment:
 
 
 def _solve(block, active, state, frame, prior, eps):
-    lay = schur.layout(block, np.flatnonzero(active), np.ones(block.n_photos, dtype=bool), frame.scale)
+    lay = schur.layout(
+        block,
+        np.flatnonzero(active),
+        np.ones(block.n_photos, dtype=bool),
+        frame.scale,
+        centroid=frame.centroid,
+    )
     res = lm.adjust(block, lay, state.copy(), prior, *eps)
     if not math.isfinite(res.cost) or res.singular:
         return lay, res, None

@@ -281,7 +281,9 @@ def _settler(block, usable, frame, pair=None):
             a, b = pair
             axis = int(np.argmax(np.abs(state.stations[b] - state.stations[a])))
             held, free_control = [(a, k) for k in range(6)] + [(b, axis)], True
-        lay = schur.layout(block, np.flatnonzero(active), oriented, frame.scale, held, free_control)
+        lay = schur.layout(
+            block, np.flatnonzero(active), oriented, frame.scale, held, free_control, frame.centroid
+        )
         r = lm.adjust(block, lay, state.copy(), prior, 1e-6, 1e-6, max_iter=SETTLE_ITERATIONS)
         if math.isfinite(r.cost) and not r.singular:
             state.stations[:], state.rotations[:] = r.state.stations, r.state.rotations

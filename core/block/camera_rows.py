@@ -2,9 +2,10 @@
 """Rows of the block that depend on one photo's camera only: its line segments and its priors.
 
 A segment along a world direction (an axis, or the direction between two control points) and the
-priors on the focal length, the principal point (both of the photo's lens) and the roll involve the
-photo's rotation and lens columns but no point: in the normal equations they add to
-the camera block U and g_c only (schur.assemble), so the Schur elimination of the points is as before.
+priors on the focal length, the principal point (both of the photo's lens), the roll and the height
+(the station's world Z above a plane) involve the photo's pose and lens columns but no point: in the
+normal equations they add to the camera block U and g_c only (schur.assemble), so the Schur
+elimination of the points is as before.
 The residual models are those of the single photo (core/adjustment/lines.py, priors.py), whitened,
 in image units here (no reduction by a starting principal distance). Their derivatives are central
 differences in the block's own parameters (the scaled station, the local rotation, the lens values).
@@ -26,7 +27,7 @@ LENS_STEP = 1e-6
 @dataclass
 class PhotoRows:
     """The camera-only observations of one photo (block index), in its photo frame: segments along
-    directions and the priors focal_length, principal_point and roll."""
+    directions and the priors focal_length, principal_point, roll and height."""
 
     photo: int
     lines: lines.Lines | None
@@ -59,17 +60,25 @@ def build(photo, segments, spec):
         items.append(priors.Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
     if spec.roll is not None:
         items.append(priors.soft("roll", spec.roll[0], spec.roll[1], 1.0))
+    if spec.height is not None:
+        value, sigma, plane = spec.height
+        items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
     if line_set is None and not items:
         return None
     return PhotoRows(photo, line_set, items)
 
 
-def _rows(rows, station, cam_to_world, interior):
+def frame_priors(rows, centroid, scale, placed=True):
+    """The photo's priors in the block's frame (image units unscaled; the height needs the world
+    frame: world = centroid + scale * scaled). Not yet placed (a relative block), no height."""
+    items = rows.priors if placed else [p for p in rows.priors if p.name != "height"]
+    return priors.Priors(items, np.asarray(centroid, dtype=float), scale, 1.0, np.zeros(2))
+
+
+def _rows(rows, station, cam_to_world, interior, pri):
     """The whitened rows (observed - computed) of one photo for its camera values."""
     state = selfcal.State(station, cam_to_world, interior[0], interior[1:3])
     out = [] if rows.lines is None else [lines.line_rows(rows.lines, state, 1.0)]
-    # These priors need no world frame (no height): the identity frame, image units.
-    pri = priors.Priors(rows.priors, np.zeros(3), 1.0, 1.0, np.zeros(2))
     out.append(pri.rows(state))
     return np.concatenate(out)
 
@@ -84,7 +93,9 @@ def evaluate(block, lay, state, with_jacobians=True):
         i, p = position[rows.photo], rows.photo
         lens = block.photo_lens[p]
         interior = state.interior(lens)
-        v = _rows(rows, state.stations[p], state.rotations[p], interior)
+        placed = lay.centroid is not None
+        pri = frame_priors(rows, lay.centroid if placed else np.zeros(3), lay.scale, placed)
+        v = _rows(rows, state.stations[p], state.rotations[p], interior, pri)
         jac = None
         if with_jacobians:
             jac = np.zeros((len(v), lay.width))
@@ -96,12 +107,14 @@ def evaluate(block, lay, state, with_jacobians=True):
                     state.stations[p] + step[:3],
                     model.update_rotation(state.rotations[p], step[3:]),
                     interior,
+                    pri,
                 )
                 minus = _rows(
                     rows,
                     state.stations[p] - step[:3],
                     model.update_rotation(state.rotations[p], -step[3:]),
                     interior,
+                    pri,
                 )
                 jac[:, k] = -(plus - minus) / (2.0 * POSE_STEP)
             for col, slot in enumerate(lay.lens_slots[lens]):
@@ -109,8 +122,8 @@ def evaluate(block, lay, state, with_jacobians=True):
                 up, down = interior.copy(), interior.copy()
                 up[slot] += h
                 down[slot] -= h
-                plus = _rows(rows, state.stations[p], state.rotations[p], up)
-                minus = _rows(rows, state.stations[p], state.rotations[p], down)
+                plus = _rows(rows, state.stations[p], state.rotations[p], up, pri)
+                minus = _rows(rows, state.stations[p], state.rotations[p], down, pri)
                 jac[:, 6 + col] = -(plus - minus) / (2.0 * h)
         out.append((i, v, jac))
     return out

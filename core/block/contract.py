@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from .. import line_input
-from ..adjustment import lines, priors, selfcal
+from ..adjustment import lines, selfcal
 from ..adjustment.parameters import POSE
 from ..contract import convergence
 from ..errors import ResectionError
@@ -289,7 +289,7 @@ def block_from_json(data):
 
 # The priors a photo of a block may have on its camera alone (camera_rows.py); besides them, distances
 # and axes between two points of the block (point_priors.py), given in any photo (once: each counts).
-BLOCK_PRIORS = ("focal_length", "principal_point", "roll")
+BLOCK_PRIORS = ("focal_length", "principal_point", "roll", "height")
 
 
 def _photo_lines(photo, where, size, controls, lens):
@@ -299,7 +299,7 @@ def _photo_lines(photo, where, size, controls, lens):
     worlds = {c[0]: c[1] for c in controls}
     segments = line_input.segments_from_json(photo.get("lines", []), size, worlds, where)
     spec = line_input.priors_from_json(photo.get("priors"), size, worlds, where)
-    other = [key for key in ("height", "origin", "reference") if getattr(spec, key) not in (None, [])]
+    other = [key for key in ("origin", "reference") if getattr(spec, key) not in (None, [])]
     if other:
         raise ResectionError(
             f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}, "
@@ -452,7 +452,7 @@ def _check_points(block, result, in_layout):
     return out
 
 
-def _camera_rows_output(rows, st, p, lens, size):
+def _camera_rows_output(rows, st, p, lens, size, frame):
     """A photo's "lines" (residuals in image units, left of the predicted line positive) and "priors"."""
     state = selfcal.State(st.stations[p], st.rotations[p], st.focal[lens], st.pp[lens])
     out = {"lines": [], "priors": []}
@@ -462,7 +462,7 @@ def _camera_rows_output(rows, st, p, lens, size):
             out["lines"].append(
                 {"name": name, "residuals": _floats(r), "rms": float(np.sqrt(np.mean(r * r))), "flag": None}
             )
-    pri = priors.Priors(rows.priors, np.zeros(3), 1.0, 1.0, np.zeros(2))
+    pri = camera_rows.frame_priors(rows, frame.centroid, frame.scale)
     for item in rows.priors:
         r = np.asarray(pri.residual(item, state), dtype=float)
         if item.name == "principal_point" and size:
@@ -545,7 +545,7 @@ def _output(block, sizes, result):
             }
         )
         if block.camera_rows and block.camera_rows[p] is not None:
-            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size))
+            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size, frame))
         photos.append(entry)
     check_pos = _check_points(block, result, in_layout)
     pcov = statistics.point_covariance(stats, frame)

@@ -70,6 +70,7 @@ class Layout:
     held: np.ndarray | None = None  # camera columns held at their values
     held_mask: np.ndarray | None = None  # (n_photos, K) bool: the slots of those columns
     scale: float = 1.0  # world units per scaled unit (lm.Frame)
+    centroid: np.ndarray | None = None  # the frame's centroid (world); None before a block is placed
     point_priors: list = field(default_factory=list)  # point_priors.PointPrior between known points
     prior_fp: np.ndarray | None = None  # (m, 2) their points' free indices, n_free for fixed control
 
@@ -78,12 +79,13 @@ class Layout:
         return len(self.free_points)
 
 
-def layout(block, active_obs, oriented, scale, held=(), free_control=False):
+def layout(block, active_obs, oriented, scale, held=(), free_control=False, centroid=None):
     """The layout of an adjustment over the observations `active_obs` (indices) of oriented photos.
 
     scale: world units per unit of the adjustment's scaled frame (for the prior weights).
     held: (photo, pose parameter 0-5) pairs held at their values (a datum without control);
     free_control: every point is an unknown without prior (a block not yet placed on its control).
+    centroid: the frame's centroid (lm.Frame), for the rows in world coordinates (a camera height).
     """
     photo_of = block.obs_photo[active_obs]
     keep = oriented[photo_of]
@@ -133,6 +135,7 @@ def layout(block, active_obs, oriented, scale, held=(), free_control=False):
     lay.held = np.array([6 * position[p] + k for p, k in held if p in position], dtype=int)
     lay.held_mask = np.isin(cam_cols, lay.held)
     if not free_control:
+        lay.centroid = None if centroid is None else np.asarray(centroid, dtype=float)
         _point_priors(block, lay)
     if lay.n_free:
         track = np.bincount(lay.obs_fp, minlength=lay.n_free + 1)[:-1]

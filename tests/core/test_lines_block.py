@@ -115,7 +115,10 @@ def test_a_fixed_focal_prior_locks_the_lens():
 @pytest.mark.parametrize(
     "change, words",
     [
-        (lambda p: p.update(priors={"height": {"value": 2.0}}), "not supported in a block"),
+        (
+            lambda p: p.update(priors={"reference": {"axis": "x", "image": [[1, 2], [3, 4]], "length": 1.0}}),
+            "not supported in a block",
+        ),
         (lambda p: p.update(priors={"origin": {"image": [1, 2]}}), "not supported in a block"),
         (lambda p: p["lines"][0].update(through=["C1", "C2"], direction="x"), "through"),
         (lambda p: p["lines"][0].update(direction=["C1", "Q"]), "no control point named"),

@@ -211,3 +211,20 @@ def test_bad_priors_between_points_are_refused_with_one_message(prior, message):
     with pytest.raises(ResectionError, match=message) as error:
         adjust_json(data)
     assert "IMG_1" in str(error.value)  # the photo whose priors hold it
+
+
+def test_a_camera_height_prior_holds_the_station_at_that_height():
+    blk, _, _ = building(seed=5, n_control=8)
+    data = blk.to_json(np.random.default_rng(2), noise_px=1.0)
+    free = adjust_json(data)
+    plane = 0.5
+    height = float(blk.stations[0, 2]) - plane
+    data["photos"][0]["priors"] = {"height": {"value": height, "plane": plane}}
+    held = adjust_json(data)
+    z_free, z_held = free["photos"][0]["position"][2], held["photos"][0]["position"][2]
+    assert abs(z_free - blk.stations[0, 2]) > 1e-3  # the noise moves it by millimetres or more
+    assert abs(z_held - blk.stations[0, 2]) < 1e-4 * height  # fixed: a row of sigma 1e-4 of the height
+    (prior,) = held["photos"][0]["priors"]
+    assert prior["name"] == "height" and prior["normalised"] is None
+    assert prior["residual"] == pytest.approx(height - (z_held - plane), abs=1e-12)
+    assert held["redundancy"] == free["redundancy"] + 1
