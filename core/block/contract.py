@@ -8,8 +8,8 @@ a point name that is not a control point is a tie point. Optional: ``convergence
 ``detect_outliers`` (default true), ``remove_outliers`` (default false), as for ``solve_json``;
 ``correlations`` (default false): add ``parameters`` and ``correlation_all``, the correlation matrix of
 every pose and free lens parameter of the block.
-Each photo may have ``lines`` along directions and ``priors`` (focal_length, principal_point, roll
-on its camera; distances and axes between two points of the block, point_priors.py).
+Each photo may have ``lines`` along directions and ``priors`` (focal_length, principal_point, roll,
+height on its camera; distances and axes between two points of the block, point_priors.py).
 
 Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
