@@ -139,10 +139,12 @@ def _place_rows(params, x, control, target, items, pa, pb, scale):
 def place(points, known, control, target, items, scale, ups):
     """(s, R, t) placing the block's `points` (scaled, relative frame) so that the control points
     `control` (indices, known) fall on `target` and the priors between known points hold; None when
-    these do not fix all 7 parameters (rank of the Jacobian below 7). Where two placements fit equally
-    (two control points and an axis across a horizontal line between them: the block and its mirror
-    through that line), the one whose cameras' y axes `ups` (n, 3, relative frame) rise most in +Z
-    (the contract's convention for mirror cameras)."""
+    these do not fix all 7 parameters (rank of the Jacobian below 7). Where placements fit equally
+    (an axis says nothing of its sign: with one control point and two axes the block and its half turn
+    about either axis fit alike; with two control points on a horizontal line and an axis across it,
+    the block and its half turn about that line), the one in which most axes point from `from` to
+    `to` along +axis, then whose cameras' y axes `ups` (n, 3, relative frame) rise most in +Z (the
+    contract's convention for mirror cameras)."""
     use = [p for p in items if known[p.a] and known[p.b]]
     if not use and len(control) < 3:
         return None
@@ -159,7 +161,7 @@ def place(points, known, control, target, items, scale, ups):
         s0 = float(np.median(ratios)) if ratios else 1.0
     if not (math.isfinite(s0) and s0 > 0.0):
         return None
-    starts = _start_rotations(points, control, target)
+    starts = _start_rotations(points, control, target) + _axis_rotations(use, pa, pb)
     found = []
     for r0 in starts:
         params = np.zeros(7)
@@ -182,7 +184,14 @@ def place(points, known, control, target, items, scale, ups):
         return None
     low = min(c for c, _ in found)
     equal = [p for c, p in found if c <= low * (1.0 + 1e-6) + 1e-12]
-    params = max(equal, key=lambda p: float(np.sum(ups @ _rotation(p[1:4])[2])))
+    axes = [k for k, p in enumerate(use) if p.kind == "axis"]
+
+    def preference(params):
+        r = _rotation(params[1:4])
+        along = sum(float(np.sign((pb[k] - pa[k]) @ r[use[k].value])) for k in axes)
+        return along, float(np.sum(ups @ r[2]))
+
+    params = max(equal, key=preference)
     sv = np.linalg.svd(_place_jacobian(params, points, control, target, use, pa, pb, scale), compute_uv=False)
     if len(sv) < 7 or sv[-1] <= PLACE_RANK * sv[0]:
         return None
@@ -210,6 +219,24 @@ def _log_rotation(r):
         axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
         return angle * axis
     return angle * w / norm
+
+
+def _axis_rotations(use, pa, pb):
+    """The rotations turning the first two axis priors on different axes onto their axes, for each
+    choice of their signs (Wahba's problem by the SVD: Markley 1988)."""
+    axes = [k for k, p in enumerate(use) if p.kind == "axis"]
+    pair = next(((i, j) for i in axes for j in axes if use[i].value < use[j].value), None)
+    if pair is None:
+        return []
+    out = []
+    for signs in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        b = np.zeros((3, 3))
+        for sign, k in zip(signs, pair):
+            d = pb[k] - pa[k]
+            b += np.outer(sign * np.eye(3)[use[k].value], d / np.linalg.norm(d))
+        u, _, vt = np.linalg.svd(b)
+        out.append(u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt)
+    return out
 
 
 def _start_rotations(points, control, target):

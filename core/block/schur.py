@@ -42,7 +42,7 @@ CHUNK_ELEMENTS = 3_000_000
 SINGULAR_CONDITION = 1e13
 _BLOCK = 128  # rows per block of the triangular solves
 # A block with priors between points is solved densely (module docstring) up to this many unknowns.
-DENSE_LIMIT = 4000
+DENSE_LIMIT = 3000
 # Points seen in at most this many photos are eliminated pair by pair, longer tracks chunk by chunk.
 SHORT_TRACK = 8
 
@@ -402,9 +402,8 @@ def _dense(lay, normal):
     n[:n1, :n1] = normal.u
     rows = lay.cam_cols[lay.obs_local_photo]
     cols = n1 + 3 * lay.obs_fp[:, None] + np.arange(3)
-    w = np.zeros((size, size))
-    np.add.at(w, (rows[:, :, None], cols[:, None, :]), normal.y)
-    n += w + w.T
+    np.add.at(n, (rows[:, :, None], cols[:, None, :]), normal.y)
+    np.add.at(n, (cols[:, :, None], rows[:, None, :]), np.swapaxes(normal.y, 1, 2))
     idx = n1 + 3 * np.arange(nf)[:, None] + np.arange(3)
     n[idx[:, :, None], idx[:, None, :]] += normal.v
     for a, b, block in normal.coupling:

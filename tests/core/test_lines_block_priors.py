@@ -58,6 +58,47 @@ def test_noise_free_two_control_points_and_priors_give_the_true_block():
     assert out["priors"][0]["normalised"] is None  # fixed: given without sigma
 
 
+def one_control_point(reverse_x=False):
+    """The building with one control point, a distance A-B (the scale) and two axes (the rotation):
+    A-B along x and C-D along z on the front wall, given from/to along +axis (or A-B reversed)."""
+    blk = block_scenes.building(np.random.default_rng(3), n_photos=6, n_ties=40, n_control=1)
+    front = [j for j in range(1, len(blk.names)) if np.isclose(blk.world[j, 1], FRONT)]
+    a, b, c, d = front[:4]
+    blk.world[b, 2] = blk.world[a, 2]
+    blk.world[d, 0] = blk.world[c, 0]
+    blk.project()
+    if (blk.world[b, 0] < blk.world[a, 0]) != reverse_x:
+        a, b = b, a
+    if blk.world[d, 2] < blk.world[c, 2]:
+        c, d = d, c
+    n = blk.names
+    data = with_priors(
+        blk.to_json(),
+        [{"from": n[a], "to": n[b], "value": true_distance(blk, a, b)}],
+        [{"from": n[a], "to": n[b], "axis": "x"}, {"from": n[c], "to": n[d], "axis": "z"}],
+    )
+    return blk, data
+
+
+def test_one_control_point_a_distance_and_two_axes_fix_the_block():
+    blk, data = one_control_point()
+    out = adjust_json(data)
+    for i, photo in enumerate(out["photos"]):
+        assert np.max(np.abs(np.array(photo["position"]) - blk.stations[i])) < 1e-9
+
+
+def test_an_axis_given_the_other_way_round_turns_the_block_half_about_z():
+    """The data cannot tell a block from its half turn about z (an axis has no sign in the residuals):
+    the placement takes each axis from `from` to `to` along +axis (README)."""
+    blk, data = one_control_point(reverse_x=True)
+    out = adjust_json(data)
+    control = blk.world[0]
+    turn = np.diag([-1.0, -1.0, 1.0])
+    for i, photo in enumerate(out["photos"]):
+        expected = control + turn @ (blk.stations[i] - control)
+        assert np.max(np.abs(np.array(photo["position"]) - expected)) < 1e-9
+
+
 def test_two_control_points_and_a_distance_alone_leave_the_datum_open():
     blk, a, b = building()
     data = with_priors(
