@@ -8,6 +8,8 @@ a point name that is not a control point is a tie point. Optional: ``convergence
 ``detect_outliers`` (default true), ``remove_outliers`` (default false), as for ``solve_json``;
 ``correlations`` (default false): add ``parameters`` and ``correlation_all``, the correlation matrix of
 every pose and free lens parameter of the block.
+Each photo may have ``lines`` along directions and ``priors`` (focal_length, principal_point, roll,
+height on its camera; distances and axes between two points of the block, point_priors.py).
 
 Output: ``photos`` (per photo what ``solve_json`` gives: position, rotation, omega_phi_kappa,
 std_errors, correlation, residuals, rms, check_rms, and the lens values used), ``lenses`` (solved
@@ -15,7 +17,8 @@ values and standard errors), ``points`` [{name, kind, world, std_errors, covaria
 units squared: the error ellipsoid), photos, intersection_angle, check_error (a control point
 checked in 2 or more photos: its intersection from the check observations minus its known
 position)}], ``sigma0``, ``redundancy``, ``outliers`` [{photo, name}], ``warnings``, ``iterations``,
-``converged``. Conventions (image units, pixel frame, omega-phi-kappa) are those of the single-photo
+``converged``, and with priors between points ``priors`` [{name, from, to, photo, residual,
+normalised}]. Conventions (image units, pixel frame, omega-phi-kappa) are those of the single-photo
 contract (README.md).
 
 A weighted control point's sigma is in world units against image observations of unit weight in
@@ -28,14 +31,14 @@ import math
 import numpy as np
 
 from .. import line_input
-from ..adjustment import lines, priors, selfcal
+from ..adjustment import lines, selfcal
 from ..adjustment.parameters import POSE
 from ..contract import convergence
 from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..validation import MAX_DISTORTION, name_list
-from . import adjust, bootstrap, camera_rows, model, statistics
+from . import adjust, bootstrap, camera_rows, model, point_priors, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
 
@@ -184,7 +187,7 @@ def block_from_json(data):
     point_names = [c[0] for c in controls]
     point_index = {n: i for i, n in enumerate(point_names)}
     obs_photo, obs_point, obs_xy, obs_w, obs_on, obs_check = [], [], [], [], [], []
-    line_specs = []
+    line_specs, distances, axes = [], [], []
     for p_i, photo in enumerate(photos):
         where = f"photo #{p_i + 1}"
         photo = as_mapping(photo, where, PHOTO_KEYS)
@@ -239,7 +242,11 @@ def block_from_json(data):
         names.append(name)
         sizes.append(size)
         photo_lens.append(lens_index[lens_name])
-        line_specs.append(_photo_lines(photo, where, size, controls, lens))
+        spec = _photo_lines(photo, where, size, controls, lens)
+        line_specs.append(spec)
+        if spec:
+            distances += [(name, d) for d in spec[1].distances]
+            axes += [(name, a) for a in spec[1].axes]
         lens.photos.append(p_i)
     _unique(names, "the photos")
     for ln in lenses:
@@ -275,12 +282,14 @@ def block_from_json(data):
         obs_check=np.array(obs_check, dtype=bool),
         point_index=point_index,
         camera_rows=[camera_rows.build(p, *spec) if spec else None for p, spec in enumerate(line_specs)],
+        point_priors=point_priors.from_specs(distances, axes, point_index),
     )
     return block, sizes
 
 
-# The priors a photo of a block may have: those on its camera alone (camera_rows.py).
-BLOCK_PRIORS = ("focal_length", "principal_point", "roll")
+# The priors a photo of a block may have on its camera alone (camera_rows.py); besides them, distances
+# and axes between two points of the block (point_priors.py), given in any photo (once: each counts).
+BLOCK_PRIORS = ("focal_length", "principal_point", "roll", "height")
 
 
 def _photo_lines(photo, where, size, controls, lens):
@@ -290,15 +299,11 @@ def _photo_lines(photo, where, size, controls, lens):
     worlds = {c[0]: c[1] for c in controls}
     segments = line_input.segments_from_json(photo.get("lines", []), size, worlds, where)
     spec = line_input.priors_from_json(photo.get("priors"), size, worlds, where)
-    other = [
-        key
-        for key in ("height", "origin", "reference", "distances", "axes")
-        if getattr(spec, key) not in (None, [])
-    ]
+    other = [key for key in ("origin", "reference") if getattr(spec, key) not in (None, [])]
     if other:
         raise ResectionError(
-            f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}); "
-            "give control points instead"
+            f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}, "
+            "and distances and axes between points); give control points instead"
         )
     through = [s.name for s in segments if s.through is not None]
     if through:
@@ -447,7 +452,7 @@ def _check_points(block, result, in_layout):
     return out
 
 
-def _camera_rows_output(rows, st, p, lens, size):
+def _camera_rows_output(rows, st, p, lens, size, frame):
     """A photo's "lines" (residuals in image units, left of the predicted line positive) and "priors"."""
     state = selfcal.State(st.stations[p], st.rotations[p], st.focal[lens], st.pp[lens])
     out = {"lines": [], "priors": []}
@@ -457,7 +462,7 @@ def _camera_rows_output(rows, st, p, lens, size):
             out["lines"].append(
                 {"name": name, "residuals": _floats(r), "rms": float(np.sqrt(np.mean(r * r))), "flag": None}
             )
-    pri = priors.Priors(rows.priors, np.zeros(3), 1.0, 1.0, np.zeros(2))
+    pri = camera_rows.frame_priors(rows, frame.centroid, frame.scale)
     for item in rows.priors:
         r = np.asarray(pri.residual(item, state), dtype=float)
         if item.name == "principal_point" and size:
@@ -540,7 +545,7 @@ def _output(block, sizes, result):
             }
         )
         if block.camera_rows and block.camera_rows[p] is not None:
-            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size))
+            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size, frame))
         photos.append(entry)
     check_pos = _check_points(block, result, in_layout)
     pcov = statistics.point_covariance(stats, frame)
@@ -591,6 +596,17 @@ def _output(block, sizes, result):
         "converged": bool(result.converged),
         "warnings": list(result.warnings) + _outlier_warnings(block, result),
     }
+    if block.point_priors:
+        worlds = [p["world"] for p in points]
+        out["priors"] = point_priors.output(
+            block.point_priors, [None if w is None else np.array(w) for w in worlds]
+        )
+        out["warnings"] += [
+            f"priors.{'distances' if e['name'] == 'distance' else 'axes'} {e['from']}-{e['to']} (photo "
+            f"{e['photo']}) took no part: a point of it is not in the adjustment (a tie point needs 2 photos)"
+            for e in out["priors"]
+            if e["residual"] is None
+        ]
     return out
 
 

@@ -3,7 +3,9 @@
 
 - sigma0 = sqrt(v^T W v / r) with the redundancy r = 2 n_obs + 3 n_weighted - (6 n_photos + n_lens +
   3 n_free_points): every image observation counts twice, every weighted control point adds its three
-  prior coordinates, and every unknown counts once (Mikhail 1976, ch. 4; Kraus, Photogrammetry vol. 2).
+  prior coordinates, each camera-only row (lines, camera priors) and each row of a prior between
+  points (point_priors.py) once, and every unknown counts once (Mikhail 1976, ch. 4; Kraus,
+  Photogrammetry vol. 2).
 - Covariances sigma0^2 Q from the reduced system (schur.covariance): poses (carried from the local
   rotation to omega-phi-kappa as in core/adjustment/statistics.py), lens parameters, tie points.
 - Data snooping (Baarda 1968; Foerstner 1985 for the vector form): for every observation the
@@ -43,11 +45,15 @@ def compute(block, lay, state, prior_scaled):
     """Statistics at the solution `state`; covariance None when the reduced system is singular."""
     ev = lm.evaluate(block, lay, state, prior_scaled)
     w = block.obs_weight[lay.obs]
-    normal = schur.assemble(lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra)
+    normal = schur.assemble(
+        lay, ev.residuals, ev.cam_jac, ev.point_jac, w, ev.prior_res, ev.extra, ev.point_rows
+    )
     cov = schur.covariance(lay, normal)
     n_weighted = int(np.count_nonzero(block.point_kind[lay.free_points] == WEIGHTED))
     # Camera-only rows (segments, camera priors: camera_rows.py) count once each.
     extra = camera_rows.count(ev.extra)
+    # Priors between points (distances: one row, axes: two) count once each row.
+    extra += sum(p.rows for p in lay.point_priors)
     redundancy = 2 * len(lay.obs) + 3 * n_weighted + extra - lay.n_c - 3 * lay.n_free
     sigma0 = float(np.sqrt(ev.cost / redundancy)) if redundancy > 0 else None
     return Stats(sigma0, redundancy, ev.cost, ev.residuals, cov, ev)
