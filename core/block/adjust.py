@@ -7,9 +7,11 @@
 3. lm.adjust over all of them, then statistics.compute.
 4. Data snooping (statistics.snooping): the worst observation above the critical value is left out and
    the block adjusted again, until none is; the outliers are named with their photo. They are left
-   out of the reported solution only with ``remove_outliers`` (as for a single photo).
+   out of the reported solution only with ``remove_outliers`` (as for a single photo). The segments
+   are tested with them (statistics.line_snooping): the worst of all, by T over its critical value.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -35,6 +37,7 @@ class Adjustment:
     active: np.ndarray  # (n_obs,) bool: the observations of the reported solution
     outliers: list = field(default_factory=list)  # observation indices
     warnings: list = field(default_factory=list)
+    line_outliers: list = field(default_factory=list)  # (block photo, segment name)
 
 
 def _solve(block, active, state, frame, prior, eps):
@@ -70,26 +73,29 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     if stats is None or stats.covariance is None:
         raise ResectionError(diagnostics.singular(block, lay))
     first = (lay, res, stats, active)
-    outliers = []
+    outliers, line_outliers = [], []
     if detect_outliers:
-        working, state = active.copy(), res.state
+        working, state, current = active.copy(), res.state, block
         for _ in range(MAX_SNOOPING_ROUNDS):
-            sn = statistics.snooping(stats, lay, block)
-            if sn is None:
+            worst = _worst(stats, lay, current)
+            if worst is None:
                 break
-            t, crit = sn
-            worst = int(np.argmax(t))
-            if not t[worst] > crit:
-                break
-            outliers.append(int(lay.obs[worst]))
-            working[lay.obs[worst]] = False
-            working = participating(block, working)
-            trial = _solve(block, working, state, frame, prior, eps)
+            if isinstance(worst, tuple):
+                line_outliers.append(worst)
+                p, name = worst
+                rows = list(current.camera_rows)
+                rows[p] = rows[p].without(name)
+                current = dataclasses.replace(current, camera_rows=rows)
+            else:
+                outliers.append(worst)
+                working[worst] = False
+                working = participating(block, working)
+            trial = _solve(current, working, state, frame, prior, eps)
             if trial[2] is None or trial[2].covariance is None:
                 break
             lay, res, stats = trial
             state = res.state
-        if remove_outliers and outliers:
+        if remove_outliers and (outliers or line_outliers):
             first = (lay, res, stats, working)
     lay, res, stats, active = first
     warnings += diagnostics.few_points(block, lay)
@@ -99,5 +105,33 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
             "checking values; the result may not be the least-squares optimum"
         )
     return Adjustment(
-        orient, lay, res.state, stats, res.iterations, res.converged, active, outliers, warnings
+        orient,
+        lay,
+        res.state,
+        stats,
+        res.iterations,
+        res.converged,
+        active,
+        outliers,
+        warnings,
+        line_outliers,
     )
+
+
+def _worst(stats, lay, block):
+    """The observation index or (photo, segment name) with the largest T above its critical value
+    (as a multiple of it), or None when nothing fails."""
+    sn = statistics.snooping(stats, lay, block)
+    if sn is None:
+        return None
+    t, crit = sn
+    lines = statistics.line_snooping(stats, lay, block, len(lay.obs))
+    best, ratio = None, 1.0
+    if len(t):
+        k = int(np.argmax(t))
+        if t[k] > crit:
+            best, ratio = int(lay.obs[k]), t[k] / crit
+    for p, name, tl, cl in lines:
+        if tl > cl and tl / cl > ratio:
+            best, ratio = (p, name), tl / cl
+    return best

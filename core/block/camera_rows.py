@@ -12,7 +12,7 @@ differences in the block's own parameters (the scaled station, the local rotatio
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,6 +32,13 @@ class PhotoRows:
     photo: int
     lines: lines.Lines | None
     priors: list  # priors.Prior: focal_length, principal_point, roll, height
+    segments: list = field(default_factory=list)  # the enabled line_input.Segments, as in `lines`
+
+    def without(self, name):
+        """These rows without the segment `name` (left out by data snooping)."""
+        keep = np.array([n != name for n in self.lines.names])
+        kept = self.lines.subset(keep) if keep.any() else None
+        return PhotoRows(self.photo, kept, self.priors, [s for s in self.segments if s.name != name])
 
     @property
     def count(self):
@@ -65,7 +72,7 @@ def build(photo, segments, spec):
         items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
     if line_set is None and not items:
         return None
-    return PhotoRows(photo, line_set, items)
+    return PhotoRows(photo, line_set, items, on)
 
 
 def frame_priors(rows, centroid, scale, placed=True):

@@ -27,6 +27,7 @@ worth one pixel.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -37,6 +38,7 @@ from ..contract import convergence
 from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
+from ..robustness import line_diagnostics
 from ..validation import MAX_DISTORTION, name_list
 from . import adjust, bootstrap, camera_rows, model, point_priors, statistics
 from .model import LENS_PARAMETERS
@@ -452,15 +454,21 @@ def _check_points(block, result, in_layout):
     return out
 
 
-def _camera_rows_output(rows, st, p, lens, size, frame):
-    """A photo's "lines" (residuals in image units, left of the predicted line positive) and "priors"."""
+def _camera_rows_output(rows, st, p, lens, size, frame, flagged=()):
+    """A photo's "lines" (residuals in image units, left of the predicted line positive; "flag":
+    "outlier" for the names in `flagged`) and "priors"."""
     state = selfcal.State(st.stations[p], st.rotations[p], st.focal[lens], st.pp[lens])
     out = {"lines": [], "priors": []}
     if rows.lines is not None:
         res = lines.line_residuals(rows.lines, state)
         for name, r in zip(rows.lines.names, res):
             out["lines"].append(
-                {"name": name, "residuals": _floats(r), "rms": float(np.sqrt(np.mean(r * r))), "flag": None}
+                {
+                    "name": name,
+                    "residuals": _floats(r),
+                    "rms": float(np.sqrt(np.mean(r * r))),
+                    "flag": "outlier" if name in flagged else None,
+                }
             )
     pri = camera_rows.frame_priors(rows, frame.centroid, frame.scale)
     for item in rows.priors:
@@ -545,7 +553,8 @@ def _output(block, sizes, result):
             }
         )
         if block.camera_rows and block.camera_rows[p] is not None:
-            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size, frame))
+            flagged = {name for q, name in result.line_outliers if q == p}
+            entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size, frame, flagged))
         photos.append(entry)
     check_pos = _check_points(block, result, in_layout)
     pcov = statistics.point_covariance(stats, frame)
@@ -590,7 +599,8 @@ def _output(block, sizes, result):
         "outliers": [
             {"photo": block.photo_names[block.obs_photo[o]], "name": block.point_names[block.obs_point[o]]}
             for o in result.outliers
-        ],
+        ]
+        + [{"photo": block.photo_names[p], "name": name, "kind": "line"} for p, name in result.line_outliers],
         "check_rms": float(np.sqrt(np.sum(res_all[checks] ** 2) / len(checks))) if len(checks) else None,
         "iterations": int(result.iterations),
         "converged": bool(result.converged),
@@ -614,9 +624,30 @@ def _opk(cam_to_world):
     return np.array(rotation.opk_from_world_to_image(cam_to_world.T))
 
 
+def _line_warnings(block, result):
+    """One warning per flagged segment, with the axis it fits instead (line_diagnostics.better_axis),
+    in the words of the single photo's (line_report.py)."""
+    out = []
+    st = result.state
+    unscaled = SimpleNamespace(pp0=np.zeros(2), c0=1.0)  # the block's segments are in image units
+    for p, name in result.line_outliers:
+        seg = next(s for s in block.camera_rows[p].segments if s.name == name)
+        lens = block.photo_lens[p]
+        state = selfcal.State(st.stations[p], st.rotations[p], st.focal[lens], st.pp[lens])
+        better = line_diagnostics.better_axis(unscaled, state, seg)
+        hint = (
+            f": it runs towards the {better} vanishing point; assign it to {better}"
+            if better
+            else ": check its axis and endpoints"
+        )
+        where = f"line {name} in {block.photo_names[p]}"
+        out.append(f"{where} does not fit the direction {seg.label} of the others{hint}")
+    return out
+
+
 def _outlier_warnings(block, result):
     if not result.outliers:
-        return []
+        return _line_warnings(block, result)
     labels = [block.label(o) for o in result.outliers]
     action = "they were left out" if len(labels) > 1 else "it was left out"
     kept = result.active[result.outliers].any()
@@ -625,7 +656,7 @@ def _outlier_warnings(block, result):
     return [
         f"the image point{'s' if len(labels) > 1 else ''} {name_list(labels)} "
         f"{'look' if len(labels) > 1 else 'looks'} wrong (data snooping): {action}"
-    ]
+    ] + _line_warnings(block, result)
 
 
 def _finite(block, result):

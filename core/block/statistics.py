@@ -14,6 +14,10 @@
   alpha = 0.001 for the whole block, divided among its observations (robust.critical). The largest
   T above it is an outlier; it is left out and the block adjusted again, one at a time, until no
   observation fails (iterative data snooping).
+- The segments are snooped with the image points (line_snooping): a segment's whitened rows
+  (camera_rows.py: one for a direction, two for a 3D line) involve its photo's camera columns only,
+  so Q_vv = I - a Q_cc a^T, and T = v^T Q_vv^+ v / sigma0^2 is tested against F(d, r) at the same
+  Bonferroni level, d its number of rows (line_checks.f_critical, as for one photo's segments).
 """
 
 from dataclasses import dataclass
@@ -21,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import rotation
+from ..robustness.line_checks import ALPHA, f_critical
 from ..robustness.robust import critical
 from . import camera_rows, lm, schur
 from .observations import WEIGHTED
@@ -166,3 +171,42 @@ def camera_correlation(stats, lay, state, pixel_lenses):
     d = np.diag(cof)
     with np.errstate(invalid="ignore", divide="ignore"):
         return cof / np.sqrt(np.outer(d, d))
+
+
+def line_snooping(stats, lay, block, n_points):
+    """[(block photo, segment name, T, critical value)] for every enabled segment of the layout's
+    photos, at the Bonferroni level of n_points image points and the segments; [] when nothing can
+    be tested."""
+    cov = stats.covariance
+    if stats.sigma0 is None or cov is None or not stats.evaluation.extra:
+        return []
+    extent = float(np.max(np.abs(block.obs_xy[lay.obs]))) if len(lay.obs) else 0.0
+    if stats.sigma0 <= ROUNDING * extent:
+        return []
+    n_tests = n_points + sum(
+        len(block.camera_rows[int(lay.photos[i])].segments) for i, _, _ in stats.evaluation.extra
+    )
+    out = []
+    for i, v, jac in stats.evaluation.extra:
+        p = int(lay.photos[i])
+        rows = block.camera_rows[p]
+        if rows.lines is None:
+            continue
+        idx = lay.cam_cols[i]
+        aqa = jac @ cov.q_cc[np.ix_(idx, idx)] @ jac.T
+        # camera_rows._rows: the direction segments' rows first (one each), then the 3D lines' (two).
+        d = ~rows.lines.is_through
+        starts = np.concatenate([np.arange(int(d.sum())), int(d.sum()) + 2 * np.arange(int((~d).sum()))])
+        order = np.concatenate([np.flatnonzero(d), np.flatnonzero(~d)])
+        for k, start in zip(order, starts):
+            g = np.arange(start, start + (1 if d[k] else 2))
+            q = np.eye(len(g)) - aqa[np.ix_(g, g)]
+            w, vec = np.linalg.eigh(0.5 * (q + q.T))
+            if w.max() <= UNCONTROLLED:
+                continue  # nothing checks this segment
+            proj = vec.T @ v[g]
+            t = float(np.sum(np.where(w > UNCONTROLLED, proj * proj / np.maximum(w, UNCONTROLLED), 0.0)))
+            t /= stats.sigma0**2
+            dof = len(g)
+            out.append((p, rows.lines.names[k], t, dof * f_critical(ALPHA / n_tests, dof, stats.redundancy)))
+    return out

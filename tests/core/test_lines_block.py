@@ -136,3 +136,48 @@ def test_lines_on_a_distorted_lens_are_refused():
     data["lenses"][0]["distortion"] = {"k1": 0.01}
     with pytest.raises(ResectionError, match="without distortion"):
         adjust_json(data)
+
+
+def _wrong_axis(data, photo=1, index=0):
+    """Assign a segment of one photo to another axis than its own; returns its name and true axis."""
+    line = data["photos"][photo]["lines"][index]
+    true = line["direction"].lstrip("-")
+    line["direction"] = "z" if true != "z" else "x"
+    return line["name"], true
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_a_clean_block_flags_no_line(seed):
+    out = adjust_json(block_input(noise=0.5, seed=seed))
+    assert out["outliers"] == []
+    assert all(line["flag"] is None for p in out["photos"] for line in p["lines"])
+    assert not [w for w in out["warnings"] if "line" in w]
+
+
+def test_a_segment_on_the_wrong_axis_is_found_and_named_with_its_photo():
+    data = block_input(noise=0.5, seed=1)
+    name, true = _wrong_axis(data)
+    out = adjust_json(data)
+    assert out["outliers"] == [{"photo": "P1", "name": name, "kind": "line"}]
+    flags = {(p["name"], line["name"]): line["flag"] for p in out["photos"] for line in p["lines"]}
+    assert flags[("P1", name)] == "outlier"
+    assert [f for f in flags.values() if f] == ["outlier"]
+    assert any(f"line {name} in P1" in w and f"assign it to {true}" in w for w in out["warnings"])
+
+
+def test_a_removed_line_outlier_leaves_the_block_without_it():
+    """With remove_outliers the solution is the block's without the segment (given so by hand)."""
+    data = block_input(noise=0.5, seed=1)
+    name, _ = _wrong_axis(data)
+    out = adjust_json({**data, "remove_outliers": True})
+    clean = copy.deepcopy(data)
+    clean["photos"][1]["lines"] = [line for line in clean["photos"][1]["lines"] if line["name"] != name]
+    ref = adjust_json(clean)
+    assert ref["outliers"] == []
+    assert out["sigma0"] == pytest.approx(ref["sigma0"], rel=1e-8)
+    assert out["redundancy"] == ref["redundancy"]
+    for a, b in zip(out["photos"], ref["photos"]):
+        assert np.allclose(a["position"], b["position"], rtol=0, atol=1e-8)
+    flagged = [line for line in out["photos"][1]["lines"] if line["name"] == name][0]
+    assert flagged["flag"] == "outlier"
+    assert max(abs(r) for r in flagged["residuals"]) > 20.0  # its residuals at the clean solution
