@@ -1,9 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Rows of the block that depend on one photo's camera only: its line segments and its priors.
 
-A segment along a world direction (an axis, or the direction between two control points) and the
-priors on the focal length, the principal point (both of the photo's lens), the roll and the height
-(the station's world Z above a plane) involve the photo's pose and lens columns but no point: in the
+A segment along a world direction (an axis, or the direction between two control points), a segment
+on the 3D line through two fixed control points (its two rows need the block's world frame, so they
+enter once the block is placed on its control, as the height does), and the priors on the focal
+length, the principal point (both of the photo's lens), the roll and the height (the station's
+world Z above a plane) involve the photo's pose and lens columns but no point: in the
 normal equations they add to the camera block U and g_c only (schur.assemble), so the Schur
 elimination of the points is as before.
 The residual models are those of the single photo (core/adjustment/lines.py, priors.py), whitened,
@@ -27,7 +29,8 @@ LENS_STEP = 1e-6
 @dataclass
 class PhotoRows:
     """The camera-only observations of one photo (block index), in its photo frame: segments along
-    directions and the priors focal_length, principal_point, roll and height."""
+    directions or on 3D lines (their two points in world coordinates here: lines_in_frame) and the
+    priors focal_length, principal_point, roll and height."""
 
     photo: int
     lines: lines.Lines | None
@@ -52,13 +55,18 @@ def build(photo, segments, spec):
     line_set = None
     if on:
         n = len(on)
+        through = np.array([s.through is not None for s in on])
         line_set = lines.Lines(
             [s.name for s in on],
             np.array([s.ends for s in on]).reshape(n, 2, 2),
             np.array([s.sigma for s in on], dtype=float),
-            np.array([s.direction for s in on]).reshape(n, 3),
-            np.full((n, 2, 3), np.nan),
-            np.zeros(n, dtype=bool),
+            np.array([np.full(3, np.nan) if s.through is not None else s.direction for s in on]).reshape(
+                n, 3
+            ),
+            np.array([np.full((2, 3), np.nan) if s.through is None else s.through for s in on]).reshape(
+                n, 2, 3
+            ),
+            through,
         )
     items = []
     if spec.focal_length is not None and spec.focal_length[1] > 0.0:
@@ -82,10 +90,25 @@ def frame_priors(rows, centroid, scale, placed=True):
     return priors.Priors(items, np.asarray(centroid, dtype=float), scale, 1.0, np.zeros(2))
 
 
-def _rows(rows, station, cam_to_world, interior, pri):
-    """The whitened rows (observed - computed) of one photo for its camera values."""
+def lines_in_frame(rows, centroid, scale, placed=True):
+    """The photo's segments with the points of the 3D lines in the block's scaled frame (scaled =
+    (world - centroid) / scale); not yet placed, the direction segments only. None if none."""
+    ln = rows.lines
+    if ln is None:
+        return None
+    if not placed:
+        ln = ln.subset(~ln.is_through)
+        return ln if ln.names else None
+    ln = ln.subset(np.ones(len(ln.names), dtype=bool))
+    ln.through = (ln.through - np.asarray(centroid, dtype=float)) / scale
+    return ln
+
+
+def _rows(line_set, station, cam_to_world, interior, pri):
+    """The whitened rows (observed - computed) of one photo for its camera values: the segments'
+    (lines.line_rows: the direction ones first, then two per 3D line) and the priors'."""
     state = selfcal.State(station, cam_to_world, interior[0], interior[1:3])
-    out = [] if rows.lines is None else [lines.line_rows(rows.lines, state, 1.0)]
+    out = [] if line_set is None else [lines.line_rows(line_set, state, 1.0)]
     out.append(pri.rows(state))
     return np.concatenate(out)
 
@@ -102,7 +125,8 @@ def evaluate(block, lay, state, with_jacobians=True):
         interior = state.interior(lens)
         placed = lay.centroid is not None
         pri = frame_priors(rows, lay.centroid if placed else np.zeros(3), lay.scale, placed)
-        v = _rows(rows, state.stations[p], state.rotations[p], interior, pri)
+        line_set = lines_in_frame(rows, lay.centroid, lay.scale, placed)
+        v = _rows(line_set, state.stations[p], state.rotations[p], interior, pri)
         jac = None
         if with_jacobians:
             jac = np.zeros((len(v), lay.width))
@@ -110,14 +134,14 @@ def evaluate(block, lay, state, with_jacobians=True):
                 step = np.zeros(6)
                 step[k] = POSE_STEP
                 plus = _rows(
-                    rows,
+                    line_set,
                     state.stations[p] + step[:3],
                     model.update_rotation(state.rotations[p], step[3:]),
                     interior,
                     pri,
                 )
                 minus = _rows(
-                    rows,
+                    line_set,
                     state.stations[p] - step[:3],
                     model.update_rotation(state.rotations[p], -step[3:]),
                     interior,
@@ -129,8 +153,8 @@ def evaluate(block, lay, state, with_jacobians=True):
                 up, down = interior.copy(), interior.copy()
                 up[slot] += h
                 down[slot] -= h
-                plus = _rows(rows, state.stations[p], state.rotations[p], up, pri)
-                minus = _rows(rows, state.stations[p], state.rotations[p], down, pri)
+                plus = _rows(line_set, state.stations[p], state.rotations[p], up, pri)
+                minus = _rows(line_set, state.stations[p], state.rotations[p], down, pri)
                 jac[:, 6 + col] = -(plus - minus) / (2.0 * h)
         out.append((i, v, jac))
     return out

@@ -307,12 +307,16 @@ def _photo_lines(photo, where, size, controls, lens):
             f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}, "
             "and distances and axes between points); give control points instead"
         )
-    through = [s.name for s in segments if s.through is not None]
-    if through:
-        raise ResectionError(
-            f"{where}: line {through[0]} is on a 3D line (through): in a block only lines along a direction "
-            "are supported yet"
-        )
+    weighted = {c[0] for c in controls if c[2] is not None}
+    for s in segments:
+        soft = [n for n in (s.through_names or ()) if n in weighted]
+        if soft:
+            raise ResectionError(
+                f"{where}: line {s.name} is on the 3D line through {s.through_names[0]} and "
+                f"{s.through_names[1]}, and {soft[0]} is a weighted control point (it has a sigma): a line "
+                "in a block goes through fixed control points only; give it without sigma, or use a "
+                "direction"
+            )
     if segments and (np.any(lens.k) or any(slot >= 3 for slot in lens.free)):
         raise ResectionError(
             f"{where}: lines are solved for a lens without distortion, and lens {lens.name} has (or solves) "
@@ -459,9 +463,10 @@ def _camera_rows_output(rows, st, p, lens, size, frame, flagged=()):
     "outlier" for the names in `flagged`) and "priors"."""
     state = selfcal.State(st.stations[p], st.rotations[p], st.focal[lens], st.pp[lens])
     out = {"lines": [], "priors": []}
-    if rows.lines is not None:
-        res = lines.line_residuals(rows.lines, state)
-        for name, r in zip(rows.lines.names, res):
+    line_set = camera_rows.lines_in_frame(rows, frame.centroid, frame.scale)
+    if line_set is not None:
+        res = lines.line_residuals(line_set, state)
+        for name, r in zip(line_set.names, res):
             out["lines"].append(
                 {
                     "name": name,

@@ -189,13 +189,15 @@ def line_snooping(stats, lay, block, n_points):
     out = []
     for i, v, jac in stats.evaluation.extra:
         p = int(lay.photos[i])
-        rows = block.camera_rows[p]
-        if rows.lines is None:
+        line_set = camera_rows.lines_in_frame(
+            block.camera_rows[p], lay.centroid, lay.scale, lay.centroid is not None
+        )
+        if line_set is None:
             continue
         idx = lay.cam_cols[i]
         aqa = jac @ cov.q_cc[np.ix_(idx, idx)] @ jac.T
         # camera_rows._rows: the direction segments' rows first (one each), then the 3D lines' (two).
-        d = ~rows.lines.is_through
+        d = ~line_set.is_through
         starts = np.concatenate([np.arange(int(d.sum())), int(d.sum()) + 2 * np.arange(int((~d).sum()))])
         order = np.concatenate([np.flatnonzero(d), np.flatnonzero(~d)])
         for k, start in zip(order, starts):
@@ -208,5 +210,5 @@ def line_snooping(stats, lay, block, n_points):
             t = float(np.sum(np.where(w > UNCONTROLLED, proj * proj / np.maximum(w, UNCONTROLLED), 0.0)))
             t /= stats.sigma0**2
             dof = len(g)
-            out.append((p, rows.lines.names[k], t, dof * f_critical(ALPHA / n_tests, dof, stats.redundancy)))
+            out.append((p, line_set.names[k], t, dof * f_critical(ALPHA / n_tests, dof, stats.redundancy)))
     return out

@@ -120,7 +120,7 @@ def test_a_fixed_focal_prior_locks_the_lens():
             "not supported in a block",
         ),
         (lambda p: p.update(priors={"origin": {"image": [1, 2]}}), "not supported in a block"),
-        (lambda p: p["lines"][0].update(through=["C1", "C2"], direction="x"), "through"),
+        (lambda p: p["lines"][0].update(through=["C1", "C3"], direction="x"), "not along the line through"),
         (lambda p: p["lines"][0].update(direction=["C1", "Q"]), "no control point named"),
     ],
 )
@@ -181,3 +181,136 @@ def test_a_removed_line_outlier_leaves_the_block_without_it():
     flagged = [line for line in out["photos"][1]["lines"] if line["name"] == name][0]
     assert flagged["flag"] == "outlier"
     assert max(abs(r) for r in flagged["residuals"]) > 20.0  # its residuals at the clean solution
+
+
+THROUGH = [("t12", "C1", "C2"), ("t23", "C2", "C3"), ("t51", "C5", "C1"), ("t14", "C1", "C4")]
+
+
+def through_input(noise=0.0, seed=0, points=True):
+    """The block with, in each photo, segments on the 3D lines between control points (through)."""
+    data = block_input(noise=noise, seed=seed)
+    rng = np.random.default_rng(seed + 100)
+    for photo, cam in zip(data["photos"], cameras()):
+        edges = [(name, "x", CONTROL[a], CONTROL[b]) for name, a, b in THROUGH]
+        segs = segments(cam, edges, noise=noise, rng=rng)
+        pair = {name: [a, b] for name, a, b in THROUGH}
+        for s in segs:
+            del s["direction"]
+            s["through"] = pair[s["name"]]
+        photo["lines"] += segs
+    return data
+
+
+def test_noise_free_block_with_through_lines_gives_the_cameras():
+    out = adjust_json(through_input())
+    for photo, cam in zip(out["photos"], cameras()):
+        assert np.linalg.norm(np.array(photo["position"]) - cam.station) < 1e-9 * np.linalg.norm(cam.station)
+        through = [line for line in photo["lines"] if line["name"].startswith("t")]
+        assert len(through) >= 3
+        assert max(abs(r) for line in through for r in line["residuals"]) < 1e-6
+
+
+def test_through_lines_count_two_rows_each():
+    with_through = adjust_json(through_input(noise=0.5, seed=2))
+    without = adjust_json(block_input(noise=0.5, seed=2))
+    n = sum(1 for p in with_through["photos"] for line in p["lines"] if line["name"].startswith("t"))
+    assert with_through["redundancy"] == without["redundancy"] + 2 * n
+
+
+def _line_oracle(data):
+    """The residuals of scipy's least squares of the block written out from the contract in pixels (v down):
+    points weight 1; a direction segment one row sqrt(2) d(e1) / sigma, d the distance of its first
+    endpoint from the line through its midpoint and the direction's vanishing point; a through
+    segment two rows, the distances of both endpoints from the line through the projections of its
+    two control points, over sigma. Unknowns: the poses, the focal length, the tie points."""
+    from scipy.spatial.transform import Rotation
+
+    pp = np.array(data["lenses"][0]["principal_point"], float)
+    obs = [(i, p["name"], np.array(p["image"])) for i, ph in enumerate(data["photos"]) for p in ph["points"]]
+    ties = sorted({n for _, n, _ in obs if n not in CONTROL})
+    index = {n: k for k, n in enumerate(ties)}
+    axes = {"x": [1.0, 0, 0], "y": [0, 1.0, 0], "z": [0, 0, 1.0]}
+
+    def hom(f, q):
+        return np.array([f * q[0] - pp[0] * q[2], -f * q[1] - pp[1] * q[2], -q[2]])
+
+    def dist(line, e):
+        return (line[0] * e[0] + line[1] * e[1] + line[2]) / np.hypot(line[0], line[1])
+
+    def residuals(x):
+        n = len(data["photos"])
+        poses, f, pts = x[: 6 * n].reshape(n, 6), x[6 * n], x[6 * n + 1 :].reshape(-1, 3)
+        rot = Rotation.from_rotvec(poses[:, :3]).as_matrix()  # cam_to_world
+        out = []
+        for i, name, uv in obs:
+            w = np.array(CONTROL[name], float) if name in CONTROL else pts[index[name]]
+            h = hom(f, rot[i].T @ (w - poses[i, 3:]))
+            out += list(uv - h[:2] / h[2])
+        for i, ph in enumerate(data["photos"]):
+            for s in ph["lines"]:
+                e = np.array(s["endpoints"], float)
+                if "through" in s:
+                    a, b = (
+                        hom(f, rot[i].T @ (np.array(CONTROL[k], float) - poses[i, 3:])) for k in s["through"]
+                    )
+                    line = np.cross(a, b)
+                    out += [dist(line, e[0]) / s["sigma"], dist(line, e[1]) / s["sigma"]]
+                else:
+                    vp = hom(f, rot[i].T @ np.array(axes[s["direction"].lstrip("-")]))
+                    line = np.cross(np.r_[e.mean(axis=0), 1.0], vp)
+                    out.append(np.sqrt(2.0) * dist(line, e[0]) / s["sigma"])
+        return np.array(out)
+
+    cams = cameras()
+    start = np.concatenate(
+        [
+            np.ravel([np.r_[Rotation.from_matrix(c.cam_to_world).as_rotvec(), c.station] for c in cams]),
+            [1500.0],
+        ]
+    )
+    return residuals, start, ties
+
+
+def test_noisy_block_with_through_lines_reaches_the_independent_optimum():
+    from scipy.optimize import least_squares
+
+    data = through_input(noise=0.5, seed=4)
+    data["detect_outliers"] = False
+    out = adjust_json(data)
+    residuals, start, ties = _line_oracle(data)
+    world = {p["name"]: p["world"] for p in out["points"]}
+    # The tie points start from the block's solution, the cameras from the truth.
+    start = np.concatenate([start, np.ravel([world[n] for n in ties])])
+    res = least_squares(residuals, start, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000)
+    cost = out["sigma0"] ** 2 * out["redundancy"]
+    oracle = float(res.fun @ res.fun)
+    assert out["redundancy"] == len(res.fun) - len(res.x)
+    assert abs(cost - oracle) <= 1e-8 * oracle
+    for i, photo in enumerate(out["photos"]):
+        assert np.allclose(photo["position"], res.x[6 * i + 3 : 6 * i + 6], rtol=0, atol=1e-6)
+    assert out["lenses"][0]["focal_length"] == pytest.approx(res.x[12], rel=1e-8)
+
+
+@pytest.mark.parametrize(
+    "control, words",
+    [
+        ({"name": "C6", "world": [5, 0, 3], "sigma": 0.01}, "weighted control point"),
+    ],
+)
+def test_a_through_line_needs_fixed_control_points(control, words):
+    data = through_input()
+    data["control_points"] = [c if c["name"] != control["name"] else control for c in data["control_points"]]
+    data["photos"][0]["lines"].append(
+        {"name": "bad", "endpoints": [[100, 100], [200, 120]], "through": ["C1", "C6"]}
+    )
+    with pytest.raises(ResectionError, match=words):
+        adjust_json(data)
+
+
+def test_a_through_line_naming_a_tie_point_is_refused():
+    data = through_input()
+    data["photos"][0]["lines"].append(
+        {"name": "bad", "endpoints": [[100, 100], [200, 120]], "through": ["C1", "T0"]}
+    )
+    with pytest.raises(ResectionError, match="no control point named 'T0'"):
+        adjust_json(data)
