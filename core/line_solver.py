@@ -19,7 +19,7 @@ import numpy as np
 from . import line_report, solver
 from .adjustment import lines, parameters, priors, refine, selfcal, statistics
 from .adjustment.fit import ARCSEC
-from .closed_forms import line_start, vanishing
+from .closed_forms import line_start
 from .errors import ResectionError
 from .geometry import rotation
 from .problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC, Problem
@@ -382,11 +382,5 @@ def _prior_items(spec, interior, scale):
         value, sigma, plane = spec.height
         items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
     if spec.reference is not None:
-        ref = spec.reference
-        extra = {
-            "axis": vanishing.axis_vector(ref["axis"]),
-            "image": ref["image"],
-            "anchor": ref.get("anchor"),
-        }
-        items.append(priors.soft("reference", ref["length"], ref["sigma"], ref["length"], extra))
+        items.append(priors.reference(spec.reference))
     return items

@@ -20,13 +20,19 @@ The functions (world frame, image units):
 - reference: fSpy's reference distance: the two image points' rays meet (nearest approach) the world
   line along the axis through the origin, or through the anchor (the point where the anchor pixel's
   ray meets the plane through the origin normal to the axis), at parameters s1, s2; the computed
-  length is |s2 - s1|.
+  length is |s2 - s1|;
+- origin (the block's: one photo observes the origin as an image point instead, line_solver.py): the
+  photo point of the world origin, the collinearity equations (selfcal.predict) of a fixed point at
+  (0, 0, 0), two rows as an image observation of weight 1 / sigma^2.
 """
 
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..closed_forms import vanishing
+from . import selfcal
 
 # A fixed soft prior's standard deviation, relative to its natural size (1 deg for the roll).
 FIXED_SIGMA = 1e-4
@@ -56,7 +62,7 @@ def axis_parameters(station, cam_to_world, rays_cam, origin, axis):
 
 @dataclass
 class Prior:
-    name: str  # "focal_length", "principal_point", "roll", "height", "reference"
+    name: str  # "focal_length", "principal_point", "roll", "height", "reference", "origin"
     value: object
     sigma: float
     extra: dict = field(default_factory=dict)
@@ -68,6 +74,12 @@ def soft(name, value, sigma, natural, extra=None):
     if sigma > 0.0:
         return Prior(name, value, sigma, extra or {})
     return Prior(name, value, FIXED_SIGMA * natural, extra or {}, fixed=True)
+
+
+def reference(ref):
+    """The Prior of a reference distance (line_input.PhotoPriors.reference)."""
+    extra = {"axis": vanishing.axis_vector(ref["axis"]), "image": ref["image"], "anchor": ref.get("anchor")}
+    return soft("reference", ref["length"], ref["sigma"], ref["length"], extra)
 
 
 @dataclass
@@ -96,6 +108,9 @@ class Priors:
             through = self.reference_point(prior, state)
             s = axis_parameters(state.station, state.cam_to_world, rays, through, prior.extra["axis"])
             return self.scale * abs(s[1] - s[0])
+        if prior.name == "origin":
+            pred, _ = selfcal.predict((-self.centroid / self.scale)[None], state)
+            return np.full(2, math.nan) if pred is None else self.pp0 + self.c0 * pred[0]
         raise ValueError(prior.name)
 
     def reference_point(self, prior, state):
@@ -123,4 +138,4 @@ class Priors:
 
     @property
     def count(self):
-        return sum(2 if p.name == "principal_point" else 1 for p in self.items)
+        return sum(2 if p.name in ("principal_point", "origin") else 1 for p in self.items)

@@ -21,6 +21,9 @@ import numpy as np
 from ..adjustment import lines, priors, selfcal
 from . import model
 
+# The priors that are functions of the world frame, not only of the camera's attitude and lens.
+WORLD_FRAME = ("height", "reference", "origin")
+
 # Central-difference steps: radians and scaled world units, and a fraction of the focal length.
 POSE_STEP = 1e-6
 LENS_STEP = 1e-6
@@ -30,7 +33,7 @@ LENS_STEP = 1e-6
 class PhotoRows:
     """The camera-only observations of one photo (block index), in its photo frame: segments along
     directions or on 3D lines (their two points in world coordinates here: lines_in_frame) and the
-    priors focal_length, principal_point, roll and height."""
+    priors focal_length, principal_point, roll, height, reference and origin."""
 
     photo: int
     lines: lines.Lines | None
@@ -46,7 +49,7 @@ class PhotoRows:
     @property
     def count(self):
         n = self.lines.rows if self.lines is not None else 0
-        return n + sum(2 if p.name == "principal_point" else 1 for p in self.priors)
+        return n + sum(2 if p.name in ("principal_point", "origin") else 1 for p in self.priors)
 
 
 def build(photo, segments, spec):
@@ -78,6 +81,10 @@ def build(photo, segments, spec):
     if spec.height is not None:
         value, sigma, plane = spec.height
         items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
+    if spec.reference is not None:
+        items.append(priors.reference(spec.reference))
+    if spec.origin is not None:
+        items.append(priors.Prior("origin", spec.origin[0], spec.origin[1]))
     if line_set is None and not items:
         return None
     return PhotoRows(photo, line_set, items, on)
@@ -85,8 +92,9 @@ def build(photo, segments, spec):
 
 def frame_priors(rows, centroid, scale, placed=True):
     """The photo's priors in the block's frame (image units unscaled; the height needs the world
-    frame: world = centroid + scale * scaled). Not yet placed (a relative block), no height."""
-    items = rows.priors if placed else [p for p in rows.priors if p.name != "height"]
+    frame: world = centroid + scale * scaled). Not yet placed (a relative block), none of the priors
+    that need the world frame (height, reference, origin)."""
+    items = rows.priors if placed else [p for p in rows.priors if p.name not in WORLD_FRAME]
     return priors.Priors(items, np.asarray(centroid, dtype=float), scale, 1.0, np.zeros(2))
 
 

@@ -289,11 +289,6 @@ def block_from_json(data):
     return block, sizes
 
 
-# The priors a photo of a block may have on its camera alone (camera_rows.py); besides them, distances
-# and axes between two points of the block (point_priors.py), given in any photo (once: each counts).
-BLOCK_PRIORS = ("focal_length", "principal_point", "roll", "height")
-
-
 def _photo_lines(photo, where, size, controls, lens):
     """(Segments, PhotoPriors) of a block photo, or None; fixed lens priors lock the lens's values."""
     if "lines" not in photo and "priors" not in photo:
@@ -301,12 +296,6 @@ def _photo_lines(photo, where, size, controls, lens):
     worlds = {c[0]: c[1] for c in controls}
     segments = line_input.segments_from_json(photo.get("lines", []), size, worlds, where)
     spec = line_input.priors_from_json(photo.get("priors"), size, worlds, where)
-    other = [key for key in ("origin", "reference") if getattr(spec, key) not in (None, [])]
-    if other:
-        raise ResectionError(
-            f"{where}: priors.{other[0]} is not supported in a block yet (only {', '.join(BLOCK_PRIORS)}, "
-            "and distances and axes between points); give control points instead"
-        )
     weighted = {c[0] for c in controls if c[2] is not None}
     for s in segments:
         soft = [n for n in (s.through_names or ()) if n in weighted]
@@ -478,7 +467,7 @@ def _camera_rows_output(rows, st, p, lens, size, frame, flagged=()):
     pri = camera_rows.frame_priors(rows, frame.centroid, frame.scale)
     for item in rows.priors:
         r = np.asarray(pri.residual(item, state), dtype=float)
-        if item.name == "principal_point" and size:
+        if item.name in ("principal_point", "origin") and size:
             r = interior.photo_vectors_to_pixel(r)
         value = float(r) if r.ndim == 0 else _floats(r)
         norm = float(r / item.sigma) if r.ndim == 0 else _floats(r / item.sigma)

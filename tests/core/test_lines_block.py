@@ -116,10 +116,14 @@ def test_a_fixed_focal_prior_locks_the_lens():
     "change, words",
     [
         (
-            lambda p: p.update(priors={"reference": {"axis": "x", "image": [[1, 2], [3, 4]], "length": 1.0}}),
-            "not supported in a block",
+            lambda p: p.update(priors={"reference": {"axis": "x", "image": [[1, 2], [1, 2]], "length": 1.0}}),
+            "coincide",
         ),
-        (lambda p: p.update(priors={"origin": {"image": [1, 2]}}), "not supported in a block"),
+        (
+            lambda p: p.update(priors={"reference": {"axis": "w", "image": [[1, 2], [3, 4]], "length": 1.0}}),
+            "axis must be",
+        ),
+        (lambda p: p.update(priors={"origin": {"image": [1, 2], "sigma": 0}}), "sigma must be positive"),
         (lambda p: p["lines"][0].update(through=["C1", "C3"], direction="x"), "not along the line through"),
         (lambda p: p["lines"][0].update(direction=["C1", "Q"]), "no control point named"),
     ],
@@ -237,6 +241,15 @@ def _line_oracle(data):
     def dist(line, e):
         return (line[0] * e[0] + line[1] * e[1] + line[2]) / np.hypot(line[0], line[1])
 
+    def ray_parameters(c, rot, f, image, axis):
+        """s of the points of the line s * axis (through the origin) nearest the rays of two pixels."""
+        out = []
+        for u, v in image:
+            r = rot @ np.array([u - pp[0], -(v - pp[1]), -f])
+            (t, s), *_ = np.linalg.lstsq(np.c_[r, -np.asarray(axis)], -c, rcond=None)
+            out.append(s)
+        return out
+
     def residuals(x):
         n = len(data["photos"])
         poses, f, pts = x[: 6 * n].reshape(n, 6), x[6 * n], x[6 * n + 1 :].reshape(-1, 3)
@@ -259,6 +272,16 @@ def _line_oracle(data):
                     vp = hom(f, rot[i].T @ np.array(axes[s["direction"].lstrip("-")]))
                     line = np.cross(np.r_[e.mean(axis=0), 1.0], vp)
                     out.append(np.sqrt(2.0) * dist(line, e[0]) / s["sigma"])
+            pri = ph.get("priors", {})
+            if "origin" in pri:
+                h = hom(f, rot[i].T @ -poses[i, 3:])
+                out += list(
+                    (np.array(pri["origin"]["image"]) - h[:2] / h[2]) / pri["origin"].get("sigma", 1.0)
+                )
+            if "reference" in pri:
+                ref = pri["reference"]
+                s1, s2 = ray_parameters(poses[i, 3:], rot[i], f, ref["image"], axes[ref["axis"]])
+                out.append((ref["length"] - abs(s2 - s1)) / ref["sigma"])
         return np.array(out)
 
     cams = cameras()
@@ -314,3 +337,54 @@ def test_a_through_line_naming_a_tie_point_is_refused():
     )
     with pytest.raises(ResectionError, match="no control point named 'T0'"):
         adjust_json(data)
+
+
+def origin_reference(noise=0.0, seed=0):
+    """The block with, in each photo, the world origin's pixel and a reference distance along x."""
+    data = block_input(noise=noise, seed=seed)
+    rng = np.random.default_rng(seed + 200)
+    for photo, cam in zip(data["photos"], cameras()):
+        image = cam.project(np.array([[0.0, 0, 0], [2.0, 0, 0], [7.0, 0, 0]])) + noise * rng.normal(
+            0, 1, (3, 2)
+        )
+        photo["priors"] = {
+            "origin": {"image": image[0].tolist(), "sigma": 2.0},
+            "reference": {"axis": "x", "image": image[1:].tolist(), "length": 5.0, "sigma": 0.05},
+        }
+    return data
+
+
+def test_noise_free_block_with_origin_and_reference_gives_the_cameras():
+    out = adjust_json(origin_reference())
+    for photo, cam in zip(out["photos"], cameras()):
+        assert np.linalg.norm(np.array(photo["position"]) - cam.station) < 1e-9 * np.linalg.norm(cam.station)
+        pri = {p["name"]: p for p in photo["priors"]}
+        assert set(pri) == {"origin", "reference"}
+        assert max(abs(r) for r in pri["origin"]["residual"]) < 1e-6
+        assert abs(pri["reference"]["residual"]) < 1e-9
+
+
+def test_origin_and_reference_rows_in_the_redundancy():
+    with_priors = adjust_json(origin_reference(noise=0.5, seed=5))
+    without = adjust_json(block_input(noise=0.5, seed=5))
+    assert with_priors["redundancy"] == without["redundancy"] + 3 * len(without["photos"])
+
+
+def test_noisy_block_with_origin_and_reference_reaches_the_independent_optimum():
+    from scipy.optimize import least_squares
+
+    data = origin_reference(noise=0.5, seed=6)
+    data["detect_outliers"] = False
+    out = adjust_json(data)
+    residuals, start, ties = _line_oracle(data)
+    world = {p["name"]: p["world"] for p in out["points"]}
+    start = np.concatenate([start, np.ravel([world[n] for n in ties])])
+    res = least_squares(residuals, start, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000)
+    cost = out["sigma0"] ** 2 * out["redundancy"]
+    oracle = float(res.fun @ res.fun)
+    assert out["redundancy"] == len(res.fun) - len(res.x)
+    assert abs(cost - oracle) <= 1e-8 * oracle
+    for i, photo in enumerate(out["photos"]):
+        assert np.allclose(photo["position"], res.x[6 * i + 3 : 6 * i + 6], rtol=0, atol=1e-6)
+        ref = [p for p in photo["priors"] if p["name"] == "reference"][0]
+        assert ref["normalised"] == pytest.approx(ref["residual"] / 0.05)
