@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ResectionError
 from ..problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
-from . import bootstrap, diagnostics, lm, schur, statistics
+from . import bootstrap, camera_rows, diagnostics, lm, schur, statistics
 from .observations import participating
 
 ARCSEC = math.pi / (180.0 * 3600.0)
@@ -71,6 +71,12 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     prior = frame.to_scaled(block.point_world)
     lay, res, stats = _solve(block, active, orient.state, frame, prior, eps)
     if stats is None or stats.covariance is None:
+        behind = camera_rows.origin_behind(block, lay, res.state)
+        if behind:
+            raise ResectionError(
+                f"photo {block.photo_names[behind[0]]}: the world origin (0, 0, 0) is behind the camera, so "
+                "it cannot be at the pixel of priors.origin: check that pixel, or the control points' frame"
+            )
         raise ResectionError(diagnostics.singular(block, lay))
     first = (lay, res, stats, active)
     outliers, line_outliers = [], []

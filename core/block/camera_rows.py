@@ -178,3 +178,20 @@ def count(extra):
 
 def finite(extra):
     return all(np.all(np.isfinite(v)) for _, v, _ in extra) and math.isfinite(cost(extra))
+
+
+def origin_behind(block, lay, state):
+    """The block photos of the layout whose origin prior's world point (0, 0, 0) is behind the camera,
+    where its image cannot be (a wrong origin pixel, or the control in another frame)."""
+    if lay.centroid is None:
+        return []
+    origin = -np.asarray(lay.centroid, dtype=float) / lay.scale
+    out = []
+    for p in lay.photos:
+        rows = block.camera_rows[int(p)] if block.camera_rows else None
+        if rows is None or not any(item.name == "origin" for item in rows.priors):
+            continue
+        q = (origin - state.stations[p]) @ state.rotations[p]
+        if not q[2] < 0.0:  # the camera looks along its -z (selfcal.py)
+            out.append(int(p))
+    return out

@@ -635,7 +635,13 @@ def _line_warnings(block, result):
             else ": check its axis and endpoints"
         )
         where = f"line {name} in {block.photo_names[p]}"
-        out.append(f"{where} does not fit the direction {seg.label} of the others{hint}")
+        if seg.through is not None:
+            a, b = seg.through_names
+            out.append(
+                f"{where} does not fit the 3D line through {a} and {b}: check its endpoints and points"
+            )
+        else:
+            out.append(f"{where} does not fit the direction {seg.label} of the others{hint}")
     return out
 
 

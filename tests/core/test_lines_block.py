@@ -388,3 +388,26 @@ def test_noisy_block_with_origin_and_reference_reaches_the_independent_optimum()
         assert np.allclose(photo["position"], res.x[6 * i + 3 : 6 * i + 6], rtol=0, atol=1e-6)
         ref = [p for p in photo["priors"] if p["name"] == "reference"][0]
         assert ref["normalised"] == pytest.approx(ref["residual"] / 0.05)
+
+
+def test_an_origin_behind_a_camera_is_one_clear_error():
+    """The control given in a frame whose origin is behind the first camera: its origin pixel cannot be."""
+    cam = cameras()[0]
+    shift = 10.0 * -cam.cam_to_world[:, 2] - cam.station  # world (0, 0, 0) 10 units behind the camera
+    data = block_input()
+    for c in data["control_points"]:
+        c["world"] = (np.array(c["world"]) + shift).tolist()
+    data["photos"][0]["priors"] = {"origin": {"image": [500, 500]}}
+    with pytest.raises(ResectionError, match="photo P0: the world origin .* is behind the camera"):
+        adjust_json(data)
+
+
+def test_a_segment_on_the_wrong_3d_line_is_found():
+    data = through_input(noise=0.5, seed=4)
+    bad = next(s for s in data["photos"][0]["lines"] if s.get("through") == ["C1", "C2"])
+    bad["through"] = ["C1", "C4"] if bad["through"] != ["C1", "C4"] else ["C1", "C2"]
+    out = adjust_json(data)
+    assert out["outliers"] == [{"photo": "P0", "name": bad["name"], "kind": "line"}]
+    a, b = bad["through"]
+    words = f"line {bad['name']} in P0 does not fit the 3D line through {a} and {b}"
+    assert any(words in w for w in out["warnings"])
