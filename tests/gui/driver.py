@@ -6,7 +6,8 @@ callback; each ``yield`` returns control to Blender for that many seconds. The r
 the shell (tests/gui/run_gui.sh), which is a plain executor of commands written here:
 
     OUT/cmd/NNNN         one line: "shot NAME" | "grab NAME" | "raw NAME" | "click X Y" | "move X Y"
-                         | "key X Y KEYS" | "type TEXT" | "drag X1 Y1 X2 Y2" | "quit"
+                         | "key X Y KEYS" | "type TEXT" | "drag X1 Y1 X2 Y2" | "down X Y" | "up X Y"
+                         | "wheel X Y N" | "quit"
     OUT/cmd/NNNN.done    written by the shell once the command has been carried out
 
 X and Y are X11 screen coordinates (origin top-left). "shot NAME" saves the screen as OUT/NAME.png;
@@ -43,7 +44,16 @@ control-point list and the name typed, a click on its row; 30 a click picks it t
 32 Ctrl+Z undoes it (Ctrl+Shift+Z redoes it); 33 a click on the tie point's Empty in the 3D View: its
 position and standard errors in the panel; 34 Error Ellipsoids ticked, the exaggeration typed.
 Phase "mesh_point" (issue 12): 35 the Place Control Point tool from the 3D View's toolbar; 36 a click
-on the house's wall places a control point there. Phases are listed in Flow.phases.
+on the house's wall places a control point there.
+Phase "project_photo" (issue 12): Ctrl+O and the sample's path typed, N and the tab, Solve; 37 a click
+on the house's walls selects them; the sidebar scrolled (mouse wheel) to Project Photo, a click; Z and
+a click up the pie: Rendered shading (Cycles); 38 the photo on the walls through the camera; 39 Ctrl+Z.
+Phase "draw_lines" (issue 11): the sidebar scrolled up, New Photo Match with the sample's photo,
+Ctrl+Space and Shift+Home; 40 the Draw Lines tool from the Image Editor's toolbar; the Tool tab, Mode
+Origin (a radio button), a click on the house's corner, Mode Lines; the keys 2, 1, 3 and drags
+(press, moves, release) along the house's Y, X and Z edges; 41 the lines; Mode Reference, a drag along
+X; 42; the Photo Match tab scrolled to the reference's Length, 5 typed; Solve; 43 solved from the lines;
+44 the result box (scrolled down). Phases are listed in Flow.phases.
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
@@ -81,6 +91,18 @@ TIE_PHOTOS = ("Front", "Front left")
 EXAGGERATION = "20"  # typed into the Error Ellipsoids' Exaggeration field
 MESH_TOOL = "photo_resection.place_control_point"
 WALL_POINT = (-1.3, -3.0, 0.6)  # on the front wall between the left window and the door: clicked there
+SAMPLE = os.path.join(INPUT, "sample.blend")  # sample_blend/sample.blend, copied by run_gui.sh
+MAKE_SAMPLE = os.path.join(HERE, "..", "..", "sample_blend", "make_sample.py")  # its true camera
+HOUSE_LINES = os.path.join(HERE, "..", "..", "sample_blend", "house_lines.py")  # its edges' true pixels
+LINE_TOOL = "photo_resection.draw_lines"
+# line_tool.AXIS_KEYS: the key that chooses each axis. Y first: lines have no arrow, and the core
+# takes the first line's axis as running into the scene (README); +Y does here, +X runs towards the camera.
+AXIS_KEYS = (("y", "2"), ("x", "1"), ("z", "3"))
+# The lines phase's world origin and reference distance: the front right corner of the house's base,
+# and 5 m along X on the front wall's base (the reference's ends need not be at the origin).
+LINES_ORIGIN = (4.0, -3.0, 0.0)
+REFERENCE_ENDS = ((2.0, -3.0, 0.0), (-3.0, -3.0, 0.0))
+REFERENCE_LENGTH = "5"
 SAVED = os.path.join(OUT, "saved")
 SAVE_NAME = "walkthrough.blend"
 POLL = 0.05  # seconds between two looks at the state
@@ -126,6 +148,21 @@ def block_truth():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def load_script(path):
+    """A sample script as a module (they import no bpy at import time)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(os.path.splitext(os.path.basename(path))[0], path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def sample_pixel(world):
+    """(u, v) where the sample's true camera (make_sample.py) sees a world point."""
+    return load_script(HOUSE_LINES)._project(load_script(MAKE_SAMPLE), world)
 
 
 def true_pixel(camera, world):
@@ -622,6 +659,135 @@ def surface_distance(obj, world):
     return (obj.matrix_world @ local - Vector(world)).length if ok else None
 
 
+def camera_frame_screen(cam):
+    """(left, top, right, bottom) on the screen of the camera's frame in the 3D View (the photo's
+    edges when looking through it): its view_frame corners projected with Blender's functions."""
+    corners = [cam.matrix_world @ v for v in cam.data.view_frame(scene=bpy.context.scene)]
+    points = [world_to_screen(c) for c in corners]
+    if any(p is None for p in points):
+        return None
+    xs, ys = [p[0] for p in points], [p[1] for p in points]
+    return [min(xs), min(ys), max(xs), max(ys)]
+
+
+def wall_samples(cam, photo_size):
+    """Screen points of the 3D View where the first surface is the house's walls (a ray cast from the
+    view), with the photo pixel at the same place of the camera's frame: when looking through the
+    camera, a projected photo shows that pixel's colour there. [[x, y, u, v], ...]"""
+    frame = camera_frame_screen(cam)
+    view, region = view3d_region()
+    left, top, right, bottom = screen_box(window(), region)
+    out = []
+    faces = [  # the front wall (y = -3) and the right side wall (x = 4), parameters in [0, 1]
+        lambda a, b: (-3.8 + 7.6 * a, -3.0, 0.2 + 2.6 * b),
+        lambda a, b: (4.0, -2.8 + 5.6 * a, 0.2 + 2.6 * b),
+    ]
+    for face in faces:
+        for i in range(16):
+            for j in range(8):
+                p = world_to_screen(face((i + 0.5) / 16, (j + 0.5) / 8))
+                if p is None:
+                    continue
+                x, y = round(p[0]), round(p[1])
+                if not (left + 30 < x < right - 30 and top + 30 < y < bottom - 30):
+                    continue
+                _, hit = ray_hit([x, y])
+                if hit != "Walls":
+                    continue  # a window frame, the step, the roof in front
+                u = (x + 0.5 - frame[0]) / (frame[2] - frame[0]) * photo_size[0]
+                v = (y + 0.5 - frame[1]) / (frame[3] - frame[1]) * photo_size[1]
+                out.append([x, y, u, v])
+    return out
+
+
+def projection_state():
+    """The sample scene: selection, the meshes' material slots, the shading of the 3D View."""
+    out = scene_state()
+    scene = bpy.context.scene
+    cam = scene.camera
+    view = find_area("VIEW_3D")
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    mats = [m for m in bpy.data.materials if m.name.startswith("Photo of")]
+    photo = None
+    if mats and mats[0].node_tree and "Photo" in mats[0].node_tree.nodes:
+        image = mats[0].node_tree.nodes["Photo"].image
+        photo = image.name if image else None
+    out.update(
+        {
+            "camera": cam.name if cam else None,
+            "camera_matrix": matrix(cam) if cam else None,
+            "lens": cam.data.lens if cam else None,
+            "has_result": bool(cam and cam.photo_match.has_result),
+            "photo_size": list(cam.photo_match.image.size) if cam and cam.photo_match.image else None,
+            "selected": sorted(o.name for o in bpy.context.selected_objects),
+            "active_object": active_name(),
+            "slots": {
+                o.name: [[s.link, s.material.name if s.material else None] for s in o.material_slots]
+                for o in meshes
+            },
+            "photo_materials": [m.name for m in mats],
+            "material_photo": photo,
+            "shading": view.spaces.active.shading.type,
+            "perspective": view.spaces.active.region_3d.view_perspective,
+            "frame": camera_frame_screen(cam) if cam else None,
+        }
+    )
+    return out
+
+
+def line_tool_mode():
+    """The Draw Lines tool's Mode (its operator's properties, as the tool settings show them)."""
+    tool = bpy.context.workspace.tools.from_space_image_mode("VIEW", create=False)
+    if tool is None or tool.idname != LINE_TOOL:
+        return None
+    return tool.operator_properties("resect.draw_line").mode
+
+
+def lines_state():
+    """The photo match's lines, origin and reference, and the solve's words, read afresh."""
+    out = editor_state()
+    if "camera" not in out:
+        return out
+    cam = photo_camera()
+    pm = cam.photo_match
+    ref = pm.reference
+    rt = _addon("result_text")
+    result = json.loads(pm.result_json) if pm.has_result and pm.result_json else None
+    out.update(
+        {
+            "lines": [
+                {
+                    "name": line.name,
+                    "direction": line.direction,
+                    "a": list(line.endpoint_a),
+                    "b": list(line.endpoint_b),
+                    "rms": line.rms if line.has_residual else None,
+                }
+                for line in pm.lines
+            ],
+            "new_line_direction": pm.new_line_direction,
+            "tool_mode": line_tool_mode(),
+            "reference": {
+                "use_origin": ref.use_origin,
+                "origin": list(ref.origin),
+                "use_distance": ref.use_distance,
+                "a": list(ref.point_a),
+                "b": list(ref.point_b),
+                "axis": ref.axis,
+                "length": ref.length,
+            },
+            "rotation": result["rotation"] if result else None,
+            "focal_px": result["focal_length"] if result else None,
+            "principal_point": result["principal_point"] if result else None,
+            "headline": rt.headline(result) if result else None,
+            "lines_used": rt.lines_used(result) if result else 0,
+            "constraints": rt.constraints(result) if result else [],
+            "details": [line for line, _ in rt.details(result)] if result else [],
+        }
+    )
+    return out
+
+
 # --- Reading screenshots ------------------------------------------------------------------------
 
 
@@ -732,7 +898,7 @@ class Flow:
 
         PR_GUI_PHASES=block,mesh_point (names, comma-separated) runs only those, from the empty
         scene with the splash closed: for working on a phase, never for the test."""
-        phases = [self.single_photo, self.block, self.mesh_point]
+        phases = [self.single_photo, self.block, self.mesh_point, self.project_photo, self.draw_lines]
         only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
         if not only:
             return phases
@@ -912,18 +1078,18 @@ class Flow:
         check(at is not None, f"no row of the control-point list copies {wanted!r}: {probes}")
         return at, probes
 
-    def click_tab(self, win, ui, shot):
-        """Find the "Photo Match" tab of a sidebar in a screenshot and click it."""
+    def click_tab(self, win, ui, shot, category=CATEGORY):
+        """Find a tab ("Photo Match" unless told) of a sidebar in a screenshot and click it."""
         tabs = categories(ui)
-        check(CATEGORY in tabs, f"no '{CATEGORY}' tab in the sidebar: {tabs}")
+        check(category in tabs, f"no '{category}' tab in the sidebar: {tabs}")
         yield from redraw("before finding a tab")
         yield from command(f"grab {shot}")
         found, tab_x = find_tabs(read_raw(shot), screen_box(win, ui), self.unit)
         check(len(found) == len(tabs), f"found {len(found)} tabs at rows {found}, but the sidebar has {tabs}")
-        y_top, y_bottom = found[tabs.index(CATEGORY)]
+        y_top, y_bottom = found[tabs.index(category)]
         at = [tab_x, (y_top + y_bottom) // 2]
         yield from command(f"click {at[0]} {at[1]}")
-        yield from wait_until(lambda: ui.active_panel_category == CATEGORY, 5.0, f"the '{CATEGORY}' tab")
+        yield from wait_until(lambda: ui.active_panel_category == category, 5.0, f"the '{category}' tab")
         return at, found, tabs
 
     def file_browser_open(self, path, what):
@@ -1378,21 +1544,25 @@ class Flow:
         else:  # PR_GUI_PHASES: from the empty scene
             view, region = view3d_region()
             spot = [round(v) for v in to_screen(window(), region, region.width // 3, region.height // 2)]
+        yield from self.open_file(BLOCK, spot)
+        yield from self.open_sidebar(None)
+        yield from self.screenshot("26-block-opened", "the block sample", block_state)
+
+    def open_file(self, path, spot):
+        """Ctrl+S if the file has a name, Ctrl+O with the mouse at `spot`, the path typed, Return."""
         if bpy.data.filepath:
             yield from command(f"key {spot[0]} {spot[1]} ctrl+s")
             yield from wait_until(lambda: not bpy.data.is_dirty, 10.0, "Ctrl+S to save")
         loads = _loads["n"]
         yield from command(f"key {spot[0]} {spot[1]} ctrl+o")
-        _, _, at = yield from self.file_browser_open(BLOCK, "Open the block")
+        _, _, at = yield from self.file_browser_open(path, f"Open {path}")
         yield from command(f"key {at[0]} {at[1]} Return")
-        yield from wait_until(lambda: _loads["n"] > loads, 20.0, "Ctrl+O to open the block")
+        yield from wait_until(lambda: _loads["n"] > loads, 20.0, f"Ctrl+O to open {path}")
         yield from wait_until(
-            lambda: file_browser() is None and bpy.data.filepath == BLOCK, 10.0, "the block sample open"
+            lambda: file_browser() is None and bpy.data.filepath == path, 10.0, f"{path} open"
         )
         yield 0.5  # the file's own editors: counted from their first frame
-        yield from redraw("the block opened")
-        yield from self.open_sidebar(None)
-        yield from self.screenshot("26-block-opened", "the block sample", block_state)
+        yield from redraw(f"{path} opened")
 
     def show_photo(self, name, shot):
         """A click on a photo's row in the Photo matches box: its photo is shown in an Image Editor
@@ -1453,14 +1623,20 @@ class Flow:
     def choose_by_filter(self, name):
         """Ctrl+F over the control-point list, the name typed: the list shows that point; a click on
         its row chooses it for the next click."""
-        nxt = yield from self.button(
-            "bpy.ops.resect.step_control_point(direction=1)",
-            side="right",
-            near=self.new_tie_at[1] + 5 * self.unit,
-        )
         win, ui = self.sidebar()
-        left, _, right, _ = screen_box(win, ui)
+        left, _, right, bottom = screen_box(win, ui)
+        near = self.new_tie_at[1] + 5 * self.unit
+        for _ in range(5):
+            nxt = yield from self.button(
+                "bpy.ops.resect.step_control_point(direction=1)", side="right", near=near
+            )
+            if nxt[1] + 3 * self.unit < bottom:
+                break
+            # The list under Next is below the sidebar's bottom (a short editor): scrolled up into view.
+            near = nxt[1] - 3 * self.unit
+            yield from self.scroll_sidebar(3)
         x, y = left + round((right - left) * 0.35), nxt[1] + round(self.unit * 1.65)  # the first row
+        check(y + self.unit < bottom, f"the control-point list's first row at {y} is below the sidebar")
         yield from command(f"move {x} {y}")
         yield 0.2
         yield from command(f"key {x} {y} ctrl+f")
@@ -1576,9 +1752,9 @@ class Flow:
         yield 0.3
         yield from command(f"click {at[0]} {at[1]}")
 
-    def field(self, suffix, colour_name):
+    def field(self, suffix, colour_name, required=True):
         """Screen (x, y) of the sidebar field drawn in the theme colour `colour_name` whose data path
-        (Ctrl+Shift+C) ends with `suffix`."""
+        (Ctrl+Shift+C) ends with `suffix` (None when not `required` and not found)."""
         win, ui = self.sidebar()
         box = screen_box(win, ui)
         shot = f"field-{self.result['probes']}"
@@ -1588,7 +1764,10 @@ class Flow:
         colour = [round(255 * c) for c in getattr(theme, colour_name).inner[:3]]
         rows = probe_order(button_rows(read_raw(shot), box, self.unit, colour), "left")
         at, probes = yield from self.probe(rows, lambda t: t.endswith(suffix), key="ctrl+shift+c")
-        check(at is not None, f"no field of the sidebar has a data path ending in {suffix!r}: {probes}")
+        check(
+            at is not None or not required,
+            f"no field of the sidebar has a data path ending in {suffix!r}: {probes}",
+        )
         return at
 
     # --- Phase: a control point placed on the mesh (issue 12) ------------------------------------
@@ -1599,9 +1778,13 @@ class Flow:
         yield from self.place_on_mesh()
 
     def choose_3d_tool(self, idname, shot):
-        """A click on the 3D View's toolbar button that sets the tool `idname`, found by what Ctrl+C
-        copies over it (bpy.ops.wm.tool_set_by_id), from the last button up."""
-        view, region = view3d_region()
+        """A click on the 3D View's toolbar button that sets the tool `idname`."""
+        yield from self.choose_tool(find_area("VIEW_3D"), idname, active_tool_3d)
+        yield from self.screenshot(shot, "the tool chosen", block_state, **self.tool_choice)
+
+    def choose_tool(self, view, idname, active):
+        """A click on the toolbar button of the area `view` that sets the tool `idname`, found by what
+        Ctrl+C copies over it (bpy.ops.wm.tool_set_by_id), from the top; active() reads the tool back."""
         tools = find_region(view, "TOOLS")
         # The toolbar is drawn over the view (no background of its own to find the buttons by):
         # a probe a little less than a button apart, from the top; add-on tools come last.
@@ -1613,8 +1796,8 @@ class Flow:
         )
         check(at is not None, f"no toolbar button sets {idname!r}: {probes}")
         yield from command(f"click {at[0]} {at[1]}")
-        yield from wait_until(lambda: active_tool_3d() == idname, 5.0, f"the click to choose {idname}")
-        yield from self.screenshot(shot, "the tool chosen", block_state, tool_click=at, tool_probes=probes)
+        yield from wait_until(lambda: active() == idname, 5.0, f"the click to choose {idname}")
+        self.tool_choice = {"tool_click": at, "tool_probes": probes}
 
     def place_on_mesh(self):
         """A click with the tool on the front wall: a control point there, named after the wall.
@@ -1651,6 +1834,298 @@ class Flow:
             view_hit_object=hit_object,
             last_report=last_operator(),
         )
+
+    # --- Phase: the photo projected onto the house (issue 12) -------------------------------------
+
+    def view3d_spot(self, fx=1 / 3, fy=1 / 2):
+        _, region = view3d_region()
+        return [round(v) for v in to_screen(window(), region, region.width * fx, region.height * fy)]
+
+    def scroll_sidebar(self, notches):
+        """The mouse wheel over the sidebar in use: its panels scroll (notches > 0: down). The mouse is
+        in the region's left margin, where no list is (a list under the mouse would scroll instead)."""
+        win, ui = self.sidebar()
+        left, top, right, bottom = screen_box(win, ui)
+        yield from command(f"wheel {left + 3} {(top + bottom) // 2} {notches}")
+        yield from redraw("the sidebar scrolled")
+
+    def shading(self, kind, direction):
+        """Z over the 3D View opens the shading pie; a click `direction` (dx, dy) from the mouse takes
+        the item there (Blender's pie: Rendered at the top, Solid at the right)."""
+        x, y = self.view3d_spot(0.5, 0.5)
+        view = find_area("VIEW_3D")
+        yield from command(f"move {x} {y}")
+        yield 0.2
+        yield from command(f"key {x} {y} z")
+        yield 0.5
+        yield from command(f"move {x + direction[0] // 2} {y + direction[1] // 2}")
+        yield 0.2
+        yield from command(f"click {x + direction[0]} {y + direction[1]}")
+        yield from wait_until(
+            lambda: view.spaces.active.shading.type == kind, 5.0, f"the pie to choose {kind}"
+        )
+
+    def project_photo(self):
+        """The sample opened, solved; a click on the house's walls selects them; Project Photo; the
+        view rendered through the camera; Ctrl+Z.  -> 37-house-selected, 38-photo-projected, 39-..."""
+        if [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            spot = Geometry().spot()
+        else:
+            spot = self.view3d_spot()
+        yield from self.open_file(SAMPLE, spot)
+        yield from self.open_sidebar(None)
+        view = find_area("VIEW_3D")
+        if view.spaces.active.region_3d.view_perspective != "CAMERA":  # the sample looks through it
+            x, y = self.view3d_spot()
+            yield from command(f"key {x} {y} KP_0")
+            yield from wait_until(
+                lambda: view.spaces.active.region_3d.view_perspective == "CAMERA", 5.0, "Numpad 0"
+            )
+        at = yield from self.button("bpy.ops.resect.solve()")
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: bpy.context.scene.camera.photo_match.has_result, 20.0, "Solve")
+        yield from redraw("solved")
+        click = [round(c) for c in world_to_screen(WALL_POINT)]
+        _, hit = ray_hit(click)
+        check(hit == "Walls", f"the view ray at {click} meets {hit!r}, not the walls")
+        yield from self.click_still(click)
+        yield from wait_until(
+            lambda: active_name() == "Walls" and bpy.context.scene.objects["Walls"].select_get(),
+            5.0,
+            "the click to select the walls",
+        )
+        cam = bpy.context.scene.camera
+        size = list(cam.photo_match.image.size)
+        samples = wall_samples(cam, size)
+        yield from self.screenshot(
+            "37-house-selected", "the walls selected", projection_state, select_click=click, samples=samples
+        )
+        # Project Photo is at the bottom of the panel, under the result: the sidebar scrolled down.
+        yield from self.scroll_sidebar(200)
+        _, ui = self.sidebar()
+        at = yield from self.button("bpy.ops.resect.project_photo()", near=screen_box(window(), ui)[3])
+        yield from command(f"click {at[0]} {at[1]}")
+
+        def projected():
+            slots = bpy.context.scene.objects["Walls"].material_slots
+            return slots and all(s.material and s.material.name.startswith("Photo of") for s in slots)
+
+        yield from wait_until(projected, 60.0, "Project Photo")
+        started = time.monotonic()
+        yield from self.shading("RENDERED", (0, -150))
+        yield 8.0  # Cycles refines the view for a few seconds (the walls' emission needs few samples)
+        yield from self.screenshot(
+            "38-photo-projected",
+            "the photo projected",
+            projection_state,
+            project_click=at,
+            samples=wall_samples(bpy.context.scene.camera, size),
+            rendered_seconds=round(time.monotonic() - started, 1),
+        )
+        x, y = self.view3d_spot()
+        yield from command(f"key {x} {y} ctrl+z")
+        yield from wait_until(lambda: not projected(), 10.0, "Ctrl+Z to undo Project Photo")
+        yield 8.0  # the walls' own material rendered as long: what the photo's colours are compared with
+        yield from self.screenshot(
+            "39-projection-undone", "Project Photo undone", projection_state, undo_at=[x, y]
+        )
+        yield from self.shading("SOLID", (150, 0))  # Cycles would slow down everything after
+
+    # --- Phase: a camera from lines, an origin and a reference distance (issue 11) ---------------
+
+    def draw_lines(self):
+        """A new photo match on the sample's photo; the Draw Lines tool; segments along X, Y and Z
+        (keys 1, 2, 3); the origin and a reference distance (the tool's Mode), its length typed;
+        Solve.       -> 40-lines-tool, 41-lines-drawn, 42-reference, 43-lines-solved, 44-lines-result"""
+        before = {o.name for o in photo_matches()}
+        if not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            yield from self.scroll_sidebar(-200)  # New Photo Match is at the top of the 3D View's panel
+        at = yield from self.button("bpy.ops.resect.new_photo_match()")
+        yield from command(f"click {at[0]} {at[1]}")
+        _, _, spot = yield from self.file_browser_open(PHOTO, "New Photo Match for lines")
+        yield from self.file_browser_accept(
+            spot, "New Photo Match", lambda: {o.name for o in photo_matches()} - before
+        )
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"], 10.0, "an Image Editor"
+        )
+        yield from redraw("the new Image Editor")
+        cam = photo_camera()
+        check(cam.name not in before and not cam.photo_match.points, f"the new photo match is {cam.name!r}")
+        # The photo given the window (Ctrl+Space), fitted (Shift+Home): the lines drawn at about 1:1.
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
+        yield from wait_until(lambda: len(window().screen.areas) == 1, 5.0, "Ctrl+Space to maximize")
+        yield from redraw("maximized")
+        spot = Geometry().spot()
+        zoom = Geometry().space.zoom[0]
+        yield from command(f"key {spot[0]} {spot[1]} shift+Home")
+        yield from wait_until(lambda: Geometry().space.zoom[0] != zoom, 5.0, "Shift+Home to fit the photo")
+        geo = Geometry()
+        yield from self.click_tab(window(), geo.ui, "tabs-lines-image")
+        yield from self.choose_tool(geo.area, LINE_TOOL, active_tool_id)
+        yield from self.screenshot("40-lines-tool", "the Draw Lines tool", lines_state, **self.tool_choice)
+        # Mode Origin first: a click on the corner (a press there later would grab a line's end).
+        yield from self.tool_mode("ORIGIN")
+        origin = yield from self.stroke("origin", sample_pixel(LINES_ORIGIN), None)
+        yield from self.tool_mode("LINE")
+        ms = load_script(MAKE_SAMPLE)
+        truth = load_script(HOUSE_LINES).house_lines(ms)  # the edges' pixels (0.3 px picking noise)
+        drawn = []
+        for axis, key in AXIS_KEYS:
+            spot = Geometry().spot()
+            yield from command(f"key {spot[0]} {spot[1]} {key}")
+            yield from wait_until(
+                lambda a=axis: photo_camera().photo_match.new_line_direction == a, 5.0, f"the key {key}"
+            )
+            for name, line_axis, a, b in truth:
+                if line_axis == axis:
+                    drawn.append((yield from self.stroke("line", a, b, name=name)))
+        yield from self.screenshot(
+            "41-lines-drawn", "the lines drawn", lines_state, drawn=drawn, truth=truth, origin=origin
+        )
+        # Mode Reference: a drag along X on the front wall's base.
+        yield from self.tool_mode("REFERENCE")
+        ends = [sample_pixel(p) for p in REFERENCE_ENDS]
+        reference = yield from self.stroke("reference", ends[0], ends[1])
+        yield from self.screenshot(
+            "42-reference", "the reference distance", lines_state, reference_drag=reference
+        )
+        # Back in the Photo Match tab: the reference's length typed (the field is under the lines).
+        geo = Geometry()
+        yield from self.click_tab(window(), geo.ui, "tabs-lines-match")
+        # From the bottom (under the result box), up a screenful at a time until the field shows.
+        yield from self.scroll_sidebar(200)
+        for _ in range(6):
+            at = yield from self.field("reference.length", "wcol_num", required=False)
+            if at is not None:
+                break
+            yield from self.scroll_sidebar(-15)
+        check(at is not None, "no Length field (reference.length) in the Photo Match tab")
+        yield from self.click_still(at)
+        yield 0.3
+        yield from command(f"key {at[0]} {at[1]} ctrl+a")
+        yield from command(f"type {REFERENCE_LENGTH}")
+        yield from command(f"key {at[0]} {at[1]} Return")
+        yield from wait_until(
+            lambda: photo_camera().photo_match.reference.length == float(REFERENCE_LENGTH), 5.0, "the length"
+        )
+        self.length_at = at
+        yield from self.scroll_sidebar(-200)
+        solve = yield from self.button("bpy.ops.resect.solve()")
+        stored = photo_camera().photo_match.result_json
+        yield from command(f"click {solve[0]} {solve[1]}")
+
+        def solved():
+            pm = photo_camera().photo_match
+            return pm.has_result and pm.result_json != stored
+
+        yield from wait_until(solved, 20.0, "Solve from the lines")
+        yield from self.screenshot(
+            "43-lines-solved", "solved from lines", lines_state, solve_click=solve, length_click=at
+        )
+        yield from self.scroll_sidebar(200)
+        yield from self.screenshot("44-lines-result", "the result box", lines_state)
+
+    def tool_mode(self, mode):
+        """The Draw Lines tool's Mode chosen by a click in the Tool tab of the Image Editor's sidebar:
+        its radio buttons found by their theme colour, clicked until the tool's mode reads `mode`
+        (a click on an axis button only chooses the axis of new lines)."""
+        geo = Geometry()
+        yield from self.click_tab(window(), geo.ui, f"tabs-tool-{mode}", category="Tool")
+        yield from redraw("the Tool tab")
+        shot = f"radio-{self.result['probes']}"
+        yield from command(f"grab {shot}")
+        theme = bpy.context.preferences.themes[0].user_interface
+        colour = [round(255 * c) for c in theme.wcol_radio.inner[:3]]
+        points = button_rows(read_raw(shot), screen_box(window(), geo.ui), self.unit, colour, split=True)
+        clicks = []
+        for x, y in points[:8]:
+            yield from self.click_still([x, y])
+            with contextlib.suppress(FlowError):
+                yield from wait_until(lambda: line_tool_mode() == mode, 1.0, f"the Mode {mode}")
+            clicks.append([x, y, line_tool_mode()])
+            if line_tool_mode() == mode:
+                break
+        check(line_tool_mode() == mode, f"no radio button of the Tool tab chose Mode {mode}: {clicks}")
+        self.result.setdefault("mode_clicks", {})[mode] = clicks
+
+    def stroke(self, kind, a, b, name=None):
+        """A drag with the Draw Lines tool from photo pixel `a` to `b` (kind "line" or "reference"), or
+        a click at `a` (kind "origin"); checks that it landed where the mouse was. Returns a record."""
+        geo = Geometry()
+        cam = photo_camera()
+        pm = cam.photo_match
+        handles = _addon("line_tool").handles(cam)
+
+        def room(p):  # how far a press at screen point p is from the nearest handle
+            return min((math.dist(geo.pixel_to_screen(*px), p) for _, px in handles), default=1e9)
+
+        start = geo.pixel_to_screen(*a)
+        end = start if b is None else geo.pixel_to_screen(*b)
+        if kind == "line" and room(end) > room(start):  # a line is drawn from either end
+            start, end, a, b = end, start, b, a
+        x0, y0, x1, y1 = geo.visible()
+        for p in (start, end):
+            rx, ry = p[0] - geo.region.x, screen_height() - 1 - p[1] - geo.region.y
+            check(x0 + 5 < rx < x1 - 5 and y0 + 5 < ry < y1 - 5, f"{kind} {name} at {p} is off the editor")
+        # A press on (or near) a handle would drag that handle instead.
+        near = [k for k, px in handles if math.dist(geo.pixel_to_screen(*px), start) < GRAB_RADIUS + 4]
+        check(not near, f"the {kind} {name} would start on the handles {near}")
+        expected_a = geo.screen_to_pixel(*start)
+        expected_b = geo.screen_to_pixel(*end)
+        count = len(pm.lines)
+        if kind == "origin":
+            yield from self.click_still(start)
+
+            def done():
+                ref = photo_camera().photo_match.reference
+                return ref.use_origin and math.dist(ref.origin, expected_a) < 0.01
+        else:
+            # The press, held until the tool has started the line there (moves sent with the press
+            # could reach Blender before it and start the line further on), then the mouse moved in
+            # ten steps and released.
+            yield from command(f"down {start[0]} {start[1]}")
+
+            def pressed():
+                pm = photo_camera().photo_match
+                if kind == "reference":
+                    return pm.reference.use_distance and math.dist(pm.reference.point_a, expected_a) < 0.01
+                return len(pm.lines) == count + 1 and math.dist(pm.lines[-1].endpoint_a, expected_a) < 0.01
+
+            yield from wait_until(pressed, 10.0, f"the press to start the {kind} {name}")
+            for k in range(1, 11):
+                x, y = (round(start[i] + (end[i] - start[i]) * k / 10) for i in range(2))
+                yield from command(f"move {x} {y}")
+                yield 0.03
+            yield from command(f"up {end[0]} {end[1]}")
+
+            def done():
+                pm = photo_camera().photo_match
+                if kind == "reference":
+                    ref = pm.reference
+                    return ref.use_distance and math.dist(ref.point_b, expected_b) < 0.01
+                return len(pm.lines) == count + 1 and math.dist(pm.lines[-1].endpoint_b, expected_b) < 0.01
+
+        yield from wait_until(done, 10.0, f"the {kind} {name} drawn")
+        yield 0.3  # the release
+        pm = photo_camera().photo_match
+        if kind == "line":
+            line = pm.lines[-1]
+            got = [list(line.endpoint_a), list(line.endpoint_b)]
+            check(line.direction == pm.new_line_direction, f"line {line.name} along {line.direction}")
+        elif kind == "reference":
+            got = [list(pm.reference.point_a), list(pm.reference.point_b)]
+        else:
+            got = [list(pm.reference.origin)]
+        return {
+            "kind": kind,
+            "name": name,
+            "screen": [start, end],
+            "expected": [expected_a, expected_b][: len(got)],
+            "got": got,
+            "true": [list(a)] + ([list(b)] if b is not None else []),
+        }
 
 
 def editor():

@@ -14,7 +14,8 @@
 # Blender starts with no file (a new scene, as a new user sees it) and runs tests/gui/driver.py,
 # which does the checks and writes commands for this script to carry out: build/gui/cmd/NNNN holds
 # one line ("shot NAME", "grab NAME", "raw NAME", "click X Y", "move X Y", "key X Y KEYS",
-# "type TEXT", "drag X1 Y1 X2 Y2" or "quit"); this script carries it out and answers with
+# "type TEXT", "drag X1 Y1 X2 Y2", "down X Y", "up X Y", "wheel X Y N" or "quit"); this script carries
+# it out and answers with
 # build/gui/cmd/NNNN.done. Before Blender starts, the user's files are written to build/gui/input:
 # the sample's photo (from PR_SAMPLE) and its control points (examples/house_points.csv without u, v);
 # the walkthrough saves its file to build/gui/saved. Results: build/gui/NN-name.png and .json per step,
@@ -68,6 +69,7 @@ open('$OUT/input/' + bpy.path.basename(image.filepath), 'wb').write(image.packed
 " >"$OUT/prepare.log" 2>&1 || { cat "$OUT/prepare.log" >&2; log "extracting the photo failed"; exit 1; }
 cut -d, -f1-4 examples/house_points.csv >"$OUT/input/control_points.csv"
 cp sample_blend/block.blend "$OUT/input/block.blend"  # the block phase opens it (Ctrl+O)
+cp "$SAMPLE" "$OUT/input/sample.blend"  # the project_photo phase opens it (Ctrl+O)
 log "prepared $(ls "$OUT/input" | tr '\n' ' ')"
 # A new empty scene: no file opened, and no startup file in this run's user folders (factory startup).
 xvfb-run -a -s '-screen 0 1600x900x24' \
@@ -138,6 +140,12 @@ while :; do
                 [ "$i" = 10 ] && sleep 3
             done
             sleep 0.3; xdotool mouseup 1 ;;
+        down) xdotool mousemove "$a" "$b"; sleep 0.3; xdotool mousedown 1 ;;  # a press, held
+        up) xdotool mousemove "$a" "$b"; sleep 0.2; xdotool mouseup 1 ;;  # its release
+        wheel) # wheel X Y N: the mouse wheel N notches down there (N < 0: up)
+            xdotool mousemove "$a" "$b"; sleep 0.2
+            if [ "$c" -lt 0 ]; then btn=4; c=$((-c)); else btn=5; fi
+            xdotool click --repeat "$c" --delay 10 "$btn" ;;
         quit) touch "$f.done"; break ;;
         *) fail "unknown command in $f: $action" ;;
     esac

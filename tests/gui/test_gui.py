@@ -66,6 +66,16 @@ STEPS = [
     # Phase "mesh_point" (issue 12): a control point placed on the house's mesh.
     "35-place-tool",
     "36-placed-on-mesh",
+    # Phase "project_photo" (issue 12): the sample opened and solved, the photo projected on its walls.
+    "37-house-selected",
+    "38-photo-projected",
+    "39-projection-undone",
+    # Phase "draw_lines" (issue 11): a new photo match solved from lines, an origin and a distance.
+    "40-lines-tool",
+    "41-lines-drawn",
+    "42-reference",
+    "43-lines-solved",
+    "44-lines-result",
 ]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
 TIMEOUT = 1200  # seconds, a safety net only; a run takes 3-5 min after the chroot is built (once)
@@ -568,3 +578,144 @@ def test_a_click_on_the_mesh_places_a_control_point_on_its_surface(run):
     assert math.dist(placed["location"], state["view_hit"]) < 1e-4
     assert placed["wall_distance"] < 1e-4
     assert math.dist(placed["screen"], state["place_click"]) < 1.5
+
+
+# --- Phase "project_photo": the photo projected onto the sample's walls (issue 12) -------------------
+
+PROJECTED = "Photo of house_photo Camera"  # project_photo.project names the material after the camera
+
+
+def _wall_colour_error(run, step, samples, frame):
+    """The median over the sample points on the walls of how far the screenshot's colour is from the
+    photo's at the same place of the camera's frame (5 x 5 px means, the largest channel difference):
+    looking through the camera, a projected photo shows the photo itself there."""
+    photo = cv2.imread(str(OUT / "input" / PHOTO))
+    left, top, right, bottom = frame
+    small = cv2.resize(photo, (round(right - left), round(bottom - top)), interpolation=cv2.INTER_AREA)
+    shot = run["shots"][step].astype(float)
+    errors = []
+    for x, y, _u, _v in samples:
+        sx, sy = x - round(left), y - round(top)
+        a = shot[y - 2 : y + 3, x - 2 : x + 3].reshape(-1, 3).mean(axis=0)
+        b = small[sy - 2 : sy + 3, sx - 2 : sx + 3].reshape(-1, 3).astype(float).mean(axis=0)
+        errors.append(abs(a - b).max())
+    return float(np.median(errors))
+
+
+def test_the_sample_is_solved_and_a_click_selects_its_walls(run):
+    state = run["states"]["37-house-selected"]
+    assert state["filepath"] == str(OUT / "input" / "sample.blend")
+    assert state["has_result"] and state["perspective"] == "CAMERA"
+    assert state["selected"] == ["Walls"] and state["active_object"] == "Walls"
+    assert state["slots"]["Walls"] == [["DATA", "Brick"]] and state["photo_materials"] == []
+    # The solved camera is the true one (26 pairs, 0.3 px noise): measured 0.008 m off.
+    assert math.dist([row[3] for row in state["camera_matrix"][:3]], _truth().TRUE_LOCATION) < 0.05
+    assert len(state["samples"]) > 100  # points of the walls seen through the camera
+
+
+def test_project_photo_shows_the_photo_on_the_walls_and_ctrl_z_removes_it(run):
+    selected, state, undone = (
+        run["states"][s] for s in ("37-house-selected", "38-photo-projected", "39-projection-undone")
+    )
+    assert state["last_operator"] == "RESECT_OT_project_photo"
+    # The material in an object-linked slot (the mesh keeps its own), with the photo as its texture.
+    assert state["slots"]["Walls"] == [["OBJECT", PROJECTED]] and state["photo_materials"] == [PROJECTED]
+    assert state["material_photo"] == PHOTO
+    assert all(slots == selected["slots"][name] for name, slots in state["slots"].items() if name != "Walls")
+    assert state["shading"] == "RENDERED" and state["perspective"] == "CAMERA"
+    assert state["samples"] == selected["samples"]  # the view did not move
+    # Where the walls are, the view shows the photo's colours: measured a median of 4.2-4.6 (of 255)
+    # over 206 points, 28.8 in Solid shading before, and 8.7 with the walls' own material rendered
+    # as long after Ctrl+Z (the photo was rendered from this very scene, so that is close too).
+    projected = _wall_colour_error(run, "38-photo-projected", state["samples"], state["frame"])
+    solid = _wall_colour_error(run, "37-house-selected", state["samples"], state["frame"])
+    own = _wall_colour_error(run, "39-projection-undone", state["samples"], state["frame"])
+    assert projected < 8.0 and solid > 15.0, (projected, solid)
+    assert projected < 0.8 * own, (projected, own)
+    # Ctrl+Z: the material gone, the walls' own slot back.
+    assert undone["slots"] == selected["slots"] and undone["photo_materials"] == []
+    assert undone["shading"] == "RENDERED"
+
+
+# --- Phase "draw_lines": a camera from lines, an origin and a reference distance (issue 11) ----------
+
+LINE_TOOL = "photo_resection.draw_lines"
+LINES_ORIGIN = (4.0, -3.0, 0.0)  # driver.LINES_ORIGIN: the corner clicked as the world origin
+
+
+def test_a_new_photo_match_and_the_draw_lines_tool_from_the_toolbar(run):
+    state = run["states"]["40-lines-tool"]
+    assert state["camera"] == "house_photo Camera.001" and state["pairs"] == [] and state["lines"] == []
+    assert state["active_tool"] == LINE_TOOL and state["tool_mode"] == "LINE"
+    assert state["focal_unknown"] is True  # no EXIF: the focal length is solved from the lines
+    x, _ = state["tool_click"]
+    left = state["geometry"]["image_box"][0]
+    assert left <= x < left + 60  # on the Image Editor's toolbar
+
+
+def test_lines_are_drawn_by_drags_along_the_axis_the_keys_chose(run):
+    state = run["states"]["41-lines-drawn"]
+    drawn = state["drawn"]
+    assert [line["direction"] for line in state["lines"]] == ["y", "y", "x", "x", "x", "z", "z", "z"]
+    assert [d["name"] for d in drawn] == [t[0] for t in state["truth"] if t[1] == "y"] + [
+        t[0] for t in state["truth"] if t[1] == "x"
+    ] + [t[0] for t in state["truth"] if t[1] == "z"]
+    for d, line in zip(drawn, state["lines"], strict=True):
+        # Each end exactly where the mouse was pressed and released, and within a screen pixel of
+        # the edge's end in the photo (zoom 1.02).
+        assert [line["a"], line["b"]] == d["got"]
+        for got, expected, true in zip(d["got"], d["expected"], d["true"], strict=True):
+            assert math.dist(got, expected) < 0.01
+            assert math.dist(got, true) < 1.0, d
+    # Mode Origin: a click put the world origin on the corner.
+    origin = state["origin"]
+    assert state["reference"]["use_origin"] and state["reference"]["origin"] == origin["got"][0]
+    assert math.dist(origin["got"][0], origin["true"][0]) < 1.0
+
+
+def test_the_reference_distance_is_a_drag_along_x(run):
+    state = run["states"]["42-reference"]
+    ref, drag = state["reference"], state["reference_drag"]
+    assert state["tool_mode"] == "REFERENCE"  # Mode Reference chosen in the Tool tab
+    assert ref["use_distance"] and ref["axis"] == "x" and ref["length"] == 1.0  # typed next
+    assert [ref["a"], ref["b"]] == drag["got"]
+    for got, expected, true in zip(drag["got"], drag["expected"], drag["true"], strict=True):
+        assert math.dist(got, expected) < 0.01 and math.dist(got, true) < 1.0
+
+
+def _rotation_error_deg(a, b):
+    r = np.array(a)[:3, :3].T @ np.array(b)[:3, :3]
+    return math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0))))
+
+
+def test_solve_from_lines_finds_the_true_camera(run):
+    state = run["states"]["43-lines-solved"]
+    truth = _truth()
+    assert state["reference"]["length"] == 5.0 and state["error"] == ""
+    assert state["pairs"] == [] and state["lines_used"] == 8
+    assert state["headline"].startswith("RMS ") and "0 pairs, 8 lines" in state["headline"]
+    # The new photo match assumes the principal point at the photo's centre, 60 px from the true one
+    # (the sample's lens shift): that turns the camera by up to atan(60 / 933) = 3.7 degrees and so
+    # moves it by up to 3.7 degrees times its 11.5 m from the origin, 0.74 m. Measured: focal length
+    # 929.1 px for 933.3 (0.45 %), rotation 2.9 degrees, position 0.35 m off.
+    assert state["focal_px"] == pytest.approx(truth.true_principal_distance_px(), rel=0.03)
+    assert state["lens"] == pytest.approx(truth.TRUE_LENS_MM, rel=0.03)
+    true_matrix = truth.true_matrix_world()
+    assert _rotation_error_deg(state["camera_matrix"], true_matrix) < 4.0
+    # The world origin is the corner clicked: the camera relative to it.
+    expected = [true_matrix[k][3] - LINES_ORIGIN[k] for k in range(3)]
+    assert math.dist([row[3] for row in state["camera_matrix"][:3]], expected) < 0.8
+    assert math.dist(state["position"], expected) < 0.8
+
+
+def test_the_result_box_says_what_fixed_what(run):
+    state = run["states"]["44-lines-result"]
+    assert state["constraints"] == [
+        "principal point: fixed",
+        "focal length: from the vanishing points of y and x",
+        "rotation: from the vanishing points of y and x and z",
+        "position: from the origin; scale: from the reference distance",
+    ]
+    for words in state["constraints"]:
+        assert words in state["details"]
+    assert sum(line.startswith("line L") for line in state["details"]) == 8
