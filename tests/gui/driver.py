@@ -1913,7 +1913,7 @@ class Flow:
         yield from wait_until(projected, 60.0, "Project Photo")
         started = time.monotonic()
         yield from self.shading("RENDERED", (0, -150))
-        yield 8.0  # Cycles refines the view for a few seconds (the walls' emission needs few samples)
+        yield 6.0  # Cycles refines the view for a few seconds (the walls' emission needs few samples)
         yield from self.screenshot(
             "38-photo-projected",
             "the photo projected",
@@ -1925,7 +1925,7 @@ class Flow:
         x, y = self.view3d_spot()
         yield from command(f"key {x} {y} ctrl+z")
         yield from wait_until(lambda: not projected(), 10.0, "Ctrl+Z to undo Project Photo")
-        yield 8.0  # the walls' own material rendered as long: what the photo's colours are compared with
+        yield 6.0  # the walls' own material rendered as long: what the photo's colours are compared with
         yield from self.screenshot(
             "39-projection-undone", "Project Photo undone", projection_state, undo_at=[x, y]
         )
@@ -2084,7 +2084,7 @@ class Flow:
         else:
             # The press, held until the tool has started the line there (moves sent with the press
             # could reach Blender before it and start the line further on), then the mouse moved in
-            # ten steps and released.
+            # five steps and released.
             yield from command(f"down {start[0]} {start[1]}")
 
             def pressed():
@@ -2094,8 +2094,8 @@ class Flow:
                 return len(pm.lines) == count + 1 and math.dist(pm.lines[-1].endpoint_a, expected_a) < 0.01
 
             yield from wait_until(pressed, 10.0, f"the press to start the {kind} {name}")
-            for k in range(1, 11):
-                x, y = (round(start[i] + (end[i] - start[i]) * k / 10) for i in range(2))
+            for k in range(1, 6):
+                x, y = (round(start[i] + (end[i] - start[i]) * k / 5) for i in range(2))
                 yield from command(f"move {x} {y}")
                 yield 0.03
             yield from command(f"up {end[0]} {end[1]}")
