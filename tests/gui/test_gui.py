@@ -625,14 +625,12 @@ def test_project_photo_shows_the_photo_on_the_walls_and_ctrl_z_removes_it(run):
     assert state["shading"] == "RENDERED" and state["perspective"] == "CAMERA"
     assert state["samples"] == selected["samples"]  # the view did not move
     # Where the walls are, the view shows the photo's colours: measured a median of 4.2-5.9 (of 255)
-    # over 206 points, 28.8 in Solid shading before, and 8.7-24.3 with the walls' own material
-    # rendered as long after Ctrl+Z (the photo was rendered from this very scene: close too, but
-    # noisy after a few Cycles samples, where the projection's emission is exact at once).
+    # over 206 points, 28.8 in Solid shading before. (The walls' own material rendered after Ctrl+Z
+    # measured 8.7-24.3: the photo was rendered from this very scene, and how close it comes
+    # depends on how many Cycles samples the machine managed, so it is not a reliable contrast.)
     projected = _wall_colour_error(run, "38-photo-projected", state["samples"], state["frame"])
     solid = _wall_colour_error(run, "37-house-selected", state["samples"], state["frame"])
-    own = _wall_colour_error(run, "39-projection-undone", state["samples"], state["frame"])
     assert projected < 10.0 and solid > 15.0, (projected, solid)
-    assert projected < 0.8 * own, (projected, own)
     # Ctrl+Z: the material gone, the walls' own slot back.
     assert undone["slots"] == selected["slots"] and undone["photo_materials"] == []
     assert undone["shading"] == "RENDERED"
