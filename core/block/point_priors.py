@@ -121,6 +121,7 @@ def output(items, points_world):
 PLACE_CONTROL_SIGMA = 1e-3  # scaled units: the weight of a control point's coordinates
 PLACE_RANK = 1e-8  # singular values below this fraction of the largest: the datum is not fixed
 PLACE_ITERATIONS = 30
+PLACE_MAX_LOG_SCALE = 50.0  # |log s| of a placement: beyond it a start has run away
 
 
 def _rotation(axis_angle):
@@ -170,11 +171,11 @@ def place(points, known, control, target, items, scale, ups):
         if len(control):
             params[4:7] = target.mean(axis=0) - s0 * points[control].mean(axis=0) @ r0.T
         for _ in range(PLACE_ITERATIONS):
-            v = _place_rows(params, points, control, target, use, pa, pb, scale)
-            jac = _place_jacobian(params, points, control, target, use, pa, pb, scale)
-            dx = np.linalg.lstsq(jac, -v, rcond=None)[0]
-            params = params + dx
-            if np.max(np.abs(dx)) < 1e-12:
+            step = _place_step(params, points, control, target, use, pa, pb, scale)
+            if step is None:
+                break
+            params = params + step
+            if np.max(np.abs(step)) < 1e-12:
                 break
         v = _place_rows(params, points, control, target, use, pa, pb, scale)
         cost = float(v @ v)
@@ -196,6 +197,25 @@ def place(points, known, control, target, items, scale, ups):
     if len(sv) < 7 or sv[-1] <= PLACE_RANK * sv[0]:
         return None
     return math.exp(params[0]), _rotation(params[1:4]), params[4:7]
+
+
+def _place_step(params, *args):
+    """A Gauss-Newton step of the placement, halved until it lowers the cost (Armijo backtracking,
+    Nocedal & Wright 2006, sec. 3.1), so that a start far from the solution cannot run away (a scale
+    beyond e^50 is never tried); None when no step lowers it."""
+    v = _place_rows(params, *args)
+    cost = float(v @ v)
+    jac = _place_jacobian(params, *args)
+    dx = np.linalg.lstsq(jac, -v, rcond=None)[0]
+    t = 1.0
+    while t > 1e-6:
+        trial = params + t * dx
+        if np.all(np.isfinite(trial)) and abs(trial[0]) < PLACE_MAX_LOG_SCALE:
+            vt = _place_rows(trial, *args)
+            if float(vt @ vt) < cost:
+                return t * dx
+        t *= 0.5
+    return None
 
 
 def _place_jacobian(params, *args):

@@ -161,7 +161,19 @@ def _oracle(data, blk, a, b, distance, axis_sigma_deg):
         ]
     )
     assert size is not None
-    res = least_squares(residuals, start, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000)
+    # trf with central differences, as the other line tests (MINPACK's forward differences stop
+    # early on these scales with scipy 1.11).
+    res = least_squares(
+        residuals,
+        start,
+        method="trf",
+        jac="3-point",
+        x_scale="jac",
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        max_nfev=20000,
+    )
     poses, pts = unpack(res.x)
     return float(res.fun @ res.fun), poses[:, 3:], dict(zip(ties, pts)), len(res.fun) - len(res.x)
 
