@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The sample house, and what the scripts that photograph it share (make_sample.py, make_block.py).
+"""The sample house, and what the scripts that photograph it share (make_sample.py, make_block.py,
+make_room.py, house_lines.py).
 
 The house (a brick house with a slate roof, white window and door frames, a chimney, a doorstep
 and a paved path, on a grass ground plane) is built from an empty factory scene with bmesh and
 procedural shader nodes only. FEATURES names its corners (world metres, Z up), the points a user
 would pick; each script takes its control and tie points from there. The rest: a camera with a
 given interior and pose, which features a camera sees (in front, in the frame, not occluded) and
-where (pixels), and the Cycles render of a photo.
+where (pixels), the true cameras' pinhole (principal point, principal distance, matrix_world and
+the projection, as plain values), and the Cycles render of a photo.
 
 The constants need no bpy; everything that builds or renders imports it when called. Not part of
 the extension (sample_blend/ is left out of its zip). GPL-3.0-or-later; what it makes is CC0.
@@ -358,6 +360,57 @@ def build_scene(scene):
     bg = next(n for n in world.node_tree.nodes if n.type == "BACKGROUND")
     bg.inputs["Color"].default_value = (0.52, 0.66, 0.85, 1.0)
     bg.inputs["Strength"].default_value = 0.7
+
+
+# --- The true cameras as plain values (no bpy needed): what a solve must recover ----------------
+
+
+def principal_point_px(resolution, shift=(0.0, 0.0)):
+    """(u0, v0) in pixels (top-left origin, v down) of a landscape photo, sensor fit AUTO: Blender's
+    shift is in units of the frame width, +y up."""
+    width, height = resolution
+    return width / 2.0 - shift[0] * width, height / 2.0 + shift[1] * width
+
+
+def principal_distance_px(lens_mm, sensor_width_mm, resolution):
+    """The principal distance in pixels of a landscape photo (sensor fit AUTO: the width is the sensor's)."""
+    return lens_mm / sensor_width_mm * resolution[0]
+
+
+def matrix_world(location, rotation_euler):
+    """matrix_world (4x4 nested list, rows) of an object at location turned by an XYZ Euler:
+    R = Rz Ry Rx, in float64 (Blender's own matrices are float32: see blender_matrix_world)."""
+    cx, cy, cz = (math.cos(a) for a in rotation_euler)
+    sx, sy, sz = (math.sin(a) for a in rotation_euler)
+    r = [
+        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+        [-sy, cy * sx, cy * cx],
+    ]
+    return [r[i] + [location[i]] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]]
+
+
+def blender_matrix_world(location, rotation_euler):
+    """The same matrix as Blender computes it (mathutils, float32) where bpy is importable: what a
+    camera object built from these values has; matrix_world without Blender."""
+    try:
+        import bpy  # noqa: F401  (mathutils is importable only after bpy)
+        from mathutils import Euler, Matrix
+    except ImportError:
+        return matrix_world(location, rotation_euler)
+    m = Matrix.Translation(location) @ Euler(rotation_euler, "XYZ").to_matrix().to_4x4()
+    return [list(row) for row in m]
+
+
+def project(world, matrix_world, principal_distance, principal_point):
+    """Pixel (u, v) of a world point through a pinhole camera (the model the extension uses): the
+    camera looks along its -Z, +Y up on the photo."""
+    m = matrix_world
+    rel = [world[k] - m[k][3] for k in range(3)]
+    cam = [sum(m[k][i] * rel[k] for k in range(3)) for i in range(3)]  # R^T (X - C)
+    c = principal_distance
+    u0, v0 = principal_point
+    return u0 + c * cam[0] / -cam[2], v0 - c * cam[1] / -cam[2]
 
 
 # --- Cameras, what they see, and the photos --------------------------------------------------

@@ -49,13 +49,8 @@ def house_edges(ms):
 
 
 def _project(ms, world):
-    """Pixel (u, v) of a world point through the sample's true camera (pinhole, make_sample's truth)."""
-    m = ms.true_matrix_world()
-    rel = [world[k] - m[k][3] for k in range(3)]
-    cam = [sum(m[k][i] * rel[k] for k in range(3)) for i in range(3)]  # R^T (X - C)
-    c = ms.true_principal_distance_px()
-    u0, v0 = ms.true_principal_point()
-    return u0 + c * cam[0] / -cam[2], v0 - c * cam[1] / -cam[2]
+    """Pixel (u, v) of a world point through the sample's true camera (make_sample.project)."""
+    return ms.project(world)
 
 
 def house_lines(ms, noise_px=None, seed=None):

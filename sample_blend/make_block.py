@@ -62,11 +62,11 @@ CONTROL = ("Wall FL base", "Wall BR base", "Ridge L", "Chimney FR")
 
 def principal_point():
     """(u0, v0) in pixels (top-left origin, v down): the centre of the photo."""
-    return RESOLUTION[0] / 2.0, RESOLUTION[1] / 2.0
+    return house.principal_point_px(RESOLUTION)
 
 
 def principal_distance_px():
-    return LENS_MM / SENSOR_WIDTH_MM * RESOLUTION[0]
+    return house.principal_distance_px(LENS_MM, SENSOR_WIDTH_MM, RESOLUTION)
 
 
 def _look_at(station, target, roll_deg):

@@ -93,33 +93,21 @@ REFERENCE_END = (REFERENCE_LENGTH, 0.0, 0.0)
 
 def true_principal_point():
     """(u0, v0) in pixels (top-left origin, v down): the centre, the true camera has no shift."""
-    return RESOLUTION[0] / 2.0, RESOLUTION[1] / 2.0
+    return house.principal_point_px(RESOLUTION)
 
 
 def true_principal_distance_px():
-    return TRUE_LENS_MM / SENSOR_WIDTH_MM * RESOLUTION[0]
+    return house.principal_distance_px(TRUE_LENS_MM, SENSOR_WIDTH_MM, RESOLUTION)
 
 
 def true_matrix_world():
     """matrix_world of the true camera (4x4 nested list, rows): R = Rz Ry Rx (Blender's XYZ Euler)."""
-    cx, cy, cz = (math.cos(a) for a in TRUE_ROTATION_EULER)
-    sx, sy, sz = (math.sin(a) for a in TRUE_ROTATION_EULER)
-    r = [
-        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-        [-sy, cy * sx, cy * cx],
-    ]
-    return [r[i] + [TRUE_LOCATION[i]] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]]
+    return house.matrix_world(TRUE_LOCATION, TRUE_ROTATION_EULER)
 
 
 def project(world):
     """Pixel (u, v) of a world point through the true camera (the pinhole the extension uses)."""
-    m = true_matrix_world()
-    rel = [world[k] - m[k][3] for k in range(3)]
-    cam = [sum(m[k][i] * rel[k] for k in range(3)) for i in range(3)]  # R^T (X - C)
-    c = true_principal_distance_px()
-    u0, v0 = true_principal_point()
-    return u0 + c * cam[0] / -cam[2], v0 - c * cam[1] / -cam[2]
+    return house.project(world, true_matrix_world(), true_principal_distance_px(), true_principal_point())
 
 
 def exact_lines():

@@ -94,31 +94,22 @@ def true_camera():
 
 def true_principal_point():
     """(u0, v0) in pixels (top-left origin, v down) of the true camera (landscape, sensor fit AUTO)."""
-    width, height = RESOLUTION
-    return width / 2.0 - TRUE_SHIFT[0] * width, height / 2.0 + TRUE_SHIFT[1] * width
+    return house.principal_point_px(RESOLUTION, TRUE_SHIFT)
 
 
 def true_principal_distance_px():
-    return TRUE_LENS_MM / SENSOR_WIDTH_MM * RESOLUTION[0]
+    return house.principal_distance_px(TRUE_LENS_MM, SENSOR_WIDTH_MM, RESOLUTION)
 
 
 def true_matrix_world():
-    """matrix_world of the true camera (4x4 nested list, rows), from the constants alone."""
-    try:
-        import bpy  # noqa: F401  (mathutils is importable only after bpy)
-        from mathutils import Euler, Matrix
+    """matrix_world of the true camera (4x4 nested list, rows), from the constants alone: Blender's
+    own (float32) where bpy is importable, as the true camera object has it."""
+    return house.blender_matrix_world(TRUE_LOCATION, TRUE_ROTATION_EULER)
 
-        m = Matrix.Translation(TRUE_LOCATION) @ Euler(TRUE_ROTATION_EULER, "XYZ").to_matrix().to_4x4()
-        return [list(row) for row in m]
-    except ImportError:  # without Blender: the same matrix, R = Rz Ry Rx
-        cx, cy, cz = (math.cos(a) for a in TRUE_ROTATION_EULER)
-        sx, sy, sz = (math.sin(a) for a in TRUE_ROTATION_EULER)
-        r = [
-            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-            [-sy, cy * sx, cy * cx],
-        ]
-        return [r[i] + [TRUE_LOCATION[i]] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]]
+
+def project(world):
+    """Pixel (u, v) of a world point through the true camera (the pinhole the extension uses)."""
+    return house.project(world, true_matrix_world(), true_principal_distance_px(), true_principal_point())
 
 
 def make_sample(zip_path, out_path, photo_path=None):
