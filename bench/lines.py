@@ -38,17 +38,6 @@ def _rotation_deg(a, b):
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
-def _camera(rng, kind):
-    if kind == "room":
-        station = np.array([5.2, 4.4, 1.6]) + rng.uniform(-0.3, 0.3, 3)
-        target = np.array([1.0, 0.8, 1.2]) + rng.uniform(-0.4, 0.4, 3)
-    else:
-        station = np.array([-12.0, -14.0, 1.7]) + rng.uniform(-2.0, 2.0, 3) * [1, 1, 0.4]
-        target = np.array([4.0, 4.0, 3.0]) + rng.uniform(-1.5, 1.5, 3)
-    r = line_scenes.roll(line_scenes.look_at(station, target), rng.uniform(-5, 5))
-    return line_scenes.Camera(station, r, rng.uniform(900.0, 1800.0))
-
-
 def _fspy(cam, by_axis):
     """fSpy's closed form from two segments of each of x and y: (focal, cam_to_world) or None."""
     vps, axes = [], []
@@ -86,7 +75,7 @@ def _ours(cam, lines, noise, rng):
 
 def _trial(rng, kind, noise):
     """(fSpy, ours 4 per VP, ours all) errors, or None when the camera sees too few edges."""
-    cam = _camera(rng, kind)
+    cam = line_scenes.random_camera(rng, kind)
     edges = line_scenes.room_edges() if kind == "room" else line_scenes.house_edges()
     try:
         lines = line_scenes.segments(cam, edges, noise=noise, rng=rng)
@@ -213,7 +202,7 @@ def mixed(rng, count=100):
         for names in (("A", "B"), ("A", "B", "C")):
             errors, fail = [], 0
             while len(errors) + fail < count:
-                cam = _camera(rng, "house")
+                cam = line_scenes.random_camera(rng, "house")
                 try:
                     lines = line_scenes.segments(cam, line_scenes.house_edges(), noise=noise, rng=rng)
                 except AssertionError:

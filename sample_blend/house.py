@@ -330,7 +330,6 @@ def _materials():
 def build_scene(scene):
     """The house, the ground, a sun and a sky colour in the scene."""
     import bpy
-    from mathutils import Vector
 
     m = _materials()
     coll = bpy.data.collections.new("House")
@@ -344,22 +343,47 @@ def build_scene(scene):
     for name, (x0, x1, y0, y1, top) in (("Step", STEP), ("Path", PATH)):
         _mesh_object(name, lambda bm, b=(x0, x1, y0, y1, 0.0, top): _add_box(bm, *b), [m["paving"]], coll)
 
-    sun_data = bpy.data.lights.new("Sun", "SUN")
-    sun_data.energy = 2.8
-    sun_data.angle = math.radians(1.5)
-    sun = bpy.data.objects.new("Sun", sun_data)
-    to_sun = Vector((-0.3, -1.0, 0.85)).normalized()
-    sun.rotation_euler = to_sun.to_track_quat("Z", "Y").to_euler()  # the light shines along -Z
+    sun = add_sun(coll, 2.8, math.radians(1.5), (-0.3, -1.0, 0.85))
     sun.location = (0.0, 0.0, 12.0)
-    coll.objects.link(sun)
+    set_sky(scene, (0.52, 0.66, 0.85, 1.0), 0.7)
+
+
+def add_sun(collection, energy, angle, to_sun):
+    """A sun lamp in collection shining from the direction to_sun (x, y, z), its disc angle in radians."""
+    import bpy
+    from mathutils import Vector
+
+    sun_data = bpy.data.lights.new("Sun", "SUN")
+    sun_data.energy = energy
+    sun_data.angle = angle
+    sun = bpy.data.objects.new("Sun", sun_data)
+    sun.rotation_euler = Vector(to_sun).normalized().to_track_quat("Z", "Y").to_euler()  # shines along -Z
+    collection.objects.link(sun)
+    return sun
+
+
+def set_sky(scene, color, strength):
+    """The scene's world background: one colour (RGBA) at a strength."""
+    import bpy
 
     world = scene.world or bpy.data.worlds.new("Sky")
     scene.world = world
     if world.node_tree is None:  # Blender 4.x
         world.use_nodes = True
     bg = next(n for n in world.node_tree.nodes if n.type == "BACKGROUND")
-    bg.inputs["Color"].default_value = (0.52, 0.66, 0.85, 1.0)
-    bg.inputs["Strength"].default_value = 0.7
+    bg.inputs["Color"].default_value = color
+    bg.inputs["Strength"].default_value = strength
+
+
+def exit_without_teardown(status):
+    """Leave with status, past Python's and Blender's teardown: bpy 4.2 crashes (SIGSEGV) while tearing
+    down at exit once the extension has been enabled, after everything is saved, so that the exit
+    status would not be ours."""
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
 
 
 # --- The true cameras as plain values (no bpy needed): what a solve must recover ----------------

@@ -195,9 +195,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    status = main()
-    # bpy 4.2 crashes (SIGSEGV) while tearing down at exit once the extension has been enabled,
-    # after everything is saved: leave without the teardown so that the exit status is ours.
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(status)
+    house.exit_without_teardown(main())

@@ -149,7 +149,6 @@ def _build_floor(bm):
 def build_scene(scene):
     """The room, a sun through its open top and a sky colour."""
     import bpy
-    from mathutils import Vector
 
     plaster = house._plain_material("Plaster", (0.62, 0.57, 0.5), 0.8)
     tiles = house._brick_material(
@@ -162,20 +161,8 @@ def build_scene(scene):
     house._mesh_object("Walls", _build_walls, [plaster], coll)
     house._mesh_object("Table", lambda bm: house._add_box(bm, _TX0, _TX1, _TY0, _TY1, 0.0, _TZ), [wood], coll)
 
-    sun_data = bpy.data.lights.new("Sun", "SUN")
-    sun_data.energy = 3.0
-    sun_data.angle = math.radians(2.0)
-    sun = bpy.data.objects.new("Sun", sun_data)
-    to_sun = Vector((0.5, 0.9, 1.6)).normalized()
-    sun.rotation_euler = to_sun.to_track_quat("Z", "Y").to_euler()  # the light shines along -Z
-    coll.objects.link(sun)
-    world = scene.world or bpy.data.worlds.new("Sky")
-    scene.world = world
-    if world.node_tree is None:  # Blender 4.x
-        world.use_nodes = True
-    bg = next(n for n in world.node_tree.nodes if n.type == "BACKGROUND")
-    bg.inputs["Color"].default_value = (0.55, 0.68, 0.86, 1.0)
-    bg.inputs["Strength"].default_value = 1.0
+    house.add_sun(coll, 3.0, math.radians(2.0), (0.5, 0.9, 1.6))
+    house.set_sky(scene, (0.55, 0.68, 0.86, 1.0), 1.0)
 
 
 def check_edges(scene, cam, samples=9):
@@ -265,8 +252,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    status = main()
-    # bpy 4.2 crashes while tearing down at exit once the extension has been enabled (see make_sample.py).
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(status)
+    house.exit_without_teardown(main())

@@ -98,6 +98,18 @@ def house_camera(focal=1500.0, pp_offset=(0.0, 0.0), roll_deg=0.0):
     return Camera(station, r, focal, pp_offset)
 
 
+def random_camera(rng, kind):
+    """A camera moved at random about the room's or the house's (kind "room" or "house"): station,
+    target, roll (+-5 degrees) and focal length (900 to 1800 px) drawn from rng, in that order."""
+    if kind == "room":
+        station = np.array([5.2, 4.4, 1.6]) + rng.uniform(-0.3, 0.3, 3)
+        target = np.array([1.0, 0.8, 1.2]) + rng.uniform(-0.4, 0.4, 3)
+    else:
+        station = np.array([-12.0, -14.0, 1.7]) + rng.uniform(-2.0, 2.0, 3) * [1, 1, 0.4]
+        target = np.array([4.0, 4.0, 3.0]) + rng.uniform(-1.5, 1.5, 3)
+    return Camera(station, roll(look_at(station, target), rng.uniform(-5, 5)), rng.uniform(900.0, 1800.0))
+
+
 def segments(camera, edges, noise=0.0, rng=None, shorten=0.1):
     """Contract lines of the visible edges: endpoints a little inside each edge, plus Gaussian noise."""
     rng = rng or np.random.default_rng(1)
@@ -124,3 +136,23 @@ def by_axis(lines):
     for line in lines:
         out.setdefault(line["direction"].lstrip("-"), []).append(line)
     return out
+
+
+def lines_input(camera, lines, **priors):
+    """The contract's input for one photo of `lines`: the principal point known, the world origin's
+    pixel and a reference distance of 2 along x (from (1, 0, 0) to (3, 0, 0)), both exact; `priors`
+    are added to those (or replace them)."""
+    origin = camera.project(np.zeros(3))[0]
+    ref = camera.project(np.array([[1.0, 0, 0], [3.0, 0, 0]]))
+    p = {
+        "origin": {"image": origin.tolist()},
+        "reference": {"axis": "x", "image": ref.tolist(), "length": 2.0},
+    }
+    p.update(priors)
+    return {
+        "image_units": "px",
+        "image_size": list(SIZE),
+        "principal_point": camera.pp.tolist(),
+        "lines": lines,
+        "priors": p,
+    }

@@ -1,10 +1,22 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Synthetic photo matches made with Blender itself: a true camera, control points, picked pixels."""
 
+import importlib.util
+
 import bpy
 import numpy as np
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Euler, Vector
+
+from tests.blender.env import ROOT
+
+
+def sample_script(name):
+    """sample_blend/NAME.py imported afresh: the truth it keeps as plain values (importing builds nothing)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "sample_blend" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def true_camera(

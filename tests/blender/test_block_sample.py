@@ -5,7 +5,6 @@ The true cameras and the true corners come from the generator script's constants
 (make_block.true_cameras(), house.FEATURES), never from a solve.
 """
 
-import importlib.util
 import json
 import math
 import os
@@ -20,13 +19,6 @@ from tests.blender import helpers
 from tests.blender.env import ROOT, ZIP
 
 BLOCK = ROOT / "sample_blend" / "block.blend"
-
-
-def _make_block():
-    spec = importlib.util.spec_from_file_location("make_block", ROOT / "sample_blend" / "make_block.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _rotation_error_deg(a, b):
@@ -53,7 +45,7 @@ def _pinhole(truth, cam, xyz):
 
 
 def test_the_block_sample_is_the_truth_plus_picking_noise(api):
-    truth = _make_block()
+    truth = helpers.sample_script("make_block")
     bpy.ops.wm.open_mainfile(filepath=str(BLOCK))
     cams = _photo_matches()
     true_cams = truth.true_cameras()
@@ -89,7 +81,7 @@ def test_the_block_sample_is_the_truth_plus_picking_noise(api):
 
 
 def test_solve_block_recovers_the_true_cameras_and_corners(api):
-    truth = _make_block()
+    truth = helpers.sample_script("make_block")
     true_cams = truth.true_cameras()
     bpy.ops.wm.open_mainfile(filepath=str(BLOCK))
     assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}
@@ -141,7 +133,7 @@ def _demo(block, out):
 
 
 def test_demo_solves_the_block_and_fails_loudly_when_it_cannot(api, tmp_path):
-    n = len(_make_block().TRUE_CAMERAS)
+    n = len(helpers.sample_script("make_block").TRUE_CAMERAS)
     proc = _demo(BLOCK, tmp_path / "demo")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert f"Solve Block: {n} of {n} photos oriented" in proc.stdout

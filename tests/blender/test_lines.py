@@ -418,13 +418,9 @@ def test_a_line_without_scale_says_what_is_missing_and_leaves_the_camera(api, tm
 
 
 def test_the_sample_house_solves_from_its_lines_and_two_control_points(api):
-    import importlib.util
-
     from tests.blender.env import ROOT
 
-    spec = importlib.util.spec_from_file_location("house_lines", ROOT / "sample_blend" / "house_lines.py")
-    house_lines = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(house_lines)
+    house_lines = helpers.sample_script("house_lines")
     ms = house_lines.load_make_sample()
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_blend" / "sample.blend"))
     cam = bpy.context.scene.camera

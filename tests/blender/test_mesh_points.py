@@ -9,7 +9,6 @@ object.empty_add does too), so clicks run without it and the undo test pushes th
 """
 
 import importlib
-import importlib.util
 import math
 
 import bpy
@@ -25,14 +24,7 @@ from tests.blender.test_mistakes import snapshot, undo_intact
 SAMPLE = ROOT / "sample_blend" / "sample.blend"
 
 
-def _make_sample():
-    spec = importlib.util.spec_from_file_location("make_sample", ROOT / "sample_blend" / "make_sample.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-T = _make_sample()
+T = helpers.sample_script("make_sample")
 
 
 @pytest.fixture

@@ -9,7 +9,6 @@ line and label of the drawing in photo pixels (v up, as the report image maps th
 """
 
 import importlib
-import importlib.util
 import json
 
 import bpy
@@ -27,17 +26,10 @@ SIZE = (1200, 800)
 TOL_PX = 1e-3
 
 
-def _make_sample():
-    spec = importlib.util.spec_from_file_location("make_sample", ROOT / "sample_blend" / "make_sample.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture
 def sample(api):
     """The sample scene with its camera at the true pose and lens, shown as solved."""
-    truth = _make_sample()
+    truth = helpers.sample_script("make_sample")
     bpy.ops.wm.open_mainfile(filepath=str(SAMPLE))
     scene = bpy.context.scene
     cam = scene.camera

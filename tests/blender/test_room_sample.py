@@ -9,7 +9,6 @@ solved camera (distance of each endpoint from the image line through the segment
 its vanishing point, README "Lines and priors") and must not fall when the camera is moved.
 """
 
-import importlib.util
 import math
 import os
 
@@ -17,17 +16,11 @@ import bpy
 import numpy as np
 import pytest
 
+from tests.blender import helpers
 from tests.blender.env import ROOT
 
 ROOM = ROOT / "sample_blend" / "room.blend"
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-
-
-def _make_room():
-    spec = importlib.util.spec_from_file_location("make_room", ROOT / "sample_blend" / "make_room.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _open():
@@ -82,7 +75,7 @@ def _turn(r, axis, angle):
 
 
 def test_the_room_sample_is_its_truth_plus_line_noise(api):
-    room = _make_room()
+    room = helpers.sample_script("make_room")
     assert os.path.getsize(ROOM) < 2_000_000
     cam = _open()
     pm = cam.photo_match
@@ -109,7 +102,7 @@ def test_the_room_sample_is_its_truth_plus_line_noise(api):
 
 @pytest.mark.parametrize("free_pp", [False, True], ids=["pp-at-centre", "pp-free"])
 def test_noise_free_lines_give_the_true_camera(api, free_pp):
-    room = _make_room()
+    room = helpers.sample_script("make_room")
     cam = _open()
     _free_principal_point(cam, free_pp)
     for line, (_, _, a, b) in zip(cam.photo_match.lines, room.exact_lines()):
@@ -128,7 +121,7 @@ def test_noise_free_lines_give_the_true_camera(api, free_pp):
 
 @pytest.mark.parametrize("free_pp", [False, True], ids=["pp-at-centre", "pp-free"])
 def test_noisy_lines_give_the_least_squares_camera_within_its_standard_errors(api, free_pp):
-    room = _make_room()
+    room = helpers.sample_script("make_room")
     cam = _open()
     _free_principal_point(cam, free_pp)
     result = api.solve(cam)

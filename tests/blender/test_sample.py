@@ -1,7 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The sample scene: its solve against the true camera kept by make_sample.py, and `make demo`."""
 
-import importlib.util
 import math
 import os
 import subprocess
@@ -17,13 +16,6 @@ from tests.blender.env import ROOT, ZIP
 SAMPLE = ROOT / "sample_blend" / "sample.blend"
 
 
-def _make_sample():
-    spec = importlib.util.spec_from_file_location("make_sample", ROOT / "sample_blend" / "make_sample.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def _rotation_error_deg(a, b):
     ra = np.array([[a[i][j] for j in range(3)] for i in range(3)])
     rb = np.array([[b[i][j] for j in range(3)] for i in range(3)])
@@ -32,7 +24,7 @@ def _rotation_error_deg(a, b):
 
 
 def test_sample_solves_to_the_true_camera(api):
-    truth = _make_sample()
+    truth = helpers.sample_script("make_sample")
     bpy.ops.wm.open_mainfile(filepath=str(SAMPLE))
     scene = bpy.context.scene
     cam = scene.camera
@@ -81,7 +73,7 @@ def test_demo_writes_the_solved_file_and_the_overlay(tmp_path):
     assert "RMS " in proc.stdout and "X0" in proc.stdout and "+-" in proc.stdout
     assert (out / "solved.blend").stat().st_size > 100_000
     overlay = bpy.data.images.load(str(out / "overlay.png"))
-    truth = _make_sample()
+    truth = helpers.sample_script("make_sample")
     assert tuple(overlay.size) == tuple(truth.RESOLUTION)
     # Nothing of the demo is written to the user's home or outside its folder.
     assert (out / "user" / "extensions" / "user_default" / "photo_resection").is_dir()

@@ -294,10 +294,11 @@ def _line_oracle(data):
     return residuals, start, ties
 
 
-def test_noisy_block_with_through_lines_reaches_the_independent_optimum():
+def _assert_at_the_oracle(data):
+    """The block's solution of `data` (no outlier search) against scipy's least squares of _line_oracle:
+    the same redundancy, cost and positions. Returns both (adjust_json's output, scipy's result)."""
     from scipy.optimize import least_squares
 
-    data = through_input(noise=0.5, seed=4)
     data["detect_outliers"] = False
     out = adjust_json(data)
     residuals, start, ties = _line_oracle(data)
@@ -311,6 +312,11 @@ def test_noisy_block_with_through_lines_reaches_the_independent_optimum():
     assert abs(cost - oracle) <= 1e-8 * oracle
     for i, photo in enumerate(out["photos"]):
         assert np.allclose(photo["position"], res.x[6 * i + 3 : 6 * i + 6], rtol=0, atol=1e-6)
+    return out, res
+
+
+def test_noisy_block_with_through_lines_reaches_the_independent_optimum():
+    out, res = _assert_at_the_oracle(through_input(noise=0.5, seed=4))
     assert out["lenses"][0]["focal_length"] == pytest.approx(res.x[12], rel=1e-8)
 
 
@@ -371,21 +377,8 @@ def test_origin_and_reference_rows_in_the_redundancy():
 
 
 def test_noisy_block_with_origin_and_reference_reaches_the_independent_optimum():
-    from scipy.optimize import least_squares
-
-    data = origin_reference(noise=0.5, seed=6)
-    data["detect_outliers"] = False
-    out = adjust_json(data)
-    residuals, start, ties = _line_oracle(data)
-    world = {p["name"]: p["world"] for p in out["points"]}
-    start = np.concatenate([start, np.ravel([world[n] for n in ties])])
-    res = least_squares(residuals, start, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000)
-    cost = out["sigma0"] ** 2 * out["redundancy"]
-    oracle = float(res.fun @ res.fun)
-    assert out["redundancy"] == len(res.fun) - len(res.x)
-    assert abs(cost - oracle) <= 1e-8 * oracle
-    for i, photo in enumerate(out["photos"]):
-        assert np.allclose(photo["position"], res.x[6 * i + 3 : 6 * i + 6], rtol=0, atol=1e-6)
+    out, _ = _assert_at_the_oracle(origin_reference(noise=0.5, seed=6))
+    for photo in out["photos"]:
         ref = [p for p in photo["priors"] if p["name"] == "reference"][0]
         assert ref["normalised"] == pytest.approx(ref["residual"] / 0.05)
 

@@ -19,28 +19,12 @@ from synth.line_scenes import (
     Camera,
     house_camera,
     house_edges,
+    lines_input,
     look_at,
     room_camera,
     room_edges,
     segments,
 )
-
-
-def lines_input(cam, lines, **priors):
-    origin = cam.project(np.zeros(3))[0]
-    ref = cam.project(np.array([[1.0, 0, 0], [3.0, 0, 0]]))
-    p = {
-        "origin": {"image": origin.tolist()},
-        "reference": {"axis": "x", "image": ref.tolist(), "length": 2.0},
-    }
-    p.update(priors)
-    return {
-        "image_units": "px",
-        "image_size": list(SIZE),
-        "principal_point": cam.pp.tolist(),
-        "lines": lines,
-        "priors": p,
-    }
 
 
 def level_camera():

@@ -19,23 +19,16 @@ from hypothesis import strategies as st
 
 from core import ResectionError
 from core.contract import solve_json
-from synth.line_scenes import SIZE, house_camera, house_edges, room_camera, room_edges, segments
+from synth import line_scenes
+from synth.line_scenes import house_camera, house_edges, room_camera, room_edges, segments
 
 
 def lines_input(cam, lines):
-    origin = cam.project(np.zeros(3))[0]
-    ref = cam.project(np.array([[1.0, 0, 0], [3.0, 0, 0]]))
-    return {
-        "image_units": "px",
-        "image_size": list(SIZE),
-        "principal_point": cam.pp.tolist(),
-        "lines": lines,
-        "priors": {
-            "origin": {"image": origin.tolist(), "sigma": 0.5},
-            "reference": {"axis": "x", "image": ref.tolist(), "length": 2.0},
-        },
-        "detect_outliers": False,
-    }
+    """line_scenes.lines_input with the origin's pixel weighted (sigma 0.5 px), no outlier search."""
+    data = line_scenes.lines_input(cam, lines)
+    data["priors"]["origin"]["sigma"] = 0.5
+    data["detect_outliers"] = False
+    return data
 
 
 @pytest.mark.parametrize("scene", ["room", "house"])

@@ -15,30 +15,22 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from core.contract import solve_json
-from synth.line_scenes import SIZE, house_camera, house_edges, room_camera, room_edges, segments
+from synth.line_scenes import (
+    SIZE,
+    house_camera,
+    house_edges,
+    lines_input,
+    random_camera,
+    room_camera,
+    room_edges,
+    segments,
+)
 
 AXES = {"x": [1.0, 0, 0], "y": [0, 1.0, 0], "z": [0, 0, 1.0]}
 
 
 def rot_err(a, b):
     return float(np.linalg.norm(np.asarray(a) - np.asarray(b)))
-
-
-def lines_input(cam, lines, **priors):
-    origin = cam.project(np.zeros(3))[0]
-    ref = cam.project(np.array([[1.0, 0, 0], [3.0, 0, 0]]))
-    p = {
-        "origin": {"image": origin.tolist()},
-        "reference": {"axis": "x", "image": ref.tolist(), "length": 2.0},
-    }
-    p.update(priors)
-    return {
-        "image_units": "px",
-        "image_size": list(SIZE),
-        "principal_point": cam.pp.tolist(),
-        "lines": lines,
-        "priors": p,
-    }
 
 
 @pytest.mark.parametrize("scene", ["room", "house"])
@@ -313,17 +305,8 @@ def test_the_direction_segments_derivatives_are_those_of_their_residuals():
 @pytest.mark.parametrize("seed", range(20))
 def test_random_noise_free_cameras_are_recovered(seed):
     """Cameras moved at random about the scenes (as bench/lines.py does), noise-free: the truth."""
-    from synth.line_scenes import Camera, look_at, roll
-
-    rng = np.random.default_rng(seed)
     kind = "room" if seed % 2 else "house"
-    if kind == "room":
-        station = np.array([5.2, 4.4, 1.6]) + rng.uniform(-0.3, 0.3, 3)
-        target = np.array([1.0, 0.8, 1.2]) + rng.uniform(-0.4, 0.4, 3)
-    else:
-        station = np.array([-12.0, -14.0, 1.7]) + rng.uniform(-2.0, 2.0, 3) * [1, 1, 0.4]
-        target = np.array([4.0, 4.0, 3.0]) + rng.uniform(-1.5, 1.5, 3)
-    cam = Camera(station, roll(look_at(station, target), rng.uniform(-5, 5)), rng.uniform(900.0, 1800.0))
+    cam = random_camera(np.random.default_rng(seed), kind)
     edges = room_edges() if kind == "room" else house_edges()
     out = solve_json(lines_input(cam, segments(cam, edges)))
     assert abs(out["focal_length"] - cam.focal) / cam.focal < 1e-9
