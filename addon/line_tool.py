@@ -16,8 +16,9 @@ from bpy.app.translations import pgettext_iface as iface_
 from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.props import EnumProperty, FloatVectorProperty
 
-from . import live, picking, state
-from .picking import GRAB_RADIUS, pixel_to_region, region_to_pixel
+from . import live, modal_tool, picking, state
+from .modal_tool import pixel_to_region, region_to_pixel
+from .picking import GRAB_RADIUS
 
 TOOL = picking.LINE_TOOL
 MODES = (
@@ -158,13 +159,13 @@ def _poll(cls, context):
     return True
 
 
-class LineDrag:
+class LineDrag(modal_tool.HandleDrag):
     """One press-drag-release of the Draw Lines tool: the modal operator's work, event by event.
 
     A press on a handle (an endpoint, the origin, an end of the reference distance) drags it; a
     press elsewhere starts what the mode says (a new line, the origin, the reference distance) and
-    drags its end. `handle(context, event)` returns the modal operator's result for each event, so
-    tests drive it with synthetic events as Blender's window manager does.
+    drags its end; an axis key while dragging a line's endpoint sets the line's axis. The rest
+    (moves, live solve, release, cancel) is modal_tool.HandleDrag's.
     """
 
     def __init__(self, context, event, mode, report):
@@ -179,13 +180,9 @@ class LineDrag:
             key = self._start(cam, pixel)
         elif key[0] == "line":
             cam.photo_match.active_line = key[1]
-        self.cam_name, self.key, self.size = cam.name, key, size
+        self.key = key
         self.direction = cam.photo_match.lines[key[1]].direction if key[0] == "line" else None
-        self.grab = (pixel, get_handle(cam, key))
-        self.matrix = cam.matrix_world.copy()
-        self.lens = (cam.data.lens, cam.data.shift_x, cam.data.shift_y)
-        self.drag = live.DragSolver()
-        context.workspace.status_text_set(describe(cam, key))
+        self.grab(context, cam, size, pixel, get_handle(cam, key), describe(cam, key))
         state.tag_redraw(context)
 
     @staticmethod
@@ -207,44 +204,28 @@ class LineDrag:
         add_line(cam, pixel, pixel)
         return ("line", len(pm.lines) - 1, 1)
 
-    def handle(self, context, event):
-        cam = context.scene.objects.get(self.cam_name)
-        key = self.key
-        if event.type == "MOUSEMOVE":
-            (gu, gv), (hu, hv) = self.grab
-            u, v = region_to_pixel(context.region, self.size, event.mouse_region_x, event.mouse_region_y)
-            set_handle(cam, key, (hu + u - gu, hv + v - gv))
-            if cam.photo_match.live_solve:
-                self.drag.step(context, cam)
-            state.tag_redraw(context)
-            return {"RUNNING_MODAL"}
+    def move(self, cam, pixel):
+        set_handle(cam, self.key, pixel)
+
+    def on_key(self, context, cam, event):
         axis = axis_of_key(event)
-        if axis is not None and key[0] == "line":
-            cam.photo_match.lines[key[1]].direction = axis
-            cam.photo_match.new_line_direction = axis
-            context.workspace.status_text_set(describe(cam, key))
-            state.tag_redraw(context)
-            return {"RUNNING_MODAL"}
-        if event.type == "LEFTMOUSE" and event.value == "RELEASE":
-            context.workspace.status_text_set(None)
-            if self.created and key[0] != "origin" and self._too_short(cam, key):
-                self._restore(cam)  # a click, not a drag: no line of zero length
-                state.tag_redraw(context)
-                return {"CANCELLED"}
-            if cam.photo_match.live_solve:
-                outcome = live.release_lines(context, cam)
-                if outcome is not None:
-                    self.report({outcome[0]}, outcome[1])
-            state.tag_redraw(context)
-            return {"FINISHED"}
-        if event.type in {"ESC", "RIGHTMOUSE"}:
-            self._restore(cam)
-            cam.matrix_world = self.matrix
-            cam.data.lens, cam.data.shift_x, cam.data.shift_y = self.lens
-            context.workspace.status_text_set(None)
-            state.tag_redraw(context)
-            return {"CANCELLED"}
+        if axis is None or self.key[0] != "line":
+            return None
+        cam.photo_match.lines[self.key[1]].direction = axis
+        cam.photo_match.new_line_direction = axis
+        context.workspace.status_text_set(describe(cam, self.key))
+        state.tag_redraw(context)
         return {"RUNNING_MODAL"}
+
+    def release(self, context, cam):
+        if self.created and self.key[0] != "origin" and self._too_short(cam, self.key):
+            self.restore(cam)  # a click, not a drag: no line of zero length
+            return {"CANCELLED"}
+        if cam.photo_match.live_solve:
+            outcome = live.release_lines(context, cam)
+            if outcome is not None:
+                self.report({outcome[0]}, outcome[1])
+        return {"FINISHED"}
 
     @staticmethod
     def _too_short(cam, key):
@@ -255,7 +236,7 @@ class LineDrag:
             a, b = cam.photo_match.reference.point_a, cam.photo_match.reference.point_b
         return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 < MIN_LENGTH_PX**2
 
-    def _restore(self, cam):
+    def restore(self, cam):
         """Undo this drag: a new line removed, a moved handle back, the origin and reference as they were."""
         pm = cam.photo_match
         pixel, (use_origin, use_distance, origin, a, b) = self.was

@@ -13,7 +13,8 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.props import FloatVectorProperty
 
 from ..core import ResectionError
-from . import control_list, live, photo_setup, state
+from . import control_list, live, modal_tool, photo_setup, state
+from .modal_tool import pixel_to_region, region_to_pixel  # overlay.py uses them from here too
 from .reporting import Reporting
 
 TOOL = "photo_resection.pick_points"
@@ -22,16 +23,6 @@ TOOLS = (TOOL, LINE_TOOL)
 
 # A click within this many screen pixels of a point grabs or deletes it.
 GRAB_RADIUS = 10.0
-
-
-def region_to_pixel(region, image_size, x, y):
-    """Region coordinates -> photo pixels (u right, v down, from the top-left corner)."""
-    s, t = region.view2d.region_to_view(x, y)
-    return s * image_size[0], (1.0 - t) * image_size[1]
-
-
-def pixel_to_region(region, image_size, u, v):
-    return region.view2d.view_to_region(u / image_size[0], 1.0 - v / image_size[1], clip=False)
 
 
 def nearest_pair(region, cam, size, x, y):
@@ -62,6 +53,55 @@ def _poll(cls, context):
     return True
 
 
+def new_pair(context, cam, pixel):
+    """A pair at `pixel` for the "Next click" control point (control_list.py); its index."""
+    target = control_list.next_control_point(context, cam)
+    if target is None:
+        raise ResectionError(control_list.next_text(context, cam))
+    photo_setup.add_pair(cam, target, pixel)
+    control_list.advance_after(context, cam, target)
+    return len(cam.photo_match.points) - 1
+
+
+def release_pair(context, cam, name, report):
+    """The full solve (with the search for wrong pairs); a flagged new pair is held out."""
+    outcome = live.release(context, cam, name)
+    if outcome is not None:
+        report({outcome[0]}, outcome[1])
+
+
+class PointDrag(modal_tool.HandleDrag):
+    """One press-drag-release of the picking tool: a press on a pair drags it, a press elsewhere adds
+    a pair for the next control point there and drags that (see modal_tool.HandleDrag)."""
+
+    def __init__(self, context, event, report):
+        cam, size = _editor_photo_match(context)
+        region = context.region
+        x, y = event.mouse_region_x, event.mouse_region_y
+        index = nearest_pair(region, cam, size, x, y)
+        if index < 0:
+            index = new_pair(context, cam, region_to_pixel(region, size, x, y))
+        self.index, self.report = index, report
+        pair = cam.photo_match.points[index]
+        cam.photo_match.active_point = index
+        self.start = tuple(pair.image)
+        status = iface_(
+            "Pairing '{name}': drag to place the point, release to confirm, Esc to cancel"
+        ).format(name=pair.control_point.name if pair.control_point else pair.name)
+        self.grab(context, cam, size, region_to_pixel(region, size, x, y), tuple(pair.image), status)
+
+    def move(self, cam, pixel):
+        cam.photo_match.points[self.index].image = pixel
+
+    def release(self, context, cam):
+        if cam.photo_match.live_solve:
+            release_pair(context, cam, cam.photo_match.points[self.index].name, self.report)
+        return {"FINISHED"}
+
+    def restore(self, cam):
+        cam.photo_match.points[self.index].image = self.start
+
+
 class RESECT_OT_pick_point(Reporting, bpy.types.Operator):
     """Click to add an image point for the active (or next unpaired) control point; drag to move one"""
 
@@ -76,82 +116,23 @@ class RESECT_OT_pick_point(Reporting, bpy.types.Operator):
     def poll(cls, context):
         return _poll(cls, context)
 
-    def _pair(self, context):
-        cam = context.scene.objects.get(self._cam_name)
-        return cam, cam.photo_match.points[self._index]
-
     def invoke(self, context, event):
         return self.attempt(self._grab_or_add, context, event)
 
     def _grab_or_add(self, context, event):
-        cam, size = _editor_photo_match(context)
-        region = context.region
-        x, y = event.mouse_region_x, event.mouse_region_y
-        index = nearest_pair(region, cam, size, x, y)
-        if index < 0:
-            index = self._new_pair(context, cam, region_to_pixel(region, size, x, y))
-        self._cam_name, self._index, self._size = cam.name, index, size
-        pair = cam.photo_match.points[index]
-        cam.photo_match.active_point = index
-        self._start = tuple(pair.image)
-        self._grab = (region_to_pixel(region, size, x, y), tuple(pair.image))
-        self._matrix = cam.matrix_world.copy()
-        self._lens = (cam.data.lens, cam.data.shift_x, cam.data.shift_y)
-        self._drag = live.DragSolver()
+        self._drag = PointDrag(context, event, self.report)  # a refused new pair raises before any change
         context.window_manager.modal_handler_add(self)
-        context.workspace.status_text_set(
-            iface_("Pairing '{name}': drag to place the point, release to confirm, Esc to cancel").format(
-                name=pair.control_point.name if pair.control_point else pair.name
-            )
-        )
         return {"RUNNING_MODAL"}
-
-    def _new_pair(self, context, cam, pixel):
-        """A pair at `pixel` for the "Next click" control point (control_list.py); its index."""
-        target = control_list.next_control_point(context, cam)
-        if target is None:
-            raise ResectionError(control_list.next_text(context, cam))
-        photo_setup.add_pair(cam, target, pixel)
-        control_list.advance_after(context, cam, target)
-        return len(cam.photo_match.points) - 1
 
     def modal(self, context, event):
-        cam, pair = self._pair(context)
-        if event.type == "MOUSEMOVE":
-            (gu, gv), (pu, pv) = self._grab
-            u, v = region_to_pixel(context.region, self._size, event.mouse_region_x, event.mouse_region_y)
-            pair.image = (pu + u - gu, pv + v - gv)
-            if cam.photo_match.live_solve:
-                self._drag.step(context, cam)
-            state.tag_redraw(context)
-            return {"RUNNING_MODAL"}
-        if event.type == "LEFTMOUSE" and event.value == "RELEASE":
-            context.workspace.status_text_set(None)
-            if cam.photo_match.live_solve:
-                self._release(context, cam, pair.name)
-            state.tag_redraw(context)
-            return {"FINISHED"}
-        if event.type in {"ESC", "RIGHTMOUSE"}:
-            pair.image = self._start
-            cam.matrix_world = self._matrix
-            cam.data.lens, cam.data.shift_x, cam.data.shift_y = self._lens
-            context.workspace.status_text_set(None)
-            state.tag_redraw(context)
-            return {"CANCELLED"}
-        return {"RUNNING_MODAL"}
-
-    def _release(self, context, cam, name):
-        """The full solve (with the search for wrong pairs); a flagged new pair is held out."""
-        outcome = live.release(context, cam, name)
-        if outcome is not None:
-            self.report({outcome[0]}, outcome[1])
+        return self._drag.handle(context, event)
 
     def run(self, context):
         """Non-interactive form: add a point at `pixel` (the next control point), then solve."""
         cam, _ = _editor_photo_match(context)
-        index = self._new_pair(context, cam, tuple(self.pixel))
+        index = new_pair(context, cam, tuple(self.pixel))
         if cam.photo_match.live_solve:
-            self._release(context, cam, cam.photo_match.points[index].name)
+            release_pair(context, cam, cam.photo_match.points[index].name, self.report)
         state.tag_redraw(context)
         return {"FINISHED"}
 

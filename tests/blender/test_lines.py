@@ -188,6 +188,54 @@ def test_the_modal_drag_draws_moves_rekeys_and_cancels(api, tmp_image):
     assert not reports  # live solve off: nothing reported
 
 
+def test_the_picking_tools_modal_drag_adds_moves_and_cancels(api, tmp_image):
+    """The picking tool's press-drag-release (picking.PointDrag), driven as the Draw Lines tool's above."""
+    picking = _module("picking")
+    truth = helpers.true_camera()
+    cam, empties = helpers.make_match(api, tmp_image(800, 600), truth, n=6)
+    cam.photo_match.points.remove(2)  # its control point is the next click's
+    next_cp = empties[2].name
+    bpy.context.view_layer.objects.active = cam
+    cam.photo_match.live_solve = False
+    h = 600
+    far = max(
+        ((x, y) for x in range(40, 800, 40) for y in range(40, 600, 40)),
+        key=lambda q: min(
+            (q[0] - p.image[0]) ** 2 + (h - q[1] - p.image[1]) ** 2 for p in cam.photo_match.points
+        ),
+    )
+    ctx = _Context((800, 600))
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        # A press away from every pair adds one for the next control point; it follows the drag.
+        drag = picking.PointDrag(ctx, _event("LEFTMOUSE", *far), print)
+        assert len(cam.photo_match.points) == 6 and cam.photo_match.active_point == 5
+        assert (
+            ctx.status[-1]
+            == f"Pairing '{next_cp}': drag to place the point, release to confirm, Esc to cancel"
+        )
+        assert drag.handle(ctx, _event("MOUSEMOVE", far[0] + 10, far[1] + 5)) == {"RUNNING_MODAL"}
+        assert drag.handle(ctx, _event("TWO")) == {"RUNNING_MODAL"}  # no other key is taken
+        assert drag.handle(ctx, _event("LEFTMOUSE", far[0] + 10, far[1] + 5, value="RELEASE")) == {"FINISHED"}
+        new = cam.photo_match.points[5]
+        assert new.control_point.name == next_cp and tuple(new.image) == (far[0] + 10.0, h - far[1] - 5.0)
+        assert ctx.status[-1] is None
+        # A press within the grab radius drags that pair by the offset moved; Esc puts it back.
+        matrix = cam.matrix_world.copy()
+        drag = picking.PointDrag(ctx, _event("LEFTMOUSE", far[0] + 13, far[1] + 7), print)
+        assert len(cam.photo_match.points) == 6
+        drag.handle(ctx, _event("MOUSEMOVE", far[0] + 63, far[1] + 27))
+        assert tuple(new.image) == (far[0] + 60.0, h - far[1] - 25.0)
+        assert drag.handle(ctx, _event("ESC")) == {"CANCELLED"}
+        assert tuple(new.image) == (far[0] + 10.0, h - far[1] - 5.0)
+        assert cam.matrix_world == matrix and ctx.status[-1] is None
+        # With every control point paired, a press away from the pairs is refused before any change.
+        with pytest.raises(
+            importlib.import_module(f"{MODULE}.core").ResectionError, match="Every control point is paired"
+        ):
+            picking.PointDrag(ctx, _event("LEFTMOUSE", 5, 5), print)
+        assert len(cam.photo_match.points) == 6
+
+
 def test_tool_keymap_binds_drawing_deleting_and_axis_keys(api):
     km = [
         k
