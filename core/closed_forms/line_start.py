@@ -214,8 +214,10 @@ def rotations(groups, focal, pp, roll=None):
     if len(usable) == 1 and roll is not None and usable[0].label in vanishing.AXIS_NAMES:
         g = usable[0]
         out = []
+        # calibrate_one makes its up axis rise in the photo; a roll past 90 deg has +Z falling, -Z rising.
+        up = "z" if abs(roll[0]) <= 90.0 else "-z"
         for axis in (g.label, "-" + g.label if not g.label.startswith("-") else g.label[1:]):
-            out.append(vanishing.calibrate_one(g.vp, axis, focal, p, "z", roll_horizon(roll[0])).cam_to_world)
+            out.append(vanishing.calibrate_one(g.vp, axis, focal, p, up, roll_horizon(roll[0])).cam_to_world)
         return out, f"rotation: from the vanishing point of {g.label} and the roll (the horizon)"
     return [], None
 
@@ -304,10 +306,14 @@ def position(cands, focal, pp, priors, world, photo):
     raise errors[0]
 
 
-def start(segments, priors, known_focal, known_pp, world, photo):
+def start(segments, priors, known_focal, known_pp, world, photo, near=None):
     """The closed-form Start of a photo, or a Start without rotation when the lines cannot give one
     (the caller then starts from the control points). Raises ResectionError with plain words when the
-    lines contradict themselves (directions not perpendicular as assigned, parallel lines)."""
+    lines contradict themselves (directions not perpendicular as assigned, parallel lines).
+
+    ``near``, the cam_to_world of an initial approximation, chooses among the rotations that explain
+    the lines equally (before +Z rising): the nearest first (an fSpy project's camera, whose axis signs
+    are the user's)."""
     groups = directions(segments)
     out = Start(directions=groups)
     pp, how_pp = principal_point(groups, known_pp)
@@ -330,6 +336,10 @@ def start(segments, priors, known_focal, known_pp, world, photo):
     cands, how_r = rotations(groups, f, pp, priors.roll)
     if not cands:
         return out
+    if near is not None and len(cands) > 1:
+        # The nearest by the rotation angle between them: trace(near^T r) = 1 + 2 cos(angle).
+        cands = sorted(cands, key=lambda r: -float(np.trace(np.asarray(near).T @ r)))
+        how_r += ", of the rotations that fit them as well the one nearest the initial approximation"
     r, c, how_c = position(cands, f, pp, priors, world, photo)
     out.cam_to_world, out.station = r, c
     out.constraints += [how_r, how_c]

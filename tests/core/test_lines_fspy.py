@@ -187,3 +187,135 @@ def test_an_fspy_project_without_a_reference_asks_for_the_scale():
     assert any("no reference distance" in w for w in warnings)
     with pytest.raises(ResectionError, match="scale is undetermined"):
         solve_json(data)
+
+
+@pytest.mark.parametrize(
+    ("first", "second"),
+    [
+        ("xPositive", "zPositive"),
+        ("xNegative", "zPositive"),
+        ("yNegative", "zPositive"),
+        ("xPositive", "zNegative"),
+    ],
+)
+@pytest.mark.parametrize("seed", range(4))
+def test_one_vanishing_point_with_any_horizontal_axis_pair_gives_fspy_camera(seed, first, second):
+    """fSpy's one-point mode turns its camera so that the horizon runs as drawn for any pair of axes
+    (here Z on the horizon, so Y or X is up): the roll of fSpy's camera fixes the same rotation."""
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import pack, png_of_size, synthetic_state
+
+    s, cam = synthetic_state(seed, mode="OneVanishingPoint", pp_mode="Manual", ref_axis="xPositive")
+    base = s["calibrationSettingsBase"]
+    base["firstVanishingPointAxis"], base["secondVanishingPointAxis"] = first, second
+    base["referenceDistanceAxis"] = "zPositive" if "z" not in second else "yPositive"
+    w, h = cam.size
+    data, warnings = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
+    assert not warnings
+    assert_same(solve_json(data), fspy_oracle(s, w, h), tol=1e-8)
+
+
+def test_one_vanishing_point_along_z_says_the_roll_cannot_fix_the_turn():
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import pack, png_of_size, synthetic_state
+
+    s, cam = synthetic_state(1, mode="OneVanishingPoint", pp_mode="Manual", ref_axis="xPositive")
+    s["calibrationSettingsBase"]["firstVanishingPointAxis"] = "zNegative"
+    w, h = cam.size
+    data, warnings = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
+    assert "roll" not in data["priors"]
+    assert any("along -Z" in w and "second axis" in w for w in warnings)
+    with pytest.raises(ResectionError, match="rotation is undetermined"):
+        solve_json(data)
+
+
+def test_an_fspy_project_without_a_reference_can_keep_fspys_scale():
+    """fSpy's default scale (the origin 10 units in front of its camera) kept as a reference distance:
+    the least squares then gives fSpy's camera, station included."""
+    from core.formats.fspy_file import load_fspy
+    from core.formats.fspy_input import convert
+    from tests.core.test_vanishing import DEFAULTS
+
+    converted = convert(load_fspy(DEFAULTS), keep_default_scale=True)
+    assert converted.default_scale_axis == "x" and not converted.warnings
+    reference = converted.data["priors"]["reference"]
+    assert reference["length"] == 1.0 and "anchor" not in reference
+    assert reference["image"][0] == converted.data["priors"]["origin"]["image"]
+    assert_same(solve_json(converted.data), fspy_oracle(STATE, 993, 577), tol=1e-8)
+
+
+def test_a_reference_along_an_axis_pointing_back_at_the_camera_uses_fspys_handles():
+    """First vanishing point along -X: +X comes towards the camera. fSpy's handles run from the anchor
+    towards the vanishing point, 3 m apart and in view; the same 3 m from the origin along +X would end
+    behind the camera. The input holds fSpy's own handles and anchor, and the camera is fSpy's."""
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import IMAGE, pack
+
+    s = copy.deepcopy(STATE)
+    base, cp = s["calibrationSettingsBase"], s["controlPointsStateBase"]
+    base["firstVanishingPointAxis"], base["secondVanishingPointAxis"] = "xNegative", "yNegative"
+    base["referenceDistanceAxis"], base["referenceDistance"] = "xPositive", 3.0
+    cp["referenceDistanceHandleOffsets"] = [0.0, 0.6]
+    data, warnings = input_from_fspy(read_fspy(pack(s, IMAGE)))
+    assert not warnings
+    oracle = fspy_oracle(s, 993, 577)
+    f, pp, r, c = oracle
+    far = r.T @ (np.array([3.0, 0.0, 0.0]) - c)
+    assert far[2] > 0  # behind the camera (which looks along -z)
+    reference = data["priors"]["reference"]
+    anchor = [cp["referenceDistanceAnchor"]["x"] * 993, cp["referenceDistanceAnchor"]["y"] * 577]
+    assert reference["anchor"] == pytest.approx(anchor) and reference["image"][0] == pytest.approx(anchor)
+    assert 0 < reference["image"][1][0] < 993 and 0 < reference["image"][1][1] < 577
+    assert_same(solve_json(data), oracle, tol=1e-8)
+
+
+@pytest.mark.parametrize(
+    ("first", "second"),
+    [
+        ("xNegative", "yPositive"),  # X into the scene reversed: fSpy's +Z falls in the photo
+        ("yPositive", "xPositive"),  # the axes swapped, as many fSpy users do
+        ("xPositive", "zNegative"),  # a Y-up project (Z horizontal)
+        ("zNegative", "xPositive"),
+    ],
+)
+def test_any_axis_signs_give_fspys_camera_not_a_mirror_image(first, second):
+    """fSpy's rule: each vanishing point's axis, as chosen, points towards it. The lines alone fit
+    fSpy's camera and its half-turned images equally; the conversion's initial approximation (fSpy's
+    camera) must choose fSpy's, even where world +Z does not rise in the photo."""
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import IMAGE, pack
+
+    s = copy.deepcopy(STATE)
+    base = s["calibrationSettingsBase"]
+    base["firstVanishingPointAxis"], base["secondVanishingPointAxis"] = first, second
+    base["referenceDistanceAxis"], base["referenceDistance"] = (
+        "yPositive" if "y" not in first + second else "zPositive",
+        2.0,
+    )
+    oracle = fspy_oracle(s, 993, 577)
+    data, warnings = input_from_fspy(read_fspy(pack(s, IMAGE)))
+    assert not warnings
+    out = solve_json(data)
+    assert_same(out, oracle, tol=1e-8)
+    assert any("nearest the initial approximation" in c for c in out["constraints"])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_one_vanishing_point_with_the_camera_upside_down_to_z_gives_fspys_camera(seed):
+    """One-point mode with the horizon along -Y: fSpy's +Z falls in the photo (its roll about +Z is
+    near 180 deg). The closed-form start must keep that roll, not the level camera half a turn away."""
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import pack, png_of_size, synthetic_state
+
+    s, cam = synthetic_state(seed, mode="OneVanishingPoint", pp_mode="Manual", ref_axis="zPositive")
+    base = s["calibrationSettingsBase"]
+    base["firstVanishingPointAxis"], base["secondVanishingPointAxis"] = "xPositive", "yNegative"
+    w, h = cam.size
+    data, warnings = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
+    assert not warnings and abs(data["priors"]["roll"]["value"]) > 150
+    assert_same(solve_json(data), fspy_oracle(s, w, h), tol=1e-8)
