@@ -1,19 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Importing an fSpy project (.fspy): its photo, lines and settings become a photo match, solved.
 
-The file is read and fSpy's own camera computed (core/formats/fspy_file.py, core/closed_forms/
-fspy_camera.py) before anything is created, so a refused file leaves the scene untouched. Then:
+The Blender side only. The file is read and converted (core/formats/fspy_file.py, then
+core/formats/fspy_input.py: the lines, principal point, focal length, roll, origin and reference
+distance as our solve input, and fSpy's own camera) before anything is created, so a refused file
+leaves the scene untouched. Then:
 
 - the photo is written next to the .blend (or to the temporary folder when the .blend is not saved)
   and packed into the .blend;
-- each vanishing point's segments become lines along their axis (the third vanishing point's too
-  when fSpy found the principal point from it); the principal point mode becomes the principal point
-  held at the centre, held at fSpy's manual point, or solved;
-- the origin becomes the origin pixel; the scale becomes a reference distance from the origin along
-  the reference axis (fSpy's handles lie on a line through an anchor that need not be the origin;
-  the segment from the origin along the same axis, of the same length, seen by fSpy's camera, fixes
-  the same scale). Without a reference distance fSpy puts the origin 10 units in front of the camera:
-  that scale is kept the same way, along the first vanishing point's axis;
+- that input is written into the photo match's PropertyGroups, as the Draw Lines tool and the panel
+  would have set it (fSpy's reference keeps its anchor: its handles are where the user put them);
+  without a reference distance, fSpy's default scale is kept (the core's reference of one unit);
 - the camera is placed where fSpy puts it, then solved by our least squares (the same camera for
   fSpy's two segments per vanishing point, now with standard errors).
 fSpy's world axes are Blender's; fSpy's reference unit is converted to the scene's length unit.
@@ -23,15 +20,11 @@ import os
 import tempfile
 
 import bpy
-import numpy as np
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from ..core.adjustment.priors import roll_deg
-from ..core.closed_forms import vanishing
-from ..core.closed_forms.fspy_camera import camera_from_fspy
+from ..core.formats import fspy_input
 from ..core.formats.fspy_file import load_fspy
-from ..core.geometry import image_projection
 from . import camera_model, photo_problem, photo_setup, placement, solving, state
 from .line_tool import add_line
 
@@ -39,7 +32,7 @@ EXTENSIONS = {"png": ".png", "jpeg": ".jpg"}
 
 
 def read(path):
-    """(project, fSpy's camera) of an .fspy file; raises ResectionError naming what is wrong."""
+    """The FspyProject of an .fspy file with its photo; raises ResectionError naming what is wrong."""
     path = photo_setup.file_path(path, rpt_("fSpy project"))
     project = load_fspy(bpy.path.abspath(path))
     if project.image is None:
@@ -54,7 +47,7 @@ def read(path):
                 name=os.path.basename(path)
             )
         )
-    return project, camera_from_fspy(project)
+    return project
 
 
 def metres_to_scene(scene):
@@ -67,31 +60,6 @@ def scale_to_scene(project, scene):
     """Blender units per fSpy unit: its reference unit in the scene's, 1 for 'No unit' or no reference."""
     per_unit = project.reference.metres_per_unit
     return 1.0 if project.reference.axis is None or per_unit is None else per_unit * metres_to_scene(scene)
-
-
-def reference_segment(project, fspy):
-    """(axis, [pixel of the origin, pixel along the axis], length in fSpy units): the scale as a
-    segment from the origin along an axis, as fSpy's camera sees it."""
-    ref = project.reference
-    axis = (ref.axis or project.vanishing_points[0].axis).lstrip("-")
-    length = ref.distance if ref.axis is not None else 1.0
-    world = np.array([[0.0, 0.0, 0.0], length * vanishing.axis_vector(axis)])
-    pixels = image_projection.world_to_pixel(
-        world,
-        fspy.station,
-        fspy.cam_to_world,
-        fspy.focal_px,
-        fspy.principal_point_px,
-        fspy.image_size,
-        (0, 0, 0),
-    )
-    if not np.all(np.isfinite(pixels)):
-        raise ResectionError(
-            rpt_("the reference distance along {axis} is behind fSpy's camera: move it in fSpy").format(
-                axis=axis.upper()
-            )
-        )
-    return axis, pixels.tolist(), length
 
 
 def _write_photo(project, stem):
@@ -123,17 +91,53 @@ def _place_fspy(scene, cam, fspy, scale):
     cam.data.shift_x, cam.data.shift_y = camera_model.shift_from_principal_point(u0, v0, "AUTO", *size)
 
 
+def _write_input(cam, data, fspy, scale):
+    """The core's solve input of the project (fspy_input.convert) as the photo match's settings;
+    positions in pixels, lengths times ``scale`` (Blender units per fSpy unit)."""
+    pm = cam.photo_match
+    priors = data["priors"]
+    for line in data["lines"]:
+        a, b = line["endpoints"]
+        add_line(cam, tuple(a), tuple(b), direction=line["direction"])
+    pm.solve_focal = "focal_length" not in priors  # else held at fSpy's, the lens _place_fspy sets
+    pp = priors.get("principal_point")
+    pm.solve_principal_point = bool(data.get("solve", {}).get("principal_point", False))
+    pm.use_image_centre = pp is not None and "value" not in pp
+    # A solved principal point starts from fSpy's (the orthocentre of its three vanishing points).
+    pm.principal_point = tuple(pp["value"]) if pp and "value" in pp else tuple(fspy.principal_point_px)
+    if "roll" in priors:
+        pm.priors.use_roll = True
+        pm.priors.roll_deg, pm.priors.roll_sigma_deg = priors["roll"]["value"], priors["roll"]["sigma"]
+    ref = pm.reference
+    ref.use_origin, ref.origin = True, tuple(priors["origin"]["image"])
+    distance = priors["reference"]
+    ref.use_distance, ref.axis = True, distance["axis"]
+    ref.point_a, ref.point_b = (tuple(p) for p in distance["image"])
+    ref.use_anchor = "anchor" in distance
+    if ref.use_anchor:
+        ref.anchor = tuple(distance["anchor"])
+    ref.length, ref.sigma = distance["length"] * scale, distance["sigma"] * scale
+
+
 def import_fspy(context, path):
     """A photo match from an fSpy project, placed as fSpy places it, then solved by least squares.
 
     Returns (camera, fSpy's camera, our result or None, messages); raises ResectionError (the scene
     untouched) for a file that cannot be read or solved by fSpy's construction."""
     scene = context.scene
-    project, fspy = read(path)
-    axis, ref_px, ref_length = reference_segment(project, fspy)
+    project = read(path)
+    converted = fspy_input.convert(project, keep_default_scale=True)
+    fspy = converted.camera
     stem = os.path.splitext(os.path.basename(path))[0] or "fSpy"
     placement_scale = scale_to_scene(project, scene)
-    messages = list(project.warnings) + list(fspy.warnings)
+    messages = [rpt_(w) for w in converted.warnings]
+    if converted.default_scale_axis is not None:
+        messages.append(
+            rpt_(
+                "The fSpy project has no reference distance: its scale is fSpy's default (the origin 10 "
+                "units in front of the camera), kept as a reference distance of 1 along {axis}"
+            ).format(axis=converted.default_scale_axis.upper())
+        )
     sensor = (
         max(project.sensor.width_mm, project.sensor.height_mm),
         min(project.sensor.width_mm, project.sensor.height_mm),
@@ -155,41 +159,15 @@ def import_fspy(context, path):
     pm.focal_unknown = False
     pm.focal_source = rpt_("from the fSpy project {name}").format(name=os.path.basename(path))
     pm.exif_note = ""
-    pm.solve_focal = project.calibration_mode == 2
-    w, h = fspy.image_size
-    mode = project.principal_point_mode
-    pm.use_image_centre = mode == "centre"
-    pm.principal_point = tuple(fspy.principal_point_px) if mode != "centre" else (w / 2.0, h / 2.0)
-    pm.solve_principal_point = mode == "third-vanishing-point"
-    sets = list(project.vanishing_points)
-    if mode == "third-vanishing-point":
-        sets.append(project.third_vanishing_point)
-    for lines in sets:
-        for a, b in project.to_pixels(lines.segments).tolist():
-            add_line(cam, tuple(a), tuple(b), direction=lines.axis)
-    if project.calibration_mode == 1:
-        # fSpy's one-point mode: its known focal length, held, and its horizon as the roll of fSpy's
-        # camera (the core's definition), held: with the one vanishing point they fix the rotation.
-        pm.priors.use_roll = True
-        pm.priors.roll_deg = roll_deg(fspy.cam_to_world)
-        pm.priors.roll_sigma_deg = 0.0
-    ref = pm.reference
-    ref.use_origin, ref.origin = True, tuple(project.to_pixels(project.origin))
-    ref.use_distance, ref.axis = True, axis
-    ref.point_a, ref.point_b = ref_px[0], ref_px[1]
-    ref.length, ref.sigma = ref_length * placement_scale, 0.0
-    if project.reference.axis is None:
-        messages.append(
-            rpt_(
-                "The fSpy project has no reference distance: its scale is fSpy's default (the origin 10 "
-                "units in front of the camera), kept as a reference distance of 1 along {axis}"
-            ).format(axis=axis.upper())
-        )
+    _write_input(cam, converted.data, fspy, placement_scale)
     _place_fspy(scene, cam, fspy, placement_scale)
     photo_setup.use_photo_resolution(scene, cam)
     result = None
     try:
-        result, notes = solving.solve_camera(context, cam)
+        # From fSpy's camera, just placed: its axis signs choose among the mirror images (fspy_input).
+        result, notes = solving.solve_camera(
+            context, cam, initial=photo_problem.initial_from_pose(cam, scene)
+        )
         messages += notes
     except ResectionError as exc:
         messages.append(

@@ -191,7 +191,14 @@ class LineDrag:
     @staticmethod
     def _flags(cam):
         ref = cam.photo_match.reference
-        return ref.use_origin, ref.use_distance, tuple(ref.origin), tuple(ref.point_a), tuple(ref.point_b)
+        return (
+            ref.use_origin,
+            ref.use_distance,
+            ref.use_anchor,
+            tuple(ref.origin),
+            tuple(ref.point_a),
+            tuple(ref.point_b),
+        )
 
     def _start(self, cam, pixel):
         """What a press away from every handle starts, by the mode; the handle it then drags."""
@@ -201,7 +208,7 @@ class LineDrag:
             pm.reference.origin = pixel
             return ("origin",)
         if self.mode == "REFERENCE":
-            pm.reference.use_distance = True
+            pm.reference.use_distance, pm.reference.use_anchor = True, False  # a new one from the origin
             pm.reference.point_a = pm.reference.point_b = pixel
             return ("reference", 1)
         add_line(cam, pixel, pixel)
@@ -258,7 +265,7 @@ class LineDrag:
     def _restore(self, cam):
         """Undo this drag: a new line removed, a moved handle back, the origin and reference as they were."""
         pm = cam.photo_match
-        pixel, (use_origin, use_distance, origin, a, b) = self.was
+        pixel, (use_origin, use_distance, use_anchor, origin, a, b) = self.was
         if self.created and self.key[0] == "line":
             pm.lines.remove(self.key[1])
             pm.active_line = max(0, min(pm.active_line, len(pm.lines) - 1))
@@ -267,7 +274,7 @@ class LineDrag:
             if self.key[0] == "line":
                 pm.lines[self.key[1]].direction = self.direction  # an axis key pressed while dragging
         ref = pm.reference
-        ref.use_origin, ref.use_distance = use_origin, use_distance
+        ref.use_origin, ref.use_distance, ref.use_anchor = use_origin, use_distance, use_anchor
         if self.created:
             ref.origin, ref.point_a, ref.point_b = origin, a, b
 
@@ -315,7 +322,7 @@ class RESECT_OT_draw_line(bpy.types.Operator):
         if self.mode == "ORIGIN":
             pm.reference.use_origin, pm.reference.origin = True, a
         elif self.mode == "REFERENCE":
-            pm.reference.use_distance = True
+            pm.reference.use_distance, pm.reference.use_anchor = True, False  # a new one from the origin
             pm.reference.point_a, pm.reference.point_b = a, b
         else:
             if (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 < MIN_LENGTH_PX**2:

@@ -217,6 +217,8 @@ def priors_input(cam_obj, scene, size):
             "length": float(ref.length),
             "sigma": float(ref.sigma),
         }
+        if ref.use_anchor:
+            out["reference"]["anchor"] = [float(v) for v in ref.anchor]
     return out
 
 

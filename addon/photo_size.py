@@ -74,7 +74,7 @@ def apply_rescale(cam, rescale):
         line.endpoint_a = (line.endpoint_a[0] * sx, line.endpoint_a[1] * sy)
         line.endpoint_b = (line.endpoint_b[0] * sx, line.endpoint_b[1] * sy)
     ref = pm.reference
-    for name in ("origin", "point_a", "point_b"):
+    for name in ("origin", "point_a", "point_b", "anchor"):
         u, v = getattr(ref, name)
         setattr(ref, name, (u * sx, v * sy))
     pm.principal_point = (pm.principal_point[0] * sx, pm.principal_point[1] * sy)

@@ -211,9 +211,24 @@ class PR_Reference(bpy.types.PropertyGroup):
         precision=2,
         update=_redraw,
     )
+    use_anchor: BoolProperty(
+        name="Anchor",
+        description="The two ends lie on the axis line through the anchor pixel, not through the origin "
+        "(fSpy's reference distance: the anchor is a point of the plane through the origin across the axis)",
+        default=False,
+        update=_redraw,
+    )
+    anchor: FloatVectorProperty(
+        name="Anchor Pixel",
+        description="Where the reference's axis line meets the plane through the origin across the axis, "
+        "in pixels",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
     axis: EnumProperty(
         name="Axis",
-        description="The axis the reference distance runs along (on the line through the origin)",
+        description="The axis the reference distance runs along (its line passes the origin or the anchor)",
         items=AXES,
         default="x",
         update=_redraw,

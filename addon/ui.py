@@ -113,6 +113,10 @@ def draw_lines(layout, context, cam, width):
         row.prop(ref, "axis", expand=True)
         col.prop(ref, "length")
         col.prop(ref, "sigma")
+        if ref.use_anchor:
+            row = col.row(align=True)
+            row.prop(ref, "use_anchor")
+            row.prop(ref, "anchor", text="")
     if not (ref.use_origin and ref.use_distance) and pm.lines:
         wrapped(
             box,

@@ -16,6 +16,7 @@ import pytest
 
 from core.closed_forms.fspy_camera import camera_from_fspy
 from core.formats.fspy_file import read_fspy
+from tests.blender import helpers
 from tests.blender.env import MODULE
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "fspy"
@@ -161,6 +162,90 @@ def test_manual_principal_point_is_held_where_fspy_has_it(api, tmp_path):
     assert tuple(pm.principal_point) == pytest.approx((0.53 * 993, 0.47 * 577))
     assert pm.has_result, pm.error
     _check_as_fspy(cam, fspy)
+
+
+def _axes(first, second, reference=None, distance=None):
+    def edit(state):
+        base = state["calibrationSettingsBase"]
+        base["firstVanishingPointAxis"], base["secondVanishingPointAxis"] = first, second
+        if reference is not None:
+            base["referenceDistanceAxis"], base["referenceDistance"] = reference, distance
+
+    return edit
+
+
+def test_a_reference_along_an_axis_running_back_at_the_camera_is_fspys(api, tmp_path):
+    """First vanishing point along -X, so +X comes towards the camera. fSpy's handles (from its anchor
+    towards the vanishing point, 3 m apart) are in view; 3 m from the origin along +X would end behind
+    the camera. The import keeps fSpy's anchor and handles and gives fSpy's camera."""
+
+    def edit(state):
+        _axes("xNegative", "yNegative", "xPositive", 3.0)(state)
+        state["controlPointsStateBase"]["referenceDistanceHandleOffsets"] = [0.0, 0.6]
+
+    path = _variant(tmp_path, "towards", edit)
+    project = read_fspy(path.read_bytes())
+    fspy = camera_from_fspy(project)
+    far = fspy.cam_to_world.T @ (np.array([3.0, 0.0, 0.0]) - fspy.station)
+    assert far[2] > 0  # behind fSpy's camera, which looks along its -z
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    ref = cam.photo_match.reference
+    assert ref.use_anchor and tuple(ref.anchor) == pytest.approx(
+        tuple(project.to_pixels(project.reference.anchor))
+    )
+    assert 0 < ref.point_b[0] < 993 and 0 < ref.point_b[1] < 577 and ref.length == pytest.approx(3.0)
+    assert cam.photo_match.has_result, cam.photo_match.error
+    _check_as_fspy(cam, fspy)
+
+
+@pytest.mark.parametrize(
+    ("first", "second"), [("xNegative", "yPositive"), ("yPositive", "xPositive"), ("xPositive", "zNegative")]
+)
+def test_axis_choices_where_z_does_not_rise_keep_fspys_camera_after_the_solve(api, tmp_path, first, second):
+    """fSpy's axes point towards their vanishing points as chosen; where that leaves world +Z falling
+    (or horizontal, a Y-up project), the least squares must not turn fSpy's camera half a turn."""
+    path = _variant(tmp_path, f"{first}{second}", _axes(first, second))
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    assert fspy.cam_to_world[2, 1] < 0  # world +Z falls in fSpy's photo
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    assert cam.photo_match.has_result, cam.photo_match.error
+    _check_as_fspy(cam, fspy)
+
+
+def test_one_vanishing_point_with_the_horizon_along_minus_y_keeps_fspys_roll(api, tmp_path):
+    """One-point mode, horizon axis -Y: fSpy's camera has +Z falling (roll near 180 deg about +Z)."""
+
+    def edit(state):
+        state["globalSettings"]["calibrationMode"] = "OneVanishingPoint"
+        state["controlPointsState1VP"]["horizon"] = [{"x": 0.2, "y": 0.55}, {"x": 0.8, "y": 0.47}]
+        _axes("xPositive", "yNegative", "zPositive", 2.0)(state)
+
+    path = _variant(tmp_path, "upside", edit)
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    pm = cam.photo_match
+    assert pm.priors.use_roll and abs(pm.priors.roll_deg) > 150
+    assert pm.has_result, pm.error
+    _check_as_fspy(cam, fspy)
+
+
+def test_a_reference_drawn_anew_drops_fspys_anchor(api, tmp_path):
+    """Redrawing the reference with Draw Lines (Mode Reference) measures from the origin again."""
+    path = _variant(tmp_path, "room", _with_reference)
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    assert cam.photo_match.reference.use_anchor
+    cam.photo_match.live_solve = False
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        result = bpy.ops.resect.draw_line(
+            "EXEC_DEFAULT", mode="REFERENCE", pixel_a=(500.0, 400.0), pixel_b=(600.0, 350.0)
+        )
+    assert result == {"FINISHED"}
+    ref = cam.photo_match.reference
+    assert not ref.use_anchor and tuple(ref.point_a) == (500.0, 400.0)
 
 
 def test_the_import_is_one_undo_step(api):
