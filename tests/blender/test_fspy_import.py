@@ -282,16 +282,71 @@ def test_a_damaged_project_is_refused_with_one_message_and_the_scene_untouched(
 ):
     path = tmp_path / f"{name}.fspy"
     path.write_bytes(damage(RAW))
+    _assert_refused(path, words)
+
+
+def _assert_refused(path, words):
+    """One "Nothing imported" message naming the cause; no object, image or photo file left behind."""
     before = _scene_state()
     folder = tempfile.gettempdir()  # where an unsaved .blend's imported photo goes
     files = set(os.listdir(folder))
     with pytest.raises(RuntimeError) as info:
         _import(path)
     message = str(info.value)
-    assert "Nothing imported:" in message and words in message
+    assert "Nothing imported:" in message and words in message, message
     assert message.count("Nothing imported") == 1
     assert _scene_state() == before
     assert set(os.listdir(folder)) == files  # no photo written either
+
+
+def _no_image(tmp_path):
+    state, _ = _split(RAW)
+    path = tmp_path / "noimage.fspy"
+    path.write_bytes(_pack(state, b""))
+    return path
+
+
+def _gif(tmp_path):
+    state, _ = _split(RAW)
+    path = tmp_path / "gif.fspy"
+    path.write_bytes(_pack(state, b"GIF89a" + bytes(40)))
+    return path
+
+
+def _near_parallel(state):
+    state["controlPointsStateBase"]["firstVanishingPoint"]["lineSegments"] = [
+        [{"x": 0.1, "y": 0.2}, {"x": 0.4, "y": 0.3}],
+        [{"x": 0.1, "y": 0.5}, {"x": 0.4, "y": 0.6 + 1e-13}],
+    ]
+
+
+def _hostile_number(state):
+    state["controlPointsStateBase"]["origin"]["x"] = "0.5"
+
+
+def _handle_at_the_vanishing_point(state):
+    _with_reference(state)
+    state["calibrationSettingsBase"]["referenceDistanceAxis"] = "xPositive"
+    state["controlPointsStateBase"]["referenceDistanceHandleOffsets"] = [0.2, 0.2]
+
+
+@pytest.mark.parametrize(
+    ("name", "make", "words"),
+    [
+        ("noimage", _no_image, "holds no photo"),
+        ("gif", _gif, "not a PNG or JPEG"),
+        ("sameaxis", lambda tmp: _variant(tmp, "same", _axes("xPositive", "xNegative")), "same axis line"),
+        ("parallel", lambda tmp: _variant(tmp, "parallel", _near_parallel), "are parallel"),
+        ("hostile", lambda tmp: _variant(tmp, "hostile", _hostile_number), "origin.x is a string"),
+        ("handles", lambda tmp: _variant(tmp, "handles", _handle_at_the_vanishing_point), "coincide"),
+    ],
+)
+def test_a_project_that_cannot_be_solved_as_fspy_is_refused_before_anything_is_made(
+    api, tmp_path, name, make, words
+):
+    """Missing or unreadable photo, wrong axes, near-parallel lines, a wrong value, a reference of no
+    length: refused by the core's reading or conversion, before the first change to the scene."""
+    _assert_refused(make(tmp_path), words)
 
 
 def test_scripting_api_imports_a_project(api, tmp_path):
