@@ -96,6 +96,7 @@ def _write_input(cam, data, fspy, scale):
     positions in pixels, lengths times ``scale`` (Blender units per fSpy unit)."""
     pm = cam.photo_match
     priors = data["priors"]
+    pm.signed_directions = bool(data.get("signed_directions", False))  # fSpy's axis signs are meant
     for line in data["lines"]:
         a, b = line["endpoints"]
         add_line(cam, tuple(a), tuple(b), direction=line["direction"])
@@ -164,10 +165,7 @@ def import_fspy(context, path):
     photo_setup.use_photo_resolution(scene, cam)
     result = None
     try:
-        # From fSpy's camera, just placed: its axis signs choose among the mirror images (fspy_input).
-        result, notes = solving.solve_camera(
-            context, cam, initial=photo_problem.initial_from_pose(cam, scene)
-        )
+        result, notes = solving.solve_camera(context, cam)
         messages += notes
     except ResectionError as exc:
         messages.append(

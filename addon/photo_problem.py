@@ -127,6 +127,8 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     lines = lines_input(cam_obj)
     if lines:
         data["lines"] = lines
+        if pm.signed_directions:
+            data["signed_directions"] = True
     priors = priors_input(cam_obj, scene, size)
     if priors:
         data["priors"] = priors

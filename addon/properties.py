@@ -322,6 +322,13 @@ class PR_PhotoMatch(bpy.types.PropertyGroup):
     active_point: IntProperty(name="Active Pair", default=0, update=_redraw)
     lines: CollectionProperty(type=PR_Line)
     active_line: IntProperty(name="Active Line", default=0, update=_redraw)
+    signed_directions: BoolProperty(
+        name="Axis Signs as Drawn",
+        description="Each line's axis, with its sign, runs into the scene towards its vanishing point "
+        "(fSpy's rule, set by Import fSpy): it chooses among the half-turned cameras the lines fit equally. "
+        "Off: the one with world +Z rising in the photo",
+        default=False,
+    )
     new_line_direction: EnumProperty(
         name="New Lines",
         description="The axis of the next line drawn (keys 1, 2, 3 or Shift+X, Y, Z in the Draw Lines tool)",

@@ -83,6 +83,9 @@ def draw_lines(layout, context, cam, width):
     row.operator("wm.tool_set_by_id", text="Draw Lines", icon="GREASEPENCIL").name = picking.LINE_TOOL
     row.prop(pm, "new_line_direction", expand=True)
     layout.template_list("PR_UL_lines", "", pm, "lines", pm, "active_line", rows=3)
+    # Offered where signs were given: by Import fSpy, or a line along a negative axis.
+    if pm.signed_directions or any(line.direction.startswith("-") for line in pm.lines):
+        layout.prop(pm, "signed_directions")
     if 0 <= pm.active_line < len(pm.lines):
         line = pm.lines[pm.active_line]
         col = layout.column(align=True)

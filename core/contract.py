@@ -32,6 +32,7 @@ INPUT_KEYS = {
     "detect_outliers",
     "lines",
     "priors",
+    "signed_directions",
 }
 POINT_KEYS = {"name", "world", "image", "weight", "enabled", "check"}
 SOLVE_KEYS = {"focal_length", "principal_point", "distortion"}
@@ -370,7 +371,9 @@ def line_result_to_json(problem, result, size):
 
 def _solve_lines(data, problem, size):
     segments, spec = lines_from_json(data, problem, size)
-    return line_result_to_json(problem, line_solver.solve(problem, segments, spec), size)
+    # The lines' direction signs meant as fSpy means them (each towards its vanishing point).
+    signed = as_flag(data.get("signed_directions", False), "signed_directions")
+    return line_result_to_json(problem, line_solver.solve(problem, segments, spec, signed), size)
 
 
 def solve_json(data):

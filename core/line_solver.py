@@ -215,8 +215,9 @@ def _snoop(setup, state, point_on, line_on):
     return flagged, state
 
 
-def solve(problem, segments, spec):
-    """The LineResult of a Problem (its control points, possibly none), Segments and PhotoPriors."""
+def solve(problem, segments, spec, signed=False):
+    """The LineResult of a Problem (its control points, possibly none), Segments and PhotoPriors;
+    ``signed``: the directions' signs are meant (line_start.start)."""
     _check_input(problem, segments)
     interior = _interior(problem, spec)
     active = problem.enabled & ~problem.check
@@ -228,17 +229,13 @@ def solve(problem, segments, spec):
 
     known_focal = None if interior.focal_free else (interior.focal, interior.focal_how)
     known_pp = None if interior.pp is None else (interior.pp, interior.pp_how)
-    near = None
-    if problem.initial_opk_deg is not None:
-        # An initial approximation only chooses among the lines' equally good rotations (line_start).
-        near = rotation.world_to_image_from_opk(*np.radians(problem.initial_opk_deg)).T
-    st = line_start.start(segments, spec, known_focal, known_pp, obs_world, obs_photo, near)
+    st = line_start.start(segments, spec, known_focal, known_pp, obs_world, obs_photo, signed)
     if st.principal_point is None:
         # No orthocentre: the image centre (or the given point) starts a principal point to be solved.
         known_pp = (np.asarray(problem.principal_point, dtype=float), None)
-        st = line_start.start(segments, spec, known_focal, known_pp, obs_world, obs_photo, near)
+        st = line_start.start(segments, spec, known_focal, known_pp, obs_world, obs_photo, signed)
     if st.focal is None and interior.focal is not None:
-        st = line_start.start(segments, spec, (interior.focal, None), known_pp, obs_world, obs_photo, near)
+        st = line_start.start(segments, spec, (interior.focal, None), known_pp, obs_world, obs_photo, signed)
     constraints = list(st.constraints)
     for how in (interior.focal_how, interior.pp_how):
         if not how:

@@ -190,8 +190,9 @@ def _camera_direction(vp, focal, p):
     return d / np.linalg.norm(d)
 
 
-def rotations(groups, focal, pp, roll=None):
-    """Candidate cam_to_world matrices (the fSpy-sign one first) and how they were found, or ([], None)."""
+def rotations(groups, focal, pp, roll=None, signed=False):
+    """Candidate cam_to_world matrices and how they were found, or ([], None): those with world +Z
+    rising in the photo first, then fSpy's signs; with ``signed``, the directions' signs as given first."""
     usable = [g for g in groups if g.vp is not None]
     p = v_down(pp)
     if len(usable) >= 2:
@@ -206,10 +207,13 @@ def rotations(groups, focal, pp, roll=None):
                 r0 = vanishing.rotation_from_directions(c[:2], worlds[:2])
                 c = c[:2] + [d if (r0 @ d) @ w >= 0 else -d for d, w in zip(c[2:], worlds[2:])]
             out.append(vanishing.rotation_from_directions(c, worlds))
+        labels = " and ".join(g.label for g in usable)
+        if signed:
+            # The signs as given (the order generated): each direction towards its vanishing point.
+            return out, f"rotation: from the vanishing points of {labels}, each axis as signed"
         # Lines alone cannot tell these apart: first those with world +Z up in the photo (the camera's
         # y axis rising), then fSpy's signs (the order generated).
         out.sort(key=lambda r: not r[2, 1] > 0.0)
-        labels = " and ".join(g.label for g in usable)
         return out, f"rotation: from the vanishing points of {labels}"
     if len(usable) == 1 and roll is not None and usable[0].label in vanishing.AXIS_NAMES:
         g = usable[0]
@@ -306,14 +310,13 @@ def position(cands, focal, pp, priors, world, photo):
     raise errors[0]
 
 
-def start(segments, priors, known_focal, known_pp, world, photo, near=None):
+def start(segments, priors, known_focal, known_pp, world, photo, signed=False):
     """The closed-form Start of a photo, or a Start without rotation when the lines cannot give one
     (the caller then starts from the control points). Raises ResectionError with plain words when the
     lines contradict themselves (directions not perpendicular as assigned, parallel lines).
 
-    ``near``, the cam_to_world of an initial approximation, chooses among the rotations that explain
-    the lines equally (before +Z rising): the nearest first (an fSpy project's camera, whose axis signs
-    are the user's)."""
+    ``signed``: every direction's sign is meant (each, as given, runs into the scene towards its
+    vanishing point: fSpy's rule), so the rotation with all of them so comes first, +Z rising or not."""
     groups = directions(segments)
     out = Start(directions=groups)
     pp, how_pp = principal_point(groups, known_pp)
@@ -333,13 +336,9 @@ def start(segments, priors, known_focal, known_pp, world, photo, near=None):
         out.constraints.append(how_f)
     if known_focal is not None:
         out.warnings += orthogonality_warnings(groups, f, pp)
-    cands, how_r = rotations(groups, f, pp, priors.roll)
+    cands, how_r = rotations(groups, f, pp, priors.roll, signed)
     if not cands:
         return out
-    if near is not None and len(cands) > 1:
-        # The nearest by the rotation angle between them: trace(near^T r) = 1 + 2 cos(angle).
-        cands = sorted(cands, key=lambda r: -float(np.trace(np.asarray(near).T @ r)))
-        how_r += ", of the rotations that fit them as well the one nearest the initial approximation"
     r, c, how_c = position(cands, f, pp, priors, world, photo)
     out.cam_to_world, out.station = r, c
     out.constraints += [how_r, how_c]

@@ -14,8 +14,8 @@ errors, from the same clicks fSpy used:
   turns its camera so that the horizon runs as drawn, through the vanishing point, for any choice of
   axes; with Z up the roll is the horizon's slope, with Z horizontal it is still one angle of fSpy's
   rotation. Only a vanishing point along Z leaves it nothing to fix (a turn about Z keeps the roll);
-- fSpy's camera as the initial approximation, which chooses among the rotations that fit the lines
-  equally (a segment has no arrow; fSpy's axis signs, each towards its vanishing point, decide);
+- ``signed_directions``: fSpy's axis signs are meant (each axis, as chosen, towards its vanishing
+  point), which chooses among the rotations that fit the lines equally (a segment has no arrow);
 - the origin's pixel, and the reference distance: fSpy's anchor and its two handles, placed as fSpy
   places them (towards the axis's vanishing point, from fSpy's closed-form camera: fspy_camera.py).
   fSpy's handles are what the user saw and dragged, in view whatever the axis's sign.
@@ -26,7 +26,6 @@ for one). ``keep_default_scale=True`` keeps fSpy's scale instead, as a reference
 from the origin towards the first vanishing point, seen by fSpy's camera.
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +33,7 @@ import numpy as np
 from ..adjustment.priors import roll_deg
 from ..closed_forms import fspy_camera, vanishing
 from ..errors import ResectionError
-from ..geometry import image_projection, rotation
+from ..geometry import image_projection
 
 
 @dataclass(frozen=True)
@@ -78,13 +77,9 @@ def convert(project, keep_default_scale=False):
         lines += _lines(project, vl, f"vp{k + 1}")
     priors = {"origin": {"image": _point(project.to_pixels(project.origin))}}
     data = {"image_units": "px", "image_size": [float(w), float(h)], "lines": lines, "priors": priors}
-    # fSpy's camera as the initial approximation: a segment has no arrow, so the lines fit it and its
-    # mirror images equally; fSpy's axis signs (each towards its vanishing point) choose it.
-    opk = rotation.opk_from_world_to_image(camera.cam_to_world.T)
-    data["initial"] = {
-        "position": [float(v) for v in camera.station],
-        "omega_phi_kappa": list(map(math.degrees, opk)),
-    }
+    # A segment has no arrow, so the lines fit fSpy's camera and its half-turned images equally;
+    # fSpy's rule (each axis, as chosen, towards its vanishing point) chooses fSpy's.
+    data["signed_directions"] = True
     if project.principal_point_mode == "third-vanishing-point":
         lines += _lines(project, project.third_vanishing_point, "vp3")
         data["solve"] = {"principal_point": True}

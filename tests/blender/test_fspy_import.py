@@ -211,7 +211,16 @@ def test_axis_choices_where_z_does_not_rise_keep_fspys_camera_after_the_solve(ap
     assert _import(path) == {"FINISHED"}
     cam = _only_photo_match()
     assert cam.photo_match.has_result, cam.photo_match.error
+    assert cam.photo_match.signed_directions
     _check_as_fspy(cam, fspy)
+    # Solved again (as Solve or a drag does, from the settings alone), it stays fSpy's camera.
+    solving = importlib.import_module(f"{MODULE}.addon.solving")
+    solving.solve_camera(bpy.context, cam)
+    _check_as_fspy(cam, fspy)
+    # Without fSpy's rule the camera with world +Z rising in the photo is chosen: half a turn away.
+    cam.photo_match.signed_directions = False
+    solving.solve_camera(bpy.context, cam)
+    assert _angle_deg(_cam_to_world(cam), fspy.cam_to_world) == pytest.approx(180.0, abs=0.05)
 
 
 def test_one_vanishing_point_with_the_horizon_along_minus_y_keeps_fspys_roll(api, tmp_path):

@@ -283,8 +283,8 @@ def test_a_reference_along_an_axis_pointing_back_at_the_camera_uses_fspys_handle
 )
 def test_any_axis_signs_give_fspys_camera_not_a_mirror_image(first, second):
     """fSpy's rule: each vanishing point's axis, as chosen, points towards it. The lines alone fit
-    fSpy's camera and its half-turned images equally; the conversion's initial approximation (fSpy's
-    camera) must choose fSpy's, even where world +Z does not rise in the photo."""
+    fSpy's camera and its half-turned images equally; the conversion's signed_directions (fSpy's
+    camera) must choose fSpy's by its rule, even where world +Z does not rise in the photo."""
     from core.formats.fspy_file import read_fspy
     from core.formats.fspy_input import input_from_fspy
     from tests.core.test_vanishing import IMAGE, pack
@@ -301,7 +301,7 @@ def test_any_axis_signs_give_fspys_camera_not_a_mirror_image(first, second):
     assert not warnings
     out = solve_json(data)
     assert_same(out, oracle, tol=1e-8)
-    assert any("nearest the initial approximation" in c for c in out["constraints"])
+    assert any("each axis as signed" in c for c in out["constraints"])
 
 
 @pytest.mark.parametrize("seed", range(4))
