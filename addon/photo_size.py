@@ -54,6 +54,9 @@ def stale_picks(cam, data):
         priors["origin"]["image"] = [u * sx, v * sy]
     if "reference" in priors:
         priors["reference"]["image"] = [[u * sx, v * sy] for u, v in priors["reference"]["image"]]
+        if "anchor" in priors["reference"]:
+            u, v = priors["reference"]["anchor"]
+            priors["reference"]["anchor"] = [u * sx, v * sy]
     if not pm.use_image_centre:
         data["principal_point"] = [data["principal_point"][0] * sx, data["principal_point"][1] * sy]
     return old, new

@@ -241,6 +241,43 @@ def test_one_vanishing_point_with_the_horizon_along_minus_y_keeps_fspys_roll(api
     _check_as_fspy(cam, fspy)
 
 
+def test_one_vanishing_point_along_z_keeps_fspys_camera_and_says_why(api, tmp_path):
+    """One-point mode with the vanishing point along -Z (a Y-up corridor): a roll about Z cannot fix
+    the turn about the vanishing direction, so the least squares cannot solve; the import keeps fSpy's
+    camera, and its messages say both why and what to do."""
+
+    def edit(state):
+        state["globalSettings"]["calibrationMode"] = "OneVanishingPoint"
+        state["controlPointsState1VP"]["horizon"] = [{"x": 0.2, "y": 0.55}, {"x": 0.8, "y": 0.47}]
+        _axes("zNegative", "xPositive", "yPositive", 2.0)(state)
+
+    path = _variant(tmp_path, "corridor", edit)
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    fspy_import = importlib.import_module(f"{MODULE}.addon.fspy_import")
+    cam, _, result, messages = fspy_import.import_fspy(bpy.context, str(path))
+    assert result is None and not cam.photo_match.priors.use_roll
+    assert any("along -Z" in m and "second axis" in m for m in messages), messages
+    assert any("the camera is fSpy's" in m for m in messages), messages
+    _check_as_fspy(cam, fspy)
+
+
+def test_fspys_anchor_follows_the_photo_scaled_to_another_size(api, tmp_path):
+    """The photo replaced by one twice the size: the lines, the origin, fSpy's handles and its anchor
+    are scaled with it, so the camera stays fSpy's (the anchor left behind would change the scale)."""
+    path = _variant(tmp_path, "room", _with_reference)
+    fspy = camera_from_fspy(read_fspy(path.read_bytes()))
+    assert _import(path) == {"FINISHED"}
+    cam = _only_photo_match()
+    anchor = tuple(cam.photo_match.reference.anchor)
+    cam.photo_match.image.scale(2 * 993, 2 * 577)
+    solving = importlib.import_module(f"{MODULE}.addon.solving")
+    solving.solve_camera(bpy.context, cam)
+    assert tuple(cam.photo_match.reference.anchor) == pytest.approx((2 * anchor[0], 2 * anchor[1]))
+    assert _angle_deg(_cam_to_world(cam), fspy.cam_to_world) < 0.05
+    station = np.array(cam.matrix_world.translation)
+    assert np.linalg.norm(station - 0.01 * fspy.station) <= 1e-3 * np.linalg.norm(0.01 * fspy.station)
+
+
 def test_a_reference_drawn_anew_drops_fspys_anchor(api, tmp_path):
     """Redrawing the reference with Draw Lines (Mode Reference) measures from the origin again."""
     path = _variant(tmp_path, "room", _with_reference)
