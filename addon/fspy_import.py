@@ -131,14 +131,7 @@ def import_fspy(context, path):
     fspy = converted.camera
     stem = os.path.splitext(os.path.basename(path))[0] or "fSpy"
     placement_scale = scale_to_scene(project, scene)
-    messages = [rpt_(w) for w in converted.warnings]
-    if converted.default_scale_axis is not None:
-        messages.append(
-            rpt_(
-                "The fSpy project has no reference distance: its scale is fSpy's default (the origin 10 "
-                "units in front of the camera), kept as a reference distance of 1 along {axis}"
-            ).format(axis=converted.default_scale_axis.upper())
-        )
+    messages = [rpt_(w) for w in converted.warnings]  # the default scale kept is one of them
     sensor = (
         max(project.sensor.width_mm, project.sensor.height_mm),
         min(project.sensor.width_mm, project.sensor.height_mm),

@@ -35,6 +35,9 @@ from ..closed_forms import fspy_camera, vanishing
 from ..errors import ResectionError
 from ..geometry import image_projection
 
+# The length of the reference that keeps fSpy's default scale (keep_default_scale), in fSpy's units.
+DEFAULT_SCALE_LENGTH = 1.0
+
 
 @dataclass(frozen=True)
 class FspyInput:
@@ -102,14 +105,19 @@ def convert(project, keep_default_scale=False):
             priors["roll"] = {"value": roll_deg(camera.cam_to_world), "sigma": 0.0}
     ref = project.reference
     if ref.axis is None:
+        default = f"fSpy put the origin {fspy_camera.FSPY_DEFAULT_DEPTH:g} units in front of the camera"
         if not keep_default_scale:
             warnings.append(
-                "the fSpy project has no reference distance (fSpy put the origin 10 units in front of the "
-                "camera): add one, or a control point, to give the scale"
+                f"the fSpy project has no reference distance ({default}): add one, or a control point, "
+                "to give the scale"
             )
             return FspyInput(data, tuple(warnings), camera)
         axis = project.vanishing_points[0].axis
         priors["reference"] = _default_scale_reference(camera, axis, priors["origin"]["image"])
+        warnings.append(
+            f"the fSpy project has no reference distance: its scale is fSpy's default ({default}), kept as "
+            f"a reference distance of {DEFAULT_SCALE_LENGTH:g} along {axis.lstrip('-').upper()}"
+        )
         return FspyInput(data, tuple(warnings), camera, axis.lstrip("-"))
     axes = [vl.axis for vl in project.vanishing_points]
     if project.calibration_mode == 1:
@@ -129,7 +137,7 @@ def _default_scale_reference(camera, axis, origin_px):
     """fSpy's default scale as a reference distance: from the origin one unit along ``axis`` (signed
     towards its vanishing point, so the far end stays in front of the camera), seen by fSpy's camera."""
     ends = image_projection.world_to_pixel(
-        np.array([np.zeros(3), vanishing.axis_vector(axis)]),
+        np.array([np.zeros(3), DEFAULT_SCALE_LENGTH * vanishing.axis_vector(axis)]),
         camera.station,
         camera.cam_to_world,
         camera.focal_px,
@@ -141,7 +149,12 @@ def _default_scale_reference(camera, axis, origin_px):
         raise ResectionError(
             f"fSpy's default scale cannot be kept along {axis.upper()}: give the project a reference distance"
         )
-    return {"axis": axis.lstrip("-"), "image": [origin_px, _point(ends[1])], "length": 1.0, "sigma": 0.0}
+    return {
+        "axis": axis.lstrip("-"),
+        "image": [origin_px, _point(ends[1])],
+        "length": DEFAULT_SCALE_LENGTH,
+        "sigma": 0.0,
+    }
 
 
 def input_from_fspy(project, keep_default_scale=False):

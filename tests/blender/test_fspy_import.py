@@ -95,6 +95,16 @@ def test_fspy_projects_give_fspys_camera_then_our_least_squares(api, path):
     assert bpy.context.scene.camera == cam
 
 
+def test_without_a_reference_fspys_scale_is_kept_and_said(api):
+    fspy_import = importlib.import_module(f"{MODULE}.addon.fspy_import")
+    cam, fspy, result, messages = fspy_import.import_fspy(bpy.context, str(DEFAULTS))
+    ref = cam.photo_match.reference
+    assert result is not None and ref.use_distance and not ref.use_anchor
+    assert (ref.axis, ref.length) == ("x", 1.0) and tuple(ref.point_a) == pytest.approx(tuple(ref.origin))
+    assert any("kept as a reference distance of 1 along X" in m for m in messages), messages
+    _check_as_fspy(cam, fspy)
+
+
 def _with_reference(state):
     base = state["calibrationSettingsBase"]
     base["referenceDistanceAxis"] = "zPositive"

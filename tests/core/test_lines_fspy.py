@@ -239,7 +239,11 @@ def test_an_fspy_project_without_a_reference_can_keep_fspys_scale():
     from tests.core.test_vanishing import DEFAULTS
 
     converted = convert(load_fspy(DEFAULTS), keep_default_scale=True)
-    assert converted.default_scale_axis == "x" and not converted.warnings
+    assert converted.default_scale_axis == "x"
+    assert converted.warnings == (
+        "the fSpy project has no reference distance: its scale is fSpy's default (fSpy put the origin 10 "
+        "units in front of the camera), kept as a reference distance of 1 along X",
+    )
     reference = converted.data["priors"]["reference"]
     assert reference["length"] == 1.0 and "anchor" not in reference
     assert reference["image"][0] == converted.data["priors"]["origin"]["image"]
