@@ -323,3 +323,30 @@ def test_one_vanishing_point_with_the_camera_upside_down_to_z_gives_fspys_camera
     data, warnings = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
     assert not warnings and abs(data["priors"]["roll"]["value"]) > 150
     assert_same(solve_json(data), fspy_oracle(s, w, h), tol=1e-8)
+
+
+AXIS_NAMES = ["xPositive", "xNegative", "yPositive", "yNegative", "zPositive", "zNegative"]
+AXIS_PAIRS = [(a, b) for a in AXIS_NAMES for b in AXIS_NAMES if a[0] != b[0]]
+
+
+@pytest.mark.parametrize("mode", ["TwoVanishingPoints", "OneVanishingPoint"])
+@pytest.mark.parametrize(("first", "second"), AXIS_PAIRS)
+def test_every_choice_of_axes_gives_fspys_camera(mode, first, second):
+    """All 24 signed axis pairs fSpy offers, in both modes: fSpy's camera, or (one-point mode with the
+    vanishing point along Z, where a roll about Z fixes nothing) a warning and one clear error."""
+    from core.formats.fspy_file import read_fspy
+    from core.formats.fspy_input import input_from_fspy
+    from tests.core.test_vanishing import pack, png_of_size, synthetic_state
+
+    s, cam = synthetic_state(2, mode=mode, pp_mode="Manual", ref_axis="yPositive")
+    base = s["calibrationSettingsBase"]
+    base["firstVanishingPointAxis"], base["secondVanishingPointAxis"] = first, second
+    w, h = cam.size
+    data, warnings = input_from_fspy(read_fspy(pack(s, png_of_size(w, h))))
+    if mode == "OneVanishingPoint" and first[0] == "z":
+        assert any("second axis" in w for w in warnings)
+        with pytest.raises(ResectionError, match="rotation is undetermined"):
+            solve_json(data)
+        return
+    assert not warnings
+    assert_same(solve_json(data), fspy_oracle(s, w, h), tol=1e-8)
