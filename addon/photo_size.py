@@ -54,6 +54,9 @@ def stale_picks(cam, data):
         priors["origin"]["image"] = [u * sx, v * sy]
     if "reference" in priors:
         priors["reference"]["image"] = [[u * sx, v * sy] for u, v in priors["reference"]["image"]]
+        if "anchor" in priors["reference"]:
+            u, v = priors["reference"]["anchor"]
+            priors["reference"]["anchor"] = [u * sx, v * sy]
     if not pm.use_image_centre:
         data["principal_point"] = [data["principal_point"][0] * sx, data["principal_point"][1] * sy]
     return old, new
@@ -74,7 +77,7 @@ def apply_rescale(cam, rescale):
         line.endpoint_a = (line.endpoint_a[0] * sx, line.endpoint_a[1] * sy)
         line.endpoint_b = (line.endpoint_b[0] * sx, line.endpoint_b[1] * sy)
     ref = pm.reference
-    for name in ("origin", "point_a", "point_b"):
+    for name in ("origin", "point_a", "point_b", "anchor"):
         u, v = getattr(ref, name)
         setattr(ref, name, (u * sx, v * sy))
     pm.principal_point = (pm.principal_point[0] * sx, pm.principal_point[1] * sy)

@@ -211,9 +211,24 @@ class PR_Reference(bpy.types.PropertyGroup):
         precision=2,
         update=_redraw,
     )
+    use_anchor: BoolProperty(
+        name="Anchor",
+        description="The two ends lie on the axis line through the anchor pixel, not through the origin "
+        "(fSpy's reference distance: the anchor is a point of the plane through the origin across the axis)",
+        default=False,
+        update=_redraw,
+    )
+    anchor: FloatVectorProperty(
+        name="Anchor Pixel",
+        description="Where the reference's axis line meets the plane through the origin across the axis, "
+        "in pixels",
+        size=2,
+        precision=2,
+        update=_redraw,
+    )
     axis: EnumProperty(
         name="Axis",
-        description="The axis the reference distance runs along (on the line through the origin)",
+        description="The axis the reference distance runs along (its line passes the origin or the anchor)",
         items=AXES,
         default="x",
         update=_redraw,
@@ -307,6 +322,13 @@ class PR_PhotoMatch(bpy.types.PropertyGroup):
     active_point: IntProperty(name="Active Pair", default=0, update=_redraw)
     lines: CollectionProperty(type=PR_Line)
     active_line: IntProperty(name="Active Line", default=0, update=_redraw)
+    signed_directions: BoolProperty(
+        name="Axis Signs as Drawn",
+        description="Each line's axis, with its sign, runs into the scene towards its vanishing point "
+        "(fSpy's rule, set by Import fSpy): it chooses among the half-turned cameras the lines fit equally. "
+        "Off: the one with world +Z rising in the photo",
+        default=False,
+    )
     new_line_direction: EnumProperty(
         name="New Lines",
         description="The axis of the next line drawn (keys 1, 2, 3 or Shift+X, Y, Z in the Draw Lines tool)",
