@@ -53,7 +53,18 @@ Ctrl+Space and Shift+Home; 40 the Draw Lines tool from the Image Editor's toolba
 Origin (a radio button), a click on the house's corner, Mode Lines; the keys 2, 1, 3 and drags
 (press, moves, release) along the house's Y, X and Z edges; 41 the lines; Mode Reference, a drag along
 X; 42; the Photo Match tab scrolled to the reference's Length, 5 typed; Solve; 43 solved from the lines;
-44 the result box (scrolled down). Phases are listed in Flow.phases.
+44 the result box (scrolled down).
+Phase "bake_texture" (after project_photo): 45 Bake Texture (beside Project Photo) opens its dialog;
+46 Return takes its OK: the baked texture read back where the view sees the walls; 47 Ctrl+Z.
+Phase "lines_reopen": Ctrl+S, Ctrl+O and the same path: 48 the lines as drawn; 49 Solve again.
+Phase "block_again": Ctrl+S, Ctrl+O and the block's path: 50 the block as saved; 51 Solve Block again;
+52 Export Block to COLMAP (its button, the folder typed in the file browser, a name typed); 53 GCP List:
+the coordinate system typed into the browser's options, the name typed; 54 refused (names with
+blanks); a second tie point picked in two photos (55); 56 Measure Tie Points; 57 Ctrl+Z.
+Phase "imports": Ctrl+S; a click on File in the top bar, N (New), G (General): 58 a new file; File, M
+(Import), Up (the last entry), Return: 59 fSpy's file browser, the path typed; 60 the fSpy photo
+match, solved; File, M, Up, Up, Return: 61 COLMAP's, the model's cameras.txt typed; 62 its photo
+matches; 63 Ctrl+Z; 64 Ctrl+Shift+Z. Phases are listed in Flow.phases.
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
@@ -103,6 +114,15 @@ AXIS_KEYS = (("y", "2"), ("x", "1"), ("z", "3"))
 LINES_ORIGIN = (4.0, -3.0, 0.0)
 REFERENCE_ENDS = ((2.0, -3.0, 0.0), (-3.0, -3.0, 0.0))
 REFERENCE_LENGTH = "5"
+# The phase block_again: a second tie point (the ridge 1.5 m left of the first), measured; the block's
+# exports, named in the file browser (the GCP list's coordinate system typed in its options).
+TIE2_WORLD = (-2.5, 0.0, 5.2)
+COLMAP_EXPORT = "block_colmap"
+GCP_NAME = "gcp_list.txt"
+GCP_CRS = "EPSG:32633"
+# The phase imports: the real fSpy project and the COLMAP model run_gui.sh wrote (make_colmap.py).
+FSPY = os.path.join(INPUT, "defaults.fspy")
+COLMAP_MODEL = os.path.join(INPUT, "colmap", "sparse", "0", "cameras.txt")
 SAVED = os.path.join(OUT, "saved")
 SAVE_NAME = "walkthrough.blend"
 POLL = 0.05  # seconds between two looks at the state
@@ -563,9 +583,9 @@ def world_to_screen(world):
     return None if p is None else list(to_screen(window(), region, p.x, p.y))
 
 
-def tie_state():
-    """The new tie point as Blender holds it, or None."""
-    obj = bpy.context.scene.objects.get(TIE)
+def tie_state(name=TIE):
+    """A tie point (the new one unless named) as Blender holds it, or None."""
+    obj = bpy.context.scene.objects.get(name)
     if obj is None:
         return None
     pc = obj.photo_control
@@ -735,6 +755,159 @@ def projection_state():
     return out
 
 
+def baked():
+    """Bake Photo Texture's material is on every slot of the walls."""
+    slots = bpy.context.scene.objects["Walls"].material_slots
+    return bool(slots) and all(s.material and s.material.name == "Baked photo of Walls" for s in slots)
+
+
+def bake_state():
+    """The sample scene as projection_state reads it, with what Bake Photo Texture made."""
+    out = projection_state()
+    walls = bpy.context.scene.objects["Walls"]
+    image = bpy.data.images.get("Walls photo texture")
+    mat = bpy.data.materials.get("Baked photo of Walls")
+    tex = None
+    if mat and mat.node_tree:
+        nodes = [n for n in mat.node_tree.nodes if n.type == "TEX_IMAGE"]
+        tex = nodes[0].image.name if nodes and nodes[0].image else None
+    out.update(
+        {
+            "baked": baked(),
+            "baked_image": None
+            if image is None
+            else {"size": list(image.size), "packed": image.packed_file is not None},
+            "baked_material_image": tex,
+            "uv_maps": [uv.name for uv in walls.data.uv_layers],
+        }
+    )
+    return out
+
+
+BAKE_WINDOW = 5  # pixels each side of the texel and of the photo's pixel: 11 x 11 means
+
+
+def baked_texels(cam, samples):
+    """For the wall samples [x, y, u, v] (wall_samples): [baked colour, photo colour] as means of
+    11 x 11 pixels, then the same as means of 3 x 3: the baked texture where the view ray through
+    (x, y) meets the walls (its UV from the hit triangle's barycentrics, Blender's mathutils), and the
+    photo at (u, v). Colours 0..255."""
+    import numpy as np
+    from mathutils import geometry
+
+    def pixels(image):
+        w, h = image.size
+        buf = np.empty(w * h * 4, dtype=np.float32)
+        image.pixels.foreach_get(buf)
+        return buf.reshape(h, w, 4)[::-1, :, :3]  # rows from the top
+
+    def mean3(img, col, row, r=BAKE_WINDOW):
+        h, w = img.shape[:2]
+        col, row = min(max(col, r), w - 1 - r), min(max(row, r), h - 1 - r)
+        return [
+            round(255 * float(c), 1)
+            for c in img[row - r : row + r + 1, col - r : col + r + 1].mean(axis=(0, 1))
+        ]
+
+    scene = bpy.context.scene
+    walls = scene.objects["Walls"]
+    mat = bpy.data.materials["Baked photo of Walls"]
+    uv_name = next(n.uv_map for n in mat.node_tree.nodes if n.type == "UVMAP")
+    texture = pixels(bpy.data.images["Walls photo texture"])
+    photo = pixels(cam.photo_match.image)
+    th, tw = texture.shape[:2]
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    evaluated = walls.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    out = []
+    try:
+        mesh.calc_loop_triangles()
+        uv = mesh.uv_layers[uv_name].data
+        by_face = {}
+        for tri in mesh.loop_triangles:
+            by_face.setdefault(tri.polygon_index, []).append(tri)
+        inverse = walls.matrix_world.inverted()
+        view, region = view3d_region()
+        rv3d = view.spaces.active.region_3d
+        from bpy_extras import view3d_utils
+
+        for x, y, u, v in samples:
+            xy = (x - region.x, screen_height() - 1 - y - region.y)
+            origin = view3d_utils.region_2d_to_origin_3d(region, rv3d, xy)
+            direction = view3d_utils.region_2d_to_vector_3d(region, rv3d, xy)
+            hit, location, _n, face, obj, _m = scene.ray_cast(depsgraph, origin, direction)
+            if not hit or obj.name != "Walls":
+                continue
+            p = inverse @ location
+            for tri in by_face.get(face, []):
+                a, b, c = (mesh.vertices[i].co for i in tri.vertices)
+                if geometry.intersect_point_tri(p, a, b, c) is None:
+                    continue
+                ua, ub, uc = (uv[k].uv.to_3d() for k in tri.loops)
+                s, t, _ = geometry.barycentric_transform(p, a, b, c, ua, ub, uc)
+                baked_colour = mean3(texture, int(s * tw), int((1.0 - t) * th))
+                out.append(
+                    [
+                        baked_colour,
+                        mean3(photo, int(u), int(v)),
+                        mean3(texture, int(s * tw), int((1.0 - t) * th), 1),
+                        mean3(photo, int(u), int(v), 1),
+                    ]
+                )
+                break
+    finally:
+        evaluated.to_mesh_clear()
+    return out
+
+
+def export_state():
+    """The block with what its exports must hold: the photos' file names, the control points."""
+    out = block_state()
+    scene = bpy.context.scene
+    out.update(
+        {
+            "photo_files": {c.name: bpy.path.basename(c.photo_match.image.filepath) for c in photo_matches()},
+            "controls": {
+                o.name: list(o.matrix_world.translation)
+                for o in scene.objects
+                if o.type == "EMPTY" and o.photo_control.is_control and not o.photo_control.is_tie
+            },
+            "tie_locations": {
+                o.name: list(o.matrix_world.translation)
+                for o in scene.objects
+                if o.type == "EMPTY" and o.photo_control.is_tie and o.photo_control.placed
+            },
+            "files": sorted(
+                os.path.relpath(os.path.join(d, f), SAVED) for d, _, fs in os.walk(SAVED) for f in fs
+            ),
+        }
+    )
+    return out
+
+
+def colmap_state():
+    """The photo matches an import made: poses, lenses, photos, tie points."""
+    out = scene_state()
+    scene = bpy.context.scene
+    ties = [o for o in scene.objects if o.type == "EMPTY" and o.photo_control.is_tie]
+    out.update(
+        {
+            "cameras": {c.name: matrix(c) for c in photo_matches()},
+            "lenses": {c.name: c.data.lens for c in photo_matches()},
+            "lens_groups": {c.name: c.photo_match.lens_group for c in photo_matches()},
+            "colmap_names": {c.name: c.get("photo_resection_colmap_name") for c in photo_matches()},
+            "images": {
+                c.name: [c.photo_match.image.source, list(c.photo_match.image.size)] for c in photo_matches()
+            },
+            "pairs": {c.name: len(c.photo_match.points) for c in photo_matches()},
+            "ties": {o.name: list(o.matrix_world.translation) for o in ties},
+            "ties_placed": sum(o.photo_control.placed for o in ties),
+            "scene_camera": scene.camera.name if scene.camera else None,
+        }
+    )
+    return out
+
+
 def line_tool_mode():
     """The Draw Lines tool's Mode (its operator's properties, as the tool settings show them)."""
     tool = bpy.context.workspace.tools.from_space_image_mode("VIEW", create=False)
@@ -823,6 +996,23 @@ def _unique_rows(pixels):
     return np.unique(pixels, axis=0, return_counts=True)
 
 
+def header_words(shot, box):
+    """(x0, x1) of the words (and icons) drawn on a header in a screenshot, left to right: columns
+    that differ from the header's background, gaps under 5 px joined (the letters of a word)."""
+    left, top, right, bottom = box
+    strip = shot[top + 3 : bottom - 3, left:right]
+    colours, counts = _unique_rows(strip.reshape(-1, 3))
+    bg = colours[counts.argmax()]
+    drawn = (abs(strip - bg).max(axis=2) > 60).any(axis=0)
+    words = []
+    for a, b in runs(drawn, 1):
+        if words and a - words[-1][1] < 5:
+            words[-1] = (words[-1][0], b)
+        else:
+            words.append((a, b))
+    return [(left + a, left + b) for a, b in words]
+
+
 def find_tabs(shot, box, unit):
     """Screen rows of a sidebar's tabs: runs of rows of the tab strip that are not its background."""
     left, top, right, bottom = box
@@ -898,7 +1088,17 @@ class Flow:
 
         PR_GUI_PHASES=block,mesh_point (names, comma-separated) runs only those, from the empty
         scene with the splash closed: for working on a phase, never for the test."""
-        phases = [self.single_photo, self.block, self.mesh_point, self.project_photo, self.draw_lines]
+        phases = [
+            self.single_photo,
+            self.block,
+            self.mesh_point,
+            self.project_photo,
+            self.bake_texture,
+            self.draw_lines,
+            self.lines_reopen,
+            self.block_again,
+            self.imports,
+        ]
         only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
         if not only:
             return phases
@@ -2126,6 +2326,303 @@ class Flow:
             "got": got,
             "true": [list(a)] + ([list(b)] if b is not None else []),
         }
+
+    # --- Phase: Bake Photo Texture on the sample's walls --------------------------------------------
+
+    def bake_texture(self):
+        """After Project Photo's undo: Bake Texture (beside Project Photo), its dialog's OK by Return;
+        the baked texture read back where the view sees the walls; Ctrl+Z.
+        -> 45-bake-dialog, 46-texture-baked, 47-bake-undone"""
+        check(active_name() == "Walls", f"the active object is {active_name()!r}, not the walls")
+        _, ui = self.sidebar()
+        at = yield from self.button(
+            "bpy.ops.resect.bake_photo_texture()", side="right", near=screen_box(window(), ui)[3]
+        )
+        before = bake_state()
+        yield from self.click_still(at)
+        yield 1.0  # the dialog (Size, Photos, OK) opens under the mouse
+        yield from self.screenshot("45-bake-dialog", "the bake dialog", bake_state, bake_click=at)
+        yield from command(f"key {at[0]} {at[1]} Return")  # the dialog's default button: OK
+        yield from wait_until(baked, 120.0, "Bake Photo Texture")
+        cam = bpy.context.scene.camera
+        samples = wall_samples(cam, list(cam.photo_match.image.size))
+        yield from self.screenshot(
+            "46-texture-baked",
+            "the texture baked",
+            bake_state,
+            before=before,
+            samples=samples,
+            texels=baked_texels(cam, samples),
+        )
+        x, y = self.view3d_spot()
+        yield from command(f"key {x} {y} ctrl+z")
+        yield from wait_until(lambda: not baked(), 10.0, "Ctrl+Z to undo the bake")
+        yield from self.screenshot("47-bake-undone", "the bake undone", bake_state, undo_at=[x, y])
+
+    # --- Phase: the lines' photo match after Ctrl+S and Ctrl+O ----------------------------------
+
+    def lines_reopen(self):
+        """Ctrl+S, Ctrl+O and the same file: the drawn lines, origin and reference are back; Solve
+        gives the same camera.                           -> 48-lines-reopened, 49-lines-solved-again"""
+        saved = lines_state()
+        yield from self.open_file(SAMPLE, Geometry().spot())
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"] and photo_matches(),
+            10.0,
+            "the photo's editor reopened",
+        )
+        yield from self.screenshot("48-lines-reopened", "the lines reopened", lines_state, saved=saved)
+        yield from self.scroll_sidebar(-200)
+        solve = yield from self.button("bpy.ops.resect.solve()")
+        stored = photo_camera().photo_match.result_json
+
+        def solved():
+            pm = photo_camera().photo_match
+            return (pm.has_result and pm.result_json != stored) or pm.error
+
+        yield from command(f"click {solve[0]} {solve[1]}")
+        yield from wait_until(solved, 20.0, "Solve after reopening")
+        yield from self.screenshot(
+            "49-lines-solved-again", "solved again", lines_state, solve_click=solve, saved=saved
+        )
+
+    # --- Phase: the block reopened, solved again, exported, a tie point measured -----------------
+
+    def block_again(self):
+        """Ctrl+O the block sample saved by the block phase; Solve Block again (the same cameras);
+        Export Block to COLMAP and to an ODM GCP list through the file browser; a new tie point
+        picked in two photos and Measure Tie Points; Ctrl+Z.
+        -> 50-block-reopened, 51-block-solved-again, 52-colmap-exported, 53-gcp-browser,
+           54-gcp-refused, 55-tie2-second-photo, 56-tie-measured, 57-measure-undone"""
+        if [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            spot = Geometry().spot()
+        else:
+            spot = self.view3d_spot()
+        yield from self.open_file(BLOCK, spot)
+        yield from wait_until(photo_matches, 10.0, "the block reopened")
+        yield from self.screenshot("50-block-reopened", "the block reopened", block_state)
+        reopened = block_state()
+        near = getattr(self, "solve_block_at", [0, None])[1]
+        at = yield from self.button("bpy.ops.resect.solve_block()", side="right", near=near)
+        self.solve_block_at = at
+        last = last_operator()
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(
+            lambda: last_operator() == "RESECT_OT_solve_block" and last != last_operator(),
+            30.0,
+            "Solve Block after reopening",
+        )
+        yield from redraw("solved again")
+        yield from self.screenshot(
+            "51-block-solved-again", "Solve Block again", block_state, before=reopened, solve_block_click=at
+        )
+        # Export Block to COLMAP: the COLMAP button under Measure Tie Points, a folder name typed.
+        at = yield from self.button(
+            "bpy.ops.resect.export_block_colmap()", near=self.solve_block_at[1] + 2 * self.unit
+        )
+        yield from command(f"click {at[0]} {at[1]}")
+        name_at = yield from self.file_browser_save(SAVED, COLMAP_EXPORT, "Export Block to COLMAP")
+        folder = os.path.join(SAVED, COLMAP_EXPORT)
+        yield from self.file_browser_accept(
+            name_at, "Export Block to COLMAP", lambda: os.path.isfile(os.path.join(folder, "points3D.txt"))
+        )
+        yield from self.screenshot(
+            "52-colmap-exported", "exported to COLMAP", export_state, export_click=at, folder=folder
+        )
+        # Export GCP List: the coordinate system typed in the browser's options, then the file name.
+        at = yield from self.button("bpy.ops.resect.export_gcp_list()", side="right", near=at[1])
+        yield from command(f"click {at[0]} {at[1]}")
+        win, area = yield from wait_until(file_browser, 10.0, "the GCP List's file browser")
+        yield from redraw("the GCP List's file browser")
+        props = find_region(area, "TOOL_PROPS")
+        check(props.width > 1, "the file browser shows no options region (TOOL_PROPS)")
+        shot = f"gcp-options-{self.result['probes']}"
+        yield from command(f"grab {shot}")
+        theme = bpy.context.preferences.themes[0].user_interface
+        colour = [round(255 * c) for c in theme.wcol_text.inner[:3]]
+        fields = button_rows(read_raw(shot), screen_box(win, props), self.unit, colour)
+        check(fields, f"no text field in the file browser's options {screen_box(win, props)}")
+        operator = area.spaces.active.active_operator
+        crs_at = list(fields[0])
+        yield from self.click_still(crs_at)  # a click on a text field edits it
+        yield 0.3
+        yield from command(f"type {GCP_CRS}")
+        yield from command(f"key {crs_at[0]} {crs_at[1]} Return")
+        yield from wait_until(lambda: operator.crs == GCP_CRS, 5.0, "the coordinate system typed")
+        name_at = yield from self.file_browser_save(SAVED, GCP_NAME, "Export GCP List", fb=(win, area))
+        yield from redraw("the GCP List's name typed")
+        yield from self.screenshot(
+            "53-gcp-browser",
+            "the GCP List's file browser",
+            export_state,
+            crs_click=crs_at,
+            operator=operator.bl_idname,
+            crs=operator.crs,
+        )
+        # The block sample's control points have blanks in their names, which ODM cannot read: the
+        # export refuses (one report) and writes nothing.
+        yield from self.file_browser_accept(name_at, "Export GCP List", lambda: file_browser() is None)
+        yield 1.0  # the report shows under the mouse
+        yield from self.screenshot(
+            "54-gcp-refused",
+            "the GCP List refused",
+            export_state,
+            export_click=at,
+            gcp_written=os.path.exists(os.path.join(SAVED, GCP_NAME)),
+        )
+        # A new tie point in two photos, then Measure Tie Points with the cameras held.
+        yield from self.show_photo(TIE_PHOTOS[0], None)
+        names = {o.name for o in bpy.context.scene.objects}
+        new_at = yield from self.button(
+            "bpy.ops.resect.new_tie_point()",
+            side="right",
+            split=True,
+            near=getattr(self, "new_tie_at", [0, None])[1],
+        )
+        yield from command(f"click {new_at[0]} {new_at[1]}")
+        new = yield from wait_until(
+            lambda: sorted({o.name for o in bpy.context.scene.objects} - names), 10.0, "New Tie Point"
+        )
+        tie2 = new[0]
+        self.new_tie_at = new_at
+        yield from self.pick(None, tie2, true_pixel(TIE_PHOTOS[0], TIE2_WORLD))
+        yield from self.show_photo(TIE_PHOTOS[1], None)
+        yield from self.choose_by_filter(tie2)
+        yield from self.pick(
+            "55-tie2-second-photo",
+            tie2,
+            true_pixel(TIE_PHOTOS[1], TIE2_WORLD),
+            state=lambda: block_state() | {"tie2": tie_state(tie2)},
+        )
+        before = block_state() | {"tie2": tie_state(tie2)}
+        at = yield from self.button(
+            "bpy.ops.resect.measure_tie_points()", near=self.solve_block_at[1] + self.unit
+        )
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(lambda: tie_state(tie2)["placed"], 20.0, "Measure Tie Points")
+        yield from redraw("measured")
+        yield from self.screenshot(
+            "56-tie-measured",
+            "the new tie point measured",
+            lambda: block_state() | {"tie2": tie_state(tie2)},
+            measure_click=at,
+            before=before,
+        )
+        yield from command(f"key {at[0]} {at[1]} ctrl+z")
+        yield from wait_until(lambda: not tie_state(tie2)["placed"], 10.0, "Ctrl+Z to undo Measure")
+        yield from redraw("measure undone")
+        yield from self.screenshot(
+            "57-measure-undone", "Measure undone", lambda: block_state() | {"tie2": tie_state(tie2)}
+        )
+
+    def file_browser_save(self, folder, name, what, fb=None):
+        """In a file browser to save into: Ctrl+L and the folder typed, then a click on the file name
+        field, the name typed. Returns the screen point of the name field."""
+        win, area = fb or (yield from wait_until(file_browser, 10.0, f"the file browser ({what})"))
+        yield from redraw(f"the file browser ({what})")
+        x, y = [round(v) for v in to_screen(win, find_region(area, "WINDOW"), 200, 200)]
+        yield from command(f"key {x} {y} ctrl+l")
+        yield 0.3
+        yield from command(f"type {folder}/")
+        yield from command(f"key {x} {y} Return")
+        params = area.spaces.active.params
+        yield from wait_until(
+            lambda: os.path.normpath(params.directory.decode()) == os.path.normpath(folder),
+            10.0,
+            f"the folder ({what})",
+        )
+        execute = find_region(area, "EXECUTE")
+        fx, fy = [round(v) for v in to_screen(win, execute, execute.width * 0.3, execute.height / 2)]
+        yield from command(f"click {fx} {fy}")  # a click on a text field edits it
+        yield 0.3
+        yield from command(f"key {fx} {fy} ctrl+a")
+        yield from command(f"type {name}")
+        yield from command(f"key {fx} {fy} Return")
+        yield from wait_until(lambda: params.filename == name, 10.0, f"the file name ({what})")
+        return [fx, fy]
+
+    # --- Phase: File > New, then File > Import of an fSpy project and of a COLMAP model -----------
+
+    def imports(self):
+        """Ctrl+S; File > New > General; File > Import > fSpy Project, the path typed; File > Import >
+        COLMAP Model, the path typed; Ctrl+Z and Ctrl+Shift+Z.
+        -> 58-new-file, 59-fspy-browser, 60-fspy-imported, 61-colmap-browser, 62-colmap-imported,
+           63-colmap-undone, 64-colmap-redone"""
+        if bpy.data.filepath:
+            x, y = (
+                self.view3d_spot()
+                if [a for a in window().screen.areas if a.type == "VIEW_3D"]
+                else (Geometry().spot())
+            )
+            yield from command(f"key {x} {y} ctrl+s")
+            yield from wait_until(lambda: not bpy.data.is_dirty, 10.0, "Ctrl+S to save")
+        loads = _loads["n"]
+        menu = yield from self.file_menu(["n", "g"])  # New (its accelerator), then General
+        yield from wait_until(lambda: _loads["n"] > loads, 20.0, "File > New > General")
+        yield from wait_until(lambda: not bpy.data.filepath and not photo_matches(), 10.0, "a new file")
+        yield 0.5
+        yield from self.screenshot("58-new-file", "a new file", scene_state, menu=menu)
+        # File > Import (its accelerator M: I is Save Incremental's): ours are the submenu's last two
+        # entries (the add-on appends them): Up from the bottom, Return; the file browser's operator
+        # says which it opened.
+        menu = yield from self.file_menu(["m", "Up", "Return"])
+        win, area, spot = yield from self.file_browser_open(FSPY, "Import fSpy Project")
+        operator = area.spaces.active.active_operator.bl_idname
+        yield from self.screenshot(
+            "59-fspy-browser", "the fSpy file typed", scene_state, menu=menu, operator=operator
+        )
+        yield from self.file_browser_accept(spot, "Import fSpy Project", photo_matches)
+        yield from wait_until(
+            lambda: (
+                [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]
+                and photo_camera().photo_match.has_result
+            ),
+            20.0,
+            "the fSpy photo shown and solved",
+        )
+        yield from redraw("fSpy imported")
+        self.fspy_camera = photo_camera().name
+        yield from self.screenshot("60-fspy-imported", "fSpy imported", lines_state)
+        menu = yield from self.file_menu(["m", "Up", "Up", "Return"])
+        win, area, spot = yield from self.file_browser_open(COLMAP_MODEL, "Import COLMAP Model")
+        operator = area.spaces.active.active_operator.bl_idname
+        yield from self.screenshot(
+            "61-colmap-browser", "the COLMAP model typed", scene_state, menu=menu, operator=operator
+        )
+        yield from self.file_browser_accept(spot, "Import COLMAP Model", lambda: len(photo_matches()) > 1)
+        yield from redraw("COLMAP imported")
+        yield from self.screenshot("62-colmap-imported", "COLMAP imported", colmap_state)
+        x, y = self.view3d_spot()
+        yield from command(f"key {x} {y} ctrl+z")
+        yield from wait_until(lambda: len(photo_matches()) == 1, 10.0, "Ctrl+Z to undo the import")
+        yield from self.screenshot("63-colmap-undone", "the import undone", colmap_state, keys_at=[x, y])
+        yield from command(f"key {x} {y} ctrl+shift+z")
+        yield from wait_until(lambda: len(photo_matches()) > 1, 10.0, "Ctrl+Shift+Z to redo it")
+        yield from redraw("redone")
+        yield from self.screenshot("64-colmap-redone", "the import redone", colmap_state, keys_at=[x, y])
+
+    def file_menu(self, keys):
+        """A click on File in the top bar (found in a screenshot of the strip above the screen's
+        areas: the second word, after Blender's logo), then `keys` pressed one by one in its menus."""
+        win = window()
+        # The top bar is a global area, not one of the screen's: it is the strip above them.
+        box = [0, 0, win.width, screen_height() - max(a.y + a.height for a in win.screen.areas)]
+        shot = f"topbar-{self.result['probes']}"
+        self.result["probes"] += 1
+        yield from redraw("before finding the File menu")
+        yield from command(f"grab {shot}")
+        words = header_words(read_raw(shot), box)
+        check(len(words) >= 3, f"the top bar {box} shows {words}, not the logo and the menus")
+        width = text_width("File", 11.0 * bpy.context.preferences.system.ui_scale)
+        x0, x1 = words[1]
+        check(abs((x1 - x0) - width) < 8, f"the top bar's second word {words[1]} is not File ({width} px)")
+        at = [(x0 + x1) // 2, (box[1] + box[3]) // 2]
+        yield from self.click_still(at)
+        yield 0.6
+        for key in keys:
+            yield from command(f"key {at[0]} {at[1]} {key}")
+            yield 0.6
+        return {"file_click": at, "words": words, "keys": keys}
 
 
 def editor():

@@ -70,6 +70,19 @@ open('$OUT/input/' + bpy.path.basename(image.filepath), 'wb').write(image.packed
 cut -d, -f1-4 examples/house_points.csv >"$OUT/input/control_points.csv"
 cp sample_blend/block.blend "$OUT/input/block.blend"  # the block phase opens it (Ctrl+O)
 cp "$SAMPLE" "$OUT/input/sample.blend"  # the project_photo phase opens it (Ctrl+O)
+# The imports phase's files: the real fSpy project (tests/data/fspy: fSpy's own defaults.fspy) and a
+# COLMAP text model of the block sample's true cameras (tests/gui/make_colmap.py, the core's writer)
+# with the block's photos in COLMAP's layout (colmap/images beside colmap/sparse/0).
+cp tests/data/fspy/defaults.fspy "$OUT/input/defaults.fspy"
+python3 tests/gui/make_colmap.py "$OUT/input/colmap" >"$OUT/colmap.log" 2>&1 ||
+    { cat "$OUT/colmap.log" >&2; log "writing the COLMAP model failed"; exit 1; }
+mkdir -p "$OUT/input/colmap/images"
+blender -b "$OUT/input/block.blend" --python-expr "
+import bpy
+for image in bpy.data.images:
+    if image.packed_file:
+        open('$OUT/input/colmap/images/' + bpy.path.basename(image.filepath), 'wb').write(image.packed_file.data)
+" >"$OUT/prepare-block.log" 2>&1 || { cat "$OUT/prepare-block.log" >&2; log "extracting the block's photos failed"; exit 1; }
 log "prepared $(ls "$OUT/input" | tr '\n' ' ')"
 # A new empty scene: no file opened, and no startup file in this run's user folders (factory startup).
 xvfb-run -a -s '-screen 0 1600x900x24' \

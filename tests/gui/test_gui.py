@@ -76,7 +76,33 @@ STEPS = [
     "42-reference",
     "43-lines-solved",
     "44-lines-result",
+    # Phase "bake_texture" (runs after project_photo, before draw_lines): Bake Photo Texture.
+    "45-bake-dialog",
+    "46-texture-baked",
+    "47-bake-undone",
+    # Phase "lines_reopen": the lines' photo match after Ctrl+S and Ctrl+O, solved again.
+    "48-lines-reopened",
+    "49-lines-solved-again",
+    # Phase "block_again": the block reopened and solved again, its exports, Measure Tie Points.
+    "50-block-reopened",
+    "51-block-solved-again",
+    "52-colmap-exported",
+    "53-gcp-browser",
+    "54-gcp-refused",
+    "55-tie2-second-photo",
+    "56-tie-measured",
+    "57-measure-undone",
+    # Phase "imports": File > New, File > Import of an fSpy project and of a COLMAP model.
+    "58-new-file",
+    "59-fspy-browser",
+    "60-fspy-imported",
+    "61-colmap-browser",
+    "62-colmap-imported",
+    "63-colmap-undone",
+    "64-colmap-redone",
 ]
+# The order they are taken in (bake_texture's come between project_photo's and draw_lines').
+RUN_ORDER = STEPS[:39] + STEPS[44:47] + STEPS[39:44] + STEPS[47:]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
 TIMEOUT = 1200  # seconds, a safety net only; a run takes 5-7 min after the chroot is built (once)
 TOOL = "photo_resection.pick_points"
@@ -188,7 +214,7 @@ def fits(message):
 
 def test_every_step_ran_in_order(run):
     timings = run["result"]["timings"]
-    steps = [timings[s] for s in ["started", *STEPS, "end"]]
+    steps = [timings[s] for s in ["started", *RUN_ORDER, "end"]]
     assert steps == sorted(steps), timings
 
 
@@ -718,3 +744,283 @@ def test_the_result_box_says_what_fixed_what(run):
     for words in state["constraints"]:
         assert words in state["details"]
     assert sum(line.startswith("line L") for line in state["details"]) == 8
+
+
+# --- Phase "bake_texture": Bake Photo Texture on the sample's walls ----------------------------------
+
+BAKED = "Baked photo of Walls"  # bake_texture names the material and the image after the mesh
+
+
+def test_bake_texture_asks_for_its_settings_then_bakes_the_photo_onto_the_walls(run):
+    dialog, state, undone = (
+        run["states"][s] for s in ("45-bake-dialog", "46-texture-baked", "47-bake-undone")
+    )
+    # The button opened a dialog (Size, Photos, OK): nothing baked until its OK (Return).
+    assert dialog["baked"] is False and dialog["baked_image"] is None
+    assert dialog["slots"]["Walls"] == [["DATA", "Brick"]]
+    assert state["last_operator"] == "RESECT_OT_bake_photo_texture" and state["baked"]
+    # The image at the dialog's default size, packed into the .blend, shown by the material.
+    assert state["baked_image"] == {"size": [2048, 2048], "packed": True}
+    assert state["baked_material_image"] == "Walls photo texture"
+    assert state["slots"]["Walls"] == [["OBJECT", BAKED]]
+    assert all(slots == dialog["slots"][n] for n, slots in state["slots"].items() if n != "Walls")
+    # Where the view (through the camera) meets the walls, the texture holds the photo's colour
+    # there (the largest channel difference, of 0..255, median over the points): measured 3.8 for
+    # 11 x 11 means. At 3 x 3 px (bricks, mortar, frames) the texture follows the photo at the same
+    # point much closer than the photo at the other points (measured 16.7 against 27.9).
+    texels = state["texels"]
+    assert len(texels) > 100
+
+    def median(pairs):
+        errors = sorted(max(abs(a - b) for a, b in zip(t, p)) for t, p in pairs)
+        return errors[len(errors) // 2]
+
+    assert median((t[0], t[1]) for t in texels) < 6.0
+    same = median((t[2], t[3]) for t in texels)
+    other = median((a[2], b[3]) for a, b in zip(texels, texels[7:]))
+    assert same < 0.8 * other, (same, other)
+    # Ctrl+Z: the walls' own material back, the baked material's slot gone.
+    assert undone["baked"] is False and undone["slots"]["Walls"] == [["DATA", "Brick"]]
+
+
+# --- Phase "lines_reopen": the lines' photo match after Ctrl+S and Ctrl+O ----------------------------
+
+
+def test_the_drawn_lines_survive_reopening_and_solve_gives_the_same_camera(run):
+    solved, reopened, again = (
+        run["states"][s] for s in ("44-lines-result", "48-lines-reopened", "49-lines-solved-again")
+    )
+    saved = reopened["saved"]
+    assert reopened["filepath"] == str(OUT / "input" / "sample.blend")
+    assert saved["camera"] == reopened["camera"] == "house_photo Camera.001"
+    # The lines, their axes, the origin and the reference distance, as drawn and typed.
+    assert reopened["lines"] == saved["lines"] == solved["lines"] and len(reopened["lines"]) == 8
+    assert reopened["reference"] == saved["reference"] and reopened["reference"]["length"] == 5.0
+    assert reopened["camera_matrix"] == saved["camera_matrix"]
+    assert reopened["active_tool"] == LINE_TOOL
+    # Solve again: the same camera (measured 0 difference: the same data, the same solve).
+    assert again["last_operator"] == "RESECT_OT_solve" and again["error"] == ""
+    assert again["lines_used"] == 8
+    assert _max_diff(again["camera_matrix"], saved["camera_matrix"]) < 1e-5
+    assert again["focal_px"] == pytest.approx(saved["focal_px"], rel=1e-6)
+
+
+# --- Phase "block_again": the block reopened, solved again, exported, a tie point measured ------------
+
+TIE2_WORLD = (-2.5, 0.0, 5.2)  # driver.TIE2_WORLD: where the clicks put the second tie point
+GCP_CRS = "EPSG:32633"  # driver.GCP_CRS: typed into the file browser's options
+
+
+def _quaternion_matrix(w, x, y, z):
+    """Rotation matrix of a unit quaternion (Hamilton, COLMAP's QW QX QY QZ)."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _read_colmap(folder):
+    """COLMAP's text model read here, independently of the add-on: cameras, images (name -> camera
+    centre, cam_to_world in Blender's camera axes, 2D points), 3D points (id -> xyz)."""
+
+    def rows(name):
+        lines = (folder / name).read_text().splitlines()
+        return [line.split() for line in lines if line.strip() and not line.startswith("#")]
+
+    cameras = {
+        int(r[0]): (r[1], int(r[2]), int(r[3]), [float(v) for v in r[4:]]) for r in rows("cameras.txt")
+    }
+    images, image_rows = {}, rows("images.txt")
+    for head, points in zip(image_rows[::2], image_rows[1::2]):
+        qw, qx, qy, qz, tx, ty, tz = (float(v) for v in head[1:8])
+        world_to_cv = _quaternion_matrix(qw, qx, qy, qz)
+        centre = -world_to_cv.T @ np.array([tx, ty, tz])
+        cam_to_world = world_to_cv.T @ np.diag([1.0, -1.0, -1.0])  # OpenCV's y down, z forward
+        xys = [(float(points[k]), float(points[k + 1]), int(points[k + 2])) for k in range(0, len(points), 3)]
+        images[head[9]] = {"camera": int(head[8]), "centre": centre, "rotation": cam_to_world, "points": xys}
+    points = {int(r[0]): [float(v) for v in r[1:4]] for r in rows("points3D.txt")}
+    return cameras, images, points
+
+
+def test_the_block_reopened_and_solved_again_gives_the_same_cameras(run):
+    saved, reopened, again = (
+        run["states"][s] for s in ("36-placed-on-mesh", "50-block-reopened", "51-block-solved-again")
+    )
+    assert reopened["filepath"] == str(OUT / "input" / "block.blend")
+    # As saved: the solved cameras, the tie point, the control point placed on the mesh.
+    assert reopened["cameras"] == saved["cameras"] and reopened["lenses"] == saved["lenses"]
+    assert reopened["tie"]["location"] == saved["tie"]["location"] and reopened["tie"]["placed"]
+    assert "Walls.001" in reopened["control_points"]
+    assert again["last_operator"] == "RESECT_OT_solve_block"
+    # Solve Block from the solved block: the same cameras and tie point (measured: no difference).
+    assert sorted(again["cameras"]) == sorted(reopened["cameras"]) and len(again["cameras"]) == 7
+    for name, m in again["cameras"].items():
+        assert _max_diff(m, reopened["cameras"][name]) < 1e-5, name
+    assert again["lenses"] == pytest.approx(reopened["lenses"], abs=1e-4)
+    assert math.dist(again["tie"]["location"], reopened["tie"]["location"]) < 1e-4
+
+
+def test_export_block_to_colmap_writes_the_cameras_and_tie_points(run):
+    state = run["states"]["52-colmap-exported"]
+    folder = OUT / "saved" / "block_colmap"
+    assert sorted(p.name for p in folder.iterdir()) == ["cameras.txt", "images.txt", "points3D.txt"]
+    cameras, images, points = _read_colmap(folder)
+    truth = _block_truth()
+    # One camera: the block's one lens, solved (measured 23.96 mm for the true 24 at 36 mm width).
+    assert len(cameras) == 1
+    model, width, height, params = cameras[1]
+    assert (width, height) == (640, 480) and model in ("SIMPLE_PINHOLE", "SIMPLE_RADIAL", "FULL_OPENCV")
+    assert params[0] == pytest.approx(state["lenses"]["Front"] / 36.0 * 640, rel=1e-4)
+    # The seven photos by their file names, each where its camera is in the scene.
+    assert sorted(images) == sorted(state["photo_files"].values()) and len(images) == 7
+    for cam, file_name in state["photo_files"].items():
+        m = np.array(state["cameras"][cam])
+        image = images[file_name]
+        assert np.abs(image["centre"] - m[:3, 3]).max() < 1e-4, cam
+        assert np.abs(image["rotation"] - m[:3, :3]).max() < 1e-4, cam
+        assert math.dist(image["centre"], truth.true_cameras()[cam]["location"]) < 0.2, cam
+    # Every placed tie point and every picked control point (make_block.CONTROL; the one placed on
+    # the mesh has no pick, so no track) at its position in the scene; the new tie point among them.
+    assert len(points) == len(state["tie_locations"]) + len(truth.CONTROL) and len(points) >= 59
+    known = [*state["tie_locations"].values(), *(state["controls"][n] for n in truth.CONTROL)]
+    for xyz in points.values():
+        assert min(math.dist(xyz, k) for k in known) < 1e-4, xyz
+    tie = state["tie"]["location"]
+    assert min(math.dist(tie, p) for p in points.values()) < 1e-4
+    # The tracks: each photo's 2D points that name a 3D point name one that is written.
+    assert all(pid == -1 or pid in points for image in images.values() for _, _, pid in image["points"])
+
+
+def test_export_gcp_list_takes_the_typed_coordinate_system_and_refuses_blanks_in_names(run):
+    colmap, browser, state = (
+        run["states"][s] for s in ("52-colmap-exported", "53-gcp-browser", "54-gcp-refused")
+    )
+    # The coordinate system typed into the file browser's options reached the operator.
+    assert browser["operator"] == "RESECT_OT_export_gcp_list" and browser["crs"] == GCP_CRS
+    assert browser["windows"] == 2
+    # The block sample's control points are named with blanks ("Wall FL base"), which ODM's
+    # gcp_list.txt cannot hold: the export refuses (its report names the point) and writes nothing.
+    assert any(" " in name for name in state["controls"])
+    assert state["windows"] == 1 and state["gcp_written"] is False
+    assert state["files"] == colmap["files"] and not (OUT / "saved" / "gcp_list.txt").exists()
+    assert state["cameras"] == colmap["cameras"] and state["controls"] == colmap["controls"]
+
+
+def test_measure_tie_points_places_a_new_tie_point_with_the_cameras_held(run):
+    picked, state, undone = (
+        run["states"][s] for s in ("55-tie2-second-photo", "56-tie-measured", "57-measure-undone")
+    )
+    before = state["before"]
+    name = picked["control_point"]
+    assert name.startswith("Tie.") and picked["tie2"]["is_tie"] and not picked["tie2"]["placed"]
+    _check_pick(picked, 2.0)
+    assert sorted(picked["tie2"]["in_photos"]) == ["Front", "Front left"]
+    assert state["last_operator"] == "RESECT_OT_measure_tie_points"
+    tie2 = state["tie2"]
+    # Where the two clicks were aimed (the cameras 0.03-0.1 m from the truth), with standard errors.
+    assert tie2["placed"] and math.dist(tie2["location"], TIE2_WORLD) < 0.15
+    assert all(0.0 < e < 0.1 for e in tie2["std_error"])
+    assert state["cameras"] == before["cameras"] and state["lenses"] == before["lenses"]  # held
+    # Ctrl+Z: the tie point unplaced again, where it was.
+    assert undone["tie2"]["placed"] is False and undone["tie2"]["location"] == before["tie2"]["location"]
+    assert undone["cameras"] == before["cameras"]
+
+
+# --- Phase "imports": File > New, File > Import of an fSpy project and of a COLMAP model --------------
+
+
+def _fspy_file(path):
+    """(state JSON, image size) of an .fspy file, read here: "fspy", u32 version, JSON size, image
+    size, the JSON, then the image (a PNG: its IHDR gives the size)."""
+    data = path.read_bytes()
+    assert data[:4] == b"fspy"
+    _, json_size, _ = struct.unpack("<III", data[4:16])
+    image = data[16 + json_size :]
+    assert image[:8] == b"\x89PNG\r\n\x1a\n"
+    return json.loads(data[16 : 16 + json_size]), struct.unpack(">II", image[16:24])
+
+
+def test_file_new_general_gives_a_new_scene(run):
+    state = run["states"]["58-new-file"]
+    assert state["menu"]["keys"] == ["n", "g"]
+    x0, x1 = state["menu"]["words"][1]
+    assert x0 <= state["menu"]["file_click"][0] <= x1  # the click was on File
+    assert state["filepath"] == "" and state["objects"] == ["Camera", "Cube", "Light"]
+    assert state["photo_matches"] == [] and state["windows"] == 1
+
+
+def test_file_import_fspy_gives_a_photo_match_on_fspys_lines_solved(run):
+    browser, state = run["states"]["59-fspy-browser"], run["states"]["60-fspy-imported"]
+    assert browser["operator"] == "RESECT_OT_import_fspy" and browser["photo_matches"] == []
+    fspy, size = _fspy_file(OUT / "input" / "defaults.fspy")
+    assert state["photo_matches"] == ["defaults Camera"] and state["camera"] == "defaults Camera"
+    assert state["image_shown"] == state["photo"] and state["geometry"]["image_size"] == list(size)
+    assert state["has_result"] and state["error"] == ""
+    # fSpy's two segments per vanishing point, in pixels (fSpy keeps them relative to the image).
+    vps = (
+        fspy["controlPointsStateBase"]["firstVanishingPoint"],
+        fspy["controlPointsState2VP"]["secondVanishingPoint"],
+    )
+    axes = [
+        fspy["calibrationSettingsBase"][k][0] for k in ("firstVanishingPointAxis", "secondVanishingPointAxis")
+    ]
+    expected = [
+        (axis, [[p["x"] * size[0], p["y"] * size[1]] for p in segment])
+        for axis, vp in zip(axes, vps)
+        for segment in vp["lineSegments"]
+    ]
+    assert [line["direction"] for line in state["lines"]] == [axis for axis, _ in expected]
+    for line, (_, ends) in zip(state["lines"], expected, strict=True):
+        assert math.dist(line["a"], ends[0]) < 1e-3 and math.dist(line["b"], ends[1]) < 1e-3
+    origin = fspy["controlPointsStateBase"]["origin"]
+    assert state["reference"]["use_origin"]
+    assert math.dist(state["reference"]["origin"], [origin["x"] * size[0], origin["y"] * size[1]]) < 1e-3
+    # The solved camera sees each world axis vanish where its two segments meet: each segment points
+    # at the vanishing point of its axis (measured: 0.0000 degrees off).
+    rot = np.array(state["camera_matrix"])[:3, :3]  # cam_to_world, Blender's camera looks down -z
+    f, (u0, v0) = state["focal_px"], state["principal_point"]
+    for line in state["lines"]:
+        x, y, z = rot.T @ np.eye(3)["xyz".index(line["direction"])]
+        vp = np.array([u0 * -z + f * x, v0 * -z - f * y])  # homogeneous, weight -z
+        a, b = np.array(line["a"]), np.array(line["b"])
+        towards = vp - (-z) * (a + b) / 2
+        cos = abs(np.dot(b - a, towards)) / (np.linalg.norm(b - a) * np.linalg.norm(towards))
+        assert math.degrees(math.acos(min(1.0, cos))) < 0.05, line
+
+
+def test_file_import_colmap_model_places_each_image_at_its_pose_and_undo_removes_it(run):
+    browser, state, undone, redone = (
+        run["states"][s]
+        for s in ("61-colmap-browser", "62-colmap-imported", "63-colmap-undone", "64-colmap-redone")
+    )
+    assert browser["operator"] == "RESECT_OT_import_colmap"
+    assert browser["photo_matches"] == ["defaults Camera"]
+    cameras, images, points = _read_colmap(OUT / "input" / "colmap" / "sparse" / "0")
+    truth = _block_truth()
+    new = {c: n for c, n in state["colmap_names"].items() if n is not None}
+    assert sorted(new.values()) == sorted(images) and len(new) == 7
+    for cam, file_name in new.items():
+        image = images[file_name]
+        m = np.array(state["cameras"][cam])
+        # At COLMAP's pose (float32 in Blender) ...
+        assert np.abs(m[:3, 3] - image["centre"]).max() < 1e-4, cam
+        assert np.abs(m[:3, :3] - image["rotation"]).max() < 1e-5, cam
+        # ... which is the block's true camera (what make_colmap.py wrote)
+        true = next(t for n, t in truth.true_cameras().items() if truth.photo_name(n) == file_name)
+        assert math.dist(m[:3, 3], true["location"]) < 1e-4, cam
+        assert state["lenses"][cam] == pytest.approx(truth.LENS_MM, abs=1e-3)
+        assert state["lens_groups"][cam] == "COLMAP camera 1"
+        assert state["images"][cam] == ["FILE", [640, 480]]  # the photo found in images/
+        assert state["pairs"][cam] == sum(1 for _, _, pid in image["points"] if pid != -1)
+    # A tie point per 3D point, at its position.
+    assert len(state["ties"]) == state["ties_placed"] == len(points)
+    for xyz in points.values():
+        assert min(math.dist(xyz, t) for t in state["ties"].values()) < 1e-5
+    # Ctrl+Z: only the fSpy photo match left; Ctrl+Shift+Z: the import back.
+    assert undone["photo_matches"] == ["defaults Camera"] and undone["ties"] == {}
+    assert redone["cameras"] == state["cameras"] and redone["ties"] == state["ties"]
