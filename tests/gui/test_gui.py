@@ -922,7 +922,7 @@ def test_measure_tie_points_places_a_new_tie_point_with_the_cameras_held(run):
     assert sorted(picked["tie2"]["in_photos"]) == ["Front", "Front left"]
     assert state["last_operator"] == "RESECT_OT_measure_tie_points"
     tie2 = state["tie2"]
-    # Where the two clicks were aimed (the cameras 0.03-0.1 m from the truth), with standard errors.
+    # Where the two clicks were aimed (measured 0.010 m off), with standard errors (0.008-0.017 m).
     assert tie2["placed"] and math.dist(tie2["location"], TIE2_WORLD) < 0.15
     assert all(0.0 < e < 0.1 for e in tie2["std_error"])
     assert state["cameras"] == before["cameras"] and state["lenses"] == before["lenses"]  # held
@@ -981,7 +981,7 @@ def test_file_import_fspy_gives_a_photo_match_on_fspys_lines_solved(run):
     assert state["reference"]["use_origin"]
     assert math.dist(state["reference"]["origin"], [origin["x"] * size[0], origin["y"] * size[1]]) < 1e-3
     # The solved camera sees each world axis vanish where its two segments meet: each segment points
-    # at the vanishing point of its axis (measured: 0.0000 degrees off).
+    # at the vanishing point of its axis (measured: 1.4e-5 degrees off at most).
     rot = np.array(state["camera_matrix"])[:3, :3]  # cam_to_world, Blender's camera looks down -z
     f, (u0, v0) = state["focal_px"], state["principal_point"]
     for line in state["lines"]:
