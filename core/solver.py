@@ -193,7 +193,8 @@ def solve_bounded(problem: Problem, give_up_rms) -> Solution:
     if len(checks):
         cv = residuals[checks]
         check_rms = float(np.sqrt(np.nansum(cv * cv) / len(checks)))
-    flags = ["check" if problem.check[i] else None for i in range(len(problem.names))]
+    check = problem.check.tolist()
+    flags = ["check" if check[i] else None for i in range(len(problem.names))]
     for i in outliers:
         flags[i] = "outlier"
     if not fit.converged:

@@ -93,6 +93,8 @@ def check_values(problem):
             f"point {name_list(np.asarray(names, dtype=object)[bad])}: the weight must be a positive "
             f"number up to {MAX_COORDINATE:g} (to leave a point out, disable it)"
         )
+    if len(set(names)) == len(names):
+        return
     seen = {}
     for name in names:
         if name in seen:
@@ -100,11 +102,18 @@ def check_values(problem):
         seen[name] = True
 
 
+def _generic_direction(dim):
+    direction = np.linspace(1.0, 1.7, dim)
+    return direction / np.linalg.norm(direction)
+
+
+# The sort directions of _close_pairs for world (3-D) and image (2-D) points, computed once.
+_DIRECTIONS = {dim: _generic_direction(dim) for dim in (2, 3)}
+
+
 def _close_pairs(points, tolerance):
     """Pairs of points closer than tolerance (neighbours in a sort along a generic direction)."""
-    direction = np.linspace(1.0, 1.7, points.shape[1])
-    direction /= np.linalg.norm(direction)
-    order = np.argsort(points @ direction)
+    order = np.argsort(points @ _DIRECTIONS[points.shape[1]])
     pairs = []
     for gap in (1, 2):
         a, b = order[:-gap], order[gap:]
@@ -114,13 +123,18 @@ def _close_pairs(points, tolerance):
     return pairs
 
 
+def _mean(a):
+    """a.mean(axis=0), the same sum and division, without the wrapper's cost."""
+    return np.add.reduce(a, axis=0) / len(a)
+
+
 def check_geometry(problem, have_initial, active=None):
     """Enough enabled points; no coincident or collinear control, no coincident image points.
 
     `active` (default: the enabled points) are the points that enter the solve: not check points.
     """
     idx = np.flatnonzero(problem.enabled if active is None else active)
-    names = [problem.names[i] for i in idx]
+    names = [problem.names[i] for i in idx.tolist()]
     n = len(idx)
     need = 3 if have_initial else 4
     if n < need:
@@ -131,14 +145,14 @@ def check_geometry(problem, have_initial, active=None):
             hint += ", or give an initial approximation to solve from three"
         raise ResectionError(f"{need} enabled points are needed to find the camera, got {n}{listed}: {hint}")
     world = problem.points_world[idx]
-    centred = world - world.mean(axis=0)
+    centred = world - _mean(world)
     spread = float(np.max(np.abs(centred)))
     if 0.0 < spread < MIN_SPREAD:
         raise ResectionError(
             f"the world coordinates of {name_list(names)} differ by at most {spread:.3g}: too small, at "
             "the edge of double precision; give them in other units (e.g. metres)"
         )
-    size = float(np.sqrt(np.mean(np.sum(centred**2, axis=1))))
+    size = float(np.sqrt(_mean(np.add.reduce(centred * centred, axis=1))))
     for i, j in _close_pairs(world, COINCIDENT * max(size, 1e-300)):
         raise ResectionError(
             f"points {names[i]} and {names[j]} have the same world coordinates: "
@@ -151,7 +165,8 @@ def check_geometry(problem, have_initial, active=None):
             "it undetermined: add a point off that line"
         )
     photo = problem.points_photo[idx]
-    photo_spread = float(np.max(np.abs(photo - photo.mean(axis=0))))
+    img_centred = photo - _mean(photo)
+    photo_spread = float(np.max(np.abs(img_centred)))
     if 0.0 < photo_spread < MIN_SPREAD:
         raise ResectionError(
             f"the image coordinates of {name_list(names)} differ by at most {photo_spread:.3g}: too small, "
@@ -166,8 +181,7 @@ def check_geometry(problem, have_initial, active=None):
                 f"the focal length {problem.principal_distance:g} is far too small for image points "
                 f"{reach:g} image units from the principal point: check its units"
             )
-    img_centred = photo - photo.mean(axis=0)
-    img_size = float(np.sqrt(np.mean(np.sum(img_centred**2, axis=1))))
+    img_size = float(np.sqrt(_mean(np.add.reduce(img_centred * img_centred, axis=1))))
     c = problem.principal_distance
     if c is not None and 0.0 < photo_spread <= COINCIDENT * c:
         raise ResectionError(

@@ -71,7 +71,7 @@ def normal_equations(jac, w2, v=None):
 
 def weighted_cost(v, weights):
     """v^T W v for residuals v (N, 2) and weights (N,): the weighted sum of squares minimised."""
-    return float(weights @ (v * v).sum(axis=1))
+    return float(weights @ np.add.reduce(v * v, axis=1))
 
 
 def pose_residuals(world, reduced, station, cam_to_world):

@@ -14,6 +14,8 @@ polished by Newton's method on the three equations themselves. Triples are solve
 robust search takes many at once); one triple is a stack of one, so both give the same bits.
 """
 
+import math
+
 import numpy as np
 
 # Roots whose imaginary part is within this fraction of their size are kept: noise can turn a double
@@ -116,10 +118,20 @@ def slant_distances_batch(rays3, world3):
     in the order of the roots of its quartic.
     """
     with np.errstate(all="ignore"):  # degenerate triples give inf and NaN, which are dropped
-        return _solve(rays3, world3)
+        sides = _sides(rays3, world3)
+        if len(rays3) <= FEW:
+            return _solve_few(*sides)
+        return _solve(*sides)
 
 
-def _solve(rays3, world3):
+# Up to this many triples (the seed's one or four) are solved in Python floats, one operation at a
+# time: the same IEEE operations in the same order as the stacked arrays (so the same bits), without
+# the cost of a NumPy call on arrays of a few elements.
+FEW = 4
+
+
+def _sides(rays3, world3):
+    """cos12, cos13, cos23 of the apex angles and d12sq, d13sq, d23sq of the ground sides, each (T,)."""
     # A stacked matmul forms each dot product as the 1-D `@` does (same rounding).
     cos12 = np.matmul(rays3[:, 0, None, :], rays3[:, 1, :, None])[:, 0, 0]
     cos13 = np.matmul(rays3[:, 0, None, :], rays3[:, 2, :, None])[:, 0, 0]
@@ -127,14 +139,13 @@ def _solve(rays3, world3):
     d12sq = np.sum((world3[:, 0] - world3[:, 1]) ** 2, axis=1)
     d13sq = np.sum((world3[:, 0] - world3[:, 2]) ** 2, axis=1)
     d23sq = np.sum((world3[:, 1] - world3[:, 2]) ** 2, axis=1)
-    positive = np.minimum(np.minimum(d12sq, d13sq), d23sq) > 0.0
-    # Work with D13 = 1 so the coefficients are dimensionless.
+    return cos12, cos13, cos23, d12sq, d13sq, d23sq
+
+
+def _quartic(cos12, cos13, cos23, d12sq, d13sq, d23sq):
+    """(coefficients of the quartic in v, lowest degree first; the numerator N(v); c2), for arrays of
+    triples or for one triple in floats (the derivation is in :func:`_solve`)."""
     a2, c2 = d23sq / d13sq, d12sq / d13sq
-    # With S2 = u S1, S3 = v S1 and g(v) = 1 + v^2 - 2 v cos13, the side 1-3 gives S1^2 = D13^2 / g(v);
-    # the sides 1-2 and 2-3 then give two quadratics in u:
-    #   p(u) = u^2 - 2 cos12 u + 1 - c2 g(v) = 0,   q(u) = u^2 - 2 cos23 v u + v^2 - a2 g(v) = 0.
-    # p - q is linear in u: u = N(v) / Dn(v), and p(N/Dn) Dn^2 = 0 is the quartic in v:
-    #   N^2 - 2 cos12 N Dn + (1 - c2 g) Dn^2 = 0.
     k = a2 - c2
     numer = (1.0 + k, -2.0 * k * cos13, k - 1.0)
     denom = (2.0 * cos12, -2.0 * cos23)
@@ -143,6 +154,18 @@ def _solve(rays3, world3):
         _add(_mul(numer, numer), _mul((-2.0 * cos12,), _mul(numer, denom))),
         _mul(one_minus_c2g, _mul(denom, denom)),
     )
+    return quartic, numer, c2
+
+
+def _solve(cos12, cos13, cos23, d12sq, d13sq, d23sq):
+    positive = np.minimum(np.minimum(d12sq, d13sq), d23sq) > 0.0
+    # Work with D13 = 1 so the coefficients are dimensionless (a2 = D23^2, c2 = D12^2 in _quartic).
+    # With S2 = u S1, S3 = v S1 and g(v) = 1 + v^2 - 2 v cos13, the side 1-3 gives S1^2 = D13^2 / g(v);
+    # the sides 1-2 and 2-3 then give two quadratics in u:
+    #   p(u) = u^2 - 2 cos12 u + 1 - c2 g(v) = 0,   q(u) = u^2 - 2 cos23 v u + v^2 - a2 g(v) = 0.
+    # p - q is linear in u: u = N(v) / Dn(v), and p(N/Dn) Dn^2 = 0 is the quartic in v:
+    #   N^2 - 2 cos12 N Dn + (1 - c2 g) Dn^2 = 0.
+    quartic, numer, c2 = _quartic(cos12, cos13, cos23, d12sq, d13sq, d23sq)
     roots = _roots(np.stack(quartic[::-1], axis=1), positive)
     v = roots.real
     keep = (np.abs(roots.imag) <= _IMAG_TOLERANCE * (1.0 + np.abs(v))) & (v > 0.0)
@@ -175,3 +198,94 @@ def _solve(rays3, world3):
     )
     good = np.all(s > 0.0, axis=1) & np.all(np.isfinite(s), axis=1)
     return owner[good], s[good]
+
+
+def _solve_few(cos12, cos13, cos23, d12sq, d13sq, d23sq):
+    """:func:`_solve` for a few triples, each step written for one root in floats (the same bits)."""
+    sides = list(
+        zip(cos12.tolist(), cos13.tolist(), cos23.tolist(), d12sq.tolist(), d13sq.tolist(), d23sq.tolist())
+    )
+    # Every triple's quartic; the regular ones are solved by one stacked eigenvalue call, as in _roots.
+    found, regular = [], []
+    for t, (c12, c13, c23, s12, s13, s23) in enumerate(sides):
+        if not (s12 > 0.0 and s13 > 0.0 and s23 > 0.0):
+            found.append(None)  # a side of zero length: no solution
+            continue
+        quartic, numer, c2 = _quartic(c12, c13, c23, s12, s13, s23)
+        coeffs = quartic[::-1]
+        found.append((coeffs, numer, c2))
+        if all(math.isfinite(x) and x != 0.0 for x in coeffs):
+            regular.append(t)
+    roots = [[] for _ in sides]
+    if regular:
+        companion = np.zeros((len(regular), 4, 4))
+        for row, t in enumerate(regular):
+            coeffs = found[t][0]
+            companion[row, 0, :] = [-x / coeffs[0] for x in coeffs[1:]]
+        companion[:, 1, 0] = companion[:, 2, 1] = companion[:, 3, 2] = 1.0
+        for t, values in zip(regular, np.linalg.eigvals(companion).tolist()):
+            roots[t] = values
+    owner, out = [], []
+    for t, (c12, c13, c23, s12, s13, s23) in enumerate(sides):
+        if found[t] is None:
+            continue
+        coeffs, numer, c2 = found[t]
+        if t not in regular:
+            roots[t] = _roots(np.array([coeffs]), np.array([True]))[0].tolist()
+        for w in roots[t]:
+            v = w.real
+            if not (abs(w.imag) <= _IMAG_TOLERANCE * (1.0 + abs(v)) and v > 0.0):
+                continue
+            g = 1.0 + v * v - 2.0 * v * c13
+            if not g > 0.0:
+                continue
+            den = 2.0 * c12 - 2.0 * c23 * v
+            if abs(den) > 1e-12:
+                branches = ((numer[0] + v * (numer[1] + v * numer[2])) / den,)
+            else:
+                # Dn(v) = 0: both roots of p (see _solve).
+                disc = c12 * c12 - 1.0 + c2 * g
+                root = math.sqrt(disc) if disc >= 0.0 else math.nan
+                branches = (c12 + root, c12 - root)
+            for u in branches:
+                if not u > 0.0:
+                    continue
+                s1 = math.sqrt(s13 / g)
+                s = _polish_one(s1, u * s1, v * s1, c12, c13, c23, s12, s13, s23)
+                if all(x > 0.0 and math.isfinite(x) for x in s):
+                    owner.append(t)
+                    out.append(s)
+    return np.array(owner, dtype=np.intp), np.array(out, dtype=float).reshape(-1, 3)
+
+
+def _max(a, b):
+    """np.maximum of two floats: NaN if either is NaN."""
+    return a if a != a or a >= b else b
+
+
+def _polish_one(s1, s2, s3, cos12, cos13, cos23, d12sq, d13sq, d23sq, steps=4):
+    """:func:`_polish` for one candidate in floats (the same operations, so the same bits)."""
+    best, best_norm = (s1, s2, s3), math.inf
+    tiny = 4e-16 * _max(_max(d12sq, d13sq), d23sq)
+    c = e = h = 0.0
+    for _ in range(steps + 1):
+        f0 = s1 * s1 + s2 * s2 - 2.0 * s1 * s2 * cos12 - d12sq
+        f1 = s1 * s1 + s3 * s3 - 2.0 * s1 * s3 * cos13 - d13sq
+        f2 = s2 * s2 + s3 * s3 - 2.0 * s2 * s3 * cos23 - d23sq
+        norm = _max(_max(abs(f0), abs(f1)), abs(f2))
+        if norm >= best_norm:
+            break
+        best, best_norm = (s1, s2, s3), norm
+        if norm <= tiny:
+            break
+        a, b = 2.0 * (s1 - s2 * cos12), 2.0 * (s2 - s1 * cos12)
+        d, g = 2.0 * (s1 - s3 * cos13), 2.0 * (s3 - s1 * cos13)
+        i, k = 2.0 * (s2 - s3 * cos23), 2.0 * (s3 - s2 * cos23)
+        det = a * (e * k - g * i) - b * (d * k - g * h) + c * (d * i - e * h)
+        if not (det != 0.0 and math.isfinite(det)):
+            break
+        x0 = (f0 * (e * k - g * i) - b * (f1 * k - g * f2) + c * (f1 * i - e * f2)) / det
+        x1 = (a * (f1 * k - g * f2) - f0 * (d * k - g * h) + c * (d * f2 - f1 * h)) / det
+        x2 = (a * (e * f2 - f1 * i) - b * (d * f2 - f1 * h) + f0 * (d * i - e * h)) / det
+        s1, s2, s3 = s1 - x0, s2 - x1, s3 - x2
+    return best

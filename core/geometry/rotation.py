@@ -66,7 +66,11 @@ def opk_from_world_to_image(m):
 
 def opk_partials(omega, phi, kappa):
     """dM/d(omega), dM/d(phi), dM/d(kappa): the full partial derivatives Boge evaluates (his App. A)."""
-    ro, rp, rk = r1(omega), r2(phi), r3(kappa)
+    return _opk_partials(r1(omega), r2(phi), r3(kappa), omega, phi, kappa)
+
+
+def _opk_partials(ro, rp, rk, omega, phi, kappa):
+    """opk_partials with the three elementary rotations already formed."""
     co, so = math.cos(omega), math.sin(omega)
     cp, sp = math.cos(phi), math.sin(phi)
     ck, sk = math.cos(kappa), math.sin(kappa)
@@ -86,8 +90,9 @@ _EYE3 = np.eye(3)
 
 def expm_so3(v):
     """exp([v]x) by Rodrigues' formula, accurate for small and large angles."""
-    theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    k = skew(v)
+    x, y, z = np.asarray(v, dtype=float).tolist()  # floats: the same products, faster than NumPy's
+    theta = math.sqrt(x * x + y * y + z * z)
+    k = skew((x, y, z))
     if theta < 1e-8:
         # Taylor terms beyond theta^2 are below double precision here.
         return _EYE3 + k + 0.5 * (k @ k)
@@ -108,9 +113,10 @@ def local_from_opk_jacobian(omega, phi, kappa):
     The local update is M(theta + dtheta) = expm(-[dd]x) M, so -[dd]x = dM M^T to first order; its
     inverse carries a covariance of the local rotation to omega-phi-kappa.
     """
-    m = world_to_image_from_opk(omega, phi, kappa)
+    ro, rp, rk = r1(omega), r2(phi), r3(kappa)
+    m = rk @ rp @ ro  # world_to_image_from_opk
     cols = []
-    for dm in opk_partials(omega, phi, kappa):
+    for dm in _opk_partials(ro, rp, rk, omega, phi, kappa):
         w = -(dm @ m.T)
         cols.append([w[2, 1], w[0, 2], w[1, 0]])
     return np.array(cols).T
