@@ -125,47 +125,12 @@ def extend_slant_distances(rays, world, anchors, anchor_distances):
     In the ground triangle O, P_a, P_i the side S_a, the side D_ai and the apex angle theta_ai give
     S_i = S_a cos(theta) +- sqrt(D_ai^2 - S_a^2 sin^2(theta)); the second anchor chooses the sign.
     """
-    (ia, ib), (sa, sb) = anchors, anchor_distances
-    out = np.empty(len(world))
-    roots = []
-    for idx, s in ((ia, sa), (ib, sb)):
-        cos_t = rays @ rays[idx]
-        dsq = np.sum((world - world[idx]) ** 2, axis=1)
-        disc = np.sqrt(np.maximum(dsq - s * s * (1.0 - cos_t * cos_t), 0.0))
-        roots.append((s * cos_t + disc, s * cos_t - disc))
-    # Pick, for each point, the root of the first anchor that the second anchor's roots agree with best.
-    (p1, m1), (p2, m2) = roots
-    err_p = np.minimum(np.abs(p1 - p2), np.abs(p1 - m2))
-    err_m = np.minimum(np.abs(m1 - p2), np.abs(m1 - m2))
-    out = np.where(err_p <= err_m, p1, m1)
-    out[ia], out[ib] = sa, sb
-    return out
-
-
-def _weighted_least_squares(a, b, weights):
-    """argmin sum w (a x - b)^2 by the normal equations (the columns are well scaled), or None."""
-    aw = a * weights[:, None]
-    normal = a.T @ aw
-    d = np.sqrt(normal.diagonal())
-    if not np.all(d > 0.0):
-        return None
-    try:
-        sol = np.linalg.solve(normal / np.outer(d, d), (b @ aw) / d) / d
-    except np.linalg.LinAlgError:
-        return None
-    # A nearly singular system (e.g. eq. 18 on planar control) gives a wild station; the caller
-    # scores every candidate by its reprojection, so such a one is simply not chosen.
-    return sol if np.all(np.isfinite(sol)) else None
+    return Control(world, rays, np.ones(len(world))).slant_distances(anchors, anchor_distances)
 
 
 def linear_station(world, slant, weights):
     """Exposure station from all slant distances by eq. 18 (least squares), or None if singular."""
-    a = np.empty((len(world), 4))
-    a[:, :3] = -2.0 * world
-    a[:, 3] = 1.0
-    b = slant**2 - np.sum(world**2, axis=1)
-    sol = _weighted_least_squares(a, b, weights)
-    return None if sol is None else sol[:3]
+    return Control(world, None, weights).linear_station(slant)
 
 
 def flat_terrain_station(world, slant, weights, plane_basis, normal, side_height, iterations=3):
@@ -174,19 +139,103 @@ def flat_terrain_station(world, slant, weights, plane_basis, normal, side_height
     plane_basis (3, 2) and normal (3,) span the best-fitting plane through the (centred) control;
     side_height is a first height of the station above that plane whose sign says which side it is on.
     """
-    p = world @ plane_basis
-    h = world @ normal
-    a = np.empty((len(world), 3))
-    a[:, :2] = -2.0 * p
-    a[:, 2] = 1.0
-    height = side_height
-    sign = 1.0 if side_height >= 0.0 else -1.0
-    xy = None
-    for _ in range(iterations):
-        b = slant**2 - np.sum(p**2, axis=1) - h**2 + 2.0 * h * height
-        sol = _weighted_least_squares(a, b, weights)
-        if sol is None:
+    control = Control(world, None, weights, (plane_basis, normal))
+    return control.flat_terrain_station(slant, side_height, iterations)
+
+
+class _LeastSquares:
+    """argmin sum w (a x - b)^2 by the normal equations (the columns are well scaled) for one design
+    matrix a and many right-hand sides b: the Jacobi-scaled normal matrix is formed once."""
+
+    def __init__(self, a, weights):
+        self.aw = a * weights[:, None]
+        normal = a.T @ self.aw
+        self.d = np.sqrt(normal.diagonal())
+        self.regular = bool(np.all(self.d > 0.0))
+        if self.regular:
+            self.scaled = normal / np.outer(self.d, self.d)
+
+    def solve(self, b):
+        """The solution for the right-hand side b, or None."""
+        if not self.regular:
             return None
-        xy, t = sol[:2], sol[2]
-        height = sign * math.sqrt(max(t - xy @ xy, 0.0))  # eq. 20
-    return plane_basis @ xy + normal * height
+        try:
+            sol = np.linalg.solve(self.scaled, (b @ self.aw) / self.d) / self.d
+        except np.linalg.LinAlgError:
+            return None
+        # A nearly singular system (e.g. eq. 18 on planar control) gives a wild station; the caller
+        # scores every candidate by its reprojection, so such a one is simply not chosen.
+        return sol if np.all(np.isfinite(sol)) else None
+
+
+class Control:
+    """Rampal's equations for one set of control points (world (N, 3), unit rays (N, 3), weights):
+    whatever does not depend on a candidate's slant distances is formed once, for all candidates.
+
+    plane: (plane_basis (3, 2), normal (3,)) of the best-fitting plane, for the flat-terrain form.
+    """
+
+    def __init__(self, world, rays, weights, plane=None):
+        self.world, self.rays, self.weights, self.plane = world, rays, weights, plane
+        self._anchors = {}
+        self._linear = self._flat = None
+
+    def _anchor(self, idx):
+        """cos(theta), D^2 and sin^2(theta) of every point with the anchor idx (eq. 17)."""
+        if idx not in self._anchors:
+            cos_t = self.rays @ self.rays[idx]
+            dsq = np.sum((self.world - self.world[idx]) ** 2, axis=1)
+            self._anchors[idx] = (cos_t, dsq, 1.0 - cos_t * cos_t)
+        return self._anchors[idx]
+
+    def slant_distances(self, anchors, anchor_distances):
+        """:func:`extend_slant_distances` for these control points."""
+        (ia, ib), (sa, sb) = anchors, anchor_distances
+        roots = []
+        for idx, s in ((ia, sa), (ib, sb)):
+            cos_t, dsq, sin_sq = self._anchor(idx)
+            disc = np.sqrt(np.maximum(dsq - s * s * sin_sq, 0.0))
+            roots.append((s * cos_t + disc, s * cos_t - disc))
+        # Pick, for each point, the root of the first anchor that the second anchor's roots agree with
+        # best.
+        (p1, m1), (p2, m2) = roots
+        err_p = np.minimum(np.abs(p1 - p2), np.abs(p1 - m2))
+        err_m = np.minimum(np.abs(m1 - p2), np.abs(m1 - m2))
+        out = np.where(err_p <= err_m, p1, m1)
+        out[ia], out[ib] = sa, sb
+        return out
+
+    def linear_station(self, slant):
+        """Exposure station from all slant distances by eq. 18 (least squares), or None if singular."""
+        if self._linear is None:
+            world = self.world
+            a = np.empty((len(world), 4))
+            a[:, :3] = -2.0 * world
+            a[:, 3] = 1.0
+            self._linear = (_LeastSquares(a, self.weights), np.sum(world**2, axis=1))
+        system, world_sq = self._linear
+        sol = system.solve(slant**2 - world_sq)
+        return None if sol is None else sol[:3]
+
+    def flat_terrain_station(self, slant, side_height, iterations=3):
+        """Exposure station for nearly flat control (eqs. 19-20), from the side height of a candidate."""
+        plane_basis, normal = self.plane
+        if self._flat is None:
+            p = self.world @ plane_basis
+            h = self.world @ normal
+            a = np.empty((len(p), 3))
+            a[:, :2] = -2.0 * p
+            a[:, 2] = 1.0
+            self._flat = (_LeastSquares(a, self.weights), np.sum(p**2, axis=1), h**2, 2.0 * h)
+        system, p_sq, h_sq, two_h = self._flat
+        height = side_height
+        sign = 1.0 if side_height >= 0.0 else -1.0
+        xy = None
+        for _ in range(iterations):
+            b = slant**2 - p_sq - h_sq + two_h * height
+            sol = system.solve(b)
+            if sol is None:
+                return None
+            xy, t = sol[:2], sol[2]
+            height = sign * math.sqrt(max(t - xy @ xy, 0.0))  # eq. 20
+        return plane_basis @ xy + normal * height

@@ -148,16 +148,18 @@ def _same(a, b):
     )
 
 
-def _rampal_options(world, rays, weights, tri, dist, side, plane, flatness):
-    """Station by eq. 18 or eqs. 19-20 from all points, rotation by Wahba: (station, rot, method)."""
-    slant = rampal.extend_slant_distances(rays, world, (tri[0], tri[1]), dist[:2])
+def _rampal_options(control, tri, dist, side, flatness):
+    """Station by eq. 18 or eqs. 19-20 from all points, rotation by Wahba: (station, rot, method).
+
+    control: the rampal.Control of the points (the parts shared by every candidate, formed once).
+    """
+    world, rays, weights = control.world, control.rays, control.weights
+    slant = control.slant_distances((tri[0], tri[1]), dist[:2])
     stations = []
     if flatness > 1e-3:
-        stations.append((rampal.linear_station(world, slant, weights), "rampal-linear"))
+        stations.append((control.linear_station(slant), "rampal-linear"))
     if flatness < 0.3:
-        basis, normal = plane
-        flat = rampal.flat_terrain_station(world, slant, weights, basis, normal, side)
-        stations.append((flat, "rampal-flat"))
+        stations.append((control.flat_terrain_station(slant, side), "rampal-flat"))
     out = []
     for station, method in stations:
         if station is None or not np.all(np.isfinite(station)):
@@ -195,14 +197,13 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
     _, sv, vt = np.linalg.svd(world, full_matrices=False)
     flatness = sv[2] / sv[0]
     plane = (vt[:2].T, vt[2])
+    control = rampal.Control(world, rays, weights, plane)
     limit = RIVAL_FACTOR * distinct[0][0].cost + 1e-24
     out = []
     for cand, idx, dist in distinct:
         if cand.cost <= limit:
             side = float(cand.station @ plane[1])
-            for station, rot, method in _rampal_options(
-                world, rays, weights, idx, dist, side, plane, flatness
-            ):
+            for station, rot, method in _rampal_options(control, idx, dist, side, flatness):
                 cost = refine.reprojection_cost(world, reduced, weights, station, rot)
                 if cost < cand.cost:
                     cand = Candidate(station, rot, method, cost)
