@@ -65,7 +65,7 @@ def _check_finite(fit, station, residuals, stats):
     values = [station, fit.cam_to_world, residuals, [fit.principal_distance], fit.principal_point, fit.k]
     extra = [stats.sigma0, *(stats.std_position or []), *(stats.std_opk_deg or []), *(stats.std_extra or [])]
     extra += [x for row in stats.correlation or [] for x in row]
-    finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in values)
+    finite = all(np.isfinite(np.asarray(v, dtype=float)).all() for v in values)
     finite = finite and all(x is None or math.isfinite(x) for x in extra)
     if not finite:
         raise ResectionError(
@@ -185,7 +185,7 @@ def solve_bounded(problem: Problem, give_up_rms) -> Solution:
 
     residuals = calibrated.residuals(problem, fit, station)
     v = residuals[ctx.idx]
-    rms = float(np.sqrt(np.sum(v * v) / len(ctx.idx)))
+    rms = float(np.sqrt(np.add.reduce(v * v, axis=None) / len(ctx.idx)))
     warnings[:0] = diagnostics.mirrored(problem, ctx.idx, rms, fit)
     warnings += diagnostics.large_residuals(problem, ctx.idx, residuals, rms, bool(outliers))
     checks = np.flatnonzero(problem.check & problem.enabled)

@@ -51,7 +51,7 @@ def check_values(problem):
         raise ResectionError(f"the focal length (principal distance) must be positive, got {c}")
     elif c > MAX_COORDINATE:
         raise ResectionError(f"the focal length {c:g} is too large: check its units")
-    if not np.all(np.isfinite(problem.distortion)):
+    if not np.isfinite(problem.distortion).all():
         raise ResectionError("the distortion coefficients must be finite numbers")
     big = [f"k{i + 1} = {k:g}" for i, k in enumerate(problem.distortion) if abs(k) > MAX_DISTORTION]
     if big:
@@ -60,17 +60,17 @@ def check_values(problem):
             "coefficients here act on image coordinates divided by the focal length; were they given "
             "for coordinates in pixels or mm?"
         )
-    if not np.all(np.isfinite(problem.principal_point)):
+    if not np.isfinite(problem.principal_point).all():
         raise ResectionError("the principal point must be two finite numbers")
     for what, arr in (("world", problem.points_world), ("image", problem.points_photo)):
-        bad = ~np.all(np.isfinite(arr), axis=1)
+        bad = ~np.isfinite(arr).all(axis=1)
         if bad.any():
             raise ResectionError(
                 f"point {name_list(np.asarray(names, dtype=object)[bad])}: the {what} coordinates "
                 "must be finite numbers"
             )
         # Beyond this, squares overflow or double precision cannot hold the geometry (UTM is ~1e7).
-        huge = np.any(np.abs(arr) > MAX_COORDINATE, axis=1)
+        huge = (np.abs(arr) > MAX_COORDINATE).any(axis=1)
         if huge.any():
             raise ResectionError(
                 f"point {name_list(np.asarray(names, dtype=object)[huge])}: the {what} coordinates are "

@@ -36,8 +36,10 @@ def context(problem, active):
     """The Context of the points of `problem` selected by the boolean mask `active`."""
     idx = np.flatnonzero(active)
     world_raw = problem.points_world[idx]
-    centroid = world_raw.mean(axis=0)
-    scale = float(np.sqrt(np.mean(np.sum((world_raw - centroid) ** 2, axis=1))))
+    # The means as sums divided by the count (what ndarray.mean computes, without its overhead).
+    centroid = np.add.reduce(world_raw, axis=0) / len(idx)
+    centred = world_raw - centroid
+    scale = float(np.sqrt(np.add.reduce(np.add.reduce(centred * centred, axis=1)) / len(idx)))
     eps_pos = (
         DEFAULT_POSITION_TOLERANCE_RELATIVE if problem.eps_position is None else problem.eps_position / scale
     )
@@ -48,7 +50,7 @@ def context(problem, active):
     ) * ARCSEC
     return Context(
         idx,
-        (world_raw - centroid) / scale,
+        centred / scale,
         problem.weights[idx],
         problem.points_photo[idx],
         centroid,

@@ -56,7 +56,7 @@ def normal_matrix(ctx, fit, free):
 def scaled_inverse(normal):
     """N^-1 by Jacobi scaling and Cholesky, or None when N is singular for the geometry."""
     d = np.diag(normal)
-    if not np.all(d > 0.0):
+    if not (d > 0.0).all():
         return None
     s = 1.0 / np.sqrt(d)
     scaled = normal * s[:, None] * s[None, :]

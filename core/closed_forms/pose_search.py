@@ -74,7 +74,7 @@ def best_pose(world, reduced, rays, weights, eps_pos, eps_rot, initial=None, max
 
 
 def _suspicious(cost, reduced, weights):
-    spread = reduced - reduced.mean(axis=0)
-    rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(reduced))
-    rms = math.sqrt(cost / float(np.sum(weights)))
+    spread = reduced - np.add.reduce(reduced, axis=0) / len(reduced)  # reduced.mean(axis=0)
+    rms_spread = math.sqrt(float(np.add.reduce(spread * spread, axis=None)) / len(reduced))
+    rms = math.sqrt(cost / float(np.add.reduce(weights)))
     return rms > SUSPICIOUS * rms_spread

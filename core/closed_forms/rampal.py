@@ -151,7 +151,7 @@ class _LeastSquares:
         self.aw = a * weights[:, None]
         normal = a.T @ self.aw
         self.d = np.sqrt(normal.diagonal())
-        self.regular = bool(np.all(self.d > 0.0))
+        self.regular = bool((self.d > 0.0).all())
         if self.regular:
             self.scaled = normal / np.outer(self.d, self.d)
 
@@ -165,7 +165,7 @@ class _LeastSquares:
             return None
         # A nearly singular system (e.g. eq. 18 on planar control) gives a wild station; the caller
         # scores every candidate by its reprojection, so such a one is simply not chosen.
-        return sol if np.all(np.isfinite(sol)) else None
+        return sol if np.isfinite(sol).all() else None
 
 
 class Control:

@@ -162,10 +162,10 @@ def _rampal_options(control, tri, dist, side, flatness):
         stations.append((control.flat_terrain_station(slant, side), "rampal-flat"))
     out = []
     for station, method in stations:
-        if station is None or not np.all(np.isfinite(station)):
+        if station is None or not np.isfinite(station).all():
             continue
         dirs = world - station
-        dirs /= np.sqrt(np.sum(dirs * dirs, axis=1))[:, None]
+        dirs /= np.sqrt(np.add.reduce(dirs * dirs, axis=1))[:, None]
         out.append((station, rotation_from_directions(rays, dirs, weights), method))
     return out
 
