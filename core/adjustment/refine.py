@@ -90,6 +90,19 @@ def reprojection_cost(world, reduced, weights, station, cam_to_world):
     return math.inf if v is None else weighted_cost(v, weights)
 
 
+def reprojection_costs(world, reduced, weights, stations, cam_to_worlds):
+    """:func:`reprojection_cost` of K poses (stations (K, 3), cam_to_worlds (K, 3, 3)) at once: a list.
+
+    The same operations pose by pose (a stacked matmul multiplies each pose as the 2-D `@` does).
+    """
+    q = np.matmul(world - stations[:, None, :], cam_to_worlds)
+    front = (q[:, :, 2] < 0.0).all(axis=1).tolist()
+    with np.errstate(all="ignore"):  # poses with a point behind are scored inf, not divided
+        v = reduced + q[:, :, :2] / q[:, :, 2:3]
+        squares = np.add.reduce(v * v, axis=2)
+    return [float(weights @ squares[k]) if ok else math.inf for k, ok in enumerate(front)]
+
+
 class PoseModel:
     """The exterior orientation alone: the collinearity equations on reduced photo coordinates."""
 

@@ -181,12 +181,16 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
     triples = [list(tri) for tri in choose_triples(world, reduced, triple_count)]
     # Every triple's quartic in one batch (for N = 4, four triples: one call instead of four).
     owner, distances = three_point.slant_distances_batch(rays[triples], world[triples])
-    for k, dist in zip(owner.tolist(), distances):
-        idx = triples[k]
-        station, rot = triangle_orientation(rays[idx] * dist[:, None], world[idx])
-        cost = refine.reprojection_cost(world, reduced, weights, station, rot)
+    # Every candidate's pose and score at once, with the operations of the one-candidate forms
+    # (triangle_orientation, refine.reprojection_cost).
+    points = np.array(triples, dtype=np.intp).reshape(-1, 3)[owner]
+    stations, rots = triangle_orientation_batch(rays[points] * distances[:, :, None], world[points])
+    costs = refine.reprojection_costs(world, reduced, weights, stations, rots)
+    for k, cost in enumerate(costs):
         if np.isfinite(cost):
-            found.append((Candidate(station, rot, "three-point", cost), idx, dist))
+            found.append(
+                (Candidate(stations[k], rots[k], "three-point", cost), triples[owner[k]], distances[k])
+            )
     found.sort(key=lambda f: f[0].cost)
     distinct = []
     for item in found:
