@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..adjustment import refine
+from ..geometry import rotation
 from . import rampal, three_point
 
 
@@ -39,7 +40,7 @@ def rotation_from_directions(cam_dirs, world_dirs, weights):
     b = (world_dirs * weights[:, None]).T @ cam_dirs
     u, _, vt = np.linalg.svd(b)
     d = np.ones(3)
-    d[2] = 1.0 if np.linalg.det(u @ vt) >= 0.0 else -1.0
+    d[2] = 1.0 if rotation.orthogonal_det(u @ vt) >= 0.0 else -1.0
     return (u * d) @ vt
 
 
@@ -141,11 +142,22 @@ SAME_SOLUTION = 0.05
 RIVAL_FACTOR = 100.0
 
 
-def _same(a, b):
-    return (
-        float(np.abs(a.station - b.station).max()) < SAME_SOLUTION
-        and float(np.abs(a.cam_to_world - b.cam_to_world).max()) < SAME_SOLUTION
+def _distinct(found):
+    """The items (candidate, ...) of `found` that are not the same solution as an earlier kept one:
+    station and rotation elements all within SAME_SOLUTION (every pair compared at once)."""
+    if len(found) < 2:
+        return list(found)
+    stations = np.array([f[0].station for f in found])
+    rots = np.array([f[0].cam_to_world for f in found]).reshape(len(found), 9)
+    near = (np.abs(stations[:, None, :] - stations[None, :, :]).max(axis=2) < SAME_SOLUTION) & (
+        np.abs(rots[:, None, :] - rots[None, :, :]).max(axis=2) < SAME_SOLUTION
     )
+    near = near.tolist()
+    kept = []
+    for i in range(len(found)):
+        if not any(near[i][j] for j in kept):
+            kept.append(i)
+    return [found[i] for i in kept]
 
 
 def _rampal_options(control, tri, dist, side, flatness):
@@ -192,10 +204,7 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
                 (Candidate(stations[k], rots[k], "three-point", cost), triples[owner[k]], distances[k])
             )
     found.sort(key=lambda f: f[0].cost)
-    distinct = []
-    for item in found:
-        if not any(_same(item[0], d[0]) for d in distinct):
-            distinct.append(item)
+    distinct = _distinct(found)
     if n < 4 or not distinct:
         return [d[0] for d in distinct]
     _, sv, vt = np.linalg.svd(world, full_matrices=False)

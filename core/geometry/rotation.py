@@ -99,11 +99,21 @@ def expm_so3(v):
     return _EYE3 + (math.sin(theta) / theta) * k + ((1.0 - math.cos(theta)) / theta**2) * (k @ k)
 
 
+def orthogonal_det(m):
+    """The determinant of an orthogonal 3x3 matrix (+-1 up to rounding) by cofactors, in floats.
+
+    Only its sign is used: for an orthogonal matrix it is the sign LAPACK's LU gives too, at a
+    fraction of np.linalg.det's cost.
+    """
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
 def nearest_rotation(a):
     """The proper rotation closest to a 3x3 matrix in the Frobenius norm (polar decomposition)."""
     u, _, vt = np.linalg.svd(a)
     d = np.ones(3)
-    d[2] = np.sign(np.linalg.det(u @ vt)) or 1.0
+    d[2] = np.sign(orthogonal_det(u @ vt)) or 1.0
     return (u * d) @ vt
 
 
