@@ -115,18 +115,24 @@ def choose_triples(world, reduced, count):
         return [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)]
     triples = []
     free = np.ones(n, dtype=bool)
-    centre = reduced.mean(axis=0)
+    centre = np.add.reduce(reduced, axis=0) / n  # reduced.mean(axis=0)
     for _ in range(count):
-        pool = np.flatnonzero(free) if free.sum() >= 3 else np.arange(n)
-        d0 = np.sum((reduced[pool] - centre) ** 2, axis=1)
-        i = int(pool[np.argmax(d0)])
-        j = int(pool[np.argmax(np.sum((reduced[pool] - reduced[i]) ** 2, axis=1))])
-        ei, ej = reduced[j] - reduced[i], world[j] - world[i]
+        if free.all():
+            pool, candidates = None, reduced  # every point: no copy
+        else:
+            pool = np.flatnonzero(free) if free.sum() >= 3 else np.arange(n)
+            candidates = reduced[pool]
+        d0 = np.add.reduce((candidates - centre) ** 2, axis=1)
+        i = int(np.argmax(d0))
+        i = i if pool is None else int(pool[i])
+        j = int(np.argmax(np.add.reduce((candidates - reduced[i]) ** 2, axis=1)))
+        j = j if pool is None else int(pool[j])
+        (e0, e1), (f0, f1, f2) = (reduced[j] - reduced[i]).tolist(), (world[j] - world[i]).tolist()
         di, dw = reduced - reduced[i], world - world[i]
-        area_img = np.abs(ei[0] * di[:, 1] - ei[1] * di[:, 0])
-        cx = ej[1] * dw[:, 2] - ej[2] * dw[:, 1]
-        cy = ej[2] * dw[:, 0] - ej[0] * dw[:, 2]
-        cz = ej[0] * dw[:, 1] - ej[1] * dw[:, 0]
+        area_img = np.abs(e0 * di[:, 1] - e1 * di[:, 0])
+        cx = f1 * dw[:, 2] - f2 * dw[:, 1]
+        cy = f2 * dw[:, 0] - f0 * dw[:, 2]
+        cz = f0 * dw[:, 1] - f1 * dw[:, 0]
         area_world = np.sqrt(cx * cx + cy * cy + cz * cz)
         score = area_img * area_world
         score[[i, j]] = -1.0
