@@ -114,12 +114,12 @@ _DIRECTIONS = {dim: _generic_direction(dim) for dim in (2, 3)}
 def _close_pairs(points, tolerance):
     """Pairs of points closer than tolerance (neighbours in a sort along a generic direction)."""
     order = np.argsort(points @ _DIRECTIONS[points.shape[1]])
+    ordered = points[order]
     pairs = []
     for gap in (1, 2):
-        a, b = order[:-gap], order[gap:]
-        diff = points[a] - points[b]
+        diff = ordered[:-gap] - ordered[gap:]
         close = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) <= tolerance * tolerance)
-        pairs += [(int(a[k]), int(b[k])) for k in close]
+        pairs += [(int(order[k]), int(order[k + gap])) for k in close]
     return pairs
 
 
@@ -134,11 +134,14 @@ def check_geometry(problem, have_initial, active=None):
     `active` (default: the enabled points) are the points that enter the solve: not check points.
     """
     idx = np.flatnonzero(problem.enabled if active is None else active)
-    names = [problem.names[i] for i in idx.tolist()]
+
+    def names():  # only for a message: the list costs more than the checks for many points
+        return [problem.names[i] for i in idx.tolist()]
+
     n = len(idx)
     need = 3 if have_initial else 4
     if n < need:
-        listed = f" ({name_list(names)})" if names else ""
+        listed = f" ({name_list(names())})" if n else ""
         more = need - n
         hint = f"pair {more} more point{'s' if more > 1 else ''}"
         if n == 3:
@@ -149,19 +152,19 @@ def check_geometry(problem, have_initial, active=None):
     spread = float(np.max(np.abs(centred)))
     if 0.0 < spread < MIN_SPREAD:
         raise ResectionError(
-            f"the world coordinates of {name_list(names)} differ by at most {spread:.3g}: too small, at "
+            f"the world coordinates of {name_list(names())} differ by at most {spread:.3g}: too small, at "
             "the edge of double precision; give them in other units (e.g. metres)"
         )
     size = float(np.sqrt(_mean(np.add.reduce(centred * centred, axis=1))))
     for i, j in _close_pairs(world, COINCIDENT * max(size, 1e-300)):
         raise ResectionError(
-            f"points {names[i]} and {names[j]} have the same world coordinates: "
+            f"points {names()[i]} and {names()[j]} have the same world coordinates: "
             "pair each control point once, or move one of them"
         )
     sv = np.linalg.svd(centred, compute_uv=False)
     if sv[1] <= COLLINEAR * sv[0]:
         raise ResectionError(
-            f"the control points {name_list(names)} lie on one line, which leaves the rotation about "
+            f"the control points {name_list(names())} lie on one line, which leaves the rotation about "
             "it undetermined: add a point off that line"
         )
     photo = problem.points_photo[idx]
@@ -169,7 +172,7 @@ def check_geometry(problem, have_initial, active=None):
     photo_spread = float(np.max(np.abs(img_centred)))
     if 0.0 < photo_spread < MIN_SPREAD:
         raise ResectionError(
-            f"the image coordinates of {name_list(names)} differ by at most {photo_spread:.3g}: too small, "
+            f"the image coordinates of {name_list(names())} differ by at most {photo_spread:.3g}: too small, "
             "at the edge of double precision; give them in pixels or mm"
         )
     if problem.principal_distance is not None:
@@ -185,18 +188,18 @@ def check_geometry(problem, have_initial, active=None):
     c = problem.principal_distance
     if c is not None and 0.0 < photo_spread <= COINCIDENT * c:
         raise ResectionError(
-            f"the image points of {name_list(names)} lie within {photo_spread:.3g} of each other, "
+            f"the image points of {name_list(names())} lie within {photo_spread:.3g} of each other, "
             f"nothing against the focal length {c:g}: the image coordinates and the focal length are "
             "in different units; check both"
         )
     for i, j in _close_pairs(photo, COINCIDENT * max(img_size, problem.principal_distance or 0.0)):
         raise ResectionError(
-            f"points {names[i]} and {names[j]} have the same image coordinates: "
+            f"points {names()[i]} and {names()[j]} have the same image coordinates: "
             "each image point must be picked once"
         )
     isv = np.linalg.svd(img_centred, compute_uv=False)
     if isv[1] <= COINCIDENT * isv[0]:
         raise ResectionError(
-            f"the image points {name_list(names)} lie on one line: the control is seen edge-on; "
+            f"the image points {name_list(names())} lie on one line: the control is seen edge-on; "
             "add points off that line"
         )
