@@ -142,6 +142,8 @@ def choose_triples(world, reduced, count):
     return triples
 
 
+# Up to this many three-point candidates are oriented one at a time (faster than the stacked form).
+FEW_CANDIDATES = 8
 # Candidates closer than this (scaled world units, and rotation-matrix elements) are one solution.
 SAME_SOLUTION = 0.05
 # Candidates within this factor of the best reprojection cost are rivals worth refining.
@@ -202,7 +204,14 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
     # Every candidate's pose and score at once, with the operations of the one-candidate forms
     # (triangle_orientation, refine.reprojection_cost).
     points = np.array(triples, dtype=np.intp).reshape(-1, 3)[owner]
-    stations, rots = triangle_orientation_batch(rays[points] * distances[:, :, None], world[points])
+    cam, ground = rays[points] * distances[:, :, None], world[points]
+    if len(owner) <= FEW_CANDIDATES:
+        # A few triangles are oriented faster one at a time in floats (the same bits as the stack).
+        poses = [triangle_orientation(c, g) for c, g in zip(cam, ground)]
+        stations = np.array([pose[0] for pose in poses]).reshape(-1, 3)
+        rots = np.array([pose[1] for pose in poses]).reshape(-1, 3, 3)
+    else:
+        stations, rots = triangle_orientation_batch(cam, ground)
     costs = refine.reprojection_costs(world, reduced, weights, stations, rots)
     for k, cost in enumerate(costs):
         if np.isfinite(cost):
