@@ -44,6 +44,19 @@ def rotation_from_directions(cam_dirs, world_dirs, weights):
     return (u * d) @ vt
 
 
+def rotations_from_directions(cam_dirs, world_dirs, weights):
+    """:func:`rotation_from_directions` for K sets of world directions (K, N, 3) at once: (K, 3, 3).
+
+    The same operations set by set (stacked matmul and SVD work matrix by matrix).
+    """
+    b = np.matmul((world_dirs * weights[:, None]).transpose(0, 2, 1), cam_dirs)
+    u, _, vt = np.linalg.svd(b)
+    d = np.ones((len(b), 1, 3))
+    for k, m in enumerate(np.matmul(u, vt)):
+        d[k, 0, 2] = 1.0 if rotation.orthogonal_det(m) >= 0.0 else -1.0
+    return np.matmul(u * d, vt)
+
+
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
@@ -168,26 +181,18 @@ def _distinct(found):
     return [found[i] for i in kept]
 
 
-def _rampal_options(control, tri, dist, side, flatness):
-    """Station by eq. 18 or eqs. 19-20 from all points, rotation by Wahba: (station, rot, method).
+def _rampal_stations(control, tri, dist, side, flatness):
+    """Stations by eq. 18 or eqs. 19-20 from all points for one candidate: [(station, method)].
 
     control: the rampal.Control of the points (the parts shared by every candidate, formed once).
     """
-    world, rays, weights = control.world, control.rays, control.weights
     slant = control.slant_distances((tri[0], tri[1]), dist[:2])
     stations = []
     if flatness > 1e-3:
         stations.append((control.linear_station(slant), "rampal-linear"))
     if flatness < 0.3:
         stations.append((control.flat_terrain_station(slant, side), "rampal-flat"))
-    out = []
-    for station, method in stations:
-        if station is None or not np.isfinite(station).all():
-            continue
-        dirs = world - station
-        dirs /= np.sqrt(np.add.reduce(dirs * dirs, axis=1))[:, None]
-        out.append((station, rotation_from_directions(rays, dirs, weights), method))
-    return out
+    return [(s, method) for s, method in stations if s is not None and np.isfinite(s).all()]
 
 
 def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
@@ -227,14 +232,23 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
     plane = (vt[:2].T, vt[2])
     control = rampal.Control(world, rays, weights, plane)
     limit = RIVAL_FACTOR * distinct[0][0].cost + 1e-24
-    out = []
-    for cand, idx, dist in distinct:
+    options = []  # (candidate number, station, method) for the candidates close to the best
+    for k, (cand, idx, dist) in enumerate(distinct):
         if cand.cost <= limit:
             side = float(cand.station @ plane[1])
-            for station, rot, method in _rampal_options(control, idx, dist, side, flatness):
-                cost = refine.reprojection_cost(world, reduced, weights, station, rot)
-                if cost < cand.cost:
-                    cand = Candidate(station, rot, method, cost)
-        out.append(cand)
+            options += [(k, s, method) for s, method in _rampal_stations(control, idx, dist, side, flatness)]
+    out = [d[0] for d in distinct]
+    if options:
+        # Every option's rotation (Wahba, from the directions to the station) and score at once.
+        stations = np.array([o[1] for o in options])
+        dirs = world - stations[:, None, :]
+        dirs /= np.sqrt(np.add.reduce(dirs * dirs, axis=2))[:, :, None]
+        rots = rotations_from_directions(rays, dirs, weights)
+        costs = refine.reprojection_costs(world, reduced, weights, stations, rots)
+        # A candidate is replaced by the first of its options that scores lower, then by a later one
+        # scoring lower still.
+        for (k, station, method), rot, cost in zip(options, rots, costs):
+            if cost < out[k].cost:
+                out[k] = Candidate(station, rot, method, cost)
     out.sort(key=lambda c: c.cost)
     return out

@@ -7,6 +7,7 @@ definition on many random inputs (exact equality, not a tolerance).
 
 import numpy as np
 
+from core.adjustment import refine
 from core.closed_forms import seed, three_point
 from core.geometry import interior
 from core.robustness import robust
@@ -105,3 +106,36 @@ def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_tim
             # The same sums, taken in one array: equal up to the order of the additions.
             assert got == best or abs(got - best) <= 1e-12 * best
         assert np.isfinite(fast).sum() >= 5
+
+
+def test_stacked_wahba_rotations_equal_the_scalar_ones():
+    """The seed turns every Rampal station into a rotation at once: the same as one at a time."""
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        n, k = int(rng.integers(3, 200)), int(rng.integers(1, 8))
+        cam = rng.normal(size=(n, 3))
+        cam /= np.linalg.norm(cam, axis=1)[:, None]
+        dirs = rng.normal(size=(k, n, 3))
+        dirs /= np.linalg.norm(dirs, axis=2)[:, :, None]
+        weights = rng.uniform(0.2, 3.0, n)
+        rots = seed.rotations_from_directions(cam, dirs, weights)
+        for i in range(k):
+            assert np.array_equal(rots[i], seed.rotation_from_directions(cam, dirs[i], weights))
+
+
+def test_stacked_reprojection_costs_equal_the_scalar_ones():
+    """Every seed candidate is scored at once: the same cost as one at a time (inf if behind)."""
+    rng = np.random.default_rng(4)
+    finite = 0
+    for _ in range(300):
+        n, k = int(rng.integers(3, 200)), int(rng.integers(1, 12))
+        world = rng.normal(size=(n, 3))
+        reduced = rng.normal(scale=0.3, size=(n, 2))
+        weights = rng.uniform(0.5, 2.0, n)
+        stations = rng.normal(size=(k, 3)) + [0.0, 0.0, 6.0]
+        rots = np.linalg.qr(rng.normal(size=(k, 3, 3)))[0]
+        costs = refine.reprojection_costs(world, reduced, weights, stations, rots)
+        for i in range(k):
+            assert costs[i] == refine.reprojection_cost(world, reduced, weights, stations[i], rots[i])
+            finite += np.isfinite(costs[i])
+    assert finite > 100
