@@ -10,6 +10,7 @@ omega-phi-kappa by the Jacobian of the angles, which is singular only at phi = +
 and kappa have no standard error (only their sum or difference is defined) and are reported as None.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,7 +56,7 @@ def normal_matrix(ctx, fit, free):
 
 def scaled_inverse(normal):
     """N^-1 by Jacobi scaling and Cholesky, or None when N is singular for the geometry."""
-    d = np.diag(normal)
+    d = normal.diagonal()
     if not (d > 0.0).all():
         return None
     s = 1.0 / np.sqrt(d)
@@ -65,7 +66,7 @@ def scaled_inverse(normal):
     except np.linalg.LinAlgError:
         return None
     # cond(scaled) is about (max L_ii / min L_ii)^2 for its Cholesky factor L.
-    diag = np.diag(chol)
+    diag = chol.diagonal()
     if (diag.max() / diag.min()) ** 2 > SINGULAR_CONDITION:
         return None
     inv_chol = np.linalg.inv(chol)
@@ -88,7 +89,7 @@ def compute(normal, weighted_ssr, n_points, opk, redundancy=None):
         return None
     if redundancy is None:
         redundancy = 2 * n_points - size
-    sigma0 = float(np.sqrt(weighted_ssr / redundancy)) if redundancy > 0 else None
+    sigma0 = math.sqrt(weighted_ssr / redundancy) if redundancy > 0 else None
     to_local = rotation.local_from_opk_jacobian(*opk)
     g = np.eye(size)
     gimbal = abs(np.cos(opk[1])) < 1e-9
@@ -99,14 +100,13 @@ def compute(normal, weighted_ssr, n_points, opk, redundancy=None):
         # The angles are not differentiable functions of the rotation here (phi = asin(m31) at 1).
         cof[3:6, :] = np.nan
         cof[:, 3:6] = np.nan
-    diag = np.diag(cof)
+    diag = cof.diagonal()
     with np.errstate(invalid="ignore"):
         corr = cof / np.sqrt(np.outer(diag, diag))
-    correlation = _nan_to_none(corr[:6, :6])
     full = _nan_to_none(corr)
+    correlation = [row[:6] for row in full[:6]]
     if sigma0 is None:
         return Statistics(None, cof, None, None, correlation, None, full)
     std = sigma0 * np.sqrt(diag)
-    std_pos = [float(x) for x in std[:3]]
-    std_opk = [None if np.isnan(x) else float(np.degrees(x)) for x in std[3:6]]
-    return Statistics(sigma0, cof, std_pos, std_opk, correlation, [float(x) for x in std[6:]], full)
+    std_opk = [None if x != x else x for x in np.degrees(std[3:6]).tolist()]
+    return Statistics(sigma0, cof, std[:3].tolist(), std_opk, correlation, std[6:].tolist(), full)
