@@ -50,4 +50,4 @@ def rays(reduced):
     r = np.empty((len(reduced), 3))
     r[:, :2] = reduced
     r[:, 2] = -1.0
-    return r / np.linalg.norm(r, axis=1)[:, None]
+    return r / np.sqrt(np.add.reduce(r * r, axis=1))[:, None]  # np.linalg.norm(r, axis=1), its sum
