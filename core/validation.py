@@ -51,7 +51,7 @@ def check_values(problem):
         raise ResectionError(f"the focal length (principal distance) must be positive, got {c}")
     elif c > MAX_COORDINATE:
         raise ResectionError(f"the focal length {c:g} is too large: check its units")
-    if not np.all(np.isfinite(problem.distortion)):
+    if not np.isfinite(problem.distortion).all():
         raise ResectionError("the distortion coefficients must be finite numbers")
     big = [f"k{i + 1} = {k:g}" for i, k in enumerate(problem.distortion) if abs(k) > MAX_DISTORTION]
     if big:
@@ -60,17 +60,17 @@ def check_values(problem):
             "coefficients here act on image coordinates divided by the focal length; were they given "
             "for coordinates in pixels or mm?"
         )
-    if not np.all(np.isfinite(problem.principal_point)):
+    if not np.isfinite(problem.principal_point).all():
         raise ResectionError("the principal point must be two finite numbers")
     for what, arr in (("world", problem.points_world), ("image", problem.points_photo)):
-        bad = ~np.all(np.isfinite(arr), axis=1)
+        bad = ~np.isfinite(arr).all(axis=1)
         if bad.any():
             raise ResectionError(
                 f"point {name_list(np.asarray(names, dtype=object)[bad])}: the {what} coordinates "
                 "must be finite numbers"
             )
         # Beyond this, squares overflow or double precision cannot hold the geometry (UTM is ~1e7).
-        huge = np.any(np.abs(arr) > MAX_COORDINATE, axis=1)
+        huge = (np.abs(arr) > MAX_COORDINATE).any(axis=1)
         if huge.any():
             raise ResectionError(
                 f"point {name_list(np.asarray(names, dtype=object)[huge])}: the {what} coordinates are "
@@ -93,6 +93,8 @@ def check_values(problem):
             f"point {name_list(np.asarray(names, dtype=object)[bad])}: the weight must be a positive "
             f"number up to {MAX_COORDINATE:g} (to leave a point out, disable it)"
         )
+    if len(set(names)) == len(names):
+        return
     seen = {}
     for name in names:
         if name in seen:
@@ -100,18 +102,30 @@ def check_values(problem):
         seen[name] = True
 
 
+def _generic_direction(dim):
+    direction = np.linspace(1.0, 1.7, dim)
+    return direction / np.linalg.norm(direction)
+
+
+# The sort directions of _close_pairs for world (3-D) and image (2-D) points, computed once.
+_DIRECTIONS = {dim: _generic_direction(dim) for dim in (2, 3)}
+
+
 def _close_pairs(points, tolerance):
     """Pairs of points closer than tolerance (neighbours in a sort along a generic direction)."""
-    direction = np.linspace(1.0, 1.7, points.shape[1])
-    direction /= np.linalg.norm(direction)
-    order = np.argsort(points @ direction)
+    order = np.argsort(points @ _DIRECTIONS[points.shape[1]])
+    ordered = points[order]
     pairs = []
     for gap in (1, 2):
-        a, b = order[:-gap], order[gap:]
-        diff = points[a] - points[b]
+        diff = ordered[:-gap] - ordered[gap:]
         close = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) <= tolerance * tolerance)
-        pairs += [(int(a[k]), int(b[k])) for k in close]
+        pairs += [(int(order[k]), int(order[k + gap])) for k in close]
     return pairs
+
+
+def _mean(a):
+    """a.mean(axis=0), the same sum and division, without the wrapper's cost."""
+    return np.add.reduce(a, axis=0) / len(a)
 
 
 def check_geometry(problem, have_initial, active=None):
@@ -120,41 +134,45 @@ def check_geometry(problem, have_initial, active=None):
     `active` (default: the enabled points) are the points that enter the solve: not check points.
     """
     idx = np.flatnonzero(problem.enabled if active is None else active)
-    names = [problem.names[i] for i in idx]
+
+    def names():  # only for a message: the list costs more than the checks for many points
+        return [problem.names[i] for i in idx.tolist()]
+
     n = len(idx)
     need = 3 if have_initial else 4
     if n < need:
-        listed = f" ({name_list(names)})" if names else ""
+        listed = f" ({name_list(names())})" if n else ""
         more = need - n
         hint = f"pair {more} more point{'s' if more > 1 else ''}"
         if n == 3:
             hint += ", or give an initial approximation to solve from three"
         raise ResectionError(f"{need} enabled points are needed to find the camera, got {n}{listed}: {hint}")
     world = problem.points_world[idx]
-    centred = world - world.mean(axis=0)
+    centred = world - _mean(world)
     spread = float(np.max(np.abs(centred)))
     if 0.0 < spread < MIN_SPREAD:
         raise ResectionError(
-            f"the world coordinates of {name_list(names)} differ by at most {spread:.3g}: too small, at "
+            f"the world coordinates of {name_list(names())} differ by at most {spread:.3g}: too small, at "
             "the edge of double precision; give them in other units (e.g. metres)"
         )
-    size = float(np.sqrt(np.mean(np.sum(centred**2, axis=1))))
+    size = float(np.sqrt(_mean(np.add.reduce(centred * centred, axis=1))))
     for i, j in _close_pairs(world, COINCIDENT * max(size, 1e-300)):
         raise ResectionError(
-            f"points {names[i]} and {names[j]} have the same world coordinates: "
+            f"points {names()[i]} and {names()[j]} have the same world coordinates: "
             "pair each control point once, or move one of them"
         )
     sv = np.linalg.svd(centred, compute_uv=False)
     if sv[1] <= COLLINEAR * sv[0]:
         raise ResectionError(
-            f"the control points {name_list(names)} lie on one line, which leaves the rotation about "
+            f"the control points {name_list(names())} lie on one line, which leaves the rotation about "
             "it undetermined: add a point off that line"
         )
     photo = problem.points_photo[idx]
-    photo_spread = float(np.max(np.abs(photo - photo.mean(axis=0))))
+    img_centred = photo - _mean(photo)
+    photo_spread = float(np.max(np.abs(img_centred)))
     if 0.0 < photo_spread < MIN_SPREAD:
         raise ResectionError(
-            f"the image coordinates of {name_list(names)} differ by at most {photo_spread:.3g}: too small, "
+            f"the image coordinates of {name_list(names())} differ by at most {photo_spread:.3g}: too small, "
             "at the edge of double precision; give them in pixels or mm"
         )
     if problem.principal_distance is not None:
@@ -166,23 +184,22 @@ def check_geometry(problem, have_initial, active=None):
                 f"the focal length {problem.principal_distance:g} is far too small for image points "
                 f"{reach:g} image units from the principal point: check its units"
             )
-    img_centred = photo - photo.mean(axis=0)
-    img_size = float(np.sqrt(np.mean(np.sum(img_centred**2, axis=1))))
+    img_size = float(np.sqrt(_mean(np.add.reduce(img_centred * img_centred, axis=1))))
     c = problem.principal_distance
     if c is not None and 0.0 < photo_spread <= COINCIDENT * c:
         raise ResectionError(
-            f"the image points of {name_list(names)} lie within {photo_spread:.3g} of each other, "
+            f"the image points of {name_list(names())} lie within {photo_spread:.3g} of each other, "
             f"nothing against the focal length {c:g}: the image coordinates and the focal length are "
             "in different units; check both"
         )
     for i, j in _close_pairs(photo, COINCIDENT * max(img_size, problem.principal_distance or 0.0)):
         raise ResectionError(
-            f"points {names[i]} and {names[j]} have the same image coordinates: "
+            f"points {names()[i]} and {names()[j]} have the same image coordinates: "
             "each image point must be picked once"
         )
     isv = np.linalg.svd(img_centred, compute_uv=False)
     if isv[1] <= COINCIDENT * isv[0]:
         raise ResectionError(
-            f"the image points {name_list(names)} lie on one line: the control is seen edge-on; "
+            f"the image points {name_list(names())} lie on one line: the control is seen edge-on; "
             "add points off that line"
         )

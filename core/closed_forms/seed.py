@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..adjustment import refine
+from ..geometry import rotation
 from . import rampal, three_point
 
 
@@ -39,8 +40,21 @@ def rotation_from_directions(cam_dirs, world_dirs, weights):
     b = (world_dirs * weights[:, None]).T @ cam_dirs
     u, _, vt = np.linalg.svd(b)
     d = np.ones(3)
-    d[2] = 1.0 if np.linalg.det(u @ vt) >= 0.0 else -1.0
+    d[2] = 1.0 if rotation.orthogonal_det(u @ vt) >= 0.0 else -1.0
     return (u * d) @ vt
+
+
+def rotations_from_directions(cam_dirs, world_dirs, weights):
+    """:func:`rotation_from_directions` for K sets of world directions (K, N, 3) at once: (K, 3, 3).
+
+    The same operations set by set (stacked matmul and SVD work matrix by matrix).
+    """
+    b = np.matmul((world_dirs * weights[:, None]).transpose(0, 2, 1), cam_dirs)
+    u, _, vt = np.linalg.svd(b)
+    d = np.ones((len(b), 1, 3))
+    for k, m in enumerate(np.matmul(u, vt)):
+        d[k, 0, 2] = 1.0 if rotation.orthogonal_det(m) >= 0.0 else -1.0
+    return np.matmul(u * d, vt)
 
 
 def _cross(a, b):
@@ -114,18 +128,24 @@ def choose_triples(world, reduced, count):
         return [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)]
     triples = []
     free = np.ones(n, dtype=bool)
-    centre = reduced.mean(axis=0)
+    centre = np.add.reduce(reduced, axis=0) / n  # reduced.mean(axis=0)
     for _ in range(count):
-        pool = np.flatnonzero(free) if free.sum() >= 3 else np.arange(n)
-        d0 = np.sum((reduced[pool] - centre) ** 2, axis=1)
-        i = int(pool[np.argmax(d0)])
-        j = int(pool[np.argmax(np.sum((reduced[pool] - reduced[i]) ** 2, axis=1))])
-        ei, ej = reduced[j] - reduced[i], world[j] - world[i]
+        if free.all():
+            pool, candidates = None, reduced  # every point: no copy
+        else:
+            pool = np.flatnonzero(free) if free.sum() >= 3 else np.arange(n)
+            candidates = reduced[pool]
+        d0 = np.add.reduce((candidates - centre) ** 2, axis=1)
+        i = int(np.argmax(d0))
+        i = i if pool is None else int(pool[i])
+        j = int(np.argmax(np.add.reduce((candidates - reduced[i]) ** 2, axis=1)))
+        j = j if pool is None else int(pool[j])
+        (e0, e1), (f0, f1, f2) = (reduced[j] - reduced[i]).tolist(), (world[j] - world[i]).tolist()
         di, dw = reduced - reduced[i], world - world[i]
-        area_img = np.abs(ei[0] * di[:, 1] - ei[1] * di[:, 0])
-        cx = ej[1] * dw[:, 2] - ej[2] * dw[:, 1]
-        cy = ej[2] * dw[:, 0] - ej[0] * dw[:, 2]
-        cz = ej[0] * dw[:, 1] - ej[1] * dw[:, 0]
+        area_img = np.abs(e0 * di[:, 1] - e1 * di[:, 0])
+        cx = f1 * dw[:, 2] - f2 * dw[:, 1]
+        cy = f2 * dw[:, 0] - f0 * dw[:, 2]
+        cz = f0 * dw[:, 1] - f1 * dw[:, 0]
         area_world = np.sqrt(cx * cx + cy * cy + cz * cz)
         score = area_img * area_world
         score[[i, j]] = -1.0
@@ -135,37 +155,44 @@ def choose_triples(world, reduced, count):
     return triples
 
 
+# Up to this many three-point candidates are oriented one at a time (faster than the stacked form).
+FEW_CANDIDATES = 8
 # Candidates closer than this (scaled world units, and rotation-matrix elements) are one solution.
 SAME_SOLUTION = 0.05
 # Candidates within this factor of the best reprojection cost are rivals worth refining.
 RIVAL_FACTOR = 100.0
 
 
-def _same(a, b):
-    return (
-        float(np.abs(a.station - b.station).max()) < SAME_SOLUTION
-        and float(np.abs(a.cam_to_world - b.cam_to_world).max()) < SAME_SOLUTION
+def _distinct(found):
+    """The items (candidate, ...) of `found` that are not the same solution as an earlier kept one:
+    station and rotation elements all within SAME_SOLUTION (every pair compared at once)."""
+    if len(found) < 2:
+        return list(found)
+    stations = np.array([f[0].station for f in found])
+    rots = np.array([f[0].cam_to_world for f in found]).reshape(len(found), 9)
+    near = (np.abs(stations[:, None, :] - stations[None, :, :]).max(axis=2) < SAME_SOLUTION) & (
+        np.abs(rots[:, None, :] - rots[None, :, :]).max(axis=2) < SAME_SOLUTION
     )
+    near = near.tolist()
+    kept = []
+    for i in range(len(found)):
+        if not any(near[i][j] for j in kept):
+            kept.append(i)
+    return [found[i] for i in kept]
 
 
-def _rampal_options(world, rays, weights, tri, dist, side, plane, flatness):
-    """Station by eq. 18 or eqs. 19-20 from all points, rotation by Wahba: (station, rot, method)."""
-    slant = rampal.extend_slant_distances(rays, world, (tri[0], tri[1]), dist[:2])
+def _rampal_stations(control, tri, dist, side, flatness):
+    """Stations by eq. 18 or eqs. 19-20 from all points for one candidate: [(station, method)].
+
+    control: the rampal.Control of the points (the parts shared by every candidate, formed once).
+    """
+    slant = control.slant_distances((tri[0], tri[1]), dist[:2])
     stations = []
     if flatness > 1e-3:
-        stations.append((rampal.linear_station(world, slant, weights), "rampal-linear"))
+        stations.append((control.linear_station(slant), "rampal-linear"))
     if flatness < 0.3:
-        basis, normal = plane
-        flat = rampal.flat_terrain_station(world, slant, weights, basis, normal, side)
-        stations.append((flat, "rampal-flat"))
-    out = []
-    for station, method in stations:
-        if station is None or not np.all(np.isfinite(station)):
-            continue
-        dirs = world - station
-        dirs /= np.sqrt(np.sum(dirs * dirs, axis=1))[:, None]
-        out.append((station, rotation_from_directions(rays, dirs, weights), method))
-    return out
+        stations.append((control.flat_terrain_station(slant, side), "rampal-flat"))
+    return [(s, method) for s, method in stations if s is not None and np.isfinite(s).all()]
 
 
 def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
@@ -179,33 +206,49 @@ def closed_form_candidates(world, reduced, rays, weights, triple_count=1):
     triples = [list(tri) for tri in choose_triples(world, reduced, triple_count)]
     # Every triple's quartic in one batch (for N = 4, four triples: one call instead of four).
     owner, distances = three_point.slant_distances_batch(rays[triples], world[triples])
-    for k, dist in zip(owner.tolist(), distances):
-        idx = triples[k]
-        station, rot = triangle_orientation(rays[idx] * dist[:, None], world[idx])
-        cost = refine.reprojection_cost(world, reduced, weights, station, rot)
+    # Every candidate's pose and score at once, with the operations of the one-candidate forms
+    # (triangle_orientation, refine.reprojection_cost).
+    points = np.array(triples, dtype=np.intp).reshape(-1, 3)[owner]
+    cam, ground = rays[points] * distances[:, :, None], world[points]
+    if len(owner) <= FEW_CANDIDATES:
+        # A few triangles are oriented faster one at a time in floats (the same bits as the stack).
+        poses = [triangle_orientation(c, g) for c, g in zip(cam, ground)]
+        stations = np.array([pose[0] for pose in poses]).reshape(-1, 3)
+        rots = np.array([pose[1] for pose in poses]).reshape(-1, 3, 3)
+    else:
+        stations, rots = triangle_orientation_batch(cam, ground)
+    costs = refine.reprojection_costs(world, reduced, weights, stations, rots)
+    for k, cost in enumerate(costs):
         if np.isfinite(cost):
-            found.append((Candidate(station, rot, "three-point", cost), idx, dist))
+            found.append(
+                (Candidate(stations[k], rots[k], "three-point", cost), triples[owner[k]], distances[k])
+            )
     found.sort(key=lambda f: f[0].cost)
-    distinct = []
-    for item in found:
-        if not any(_same(item[0], d[0]) for d in distinct):
-            distinct.append(item)
+    distinct = _distinct(found)
     if n < 4 or not distinct:
         return [d[0] for d in distinct]
     _, sv, vt = np.linalg.svd(world, full_matrices=False)
     flatness = sv[2] / sv[0]
     plane = (vt[:2].T, vt[2])
+    control = rampal.Control(world, rays, weights, plane)
     limit = RIVAL_FACTOR * distinct[0][0].cost + 1e-24
-    out = []
-    for cand, idx, dist in distinct:
+    options = []  # (candidate number, station, method) for the candidates close to the best
+    for k, (cand, idx, dist) in enumerate(distinct):
         if cand.cost <= limit:
             side = float(cand.station @ plane[1])
-            for station, rot, method in _rampal_options(
-                world, rays, weights, idx, dist, side, plane, flatness
-            ):
-                cost = refine.reprojection_cost(world, reduced, weights, station, rot)
-                if cost < cand.cost:
-                    cand = Candidate(station, rot, method, cost)
-        out.append(cand)
+            options += [(k, s, method) for s, method in _rampal_stations(control, idx, dist, side, flatness)]
+    out = [d[0] for d in distinct]
+    if options:
+        # Every option's rotation (Wahba, from the directions to the station) and score at once.
+        stations = np.array([o[1] for o in options])
+        dirs = world - stations[:, None, :]
+        dirs /= np.sqrt(np.add.reduce(dirs * dirs, axis=2))[:, :, None]
+        rots = rotations_from_directions(rays, dirs, weights)
+        costs = refine.reprojection_costs(world, reduced, weights, stations, rots)
+        # A candidate is replaced by the first of its options that scores lower, then by a later one
+        # scoring lower still.
+        for (k, station, method), rot, cost in zip(options, rots, costs):
+            if cost < out[k].cost:
+                out[k] = Candidate(station, rot, method, cost)
     out.sort(key=lambda c: c.cost)
     return out
