@@ -19,6 +19,7 @@ No hypothesis is discarded for that: a point behind a pose scores as an infinite
 median (1.) counts the points in front, and a point behind the inliers' pose is flagged (T = inf).
 """
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -63,13 +64,22 @@ class Blunders:
     behind: list = field(default_factory=list)  # flagged points behind that camera
 
 
-def _triples(n, rng):
+@functools.lru_cache(maxsize=64)
+def _triples(n):
+    """The triples searched for n points, (T, 3), read-only: a function of n alone, so kept.
+
+    Drawn from a generator seeded with n: the same input always gives the same answer.
+    """
     if math.comb(n, 3) <= _MAX_TRIPLES:
-        return list(itertools.combinations(range(n), 3))
-    out = set()
-    while len(out) < _MAX_TRIPLES:
-        out.add(tuple(sorted(rng.choice(n, 3, replace=False).tolist())))
-    return sorted(out)
+        out = np.array(list(itertools.combinations(range(n), 3)))
+    else:
+        rng = np.random.default_rng(n)
+        drawn = set()
+        while len(drawn) < _MAX_TRIPLES:
+            drawn.add(tuple(sorted(rng.choice(n, 3, replace=False).tolist())))
+        out = np.array(sorted(drawn))
+    out.flags.writeable = False
+    return out
 
 
 def _lmeds(world, reduced, rays):
@@ -78,8 +88,7 @@ def _lmeds(world, reduced, rays):
     Every triple is solved at once (three_point.slant_distances_batch) and every candidate pose scored
     on all points in blocks; the first of the lowest medians wins, as a loop over them would choose.
     """
-    rng = np.random.default_rng(len(world))  # deterministic: the same input gives the same answer
-    tri = np.array(_triples(len(world), rng))
+    tri = _triples(len(world))
     owner, dist = three_point.slant_distances_batch(rays[tri], world[tri])
     if not len(owner):
         return None
@@ -88,14 +97,16 @@ def _lmeds(world, reduced, rays):
     n = len(world)
     medians = np.empty(len(owner))
     block = max(1, 200_000 // n)  # candidates per block: a bounded (block, n, 3) array
+    mid = [n // 2] if n % 2 else [n // 2 - 1, n // 2]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for start in range(0, len(owner), block):
             sl = slice(start, start + block)
             q = np.matmul(world[None, :, :] - stations[sl, None, :], rots[sl])
             front = q[:, :, 2] < 0.0
             v = reduced[None] + q[:, :, :2] / q[:, :, 2:3]
-            sq = np.sort(np.where(front, np.sum(v * v, axis=2), np.inf), axis=1)
-            # np.median's value (the middle one, or the mean of the middle two), from one sort.
+            # np.median's value (the middle one, or the mean of the middle two): a partition puts the
+            # same values there as a sort (NaN last in both).
+            sq = np.partition(np.where(front, np.sum(v * v, axis=2), np.inf), mid, axis=1)
             med = sq[:, n // 2] if n % 2 else (sq[:, n // 2 - 1] + sq[:, n // 2]) / 2.0
             # The median must be a point in front: a majority of the points in front of the pose.
             medians[sl] = np.where((2 * front.sum(axis=1) > n) & ~np.isnan(med), med, np.inf)

@@ -45,9 +45,8 @@ def test_batched_triangle_orientations_equal_the_scalar_ones():
 
 def _lmeds_loop(world, reduced, rays):
     """The least-median search written as its definition: one triple and one candidate at a time."""
-    rng = np.random.default_rng(len(world))
     best = None
-    for tri in robust._triples(len(world), rng):
+    for tri in robust._triples(len(world)):
         idx = list(tri)
         for dist in three_point.slant_distances(rays[idx], world[idx]):
             station, rot = seed.triangle_orientation(rays[idx] * dist[:, None], world[idx])
