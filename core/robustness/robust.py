@@ -40,6 +40,9 @@ QUICK_FROM = 30
 _CHI2_2_MEDIAN = 1.3863  # median of chi-square with 2 degrees of freedom
 _MAX_TRIPLES = 60  # P(no clean triple) < 1e-6 with 40 % of the pairs wrong
 _ALPHA = 0.001  # family-wise: the chance that a run with good points only flags one
+# From this many points, the least-median candidates are screened on part of the points first.
+SCREEN_FROM = 200
+SCREENED = 4  # candidates scored in full to set the screening bound
 
 
 def critical(n, dof=None):
@@ -87,6 +90,7 @@ def _lmeds(world, reduced, rays):
 
     Every triple is solved at once (three_point.slant_distances_batch) and every candidate pose scored
     on all points in blocks; the first of the lowest medians wins, as a loop over them would choose.
+    From SCREEN_FROM points on, candidates that provably cannot win are not scored in full (_screen).
     """
     tri = _triples(len(world))
     owner, dist = three_point.slant_distances_batch(rays[tri], world[tri])
@@ -94,26 +98,80 @@ def _lmeds(world, reduced, rays):
         return None
     world3 = world[tri[owner]]
     stations, rots = seed.triangle_orientation_batch(rays[tri[owner]] * dist[:, :, None], world3)
-    n = len(world)
-    medians = np.empty(len(owner))
-    block = max(1, 200_000 // n)  # candidates per block: a bounded (block, n, 3) array
-    mid = [n // 2] if n % 2 else [n // 2 - 1, n // 2]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for start in range(0, len(owner), block):
-            sl = slice(start, start + block)
-            q = np.matmul(world[None, :, :] - stations[sl, None, :], rots[sl])
-            front = q[:, :, 2] < 0.0
-            v = reduced[None] + q[:, :, :2] / q[:, :, 2:3]
-            # np.median's value (the middle one, or the mean of the middle two): a partition puts the
-            # same values there as a sort (NaN last in both).
-            sq = np.partition(np.where(front, np.sum(v * v, axis=2), np.inf), mid, axis=1)
-            med = sq[:, n // 2] if n % 2 else (sq[:, n // 2 - 1] + sq[:, n // 2]) / 2.0
-            # The median must be a point in front: a majority of the points in front of the pose.
-            medians[sl] = np.where((2 * front.sum(axis=1) > n) & ~np.isnan(med), med, np.inf)
+        if len(world) < SCREEN_FROM:
+            medians = _medians(world, reduced, stations, rots)
+        else:
+            medians = _screen(world, reduced, stations, rots)
     best = int(np.argmin(medians))
     if not np.isfinite(medians[best]):
         return None
     return float(medians[best]), stations[best], rots[best]
+
+
+def _squared(world, reduced, stations, rots):
+    """Squared reduced residuals (K, n) of K candidate poses (inf for a point behind), and the points
+    in front."""
+    q = np.matmul(world[None, :, :] - stations[:, None, :], rots)
+    front = q[:, :, 2] < 0.0
+    v = reduced[None] + q[:, :, :2] / q[:, :, 2:3]
+    return np.where(front, np.sum(v * v, axis=2), np.inf), front
+
+
+def _blocks(count, n):
+    step = max(1, 200_000 // n)  # candidates per block: a bounded (block, n, 3) array
+    return [slice(start, start + step) for start in range(0, count, step)]
+
+
+def _medians(world, reduced, stations, rots):
+    """Each candidate's median squared residual; inf without a majority of the points in front."""
+    n = len(world)
+    medians = np.empty(len(stations))
+    mid = [n // 2] if n % 2 else [n // 2 - 1, n // 2]
+    for sl in _blocks(len(stations), n):
+        sq, front = _squared(world, reduced, stations[sl], rots[sl])
+        # np.median's value (the middle one, or the mean of the middle two): a partition puts the
+        # same values there as a sort (NaN last in both).
+        sq = np.partition(sq, mid, axis=1)
+        med = sq[:, n // 2] if n % 2 else (sq[:, n // 2 - 1] + sq[:, n // 2]) / 2.0
+        # The median must be a point in front: a majority of the points in front of the pose.
+        medians[sl] = np.where((2 * front.sum(axis=1) > n) & ~np.isnan(med), med, np.inf)
+    return medians
+
+
+def _screen(world, reduced, stations, rots):
+    """_medians, with inf for candidates whose median is proved above another candidate's.
+
+    The median is at least the value of index r = (n - 1) // 2 in sorted order. Scored on m = n - r +
+    extra of the points, a candidate with at most `extra` values <= theta there has at most
+    extra + (n - m) = r values <= theta in all: its value r, and so its median, exceeds theta. theta
+    is the lowest full median of the SCREENED candidates best on those m points. A candidate above
+    theta is not the first of the lowest medians, so the winner and its median are unchanged.
+    """
+    n = len(world)
+    r = (n - 1) // 2
+    extra = max(10, n // 10)
+    part = np.round(np.linspace(0.0, n - 1.0, n - r + extra)).astype(int)  # distinct: m <= n
+    m = len(part)
+    proxy, low = np.empty(len(stations)), np.empty(len(stations), dtype=np.int64)
+    sq_part = []
+    for sl in _blocks(len(stations), m):
+        sq, _ = _squared(world[part], reduced[part], stations[sl], rots[sl])
+        proxy[sl] = np.partition(sq, m // 2, axis=1)[:, m // 2]
+        sq_part.append(sq)
+    top = np.argsort(proxy, kind="stable")[:SCREENED]
+    theta = float(np.min(_medians(world, reduced, stations[top], rots[top])))
+    if not math.isfinite(theta):
+        return _medians(world, reduced, stations, rots)
+    # 1e-12: room for rounding, so that a candidate is only left out when it is clearly above theta.
+    start = 0
+    for sq in sq_part:
+        low[start : start + len(sq)] = np.sum(sq <= theta * (1.0 + 1e-12), axis=1)
+        start += len(sq)
+    keep = np.flatnonzero(low > extra)
+    medians = np.full(len(stations), np.inf)
+    medians[keep] = _medians(world, reduced, stations[keep], rots[keep])
+    return medians
 
 
 def _residual_model(world, obs, weights, state, inliers):

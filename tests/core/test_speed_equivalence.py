@@ -104,3 +104,19 @@ def test_the_batched_focal_scan_ranking_equals_the_seed_costs_one_focal_at_a_tim
             # The same sums, taken in one array: equal up to the order of the additions.
             assert got == best or abs(got - best) <= 1e-12 * best
         assert np.isfinite(fast).sum() >= 5
+
+
+def test_the_screened_least_median_search_equals_the_loop():
+    # From robust.SCREEN_FROM points on, candidates are screened on part of the points first.
+    rng = np.random.default_rng(5)
+    for trial, n in enumerate((robust.SCREEN_FROM, 201, 333, 600)):
+        s = scenes.KINDS[sorted(scenes.KINDS)[trial % 4]](rng, n)
+        photo = s.noisy(rng, 1.0)
+        wrong = rng.choice(n, (n * (trial + 1)) // 10, replace=False)
+        photo[wrong] += rng.normal(0.0, 50.0, (len(wrong), 2)) * s.pixel_size
+        world = (s.world - s.world.mean(axis=0)) / 10.0
+        reduced = photo / s.principal_distance
+        rays = interior.rays(reduced)
+        fast, slow = robust._lmeds(world, reduced, rays), _lmeds_loop(world, reduced, rays)
+        assert fast[0] == slow[0]
+        assert np.array_equal(fast[1], slow[1]) and np.array_equal(fast[2], slow[2])
