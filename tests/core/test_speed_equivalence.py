@@ -46,9 +46,8 @@ def test_batched_triangle_orientations_equal_the_scalar_ones():
 
 def _lmeds_loop(world, reduced, rays):
     """The least-median search written as its definition: one triple and one candidate at a time."""
-    rng = np.random.default_rng(len(world))
     best = None
-    for tri in robust._triples(len(world), rng):
+    for tri in robust._triples(len(world)):
         idx = list(tri)
         for dist in three_point.slant_distances(rays[idx], world[idx]):
             station, rot = seed.triangle_orientation(rays[idx] * dist[:, None], world[idx])
@@ -139,3 +138,19 @@ def test_stacked_reprojection_costs_equal_the_scalar_ones():
             assert costs[i] == refine.reprojection_cost(world, reduced, weights, stations[i], rots[i])
             finite += np.isfinite(costs[i])
     assert finite > 100
+
+
+def test_the_screened_least_median_search_equals_the_loop():
+    # From robust.SCREEN_FROM points on, candidates are screened on part of the points first.
+    rng = np.random.default_rng(5)
+    for trial, n in enumerate((robust.SCREEN_FROM, 201, 333, 600)):
+        s = scenes.KINDS[sorted(scenes.KINDS)[trial % 4]](rng, n)
+        photo = s.noisy(rng, 1.0)
+        wrong = rng.choice(n, (n * (trial + 1)) // 10, replace=False)
+        photo[wrong] += rng.normal(0.0, 50.0, (len(wrong), 2)) * s.pixel_size
+        world = (s.world - s.world.mean(axis=0)) / 10.0
+        reduced = photo / s.principal_distance
+        rays = interior.rays(reduced)
+        fast, slow = robust._lmeds(world, reduced, rays), _lmeds_loop(world, reduced, rays)
+        assert fast[0] == slow[0]
+        assert np.array_equal(fast[1], slow[1]) and np.array_equal(fast[2], slow[2])
