@@ -88,6 +88,8 @@ def jacobian_from(q, state, free, xu=None, xd=None):
         xu = collinearity.project(q)
         xd = distortion.distort(xu, state.k)
     n = len(q)
+    if max(free) < K1 and not np.any(state.k):
+        return _jacobian_undistorted(q, state, free, xd)
     full = np.empty((n, 2, 12))
     pose = collinearity.jacobian(q, state.cam_to_world)
     if np.any(state.k):
@@ -103,6 +105,24 @@ def jacobian_from(q, state, free, xu=None, xd=None):
     full[:, :, PPX] = (1.0, 0.0)
     full[:, :, PPY] = (0.0, 1.0)
     return full.reshape(2 * n, 12)[:, free]
+
+
+def _jacobian_undistorted(q, state, free, xd):
+    """jacobian_from without distortion terms (k = 0, none free): only the columns asked for are
+    formed, with the same numbers and the same (column-major) layout as the full one, so the normal
+    equations are summed in the same order (d(x_d)/d(x_u) is then the identity)."""
+    columns = np.empty((len(free), len(q), 2))
+    d_pose = np.moveaxis(state.f * collinearity.jacobian(q, state.cam_to_world), 2, 0)
+    first = 6 if free[:6] == list(POSE) else 0
+    if first:
+        columns[:6] = d_pose
+    for col in range(first, len(free)):
+        i = free[col]
+        if i < FOCAL:
+            columns[col] = d_pose[i]
+        else:
+            columns[col] = xd if i == FOCAL else ((1.0, 0.0) if i == PPX else (0.0, 1.0))
+    return columns.reshape(len(free), 2 * len(q)).T
 
 
 def stages(plan):
@@ -132,6 +152,7 @@ class Model:
     def __init__(self, world, obs, weights, free):
         self.world, self.obs, self.weights = world, obs, weights
         self.free = np.asarray(sorted(free), dtype=int)
+        self.columns = [int(i) for i in self.free]
         self.w2 = refine.pair_weights(weights)
         self.size = len(self.free)
 
@@ -145,7 +166,7 @@ class Model:
 
     def normal_equations(self, state, evaluation):
         v, q, xu, xd = evaluation
-        jac = jacobian_from(q, state, self.free, xu, xd)
+        jac = jacobian_from(q, state, self.columns, xu, xd)
         return refine.normal_equations(jac, self.w2, v.reshape(-1))
 
     def update(self, state, step):
