@@ -1,9 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Resection with interior orientation: focal length, principal point and radial distortion.
 
-Stages, each starting from the last: (1) the focal length with the pose, from every closed-form start
-(focal_seed.py) and a scan, keeping the best; (2) the principal point; (3) the distortion terms.
-Parameters not asked for, or that the points cannot determine (diagnostics.plan), stay fixed.
+Stages, each starting from the last: (1) the focal length with the pose, (2) the principal point,
+(3) the distortion terms. Parameters not asked for, or that the points cannot determine
+(diagnostics.plan), stay fixed. The starts for a free focal length, cheapest first, until one ends in
+a sound fit (residuals that plausible noise explains): the closed forms' own cameras (the DLT, the
+plane homography: focal length and pose, focal_seed.py); their focal lengths (and the given value)
+with the best pose for each; a scan of focal lengths. The lowest optimum of the starts tried is kept.
 """
 
 import math
@@ -72,64 +75,74 @@ def scan_costs(ctx, focals, pp, k):
     return best
 
 
-def focal_starts(problem, ctx):
-    """(focal, how it was found) candidates: closed forms, the given value, then the scan."""
+def closed_form_cameras(problem, ctx):
+    """(focal, how it was found, start) from the closed forms and the given value.
+
+    start: a seed.Candidate with the pose of the closed form (the DLT's projection matrix, the plane
+    homography), in the frame of ctx, or None (the given value, or a pose with points behind).
+    """
     rel = ctx.photo - problem.principal_point
     out = []
     sv = np.linalg.svd(ctx.world, compute_uv=False)
     if len(ctx.world) >= 6 and sv[2] > PLANAR * sv[0]:
-        dlt = focal_seed.dlt_intrinsics(ctx.world, rel)
+        dlt = focal_seed.dlt_camera(ctx.world, rel)
         if dlt is not None:
-            out.append((dlt[0], "DLT"))
+            f, _, world_to_image, station = dlt
+            out.append((f, "DLT", _candidate(ctx, station, world_to_image.T, "DLT")))
     if sv[2] <= PLANAR * sv[0]:
         _, _, vt = np.linalg.svd(ctx.world, full_matrices=False)
-        f = focal_seed.planar_focal(ctx.world @ vt[:2].T, rel)
-        if f is not None:
-            out.append((f, "plane homography"))
+        plane = focal_seed.planar_camera(ctx.world @ vt[:2].T, rel)
+        if plane is not None:
+            f, plane_to_image, t = plane
+            # World to plane axes (u, v, their normal), then the plane's pose: M = R_plane E.
+            axes = np.array([vt[0], vt[1], np.cross(vt[0], vt[1])])
+            world_to_image = plane_to_image @ axes
+            cand = _candidate(ctx, -world_to_image.T @ t, world_to_image.T, "plane homography")
+            out.append((f, "plane homography", cand))
     if problem.principal_distance is not None:
-        out.append((float(problem.principal_distance), "given value"))
-    if problem.image_size is not None:
-        half = 0.5 * float(np.hypot(*problem.image_size))
-    else:
-        half = float(np.sqrt(np.max(np.sum(rel * rel, axis=1))))
-    out += [(float(f), "scan") for f in focal_seed.scan_values(half)]
+        out.append((float(problem.principal_distance), "given value", None))
     return out
 
 
-def fit(problem, ctx, plan):
-    """Solve pose and the free interior parameters; returns a Fit, or None if nothing works."""
-    pp0 = np.asarray(problem.principal_point, dtype=float)
-    k0 = np.asarray(problem.distortion, dtype=float)
-    if plan.focal:
-        tried = []
-        starts_all = focal_starts(problem, ctx)
-        for f, how in starts_all:
-            if how == "scan" or any(abs(f / g - 1.0) < 0.02 for g, _, _ in tried):
-                continue
-            best = _pose_for_focal(ctx, f, pp0, k0, max_iter=12)
-            if best is not None:
-                tried.append((f, how, best))
-        # Only the most promising scan values (by their seed cost) are searched like the closed forms.
-        closed = [g for g, _, _ in tried]
-        scan_f = [
-            f for f, how in starts_all if how == "scan" and all(abs(f / g - 1.0) >= 0.02 for g in closed)
-        ]
-        ranking = scan_costs(ctx, scan_f, pp0, k0)
-        for j in np.argsort(ranking, kind="stable")[:SCAN_REFINED]:
-            if not math.isfinite(ranking[j]):
-                break
-            best = _pose_for_focal(ctx, scan_f[j], pp0, k0, max_iter=12)
-            if best is not None:
-                tried.append((scan_f[j], "scan", best))
-        # Every closed-form start is refined (it is in the right basin even when a focal error makes
-        # its fixed-focal fit poor), and the three best scan values beside them.
-        scan = sorted((t for t in tried if t[1] == "scan"), key=lambda t: t[2][0])
-        starts = [t for t in tried if t[1] != "scan"] + scan[:3]
+def _candidate(ctx, station, cam_to_world, method):
+    """A closed-form pose as a seed.Candidate, or None when it puts a point behind the camera."""
+    q = collinearity.camera_coordinates(ctx.world, station, cam_to_world)
+    ok = np.all(np.isfinite(q)) and bool(np.all(q[:, 2] < 0.0))
+    return seed.Candidate(station, cam_to_world, method, math.nan) if ok else None
+
+
+def focal_starts(problem, ctx):
+    """(focal, how it was found) candidates: closed forms, the given value, then the scan."""
+    return [(f, how) for f, how, _ in closed_form_cameras(problem, ctx)] + _scan(problem, ctx)
+
+
+def _scan(problem, ctx):
+    """The scan's (focal, "scan") values, over the fields of view of focal_seed.scan_values."""
+    if problem.image_size is not None:
+        half = 0.5 * float(np.hypot(*problem.image_size))
     else:
-        best = _pose_for_focal(ctx, float(problem.principal_distance), pp0, k0)
-        starts = [(float(problem.principal_distance), "given", best)] if best is not None else []
-    stages = selfcal.stages(plan)
-    result = None
+        rel = ctx.photo - problem.principal_point
+        half = float(np.sqrt(np.max(np.sum(rel * rel, axis=1))))
+    return [(float(f), "scan") for f in focal_seed.scan_values(half)]
+
+
+def _sound(ctx, result):
+    """True when a converged self-calibration leaves residuals that plausible noise explains.
+
+    The same bound as for a pose (pose_search.SUSPICIOUS): an RMS residual within that fraction of the
+    RMS spread of the photo points. Such a fit is the optimum the scan would also reach: the scan
+    values are tried only for a start that failed or left residuals no noise explains.
+    """
+    if result is None or not result.converged:
+        return False
+    spread = ctx.photo - ctx.photo.mean(axis=0)
+    rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(ctx.photo))
+    return math.sqrt(result.cost / float(np.sum(ctx.weights))) <= pose_search.SUSPICIOUS * rms_spread
+
+
+def _refined(ctx, starts, stages, pp0, k0, result=None):
+    """The best self-calibration from `starts` ((c0, how, (cost, seed, pose fit)) each) through the
+    stages, or `result` when none is better."""
     for c0, how, (_, cand, first) in starts:
         obs = interior.reduced_coordinates(ctx.photo, c0, pp0)
         state = selfcal.State(first.station, first.cam_to_world, 1.0, np.zeros(2), k0)
@@ -141,7 +154,8 @@ def fit(problem, ctx, plan):
         if not math.isfinite(cost) or state.f <= 0.0:
             continue
         if result is None or cost < result.cost:
-            method = cand.method if how == "given" else f"{cand.method}; focal length from {how}"
+            same = how in ("given", cand.method)  # the closed form gave the pose too: one name
+            method = cand.method if same else f"{cand.method}; focal length from {how}"
             result = Fit(
                 station=state.station,
                 cam_to_world=state.cam_to_world,
@@ -156,6 +170,50 @@ def fit(problem, ctx, plan):
                 seed_cam_to_world=cand.cam_to_world,
             )
     return result
+
+
+def fit(problem, ctx, plan):
+    """Solve pose and the free interior parameters; returns a Fit, or None if nothing works."""
+    pp0 = np.asarray(problem.principal_point, dtype=float)
+    k0 = np.asarray(problem.distortion, dtype=float)
+    stages = selfcal.stages(plan)
+    if not plan.focal:
+        best = _pose_for_focal(ctx, float(problem.principal_distance), pp0, k0)
+        starts = [(float(problem.principal_distance), "given", best)] if best is not None else []
+        return _refined(ctx, starts, stages, pp0, k0)
+    cameras = closed_form_cameras(problem, ctx)
+    # A closed form's own pose and focal length are a start close to the optimum: when the
+    # self-calibration from one ends in a sound fit, no other start can improve it.
+    direct = [(f, how, (math.nan, cand, cand)) for f, how, cand in cameras if cand is not None]
+    result = _refined(ctx, direct, stages, pp0, k0)
+    if _sound(ctx, result):
+        return result
+    tried = []
+    for f, how, _ in cameras:
+        if any(abs(f / g - 1.0) < 0.02 for g, _, _ in tried):
+            continue
+        best = _pose_for_focal(ctx, f, pp0, k0, max_iter=12)
+        if best is not None:
+            tried.append((f, how, best))
+    # Every closed-form focal length is also refined from the best pose for it (it is in the right
+    # basin even when a focal error makes its fixed-focal fit poor); then, when none ends in a sound
+    # fit, the scan.
+    result = _refined(ctx, tried, stages, pp0, k0, result)
+    if _sound(ctx, result):
+        return result
+    # Only the most promising scan values (by their seed cost) are searched like the closed forms.
+    closed = [g for g, _, _ in tried]
+    scan_f = [f for f, _ in _scan(problem, ctx) if all(abs(f / g - 1.0) >= 0.02 for g in closed)]
+    ranking = scan_costs(ctx, scan_f, pp0, k0)
+    scan = []
+    for j in np.argsort(ranking, kind="stable")[:SCAN_REFINED]:
+        if not math.isfinite(ranking[j]):
+            break
+        best = _pose_for_focal(ctx, scan_f[j], pp0, k0, max_iter=12)
+        if best is not None:
+            scan.append((scan_f[j], "scan", best))
+    scan.sort(key=lambda t: t[2][0])
+    return _refined(ctx, scan, stages, pp0, k0, result)
 
 
 def residuals(problem, fit_, station_world):

@@ -6,14 +6,18 @@
   (and the principal point).
 - Planar control, four or more points: the plane-to-image homography H = K [r1 r2 t] up to scale;
   with the principal point known, r1 . r2 = 0 and |r1| = |r2| give 1 / f^2 by least squares.
-- Otherwise, or to cross-check: a scan of focal lengths over fields of view from 3 to 160 degrees,
-  each solved for the pose with the known-focal seed and refinement, keeping the best few.
+- Both also give the pose (the rotation and the station in P, r1, r2 and t in H): a start for the
+  self-calibration that needs no pose search.
+- Otherwise, or when that start ends in no sound fit: a scan of focal lengths over fields of view
+  from 3 to 160 degrees, each solved for the pose with the known-focal seed and refinement.
 Photo coordinates here are relative to the (current) principal point, x right, y up.
 """
 
 import math
 
 import numpy as np
+
+from ..geometry import rotation
 
 
 def _normalise_image(photo):
@@ -52,8 +56,14 @@ def rq(m):
     return k * signs[None, :], signs[:, None] * q
 
 
-def dlt_intrinsics(world, photo):
-    """(focal, principal point offset) from the DLT, or None. world: centred and scaled (N >= 6)."""
+def dlt_camera(world, photo):
+    """(focal, principal point offset, world_to_image, station) from the DLT, or None.
+
+    world: centred and scaled (N >= 6). In this camera frame (z backwards, collinearity.py) the
+    projection matrix is P = lambda diag(f, f, -1) M [I | -X0] for the rotation M = world_to_image, so
+    the orthogonal factor Q of its left block is sign(lambda) diag(1, 1, -1) M, with det Q = -sign
+    (lambda); the station is X0 = -P_3x3^-1 p_4 whatever the scale.
+    """
     if len(world) < 6:
         return None
     img, s = _normalise_image(photo)
@@ -61,14 +71,25 @@ def dlt_intrinsics(world, photo):
     if p is None:
         return None  # not unique: coplanar or degenerate control
     p[:2] *= s  # undo the image normalisation
-    k, _ = rq(p[:, :3])
+    k, q = rq(p[:, :3])
     if not np.all(np.isfinite(k)) or abs(k[2, 2]) < 1e-300:
         return None
     k = k / k[2, 2]
     f = 0.5 * (abs(k[0, 0]) + abs(k[1, 1]))
     if not f > 0.0 or abs(k[0, 1]) > 0.2 * f:
         return None
-    return f, k[:2, 2].copy()
+    m = -np.linalg.det(q) * (np.array([[1.0], [1.0], [-1.0]]) * q)
+    try:
+        station = -np.linalg.solve(p[:, :3], p[:, 3])
+    except np.linalg.LinAlgError:
+        return None
+    return f, k[:2, 2].copy(), m, station
+
+
+def dlt_intrinsics(world, photo):
+    """(focal, principal point offset) from the DLT, or None. world: centred and scaled (N >= 6)."""
+    camera = dlt_camera(world, photo)
+    return None if camera is None else camera[:2]
 
 
 def homography(plane, photo):
@@ -84,16 +105,8 @@ def homography(plane, photo):
     return t_img @ h @ t_plane
 
 
-def planar_focal(plane, photo):
-    """Focal length from one view of a plane with a known principal point, or None.
-
-    With H = [h1 h2 h3] and K = diag(f, f, 1): h1^T W h2 = 0 and h1^T W h1 = h2^T W h2 for
-    W = diag(1/f^2, 1/f^2, 1), two equations linear in 1/f^2. They fail (no positive solution) for a
-    plane seen face-on, where focal length and distance cannot be told apart.
-    """
-    h = homography(plane, photo)
-    if h is None:
-        return None
+def _focal_from_homography(h):
+    """1 / sqrt of the least-squares 1 / f^2 of planar_focal's two equations, or None."""
     h1, h2 = h[:, 0], h[:, 1]
     a = np.array([h1[0] * h2[0] + h1[1] * h2[1], h1[0] ** 2 + h1[1] ** 2 - h2[0] ** 2 - h2[1] ** 2])
     b = np.array([h1[2] * h2[2], h1[2] ** 2 - h2[2] ** 2])
@@ -104,6 +117,41 @@ def planar_focal(plane, photo):
     if not inv_f2 > 0.0:
         return None
     return 1.0 / math.sqrt(inv_f2)
+
+
+def planar_focal(plane, photo):
+    """Focal length from one view of a plane with a known principal point, or None.
+
+    With H = [h1 h2 h3] and K = diag(f, f, 1): h1^T W h2 = 0 and h1^T W h1 = h2^T W h2 for
+    W = diag(1/f^2, 1/f^2, 1), two equations linear in 1/f^2. They fail (no positive solution) for a
+    plane seen face-on, where focal length and distance cannot be told apart.
+    """
+    camera = planar_camera(plane, photo)
+    return None if camera is None else camera[0]
+
+
+def planar_camera(plane, photo):
+    """(focal, plane_to_image, t) of one view of a plane (planar_focal), or None.
+
+    A plane point (u, v) is at q = R (u, v, 0) + t in the camera frame (z backwards); then
+    H = lambda diag(f, f, -1) [r1 r2 t] (Zhang, IEEE PAMI 22, 2000, eq. 2, in this frame), so
+    diag(1/f, 1/f, -1) H holds r1, r2 and t up to the one scale, whose sign puts the points in front.
+    """
+    h = homography(plane, photo)
+    if h is None:
+        return None
+    f = _focal_from_homography(h)
+    if f is None:
+        return None
+    a = np.array([[1.0 / f], [1.0 / f], [-1.0]]) * h
+    scale = 0.5 * (np.linalg.norm(a[:, 0]) + np.linalg.norm(a[:, 1]))
+    if not (scale > 0.0 and math.isfinite(scale)):
+        return None
+    depth = a[2, 0] * plane[:, 0] + a[2, 1] * plane[:, 1] + a[2, 2]  # lambda q_z of each point
+    if np.sum(depth) > 0.0:
+        scale = -scale  # q_z < 0 in front
+    r1, r2 = a[:, 0] / scale, a[:, 1] / scale
+    return f, rotation.nearest_rotation(np.column_stack([r1, r2, np.cross(r1, r2)])), a[:, 2] / scale
 
 
 def scan_values(half_extent, count=36):
