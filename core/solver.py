@@ -305,7 +305,8 @@ def _search(problem, ctx, fit, calibrating):
     A self-calibration can absorb a pair behind the camera into absurd interior values (a focal
     length or a k1 far off), under which nothing looks wrong. So when it flags nothing, the search is
     repeated with the interior as given, then with the solved and the closed-form focal lengths
-    (calibrated.focal_starts) without the solved principal point and distortion; a pair found
+    (calibrated.focal_starts; one of those within 2 % of another is not repeated) without the solved
+    principal point and distortion; a pair found
     behind the camera there is conclusive and those results are kept.
     """
     given = _given_interior(problem)
@@ -315,9 +316,13 @@ def _search(problem, ctx, fit, calibrating):
     others = [given] if given is not None else []
     k0 = np.asarray(problem.distortion, dtype=float)
     pp0 = np.asarray(problem.principal_point, dtype=float)
-    focals = [fit.principal_distance] + [
-        f for f, how in calibrated.focal_starts(problem, ctx) if how != "scan"
-    ]
+    focals = [fit.principal_distance]
+    for f, how in calibrated.focal_starts(problem, ctx):
+        # A closed form within 2 % of a focal length already searched repeats that search (the same
+        # tolerance as for the starts, calibrated.fit); the given value is the given interior's.
+        listed = focals + ([given.principal_distance] if given is not None else [])
+        if how != "scan" and all(abs(f / g - 1.0) >= 0.02 for g in listed):
+            focals.append(f)
     for f in focals:
         others.append(dataclasses.replace(fit, station=None, principal_distance=f, principal_point=pp0, k=k0))
     for interior_orientation in others:
