@@ -111,6 +111,21 @@ def _candidate(ctx, station, cam_to_world, method):
     return seed.Candidate(station, cam_to_world, method, math.nan) if ok else None
 
 
+def closed_form_agrees(problem, ctx, fit_):
+    """True when a closed form's own camera has every point in front and the focal length of the fit
+    (within 2 %), and the fit solved no other interior parameter.
+
+    The DLT and the plane homography are projective fits, blind to the side of the camera a point is
+    on: a pair behind the camera that a free focal length absorbed (solver._search) puts the closed
+    form's camera far from the fit, or that point behind it.
+    """
+    same = np.array_equal(fit_.principal_point, problem.principal_point) and np.array_equal(
+        fit_.k, problem.distortion
+    )
+    cameras = closed_form_cameras(problem, ctx) if same else []
+    return any(c is not None and abs(f / fit_.principal_distance - 1.0) < 0.02 for f, _, c in cameras)
+
+
 def focal_starts(problem, ctx):
     """(focal, how it was found) candidates: closed forms, the given value, then the scan."""
     return [(f, how) for f, how, _ in closed_form_cameras(problem, ctx)] + _scan(problem, ctx)
