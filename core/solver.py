@@ -306,19 +306,21 @@ def _search(problem, ctx, fit, calibrating):
     length or a k1 far off), under which nothing looks wrong. So when it flags nothing, the search is
     repeated with the interior as given, then with the solved and the closed-form focal lengths
     (calibrated.focal_starts; one of those within 2 % of another is not repeated) without the solved
-    principal point and distortion, unless a closed form's own camera confirms the fit
-    (calibrated.closed_form_agrees); a pair found behind the camera there is conclusive and those
-    results are kept.
+    principal point and distortion; a pair found behind the camera there is conclusive and those
+    results are kept. None of these is needed when a closed form's own camera confirms the fit
+    (calibrated.closed_form_agrees): then no pair behind the camera was absorbed.
     """
     given = _given_interior(problem)
     first = robust.detect(ctx, fit or given) if (fit or given) is not None else robust.Blunders()
     if not calibrating or fit is None or first.outliers:
         return first
+    if calibrated.closed_form_agrees(problem, ctx, fit):
+        return first
     others = [given] if given is not None else []
     k0 = np.asarray(problem.distortion, dtype=float)
     pp0 = np.asarray(problem.principal_point, dtype=float)
-    focals = [] if calibrated.closed_form_agrees(problem, ctx, fit) else [fit.principal_distance]
-    for f, how in calibrated.focal_starts(problem, ctx) if focals else []:
+    focals = [fit.principal_distance]
+    for f, how in calibrated.focal_starts(problem, ctx):
         # A closed form within 2 % of a focal length already searched repeats that search (the same
         # tolerance as for the starts, calibrated.fit); the given value is the given interior's.
         listed = focals + ([given.principal_distance] if given is not None else [])
