@@ -88,16 +88,19 @@ def closed_form_cameras(problem, ctx):
         dlt = focal_seed.dlt_camera(ctx.world, rel)
         if dlt is not None:
             f, _, world_to_image, station = dlt
-            out.append((f, "DLT", _candidate(ctx, station, world_to_image.T, "DLT")))
+            cand = None if station is None else _candidate(ctx, station, world_to_image.T, "DLT")
+            out.append((f, "DLT", cand))
     if sv[2] <= PLANAR * sv[0]:
         _, _, vt = np.linalg.svd(ctx.world, full_matrices=False)
         plane = focal_seed.planar_camera(ctx.world @ vt[:2].T, rel)
         if plane is not None:
             f, plane_to_image, t = plane
-            # World to plane axes (u, v, their normal), then the plane's pose: M = R_plane E.
-            axes = np.array([vt[0], vt[1], np.cross(vt[0], vt[1])])
-            world_to_image = plane_to_image @ axes
-            cand = _candidate(ctx, -world_to_image.T @ t, world_to_image.T, "plane homography")
+            cand = None
+            if t is not None:
+                # World to plane axes (u, v, their normal), then the plane's pose: M = R_plane E.
+                axes = np.array([vt[0], vt[1], np.cross(vt[0], vt[1])])
+                world_to_image = plane_to_image @ axes
+                cand = _candidate(ctx, -world_to_image.T @ t, world_to_image.T, "plane homography")
             out.append((f, "plane homography", cand))
     if problem.principal_distance is not None:
         out.append((float(problem.principal_distance), "given value", None))
@@ -106,8 +109,9 @@ def closed_form_cameras(problem, ctx):
 
 def _candidate(ctx, station, cam_to_world, method):
     """A closed-form pose as a seed.Candidate, or None when it puts a point behind the camera."""
-    q = collinearity.camera_coordinates(ctx.world, station, cam_to_world)
-    ok = np.all(np.isfinite(q)) and bool(np.all(q[:, 2] < 0.0))
+    with np.errstate(all="ignore"):
+        q = collinearity.camera_coordinates(ctx.world, station, cam_to_world)
+    ok = bool(np.all(np.isfinite(q)) and np.all(q[:, 2] < 0.0))
     return seed.Candidate(station, cam_to_world, method, math.nan) if ok else None
 
 

@@ -57,7 +57,8 @@ def rq(m):
 
 
 def dlt_camera(world, photo):
-    """(focal, principal point offset, world_to_image, station) from the DLT, or None.
+    """(focal, principal point offset, world_to_image, station) from the DLT, or None; the pose is
+    (None, None) when it is not finite.
 
     world: centred and scaled (N >= 6). In this camera frame (z backwards, collinearity.py) the
     projection matrix is P = lambda diag(f, f, -1) M [I | -X0] for the rotation M = world_to_image, so
@@ -80,9 +81,12 @@ def dlt_camera(world, photo):
         return None
     m = -np.linalg.det(q) * (np.array([[1.0], [1.0], [-1.0]]) * q)
     try:
-        station = -np.linalg.solve(p[:, :3], p[:, 3])
+        with np.errstate(all="ignore"):
+            station = -np.linalg.solve(p[:, :3], p[:, 3])
     except np.linalg.LinAlgError:
-        return None
+        station = None
+    if station is None or not np.all(np.isfinite(station)):
+        return f, k[:2, 2].copy(), None, None
     return f, k[:2, 2].copy(), m, station
 
 
@@ -126,12 +130,13 @@ def planar_focal(plane, photo):
     W = diag(1/f^2, 1/f^2, 1), two equations linear in 1/f^2. They fail (no positive solution) for a
     plane seen face-on, where focal length and distance cannot be told apart.
     """
-    camera = planar_camera(plane, photo)
-    return None if camera is None else camera[0]
+    h = homography(plane, photo)
+    return None if h is None else _focal_from_homography(h)
 
 
 def planar_camera(plane, photo):
-    """(focal, plane_to_image, t) of one view of a plane (planar_focal), or None.
+    """(focal, plane_to_image, t) of one view of a plane (planar_focal), or None; the pose is
+    (None, None) when it is not finite.
 
     A plane point (u, v) is at q = R (u, v, 0) + t in the camera frame (z backwards); then
     H = lambda diag(f, f, -1) [r1 r2 t] (Zhang, IEEE PAMI 22, 2000, eq. 2, in this frame), so
@@ -143,15 +148,16 @@ def planar_camera(plane, photo):
     f = _focal_from_homography(h)
     if f is None:
         return None
-    a = np.array([[1.0 / f], [1.0 / f], [-1.0]]) * h
-    scale = 0.5 * (np.linalg.norm(a[:, 0]) + np.linalg.norm(a[:, 1]))
-    if not (scale > 0.0 and math.isfinite(scale)):
-        return None
-    depth = a[2, 0] * plane[:, 0] + a[2, 1] * plane[:, 1] + a[2, 2]  # lambda q_z of each point
+    with np.errstate(all="ignore"):  # coordinates at the edge of double precision: None below
+        a = np.array([[1.0 / f], [1.0 / f], [-1.0]]) * h
+        scale = 0.5 * (np.linalg.norm(a[:, 0]) + np.linalg.norm(a[:, 1]))
+        depth = a[2, 0] * plane[:, 0] + a[2, 1] * plane[:, 1] + a[2, 2]  # lambda q_z of each point
+        r1, r2, t = a[:, 0] / scale, a[:, 1] / scale, a[:, 2] / scale
+    if not (scale > 0.0 and np.all(np.isfinite(a)) and np.all(np.isfinite([r1, r2, t]))):
+        return f, None, None
     if np.sum(depth) > 0.0:
-        scale = -scale  # q_z < 0 in front
-    r1, r2 = a[:, 0] / scale, a[:, 1] / scale
-    return f, rotation.nearest_rotation(np.column_stack([r1, r2, np.cross(r1, r2)])), a[:, 2] / scale
+        r1, r2, t = -r1, -r2, -t  # the scale's sign with q_z < 0 in front
+    return f, rotation.nearest_rotation(np.column_stack([r1, r2, np.cross(r1, r2)])), t
 
 
 def scan_values(half_extent, count=36):
