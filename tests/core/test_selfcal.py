@@ -90,6 +90,37 @@ def test_noisy_solution_is_the_least_squares_optimum(free_pp, k_terms):
         assert ours <= theirs * (1 + 1e-7), (ours, theirs)
 
 
+@pytest.mark.parametrize("kind, method", [("general", "DLT"), ("planar", "plane homography")])
+def test_focal_length_from_nothing_starts_from_the_closed_form_s_own_camera(kind, method):
+    """Exact photos: the DLT (plane homography) gives the pose too, the true one, as the seed."""
+    rng = np.random.default_rng(17)
+    for _ in range(5):
+        s = scenes.KINDS[kind](rng, 10)
+        sol = solve(Problem(s.world, s.photo, None, solve_focal=True, image_size=SIZES[kind]))
+        assert sol.seed_method == method
+        scale = np.mean(np.linalg.norm(s.world - s.station, axis=1))
+        assert np.linalg.norm(sol.seed_station - s.station) / scale < 1e-9
+        assert np.abs(sol.seed_cam_to_world - s.cam_to_world).max() < 1e-9
+
+
+@pytest.mark.parametrize("kind", ["general", "planar", "oblique"])
+def test_focal_length_from_nothing_is_the_optimum_of_the_true_camera_s_basin(kind):
+    """10 points, 1 px noise: scipy started from the true camera finds no lower sum of squares.
+
+    The solve tries its other starts (the scan of focal lengths) only when the closed form's start
+    ends in a poor fit; a better minimum elsewhere would show here.
+    """
+    rng = np.random.default_rng(23)
+    for _ in range(8):
+        s = scenes.KINDS[kind](rng, 10)
+        photo = s.noisy(rng, 1.0)
+        sol = solve(Problem(s.world, photo, None, solve_focal=True, image_size=SIZES[kind]))
+        ours = float(np.nansum(sol.residuals**2))
+        start = {"c": s.principal_distance, "R": s.cam_to_world, "X0": s.station, "k": np.zeros(3)}
+        theirs = _scipy_optimum(s.world, photo, start, False, ())
+        assert ours <= theirs * (1 + 1e-7), (ours, theirs)
+
+
 def test_distortion_noise_free_recovers_k1_k2_k3():
     rng = np.random.default_rng(9)
     s = scenes.epnp_scene(rng, 60)
