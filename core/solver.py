@@ -358,7 +358,7 @@ def _given_interior(problem):
 def _fit(problem, ctx, plan, calibrating, give_up_rms=None):
     if not calibrating:
         return _fit_pose(problem, ctx, give_up_rms)
-    fit = calibrated.fit(problem, ctx, plan)
+    fit = calibrated.fit(problem, ctx, plan, give_up_rms)
     if fit is None:
         raise ResectionError("no camera fits these points: check the pairs")
     return fit

@@ -159,6 +159,13 @@ def _sound(ctx, result):
     return math.sqrt(result.cost / float(np.sum(ctx.weights))) <= pose_search.SUSPICIOUS * rms_spread
 
 
+def _given_up(ctx, result, give_up_rms):
+    """True when the fit's RMS is at least give_up_rms (its cost is at most max w * sum v^2)."""
+    if give_up_rms is None or result is None:
+        return False
+    return result.cost >= float(np.max(ctx.weights)) * len(ctx.idx) * give_up_rms**2
+
+
 def _refined(ctx, starts, stages, pp0, k0, result=None):
     """The best self-calibration from `starts` ((c0, how, (cost, seed, pose fit)) each) through the
     stages, or `result` when none is better."""
@@ -191,8 +198,12 @@ def _refined(ctx, starts, stages, pp0, k0, result=None):
     return result
 
 
-def fit(problem, ctx, plan):
-    """Solve pose and the free interior parameters; returns a Fit, or None if nothing works."""
+def fit(problem, ctx, plan, give_up_rms=None):
+    """Solve pose and the free interior parameters; returns a Fit, or None if nothing works.
+
+    give_up_rms: an RMS (image units) at or above which the closed forms' fits are final, without the
+    scan (the mirror check, as solver._fit_pose); None searches in full.
+    """
     pp0 = np.asarray(problem.principal_point, dtype=float)
     k0 = np.asarray(problem.distortion, dtype=float)
     stages = selfcal.stages(plan)
@@ -218,7 +229,7 @@ def fit(problem, ctx, plan):
     # basin even when a focal error makes its fixed-focal fit poor); then, when none ends in a sound
     # fit, the scan.
     result = _refined(ctx, tried, stages, pp0, k0, result)
-    if _sound(ctx, result):
+    if _sound(ctx, result) or _given_up(ctx, result, give_up_rms):
         return result
     # Only the most promising scan values (by their seed cost) are searched like the closed forms.
     closed = [g for g, _, _ in tried]
