@@ -188,9 +188,14 @@ def test_coordinates_at_the_edge_of_double_precision(data, what, factor):
     else:
         for p in data["points"]:
             p[what] = [c * factor for c in p[what]]
+    # Below the smallest subnormal (~5e-324) distinct values can round to the same number: the input
+    # then really holds coincident points, and any clear refusal is right.
+    collapsed = what != "focal_length" and len({tuple(p[what]) for p in data["points"]}) < len(data["points"])
     out, caught = _call(solve_json, data)
     assert caught == []
-    if isinstance(out, ResectionError):
+    if collapsed:
+        assert isinstance(out, ResectionError)
+    elif isinstance(out, ResectionError):
         assert "same world coordinates" not in str(out) and "same image coordinates" not in str(out)
     else:
         assert _finite(out)
