@@ -206,6 +206,7 @@ def test_a_drag_step_refines_from_the_last_pose_to_the_camera_of_the_full_search
     drag = live.DragSolver()
     for _ in range(3):
         pm.points[0].image = (pm.points[0].image[0] + 2.0, pm.points[0].image[1] - 1.0)
+        drag.next_at = 0.0  # a loaded machine may have made the last solve slow: its turn is now
         drag.step(bpy.context, cam)
         warm = _module("photo_problem").last_result(cam)
         full = live.solve(bpy.context, cam, detect_outliers=False, pose_only=True, update=False)
