@@ -4,9 +4,10 @@
 The distinct closed-form solutions (seed.py) are refined best first; rivals of similar seed cost are
 all refined and the lowest optimum kept. When the best optimum still leaves residuals that no
 plausible noise explains (more than SUSPICIOUS of the spread of the photo points), the seed triple
-was a poor one (for instance nearly critical for an oblique view): seeds from more triples are tried,
-unless the caller only needs to know whether the cost can fall below a bound far under the one found
-(`give_up`: the mirror check, robustness/diagnostics.py).
+was a poor one (for instance nearly critical for an oblique view): seeds from more triples are tried
+(a start already refined is not refined again), unless the caller only needs to know whether the
+cost can fall below a bound far under the one found (`give_up`: the mirror check,
+robustness/diagnostics.py).
 """
 
 import math
@@ -29,14 +30,23 @@ def rival_count(cands):
     return min(sum(1 for c in cands if c.cost <= limit), MAX_REFINED)
 
 
-def _run(world, reduced, weights, starts, at_least, eps_pos, eps_rot, max_iter):
+def _run(world, reduced, weights, starts, at_least, eps, max_iter, refined):
+    """The lowest refinement of `starts` (the first of equal ones) and its start, after at_least.
+
+    refined: the keys of the starts refined before (updated here). A start bit for bit equal to one of
+    them is not refined again: the refinement is deterministic, so it would end where that one did,
+    at a cost no lower than the best found so far, which only a strictly lower cost replaces.
+    """
     best, best_start = None, None
     for k, start in enumerate(starts):
-        result = refine.refine(
-            world, reduced, weights, start.station, start.cam_to_world, eps_pos, eps_rot, max_iter=max_iter
-        )
-        if math.isfinite(result.cost) and (best is None or result.cost < best.cost):
-            best, best_start = result, start
+        key = start.station.tobytes() + start.cam_to_world.tobytes()
+        if key not in refined:
+            refined.add(key)
+            result = refine.refine(
+                world, reduced, weights, start.station, start.cam_to_world, *eps, max_iter=max_iter
+            )
+            if math.isfinite(result.cost) and (best is None or result.cost < best.cost):
+                best, best_start = result, start
         if best is not None and (best_start.method == "initial" or k + 1 >= at_least):
             break
     return best, best_start
@@ -49,25 +59,24 @@ def best_pose(world, reduced, rays, weights, eps_pos, eps_rot, initial=None, max
     `give_up`: a cost at or above which the refined rivals are final (no seeds from more triples).
     """
     starts = [initial] if initial is not None else []
-    best = None
+    best, refined, eps = None, set(), (eps_pos, eps_rot)
     if initial is not None:
         # The user's start is refined first and kept whenever it leads to a camera: the closed-form
         # seeds are then not needed (the seeds of more triples still are for a suspicious optimum).
-        best, best_start = _run(world, reduced, weights, starts, 1, eps_pos, eps_rot, max_iter)
+        best, best_start = _run(world, reduced, weights, starts, 1, eps, max_iter, refined)
         if len(world) < 4:
             return best, best_start, starts
     if best is None:
         cands = seed.closed_form_candidates(world, reduced, rays, weights)
         starts += cands
-        best, best_start = _run(
-            world, reduced, weights, cands, rival_count(cands), eps_pos, eps_rot, max_iter
-        )
+        best, best_start = _run(world, reduced, weights, cands, rival_count(cands), eps, max_iter, refined)
     if give_up is not None and best is not None and best.cost >= give_up:
         return best, best_start, starts
     if len(world) > 4 and (best is None or _suspicious(best.cost, reduced, weights)):
         more = seed.closed_form_candidates(world, reduced, rays, weights, triple_count=4)
         starts += more
-        extra, extra_start = _run(world, reduced, weights, more, len(more), eps_pos, eps_rot, max_iter)
+        # The seeds of the first triple are among them: the ones refined above are not refined again.
+        extra, extra_start = _run(world, reduced, weights, more, len(more), eps, max_iter, refined)
         if extra is not None and (best is None or extra.cost < best.cost):
             best, best_start = extra, extra_start
     return best, best_start, starts

@@ -8,7 +8,7 @@ definition on many random inputs (exact equality, not a tolerance).
 import numpy as np
 
 from core.adjustment import refine
-from core.closed_forms import seed, three_point
+from core.closed_forms import pose_search, seed, three_point
 from core.geometry import interior
 from core.robustness import robust
 from synth import scenes
@@ -154,3 +154,61 @@ def test_the_screened_least_median_search_equals_the_loop():
         fast, slow = robust._lmeds(world, reduced, rays), _lmeds_loop(world, reduced, rays)
         assert fast[0] == slow[0]
         assert np.array_equal(fast[1], slow[1]) and np.array_equal(fast[2], slow[2])
+
+
+def _pose_search_every_start(world, reduced, rays, weights, eps_pos, eps_rot):
+    """pose_search.best_pose written as its definition: every start refined, repeated ones too."""
+
+    def run(starts, at_least):
+        best = best_start = None
+        for k, start in enumerate(starts):
+            r = refine.refine(world, reduced, weights, start.station, start.cam_to_world, eps_pos, eps_rot)
+            if np.isfinite(r.cost) and (best is None or r.cost < best.cost):
+                best, best_start = r, start
+            if best is not None and k + 1 >= at_least:
+                break
+        return best, best_start
+
+    cands = seed.closed_form_candidates(world, reduced, rays, weights)
+    best, best_start = run(cands, pose_search.rival_count(cands))
+    if best is None or pose_search._suspicious(best.cost, reduced, weights):
+        more = seed.closed_form_candidates(world, reduced, rays, weights, triple_count=4)
+        extra, extra_start = run(more, len(more))
+        if extra is not None and (best is None or extra.cost < best.cost):
+            best, best_start = extra, extra_start
+    return best, best_start
+
+
+def test_the_pose_search_skipping_repeated_starts_equals_refining_every_start(monkeypatch):
+    # Photos with wrong and swapped pairs leave a suspicious optimum: the seeds of more triples are
+    # tried, and those of the first triple among them are not refined a second time.
+    from core import Problem
+    from core.adjustment.fit import context
+
+    rng = np.random.default_rng(6)
+    calls = []
+    original = refine.refine
+    monkeypatch.setattr(pose_search.refine, "refine", lambda *a, **k: calls.append(1) or original(*a, **k))
+    fewer = 0
+    for trial in range(48):
+        n = int(rng.choice([8, 12, 30, 100]))
+        s = scenes.KINDS[sorted(scenes.KINDS)[trial % 4]](rng, n)
+        photo = s.noisy(rng, 1.0)
+        photo[0] += rng.choice([-1.0, 1.0], 2) * rng.uniform(20.0, 60.0, 2) * s.pixel_size
+        photo[[3, 7]] = photo[[7, 3]]
+        ctx = context(Problem(s.world, photo, s.principal_distance), np.ones(n, dtype=bool))
+        reduced = interior.reduced_coordinates(ctx.photo, s.principal_distance, (0.0, 0.0))
+        args = (ctx.world, reduced, interior.rays(reduced), ctx.weights, ctx.eps_pos, ctx.eps_rot)
+        calls.clear()
+        fast, fast_start, _ = pose_search.best_pose(*args)
+        count = len(calls)
+        slow, slow_start = _pose_search_every_start(*args)
+        fewer += len(calls) - count > count
+        assert fast.cost == slow.cost and fast.iterations == slow.iterations
+        assert fast.converged == slow.converged
+        assert np.array_equal(fast.station, slow.station)
+        assert np.array_equal(fast.cam_to_world, slow.cam_to_world)
+        assert (
+            np.array_equal(fast_start.station, slow_start.station) and fast_start.method == slow_start.method
+        )
+    assert fewer > 10  # the repeated starts were there, and skipped
