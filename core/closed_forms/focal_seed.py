@@ -90,12 +90,6 @@ def dlt_camera(world, photo):
     return f, k[:2, 2].copy(), m, station
 
 
-def dlt_intrinsics(world, photo):
-    """(focal, principal point offset) from the DLT, or None. world: centred and scaled (N >= 6)."""
-    camera = dlt_camera(world, photo)
-    return None if camera is None else camera[:2]
-
-
 def homography(plane, photo):
     """H (3x3) with photo ~ H [plane; 1], by the normalised DLT, or None."""
     img, s = _normalise_image(photo)
@@ -110,7 +104,12 @@ def homography(plane, photo):
 
 
 def _focal_from_homography(h):
-    """1 / sqrt of the least-squares 1 / f^2 of planar_focal's two equations, or None."""
+    """Focal length from one view of a plane with a known principal point, or None.
+
+    With H = [h1 h2 h3] and K = diag(f, f, 1): h1^T W h2 = 0 and h1^T W h1 = h2^T W h2 for
+    W = diag(1/f^2, 1/f^2, 1), two equations linear in 1/f^2, solved by least squares. They fail (no
+    positive solution) for a plane seen face-on, where focal length and distance cannot be told apart.
+    """
     h1, h2 = h[:, 0], h[:, 1]
     a = np.array([h1[0] * h2[0] + h1[1] * h2[1], h1[0] ** 2 + h1[1] ** 2 - h2[0] ** 2 - h2[1] ** 2])
     b = np.array([h1[2] * h2[2], h1[2] ** 2 - h2[2] ** 2])
@@ -123,19 +122,8 @@ def _focal_from_homography(h):
     return 1.0 / math.sqrt(inv_f2)
 
 
-def planar_focal(plane, photo):
-    """Focal length from one view of a plane with a known principal point, or None.
-
-    With H = [h1 h2 h3] and K = diag(f, f, 1): h1^T W h2 = 0 and h1^T W h1 = h2^T W h2 for
-    W = diag(1/f^2, 1/f^2, 1), two equations linear in 1/f^2. They fail (no positive solution) for a
-    plane seen face-on, where focal length and distance cannot be told apart.
-    """
-    h = homography(plane, photo)
-    return None if h is None else _focal_from_homography(h)
-
-
 def planar_camera(plane, photo):
-    """(focal, plane_to_image, t) of one view of a plane (planar_focal), or None; the pose is
+    """(focal, plane_to_image, t) of one view of a plane (_focal_from_homography), or None; the pose is
     (None, None) when it is not finite.
 
     A plane point (u, v) is at q = R (u, v, 0) + t in the camera frame (z backwards); then
