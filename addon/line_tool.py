@@ -337,17 +337,17 @@ class RESECT_OT_delete_line(bpy.types.Operator):
         index = key[1] if key is not None and key[0] == "line" else line_under(cam, to_region, x, y)
         if key is not None and key[0] == "origin":
             pm.reference.use_origin = False
-            self.report({"INFO"}, "Removed the world origin")
+            self.report({"INFO"}, rpt_("Removed the world origin"))
         elif key is not None and key[0] == "reference":
             pm.reference.use_distance = False
-            self.report({"INFO"}, "Removed the reference distance")
+            self.report({"INFO"}, rpt_("Removed the reference distance"))
         elif index >= 0:
             name = pm.lines[index].name
             pm.lines.remove(index)
             pm.active_line = max(0, min(pm.active_line, len(pm.lines) - 1))
             self.report({"INFO"}, rpt_("Deleted line '{name}'").format(name=name))
         else:
-            self.report({"INFO"}, "No line under the mouse")
+            self.report({"INFO"}, rpt_("No line under the mouse"))
             return {"CANCELLED"}
         state.tag_redraw(context)
         return {"FINISHED"}

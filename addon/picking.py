@@ -152,7 +152,7 @@ class RESECT_OT_delete_point(bpy.types.Operator):
         cam, size = _editor_photo_match(context)
         index = nearest_pair(context.region, cam, size, event.mouse_region_x, event.mouse_region_y)
         if index < 0:
-            self.report({"INFO"}, "No image point under the mouse")
+            self.report({"INFO"}, rpt_("No image point under the mouse"))
             return {"CANCELLED"}
         name = cam.photo_match.points[index].name
         cam.photo_match.points.remove(index)
