@@ -12,41 +12,32 @@ fewer than two photos is left out.
     python3 tests/gui/make_colmap.py FOLDER      (FOLDER/sparse/0 is written)
 """
 
-import importlib.util
 import os
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, ROOT)  # the checkout's core (the add-on's, before it was zipped)
+sys.path.insert(0, os.path.join(ROOT, "sample_blend"))  # the sample scripts (no bpy at import)
+
+import house  # noqa: E402
+import make_block  # noqa: E402
 
 from core.formats import colmap_text  # noqa: E402
 
 
-def _load(name):
-    path = os.path.join(ROOT, "sample_blend", name + ".py")
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def project(mb, truth, world):
     """(u, v) of a world point through a true camera (top-left, v down), or None behind or outside."""
-    rot, station = truth["rotation"], truth["location"]  # cam_to_world rows
-    d = [world[i] - station[i] for i in range(3)]
-    x, y, z = (sum(rot[i][k] * d[i] for i in range(3)) for k in range(3))  # looking down -z
-    if z > -0.1:
+    m = truth["matrix_world"]
+    depth = -sum(m[i][2] * (world[i] - m[i][3]) for i in range(3))  # along the view (-Z)
+    if depth < 0.1:
         return None
-    f = mb.principal_distance_px()
-    u0, v0 = mb.principal_point()
-    u, v = u0 + f * x / -z, v0 - f * y / -z
+    u, v = house.project(world, m, mb.principal_distance_px(), mb.principal_point())
     w, h = mb.RESOLUTION
     return (u, v) if 5.0 < u < w - 5.0 and 5.0 < v < h - 5.0 else None
 
 
 def model(mb):
     """(adjust_json-like input, result) for colmap_text.write: the true block."""
-    house = sys.modules.get("house") or _load("house")
     cams = mb.true_cameras()
     ties = {n: xyz for n, xyz in house.FEATURES.items() if n not in mb.CONTROL}
     seen = {name: {} for name in cams}
@@ -94,9 +85,7 @@ def model(mb):
 
 
 def main(folder):
-    sys.path.insert(0, os.path.join(ROOT, "sample_blend"))  # make_block imports house beside it
-    mb = _load("make_block")
-    data, result = model(mb)
+    data, result = model(make_block)
     written = colmap_text.write(data, result, os.path.join(folder, "sparse", "0"))
     print(f"make_colmap.py: {len(result['photos'])} images, {len(result['points'])} points: {written}")
 
