@@ -42,29 +42,7 @@ def _install(zip_path):
 def _model(rows, cols, n_points, folder):
     blk = block_scenes.grid(np.random.default_rng(0), rows, cols, n_points)
     data = blk.to_json()
-    truth = {
-        "lenses": [
-            {
-                "name": "cam",
-                "focal_length": blk.focal,
-                "principal_point": data["lenses"][0]["principal_point"],
-                "distortion": {"k1": 0.0, "k2": 0.0, "k3": 0.0},
-            }
-        ],
-        "photos": [
-            {
-                "name": p["name"],
-                "lens": "cam",
-                "image_units": "px",
-                "oriented": True,
-                "position": blk.stations[i].tolist(),
-                "rotation": blk.rotations[i].tolist(),
-                "residuals": [],
-            }
-            for i, p in enumerate(data["photos"])
-        ],
-        "points": [{"name": n, "world": blk.world[j].tolist()} for j, n in enumerate(blk.names)],
-    }
+    truth = blk.true_result(data)
     colmap_text.write(data, truth, folder)
     return len(data["photos"]), sum(len(p["points"]) for p in data["photos"])
 

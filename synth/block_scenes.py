@@ -81,6 +81,38 @@ class Block:
             )
         return {"lenses": [lens], "control_points": control, "photos": out_photos}
 
+    def true_result(self, data, keep=None):
+        """The true block as the result of adjusting `data` (from to_json, photos maybe renamed): what
+        colmap_text.write takes. keep(name) chooses the points written as 3D points (default: all)."""
+        lens = data["lenses"][0]
+        return {
+            "lenses": [
+                {
+                    "name": lens["name"],
+                    "focal_length": self.focal,
+                    "principal_point": lens["principal_point"],
+                    "distortion": dict(zip(("k1", "k2", "k3"), self.k)),
+                }
+            ],
+            "photos": [
+                {
+                    "name": p["name"],
+                    "lens": lens["name"],
+                    "image_units": "px",
+                    "oriented": True,
+                    "position": self.stations[i].tolist(),
+                    "rotation": self.rotations[i].tolist(),
+                    "residuals": [],
+                }
+                for i, p in enumerate(data["photos"])
+            ],
+            "points": [
+                {"name": n, "world": self.world[j].tolist()}
+                for j, n in enumerate(self.names)
+                if keep is None or keep(n)
+            ],
+        }
+
 
 def building(rng, n_photos=6, n_ties=150, n_control=8):
     """A 10 x 8 x 6 m box seen from n_photos stations around it; points on its four walls and roof."""

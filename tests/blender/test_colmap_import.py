@@ -44,33 +44,9 @@ def make_model(
         photo["name"] = f"IMG_{i}.png"
         if i not in missing:
             Path(tmp_image(*map(int, block_scenes.SIZE), name=photo["name"])).rename(images / photo["name"])
-    truth = {
-        "lenses": [
-            {
-                "name": "cam",
-                "focal_length": blk.focal,
-                "principal_point": data["lenses"][0]["principal_point"],
-                "distortion": dict(zip(("k1", "k2", "k3"), k)),
-            }
-        ],
-        "photos": [
-            {
-                "name": p["name"],
-                "lens": "cam",
-                "image_units": "px",
-                "oriented": True,
-                "position": blk.stations[i].tolist(),
-                "rotation": blk.rotations[i].tolist(),
-                "residuals": [],
-            }
-            for i, p in enumerate(data["photos"])
-        ],
-        # The control points are not 3D points of the model: their picks are written with ID -1,
-        # as COLMAP writes a feature without a point, and come back through the gcp_list.txt.
-        "points": [
-            {"name": n, "world": blk.world[j].tolist()} for j, n in enumerate(blk.names) if n[0] == "T"
-        ],
-    }
+    # The control points are not 3D points of the model: their picks are written with ID -1,
+    # as COLMAP writes a feature without a point, and come back through the gcp_list.txt.
+    truth = blk.true_result(data, keep=lambda name: name[0] == "T")
     folder = tmp_path / "sparse" / "0"
     colmap_text.write(data, truth, folder)
     return blk, data, folder
