@@ -1250,6 +1250,20 @@ class Flow:
         self.buttons[key] = at
         return at
 
+    def click_solve(self, what, or_error=False):
+        """Generator: a click on the sidebar's Solve, then wait for a new result (or, with `or_error`,
+        for the error in the panel); returns where it clicked."""
+        at = yield from self.button("bpy.ops.resect.solve()")
+        stored = photo_camera().photo_match.result_json
+
+        def solved():
+            pm = photo_camera().photo_match
+            return (pm.has_result and pm.result_json != stored) or (or_error and pm.error)
+
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(solved, 20.0, what)
+        return at
+
     def find_prop(self, suffix, x_fraction, near=None, timeout=2.0):
         """Screen (x, y) of the sidebar button whose data path (Ctrl+Shift+C) ends with `suffix`."""
         win, ui = self.sidebar()
@@ -1555,15 +1569,7 @@ class Flow:
         """Solve: no EXIF, so the focal length is freed and solved with the pose.    -> 19-solved"""
         before = matrix(photo_camera())
         lens_before = photo_camera().data.lens
-        at = yield from self.button("bpy.ops.resect.solve()")
-        stored = photo_camera().photo_match.result_json
-        yield from command(f"click {at[0]} {at[1]}")
-
-        def solved():
-            pm = photo_camera().photo_match
-            return pm.has_result and pm.result_json != stored
-
-        yield from wait_until(solved, 20.0, "Solve")
+        at = yield from self.click_solve("Solve")
         _, ui = self.sidebar()
         result = json.loads(photo_camera().photo_match.result_json)
         self.solve_at = at
@@ -2212,15 +2218,7 @@ class Flow:
         )
         self.length_at = at
         yield from self.scroll_sidebar(-200)
-        solve = yield from self.button("bpy.ops.resect.solve()")
-        stored = photo_camera().photo_match.result_json
-        yield from command(f"click {solve[0]} {solve[1]}")
-
-        def solved():
-            pm = photo_camera().photo_match
-            return pm.has_result and pm.result_json != stored
-
-        yield from wait_until(solved, 20.0, "Solve from the lines")
+        solve = yield from self.click_solve("Solve from the lines")
         yield from self.screenshot(
             "43-lines-solved", "solved from lines", lines_state, solve_click=solve, length_click=at
         )
@@ -2373,15 +2371,7 @@ class Flow:
         )
         yield from self.screenshot("48-lines-reopened", "the lines reopened", lines_state, saved=saved)
         yield from self.scroll_sidebar(-200)
-        solve = yield from self.button("bpy.ops.resect.solve()")
-        stored = photo_camera().photo_match.result_json
-
-        def solved():
-            pm = photo_camera().photo_match
-            return (pm.has_result and pm.result_json != stored) or pm.error
-
-        yield from command(f"click {solve[0]} {solve[1]}")
-        yield from wait_until(solved, 20.0, "Solve after reopening")
+        solve = yield from self.click_solve("Solve after reopening", or_error=True)
         yield from self.screenshot(
             "49-lines-solved-again", "solved again", lines_state, solve_click=solve, saved=saved
         )
