@@ -18,11 +18,11 @@ import numpy as np
 
 from . import line_report, solver
 from .adjustment import lines, parameters, priors, refine, selfcal, statistics
-from .adjustment.fit import ARCSEC
+from .adjustment.fit import checking_values
 from .closed_forms import line_start
 from .errors import ResectionError
 from .geometry import rotation
-from .problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC, Problem
+from .problem import Problem
 from .robustness import line_checks, line_diagnostics
 
 # Flag at most this share of the tested groups (the rest cannot be told apart from a wrong camera).
@@ -292,14 +292,7 @@ def solve(problem, segments, spec, signed=False):
     free = list(selfcal.POSE) + ([selfcal.FOCAL] if interior.focal_free else [])
     free += [selfcal.PPX, selfcal.PPY] if interior.pp_free else []
     items = _prior_items(spec, interior, scale)
-    eps_pos = (
-        DEFAULT_POSITION_TOLERANCE_RELATIVE if problem.eps_position is None else problem.eps_position / scale
-    )
-    eps_rot = (
-        DEFAULT_ROTATION_TOLERANCE_ARCSEC
-        if problem.eps_rotation_arcsec is None
-        else problem.eps_rotation_arcsec
-    ) * ARCSEC
+    eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
     setup = _Setup(
         obs_world,
         obs_photo,

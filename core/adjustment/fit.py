@@ -18,6 +18,14 @@ from ..problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLE
 ARCSEC = math.pi / (180.0 * 3600.0)
 
 
+def checking_values(eps_position, eps_rotation_arcsec, scale):
+    """Boge's checking values (epsilon1 in the units scaled by `scale`, epsilon2 in radians) from the
+    caller's (world units, arc seconds), or the defaults for None."""
+    eps_pos = DEFAULT_POSITION_TOLERANCE_RELATIVE if eps_position is None else eps_position / scale
+    eps_rot = DEFAULT_ROTATION_TOLERANCE_ARCSEC if eps_rotation_arcsec is None else eps_rotation_arcsec
+    return eps_pos, eps_rot * ARCSEC
+
+
 @dataclass
 class Context:
     """The active points, centred and scaled, and the checking values in those units."""
@@ -40,14 +48,7 @@ def context(problem, active):
     centroid = np.add.reduce(world_raw, axis=0) / len(idx)
     centred = world_raw - centroid
     scale = float(np.sqrt(np.add.reduce(np.add.reduce(centred * centred, axis=1)) / len(idx)))
-    eps_pos = (
-        DEFAULT_POSITION_TOLERANCE_RELATIVE if problem.eps_position is None else problem.eps_position / scale
-    )
-    eps_rot = (
-        DEFAULT_ROTATION_TOLERANCE_ARCSEC
-        if problem.eps_rotation_arcsec is None
-        else problem.eps_rotation_arcsec
-    ) * ARCSEC
+    eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
     return Context(
         idx,
         centred / scale,

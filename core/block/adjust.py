@@ -17,12 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..adjustment.fit import checking_values
 from ..errors import ResectionError
-from ..problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
 from . import bootstrap, camera_rows, diagnostics, lm, schur, statistics
 from .observations import participating
 
-ARCSEC = math.pi / (180.0 * 3600.0)
 MAX_SNOOPING_ROUNDS = 50
 
 
@@ -63,10 +62,7 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     warnings = diagnostics.not_connected(block, orient.oriented)
     warnings += diagnostics.seen_once(block, usable)
     warnings += diagnostics.intersection(block, usable, orient.oriented, orient.known, orient.angles)
-    eps = (
-        DEFAULT_POSITION_TOLERANCE_RELATIVE if eps_position is None else eps_position / frame.scale,
-        (DEFAULT_ROTATION_TOLERANCE_ARCSEC if eps_rotation_arcsec is None else eps_rotation_arcsec) * ARCSEC,
-    )
+    eps = checking_values(eps_position, eps_rotation_arcsec, frame.scale)
     active = participating(block, usable & orient.oriented[block.obs_photo] & orient.known[block.obs_point])
     prior = frame.to_scaled(block.point_world)
     lay, res, stats = _solve(block, active, orient.state, frame, prior, eps)
