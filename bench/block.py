@@ -38,17 +38,16 @@ from collections import Counter
 import numpy as np
 
 from core import adjust_json
+from core.adjustment.fit import checking_values
 from core.block import contract, lm, model, schur
 from core.block.observations import participating
 from core.formats import colmap_text
 from core.formats.exports import FLIP
-from core.problem import DEFAULT_POSITION_TOLERANCE_RELATIVE, DEFAULT_ROTATION_TOLERANCE_ARCSEC
 from synth import block_oracle, block_scenes
 
 from . import THREADS  # noqa: F401  (one thread, set before numpy is used)
 
 SIZES = [(2, 5, 1000), (5, 10, 3000), (10, 10, 5000), (10, 20, 20000)]
-ARCSEC = np.pi / (180 * 3600)
 
 
 def _problem(blk, data):
@@ -96,8 +95,7 @@ def _ours_from_truth(problem):
         lay,
         start.copy(),
         prior,
-        DEFAULT_POSITION_TOLERANCE_RELATIVE,
-        DEFAULT_ROTATION_TOLERANCE_ARCSEC * ARCSEC,
+        *checking_values(None, None, frame.scale),
     )
     return time.perf_counter() - t, r.cost, r.iterations, len(lay.obs)
 
