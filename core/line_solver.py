@@ -291,7 +291,7 @@ def solve(problem, segments, spec, signed=False):
     c0, pp0 = float(st.focal), np.asarray(st.principal_point, dtype=float)
     free = list(selfcal.POSE) + ([selfcal.FOCAL] if interior.focal_free else [])
     free += [selfcal.PPX, selfcal.PPY] if interior.pp_free else []
-    items = _prior_items(spec, interior, scale)
+    items = priors.photo_priors(spec, interior.focal_free, interior.pp_free)
     eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
     setup = _Setup(
         obs_world,
@@ -362,19 +362,3 @@ def solve(problem, segments, spec, signed=False):
         warnings,
         clean,
     )
-
-
-def _prior_items(spec, interior, scale):
-    items = []
-    if interior.focal_free and spec.focal_length is not None:
-        items.append(priors.Prior("focal_length", spec.focal_length[0], spec.focal_length[1]))
-    if interior.pp_free and spec.principal_point is not None:
-        items.append(priors.Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
-    if spec.roll is not None:
-        items.append(priors.soft("roll", spec.roll[0], spec.roll[1], 1.0))
-    if spec.height is not None:
-        value, sigma, plane = spec.height
-        items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
-    if spec.reference is not None:
-        items.append(priors.reference(spec.reference))
-    return items

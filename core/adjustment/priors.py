@@ -82,6 +82,25 @@ def reference(ref):
     return soft("reference", ref["length"], ref["sigma"], ref["length"], extra)
 
 
+def photo_priors(spec, focal, principal_point):
+    """The Prior items of a photo's line_input.PhotoPriors: the focal length and the principal point
+    when `focal` and `principal_point` say they are priors (free with a sigma), then the roll, the
+    height and the reference distance."""
+    items = []
+    if focal and spec.focal_length is not None:
+        items.append(Prior("focal_length", spec.focal_length[0], spec.focal_length[1]))
+    if principal_point and spec.principal_point is not None:
+        items.append(Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
+    if spec.roll is not None:
+        items.append(soft("roll", spec.roll[0], spec.roll[1], 1.0))
+    if spec.height is not None:
+        value, sigma, plane = spec.height
+        items.append(soft("height", value, sigma, value, {"plane": plane}))
+    if spec.reference is not None:
+        items.append(reference(spec.reference))
+    return items
+
+
 @dataclass
 class Priors:
     """The priors of one photo, with the scaled frames they are computed in (lines.py)."""

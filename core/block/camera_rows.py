@@ -71,18 +71,10 @@ def build(photo, segments, spec):
             ),
             through,
         )
-    items = []
-    if spec.focal_length is not None and spec.focal_length[1] > 0.0:
-        items.append(priors.Prior("focal_length", spec.focal_length[0], spec.focal_length[1]))
-    if spec.principal_point is not None and spec.principal_point[1] > 0.0:
-        items.append(priors.Prior("principal_point", spec.principal_point[0], spec.principal_point[1]))
-    if spec.roll is not None:
-        items.append(priors.soft("roll", spec.roll[0], spec.roll[1], 1.0))
-    if spec.height is not None:
-        value, sigma, plane = spec.height
-        items.append(priors.soft("height", value, sigma, value, {"plane": plane}))
-    if spec.reference is not None:
-        items.append(priors.reference(spec.reference))
+    # A focal length or principal point given with sigma 0 is fixed (not a prior) in a block.
+    focal = spec.focal_length is not None and spec.focal_length[1] > 0.0
+    pp = spec.principal_point is not None and spec.principal_point[1] > 0.0
+    items = priors.photo_priors(spec, focal, pp)
     if spec.origin is not None:
         items.append(priors.Prior("origin", spec.origin[0], spec.origin[1]))
     if line_set is None and not items:
