@@ -12,9 +12,10 @@ import re
 from dataclasses import dataclass
 
 from ..errors import ResectionError
+from ..fields import shown
 from ..validation import name_list
-from .point_tables import ImagePointRow
-from .text_table import LineError, data_lines, numeric_like, parse_number, raise_problems
+from .point_tables import ImagePointRow, degrees_like
+from .text_table import NOTHING_IMPORTED, LineError, data_lines, numeric_like, parse_number, raise_problems
 
 _ODM_NUMBERS = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")
 _ODM_FORMAT = "geo_x geo_y geo_z im_x im_y image_name [gcp_name]"
@@ -54,7 +55,7 @@ def _short(value):
     return text[:-2] if text.endswith(".0") else text
 
 
-_EPSG = re.compile(r"epsg\s*:\s*([0-9]+)", re.IGNORECASE)
+_EPSG = re.compile(r"epsg\s*:\s*([0-9]{1,9})", re.IGNORECASE)  # EPSG and ESRI codes have up to 6 digits
 _PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
 _WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
 _GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
@@ -72,7 +73,7 @@ def check_odm_crs(crs, line=1):
     The resection needs projected, metric coordinates (a world in which a metre is a metre in every
     direction); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
     """
-    where = f"the GCP file's coordinate system (line {line}) is {crs!r}"
+    where = f"the GCP file's coordinate system (line {line}) is {shown(crs)}"
     degrees = (
         f"{where}: geographic coordinates (longitude, latitude in degrees); the resection needs "
         "projected coordinates in metres: convert the GCPs to a projected system (e.g. their UTM zone, "
@@ -181,6 +182,12 @@ def read_odm_gcp(text):
         first_seen[key] = number
         points.append(OdmGcp(name, xyz, image, uv, number, generated))
     raise_problems(what, problems)
+    reason = degrees_like(list(dict.fromkeys(p.xyz for p in points)))
+    if reason:
+        raise ResectionError(
+            f"could not read the {what}{NOTHING_IMPORTED}: its coordinate system is {shown(crs)}, "
+            f"but its {reason}"
+        )
     return OdmGcps(crs, points)
 
 

@@ -17,11 +17,13 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import ResectionError
-from ..validation import name_list
+from ..validation import MAX_COORDINATE, name_list
 from .text_table import (
     MAX_LISTED,
+    NOTHING_IMPORTED,
     LineError,
     data_lines,
+    declared_separator,
     detect_separator,
     numeric_like,
     parse_number,
@@ -45,15 +47,46 @@ _ALIASES = {
         "label",
         "gcp",
         "punkt",
+        "nom",
+        "nombre",
+        "nome",
+        "naam",
+        "punto",
+        "nr",
+        "number",
     },
-    "x": {"x", "east", "easting", "e", "rechtswert"},
-    "y": {"y", "north", "northing", "n", "hochwert"},
-    "z": {"z", "h", "height", "elev", "elevation", "alt", "altitude", "hoehe", "höhe"},
+    "x": {"x", "east", "easting", "e", "rechtswert", "ost", "est", "este", "oost"},
+    "y": {"y", "north", "northing", "n", "hochwert", "nord", "norte", "noord"},
+    "z": {
+        "z",
+        "h",
+        "height",
+        "elev",
+        "elevation",
+        "alt",
+        "altitude",
+        "hoehe",
+        "höhe",
+        "hauteur",
+        "altura",
+        "cota",
+        "quota",
+        "hoogte",
+    },
     "sigma": {"sigma", "std", "stdev", "stddev", "std_dev", "sd", "accuracy", "acc", "precision"},
     "u": {"u", "px", "pixel_x", "image_x", "im_x", "col", "column"},
     "v": {"v", "py", "pixel_y", "image_y", "im_y", "row"},
 }
 _KEY_OF = {alias: key for key, aliases in _ALIASES.items() for alias in aliases}
+# Header names of geographic coordinates (degrees), refused with their own message.
+_GEOGRAPHIC = {"lat", "latitude", "lon", "long", "lng", "longitude", "breite", "laenge", "länge"}
+# Longitude and latitude in degrees read as metres squash the site: a few hundred metres span a few
+# thousandths of a degree while the heights span metres. Points whose X and Y stay within +-180, span
+# at most _DEGREES_SPAN (about 11 km in degrees) and lie at least _DEGREES_RATIO spans from 0, while Z
+# spans _DEGREES_RATIO times more, are taken for degrees (a metric survey so narrow and so tall
+# would be points on one pole).
+_DEGREES_SPAN = 0.1
+_DEGREES_RATIO = 100.0
 _LABEL = {"name": "name", "x": "X", "y": "Y", "z": "Z", "sigma": "sigma", "u": "u", "v": "v"}
 
 _CONTROL_4 = ("name", "x", "y", "z")
@@ -105,18 +138,25 @@ def _labels(keys):
 
 def _header_columns(number, fields, allowed, expected, what):
     """Column keys of a header line (None for an empty name); ResectionError if it is unusable."""
-    columns, unknown, twice = [], [], []
+    columns, unknown, twice, geographic = [], [], [], []
     for text, _ in fields:
         if not text.strip():
             columns.append(None)
             continue
         key = _key(text)
-        if key is None or key not in allowed:
+        if key is None and _normal(text) in _GEOGRAPHIC:
+            geographic.append(repr(text.strip()))
+        elif key is None or key not in allowed:
             unknown.append(repr(text.strip()))
         elif key in columns:
             twice.append(repr(text.strip()))
         columns.append(key)
     problems = []
+    if geographic:
+        problems.append(
+            f"the header names {name_list(geographic)}: latitude and longitude are degrees, not metres; "
+            "convert the points to projected coordinates (e.g. their UTM zone) in columns X, Y and Z"
+        )
     if unknown:
         problems.append(
             f"the header names unknown column{'s' if len(unknown) > 1 else ''} {name_list(unknown)}: "
@@ -145,13 +185,14 @@ def _header_columns(number, fields, allowed, expected, what):
 
 def _read_table(text, what, allowed, expected):
     """(separator, header columns or None, header line, [(line number, fields)], problems)."""
-    lines = data_lines(text, what)
+    declared, sep, lines = declared_separator(data_lines(text, what), what)
     if not lines:
         raise ResectionError(
             f"the {what} file is empty (or holds only blank and comment lines): "
             f"give one point per line as {expected}"
         )
-    sep = detect_separator(lines, _is_column_name)
+    if not declared:
+        sep = detect_separator(lines, _is_column_name)
     columns = header_line = None
     try:
         first = split_fields(lines[0][1], sep)
@@ -265,11 +306,50 @@ def _numbers(values, keys, problems_here):
     out = []
     for key in keys:
         try:
-            out.append(parse_number(values[key], _LABEL[key]))
+            value = parse_number(values[key], _LABEL[key])
         except LineError as exc:
             problems_here.append(str(exc))
-            out.append(None)
+            value = None
+        if value is not None and abs(value) > MAX_COORDINATE:
+            # The solve refuses such coordinates (validation.py); a file of them has the wrong units.
+            problems_here.append(
+                f"{_LABEL[key]} {values[key].strip()} is beyond {MAX_COORDINATE:g}, larger than any survey "
+                "or photo: check the units and the columns"
+            )
+            value = None
+        out.append(value)
     return out, tuple(values[k].strip() for k in keys)
+
+
+def degrees_like(points):
+    """Why the world points (X, Y, Z) look like longitude and latitude in degrees, or None.
+
+    See _DEGREES_SPAN: X and Y within +-180 (one of them within +-90), spanning at most 0.1 and lying
+    at least 100 spans from 0, while Z spans at least 100 times more than X and Y.
+    """
+    if len(points) < 3:
+        return None
+    xs, ys, zs = zip(*points)
+    if max(map(abs, xs + ys)) > 180.0 or any(min(abs(x), abs(y)) > 90.0 for x, y in zip(xs, ys)):
+        return None
+    span = max(max(xs) - min(xs), max(ys) - min(ys))
+    height = max(zs) - min(zs)
+    centre = max(abs(sum(xs) / len(xs)), abs(sum(ys) / len(ys)))
+    if not (
+        0.0 < span <= _DEGREES_SPAN and height >= _DEGREES_RATIO * span and centre >= _DEGREES_RATIO * span
+    ):
+        return None
+    return (
+        f"X and Y differ by at most {span:.3g} near {xs[0]:g}, {ys[0]:g} while Z differs by {height:.3g}: "
+        "they look like longitude and latitude in degrees (or X and Y in other units than Z); the resection "
+        "needs projected coordinates in metres: convert them (e.g. to their UTM zone)"
+    )
+
+
+def _refuse_degrees(what, points):
+    reason = degrees_like(points)
+    if reason:
+        raise ResectionError(f"could not read the {what}{NOTHING_IMPORTED}: {reason}")
 
 
 def _quoted_name(fields, columns):
@@ -349,6 +429,7 @@ def read_control_points(text):
         rows.append(ControlPointRow(name, tuple(xyz), sigma, number, xyz_text))
     _check_duplicates(rows, problems)
     raise_problems(what, problems)
+    _refuse_degrees(what, [r.xyz for r in rows])
     return rows
 
 
@@ -415,6 +496,7 @@ def read_image_points(text):
         )
     _check_duplicates(rows, problems)
     raise_problems(what, problems)
+    _refuse_degrees(what, [r.xyz for r in rows if r.xyz is not None])
     return rows
 
 
@@ -432,7 +514,7 @@ def write_image_points(rows):
     that a spreadsheet would run as a formula (= + - @, tab, CR first) gets an apostrophe in front,
     which the readers remove (:func:`escape_formula`).
     Raises :class:`ResectionError` for rows that could not be read back (empty or multi-line
-    names, duplicate names, non-finite numbers).
+    names, duplicate names, non-finite numbers or numbers beyond validation.MAX_COORDINATE).
     """
     lines = ["name,X,Y,Z,u,v"]
     problems = []
@@ -454,6 +536,9 @@ def write_image_points(rows):
             continue
         if len(numbers) != (2 if xyz is None else 5) or not all(math.isfinite(c) for c in numbers):
             problems.append(f"{label}: give three finite world coordinates (or none) and two finite pixels")
+            continue
+        if any(abs(c) > MAX_COORDINATE for c in numbers):
+            problems.append(f"{label}: a coordinate is beyond {MAX_COORDINATE:g}, which the import refuses")
             continue
         texts = [repr(c) for c in numbers]
         if xyz is None:

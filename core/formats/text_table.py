@@ -4,7 +4,8 @@
 The tokenizer of the survey files (point_tables.py, odm_gcp.py). A line's fields are separated by a
 comma, a semicolon, a tab or runs of blanks, detected once per file from its first data lines; a
 field in double quotes may contain the separator (``""`` is a quote inside quotes). Blank lines and
-lines starting with ``#`` are skipped, CR-LF line ends and a byte-order mark are fine.
+lines starting with ``#`` are skipped, CR-LF line ends and a byte-order mark are fine; bytes are
+UTF-8, or UTF-16 with its byte-order mark; Excel's first line ``sep=;`` names the separator.
 
 Numbers are plain decimals read with Python's ``float`` on the original text, so float64 values
 such as UTM coordinates survive exactly. Decimal commas (``1,5``), thousands separators and
@@ -34,6 +35,9 @@ _THOUSANDS_COMMA = re.compile(r"[+-]?[0-9]{1,3}(?:,[0-9]{3})+\.[0-9]*")
 _THOUSANDS_DOT = re.compile(r"[+-]?[0-9]{1,3}(?:\.[0-9]{3})+,[0-9]*")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _BLANKS = re.compile(r"[ \t]+")
+_UTF16_BOMS = (b"\xff\xfe", b"\xfe\xff")
+# Excel's first line "sep=;" names the separator (it writes and reads it; other tools copy it).
+_EXCEL_SEP = re.compile(r"sep=(.?)", re.IGNORECASE)
 
 
 class LineError(Exception):
@@ -57,12 +61,7 @@ def data_lines(text, what):
     if isinstance(text, (str, bytes, bytearray)) and len(text) > MAX_SURVEY_BYTES:
         raise _too_large(what)
     if isinstance(text, (bytes, bytearray)):
-        try:
-            text = bytes(text).decode("utf-8-sig")
-        except UnicodeDecodeError as exc:
-            raise ResectionError(
-                f"the {what} file is not UTF-8 text (byte {exc.start + 1} is not valid): save it as UTF-8"
-            ) from None
+        text = _decoded(bytes(text), what)
     if not isinstance(text, str):
         raise ResectionError(f"the {what} must be given as text, got {type(text).__name__}")
     if text.startswith("\ufeff"):
@@ -74,6 +73,42 @@ def data_lines(text, what):
         if stripped and not stripped.startswith("#"):
             out.append((number, line))
     return out
+
+
+def _decoded(data, what):
+    """The text of a file's bytes: UTF-8 (with or without a byte-order mark), or UTF-16 when it starts
+    with UTF-16's byte-order mark (Excel's "Unicode Text", Notepad's "Unicode")."""
+    if data[:2] in _UTF16_BOMS:
+        try:
+            return data.decode("utf-16")
+        except UnicodeDecodeError:
+            raise ResectionError(
+                f"the {what} file starts as UTF-16 text but is damaged: save it as UTF-8"
+            ) from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ResectionError(
+            f"the {what} file is not UTF-8 text (line {line}, byte {exc.start + 1} is not valid; "
+            "Windows-1252 or Latin-1?): save it as UTF-8 (in Excel: CSV UTF-8)"
+        ) from None
+
+
+def declared_separator(lines, what):
+    """(True, separator, lines without it) when the first data line is Excel's ``sep=;``, which names
+    the file's separator (',', ';', '\\t' or None for blanks); else (False, None, lines)."""
+    declared = _EXCEL_SEP.fullmatch(lines[0][1].strip(" \r\n")) if lines else None
+    if declared is None:
+        return False, None, lines
+    number = lines[0][0]
+    sep = declared.group(1)
+    if sep not in (",", ";", "\t", " ", ""):
+        raise ResectionError(
+            f"the {what} file declares the separator {sep!r} (line {number}): separate the values with "
+            "commas, semicolons, tabs or blanks"
+        )
+    return True, (None if sep in (" ", "") else sep), lines[1:]
 
 
 def split_fields(line, sep):
@@ -135,8 +170,14 @@ def detect_separator(lines, is_column_name):
     lines: :func:`data_lines`; is_column_name(text): True for a header name the table knows.
 
     Ties go to the first of semicolon, tab, comma, blanks: a semicolon or tab file may hold decimal
-    commas (which are then refused), and names with blanks are common in all of them.
+    commas (which are then refused), and names with blanks are common in all of them. Tabs that split
+    every first line into the same number of fields are the separator: blanks (which include tabs)
+    would also split a name with blanks, and count its words as more fields (Excel's "Unicode Text").
     """
+    sample = [line for _, line in lines[:SAMPLE_LINES]]
+    tabbed = all("\t" in line and '"' not in line for line in sample)
+    if tabbed and len({len(line.strip(" ").split("\t")) for line in sample}) == 1:
+        return "\t"
     best, best_score = None, -1
     for sep in (";", "\t", ",", None):
         score = 0

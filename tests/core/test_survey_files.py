@@ -4,10 +4,11 @@
 import struct
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from core import ResectionError
+from core.formats.point_tables import degrees_like
 from core.formats.survey_files import (
     ControlPointRow,
     ImagePointRow,
@@ -294,7 +295,7 @@ def test_image_point_errors():
 def test_write_image_points_round_trips_exactly():
     rows = [
         ImagePointRow("P1", (430823.492, 3634795.016123456, 1200.5), (0.1 + 0.2, 1 / 3), 0),
-        ImagePointRow('Wall, "FL"', (-4.0, -3.0, 0.0), (1e-300, 5e300), 0),
+        ImagePointRow('Wall, "FL"', (-4.0, -3.0, 0.0), (1e-300, 5e11), 0),
         ImagePointRow(" padded ", None, (10.0, 20.0), 0),
         ImagePointRow("#7", (1.0, 2.0, 3.0), (-0.0, 7.0), 0),
     ]
@@ -314,6 +315,7 @@ def test_write_image_points_refuses_rows_it_could_not_read_back():
         ImagePointRow("a\nb", None, (1.0, 2.0), 0),
         ImagePointRow("a", None, (float("nan"), 2.0), 0),
         ImagePointRow("a", (1.0, 2.0), (1.0, 2.0), 0),
+        ImagePointRow("a", None, (1.0, 5e300), 0),  # beyond 1e12: the import refuses it
     ):
         with pytest.raises(ResectionError, match="row 1"):
             write_image_points([row])
@@ -429,7 +431,8 @@ def test_odm_header_problems():
 NAMES = st.text(
     st.characters(blacklist_characters="\r\n", blacklist_categories=("Cs",)), min_size=1, max_size=12
 )
-FLOATS = st.floats(allow_nan=False, allow_infinity=False)
+# Up to 1e12, the largest coordinate the readers (and the solve) take.
+FLOATS = st.floats(min_value=-1e12, max_value=1e12)
 SIGMAS = st.none() | st.floats(min_value=0.0, allow_infinity=False)
 HEADER = {"name": "Name", "x": "Easting", "y": "north", "z": "H", "sigma": "STD"}
 
@@ -448,6 +451,7 @@ def _quote(name):
 )
 def test_written_control_points_read_back_equal(rows, sep, header, newline, bom):
     unique = list({r[0]: r for r in rows}.values())
+    assume(degrees_like([r[1:4] for r in unique]) is None)  # refused as degrees: tested below
     lines = []
     if header is not None:
         lines.append(sep.join(HEADER[k] for k in header))
@@ -473,6 +477,7 @@ def test_written_control_points_read_back_equal(rows, sep, header, newline, bom)
     )
 )
 def test_written_image_points_read_back_equal(rows):
+    assume(degrees_like([xyz for _, xyz, _ in rows if xyz is not None]) is None)
     text = write_image_points([ImagePointRow(n, xyz, uv, 0) for n, xyz, uv in rows])
     back = read_image_points(text)
     assert [(r.name, r.xyz, r.uv) for r in back] == rows
