@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import ResectionError
 from ..geometry.rotation import quaternion_from_matrix
+from ..validation import MAX_COORDINATE, MAX_DISTORTION
 from .exports import FLIP, colmap_folder, colmap_model, write_files
 
 FILES = ("cameras.txt", "images.txt", "points3D.txt")
@@ -48,7 +49,9 @@ N_PARAMS = {
 
 def matrix_from_quaternion(q):
     """Rotation matrix of a unit quaternion (w, x, y, z), Hamilton convention."""
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    q = np.asarray(q, dtype=float)
+    q = q / np.max(np.abs(q))  # first to the largest component: the norm of huge ones would overflow
+    w, x, y, z = q / np.linalg.norm(q)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -59,24 +62,37 @@ def matrix_from_quaternion(q):
 
 
 def _lines(path):
+    """(line number, stripped line) of every line but comments; blank lines kept (an image's POINTS2D
+    line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark (Windows editors) is no data
     except OSError as exc:
         raise ResectionError(f"cannot read {path}: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise ResectionError(f"{path} is not UTF-8 text") from None
-    return [(i + 1, line.strip()) for i, line in enumerate(text.splitlines()) if not line.startswith("#")]
+    lines = ((i + 1, line.strip()) for i, line in enumerate(text.splitlines()))
+    return [(number, line) for number, line in lines if not line.startswith("#")]
 
 
-def _floats(fields, path, number, count=None):
+def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
+    """The numbers of fields: finite, at most `limit` in size (validation.MAX_COORDINATE: no camera or
+    point of a model is that large, and the solve refuses them)."""
     try:
         values = [float(f) for f in fields]
     except ValueError:
         raise ResectionError(
             f"{path} line {number}: expected numbers, got {' '.join(fields)[:60]!r}"
         ) from None
-    if (count is not None and len(values) != count) or not all(math.isfinite(v) for v in values):
-        raise ResectionError(f"{path} line {number}: expected {count} finite numbers")
+    if count is not None and len(values) != count:
+        raise ResectionError(f"{path} line {number}: expected {count} numbers, got {len(values)}")
+    if not all(math.isfinite(v) for v in values):
+        raise ResectionError(f"{path} line {number}: expected {count or len(values)} finite numbers")
+    huge = [f for f, v in zip(fields, values) if abs(v) > limit]
+    if huge:
+        raise ResectionError(
+            f"{path} line {number}: the value {huge[0][:30]} is beyond {limit:g}, larger than any camera "
+            "or point of a model: the model is damaged"
+        )
     return values
 
 
@@ -107,6 +123,11 @@ def _camera(fields, path, number):
             "Brown's radial model here lacks"
         )
     k = [extra[i] for i in ks] + [0.0] * (3 - len(ks))
+    if any(abs(v) > MAX_DISTORTION for v in k):
+        raise ResectionError(
+            f"{path} line {number}: camera {cam_id} has radial distortion beyond any lens "
+            f"(|k| <= {MAX_DISTORTION:g}): the model is damaged"
+        )
     lens = {
         "name": f"camera {cam_id}",
         "focal_length": focal[0],
@@ -122,7 +143,13 @@ def read(folder):
     folder = Path(folder)
     missing = [f for f in FILES if not (folder / f).is_file()]
     if missing:
-        raise ResectionError(f"{folder} is not a COLMAP text model: {', '.join(missing)} missing")
+        binary = all((folder / f.replace(".txt", ".bin")).is_file() for f in FILES)
+        hint = (
+            ": it holds a binary model (.bin); convert it with colmap model_converter --output_type TXT"
+            if binary
+            else ""
+        )
+        raise ResectionError(f"{folder} is not a COLMAP text model: {', '.join(missing)} missing{hint}")
     cameras = {}
     for number, line in _lines(folder / "cameras.txt"):
         if line:
@@ -158,7 +185,9 @@ def read(folder):
         xs = points_line.split()
         if len(xs) % 3:
             raise ResectionError(
-                f"{path} line {lines[i + 1][0]}: POINTS2D must be triples (X, Y, POINT3D_ID)"
+                f"{path} line {lines[i + 1][0]}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
+                f"has two lines, the second its POINTS2D (empty when it has none): is that of image {name} "
+                "missing?"
             )
         points, seen = [], set()
         images[fields[0]] = (name, xs[2::3])  # the POINT3D_ID of each POINT2D, for the tracks
@@ -222,7 +251,7 @@ def _check_track(fields, images, path, number):
                 "images.txt lacks (is it complete?)"
             )
         name, ids = images[image_id]
-        if not index.isdigit() or int(index) >= len(ids) or ids[int(index)] != pid:
+        if not (index.isascii() and index.isdigit()) or int(index) >= len(ids) or ids[int(index)] != pid:
             raise ResectionError(
                 f"{path} line {number}: the track of point {pid} names observation {index} of image "
                 f"{name}, which images.txt does not give to this point (is it complete?)"
