@@ -46,6 +46,10 @@ HEADER_SIZE = 16
 # 256 MiB as PNG or JPEG. Larger declared sizes are refused before anything is read.
 MAX_STATE_BYTES = 1 << 20
 MAX_IMAGE_BYTES = 256 << 20
+# fSpy's points may lie off the image (an origin outside it), but not 10,000 image sizes away: such
+# numbers are no drawing, and fSpy's construction from them overflows (the solve refuses points beyond
+# line_input.OUTSIDE image sizes past an edge with its own message).
+MAX_RELATIVE = 1e4
 
 AXES = {
     "xPositive": "x",
@@ -240,9 +244,14 @@ def _parse_json(raw, name):
         state = json.loads(text)
     except UnicodeDecodeError:
         raise ResectionError(f"{name}: the project state is not UTF-8 text: the file is damaged") from None
-    except (ValueError, RecursionError) as exc:
+    except json.JSONDecodeError as exc:
         raise ResectionError(
             f"{name}: the project state is not valid JSON ({exc}): the file is damaged"
+        ) from None
+    except (ValueError, RecursionError):  # an integer of thousands of digits, nesting thousands deep
+        raise ResectionError(
+            f"{name}: the project state is not valid JSON for fSpy (a number of thousands of digits, or "
+            "nesting thousands deep): the file is damaged"
         ) from None
     if not isinstance(state, dict):
         raise ResectionError(f"{name}: the project state is not a JSON object: the file is damaged")
@@ -302,7 +311,10 @@ class _State:
     def point(self, value, path):
         if not isinstance(value, dict):
             self.fail(path, "is not a point {x, y}")
-        return np.array([self.number(value, path, "x"), self.number(value, path, "y")])
+        xy = np.array([self.number(value, path, "x"), self.number(value, path, "y")])
+        if np.any(np.abs(xy) > MAX_RELATIVE):
+            self.fail(path, f"is at {xy[0]:g}, {xy[1]:g}, far outside the image (0 to 1)")
+        return xy
 
     def pair(self, value, path):
         if not isinstance(value, list) or len(value) != 2:

@@ -73,6 +73,12 @@ def convert(project, keep_default_scale=False):
     """The :class:`FspyInput` of an FspyProject; raises ResectionError when fSpy's own construction
     fails on it (parallel lines, a handle at its vanishing point, ...)."""
     camera = fspy_camera.camera_from_fspy(project)  # also refuses a project without an image size
+    finite = [camera.station, camera.cam_to_world, camera.focal_px, camera.principal_point_px]
+    if not all(np.all(np.isfinite(v)) for v in finite):
+        raise ResectionError(
+            "fSpy's construction gives no finite camera for this project: its points lie too far off the "
+            "image; move them onto the photo in fSpy"
+        )
     w, h = camera.image_size
     warnings = list(camera.warnings)
     lines = []
