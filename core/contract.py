@@ -212,21 +212,29 @@ OUTSIDE_REFUSED = 1.0
 OUTSIDE_WARNED = 1.0  # pixels past an edge that get a warning
 
 
+def refuse_far_outside(px, size, names, enabled, where=""):
+    """ResectionError naming the enabled picks (pixels (n, 2)) beyond OUTSIDE_REFUSED image sizes past
+    an edge of the photo; returns the pixels past the nearer edge (n, 2)."""
+    w, h = size
+    past = np.maximum(np.maximum(-px, px - np.array([w, h])), 0.0)  # pixels past the nearer edge
+    far = np.any(past > OUTSIDE_REFUSED * np.array([w, h]), axis=1) & enabled
+    if far.any():
+        raise ResectionError(
+            f"{where}point {validation.name_list(np.asarray(names, dtype=object)[far])}: the image point "
+            f"lies far outside the {w:g} x {h:g} pixel photo, so it cannot have been picked on it: check "
+            "image_size, the order of u and v, and the units"
+        )
+    return past
+
+
 def image_warnings(problem, size):
     """Warnings about pixel input (points outside the photo); ResectionError for points far outside."""
     if size is None:
         return []
     px = interior.photo_to_pixel(problem.points_photo, size)
     w, h = size
-    past = np.maximum(np.maximum(-px, px - np.array([w, h])), 0.0)  # pixels past the nearer edge
     names = np.asarray(problem.names, dtype=object)
-    far = np.any(past > OUTSIDE_REFUSED * np.array([w, h]), axis=1) & problem.enabled
-    if far.any():
-        raise ResectionError(
-            f"point {validation.name_list(names[far])}: the image point lies far outside the {w:g} x {h:g} "
-            "pixel photo, so it cannot have been picked on it: check image_size, the order of u and v, "
-            "and the units"
-        )
+    past = refuse_far_outside(px, size, names, problem.enabled)
     out = np.any(past > OUTSIDE_WARNED, axis=1) & problem.enabled
     if not out.any():
         return []
@@ -258,12 +266,17 @@ def solution_to_json(problem, solution, size):
             entry["enabled"] = False
         residuals.append(entry)
     corr_all = solution.full_correlation
+    if corr_all is not None and not all(c is None or math.isfinite(c) for row in corr_all for c in row):
+        # A parameter held by a prior of a vanishing sigma has no defined correlation: null, as in the
+        # block's output, never an infinity in the JSON.
+        corr_all = [[c if c is None or math.isfinite(c) else None for c in row] for row in corr_all]
     if size and corr_all is not None and "y0" in solution.parameter_names:
         # v0 = h/2 - y0 (interior.py): in pixels the principal point's v runs against the photo's y,
-        # so its correlations with every other parameter change sign.
+        # so its correlations with every other parameter change sign (null ones, undefined, stay null).
         k = list(solution.parameter_names).index("y0")
         corr_all = [
-            [-c if (i == k) != (j == k) else c for j, c in enumerate(row)] for i, row in enumerate(corr_all)
+            [-c if (i == k) != (j == k) and c is not None else c for j, c in enumerate(row)]
+            for i, row in enumerate(corr_all)
         ]
     std = None
     if solution.std_position is not None:

@@ -16,6 +16,7 @@ from .closed_forms import vanishing
 from .errors import ResectionError
 from .fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from .geometry import interior
+from .validation import MIN_SPREAD
 
 LINE_KEYS = {"name", "endpoints", "direction", "through", "sigma", "enabled"}
 PRIOR_KEYS = {"focal_length", "principal_point", "roll", "height", "origin", "reference", "distances", "axes"}
@@ -96,6 +97,8 @@ def _sigma(spec, where, default=None):
     s = as_number(spec["sigma"], f"{where}: sigma")
     if s < 0.0:
         raise ResectionError(f"{where}: sigma must be zero (fixed) or positive, got {s:g}")
+    if 0.0 < s < MIN_SPREAD:  # its weight 1 / sigma^2 would overflow: it means fixed
+        raise ResectionError(f"{where}: sigma {s:g} is too small to weigh: give 0 to hold the value fixed")
     return s
 
 

@@ -34,12 +34,12 @@ import numpy as np
 from .. import line_input
 from ..adjustment import lines, selfcal
 from ..adjustment.parameters import POSE
-from ..contract import convergence
+from ..contract import convergence, refuse_far_outside
 from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..robustness import line_diagnostics
-from ..validation import MAX_DISTORTION, name_list
+from ..validation import MAX_COORDINATE, MAX_DISTORTION, MAX_FIELD, MIN_SPREAD, name_list
 from . import adjust, bootstrap, camera_rows, model, point_priors, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
@@ -89,6 +89,16 @@ def _unique(names, what):
         )
 
 
+def _bounded(values, what):
+    """values, when none is beyond validation.MAX_COORDINATE (as the single photo's check_values:
+    beyond it squares overflow, and no unit makes such numbers a camera or a survey)."""
+    if any(abs(v) > MAX_COORDINATE for v in values):
+        raise ResectionError(
+            f"{what} is too large (beyond {MAX_COORDINATE:g}): check the units, or use a local origin"
+        )
+    return values
+
+
 def _lens(item, i):
     where = f"lens #{i + 1}"
     item = as_mapping(item, where, LENS_KEYS)
@@ -112,6 +122,7 @@ def _lens(item, i):
         focal = as_number(required(item, "focal_length", where), f"{where}: focal_length")
         if focal <= 0.0:
             raise ResectionError(f"{where}: focal_length must be positive, got {focal:g}")
+        _bounded([focal], f"{where}: focal_length")
     k = np.zeros(3)
     if "distortion" in item:
         dist = as_mapping(item["distortion"], f"{where}: distortion", set(DISTORTION))
@@ -122,7 +133,9 @@ def _lens(item, i):
                 "act on image coordinates divided by the focal length"
             )
     pp = (
-        as_vector(item["principal_point"], 2, f"{where}: principal_point")
+        _bounded(
+            as_vector(item["principal_point"], 2, f"{where}: principal_point"), f"{where}: principal_point"
+        )
         if "principal_point" in item
         else None
     )
@@ -134,6 +147,7 @@ def _control(item, i):
     item = as_mapping(item, where, CONTROL_KEYS)
     name = _name(item, where)
     world = as_vector(required(item, "world", f"control point {name}"), 3, f"control point {name}: world")
+    _bounded(world, f"control point {name}: world")
     sigma = None
     if "sigma" in item:
         raw = item["sigma"]
@@ -142,6 +156,11 @@ def _control(item, i):
         if min(sigma) <= 0.0:
             raise ResectionError(
                 f"{what} must be positive (leave it out for a fixed point), got {shown(raw)}"
+            )
+        if min(sigma) < MIN_SPREAD or max(sigma) > MAX_COORDINATE:
+            raise ResectionError(
+                f"{what} {shown(raw)} is outside any survey's precision ({MIN_SPREAD:g} to "
+                f"{MAX_COORDINATE:g}): check its units; leave it out for a fixed point"
             )
     return name, world, sigma
 
@@ -155,8 +174,8 @@ def _plain_point(pt):
     if type(name) is not str or not name or type(image) is not list or len(image) != 2:
         return None
     u, v = image
-    if type(u) is not float or type(v) is not float or not (math.isfinite(u) and math.isfinite(v)):
-        return None
+    if type(u) is not float or type(v) is not float or not (abs(u) <= MAX_COORDINATE >= abs(v)):
+        return None  # NaN fails the comparison too
     return name, image, 1.0, True, False
 
 
@@ -164,10 +183,14 @@ def _point(pt, where, photo_where):
     pt = as_mapping(pt, where, POINT_KEYS)
     pname = _name(pt, where)
     pw = f"{photo_where}, point {pname}"
-    xy = as_vector(required(pt, "image", pw), 2, f"{pw}: image")
+    xy = _bounded(as_vector(required(pt, "image", pw), 2, f"{pw}: image"), f"{pw}: image")
     weight = as_number(pt.get("weight", 1.0), f"{pw}: weight")
     if weight <= 0.0:
         raise ResectionError(f"{pw}: weight must be positive (disable the point instead), got {weight:g}")
+    if weight > MAX_COORDINATE:
+        raise ResectionError(
+            f"{pw}: weight must be a positive number up to {MAX_COORDINATE:g}, got {weight:g}"
+        )
     enabled = as_flag(pt.get("enabled", True), f"{pw}: enabled")
     check = as_flag(pt.get("check", False), f"{pw}: check")
     return pname, xy, weight, enabled, check
@@ -209,6 +232,7 @@ def block_from_json(data):
             size = tuple(as_vector(required(photo, "image_size", where), 2, f"{where}: image_size"))
             if min(size) <= 0.0:
                 raise ResectionError(f"{where}: image_size must be two positive numbers, got {shown(size)}")
+            _bounded(size, f"{where}: image_size")
         elif "image_size" in photo:
             raise ResectionError(
                 f"{where}: image_size is given with image_units 'mm'; it applies to pixels only"
@@ -239,7 +263,9 @@ def block_from_json(data):
             obs_w.append(weight)
             obs_on.append(enabled)
             obs_check.append(check)
-        if size:
+        if size and len(obs_xy) > first:
+            picked = [point_names[i] for i in obs_point[first:]]
+            refuse_far_outside(np.array(obs_xy[first:]), size, picked, np.array(obs_on[first:]), f"{where}: ")
             obs_xy[first:] = interior.pixel_to_photo(np.array(obs_xy[first:]), size).tolist()
         names.append(name)
         sizes.append(size)
@@ -286,7 +312,23 @@ def block_from_json(data):
         camera_rows=[camera_rows.build(p, *spec) if spec else None for p, spec in enumerate(line_specs)],
         point_priors=point_priors.from_specs(distances, axes, point_index),
     )
+    _check_lens_scale(block)
     return block, sizes
+
+
+def _check_lens_scale(block):
+    """A focal length far too small for its photos' image points (rays beyond 179.9998 deg from the axis,
+    validation.MAX_FIELD) is in the wrong units, as for a single photo."""
+    for ln in block.lenses:
+        if ln.focal is None or not ln.photos:
+            continue
+        xy = block.obs_xy[np.isin(block.obs_photo, ln.photos)]
+        reach = float(np.sqrt(np.max(np.sum((xy - ln.pp) ** 2, axis=1)))) if len(xy) else 0.0
+        if reach > MAX_FIELD * ln.focal:
+            raise ResectionError(
+                f"lens {ln.name}: the focal length {ln.focal:g} is far too small for image points {reach:g} "
+                "image units from the principal point: check its units"
+            )
 
 
 def _photo_lines(photo, where, size, controls, lens):
