@@ -22,6 +22,7 @@ from .contract import solve_json
 from .errors import ResectionError
 from .formats.bounded_read import read_bounded
 from .formats.odm_export import odm_gcp_text
+from .formats.text_table import UTF16_BOMS
 
 USAGE = (
     "usage: python -m core solve|adjust INPUT.json, or python -m core odm-gcp INPUT.json CRS   "
@@ -68,10 +69,14 @@ def _read(path, limit):
         )
 
     data = read_bounded(path, limit, too_large, stream)
+    utf16 = data[:2] in UTF16_BOMS  # PowerShell's ">" writes UTF-16 with its byte-order mark
     try:
-        return data.decode("utf-8-sig")
+        return data.decode("utf-16" if utf16 else "utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ResectionError(f"{path} is not UTF-8 text (byte {exc.start + 1} is not valid)") from None
+        raise ResectionError(
+            f"{where} is not {'UTF-16' if utf16 else 'UTF-8'} text (byte {exc.start + 1} is not valid): "
+            "save it as UTF-8"
+        ) from None
 
 
 def _parse(text, path):

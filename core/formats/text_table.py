@@ -35,7 +35,8 @@ _THOUSANDS_COMMA = re.compile(r"[+-]?[0-9]{1,3}(?:,[0-9]{3})+\.[0-9]*")
 _THOUSANDS_DOT = re.compile(r"[+-]?[0-9]{1,3}(?:\.[0-9]{3})+,[0-9]*")
 _NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 _BLANKS = re.compile(r"[ \t]+")
-_UTF16_BOMS = (b"\xff\xfe", b"\xfe\xff")
+# UTF-16's byte-order marks, little- and big-endian: Excel's "Unicode Text", PowerShell's ">" redirection.
+UTF16_BOMS = (b"\xff\xfe", b"\xfe\xff")
 # Excel's first line "sep=;" names the separator (it writes and reads it; other tools copy it).
 _EXCEL_SEP = re.compile(r"sep=(.?)", re.IGNORECASE)
 
@@ -78,7 +79,7 @@ def data_lines(text, what):
 def _decoded(data, what):
     """The text of a file's bytes: UTF-8 (with or without a byte-order mark), or UTF-16 when it starts
     with UTF-16's byte-order mark (Excel's "Unicode Text", Notepad's "Unicode")."""
-    if data[:2] in _UTF16_BOMS:
+    if data[:2] in UTF16_BOMS:
         try:
             return data.decode("utf-16")
         except UnicodeDecodeError:

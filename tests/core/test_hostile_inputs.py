@@ -10,6 +10,8 @@ metres without a word. Expected values are literals of the hand-written inputs.
 import copy
 import json
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -324,3 +326,32 @@ def test_block_magnitudes_are_refused_with_their_field(block, path, value, words
 def test_a_weighted_control_sigma_beyond_any_survey_is_refused(block, sigma):
     data = _edited(block, ["control_points", 0, "sigma"], sigma)
     _refused(lambda: adjust_json(data), "control point", "sigma", "check its units")
+
+
+# ---------------------------------------------------------------------------------------------------
+# The command line
+
+
+def test_the_command_line_reads_json_that_powershell_wrote_as_utf16(tmp_path):
+    # PowerShell's "> input.json" writes UTF-16 with its byte-order mark. Before: "not UTF-8 text".
+    casa = (ROOT / "examples" / "casa_grande.json").read_text()
+    path = tmp_path / "input.json"
+    path.write_bytes(casa.encode("utf-16"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "core", "solve", str(path)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    assert json.loads(proc.stdout) == solve_json(json.loads(casa))
+
+
+def test_a_tab_separated_table_keeps_names_with_blanks():
+    # Blanks (which include tabs) split "Corner 2" too and won the separator vote. Before: "5 values".
+    text = "name\tu\tv\nCorner 1\t10.5\t20\nCorner 2\t30\t40.25\n"
+    assert [(r.name, r.uv) for r in read_image_points(text)] == [
+        ("Corner 1", (10.5, 20.0)),
+        ("Corner 2", (30.0, 40.25)),
+    ]
