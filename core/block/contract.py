@@ -39,7 +39,7 @@ from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..robustness import line_diagnostics
-from ..validation import MAX_COORDINATE, MAX_DISTORTION, MAX_FIELD, MIN_SPREAD, name_list
+from ..validation import COINCIDENT, MAX_COORDINATE, MAX_DISTORTION, MAX_FIELD, MIN_SPREAD, name_list
 from . import adjust, bootstrap, camera_rows, model, point_priors, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
@@ -266,6 +266,8 @@ def block_from_json(data):
         if size and len(obs_xy) > first:
             picked = [point_names[i] for i in obs_point[first:]]
             refuse_far_outside(np.array(obs_xy[first:]), size, picked, np.array(obs_on[first:]), f"{where}: ")
+        _refuse_one_spot(obs_xy[first:], obs_on[first:], max(size) if size else lens.focal, units, where)
+        if size and len(obs_xy) > first:
             obs_xy[first:] = interior.pixel_to_photo(np.array(obs_xy[first:]), size).tolist()
         names.append(name)
         sizes.append(size)
@@ -314,6 +316,21 @@ def block_from_json(data):
     )
     _check_lens_scale(block)
     return block, sizes
+
+
+def _refuse_one_spot(xy, enabled, scale, units, where):
+    """A photo whose enabled picks all lie at one spot (within validation.COINCIDENT of the image size,
+    or of the focal length in mm) determines nothing, and its relative orientation would divide by
+    their zero spread: refused, as a single photo's coincident image points are."""
+    on = np.array(xy, dtype=float).reshape(-1, 2)[np.array(enabled, dtype=bool)]
+    if len(on) < 2 or scale is None:
+        return
+    spread = float(np.max(np.abs(on - on.mean(axis=0))))
+    if spread <= COINCIDENT * scale:
+        raise ResectionError(
+            f"{where}: its {len(on)} image points lie within {spread:.3g} {units} of each other: each "
+            "point must be picked where the photo shows it (check the units of image and image_size)"
+        )
 
 
 def _check_lens_scale(block):

@@ -355,3 +355,12 @@ def test_a_tab_separated_table_keeps_names_with_blanks():
         ("Corner 1", (10.5, 20.0)),
         ("Corner 2", (30.0, 40.25)),
     ]
+
+
+@pytest.mark.parametrize("jitter", [0.0, 1e-7])
+def test_a_block_photo_with_every_pick_at_one_pixel_is_refused(block, jitter):
+    # Before: numpy's "SVD did not converge" from the relative orientation of that photo.
+    data = copy.deepcopy(block)
+    for k, p in enumerate(data["photos"][1]["points"]):
+        p["image"] = [600.0 + jitter * k, 400.0]
+    _refused(lambda: adjust_json(data), "photo IMG_1", "image points lie within", "of each other")
