@@ -2,6 +2,7 @@
 """Operators that change data: each has {'REGISTER', 'UNDO'} and reports errors once (reporting.py)."""
 
 import os
+from pathlib import Path
 
 import bpy
 from bpy.app.translations import pgettext_n as n_
@@ -10,7 +11,7 @@ from bpy.props import BoolProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import ResectionError
-from ..core.formats import odm_export
+from ..core.formats import exports, odm_export
 from . import (
     block,
     block_export,
@@ -405,8 +406,8 @@ class RESECT_OT_export_pairs(Reporting, bpy.types.Operator, ExportHelper):
 
     def run(self, context):
         text = photo_setup.export_pairs(context, state.active_photo_match(context))
-        with open(bpy.path.abspath(self.filepath), "w", encoding="utf-8") as f:
-            f.write(text)
+        # As every export: whole or not at all, and a folder that cannot be written named plainly.
+        exports.write_files({Path(bpy.path.abspath(self.filepath)): text})
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=self.filepath))
         return {"FINISHED"}
 

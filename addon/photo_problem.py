@@ -53,6 +53,24 @@ def principal_point(cam_obj, size):
     return float(pm.principal_point[0]), float(pm.principal_point[1])
 
 
+def photo_size(cam_obj):
+    """(width, height) in pixels of the photo of a photo match; ResectionError when it has no photo
+    or the photo has no pixels (its file missing or moved)."""
+    image = cam_obj.photo_match.image
+    if image is None:
+        raise ResectionError(
+            rpt_("photo match '{}' has no photo: choose one in its panel").format(cam_obj.name)
+        )
+    size = state.image_size(image)
+    if size is None:
+        raise ResectionError(
+            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
+                image.name, image.filepath
+            )
+        )
+    return size
+
+
 def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False):
     """The core input dict for a photo-match camera; raises ResectionError naming what is wrong.
 
@@ -64,17 +82,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     if not state.is_photo_match(cam_obj):
         raise ResectionError("select a photo-match camera first (Photo Match > New Photo Match)")
     pm = cam_obj.photo_match
-    if pm.image is None:
-        raise ResectionError(
-            rpt_("photo match '{}' has no photo: choose one in its panel").format(cam_obj.name)
-        )
-    size = state.image_size(pm.image)
-    if size is None:
-        raise ResectionError(
-            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
-                pm.image.name, pm.image.filepath
-            )
-        )
+    size = photo_size(cam_obj)
     if cam_obj.data.type != "PERSP":
         raise ResectionError(rpt_("camera '{}' must be a perspective camera").format(cam_obj.name))
     # matrix_world of objects created or moved by a script is only current after an update.
@@ -315,8 +323,13 @@ def apply_result(cam_obj, result):
 
 
 def last_result(cam_obj):
-    """The stored result dict of a photo match, or None."""
+    """The stored result dict of a photo match, or None (also for text that is not one, e.g. edited
+    by hand: the panel must still draw, and Solve stores a new one)."""
     pm = cam_obj.photo_match
     if not pm.has_result or not pm.result_json:
         return None
-    return json.loads(pm.result_json)
+    try:
+        result = json.loads(pm.result_json)
+    except ValueError:
+        return None
+    return result if isinstance(result, dict) else None

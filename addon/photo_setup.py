@@ -194,8 +194,12 @@ def exif_lens_group(info, size):
 
 
 def use_photo_resolution(scene, cam):
-    """Set the render resolution to the photo's pixel size; returns a message if it changed."""
+    """Set the render resolution to the photo's pixel size; returns a message if it changed.
+
+    A photo without pixels (its file missing) leaves the resolution alone: Solve says what is wrong."""
     size = state.image_size(cam.photo_match.image)
+    if size is None:
+        return None
     render = scene.render
     current = (render.resolution_x, render.resolution_y, render.resolution_percentage)
     wanted = (size[0], size[1], 100)

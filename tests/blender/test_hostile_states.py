@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""States a user gets into between two clicks: the photo's file moved or its image deleted while the
+photo match still points at it, a folder that cannot be written, a stored result that is not one.
+
+Each operator either does what it can (switching to a photo match whose photo is missing still
+switches, so the user can choose the photo again) or refuses with one message and changes nothing.
+"""
+
+import os
+
+import bpy
+import pytest
+
+from tests.blender import helpers
+from tests.blender.test_editor import _draw_panel
+from tests.blender.test_mistakes import assert_refused, snapshot
+
+
+@pytest.fixture
+def solved(api, tmp_image):
+    """A solved photo match, not the scene camera, and a second object active (as after a click)."""
+    cam, _ = helpers.make_match(api, tmp_image(800, 600), helpers.true_camera(), n=8)
+    api.solve(cam)
+    bpy.context.scene.render.resolution_x, bpy.context.scene.render.resolution_y = 1920, 1080
+    return cam
+
+
+def _lose_photo(cam, how):
+    image = cam.photo_match.image
+    if how == "deleted":
+        bpy.data.images.remove(image)  # Blender clears the photo match's pointer to it
+    elif how == "moved":
+        path = bpy.path.abspath(image.filepath)
+        os.rename(path, path + ".moved")
+        image.reload()
+    else:
+        image.filepath = "//gone/photo.png"
+        image.reload()
+
+
+@pytest.mark.parametrize("how", ["deleted", "moved", "renamed"])
+@pytest.mark.parametrize("operator", ["activate_photo_match", "find_photo_match"])
+def test_switching_to_a_photo_match_whose_photo_is_gone_switches_and_keeps_the_resolution(
+    solved, how, operator
+):
+    cam = solved
+    _lose_photo(cam, how)
+    bpy.context.scene.camera = None
+    result = getattr(bpy.ops.resect, operator)("EXEC_DEFAULT", True, camera=cam.name)
+    assert result == {"FINISHED"}
+    assert bpy.context.scene.camera == cam and bpy.context.view_layer.objects.active == cam
+    # No photo size to match: the render resolution is left as it was.
+    assert (bpy.context.scene.render.resolution_x, bpy.context.scene.render.resolution_y) == (1920, 1080)
+
+
+@pytest.mark.parametrize(
+    ("how", "words"),
+    [("deleted", "has no photo: choose one in its panel"), ("moved", "has no pixels"), ("renamed", "gone")],
+)
+def test_a_report_image_of_a_photo_that_is_gone_is_refused_and_nothing_written(solved, tmp_path, how, words):
+    cam = solved
+    _lose_photo(cam, how)
+    bpy.context.view_layer.objects.active = cam
+    target = tmp_path / "report.png"
+    assert_refused(
+        bpy.ops.resect.write_report_image, "Cannot write the report image", words, filepath=str(target)
+    )
+    assert not target.exists()
+
+
+@pytest.mark.parametrize("where", ["missing", "file"])
+def test_exporting_pairs_into_a_folder_that_cannot_hold_them_names_the_file(solved, tmp_path, where):
+    """As every other export: "cannot write <file>: <why>", not a raw [Errno ...] text."""
+    (tmp_path / "file").write_text("not a folder")
+    target = tmp_path / where / "pairs.csv"
+    bpy.context.view_layer.objects.active = solved
+    message = assert_refused(
+        bpy.ops.resect.export_pairs,
+        "Cannot export the pairs: cannot write",
+        str(target),
+        filepath=str(target),
+    )
+    assert "Errno" not in message
+    assert sorted(os.listdir(tmp_path)) == ["file", "photo.png"]  # no temporary file left behind
+
+
+def test_a_stored_result_that_is_not_one_draws_the_panel_and_solves_anew(solved, tmp_path):
+    """A result edited by hand (or cut short) in the .blend: the panel draws, Export says it was never
+    solved, and Solve stores a new one."""
+    cam = solved
+    bpy.context.view_layer.objects.active = cam
+    cam.photo_match.result_json = '{"rms": 0.1'
+    log = _draw_panel()
+    assert ("operator", "resect.solve") in log
+    assert_refused(bpy.ops.resect.export_camera, "has not been solved yet", filepath=str(tmp_path / "c.json"))
+    assert not (tmp_path / "c.json").exists()
+    before = snapshot()
+    assert bpy.ops.resect.solve("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert snapshot()["results"] != before["results"]
+    assert bpy.ops.resect.export_camera("EXEC_DEFAULT", True, filepath=str(tmp_path / "c.json")) == {
+        "FINISHED"
+    }
