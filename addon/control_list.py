@@ -150,10 +150,11 @@ class RESECT_OT_step_control_point(Reporting, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if state.active_photo_match(context) is None:
+        cam = state.active_photo_match(context)
+        if cam is None:
             cls.poll_message_set("Select a photo-match camera (or start one with New Photo Match)")
             return False
-        return True
+        return state.poll_local(cls, cam)
 
     def run(self, context):
         cam = state.active_photo_match(context)
@@ -185,7 +186,7 @@ class RESECT_OT_keep_pair(Reporting, bpy.types.Operator):
         if active is None or not active.held_out:
             cls.poll_message_set("The active pair is not held out")
             return False
-        return True
+        return state.poll_local(cls, cam)
 
     def run(self, context):
         pm = state.active_photo_match(context).photo_match

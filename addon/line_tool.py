@@ -153,10 +153,7 @@ def _editor(context):
 
 
 def _poll(cls, context):
-    if _editor(context)[0] is None:
-        cls.poll_message_set("Show the photo of a photo match in this Image Editor")
-        return False
-    return True
+    return picking._poll(cls, context)  # the same photo match, shown and local
 
 
 class LineDrag(modal_tool.HandleDrag):

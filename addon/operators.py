@@ -46,6 +46,11 @@ def _poll_photo_match(cls, context):
     return True
 
 
+def _poll_local_photo_match(cls, context):
+    """A photo match whose pairs and settings the operator changes: it must not be linked."""
+    return _poll_photo_match(cls, context) and state.poll_local(cls, state.active_photo_match(context))
+
+
 class RESECT_OT_new_photo_match(Reporting, bpy.types.Operator, ImportHelper):
     """Start a photo match: a camera for the photo, shown as its background and in the Image Editor"""
 
@@ -375,7 +380,7 @@ class RESECT_OT_import_pairs(ImportReporting, bpy.types.Operator, ImportHelper):
 
     @classmethod
     def poll(cls, context):
-        return _poll_photo_match(cls, context)
+        return _poll_local_photo_match(cls, context)
 
     def run(self, context):
         cam = state.active_photo_match(context)
@@ -640,7 +645,7 @@ class RESECT_OT_pair_remove(Reporting, bpy.types.Operator):
         if cam is None or not cam.photo_match.points:
             cls.poll_message_set("The active photo match has no pairs")
             return False
-        return True
+        return state.poll_local(cls, cam)
 
     def run(self, context):
         pm = state.active_photo_match(context).photo_match
@@ -662,7 +667,7 @@ class RESECT_OT_pair_auto(Reporting, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _poll_photo_match(cls, context)
+        return _poll_local_photo_match(cls, context)
 
     def run(self, context):
         n = photo_setup.auto_pair(context.scene, state.active_photo_match(context))
@@ -789,7 +794,7 @@ class RESECT_OT_focal_prior_from_lens(Reporting, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _poll_photo_match(cls, context)
+        return _poll_local_photo_match(cls, context)
 
     def run(self, context):
         cam = state.active_photo_match(context)

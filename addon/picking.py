@@ -50,7 +50,7 @@ def _poll(cls, context):
     if cam is None:
         cls.poll_message_set("Show the photo of a photo match in this Image Editor")
         return False
-    return True
+    return state.poll_local(cls, cam)
 
 
 def new_pair(context, cam, pixel):

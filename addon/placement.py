@@ -25,6 +25,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
 from ..core import ResectionError
+from . import state
 
 # The object channels that make its transform, and the camera-data channels a solve writes.
 POSE_PATHS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
@@ -76,13 +77,9 @@ def check(cam):
     """Raise ResectionError if a solved pose written to `cam` would not be what Blender shows.
 
     Called before solving, so nothing is changed when it raises."""
-    if cam.library is not None or (cam.data is not None and cam.data.library is not None):
-        raise ResectionError(
-            rpt_(
-                "the camera '{camera}' is linked from the library '{library}' "
-                "and cannot be changed: make it local (Object > Relations > Make Local) first"
-            ).format(camera=cam.name, library=(cam.library or cam.data.library).name)
-        )
+    linked = state.linked_note(cam)
+    if linked:
+        raise ResectionError(linked)
     active = [c for c in cam.constraints if not c.mute and c.influence > 0.0]
     if active:
         names = ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)

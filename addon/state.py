@@ -4,6 +4,7 @@
 import contextlib
 
 import bpy
+from bpy.app.translations import pgettext_rpt as rpt_
 
 CONTROL_COLLECTION = "Control Points"
 TIE_COLLECTION = "Tie Points"
@@ -44,6 +45,27 @@ def active_photo_match(context):
         return obj
     cam = context.scene.camera if context.scene else None
     return cam if is_photo_match(cam) else None
+
+
+def linked_note(cam):
+    """Why the photo match `cam` cannot be changed, or "": linked from a library, its pairs, lines and
+    pose are read only (Blender would drop any change on saving)."""
+    library = cam.library or (cam.data.library if cam.data is not None else None)
+    if library is None:
+        return ""
+    return rpt_(
+        "the camera '{camera}' is linked from the library '{library}' "
+        "and cannot be changed: make it local (Object > Relations > Make Local) first"
+    ).format(camera=cam.name, library=library.name)
+
+
+def poll_local(cls, cam):
+    """For an operator's poll that changes the photo match `cam`: False, saying why, if it is linked."""
+    note = linked_note(cam)
+    if note:
+        cls.poll_message_set(note[0].upper() + note[1:])
+        return False
+    return True
 
 
 def photo_match_for_image(context, image):

@@ -12,6 +12,7 @@ import bpy
 import pytest
 
 from tests.blender import helpers
+from tests.blender.env import reset
 from tests.blender.test_editor import _draw_panel
 from tests.blender.test_mistakes import assert_refused, snapshot
 
@@ -100,3 +101,54 @@ def test_a_stored_result_that_is_not_one_draws_the_panel_and_solves_anew(solved,
     assert bpy.ops.resect.export_camera("EXEC_DEFAULT", True, filepath=str(tmp_path / "c.json")) == {
         "FINISHED"
     }
+
+
+@pytest.fixture
+def linked(solved, tmp_path):
+    """The solved photo match and its control points linked (not appended) from another .blend."""
+    library = str(tmp_path / "library.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    reset()  # a new file: the objects come back only through the link
+    with bpy.data.libraries.load(library, link=True) as (source, target):
+        target.objects = [name for name in source.objects if name != "Plane"]
+    for obj in target.objects:
+        bpy.context.scene.collection.objects.link(obj)
+    cam = bpy.data.objects["photo Camera"]
+    assert cam.library is not None
+    bpy.context.view_layer.objects.active = cam
+    bpy.context.scene.camera = cam
+    return cam
+
+
+@pytest.mark.parametrize(
+    "operator", ["pair_remove", "pair_auto", "focal_prior_from_lens", "import_pairs", "step_control_point"]
+)
+def test_a_linked_photo_match_greys_out_what_would_change_it_and_says_why(linked, operator):
+    """Blender drops changes to linked data on saving: the buttons say so instead of seeming to work."""
+    cam = linked
+    pairs = len(cam.photo_match.points)
+    op = getattr(bpy.ops.resect, operator)
+    assert not op.poll()
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        op("EXEC_DEFAULT", True)
+    assert "is linked from the library 'library.blend'" in str(info.value) and "Make Local" in str(info.value)
+    assert snapshot() == before and len(cam.photo_match.points) == pairs
+
+
+@pytest.mark.parametrize("operator", ["pick_point", "draw_line", "delete_point", "delete_line", "line_axis"])
+def test_the_image_editor_tools_are_greyed_out_on_a_linked_photo_match(linked, operator):
+    with bpy.context.temp_override(**helpers.image_editor(linked.photo_match.image)):
+        op = getattr(bpy.ops.resect, operator)
+        assert not op.poll()
+        with pytest.raises(RuntimeError) as info:
+            op("EXEC_DEFAULT")
+    assert "is linked from the library 'library.blend'" in str(info.value)
+
+
+def test_a_linked_photo_match_can_still_be_read_out(linked, tmp_path):
+    """Exports and the report only read it: they work as on a local photo match."""
+    target = tmp_path / "camera.json"
+    assert bpy.ops.resect.export_camera("EXEC_DEFAULT", filepath=str(target)) == {"FINISHED"}
+    assert target.exists()
+    assert bpy.ops.resect.export_pairs("EXEC_DEFAULT", filepath=str(tmp_path / "pairs.csv")) == {"FINISHED"}
