@@ -78,8 +78,18 @@ def read_model(path, image_folder=""):
             rpt_("the COLMAP model in '{folder}' has no image that sees a 3D point").format(folder=folder)
         )
     minimum = bpy.types.Camera.bl_rna.properties["lens"].hard_min
+    # The photo match renders at the photo's size (and a missing photo is a blank image of it).
+    largest = bpy.types.RenderSettings.bl_rna.properties["resolution_x"].hard_max
     sizes = {p["lens"]: p["image_size"] for p in block["photos"]}
     for ln in block["lenses"]:
+        width, height = sizes[ln["name"]]
+        if not all(v == round(v) and v <= largest for v in (width, height)):
+            raise ResectionError(
+                rpt_(
+                    "{lens}: the image size {width:g} x {height:g} of cameras.txt is not one Blender can "
+                    "show: whole pixels, at most {largest} a side"
+                ).format(lens=ln["name"], width=width, height=height, largest=largest)
+            )
         try:  # the lens Blender would need (with the default 36 mm sensor, fit AUTO)
             camera_model.fit_lens(
                 ln["focal_length"],

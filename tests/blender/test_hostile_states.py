@@ -152,3 +152,22 @@ def test_a_linked_photo_match_can_still_be_read_out(linked, tmp_path):
     assert bpy.ops.resect.export_camera("EXEC_DEFAULT", filepath=str(target)) == {"FINISHED"}
     assert target.exists()
     assert bpy.ops.resect.export_pairs("EXEC_DEFAULT", filepath=str(tmp_path / "pairs.csv")) == {"FINISHED"}
+
+
+@pytest.mark.parametrize("height", ["1e308", "800.5", "70000"])
+def test_a_colmap_image_size_blender_cannot_show_is_refused_before_anything_is_made(
+    api, tmp_path, tmp_image, height
+):
+    """A size read from cameras.txt becomes the render resolution (and a missing photo's blank image):
+    one Blender cannot hold was a traceback half-way through making the photo matches."""
+    from tests.blender.test_colmap_import import _edit, make_model
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_ties=20, n_photos=3)
+    _edit(
+        folder / "cameras.txt",
+        lambda t: t.replace("SIMPLE_PINHOLE 1200 800 ", f"SIMPLE_PINHOLE 1200 {height} "),
+    )
+    assert height in (folder / "cameras.txt").read_text()
+    assert_refused(
+        bpy.ops.resect.import_colmap, "Nothing imported", "not one Blender can show", filepath=str(folder)
+    )
