@@ -114,6 +114,7 @@ def read_model(path, image_folder=""):
         photos.append(dict(photo, pose=colmap["photos"][photo["name"]], path=found))
     seen = {p["name"] for photo in photos for p in photo["points"]}
     points = {name: xyz for name, xyz in colmap["points"].items() if name in seen}
+    georef.check_coordinates([(p["name"], p["pose"]["position"]) for p in photos] + list(points.items()))
     model = Model(folder, {ln["name"]: ln for ln in block["lenses"]}, photos, points)
     if missing:
         model.notes.append(

@@ -10,7 +10,11 @@ chosen on the first import): the Empty sits at `world - origin`. The solve reads
 
 import math
 
+from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Vector
+
+from ..core import ResectionError
+from ..core.validation import MAX_COORDINATE
 
 EXACT = "photo_resection_world"
 ORIGIN = "photo_resection_origin"
@@ -24,6 +28,19 @@ def origin(scene):
     """The scene's local origin (float64), (0, 0, 0) when none is set."""
     value = scene.get(ORIGIN)
     return tuple(float(v) for v in value) if value is not None else (0.0, 0.0, 0.0)
+
+
+def check_coordinates(named):
+    """Refuse (ResectionError, before any change) world coordinates the solver refuses too: beyond
+    MAX_COORDINATE no local origin keeps them apart in float32 (a wrong column or unit, a typo)."""
+    huge = [name for name, xyz in named if any(abs(v) > MAX_COORDINATE for v in xyz)]
+    if huge:
+        shown = ", ".join(huge[:3]) + (" ..." if len(huge) > 3 else "")
+        raise ResectionError(
+            rpt_(
+                "{names}: the coordinates are too large (beyond {limit:g}): check the columns and units"
+            ).format(names=shown, limit=MAX_COORDINATE)
+        )
 
 
 def choose_origin(scene, coordinates):

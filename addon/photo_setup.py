@@ -227,6 +227,7 @@ def add_control_point(context, name, location):
     scene has a local origin, see georef.py), in the "Control Points" collection."""
     check_name(name)
     location = finite_vector(location, 3, rpt_("the location of control point '{name}'").format(name=name))
+    georef.check_coordinates([(name, location)])
     empty = bpy.data.objects.new(name, None)
     empty[SOURCE_NAME] = name
     empty.empty_display_type = "SPHERE"
@@ -387,6 +388,7 @@ def _place(context, rows):
                     "be moved: make it local (Object > Relations > Make Local) or leave it out of the file"
                 ).format(obj.library.name, name=name)
             )
+    georef.check_coordinates(rows)
     georef.choose_origin(scene, [xyz for _, xyz in rows])
     out = {}
     for name, xyz in rows:

@@ -171,3 +171,42 @@ def test_a_colmap_image_size_blender_cannot_show_is_refused_before_anything_is_m
     assert_refused(
         bpy.ops.resect.import_colmap, "Nothing imported", "not one Blender can show", filepath=str(folder)
     )
+
+
+@pytest.mark.parametrize("x", ["1e13", "1e308"])
+def test_control_points_too_far_for_any_solve_are_refused_at_the_import(api, tmp_path, x):
+    """1e308 was imported at float32's largest value, moving the other points' Empties with the
+    local origin; 1e13 gave Empties no solve accepts. The solver's own limit, said at the import."""
+    path = tmp_path / "points.csv"
+    path.write_text(f"A,{x},0,0\nB,1,2,3\nC,0,0,1\n", encoding="utf-8")
+    assert_refused(
+        bpy.ops.resect.import_control_points,
+        "Nothing imported",
+        "A: the coordinates are too large",
+        filepath=str(path),
+    )
+    with pytest.raises(api.ResectionError, match="too large"):
+        api.add_control_point("far", (0.0, float(x), 0.0))
+    assert "far" not in bpy.data.objects
+
+
+def test_a_colmap_point_too_far_for_any_solve_is_refused_before_anything_is_made(api, tmp_path, tmp_image):
+    from tests.blender.test_colmap_import import _edit, make_model
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_ties=20, n_photos=3)
+
+    def far(text):
+        lines = text.splitlines()
+        i = next(k for k, line in enumerate(lines) if line and not line.startswith("#"))
+        fields = lines[i].split()
+        fields[3] = "1e308"
+        lines[i] = " ".join(fields)
+        return "\n".join(lines) + "\n"
+
+    _edit(folder / "points3D.txt", far)
+    assert_refused(
+        bpy.ops.resect.import_colmap,
+        "Nothing imported",
+        "the coordinates are too large",
+        filepath=str(folder),
+    )
