@@ -16,6 +16,7 @@ leaves the scene untouched. Then:
 fSpy's world axes are Blender's; fSpy's reference unit is converted to the scene's length unit.
 """
 
+import contextlib
 import os
 import tempfile
 
@@ -73,8 +74,18 @@ def _write_photo(project, stem):
                 return path  # the same photo, written by an earlier import
         k += 1
         path = os.path.join(folder, f"{stem}.{k:03d}{ext}")
-    with open(path, "wb") as f:
-        f.write(project.image)
+    try:
+        with open(path, "wb") as f:
+            f.write(project.image)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.remove(path)  # a part written before the disk filled: not left behind
+        raise ResectionError(
+            rpt_(
+                "the photo inside cannot be written to {folder} ({reason}), where it is kept beside the "
+                ".blend: save the .blend in a folder you can write to, then import again"
+            ).format(folder=folder, reason=exc.strerror or exc)
+        ) from None
     return path
 
 

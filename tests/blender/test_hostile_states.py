@@ -7,6 +7,7 @@ switches, so the user can choose the photo again) or refuses with one message an
 """
 
 import os
+import shutil
 
 import bpy
 import pytest
@@ -210,3 +211,22 @@ def test_a_colmap_point_too_far_for_any_solve_is_refused_before_anything_is_made
         "the coordinates are too large",
         filepath=str(folder),
     )
+
+
+def test_an_fspy_import_beside_a_blend_whose_folder_is_gone_says_where_it_cannot_write(api, tmp_path):
+    """The photo inside the project is written beside the .blend: a folder removed since it was saved
+    was a raw "[Errno 2] ..." text."""
+    from tests.blender.test_fspy_import import DEFAULTS
+
+    folder = tmp_path / "project"
+    folder.mkdir()
+    bpy.ops.wm.save_as_mainfile(filepath=str(folder / "scene.blend"))
+    shutil.rmtree(folder)
+    message = assert_refused(
+        bpy.ops.resect.import_fspy,
+        "Nothing imported: the photo inside cannot be written to",
+        str(folder),
+        "save the .blend in a folder you can write to",
+        filepath=str(DEFAULTS),
+    )
+    assert "Errno" not in message
