@@ -16,7 +16,8 @@ from bpy.app.translations import pgettext_iface as iface_
 from bpy.app.translations import pgettext_rpt as rpt_
 from bpy.props import EnumProperty, FloatVectorProperty
 
-from . import live, modal_tool, picking, state
+from ..core import ResectionError
+from . import live, modal_tool, photo_setup, picking, state
 from .modal_tool import pixel_to_region, region_to_pixel
 from .picking import GRAB_RADIUS
 
@@ -295,7 +296,12 @@ class RESECT_OT_draw_line(bpy.types.Operator):
     def execute(self, context):
         """Non-interactive form: draw from pixel_a to pixel_b (by the mode), then solve."""
         cam, _, _ = _editor(context)
-        a, b = tuple(self.pixel_a), tuple(self.pixel_b)
+        try:  # a script's pixels (a mouse gives finite ones)
+            a = photo_setup.finite_vector(tuple(self.pixel_a), 2, rpt_("the pixel (u, v)"))
+            b = photo_setup.finite_vector(tuple(self.pixel_b), 2, rpt_("the pixel (u, v)"))
+        except ResectionError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
         pm = cam.photo_match
         if self.mode == "ORIGIN":
             pm.reference.use_origin, pm.reference.origin = True, a

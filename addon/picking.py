@@ -130,7 +130,8 @@ class RESECT_OT_pick_point(Reporting, bpy.types.Operator):
     def run(self, context):
         """Non-interactive form: add a point at `pixel` (the next control point), then solve."""
         cam, _ = _editor_photo_match(context)
-        index = new_pair(context, cam, tuple(self.pixel))
+        pixel = photo_setup.finite_vector(tuple(self.pixel), 2, rpt_("the pixel (u, v)"))  # from a script
+        index = new_pair(context, cam, pixel)
         if cam.photo_match.live_solve:
             release_pair(context, cam, cam.photo_match.points[index].name, self.report)
         state.tag_redraw(context)

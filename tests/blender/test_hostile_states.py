@@ -230,3 +230,28 @@ def test_an_fspy_import_beside_a_blend_whose_folder_is_gone_says_where_it_cannot
         filepath=str(DEFAULTS),
     )
     assert "Errno" not in message
+
+
+@pytest.mark.parametrize("bad", [float("nan"), -float("nan")])
+def test_a_script_giving_the_tools_a_pixel_that_is_not_a_number_is_refused(api, solved, bad):
+    """The tools' non-interactive form (pixel=...) took NaN into a pair or a line as it came. (An
+    infinity cannot reach it: Blender's float property stores the largest float32 instead, which
+    Solve refuses as too large.)"""
+    cam = solved
+    cam.photo_match.live_solve = False
+    api.add_control_point("Extra", (0.5, 0.5, 0.5))  # unpaired: the next click's
+    bpy.context.view_layer.objects.active = cam
+    before = snapshot()
+    # Without an undo push: the redo panel of a headless Image Editor segfaults bpy.
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        with pytest.raises(RuntimeError) as info:
+            bpy.ops.resect.pick_point("EXEC_DEFAULT", pixel=(bad, 5.0))
+        assert "the pixel (u, v) must be finite numbers" in str(info.value)
+        for mode in ("LINE", "ORIGIN", "REFERENCE"):
+            with pytest.raises(RuntimeError) as info:
+                bpy.ops.resect.draw_line(
+                    "EXEC_DEFAULT", mode=mode, pixel_a=(bad, 10.0), pixel_b=(200.0, 30.0)
+                )
+            assert "the pixel (u, v) must be finite numbers" in str(info.value)
+    assert snapshot() == before
+    assert len(cam.photo_match.lines) == 0 and not cam.photo_match.reference.use_origin
