@@ -451,6 +451,8 @@ def import_odm(context, text):
         name = bpy.path.basename(cam.photo_match.image.filepath) if cam.photo_match.image else ""
         if not name or not survey_files.image_sightings(gcps, name):
             continue
+        if state.linked_note(cam):  # its pairs cannot be changed: all or nothing
+            raise ResectionError(state.linked_note(cam))
         per_camera[cam.name] = survey_files.odm_image_points(gcps, name)
     empties = _place(context, list(control.items()))
     counts = {}

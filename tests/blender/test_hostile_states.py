@@ -255,3 +255,13 @@ def test_a_script_giving_the_tools_a_pixel_that_is_not_a_number_is_refused(api, 
             assert "the pixel (u, v) must be finite numbers" in str(info.value)
     assert snapshot() == before
     assert len(cam.photo_match.lines) == 0 and not cam.photo_match.reference.use_origin
+
+
+def test_a_gcp_list_naming_the_photo_of_a_linked_photo_match_imports_nothing(linked, tmp_path):
+    """Its pairs cannot be changed (Blender drops the change on saving): all or nothing, as every import."""
+    gcp = tmp_path / "gcp_list.txt"
+    gcp.write_text("EPSG:32633\n1.0 2.0 3.0 100.0 200.0 photo.png gcpA\n", encoding="utf-8")
+    assert_refused(
+        bpy.ops.resect.import_gcp_list, "Nothing imported", "is linked from the library", filepath=str(gcp)
+    )
+    assert "gcpA" not in bpy.data.objects
