@@ -53,7 +53,7 @@ def principal_point(cam_obj, size):
     return float(pm.principal_point[0]), float(pm.principal_point[1])
 
 
-def photo_size(cam_obj):
+def photo_size_px(cam_obj):
     """(width, height) in pixels of the photo of a photo match; ResectionError when it has no photo
     or the photo has no pixels (its file missing or moved)."""
     image = cam_obj.photo_match.image
@@ -82,7 +82,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     if not state.is_photo_match(cam_obj):
         raise ResectionError("select a photo-match camera first (Photo Match > New Photo Match)")
     pm = cam_obj.photo_match
-    size = photo_size(cam_obj)
+    size = photo_size_px(cam_obj)
     if cam_obj.data.type != "PERSP":
         raise ResectionError(rpt_("camera '{}' must be a perspective camera").format(cam_obj.name))
     # matrix_world of objects created or moved by a script is only current after an update.

@@ -201,7 +201,7 @@ def write_for(cam, scene, path):
         raise ResectionError(
             rpt_("'{}' has not been solved yet: solve it before writing a report image").format(cam.name)
         )
-    photo_problem.photo_size(cam)  # the photo it is drawn on: deleted or its file missing?
+    photo_problem.photo_size_px(cam)  # the photo it is drawn on: deleted or its file missing?
     try:
         return write_report(cam, scene, bpy.path.abspath(path), result)
     except OSError as exc:
