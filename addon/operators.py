@@ -2,6 +2,7 @@
 """Operators that change data: each has {'REGISTER', 'UNDO'} and reports errors once (reporting.py)."""
 
 import os
+from pathlib import Path
 
 import bpy
 from bpy.app.translations import pgettext_n as n_
@@ -10,7 +11,7 @@ from bpy.props import BoolProperty, EnumProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import ResectionError
-from ..core.formats import odm_export
+from ..core.formats import exports, odm_export
 from . import (
     block,
     block_export,
@@ -43,6 +44,11 @@ def _poll_photo_match(cls, context):
         cls.poll_message_set("Select a photo-match camera (or start one with New Photo Match)")
         return False
     return True
+
+
+def _poll_local_photo_match(cls, context):
+    """A photo match whose pairs and settings the operator changes: it must not be linked."""
+    return _poll_photo_match(cls, context) and state.poll_local(cls, state.active_photo_match(context))
 
 
 class RESECT_OT_new_photo_match(Reporting, bpy.types.Operator, ImportHelper):
@@ -374,7 +380,7 @@ class RESECT_OT_import_pairs(ImportReporting, bpy.types.Operator, ImportHelper):
 
     @classmethod
     def poll(cls, context):
-        return _poll_photo_match(cls, context)
+        return _poll_local_photo_match(cls, context)
 
     def run(self, context):
         cam = state.active_photo_match(context)
@@ -405,8 +411,8 @@ class RESECT_OT_export_pairs(Reporting, bpy.types.Operator, ExportHelper):
 
     def run(self, context):
         text = photo_setup.export_pairs(context, state.active_photo_match(context))
-        with open(bpy.path.abspath(self.filepath), "w", encoding="utf-8") as f:
-            f.write(text)
+        # As every export: whole or not at all, and a folder that cannot be written named plainly.
+        exports.write_files({Path(bpy.path.abspath(self.filepath)): text})
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=self.filepath))
         return {"FINISHED"}
 
@@ -639,7 +645,7 @@ class RESECT_OT_pair_remove(Reporting, bpy.types.Operator):
         if cam is None or not cam.photo_match.points:
             cls.poll_message_set("The active photo match has no pairs")
             return False
-        return True
+        return state.poll_local(cls, cam)
 
     def run(self, context):
         pm = state.active_photo_match(context).photo_match
@@ -661,7 +667,7 @@ class RESECT_OT_pair_auto(Reporting, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _poll_photo_match(cls, context)
+        return _poll_local_photo_match(cls, context)
 
     def run(self, context):
         n = photo_setup.auto_pair(context.scene, state.active_photo_match(context))
@@ -788,7 +794,7 @@ class RESECT_OT_focal_prior_from_lens(Reporting, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _poll_photo_match(cls, context)
+        return _poll_local_photo_match(cls, context)
 
     def run(self, context):
         cam = state.active_photo_match(context)

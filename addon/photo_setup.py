@@ -194,8 +194,12 @@ def exif_lens_group(info, size):
 
 
 def use_photo_resolution(scene, cam):
-    """Set the render resolution to the photo's pixel size; returns a message if it changed."""
+    """Set the render resolution to the photo's pixel size; returns a message if it changed.
+
+    A photo without pixels (its file missing) leaves the resolution alone: Solve says what is wrong."""
     size = state.image_size(cam.photo_match.image)
+    if size is None:
+        return None
     render = scene.render
     current = (render.resolution_x, render.resolution_y, render.resolution_percentage)
     wanted = (size[0], size[1], 100)
@@ -223,6 +227,7 @@ def add_control_point(context, name, location):
     scene has a local origin, see georef.py), in the "Control Points" collection."""
     check_name(name)
     location = finite_vector(location, 3, rpt_("the location of control point '{name}'").format(name=name))
+    georef.check_coordinates([(name, location)])
     empty = bpy.data.objects.new(name, None)
     empty[SOURCE_NAME] = name
     empty.empty_display_type = "SPHERE"
@@ -383,6 +388,7 @@ def _place(context, rows):
                     "be moved: make it local (Object > Relations > Make Local) or leave it out of the file"
                 ).format(obj.library.name, name=name)
             )
+    georef.check_coordinates(rows)
     georef.choose_origin(scene, [xyz for _, xyz in rows])
     out = {}
     for name, xyz in rows:
@@ -445,6 +451,8 @@ def import_odm(context, text):
         name = bpy.path.basename(cam.photo_match.image.filepath) if cam.photo_match.image else ""
         if not name or not survey_files.image_sightings(gcps, name):
             continue
+        if state.linked_note(cam):  # its pairs cannot be changed: all or nothing
+            raise ResectionError(state.linked_note(cam))
         per_camera[cam.name] = survey_files.odm_image_points(gcps, name)
     empties = _place(context, list(control.items()))
     counts = {}

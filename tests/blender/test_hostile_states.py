@@ -1,0 +1,267 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""States a user gets into between two clicks: the photo's file moved or its image deleted while the
+photo match still points at it, a folder that cannot be written, a stored result that is not one.
+
+Each operator either does what it can (switching to a photo match whose photo is missing still
+switches, so the user can choose the photo again) or refuses with one message and changes nothing.
+"""
+
+import os
+import shutil
+
+import bpy
+import pytest
+
+from tests.blender import helpers
+from tests.blender.env import reset
+from tests.blender.test_editor import _draw_panel
+from tests.blender.test_mistakes import assert_refused, snapshot
+
+
+@pytest.fixture
+def solved(api, tmp_image):
+    """A solved photo match, not the scene camera, and a second object active (as after a click)."""
+    cam, _ = helpers.make_match(api, tmp_image(800, 600), helpers.true_camera(), n=8)
+    api.solve(cam)
+    bpy.context.scene.render.resolution_x, bpy.context.scene.render.resolution_y = 1920, 1080
+    return cam
+
+
+def _lose_photo(cam, how):
+    image = cam.photo_match.image
+    if how == "deleted":
+        bpy.data.images.remove(image)  # Blender clears the photo match's pointer to it
+    elif how == "moved":
+        path = bpy.path.abspath(image.filepath)
+        os.rename(path, path + ".moved")
+        image.reload()
+    else:
+        image.filepath = "//gone/photo.png"
+        image.reload()
+
+
+@pytest.mark.parametrize("how", ["deleted", "moved", "renamed"])
+@pytest.mark.parametrize("operator", ["activate_photo_match", "find_photo_match"])
+def test_switching_to_a_photo_match_whose_photo_is_gone_switches_and_keeps_the_resolution(
+    solved, how, operator
+):
+    cam = solved
+    _lose_photo(cam, how)
+    bpy.context.scene.camera = None
+    result = getattr(bpy.ops.resect, operator)("EXEC_DEFAULT", True, camera=cam.name)
+    assert result == {"FINISHED"}
+    assert bpy.context.scene.camera == cam and bpy.context.view_layer.objects.active == cam
+    # No photo size to match: the render resolution is left as it was.
+    assert (bpy.context.scene.render.resolution_x, bpy.context.scene.render.resolution_y) == (1920, 1080)
+
+
+@pytest.mark.parametrize(
+    ("how", "words"),
+    [("deleted", "has no photo: choose one in its panel"), ("moved", "has no pixels"), ("renamed", "gone")],
+)
+def test_a_report_image_of_a_photo_that_is_gone_is_refused_and_nothing_written(solved, tmp_path, how, words):
+    cam = solved
+    _lose_photo(cam, how)
+    bpy.context.view_layer.objects.active = cam
+    target = tmp_path / "report.png"
+    assert_refused(
+        bpy.ops.resect.write_report_image, "Cannot write the report image", words, filepath=str(target)
+    )
+    assert not target.exists()
+
+
+@pytest.mark.parametrize("where", ["missing", "file"])
+def test_exporting_pairs_into_a_folder_that_cannot_hold_them_names_the_file(solved, tmp_path, where):
+    """As every other export: "cannot write <file>: <why>", not a raw [Errno ...] text."""
+    (tmp_path / "file").write_text("not a folder")
+    target = tmp_path / where / "pairs.csv"
+    bpy.context.view_layer.objects.active = solved
+    message = assert_refused(
+        bpy.ops.resect.export_pairs,
+        "Cannot export the pairs: cannot write",
+        str(target),
+        filepath=str(target),
+    )
+    assert "Errno" not in message
+    assert sorted(os.listdir(tmp_path)) == ["file", "photo.png"]  # no temporary file left behind
+
+
+def test_a_stored_result_that_is_not_one_draws_the_panel_and_solves_anew(solved, tmp_path):
+    """A result edited by hand (or cut short) in the .blend: the panel draws, Export says it was never
+    solved, and Solve stores a new one."""
+    cam = solved
+    bpy.context.view_layer.objects.active = cam
+    cam.photo_match.result_json = '{"rms": 0.1'
+    log = _draw_panel()
+    assert ("operator", "resect.solve") in log
+    assert_refused(bpy.ops.resect.export_camera, "has not been solved yet", filepath=str(tmp_path / "c.json"))
+    assert not (tmp_path / "c.json").exists()
+    before = snapshot()
+    assert bpy.ops.resect.solve("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert snapshot()["results"] != before["results"]
+    assert bpy.ops.resect.export_camera("EXEC_DEFAULT", True, filepath=str(tmp_path / "c.json")) == {
+        "FINISHED"
+    }
+
+
+@pytest.fixture
+def linked(solved, tmp_path):
+    """The solved photo match and its control points linked (not appended) from another .blend."""
+    library = str(tmp_path / "library.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    reset()  # a new file: the objects come back only through the link
+    with bpy.data.libraries.load(library, link=True) as (source, target):
+        target.objects = [name for name in source.objects if name != "Plane"]
+    for obj in target.objects:
+        bpy.context.scene.collection.objects.link(obj)
+    cam = bpy.data.objects["photo Camera"]
+    assert cam.library is not None
+    bpy.context.view_layer.objects.active = cam
+    bpy.context.scene.camera = cam
+    return cam
+
+
+@pytest.mark.parametrize(
+    "operator", ["pair_remove", "pair_auto", "focal_prior_from_lens", "import_pairs", "step_control_point"]
+)
+def test_a_linked_photo_match_greys_out_what_would_change_it_and_says_why(linked, operator):
+    """Blender drops changes to linked data on saving: the buttons say so instead of seeming to work."""
+    cam = linked
+    pairs = len(cam.photo_match.points)
+    op = getattr(bpy.ops.resect, operator)
+    assert not op.poll()
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        op("EXEC_DEFAULT", True)
+    assert "is linked from the library 'library.blend'" in str(info.value) and "Make Local" in str(info.value)
+    assert snapshot() == before and len(cam.photo_match.points) == pairs
+
+
+@pytest.mark.parametrize("operator", ["pick_point", "draw_line", "delete_point", "delete_line", "line_axis"])
+def test_the_image_editor_tools_are_greyed_out_on_a_linked_photo_match(linked, operator):
+    with bpy.context.temp_override(**helpers.image_editor(linked.photo_match.image)):
+        op = getattr(bpy.ops.resect, operator)
+        assert not op.poll()
+        with pytest.raises(RuntimeError) as info:
+            op("EXEC_DEFAULT")
+    assert "is linked from the library 'library.blend'" in str(info.value)
+
+
+def test_a_linked_photo_match_can_still_be_read_out(linked, tmp_path):
+    """Exports and the report only read it: they work as on a local photo match."""
+    target = tmp_path / "camera.json"
+    assert bpy.ops.resect.export_camera("EXEC_DEFAULT", filepath=str(target)) == {"FINISHED"}
+    assert target.exists()
+    assert bpy.ops.resect.export_pairs("EXEC_DEFAULT", filepath=str(tmp_path / "pairs.csv")) == {"FINISHED"}
+
+
+@pytest.mark.parametrize("height", ["1e308", "800.5", "70000"])
+def test_a_colmap_image_size_blender_cannot_show_is_refused_before_anything_is_made(
+    api, tmp_path, tmp_image, height
+):
+    """A size read from cameras.txt becomes the render resolution (and a missing photo's blank image):
+    one Blender cannot hold was a traceback half-way through making the photo matches."""
+    from tests.blender.test_colmap_import import _edit, make_model
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_ties=20, n_photos=3)
+    _edit(
+        folder / "cameras.txt",
+        lambda t: t.replace("SIMPLE_PINHOLE 1200 800 ", f"SIMPLE_PINHOLE 1200 {height} "),
+    )
+    assert height in (folder / "cameras.txt").read_text()
+    assert_refused(
+        bpy.ops.resect.import_colmap, "Nothing imported", "not one Blender can show", filepath=str(folder)
+    )
+
+
+@pytest.mark.parametrize("x", ["1e13", "1e308"])
+def test_control_points_too_far_for_any_solve_are_refused_at_the_import(api, tmp_path, x):
+    """1e308 was imported at float32's largest value, moving the other points' Empties with the
+    local origin; 1e13 gave Empties no solve accepts. The solver's own limit, said at the import."""
+    path = tmp_path / "points.csv"
+    path.write_text(f"A,{x},0,0\nB,1,2,3\nC,0,0,1\n", encoding="utf-8")
+    assert_refused(
+        bpy.ops.resect.import_control_points,
+        "Nothing imported",
+        "A: the coordinates are too large",
+        filepath=str(path),
+    )
+    with pytest.raises(api.ResectionError, match="too large"):
+        api.add_control_point("far", (0.0, float(x), 0.0))
+    assert "far" not in bpy.data.objects
+
+
+def test_a_colmap_point_too_far_for_any_solve_is_refused_before_anything_is_made(api, tmp_path, tmp_image):
+    from tests.blender.test_colmap_import import _edit, make_model
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_ties=20, n_photos=3)
+
+    def far(text):
+        lines = text.splitlines()
+        i = next(k for k, line in enumerate(lines) if line and not line.startswith("#"))
+        fields = lines[i].split()
+        fields[3] = "1e308"
+        lines[i] = " ".join(fields)
+        return "\n".join(lines) + "\n"
+
+    _edit(folder / "points3D.txt", far)
+    assert_refused(
+        bpy.ops.resect.import_colmap,
+        "Nothing imported",
+        "the coordinates are too large",
+        filepath=str(folder),
+    )
+
+
+def test_an_fspy_import_beside_a_blend_whose_folder_is_gone_says_where_it_cannot_write(api, tmp_path):
+    """The photo inside the project is written beside the .blend: a folder removed since it was saved
+    was a raw "[Errno 2] ..." text."""
+    from tests.blender.test_fspy_import import DEFAULTS
+
+    folder = tmp_path / "project"
+    folder.mkdir()
+    bpy.ops.wm.save_as_mainfile(filepath=str(folder / "scene.blend"))
+    shutil.rmtree(folder)
+    message = assert_refused(
+        bpy.ops.resect.import_fspy,
+        "Nothing imported: the photo inside cannot be written to",
+        str(folder),
+        "save the .blend in a folder you can write to",
+        filepath=str(DEFAULTS),
+    )
+    assert "Errno" not in message
+
+
+@pytest.mark.parametrize("bad", [float("nan"), -float("nan")])
+def test_a_script_giving_the_tools_a_pixel_that_is_not_a_number_is_refused(api, solved, bad):
+    """The tools' non-interactive form (pixel=...) took NaN into a pair or a line as it came. (An
+    infinity cannot reach it: Blender's float property stores the largest float32 instead, which
+    Solve refuses as too large.)"""
+    cam = solved
+    cam.photo_match.live_solve = False
+    api.add_control_point("Extra", (0.5, 0.5, 0.5))  # unpaired: the next click's
+    bpy.context.view_layer.objects.active = cam
+    before = snapshot()
+    # Without an undo push: the redo panel of a headless Image Editor segfaults bpy.
+    with bpy.context.temp_override(**helpers.image_editor(cam.photo_match.image)):
+        with pytest.raises(RuntimeError) as info:
+            bpy.ops.resect.pick_point("EXEC_DEFAULT", pixel=(bad, 5.0))
+        assert "the pixel (u, v) must be finite numbers" in str(info.value)
+        for mode in ("LINE", "ORIGIN", "REFERENCE"):
+            with pytest.raises(RuntimeError) as info:
+                bpy.ops.resect.draw_line(
+                    "EXEC_DEFAULT", mode=mode, pixel_a=(bad, 10.0), pixel_b=(200.0, 30.0)
+                )
+            assert "the pixel (u, v) must be finite numbers" in str(info.value)
+    assert snapshot() == before
+    assert len(cam.photo_match.lines) == 0 and not cam.photo_match.reference.use_origin
+
+
+def test_a_gcp_list_naming_the_photo_of_a_linked_photo_match_imports_nothing(linked, tmp_path):
+    """Its pairs cannot be changed (Blender drops the change on saving): all or nothing, as every import."""
+    gcp = tmp_path / "gcp_list.txt"
+    gcp.write_text("EPSG:32633\n1.0 2.0 3.0 100.0 200.0 photo.png gcpA\n", encoding="utf-8")
+    assert_refused(
+        bpy.ops.resect.import_gcp_list, "Nothing imported", "is linked from the library", filepath=str(gcp)
+    )
+    assert "gcpA" not in bpy.data.objects
