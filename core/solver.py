@@ -186,8 +186,9 @@ def solve_bounded(problem: Problem, give_up_rms) -> Solution:
     residuals = calibrated.residuals(problem, fit, station)
     v = residuals[ctx.idx]
     rms = float(np.sqrt(np.add.reduce(v * v, axis=None) / len(ctx.idx)))
-    warnings[:0] = diagnostics.mirrored(problem, ctx.idx, rms, fit)
-    warnings += diagnostics.large_residuals(problem, ctx.idx, residuals, rms, bool(outliers))
+    mirror = diagnostics.mirrored(problem, ctx.idx, rms, fit)
+    warnings[:0] = mirror
+    warnings += diagnostics.large_residuals(problem, ctx.idx, residuals, rms, bool(outliers), bool(mirror))
     checks = np.flatnonzero(problem.check & problem.enabled)
     check_rms = None
     if len(checks):

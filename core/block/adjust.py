@@ -99,6 +99,8 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
             state = res.state
         if remove_outliers and (outliers or line_outliers):
             first = (lay, res, stats, working)
+    # Judged without the flagged observations (the search's last adjustment): what they explain is gone.
+    warnings += diagnostics.large_residuals(block, lay, stats.residuals, bool(outliers or line_outliers))
     lay, res, stats, active = first
     warnings += diagnostics.few_points(block, lay)
     if not res.converged:

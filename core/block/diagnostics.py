@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ..robustness.diagnostics import LARGE_RESIDUAL_PX
 from ..validation import name_list
 from .observations import TIE
 
@@ -98,3 +99,23 @@ def singular(block, lay):
         "the block does not determine all its unknowns (the reduced normal equations are singular): "
         "a photo may see too few points, or its points lie on one line" + lens
     )
+
+
+def large_residuals(block, lay, residuals, flagged):
+    """[a warning] when every photo is in pixels and the image residuals of the adjustment `lay` (the
+    one without the flagged observations) are far above picking noise: an RMS above
+    LARGE_RESIDUAL_PX, as for a single photo. No wrong pick explains them, so the cameras are not
+    presented as sound (a mirrored or swapped axis of the control, a focal length far off)."""
+    if not len(lay.obs) or not all(block.lenses[block.photo_lens[p]].size for p in lay.photos):
+        return []
+    squares = np.sum(residuals * residuals, axis=1)
+    rms = math.sqrt(float(np.sum(squares)) / len(lay.obs))
+    if not rms > LARGE_RESIDUAL_PX:
+        return []
+    worst = block.label(int(lay.obs[int(np.argmax(squares))]))
+    return [
+        f"the residuals are large (RMS {rms:.3g} px{' without the flagged picks' if flagged else ''}, far "
+        "above picking noise), "
+        "so the cameras may be wrong: check that the control points' axes are not mirrored or swapped, "
+        f"each lens's focal length, and the picks with the largest residuals first ({worst})"
+    ]

@@ -250,6 +250,10 @@ def mirrored(problem, idx, rms, fit):
     ]
 
 
+# RMS residual / RMS spread of the image points above which a photo in mm (no pixel size) fits worse
+# than any measuring noise explains: 3 px of noise on points 200 px apart is 2 %; unrelated image
+# points leave about 80 %, image points in the wrong units far more.
+LARGE_RESIDUAL_SPREAD = 0.1
 # RMS residual (px) of a pixel photo above which the fit leaves more than picking noise: picks by hand
 # on a photo at full zoom are good to about a pixel; several pixels are a wrong pair or a wrong model.
 LARGE_RESIDUAL_PX = 5.0
@@ -259,8 +263,31 @@ LARGE_RESIDUAL_PX = 5.0
 ABSORBED_SEARCH_MAX = 40
 
 
-def large_residuals(problem, idx, residuals, rms, flagged):
-    """[a warning] when a pixel photo's fit leaves residuals far above picking noise and no pair is flagged.
+def _worst(problem, idx, residuals):
+    v = residuals[idx]
+    return problem.names[int(idx[int(np.argmax(np.sum(v * v, axis=1)))])]
+
+
+def _large_relative(problem, idx, residuals, rms):
+    photo = problem.points_photo[idx]
+    spread = photo - photo.mean(axis=0)
+    rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(idx))
+    if not math.isfinite(rms) or not rms > LARGE_RESIDUAL_SPREAD * rms_spread:
+        return []
+    return [
+        f"the residuals are large (RMS {rms:.3g} image units, {100.0 * rms / rms_spread:.2g} % of the "
+        "spread of the image points: far above any measuring noise) and no single pair explains them, so "
+        "this camera is likely wrong: check the units of the image points and the focal length, and the "
+        f"pairs with the largest residuals first ({_worst(problem, idx, residuals)})"
+    ]
+
+
+def large_residuals(problem, idx, residuals, rms, flagged, mirrored=False):
+    """[a warning] when the fit leaves residuals far above any noise and no pair is flagged.
+
+    A photo in mm (no pixel size) is judged against the spread of its image points (an RMS above
+    LARGE_RESIDUAL_SPREAD of it: unrelated or wrongly scaled image points); `mirrored`: the mirror
+    check has already said why. The rest is for a pixel photo, judged against picking noise.
 
     Free interior parameters can absorb a wrong pair (a pair behind the camera with the focal length
     free pulls the focal length and the station far off), so no single residual stands out to the
@@ -268,7 +295,9 @@ def large_residuals(problem, idx, residuals, rms, flagged):
     fit at picking noise (MIRROR_RATIO times better) is named. Otherwise the camera is still not
     presented as if it were sound.
     """
-    if problem.image_size is None or flagged or not math.isfinite(rms) or rms <= LARGE_RESIDUAL_PX:
+    if problem.image_size is None:
+        return [] if flagged or mirrored else _large_relative(problem, idx, residuals, rms)
+    if flagged or not math.isfinite(rms) or rms <= LARGE_RESIDUAL_PX:
         return []
     free = problem.solve_focal or problem.solve_principal_point or bool(problem.solve_distortion)
     if free and problem.detect_outliers and not _MIRROR_RUNNING.get() and len(idx) <= ABSORBED_SEARCH_MAX:
@@ -285,8 +314,6 @@ def large_residuals(problem, idx, residuals, rms, flagged):
                     f"{rms / max(best, 1e-300):.0f} times better (RMS {best:.3g} px instead of "
                     f"{rms:.3g} px); the free lens parameters had absorbed it: check it, or disable it"
                 ]
-    v = residuals[idx]
-    worst = int(idx[int(np.argmax(np.sum(v * v, axis=1)))])
     cause = (
         "with the lens solved, one wrong pair can be absorbed by the lens parameters: give the focal "
         "length if you know it and solve again, or "
@@ -296,5 +323,5 @@ def large_residuals(problem, idx, residuals, rms, flagged):
     return [
         f"the residuals are large (RMS {rms:.3g} px, far above picking noise) and no single pair "
         f"explains them, so this camera may be wrong: {cause}check the pairs with the largest residuals "
-        f"first ({problem.names[worst]})"
+        f"first ({_worst(problem, idx, residuals)})"
     ]
