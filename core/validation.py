@@ -32,6 +32,13 @@ def name_list(names, limit=6):
     return ", ".join(names[:-1]) + " and " + names[-1]
 
 
+# What to do about a coordinate beyond MAX_COORDINATE: no photo is that large, a survey may be far off.
+_HUGE_ADVICE = {
+    "world": "check their units, or use a local origin",
+    "image": "no photo is that large: check the pick and the image units",
+}
+
+
 def check_values(problem):
     """Finite values, positive principal distance and weights, unique names."""
     names = problem.names
@@ -74,7 +81,7 @@ def check_values(problem):
         if huge.any():
             raise ResectionError(
                 f"point {name_list(np.asarray(names, dtype=object)[huge])}: the {what} coordinates are "
-                f"too large (beyond {MAX_COORDINATE:g}); use a local origin"
+                f"too large (beyond {MAX_COORDINATE:g}); {_HUGE_ADVICE[what]}"
             )
     if problem.initial_station is not None:
         start = np.asarray(problem.initial_station, dtype=float)

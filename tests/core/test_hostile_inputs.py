@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core import ResectionError, adjust_json, solve_json
+from core import Problem, ResectionError, adjust_json, solve, solve_json
 from core.formats import colmap_text, fspy_file, fspy_input
 from core.formats.survey_files import read_control_points, read_image_points, read_odm_gcp
-from synth import block_scenes
+from synth import block_scenes, scenes
 
 ROOT = Path(__file__).resolve().parents[2]
 FSPY = ROOT / "tests" / "data" / "fspy" / "defaults.fspy"  # fSpy's own default project (README there)
@@ -364,3 +364,16 @@ def test_a_block_photo_with_every_pick_at_one_pixel_is_refused(block, jitter):
     for k, p in enumerate(data["photos"][1]["points"]):
         p["image"] = [600.0 + jitter * k, 400.0]
     _refused(lambda: adjust_json(data), "photo IMG_1", "image points lie within", "of each other")
+
+
+@pytest.mark.parametrize("value", [1e13, 1e30, 3.4028234663852886e38])  # the last: float32's largest
+def test_a_huge_pixel_is_named_as_a_pick_not_a_survey_far_off(value):
+    # A pixel beyond any photo (a script's or a file's float32 infinity): the advice is the pick,
+    # never a local origin, which is for world coordinates.
+    scene = scenes.KINDS["general"](np.random.default_rng(1), 8)
+    photo = scene.photo.copy()
+    photo[2, 0] = value
+    with pytest.raises(ResectionError) as err:
+        solve(Problem(scene.world, photo, scene.principal_distance, image_size=(640, 480)))
+    assert "point P3: the image coordinates are too large" in str(err.value)
+    assert "no photo is that large" in str(err.value) and "local origin" not in str(err.value)
