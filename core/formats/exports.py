@@ -315,6 +315,16 @@ def target_path(path_or_folder):
     return Path(text)
 
 
+def check_folder(path):
+    """ResectionError unless the folder that is to hold the file `path` is there."""
+    folder = path.parent
+    if folder.is_dir():
+        return
+    if folder.exists():
+        raise ResectionError(f"cannot write {path}: {folder} is a file, not a folder")
+    raise ResectionError(f"cannot write {path}: the folder {folder} does not exist")
+
+
 def _reason(exc):
     return exc.strerror or str(exc) if isinstance(exc, OSError) else str(exc)
 
@@ -412,7 +422,6 @@ def _files(result, path, fmt, image_size, image_name, pixel_size_mm, overwrite):
             raise ResectionError(f"{path} is not a regular file: give a file name for the {fmt} export")
         if path.exists() and not overwrite:
             raise ResectionError(f"{path} already exists: choose another name, or confirm overwriting it")
-        if not path.parent.is_dir():
-            raise ResectionError(f"cannot write {path}: the folder {path.parent} does not exist")
+        check_folder(path)
         files = {path: text}
     return files

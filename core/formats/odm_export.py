@@ -14,7 +14,7 @@ from pathlib import Path
 from ..block.contract import block_from_json
 from ..errors import ResectionError
 from ..validation import name_list
-from .exports import target_path, write_files
+from .exports import check_folder, target_path, write_files
 from .odm_gcp import check_odm_crs
 
 FILE_NAME = "gcp_list.txt"
@@ -81,7 +81,6 @@ def write_odm_gcp(data, crs, path, overwrite=False):
         raise ResectionError(f"{target} is not a regular file: give a file name for the GCP file")
     if target.exists() and not overwrite:
         raise ResectionError(f"{target} already exists: choose another name, or confirm overwriting it")
-    if not target.parent.is_dir():
-        raise ResectionError(f"cannot write {target}: the folder {target.parent} does not exist")
+    check_folder(target)
     write_files({Path(target): text})
     return target

@@ -98,6 +98,13 @@ def test_a_missing_parent_folder(result, tmp_path):
         _write(result, tmp_path / "nowhere" / "cam.json", "json")
 
 
+def test_a_file_where_the_parent_folder_should_be(result, tmp_path):
+    (tmp_path / "notes").write_text("x")
+    with pytest.raises(ResectionError, match="notes is a file, not a folder"):
+        _write(result, tmp_path / "notes" / "cam.json", "json")
+    assert (tmp_path / "notes").read_text() == "x"
+
+
 def test_a_device_is_not_overwritten(result):
     with pytest.raises(ResectionError, match="not a regular file"):
         _write(result, "/dev/null", "json", overwrite=True)
