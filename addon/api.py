@@ -232,11 +232,12 @@ def write_report_image(camera, path):
 def project_photo(camera, objects):
     """Give `objects` (meshes) a material showing the photo of the solved `camera` through its lens
     (focal length, shift, distortion), masked where the camera does not see the surface; returns
-    (material, the objects that got it). Raises ResectionError, changing nothing, if the camera was
-    never solved or no object has a surface."""
+    (material, the objects that got it: meshes without faces are left out). Raises ResectionError,
+    changing nothing, if the camera was never solved or no object has a surface."""
     cam = _camera(camera)
     objs = [_object(o, "object") for o in objects]
-    return project_photo_module.project(bpy.context, cam, objs)
+    mat, targets, _faceless = project_photo_module.project(bpy.context, cam, objs)
+    return mat, targets
 
 
 def bake_photo_texture(cameras, object, size):  # noqa: A002  (the documented keyword)

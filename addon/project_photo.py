@@ -213,12 +213,22 @@ def mesh_targets(objects):
 
 
 def project(context, cam, objects, progress=None):
-    """The projection material of `cam`'s photo on every object; returns (material, objects)."""
+    """The projection material of `cam`'s photo on every object; returns (material, objects, the names
+    of the meshes left out because they have no faces)."""
     view = camera_view.solved_view(cam)
     targets = mesh_targets(objects)
     if not targets:
         raise ResectionError(
             rpt_("select one or more meshes to project the photo of '{}' onto").format(cam.name)
+        )
+    # A mesh of vertices and edges only has no surface to show the photo on.
+    faceless = [o.name for o in targets if o.type == "MESH" and not o.data.polygons]
+    targets = [o for o in targets if o.type != "MESH" or o.data.polygons]
+    if not targets:
+        raise ResectionError(
+            rpt_("{} has no faces: the photo is shown on faces; select a mesh with faces").format(
+                ", ".join(faceless)
+            )
         )
     linked = [o.name for o in targets if o.library is not None or o.data.library is not None]
     if linked:
@@ -233,7 +243,7 @@ def project(context, cam, objects, progress=None):
     build_material(mat, cam, view, depth)
     for obj in targets:
         assign(obj, mat)
-    return mat, targets
+    return mat, targets, faceless
 
 
 class RESECT_OT_project_photo(Reporting, bpy.types.Operator):
@@ -263,9 +273,13 @@ class RESECT_OT_project_photo(Reporting, bpy.types.Operator):
         wm = context.window_manager
         wm.progress_begin(0.0, 1.0)
         try:
-            mat, targets = project(context, cam, context.selected_objects, wm.progress_update)
+            mat, targets, faceless = project(context, cam, context.selected_objects, wm.progress_update)
         finally:
             wm.progress_end()
+        if faceless:
+            self.report(
+                {"WARNING"}, rpt_("Left out (no faces to show the photo on): {}").format(", ".join(faceless))
+            )
         self.report(
             {"INFO"},
             rpt_(

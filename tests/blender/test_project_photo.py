@@ -355,6 +355,9 @@ def test_refusals_change_nothing(api):
     with pytest.raises(api.ResectionError, match="no faces"):
         api.bake_photo_texture([cam], empty_mesh, 256)
     assert not empty_mesh.data.uv_layers
+    with pytest.raises(api.ResectionError, match="No faces has no faces"):
+        api.project_photo(cam, [empty_mesh])
+    assert not empty_mesh.material_slots
     bpy.data.objects.remove(empty_mesh)
     assert (_slots(HOUSE), sorted(bpy.data.materials.keys()), sorted(bpy.data.images.keys())) == before
     for obj in bpy.context.scene.objects:
@@ -362,6 +365,18 @@ def test_refusals_change_nothing(api):
     assert not bpy.ops.resect.project_photo.poll()  # nothing selected
     _select(list(HOUSE))
     assert bpy.ops.resect.project_photo.poll()
+
+
+def test_a_mesh_without_faces_is_left_out_of_the_projection(solved):
+    api, cam = solved
+    empty_mesh = bpy.data.objects.new("Edges only", bpy.data.meshes.new("Edges only"))
+    bpy.context.scene.collection.objects.link(empty_mesh)
+    _select(["Edges only", "Step"])
+    assert bpy.ops.resect.project_photo() == {"FINISHED"}
+    assert bpy.data.objects["Step"].material_slots[0].material.name == f"Photo of {cam.name}"
+    assert not empty_mesh.material_slots
+    _mat, targets = api.project_photo(cam, [empty_mesh, bpy.data.objects["Path"]])
+    assert [o.name for o in targets] == ["Path"] and not empty_mesh.material_slots
 
 
 def test_both_commands_undo_in_one_step(solved):
