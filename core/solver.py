@@ -173,9 +173,14 @@ def solve_bounded(problem: Problem, give_up_rms) -> Solution:
     opk = rotation.opk_from_world_to_image(fit.cam_to_world.T)
     stats = statistics.compute(normal, fit.cost, len(ctx.idx), opk)
     if stats is None:
+        three = (
+            "; with three points the camera is refined from the initial approximation alone: check it"
+            if len(ctx.idx) < 4
+            else ""
+        )
         raise ResectionError(
             "these points do not determine the camera (the normal equations are singular): "
-            "spread the points over the photo and in depth, or add points"
+            "spread the points over the photo and in depth, or add points" + three
         )
     names = [parameters.NAMES[i] for i in free]  # free starts with the pose, 0-5
     station = ctx.centroid + ctx.scale * fit.station
@@ -399,6 +404,13 @@ def _no_solution_message(problem, idx, starts, world):
     """Explain a failure, naming the points that the best seed puts behind the camera."""
     if not starts:
         return "no starting orientation could be found for these points"
+    if all(s.method == "initial" for s in starts) and len(idx) < 4:
+        # Three points: the user's start is the only one (no closed form without a fourth point).
+        return (
+            "from the initial approximation no camera was found with every point in front of it: check "
+            "its position and angles (omega, phi, kappa in degrees), or pair a fourth point so that no "
+            "start is needed"
+        )
     names = [problem.names[i] for i in idx]
     s = next((s for s in starts if s.method != "initial"), starts[0])
     q = collinearity.camera_coordinates(world, s.station, s.cam_to_world)

@@ -33,6 +33,17 @@ def test_three_points_with_an_initial_approximation_solve(casa):
     assert out["rms"] < 1e-9  # three points are fitted exactly
 
 
+def test_three_points_from_a_start_behind_them_name_the_start_not_the_pairs(casa):
+    full = solve_json(casa)
+    three = dict(casa, points=casa["points"][:3])
+    centre = [sum(p["world"][k] for p in three["points"]) / 3.0 for k in range(3)]
+    # The start mirrored through the points' centre: they are all behind it.
+    behind = [2.0 * c - x for c, x in zip(centre, full["position"])]
+    three["initial"] = {"position": behind, "omega_phi_kappa": full["omega_phi_kappa"]}
+    msg = _fails(three, "from the initial approximation", "check its position and angles", "fourth point")
+    assert "check these pairs" not in msg
+
+
 def test_disabled_points_do_not_count(casa):
     casa["points"][0]["enabled"] = False
     _fails(casa, "got 3", "AF-46")
