@@ -15,6 +15,9 @@ Marquardt, SIAM J. Appl. Math. 11, 1963), which is Gauss-Newton's own remedy for
 A model supplies what differs: the residuals and cost of a state, its normal equations, and the
 update of a state by a step. :class:`PoseModel` here is the exterior orientation alone, on reduced
 photo coordinates (the fast path); selfcal.Model adds the interior orientation and the distortion.
+Rival starts of one photo are refined in lock-step (run_many with :class:`PoseBatch`: the poses as
+stacked arrays, each with its own damping and end, by the same rules as run): the same results as one
+after another, with fewer numpy calls.
 """
 
 import math
@@ -62,11 +65,15 @@ def pair_weights(weights):
 def normal_equations(jac, w2, v=None):
     """N = J^T W J for the Jacobian (2N, u) and pair_weights w2; with the residuals v (2N,), also J^T W v.
 
-    The one builder of the normal matrix: the refinement, the statistics and the blunder tests.
+    The one builder of the normal matrix: the refinement, the statistics and the blunder tests. Also
+    for K poses at once (jac (K, 2N, u), v (K, 2N)): a stacked matmul multiplies each as the 2-D `@`.
     """
     wj = jac * w2
-    normal = jac.T @ wj
-    return normal if v is None else (normal, v @ wj)
+    if jac.ndim == 2:
+        normal = jac.T @ wj
+        return normal if v is None else (normal, v @ wj)
+    normal = np.matmul(np.swapaxes(jac, 1, 2), wj)
+    return normal if v is None else (normal, np.matmul(v[:, None, :], wj)[:, 0, :])
 
 
 def weighted_cost(v, weights):
@@ -131,6 +138,114 @@ class PoseModel:
         return Pose(pose.station, rotation.nearest_rotation(pose.cam_to_world))
 
 
+class PoseBatch(PoseModel):
+    """K exterior orientations of one photo at once, for run_many: a batch (stations (K, 3),
+    cam_to_worlds (K, 3, 3)) and its evaluation (v (K, N, 2), q (K, N, 3)) as stacked arrays.
+
+    Each pose gets the very operations of a pose alone (camera coordinates by a stacked matmul, which
+    multiplies each as the 2-D `@` does; the cost by a dot per pose; a pose left alone by the 2-D
+    calls): the lock-step refinement of rival starts ends where each would alone.
+    """
+
+    def __init__(self, world, reduced, weights):
+        super().__init__(world, reduced, weights)
+        self.column = weights[:, None]  # weights @ squares as a dot per pose, in a stacked matmul
+
+    def stack(self, poses):
+        return np.array([p.station for p in poses]), np.array([p.cam_to_world for p in poses])
+
+    def evaluate_many(self, batch):
+        """(costs, evaluation): a list of weighted sums of squares, inf for a pose with a point
+        behind the camera (its rows of the evaluation are zeros), and (v, q) as pose_residuals."""
+        stations, rots = batch
+        if len(stations) == 1:
+            v, q = pose_residuals(self.world, self.reduced, stations[0], rots[0])
+            if v is None:
+                return [math.inf], (np.zeros((1, len(q), 2)), q[None])
+            return [weighted_cost(v, self.weights)], (v[None], q[None])
+        q = np.matmul(self.world - stations[:, None, :], rots)  # camera_coordinates of each
+        front = (q[:, :, 2] < 0.0).all(axis=1).tolist()
+        if all(front):
+            v = self.reduced + q[:, :, :2] / q[:, :, 2:3]
+        else:  # no division for a pose with a point behind: it is not used
+            v = np.zeros(q.shape[:2] + (2,))
+            if any(front):
+                ahead = q[front]
+                v[front] = self.reduced + ahead[:, :, :2] / ahead[:, :, 2:3]
+        squares = np.add.reduce(v * v, axis=2)
+        sums = np.matmul(squares[:, None, :], self.column)[:, 0, 0].tolist()  # weighted_cost of each
+        return [c if ok else math.inf for c, ok in zip(sums, front)], (v, q)
+
+    def normal_equations_many(self, batch, evaluation):
+        """(N (K, 6, 6), J^T W v (K, 6)) of each pose, from its evaluation."""
+        (v, q), rots = evaluation, batch[1]
+        if len(q) == 1:
+            normal, rhs = self.normal_equations(Pose(None, rots[0]), (v[0], q[0]))
+            return normal[None], rhs[None]
+        jac = collinearity.jacobian(q, rots).reshape(len(q), -1, 6)
+        return normal_equations(jac, self.w2, v.reshape(len(q), -1))
+
+    def update_many(self, batch, steps):
+        """Each station moved by step[:3], each rotation turned locally by step[3:] (as update)."""
+        stations, rots = batch
+        return stations + steps[:, :3], np.matmul(rots, rotation.expm_so3_many(steps[:, 3:]))
+
+    @staticmethod
+    def take(items, keep):
+        """The batch or evaluation of the poses `keep` (a list of indices)."""
+        return tuple(a[keep] for a in items)
+
+    @staticmethod
+    def merge(accepted, new, old):
+        """Row k from `new` where accepted[k], else from `old` (a batch or an evaluation)."""
+        mask = np.array(accepted)
+        return tuple(np.where(mask.reshape((-1,) + (1,) * (n.ndim - 1)), n, o) for n, o in zip(new, old))
+
+    @staticmethod
+    def pose(batch, k):
+        return Pose(batch[0][k].copy(), batch[1][k].copy())
+
+
+# The rules of the one Levenberg-Marquardt iteration, shared by run (a state alone) and run_many.
+
+
+def _scaled(normal):
+    """(scale, scaled N): Jacobi scaling keeps the solve accurate however the columns differ in size
+    (N (u, u), or (K, u, u) for K states)."""
+    scale = 1.0 / np.sqrt(np.maximum(normal.diagonal(axis1=-2, axis2=-1), 1e-300))
+    return scale, normal * scale[..., :, None] * scale[..., None, :]
+
+
+def _damped(scaled, lam, eye):
+    """Damping adds lambda to the scaled diagonal, i.e. lambda diag(N) (Levenberg-Marquardt)."""
+    return scaled + lam * eye if lam else scaled
+
+
+def _small(step, eps_position, eps_rotation):
+    """Below Boge's checking values (and INTRINSIC_TOLERANCE for any interior parameters)."""
+    dp, dr = step[:3], step[3:6]
+    return (
+        math.sqrt(dp @ dp) < eps_position
+        and math.sqrt(dr @ dr) < eps_rotation
+        and (len(step) == 6 or np.abs(step[6:]).max() < INTRINSIC_TOLERANCE)
+    )
+
+
+ACCEPTED, OPTIMUM, RETRY, STOPPED = "accepted", "optimum", "retry", "stopped"
+
+
+def _judge(new_cost, cost, small, lam, iterations, max_iter):
+    """(verdict, lambda) on a step: ACCEPTED (the new state is kept), OPTIMUM (below the checking
+    values, rounding made the cost grow), RETRY (more damping, the same normal equations) or STOPPED
+    (too much damping or too many iterations: not converged)."""
+    if new_cost <= cost * (1.0 + ACCEPT_GROWTH):
+        return ACCEPTED, 0.0 if lam < 1e-6 else lam * 0.1
+    if small:
+        return OPTIMUM, lam
+    lam = max(lam * 10.0, 1e-4)
+    return (STOPPED if lam > 1e12 or iterations >= max_iter else RETRY), lam
+
+
 def run(model, state, eps_position, eps_rotation, max_iter=100):
     """Iterate `model` from `state` to the least-squares optimum; a Result (the state in model units).
 
@@ -144,37 +259,113 @@ def run(model, state, eps_position, eps_rotation, max_iter=100):
     while iterations < max_iter and not converged:
         # The residuals and camera coordinates of the accepted state, kept from its cost evaluation.
         normal, rhs = model.normal_equations(state, evaluation)
-        # Jacobi scaling keeps the solve accurate however the columns differ in size; damping adds
-        # lambda to the scaled diagonal, i.e. lambda diag(N) (Levenberg-Marquardt).
-        scale = 1.0 / np.sqrt(np.maximum(normal.diagonal(), 1e-300))
-        scaled = normal * scale[:, None] * scale[None, :]
+        scale, scaled = _scaled(normal)
         while True:
             iterations += 1
             try:
-                step = np.linalg.solve(scaled + lam * eye if lam else scaled, rhs * scale) * scale
+                step = np.linalg.solve(_damped(scaled, lam, eye), rhs * scale) * scale
             except np.linalg.LinAlgError:
                 return Result(state, iterations, False, cost)
-            dp, dr = step[:3], step[3:6]
-            small = (
-                math.sqrt(dp @ dp) < eps_position
-                and math.sqrt(dr @ dr) < eps_rotation
-                and (len(step) == 6 or np.abs(step[6:]).max() < INTRINSIC_TOLERANCE)
-            )
+            small = _small(step, eps_position, eps_rotation)
             new = model.update(state, step)
             new_cost, new_evaluation = model.evaluate(new)
-            if new_cost <= cost * (1.0 + ACCEPT_GROWTH):
+            verdict, lam = _judge(new_cost, cost, small, lam, iterations, max_iter)
+            if verdict is ACCEPTED:
                 state, cost, evaluation = new, new_cost, new_evaluation
-                lam = 0.0 if lam < 1e-6 else lam * 0.1
                 converged = small
                 break
-            if small:
-                # Below the checking values, but rounding made the cost grow: this is the optimum.
+            if verdict is OPTIMUM:
                 converged = True
                 break
-            lam = max(lam * 10.0, 1e-4)
-            if lam > 1e12 or iterations >= max_iter:
+            if verdict is STOPPED:
                 return Result(state, iterations, False, cost)
     return Result(model.finish(state), iterations, converged, cost)
+
+
+def run_many(model, states, eps_position, eps_rotation, max_iter=100):
+    """:func:`run` of a batch model (PoseBatch) from each of `states` in lock-step: a Result for each,
+    the same as alone. Every state keeps its own damping, iteration count and end; one round takes
+    one (stacked) solve of each state still running, and the normal equations again when a step was
+    accepted (recomputed for all: those of a state whose step was rejected come out as they were).
+    """
+    batch = model.stack(states)
+    costs, evaluation = model.evaluate_many(batch)
+    results, running = [None] * len(states), []
+    for k, cost in enumerate(costs):
+        if not math.isfinite(cost):
+            results[k] = Result(model.pose(batch, k), 0, False, cost)
+        elif max_iter <= 0:
+            results[k] = Result(model.finish(model.pose(batch, k)), 0, False, cost)
+        else:
+            running.append(k)
+    if len(running) < len(states):
+        batch, evaluation = model.take(batch, running), model.take(evaluation, running)
+        costs = [costs[k] for k in running]
+    # Per running state, in the order of `running`: damping and iterations.
+    lam, iterations = [0.0] * len(running), [0] * len(running)
+    eye = np.eye(model.size)
+    due = True  # the normal equations of accepted states
+    while running:
+        if due:
+            normal, rhs = model.normal_equations_many(batch, evaluation)
+            scale, scaled = _scaled(normal)
+            scaled_rhs = (rhs * scale)[:, :, None]
+        matrices = scaled
+        for j, damping in enumerate(lam):
+            iterations[j] += 1
+            if damping:
+                matrices = scaled.copy() if matrices is scaled else matrices
+                matrices[j] = _damped(scaled[j], damping, eye)
+        failed = []
+        try:
+            steps = np.linalg.solve(matrices, scaled_rhs)[:, :, 0] * scale
+        except np.linalg.LinAlgError:
+            steps = np.zeros(scale.shape)
+            for j in range(len(running)):  # which one is singular: it stops, the others go on
+                try:
+                    steps[j] = np.linalg.solve(matrices[j], scaled_rhs[j, :, 0]) * scale[j]
+                except np.linalg.LinAlgError:
+                    failed.append(j)
+        new = model.update_many(batch, steps)
+        new_costs, new_evaluation = model.evaluate_many(new)
+        accepted, keep = [False] * len(running), []
+        for j, k in enumerate(running):
+            if failed and j in failed:
+                results[k] = Result(model.pose(batch, j), iterations[j], False, costs[j])
+                continue
+            small = _small(steps[j], eps_position, eps_rotation)
+            verdict, lam[j] = _judge(new_costs[j], costs[j], small, lam[j], iterations[j], max_iter)
+            if verdict is ACCEPTED:
+                accepted[j], costs[j] = True, new_costs[j]
+                if small or iterations[j] >= max_iter:
+                    results[k] = Result(model.finish(model.pose(new, j)), iterations[j], small, costs[j])
+                    continue
+            elif verdict is OPTIMUM:
+                results[k] = Result(model.finish(model.pose(batch, j)), iterations[j], True, costs[j])
+                continue
+            elif verdict is STOPPED:
+                results[k] = Result(model.pose(batch, j), iterations[j], False, costs[j])
+                continue
+            keep.append(j)
+        if not keep:
+            break
+        if all(accepted):
+            batch, evaluation = new, new_evaluation
+        elif any(accepted):
+            batch = model.merge(accepted, new, batch)
+            evaluation = model.merge(accepted, new_evaluation, evaluation)
+        due = any(accepted[j] for j in keep)
+        if len(keep) < len(running):
+            running = [running[j] for j in keep]
+            lam, iterations, costs = (
+                [lam[j] for j in keep],
+                [iterations[j] for j in keep],
+                [costs[j] for j in keep],
+            )
+            batch, evaluation = model.take(batch, keep), model.take(evaluation, keep)
+            if not due:
+                scale, scaled, scaled_rhs = scale[keep], scaled[keep], scaled_rhs[keep]
+    return results
 
 
 def refine(world, reduced, weights, station, cam_to_world, eps_position, eps_rotation, max_iter=100):
@@ -184,3 +375,13 @@ def refine(world, reduced, weights, station, cam_to_world, eps_position, eps_rot
     """
     model = PoseModel(world, reduced, weights)
     return run(model, Pose(station, cam_to_world), eps_position, eps_rotation, max_iter)
+
+
+def refine_many(world, reduced, weights, starts, eps_position, eps_rotation, max_iter=100):
+    """:func:`refine` from each of the Poses `starts`, in lock-step (run_many): a list of Results."""
+    if len(starts) < 2:  # nothing to refine together
+        return [
+            refine(world, reduced, weights, p.station, p.cam_to_world, eps_position, eps_rotation, max_iter)
+            for p in starts
+        ]
+    return run_many(PoseBatch(world, reduced, weights), starts, eps_position, eps_rotation, max_iter)

@@ -36,19 +36,26 @@ def _run(world, reduced, weights, starts, at_least, eps, max_iter, refined):
     refined: the keys of the starts refined before (updated here). A start bit for bit equal to one of
     them is not refined again: the refinement is deterministic, so it would end where that one did,
     at a cost no lower than the best found so far, which only a strictly lower cost replaces.
+    The first at_least starts are refined together (refine.refine_many, in lock-step: the same
+    results as one after another), any later ones one at a time until one leads to a camera.
     """
-    best, best_start = None, None
-    for k, start in enumerate(starts):
-        key = start.station.tobytes() + start.cam_to_world.tobytes()
-        if key not in refined:
-            refined.add(key)
-            result = refine.refine(
-                world, reduced, weights, start.station, start.cam_to_world, *eps, max_iter=max_iter
-            )
-            if math.isfinite(result.cost) and (best is None or result.cost < best.cost):
-                best, best_start = result, start
-        if best is not None and (best_start.method == "initial" or k + 1 >= at_least):
-            break
+    best, best_start, done = None, None, 0
+    while done < len(starts):
+        batch = starts[done : max(at_least, done + 1)]
+        keys = [start.station.tobytes() + start.cam_to_world.tobytes() for start in batch]
+        new = [j for j, key in enumerate(keys) if key not in refined and key not in keys[:j]]
+        poses = [refine.Pose(batch[j].station, batch[j].cam_to_world) for j in new]
+        results = dict(zip(new, refine.refine_many(world, reduced, weights, poses, *eps, max_iter=max_iter)))
+        # The starts taken in order, as one after another: a start after the end is not counted refined.
+        for j, start in enumerate(batch):
+            if j in results:
+                refined.add(keys[j])
+                result = results[j]
+                if math.isfinite(result.cost) and (best is None or result.cost < best.cost):
+                    best, best_start = result, start
+            if best is not None and (best_start.method == "initial" or done + j + 1 >= at_least):
+                return best, best_start
+        done += len(batch)
     return best, best_start
 
 

@@ -33,24 +33,28 @@ def jacobian(q, cam_to_world):
     With x = -q_x/q_z, y = -q_y/q_z the chain rule above simplifies to
     dx/dX0 = (R e1 + x R e3) / q_z, dy/dX0 = (R e2 + y R e3) / q_z, and for the rotation
     dx/dd = (-x y, 1 + x^2, y), dy/dd = (-1 - y^2, x y, -x), with R = cam_to_world: one (3, 3)
-    for every point, or (N, 3, 3), one per point (a block of photos, core/block/model.py).
+    for every point, or (N, 3, 3), one per point (a block of photos, core/block/model.py); or, for
+    K poses of one photo at once, q (K, N, 3) and R (K, 3, 3), shape (K, N, 2, 6) (the same
+    element-by-element operations pose by pose).
     """
-    inv_z = 1.0 / q[:, 2]
-    xy = -q[:, :2] * inv_z[:, None]  # (x, y) of every point
-    x, y = xy[:, 0], xy[:, 1]
+    inv_z = 1.0 / q[..., 2]
+    xy = -q[..., :2] * inv_z[..., None]  # (x, y) of every point
+    x, y = xy[..., 0], xy[..., 1]
     r = np.asarray(cam_to_world)
-    if r.ndim == 2:
+    if q.ndim == 3:  # one rotation per pose
+        axes, forward = np.swapaxes(r[:, :, :2], 1, 2)[:, None], r[:, None, None, :, 2]
+    elif r.ndim == 2:
         axes, forward = r[:, :2].T[None, :, :], r[None, None, :, 2]
     else:
         axes, forward = np.swapaxes(r[:, :, :2], 1, 2), r[:, None, :, 2]
-    jac = np.empty((len(q), 2, 6))
+    jac = np.empty(q.shape[:-1] + (2, 6))
     # Both rows at once: (R e1 + x R e3) / q_z and (R e2 + y R e3) / q_z, element by element as above.
-    jac[:, :, :3] = inv_z[:, None, None] * (axes + xy[:, :, None] * forward)
+    jac[..., :3] = inv_z[..., None, None] * (axes + xy[..., :, None] * forward)
     x_y = x * y
-    jac[:, 0, 3] = -x_y
-    jac[:, 0, 4] = 1.0 + x * x
-    jac[:, 0, 5] = y
-    jac[:, 1, 3] = -1.0 - y * y
-    jac[:, 1, 4] = x_y
-    jac[:, 1, 5] = -x
+    jac[..., 0, 3] = -x_y
+    jac[..., 0, 4] = 1.0 + x * x
+    jac[..., 0, 5] = y
+    jac[..., 1, 3] = -1.0 - y * y
+    jac[..., 1, 4] = x_y
+    jac[..., 1, 5] = -x
     return jac

@@ -99,6 +99,25 @@ def expm_so3(v):
     return _EYE3 + (math.sin(theta) / theta) * k + ((1.0 - math.cos(theta)) / theta**2) * (k @ k)
 
 
+def expm_so3_many(vs):
+    """expm_so3 of each row of vs (K, 3), shape (K, 3, 3): the same float coefficients and the same
+    element-by-element sums, with k @ k as a stacked product (which multiplies each as the 2-D `@`)."""
+    if len(vs) == 1:
+        return expm_so3(vs[0])[None]
+    rows = np.asarray(vs, dtype=float).tolist()
+    entries, factors = [], []
+    for x, y, z in rows:
+        entries += (0.0, -z, y, z, 0.0, -x, -y, x, 0.0)  # skew((x, y, z))
+        theta = math.sqrt(x * x + y * y + z * z)
+        if theta < 1e-8:  # as expm_so3: 1.0 * k is k itself
+            factors += (1.0, 0.5)
+        else:
+            factors += (math.sin(theta) / theta, (1.0 - math.cos(theta)) / theta**2)
+    k = np.array(entries).reshape(-1, 3, 3)
+    a, b = np.array(factors).reshape(-1, 2, 1, 1).transpose(1, 0, 2, 3)
+    return _EYE3 + a * k + b * np.matmul(k, k)
+
+
 def orthogonal_det(m):
     """The determinant of an orthogonal 3x3 matrix (+-1 up to rounding) by cofactors, in floats.
 

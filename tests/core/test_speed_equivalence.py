@@ -9,7 +9,7 @@ import numpy as np
 
 from core.adjustment import refine
 from core.closed_forms import pose_search, seed, three_point
-from core.geometry import interior
+from core.geometry import collinearity, interior, rotation
 from core.robustness import robust
 from synth import scenes
 
@@ -156,12 +156,14 @@ def test_the_screened_least_median_search_equals_the_loop():
         assert np.array_equal(fast[1], slow[1]) and np.array_equal(fast[2], slow[2])
 
 
-def _pose_search_every_start(world, reduced, rays, weights, eps_pos, eps_rot):
-    """pose_search.best_pose written as its definition: every start refined, repeated ones too."""
+def _pose_search_every_start(world, reduced, rays, weights, eps_pos, eps_rot, counter):
+    """pose_search.best_pose written as its definition: every start refined, one after another,
+    repeated ones too."""
 
     def run(starts, at_least):
         best = best_start = None
         for k, start in enumerate(starts):
+            counter.append(start)
             r = refine.refine(world, reduced, weights, start.station, start.cam_to_world, eps_pos, eps_rot)
             if np.isfinite(r.cost) and (best is None or r.cost < best.cost):
                 best, best_start = r, start
@@ -187,8 +189,13 @@ def test_the_pose_search_skipping_repeated_starts_equals_refining_every_start(mo
 
     rng = np.random.default_rng(6)
     calls = []
-    original = refine.refine
-    monkeypatch.setattr(pose_search.refine, "refine", lambda *a, **k: calls.append(1) or original(*a, **k))
+    original = refine.refine_many
+
+    def counted(world, reduced, weights, starts, *a, **k):
+        calls.extend(starts)  # the starts refined, together or alone
+        return original(world, reduced, weights, starts, *a, **k)
+
+    monkeypatch.setattr(pose_search.refine, "refine_many", counted)
     fewer = 0
     for trial in range(48):
         n = int(rng.choice([8, 12, 30, 100]))
@@ -202,7 +209,7 @@ def test_the_pose_search_skipping_repeated_starts_equals_refining_every_start(mo
         calls.clear()
         fast, fast_start, _ = pose_search.best_pose(*args)
         count = len(calls)
-        slow, slow_start = _pose_search_every_start(*args)
+        slow, slow_start = _pose_search_every_start(*args, counter=calls)
         fewer += len(calls) - count > count
         assert fast.cost == slow.cost and fast.iterations == slow.iterations
         assert fast.converged == slow.converged
@@ -212,3 +219,62 @@ def test_the_pose_search_skipping_repeated_starts_equals_refining_every_start(mo
             np.array_equal(fast_start.station, slow_start.station) and fast_start.method == slow_start.method
         )
     assert fewer > 10  # the repeated starts were there, and skipped
+
+
+def test_rival_starts_refined_in_lock_step_end_where_each_ends_alone():
+    # The closed-form seeds of photos with and without wrong pairs, the same seeds disturbed (more
+    # iterations, damped steps), a start behind the camera, and few iterations allowed (stopped).
+    rng = np.random.default_rng(8)
+    from core import Problem
+    from core.adjustment.fit import context
+
+    seen = set()
+    for trial in range(60):
+        n = int(rng.choice([5, 8, 12, 30, 100]))
+        s = scenes.KINDS[sorted(scenes.KINDS)[trial % 4]](rng, n)
+        photo = s.noisy(rng, 1.0)
+        if trial % 2:
+            photo[0] += rng.choice([-1.0, 1.0], 2) * rng.uniform(20.0, 60.0, 2) * s.pixel_size
+            photo[[1, 3]] = photo[[3, 1]]
+        ctx = context(Problem(s.world, photo, s.principal_distance), np.ones(n, dtype=bool))
+        reduced = interior.reduced_coordinates(ctx.photo, s.principal_distance, (0.0, 0.0))
+        cands = seed.closed_form_candidates(ctx.world, reduced, interior.rays(reduced), ctx.weights)
+        if not cands:
+            continue
+        starts = [refine.Pose(c.station, c.cam_to_world) for c in cands[:6]]
+        starts += [refine.Pose(p.station + rng.normal(scale=0.3, size=3), p.cam_to_world) for p in starts[:2]]
+        starts.append(refine.Pose(-starts[0].station, starts[0].cam_to_world))
+        max_iter = int(rng.choice([2, 5, 100]))
+        args = (ctx.world, reduced, ctx.weights)
+        together = refine.refine_many(*args, starts, ctx.eps_pos, ctx.eps_rot, max_iter=max_iter)
+        for start, got in zip(starts, together):
+            alone = refine.refine(
+                *args, start.station, start.cam_to_world, ctx.eps_pos, ctx.eps_rot, max_iter
+            )
+            assert got.cost == alone.cost or (np.isnan(got.cost) and np.isnan(alone.cost))
+            assert (got.iterations, got.converged) == (alone.iterations, alone.converged)
+            assert np.array_equal(got.station, alone.station)
+            assert np.array_equal(got.cam_to_world, alone.cam_to_world)
+            seen.add((np.isfinite(alone.cost), alone.converged, alone.iterations == max_iter))
+    assert {(True, True, False), (True, False, True), (False, False, False)} <= seen
+
+
+def test_stacked_rotation_updates_equal_the_scalar_ones():
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        k = int(rng.integers(1, 9))
+        vs = rng.normal(size=(k, 3)) * 10.0 ** rng.uniform(-12, 0, (k, 1))
+        many = rotation.expm_so3_many(vs)
+        for i in range(k):
+            assert np.array_equal(many[i], rotation.expm_so3(vs[i]))
+
+
+def test_stacked_jacobians_equal_the_scalar_ones():
+    rng = np.random.default_rng(10)
+    for _ in range(200):
+        n, k = int(rng.integers(3, 200)), int(rng.integers(2, 6))
+        q = rng.normal(size=(k, n, 3)) - [0.0, 0.0, 5.0]
+        rots = np.linalg.qr(rng.normal(size=(k, 3, 3)))[0]
+        jac = collinearity.jacobian(q, rots)
+        for i in range(k):
+            assert np.array_equal(jac[i], collinearity.jacobian(q[i], rots[i]))
