@@ -31,6 +31,9 @@ from ..geometry import collinearity, rotation
 INTRINSIC_TOLERANCE = 1e-12
 # A step is accepted when the cost grows by no more than this (relative): rounding near the optimum.
 ACCEPT_GROWTH = 1e-14
+# Lock-step refinement saves numpy calls, which dominate only for few points: with more than this
+# many, stacking measured slower than one start after another (300 points: 5-15 %, 1000: 20-40 %).
+LOCKSTEP_MAX_POINTS = 200
 
 
 @dataclass
@@ -286,7 +289,7 @@ def run_many(model, states, eps_position, eps_rotation, max_iter=100):
     """:func:`run` of a batch model (PoseBatch) from each of `states` in lock-step: a Result for each,
     the same as alone. Every state keeps its own damping, iteration count and end; one round takes
     one (stacked) solve of each state still running, and the normal equations again when a step was
-    accepted (recomputed for all: those of a state whose step was rejected come out as they were).
+    accepted (of those states only).
     """
     batch = model.stack(states)
     costs, evaluation = model.evaluate_many(batch)
@@ -304,12 +307,16 @@ def run_many(model, states, eps_position, eps_rotation, max_iter=100):
     # Per running state, in the order of `running`: damping and iterations.
     lam, iterations = [0.0] * len(running), [0] * len(running)
     eye = np.eye(model.size)
-    due = True  # the normal equations of accepted states
+    due = list(range(len(running)))  # the states whose normal equations are due: just accepted
     while running:
-        if due:
+        if len(due) == len(running):
             normal, rhs = model.normal_equations_many(batch, evaluation)
             scale, scaled = _scaled(normal)
             scaled_rhs = (rhs * scale)[:, :, None]
+        elif due:
+            normal, rhs = model.normal_equations_many(model.take(batch, due), model.take(evaluation, due))
+            scale[due], scaled[due] = _scaled(normal)
+            scaled_rhs[due] = (rhs * scale[due])[:, :, None]
         matrices = scaled
         for j, damping in enumerate(lam):
             iterations[j] += 1
@@ -354,7 +361,6 @@ def run_many(model, states, eps_position, eps_rotation, max_iter=100):
         elif any(accepted):
             batch = model.merge(accepted, new, batch)
             evaluation = model.merge(accepted, new_evaluation, evaluation)
-        due = any(accepted[j] for j in keep)
         if len(keep) < len(running):
             running = [running[j] for j in keep]
             lam, iterations, costs = (
@@ -363,8 +369,8 @@ def run_many(model, states, eps_position, eps_rotation, max_iter=100):
                 [costs[j] for j in keep],
             )
             batch, evaluation = model.take(batch, keep), model.take(evaluation, keep)
-            if not due:
-                scale, scaled, scaled_rhs = scale[keep], scaled[keep], scaled_rhs[keep]
+            scale, scaled, scaled_rhs = scale[keep], scaled[keep], scaled_rhs[keep]
+        due = [i for i, j in enumerate(keep) if accepted[j]]
     return results
 
 
@@ -379,7 +385,7 @@ def refine(world, reduced, weights, station, cam_to_world, eps_position, eps_rot
 
 def refine_many(world, reduced, weights, starts, eps_position, eps_rotation, max_iter=100):
     """:func:`refine` from each of the Poses `starts`, in lock-step (run_many): a list of Results."""
-    if len(starts) < 2:  # nothing to refine together
+    if len(starts) < 2 or len(world) > LOCKSTEP_MAX_POINTS:
         return [
             refine(world, reduced, weights, p.station, p.cam_to_world, eps_position, eps_rotation, max_iter)
             for p in starts
