@@ -184,7 +184,7 @@ def test_the_radial_camera_models_give_the_same_lens(api, tmp_path, tmp_image, m
         ("OPENCV 1100 1100 612 408 -0.05 0 0.001 0", "tangential"),
         ("PINHOLE 1100 1090 612 408", "fx != fy"),
         ("SIMPLE_PINHOLE 0 612 408", "positive"),
-        ("SIMPLE_PINHOLE 1100 612", "finite numbers"),
+        ("SIMPLE_PINHOLE 1100 612", "expected 5 numbers, got 4"),
     ],
 )
 def test_a_lens_the_add_on_cannot_hold_is_refused_by_name(api, tmp_path, tmp_image, line, words):
