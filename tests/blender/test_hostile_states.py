@@ -155,9 +155,16 @@ def test_a_linked_photo_match_can_still_be_read_out(linked, tmp_path):
     assert bpy.ops.resect.export_pairs("EXEC_DEFAULT", filepath=str(tmp_path / "pairs.csv")) == {"FINISHED"}
 
 
-@pytest.mark.parametrize("height", ["1e308", "800.5", "70000"])
+@pytest.mark.parametrize(
+    ("height", "words"),
+    [
+        ("1e308", "line 4: the value 1e308 is beyond 1e+12"),  # the reader's own limit
+        ("800.5", "not one Blender can show"),
+        ("70000", "not one Blender can show"),
+    ],
+)
 def test_a_colmap_image_size_blender_cannot_show_is_refused_before_anything_is_made(
-    api, tmp_path, tmp_image, height
+    api, tmp_path, tmp_image, height, words
 ):
     """A size read from cameras.txt becomes the render resolution (and a missing photo's blank image):
     one Blender cannot hold was a traceback half-way through making the photo matches."""
@@ -169,9 +176,7 @@ def test_a_colmap_image_size_blender_cannot_show_is_refused_before_anything_is_m
         lambda t: t.replace("SIMPLE_PINHOLE 1200 800 ", f"SIMPLE_PINHOLE 1200 {height} "),
     )
     assert height in (folder / "cameras.txt").read_text()
-    assert_refused(
-        bpy.ops.resect.import_colmap, "Nothing imported", "not one Blender can show", filepath=str(folder)
-    )
+    assert_refused(bpy.ops.resect.import_colmap, "Nothing imported", words, filepath=str(folder))
 
 
 @pytest.mark.parametrize("x", ["1e13", "1e308"])
@@ -183,7 +188,7 @@ def test_control_points_too_far_for_any_solve_are_refused_at_the_import(api, tmp
     assert_refused(
         bpy.ops.resect.import_control_points,
         "Nothing imported",
-        "A: the coordinates are too large",
+        f"line 1: X {x} is beyond 1e+12",
         filepath=str(path),
     )
     with pytest.raises(api.ResectionError, match="too large"):
@@ -208,7 +213,7 @@ def test_a_colmap_point_too_far_for_any_solve_is_refused_before_anything_is_made
     assert_refused(
         bpy.ops.resect.import_colmap,
         "Nothing imported",
-        "the coordinates are too large",
+        "points3D.txt line 4: the value 1e308 is beyond 1e+12",
         filepath=str(folder),
     )
 
