@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..closed_forms import focal_seed, pose_search, seed, three_point
-from ..geometry import collinearity, distortion, interior
+from ..geometry import collinearity, distortion, interior, spread
 from ..robustness.diagnostics import PLANAR
 from . import selfcal
 from .fit import Fit
@@ -154,8 +154,7 @@ def _sound(ctx, result):
     """
     if result is None or not result.converged:
         return False
-    spread = ctx.photo - ctx.photo.mean(axis=0)
-    rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(ctx.photo))
+    rms_spread = spread.rms_spread(ctx.photo)
     return math.sqrt(result.cost / float(np.sum(ctx.weights))) <= pose_search.SUSPICIOUS * rms_spread
 
 

@@ -28,7 +28,7 @@ import numpy as np
 from ..adjustment import refine
 from ..closed_forms import pose_search, relative, similarity, triangulate
 from ..errors import ResectionError
-from ..geometry import distortion
+from ..geometry import distortion, spread
 from ..problem import Problem
 from ..solver import solve
 from ..validation import name_list
@@ -116,9 +116,7 @@ def _from_neighbour(block, state, photo, obs, start):
     )
     if not (r.converged and math.isfinite(r.cost)):
         return False
-    spread = reduced - reduced.mean(axis=0)
-    rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(reduced))
-    if math.sqrt(r.cost / float(np.sum(weights))) > NEIGHBOUR_SUSPICIOUS * rms_spread:
+    if math.sqrt(r.cost / float(np.sum(weights))) > NEIGHBOUR_SUSPICIOUS * spread.rms_spread(reduced):
         return False
     state.stations[photo] = r.station
     state.rotations[photo] = r.cam_to_world

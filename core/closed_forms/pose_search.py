@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from ..adjustment import refine
+from ..geometry import spread
 from . import seed
 
 # At most this many rival seeds (distinct closed-form solutions of similar cost) are refined.
@@ -90,7 +91,5 @@ def best_pose(world, reduced, rays, weights, eps_pos, eps_rot, initial=None, max
 
 
 def _suspicious(cost, reduced, weights):
-    spread = reduced - np.add.reduce(reduced, axis=0) / len(reduced)  # reduced.mean(axis=0)
-    rms_spread = math.sqrt(float(np.add.reduce(spread * spread, axis=None)) / len(reduced))
     rms = math.sqrt(cost / float(np.add.reduce(weights)))
-    return rms > SUSPICIOUS * rms_spread
+    return rms > SUSPICIOUS * spread.rms_spread(reduced)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..adjustment import parameters
 from ..errors import ResectionError
-from ..geometry import collinearity
+from ..geometry import collinearity, spread
 from ..validation import name_list
 
 # Thresholds, as fractions: below these the geometry is too weak for the named parameter.
@@ -115,11 +115,11 @@ def same_depth(problem, idx, station, cam_to_world):
     """The warning for points all at nearly one distance from the camera, or None."""
     q = collinearity.camera_coordinates(problem.points_world[idx], station, cam_to_world)
     depth = -q[:, 2]
-    spread = float(np.std(depth) / np.mean(depth))
-    if spread >= SAME_DEPTH:
+    depth_spread = float(np.std(depth) / np.mean(depth))
+    if depth_spread >= SAME_DEPTH:
         return None
     return (
-        f"all points are at nearly the same distance from the camera (depths vary by {spread:.1%}): "
+        f"all points are at nearly the same distance from the camera (depths vary by {depth_spread:.1%}): "
         "the focal length and the distance cannot be told apart; add points nearer or farther, "
         "or fix the focal length"
     )
@@ -269,9 +269,7 @@ def _worst(problem, idx, residuals):
 
 
 def _large_relative(problem, idx, residuals, rms):
-    photo = problem.points_photo[idx]
-    spread = photo - photo.mean(axis=0)
-    rms_spread = math.sqrt(float(np.sum(spread * spread)) / len(idx))
+    rms_spread = spread.rms_spread(problem.points_photo[idx])
     if not math.isfinite(rms) or not rms > LARGE_RESIDUAL_SPREAD * rms_spread:
         return []
     return [

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..adjustment import refine, selfcal
 from ..closed_forms import pose_search, seed, three_point
-from ..geometry import collinearity, distortion, interior
+from ..geometry import collinearity, distortion, interior, spread
 
 MIN_POINTS = 6
 # The swap search tests the flagged points pairwise; beyond this many it keeps the worst ones (largest
@@ -251,8 +251,7 @@ def _plain_fit(fit, obs, pred, q):
     if not fit.converged or depth.min() < 1e-3 * float(np.median(depth)):
         return False
     v = obs - pred
-    spread = obs - obs.mean(axis=0)
-    return float(np.sum(v * v)) <= pose_search.SUSPICIOUS**2 * float(np.sum(spread * spread))
+    return math.sqrt(float(np.sum(v * v)) / len(obs)) <= pose_search.SUSPICIOUS * spread.rms_spread(obs)
 
 
 def detect(ctx, fit):
