@@ -208,19 +208,30 @@ def _selected_vertex_locations(context):
 
 
 class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, ImportHelper):
-    """Import control points (name, X, Y, Z, optional sigma) from a CSV or whitespace text file"""
+    """Import control points (name, X, Y, Z, optional sigma or description) from a CSV or whitespace
+    text file"""
 
     bl_idname = "resect.import_control_points"
     bl_label = "Import Control Points"
     bl_options = {"REGISTER", "UNDO"}
 
     filter_glob: StringProperty(default="*.csv;*.txt;*.xyz;*.dat", options={"HIDDEN"})
+    north_first: BoolProperty(
+        name="North First",
+        description="The file lists northings before eastings (name, N, E, Z: a PNEZD file, or X "
+        "north in the geodetic convention); off: name, E, N, Z. A header naming Easting and "
+        "Northing is read by its names either way",
+        default=False,
+    )
 
     def run(self, context):
         had_origin = georef.ORIGIN in context.scene
+        notes = []
         with state.busy(context):
             text = photo_setup.read_survey_file(self.filepath)
-            added, moved = photo_setup.import_control_points(context, text)
+            added, moved = photo_setup.import_control_points(context, text, self.north_first, notes)
+        for note in notes:
+            self.report({"WARNING"}, note)
         self.report(
             {"INFO"},
             rpt_("Imported {added} control point(s), moved {moved}").format(

@@ -284,14 +284,15 @@ def read_survey_file(path):
     return survey_files.read_file(bpy.path.abspath(path))
 
 
-def import_control_points(context, text):
+def import_control_points(context, text, north_first=False, notes=None):
     """Control points from survey text (CSV or whitespace; core/formats/survey_files.py), all or nothing.
 
     The whole file is read before anything is created; Empties of the same name in the Control
     Points collection are moved, others added. A local origin is chosen for large coordinates.
-    Returns (added, moved) lists of objects.
+    north_first: the file lists northings before eastings (PNEZ). Returns (added, moved) lists of
+    objects; warnings that did not stop the import go to the list `notes`.
     """
-    rows = survey_files.read_control_points(text)  # raises, naming every bad line
+    rows = survey_files.read_control_points(text, north_first, notes)  # raises, naming every bad line
     before = set(control_points_by_name(context.scene))
     placed = _place(context, [(r.name, r.xyz) for r in rows])
     added = [o for name, o in placed.items() if name not in before]

@@ -1,13 +1,16 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Point tables: control points and image points, one point per line, read whole or not at all.
 
-- control points: ``name, X, Y, Z`` and an optional ``sigma``;
+- control points: ``name, X, Y, Z`` and an optional ``sigma`` or description (a surveyor's PENZD
+  file); ``north_first`` reads ``name, N, E, Z`` (PNEZD, the default of many survey packages, and X
+  north in the geodetic convention of Central Europe);
 - image points: ``name, X, Y, Z, u, v`` or ``name, u, v`` (pixels of existing control points).
 
 The first line is a header when its coordinates are not numbers and it names a known column; with
-a header the columns may come in any order. Fields, numbers and the one error listing every bad
-line come from text_table.py; the text of every number is kept beside its value. Names that a
-spreadsheet would run as a formula are written with an apostrophe in front (:func:`escape_formula`).
+a header the columns may come in any order, and a description or code column is left out. Fields,
+numbers and the one error listing every bad line come from text_table.py; the text of every number
+is kept beside its value. Names that a spreadsheet would run as a formula are written with an
+apostrophe in front (:func:`escape_formula`).
 
 Everything here is pure Python.
 """
@@ -54,9 +57,19 @@ _ALIASES = {
         "punto",
         "nr",
         "number",
+        "p",
+        "pnt",
+        "ptid",
+        "pt_id",
+        "pt_no",
+        "ptno",
+        "point_no",
+        "pointno",
+        "point_number",
+        "no",
     },
-    "x": {"x", "east", "easting", "e", "rechtswert", "ost", "est", "este", "oost"},
-    "y": {"y", "north", "northing", "n", "hochwert", "nord", "norte", "noord"},
+    "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"},
+    "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"},
     "z": {
         "z",
         "h",
@@ -72,10 +85,40 @@ _ALIASES = {
         "cota",
         "quota",
         "hoogte",
+        "rl",
+        "level",
+        "hgt",
+        "ht",
     },
     "sigma": {"sigma", "std", "stdev", "stddev", "std_dev", "sd", "accuracy", "acc", "precision"},
     "u": {"u", "px", "pixel_x", "image_x", "im_x", "col", "column"},
     "v": {"v", "py", "pixel_y", "image_y", "im_y", "row"},
+    # Read and left out: a surveyor's point code or remark says nothing the solve uses.
+    "description": {
+        "description",
+        "desc",
+        "descr",
+        "d",
+        "code",
+        "feature_code",
+        "fcode",
+        "feature",
+        "remark",
+        "remarks",
+        "comment",
+        "comments",
+        "note",
+        "notes",
+        "attribute",
+        "layer",
+        "beschreibung",
+        "bemerkung",
+        "descripcion",
+        "descrizione",
+        "omschrijving",
+        "codigo",
+        "codice",
+    },
 }
 _KEY_OF = {alias: key for key, aliases in _ALIASES.items() for alias in aliases}
 # Header names of geographic coordinates (degrees), refused with their own message.
@@ -87,7 +130,20 @@ _GEOGRAPHIC = {"lat", "latitude", "lon", "long", "lng", "longitude", "breite", "
 # would be points on one pole).
 _DEGREES_SPAN = 0.1
 _DEGREES_RATIO = 100.0
-_LABEL = {"name": "name", "x": "X", "y": "Y", "z": "Z", "sigma": "sigma", "u": "u", "v": "v"}
+_LABEL = {
+    "name": "name",
+    "x": "X",
+    "y": "Y",
+    "z": "Z",
+    "sigma": "sigma",
+    "u": "u",
+    "v": "v",
+    "description": "description",
+}
+# UTM northings have 7 digits away from the equator, eastings 6 (166 000 to 834 000 m): an east
+# column of the one and a north column of the other is a file with northings first.
+_NORTHING = (1e6, 1e7)
+_EASTING = (1e5, 1e6)
 
 _CONTROL_4 = ("name", "x", "y", "z")
 _CONTROL_5 = ("name", "x", "y", "z", "sigma")
@@ -124,8 +180,12 @@ def _normal(text):
     return re.sub(r"[\s\-]+", "_", t)
 
 
-def _key(text):
-    return _KEY_OF.get(_normal(text))
+def _key(text, north_first=False):
+    """The column of a header name; with north_first a bare X is the northing and Y the easting."""
+    normal = _normal(text)
+    if north_first and normal in ("x", "y"):
+        return "y" if normal == "x" else "x"
+    return _KEY_OF.get(normal)
 
 
 def _is_column_name(text):
@@ -136,19 +196,19 @@ def _labels(keys):
     return name_list([_LABEL[k] for k in keys], limit=10)
 
 
-def _header_columns(number, fields, allowed, expected, what):
+def _header_columns(number, fields, allowed, expected, what, north_first=False):
     """Column keys of a header line (None for an empty name); ResectionError if it is unusable."""
     columns, unknown, twice, geographic = [], [], [], []
     for text, _ in fields:
         if not text.strip():
             columns.append(None)
             continue
-        key = _key(text)
+        key = _key(text, north_first)
         if key is None and _normal(text) in _GEOGRAPHIC:
             geographic.append(repr(text.strip()))
         elif key is None or key not in allowed:
             unknown.append(repr(text.strip()))
-        elif key in columns:
+        elif key in columns and key != "description":
             twice.append(repr(text.strip()))
         columns.append(key)
     problems = []
@@ -183,7 +243,7 @@ def _header_columns(number, fields, allowed, expected, what):
     return columns
 
 
-def _read_table(text, what, allowed, expected):
+def _read_table(text, what, allowed, expected, north_first=False):
     """(separator, header columns or None, header line, [(line number, fields)], problems)."""
     declared, sep, lines = declared_separator(data_lines(text, what), what)
     if not lines:
@@ -200,7 +260,7 @@ def _read_table(text, what, allowed, expected):
         first = None
     if first and not any(numeric_like(t) for t, _ in first[1:]) and any(_key(t) for t, _ in first):
         header_line = lines[0][0]
-        columns = _header_columns(header_line, first, allowed, expected, what)
+        columns = _header_columns(header_line, first, allowed, expected, what, north_first)
         lines = lines[1:]
         if not lines:
             raise ResectionError(f"the {what} file has a header (line {header_line}) but no points")
@@ -238,7 +298,8 @@ def _assign(fields, columns, header_line):
                     f"header (line {header_line}): name the column or remove the value"
                 )
             continue
-        values[key] = text
+        if key != "description":
+            values[key] = text
     return values
 
 
@@ -371,31 +432,55 @@ def _comma_hint(sep, fields):
     return " (a decimal comma? write decimals with a point)"
 
 
-def read_control_points(text):
-    """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma.
+# A number with a unit ("0.02m", "5 mm") is a sigma written wrongly, not a point code.
+_WITH_UNIT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)\s*(m|mm|cm|ft|px)", re.IGNORECASE)
 
-    Returns a list of :class:`ControlPointRow` in file order. Raises one :class:`ResectionError`
-    listing every malformed line (with its number), duplicate names, or an empty file.
+
+def _described(fields):
+    """True for a line without header of name, three numbers and then text: a surveyor's PENZD or
+    PNEZD line (the fifth column is a point code or remark, never a sigma)."""
+    fifth = fields[4][0].strip() if len(fields) >= 5 else ""
+    return (
+        all(numeric_like(t) for t, _ in fields[1:4])
+        and bool(fifth)
+        and not numeric_like(fifth)
+        and not _WITH_UNIT.fullmatch(fifth)
+    )
+
+
+def read_control_points(text, north_first=False, notes=None):
+    """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma or
+    description; ``north_first``: name, N, E, Z (a header's bare X is then the northing).
+
+    Returns a list of :class:`ControlPointRow` in file order, ``xyz`` always (east, north, height).
+    Raises one :class:`ResectionError` listing every malformed line (with its number), duplicate
+    names, or an empty file. A list given as ``notes`` receives warnings that do not stop the import.
     """
     what = "control points"
     expected = "name, X, Y, Z and optionally sigma"
-    sep, header, header_line, parsed, problems = _read_table(text, what, set(_CONTROL_5), expected)
+    sep, header, header_line, parsed, problems = _read_table(
+        text, what, set(_CONTROL_5) | {"description"}, expected, north_first
+    )
+    positional = _CONTROL_5 if not north_first else ("name", "y", "x", "z", "sigma")
     rows = []
     for number, fields in parsed:
         here = []
         try:
             if header is None:
                 fields = _trim(fields, 4)
-                if len(fields) < 4:
+                if _described(fields):
+                    fields = fields[:4] + [(" ".join(t for t, _ in fields[4:]), False)]
+                    columns = positional[:4] + ("description",)
+                elif len(fields) < 4:
                     missing = _labels(_CONTROL_4[len(fields) :])
                     count = f"{len(fields)} value{'s' if len(fields) > 1 else ''}"
                     raise LineError(f"{count}, {missing} missing: give {expected}")
-                if len(fields) > 5:
+                elif len(fields) > 5:
                     hint = (
                         " (a name with blanks must be in quotes)" if sep is None else _comma_hint(sep, fields)
                     )
                     raise LineError(f"{len(fields)} values, expected {expected}{hint}")
-                if len(fields) == 5 and _comma_hint(sep, fields):
+                elif len(fields) == 5 and _comma_hint(sep, fields):
                     # "B,12,5,20,30" is B at (12, 5, 20) with sigma 30, or B at (12.5, 20, 30).
                     raise LineError(
                         f"{', '.join(t for t, _ in fields[1:])} is ambiguous in a comma-separated file: "
@@ -403,7 +488,8 @@ def read_control_points(text):
                         "instead of name, X, Y, Z, sigma; write decimals with a point, or add a header "
                         "line (name,X,Y,Z,sigma)"
                     )
-                columns = _CONTROL_5[: len(fields)]
+                else:
+                    columns = positional[: len(fields)]
             else:
                 columns = header
                 fields = _trim(fields, 0)
@@ -430,7 +516,22 @@ def read_control_points(text):
     _check_duplicates(rows, problems)
     raise_problems(what, problems)
     _refuse_degrees(what, [r.xyz for r in rows])
+    if notes is not None and header is None and _swapped_like(rows):
+        east, north = (3, 2) if north_first else (2, 3)
+        notes.append(
+            f"the eastings (column {east}) look like UTM northings and the northings (column {north}) like "
+            "eastings: if the file lists them the other way round, import it again with North First "
+            f"{'off' if north_first else 'on'}"
+        )
     return rows
+
+
+def _swapped_like(rows):
+    """True when every point's east value has the digits of a UTM northing and its north value those
+    of an easting (see _NORTHING)."""
+    return all(
+        _NORTHING[0] <= r.xyz[0] < _NORTHING[1] and _EASTING[0] <= r.xyz[1] < _EASTING[1] for r in rows
+    )
 
 
 def read_image_points(text):

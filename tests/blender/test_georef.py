@@ -47,6 +47,27 @@ def test_casa_grande_in_blender_matches_the_core_to_the_millimetre(api, tmp_imag
     )
 
 
+def test_a_pnezd_survey_file_imports_with_north_first(api, tmp_path):
+    path = _csv(tmp_path, ["1,5000123.456,400123.456,101.2,CP1", "2,5000150.0,400180.5,102.0,iron pin"])
+    assert bpy.ops.resect.import_control_points(filepath=path, north_first=True) == {"FINISHED"}
+    origin = bpy.context.scene["photo_resection_origin"]
+    for name, xyz in (("1", (400123.456, 5000123.456, 101.2)), ("2", (400180.5, 5000150.0, 102.0))):
+        empty = bpy.data.objects[name]
+        assert tuple(empty["photo_resection_world"]) == xyz  # the exact values, east first
+        world = empty.matrix_world.translation
+        assert tuple(world[k] + origin[k] for k in range(3)) == pytest.approx(xyz, abs=1e-3)
+
+
+def test_a_file_that_looks_north_first_is_noted(api, tmp_path):
+    import importlib
+
+    photo_setup = importlib.import_module(api.__package__ + ".photo_setup")
+    text = "1,5000123.456,400123.456,101.2\n2,5000150.0,400180.5,102.0\n".encode()
+    notes = []
+    added, _ = photo_setup.import_control_points(bpy.context, text, False, notes)
+    assert len(added) == 2 and len(notes) == 1 and "North First on" in notes[0]
+
+
 def test_a_bad_line_imports_nothing(api, tmp_path):
     path = _csv(tmp_path, ["A,1.0,2.0,3.0", "B,4.0,five,6.0", "C,7.0,8.0,9.0"])
     before = len(bpy.data.objects)

@@ -230,6 +230,58 @@ def test_header_problems():
     _fails(read_control_points, "name,x,y,z,u\nA,1,2,3,4\n", "unknown column 'u'")
 
 
+# A surveyor's export: point, two horizontal coordinates, elevation and a point code (PNEZD or PENZD).
+UTM_PENZD = "1,400123.456,5000123.456,101.2,CP1\n2,400180.5,5000150.0,102.0,iron pin\n"
+UTM_PNEZD = "1,5000123.456,400123.456,101.2,CP1\n2,5000150.0,400180.5,102.0,iron pin\n"
+UTM_ENZ = [("1", (400123.456, 5000123.456, 101.2), None), ("2", (400180.5, 5000150.0, 102.0), None)]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        UTM_PENZD,
+        UTM_PENZD.replace(",", " ").replace("iron pin", "iron pin found"),
+        "Point,Easting,Northing,Elevation,Description\n" + UTM_PENZD,
+        "P,E,N,Z,D\n" + UTM_PENZD,
+        "PtID;Northing;Easting;RL;Code;Remarks\n1;5000123.456;400123.456;101.2;CP;\n"
+        "2;5000150.0;400180.5;102.0;IP;set 2019\n",
+    ],
+)
+def test_a_point_code_or_remark_column_is_left_out(text):
+    assert _points(read_control_points(text)) == UTM_ENZ
+
+
+def test_north_first_reads_northings_before_eastings():
+    assert _points(read_control_points(UTM_PNEZD, north_first=True)) == UTM_ENZ
+    assert _points(read_control_points(UTM_PNEZD.replace(",", "\t"), north_first=True)) == UTM_ENZ
+    # A bare X is the northing in the geodetic convention (Hochwert); named columns keep their names.
+    geodetic = "Punkt;X;Y;Z\n1;5000123.456;400123.456;101.2\n2;5000150.0;400180.5;102.0\n"
+    assert _points(read_control_points(geodetic, north_first=True)) == UTM_ENZ
+    named = "Point,Northing,Easting,Elevation\n1,5000123.456,400123.456,101.2\n2,5000150.0,400180.5,102.0\n"
+    assert _points(read_control_points(named, north_first=True)) == UTM_ENZ
+    assert _points(read_control_points(named)) == UTM_ENZ
+
+
+def test_northings_read_as_eastings_are_noted():
+    notes = []
+    rows = read_control_points(UTM_PNEZD, notes=notes)
+    assert rows[0].xyz == (5000123.456, 400123.456, 101.2)  # read as asked: name, E, N, Z
+    assert len(notes) == 1 and "look like UTM northings" in notes[0] and "North First on" in notes[0]
+    notes = []
+    read_control_points(UTM_PENZD, north_first=True, notes=notes)
+    assert len(notes) == 1 and "North First off" in notes[0]
+    for text, north_first in ((UTM_PENZD, False), (UTM_PNEZD, True), ("A 1 2 3\nB 4 5 6\n", False)):
+        notes = []
+        read_control_points(text, north_first=north_first, notes=notes)
+        assert notes == []
+
+
+def test_a_fifth_value_with_a_unit_is_a_bad_sigma_not_a_code():
+    _fails(read_control_points, "A,1,2,3,0.02m\n", "line 1", "sigma '0.02m' is not a number")
+    _fails(read_control_points, "A 1 2 3 5 mm\n", "line 1", "6 values")
+    assert _points(read_control_points("A,1,2,3,0.02\n")) == [("A", (1.0, 2.0, 3.0), 0.02)]
+
+
 def test_lines_longer_or_shorter_than_the_header():
     msg = _fails(read_control_points, "name,x,y,z\nA,1,2,3,4\nB,1,2\n", "line 2", "header (line 1) has 4")
     assert "line 3: Z missing" in msg
