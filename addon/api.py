@@ -93,10 +93,10 @@ def solve_block():
 
 
 def import_colmap(path, image_folder="", refine_lenses=False):
-    """A COLMAP text model (its folder or cameras.txt) as photo matches with their tie points, all or
-    nothing; returns {"cameras", "tie_points", "warnings"}. The photos are looked for in image_folder,
-    else beside the model; refine_lenses=True lets solve_block refine COLMAP's lenses. A bad model
-    raises ResectionError and adds nothing."""
+    """A COLMAP model, text or binary (its folder, cameras.txt or cameras.bin) as photo matches with
+    their tie points, all or nothing; returns {"cameras", "tie_points", "warnings"}. The photos are
+    looked for in image_folder, else beside the model; refine_lenses=True lets solve_block refine
+    COLMAP's lenses. A bad model raises ResectionError and adds nothing."""
     model = colmap_import.read_model(path, image_folder)
     cams, ties, warnings = colmap_import.build(bpy.context, model, bool(refine_lenses))
     photo_setup.use_photo_resolution(bpy.context.scene, cams[0])

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Import COLMAP Model: a COLMAP text model as photo matches with their tie points.
+"""Import COLMAP Model: a COLMAP model (text or binary) as photo matches with their tie points.
 
 In two steps, so that a bad model changes nothing: `read_model` reads and checks everything (the
 core's reader, core/formats/colmap_text.py, gives the lenses, the picks and COLMAP's poses in our
@@ -19,7 +19,7 @@ import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
-from ..core.formats import colmap_text
+from ..core.formats import colmap_binary, colmap_text
 from . import camera_model, georef, lens, photo_problem, photo_setup, photo_size, placement, state
 
 # The image NAME in images.txt, kept on the camera: Export Block to COLMAP writes it back.
@@ -42,18 +42,22 @@ class Model:
 
 
 def model_folder(path):
-    """The folder of a COLMAP text model from what the file browser gave: the folder itself, or one
-    of its three files."""
+    """(folder, form) of a COLMAP model from what the file browser gave: the folder itself (form None:
+    the binary model if it is complete, else the text one), or one of its files (that form)."""
     text = photo_setup.file_path(path, rpt_("COLMAP model"))
     p = Path(bpy.path.abspath(text))
     if p.is_dir():
-        return p
+        return p, None
     if not p.exists():
         raise ResectionError(rpt_("'{path}' does not exist").format(path=p))
     if p.name in colmap_text.FILES:
-        return p.parent
+        return p.parent, "txt"
+    if p.name in colmap_binary.READERS:
+        return p.parent, "bin"
     raise ResectionError(
-        rpt_("'{path}' is not a COLMAP text model: choose its folder or its cameras.txt").format(path=p)
+        rpt_("'{path}' is not a COLMAP model: choose its folder, its cameras.txt or its cameras.bin").format(
+            path=p
+        )
     )
 
 
@@ -67,12 +71,12 @@ def find_photo(name, folders):
 
 
 def read_model(path, image_folder=""):
-    """Read and check the COLMAP text model at `path` (a folder or one of its files); returns a Model.
+    """Read and check the COLMAP model at `path` (a folder or one of its files); returns a Model.
 
     Raises ResectionError naming the file and line of a fault, a lens no Blender camera can show,
     or a model without any observed point. Changes nothing in Blender."""
-    folder = model_folder(path)
-    block, colmap = colmap_text.read(folder)  # every parse and consistency check of the files
+    folder, form = model_folder(path)
+    block, colmap = colmap_text.read(folder, form)  # every parse and consistency check of the files
     if not block["photos"]:
         raise ResectionError(
             rpt_("the COLMAP model in '{folder}' has no image that sees a 3D point").format(folder=folder)

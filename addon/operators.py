@@ -279,14 +279,16 @@ class RESECT_OT_import_gcp_list(ImportReporting, bpy.types.Operator, ImportHelpe
 
 
 class RESECT_OT_import_colmap(ImportReporting, bpy.types.Operator, ImportHelper):
-    """Import a COLMAP text model (cameras.txt, images.txt, points3D.txt): a photo match per image at
+    """Import a COLMAP model (cameras, images, points3D: .txt or .bin): a photo match per image at
     its pose, a lens group per camera and a tie point per 3D point, picked in every image that sees it"""
 
     bl_idname = "resect.import_colmap"
     bl_label = "Import COLMAP Model"
     bl_options = {"REGISTER", "UNDO"}
 
-    filter_glob: StringProperty(default="cameras.txt;images.txt;points3D.txt", options={"HIDDEN"})
+    filter_glob: StringProperty(
+        default="cameras.txt;images.txt;points3D.txt;cameras.bin;images.bin;points3D.bin", options={"HIDDEN"}
+    )
     image_folder: StringProperty(
         name="Photos",
         description="The folder of the photos; empty: the images folder beside the model (COLMAP's "

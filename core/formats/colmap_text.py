@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""COLMAP's text model (cameras.txt, images.txt, points3D.txt) to and from a block of photos.
+"""COLMAP's model (cameras, images, points3D: text, or binary through colmap_binary.py) to and from a
+block of photos.
 
 COLMAP's camera frame is OpenCV's (x right, y down, z forward) and its images.txt holds the
 world-to-camera pose as a Hamilton quaternion QW QX QY QZ and a translation; its pixel convention is
@@ -24,9 +25,12 @@ import numpy as np
 from ..errors import ResectionError
 from ..geometry.rotation import quaternion_from_matrix
 from ..validation import MAX_COORDINATE, MAX_DISTORTION
+from . import colmap_binary
+from .bounded_read import read_bounded
 from .exports import FLIP, colmap_folder, colmap_model, write_files
 
 FILES = ("cameras.txt", "images.txt", "points3D.txt")
+MAX_MODEL_BYTES = 1 << 30
 # (focal parameters, then the indices of k1, k2, k3 after the principal point, and the indices that
 # must be zero: tangential and rational terms), by model.
 MODELS = {
@@ -61,6 +65,10 @@ def matrix_from_quaternion(q):
     )
 
 
+def _too_large(path):
+    return ResectionError(f"{path} is larger than 1 GiB, the limit for one file of a COLMAP model")
+
+
 def _lines(path):
     """(line number, stripped line) of every line but comments; blank lines kept (an image's POINTS2D
     line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
@@ -81,16 +89,16 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
         values = [float(f) for f in fields]
     except ValueError:
         raise ResectionError(
-            f"{path} line {number}: expected numbers, got {' '.join(fields)[:60]!r}"
+            f"{_where(path, number)}: expected numbers, got {' '.join(fields)[:60]!r}"
         ) from None
     if count is not None and len(values) != count:
-        raise ResectionError(f"{path} line {number}: expected {count} numbers, got {len(values)}")
+        raise ResectionError(f"{_where(path, number)}: expected {count} numbers, got {len(values)}")
     if not all(math.isfinite(v) for v in values):
-        raise ResectionError(f"{path} line {number}: expected {count or len(values)} finite numbers")
+        raise ResectionError(f"{_where(path, number)}: expected {count or len(values)} finite numbers")
     huge = [f for f, v in zip(fields, values) if abs(v) > limit]
     if huge:
         raise ResectionError(
-            f"{path} line {number}: the value {huge[0][:30]} is beyond {limit:g}, larger than any camera "
+            f"{_where(path, number)}: the value {huge[0][:30]} is beyond {limit:g}, larger than any camera "
             "or point of a model: the model is damaged"
         )
     return values
@@ -98,11 +106,11 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
 
 def _camera(fields, path, number):
     if len(fields) < 4:
-        raise ResectionError(f"{path} line {number}: expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS[]")
+        raise ResectionError(f"{_where(path, number)}: expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS[]")
     cam_id, model = fields[0], fields[1]
     if model not in MODELS:
         raise ResectionError(
-            f"{path} line {number}: camera {cam_id} has the model {model}, which has no exact form here "
+            f"{_where(path, number)}: camera {cam_id} has the model {model}, which has no exact form here "
             f"(supported: {', '.join(MODELS)}): undistort the images in COLMAP first"
         )
     w, h, *params = _floats(fields[2:], path, number, 2 + N_PARAMS[model])
@@ -110,22 +118,22 @@ def _camera(fields, path, number):
     focal = params[:n_focal]
     if not (w >= 1 and h >= 1 and focal[0] > 0):
         raise ResectionError(
-            f"{path} line {number}: camera {cam_id} needs a positive width, height and focal length"
+            f"{_where(path, number)}: camera {cam_id} needs a positive width, height and focal length"
         )
     if abs(focal[-1] - focal[0]) > 1e-9 * abs(focal[0]):
         raise ResectionError(
-            f"{path} line {number}: camera {cam_id} has fx != fy, which this camera model lacks"
+            f"{_where(path, number)}: camera {cam_id} has fx != fy, which this camera model lacks"
         )
     extra = params[n_focal + 2 :]
     if any(extra[i] != 0.0 for i in zeros):
         raise ResectionError(
-            f"{path} line {number}: camera {cam_id} has tangential or rational distortion terms, which "
+            f"{_where(path, number)}: camera {cam_id} has tangential or rational distortion terms, which "
             "Brown's radial model here lacks"
         )
     k = [extra[i] for i in ks] + [0.0] * (3 - len(ks))
     if any(abs(v) > MAX_DISTORTION for v in k):
         raise ResectionError(
-            f"{path} line {number}: camera {cam_id} has radial distortion beyond any lens "
+            f"{_where(path, number)}: camera {cam_id} has radial distortion beyond any lens "
             f"(|k| <= {MAX_DISTORTION:g}): the model is damaged"
         )
     lens = {
@@ -137,30 +145,56 @@ def _camera(fields, path, number):
     return cam_id, lens, [w, h]
 
 
-def read(folder):
-    """(adjust_json input without control, {"photos": {name: {position, rotation}}, "points": {name:
-    world}}) of the COLMAP text model in `folder`. ResectionError names the file and line of a fault."""
-    folder = Path(folder)
-    missing = [f for f in FILES if not (folder / f).is_file()]
+def _where(path, number):
+    """A fault's place: the line of a text file, the record of a binary one."""
+    return f"{path} {'record' if path.suffix == '.bin' else 'line'} {number}"
+
+
+def _model_files(folder, form):
+    """{text file name: path} of the model's text files (form "txt") or binary ones ("bin"); form None
+    takes the binary model when it is complete, as COLMAP's own reader does, else the text model."""
+    binary = {f: folder / f.replace(".txt", ".bin") for f in FILES}
+    if form is None:
+        whole = all(p.is_file() for p in binary.values())
+        # Part of a binary model and no text file: name what the binary model lacks.
+        some = any(p.is_file() for p in binary.values()) and not any((folder / f).is_file() for f in FILES)
+        form = "bin" if whole or some else "txt"
+    paths = binary if form == "bin" else {f: folder / f for f in FILES}
+    missing = [p.name for p in paths.values() if not p.is_file()]
     if missing:
-        binary = all((folder / f.replace(".txt", ".bin")).is_file() for f in FILES)
-        hint = (
-            ": it holds a binary model (.bin); convert it with colmap model_converter --output_type TXT"
-            if binary
-            else ""
-        )
-        raise ResectionError(f"{folder} is not a COLMAP text model: {', '.join(missing)} missing{hint}")
+        kind = "binary" if form == "bin" else "text"
+        raise ResectionError(f"{folder} is not a COLMAP {kind} model: {', '.join(missing)} missing")
+    return paths
+
+
+def _model_lines(path):
+    """The text model's lines of one file, read from the binary file when `path` is one."""
+    if path.suffix != ".bin":
+        return _lines(path)
+    return colmap_binary.READERS[path.name](
+        read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path)), path
+    )
+
+
+def read(folder, form=None):
+    """(adjust_json input without control, {"photos": {name: {position, rotation}}, "points": {name:
+    world}}) of the COLMAP model in `folder`: form "txt" (cameras.txt, images.txt, points3D.txt),
+    "bin" (cameras.bin, ...), or None, the binary one if it is complete, else the text one.
+    ResectionError names the file and line (or record) of a fault."""
+    folder = Path(folder)
+    paths = _model_files(folder, form)
     cameras = {}
-    for number, line in _lines(folder / "cameras.txt"):
+    path = paths["cameras.txt"]
+    for number, line in _model_lines(path):
         if line:
-            cam_id, lens, size = _camera(line.split(), folder / "cameras.txt", number)
+            cam_id, lens, size = _camera(line.split(), path, number)
             if cam_id in cameras:
-                raise ResectionError(f"{folder / 'cameras.txt'} line {number}: camera {cam_id} twice")
+                raise ResectionError(f"{_where(path, number)}: camera {cam_id} twice")
             cameras[cam_id] = (lens, size)
     photos, poses, images = [], {}, {}
-    lines = [x for x in _lines(folder / "images.txt")]
+    path = paths["images.txt"]
+    lines = _model_lines(path)
     i = 0
-    path = folder / "images.txt"
     while i < len(lines):
         number, line = lines[i]
         if not line:
@@ -169,23 +203,24 @@ def read(folder):
         fields = line.split()
         if len(fields) < 10:
             raise ResectionError(
-                f"{path} line {number}: expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME"
+                f"{_where(path, number)}: expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME"
             )
         q_t = _floats(fields[1:8], path, number, 7)
         cam_id, name = fields[8], " ".join(fields[9:])
         if fields[0] in images or name in poses:
-            raise ResectionError(f"{path} line {number}: image {fields[0]} ({name}) twice")
+            raise ResectionError(f"{_where(path, number)}: image {fields[0]} ({name}) twice")
         if np.linalg.norm(q_t[:4]) < 1e-12:
-            raise ResectionError(f"{path} line {number}: image {name} has a zero quaternion QW QX QY QZ")
+            raise ResectionError(f"{_where(path, number)}: image {name} has a zero quaternion QW QX QY QZ")
         if cam_id not in cameras:
             raise ResectionError(
-                f"{path} line {number}: image {name} names camera {cam_id}, not in cameras.txt"
+                f"{_where(path, number)}: image {name} names camera {cam_id}, which "
+                f"{paths['cameras.txt'].name} lacks"
             )
         points_line = lines[i + 1][1] if i + 1 < len(lines) else ""
         xs = points_line.split()
         if len(xs) % 3:
             raise ResectionError(
-                f"{path} line {lines[i + 1][0]}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
+                f"{_where(path, lines[i + 1][0])}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
                 f"has two lines, the second its POINTS2D (empty when it has none): is that of image {name} "
                 "missing?"
             )
@@ -214,47 +249,47 @@ def read(folder):
         poses[name] = {"position": (-r_cv.T @ np.array(q_t[4:])).tolist(), "rotation": rotation.tolist()}
         i += 2
     points = {}
-    path = folder / "points3D.txt"
-    for number, line in _lines(path):
+    path = paths["points3D.txt"]
+    for number, line in _model_lines(path):
         if line:
             fields = line.split()
             if len(fields) < 8 or len(fields) % 2:
                 raise ResectionError(
-                    f"{path} line {number}: expected POINT3D_ID X Y Z R G B ERROR and TRACK[] pairs"
+                    f"{_where(path, number)}: expected POINT3D_ID X Y Z R G B ERROR and TRACK[] pairs"
                 )
             if f"P{fields[0]}" in points:
-                raise ResectionError(f"{path} line {number}: point {fields[0]} twice")
+                raise ResectionError(f"{_where(path, number)}: point {fields[0]} twice")
             points[f"P{fields[0]}"] = _floats(fields[1:4], path, number, 3)
-            _check_track(fields, images, path, number)
+            _check_track(fields, images, path, number, paths["images.txt"].name)
     # A partial images.txt or points3D.txt (cut short, or from two models) leaves an observation
     # without its point or a track without its image: the tracks and POINTS2D must agree.
     for photo in photos:
         lost = [p["name"][1:] for p in photo["points"] if p["name"] not in points]
         if lost:
             raise ResectionError(
-                f"{folder / 'images.txt'}: image {photo['name']} sees the points {', '.join(lost[:5])}, "
-                "which points3D.txt lacks (is it complete?)"
+                f"{paths['images.txt']}: image {photo['name']} sees the points {', '.join(lost[:5])}, "
+                f"which {path.name} lacks (is it complete?)"
             )
     used = {c["lens"] for c in photos}
     lenses = [lens for lens, _ in cameras.values() if lens["name"] in used]
     return {"lenses": lenses, "control_points": [], "photos": photos}, {"photos": poses, "points": points}
 
 
-def _check_track(fields, images, path, number):
-    """Every (IMAGE_ID, POINT2D_IDX) of a point's track must name an image of images.txt and an
+def _check_track(fields, images, path, number, images_file):
+    """Every (IMAGE_ID, POINT2D_IDX) of a point's track must name an image of images_file and an
     observation there of this point."""
     pid = fields[0]
     for image_id, index in zip(fields[8::2], fields[9::2]):
         if image_id not in images:
             raise ResectionError(
-                f"{path} line {number}: the track of point {pid} names image {image_id}, which "
-                "images.txt lacks (is it complete?)"
+                f"{_where(path, number)}: the track of point {pid} names image {image_id}, which "
+                f"{images_file} lacks (is it complete?)"
             )
         name, ids = images[image_id]
         if not (index.isascii() and index.isdigit()) or int(index) >= len(ids) or ids[int(index)] != pid:
             raise ResectionError(
-                f"{path} line {number}: the track of point {pid} names observation {index} of image "
-                f"{name}, which images.txt does not give to this point (is it complete?)"
+                f"{_where(path, number)}: the track of point {pid} names observation {index} of image "
+                f"{name}, which {images_file} does not give to this point (is it complete?)"
             )
 
 

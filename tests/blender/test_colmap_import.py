@@ -19,7 +19,7 @@ import pytest
 from core.formats import colmap_text, odm_export
 from synth import block_scenes
 from tests.blender import helpers
-from tests.blender.env import MODULE, reset
+from tests.blender.env import MODULE, ROOT, reset
 from tests.blender.test_editor import _Recorder
 from tests.blender.test_mistakes import assert_refused, snapshot
 
@@ -63,6 +63,28 @@ def import_model(path, **props):
 def pose_error(cam, blk, i):
     mw = np.array(cam.matrix_world)
     return np.abs(mw[:3, 3] - blk.stations[i]).max(), np.abs(mw[:3, :3] - blk.rotations[i]).max()
+
+
+def test_a_binary_model_imports_as_its_text_form(api):
+    """COLMAP's default output is binary: pycolmap's binary and text writes of one model
+    (tests/data/colmap_binary) give the same photo matches, picks and tie points."""
+    data = ROOT / "tests" / "data" / "colmap_binary"
+    imported = {}
+    for form, path in (("bin", data / "bin"), ("txt", data / "text" / "cameras.txt")):
+        reset()
+        cams = import_model(path)
+        imported[form] = [
+            (
+                c["photo_resection_colmap_name"],
+                tuple(map(tuple, c.matrix_world)),
+                [(p.control_point.name, tuple(p.image)) for p in c.photo_match.points],
+            )
+            for c in cams
+        ]
+        ties = sorted(o.name for o in bpy.data.objects if o.type == "EMPTY")
+        imported[form].append(ties)
+    assert len(imported["bin"]) == 5 and len(imported["bin"][-1]) > 40
+    assert imported["bin"] == imported["txt"]
 
 
 def test_each_image_becomes_a_photo_match_at_colmap_pose_with_its_tie_points(api, tmp_path, tmp_image):

@@ -62,7 +62,7 @@ def test_a_file_that_looks_north_first_is_noted(api, tmp_path):
     import importlib
 
     photo_setup = importlib.import_module(api.__package__ + ".photo_setup")
-    text = "1,5000123.456,400123.456,101.2\n2,5000150.0,400180.5,102.0\n".encode()
+    text = b"1,5000123.456,400123.456,101.2\n2,5000150.0,400180.5,102.0\n"
     notes = []
     added, _ = photo_setup.import_control_points(bpy.context, text, False, notes)
     assert len(added) == 2 and len(notes) == 1 and "North First on" in notes[0]

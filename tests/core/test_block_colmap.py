@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""COLMAP text models: an adjusted block written here is read by pycolmap's own reader (and its
-projection lands on our predictions); a model written by pycolmap's writer is read back here."""
+"""COLMAP models: an adjusted block written here is read by pycolmap's own reader (and its
+projection lands on our predictions); a model written by pycolmap's writers (text and binary) is
+read back here."""
 
 import numpy as np
 import pycolmap
@@ -64,13 +65,15 @@ def test_pycolmap_reads_the_block_and_projects_onto_our_predictions(adjusted, tm
     assert min(tracks.values()) >= 1 and max(tracks.values()) >= 3
 
 
-def test_a_model_written_by_pycolmap_is_read_back(adjusted, tmp_path):
+@pytest.mark.parametrize("form", ["txt", "bin"])
+def test_a_model_written_by_pycolmap_is_read_back(adjusted, tmp_path, form):
     data, out = adjusted
     colmap_text.write(data, out, tmp_path / "ours")
     rec = pycolmap.Reconstruction()
     rec.read_text(str(tmp_path / "ours"))
     (tmp_path / "theirs").mkdir()
-    rec.write_text(str(tmp_path / "theirs"))  # pycolmap's own writer (with rigs.txt and frames.txt)
+    # pycolmap's own writers (with rigs and frames), text or binary (COLMAP's default output).
+    (rec.write_text if form == "txt" else rec.write_binary)(str(tmp_path / "theirs"))
     block, colmap = colmap_text.read(tmp_path / "theirs")
     assert [p["name"] for p in block["photos"]] == sorted(p["name"] for p in data["photos"])
     lens = block["lenses"][0]

@@ -212,10 +212,13 @@ def test_values_no_model_holds_are_refused(tmp_path, file, old, new, words):
     _refused(lambda: colmap_text.read(folder), *words)
 
 
-def test_a_binary_model_is_named_with_the_conversion(tmp_path):
-    for name in ("cameras.bin", "images.bin", "points3D.bin"):
+def test_part_of_a_binary_model_names_what_it_lacks(tmp_path):
+    for name in ("cameras.bin", "images.bin"):
         (tmp_path / name).write_bytes(b"\0" * 8)
-    _refused(lambda: colmap_text.read(tmp_path), "cameras.txt", "binary model", "model_converter")
+    _refused(lambda: colmap_text.read(tmp_path), "binary model", "points3D.bin missing")
+    (tmp_path / "points3D.bin").write_bytes(b"\0" * 8)  # an empty model (no record) reads as one
+    block, colmap = colmap_text.read(tmp_path)
+    assert block["photos"] == [] and colmap == {"photos": {}, "points": {}}
 
 
 def test_a_missing_points2d_line_names_the_image(tmp_path):
