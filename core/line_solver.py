@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import line_report, solver
-from .adjustment import lines, parameters, priors, refine, selfcal, statistics
+from .adjustment import lines, parameters, priors, refine, selfcal, statistics, weight_range
 from .adjustment.fit import checking_values
 from .closed_forms import line_start
 from .errors import ResectionError
@@ -224,7 +224,8 @@ def solve(problem, segments, spec, signed=False):
     idx = np.flatnonzero(active)
     obs_world = problem.points_world[idx]
     obs_photo = problem.points_photo[idx]
-    obs_weights = problem.weights[idx]
+    # Sigmas too small beside the others for float64 are held at the smallest it can weigh.
+    segments, spec, obs_weights, held = weight_range.held(segments, spec, problem.weights[idx])
     obs_names = [problem.names[i] for i in idx]
 
     known_focal = None if interior.focal_free else (interior.focal, interior.focal_how)
@@ -252,7 +253,7 @@ def solve(problem, segments, spec, signed=False):
         and not any(c.startswith("principal") for c in constraints)
     ):
         constraints.append("principal point: solved with the rest, from the image centre")
-    warnings = list(st.warnings)
+    warnings = held + list(st.warnings)
     if not any(s.enabled for s in segments) and not len(idx):
         raise ResectionError(
             "there is nothing to solve from: draw lines along the axes, or add control points"

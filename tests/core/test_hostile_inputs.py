@@ -9,6 +9,7 @@ metres without a word. Expected values are literals of the hand-written inputs.
 
 import copy
 import json
+import math
 import struct
 import subprocess
 import sys
@@ -21,6 +22,8 @@ from core import Problem, ResectionError, adjust_json, solve, solve_json
 from core.formats import colmap_text, fspy_file, fspy_input
 from core.formats.survey_files import read_control_points, read_image_points, read_odm_gcp
 from synth import block_scenes, scenes
+from tests.core.test_lines_fspy import assert_same
+from tests.core.test_vanishing import STATE, fspy_oracle
 
 ROOT = Path(__file__).resolve().parents[2]
 FSPY = ROOT / "tests" / "data" / "fspy" / "defaults.fspy"  # fSpy's own default project (README there)
@@ -281,6 +284,33 @@ def test_undefined_correlations_of_a_pixel_principal_point_stay_null():
     assert None in flat and all(c is None or -1.0 <= c <= 1.0 for c in flat)
     json.dumps(out, allow_nan=False)  # no NaN or infinity anywhere
     assert out["principal_point"] == pytest.approx([993 / 2, 577 / 2], abs=1e-6)  # the image centre
+
+
+@pytest.mark.parametrize("sigma", [1e-5, 1e-8, 1e-12, 1e-100])
+@pytest.mark.parametrize("where", ["origin", "reference", "line"])
+def test_an_extreme_sigma_beside_the_others_still_gives_fspys_camera(where, sigma):
+    # fSpy's project has as many rows as unknowns (7), so any weights give fSpy's camera. Before: "the
+    # focal length is undetermined" (or the position, or the lines on one image line) from the rank
+    # test of normal equations whose weights differed by 1e10 and more.
+    data = _fspy_lines()
+    (data["lines"][0] if where == "line" else data["priors"][where])["sigma"] = sigma
+    out = solve_json(data)
+    assert_same(out, fspy_oracle(STATE, 993, 577), tol=1e-8)
+    assert any("is held" in w and f"{sigma:.3g}" in w for w in out["warnings"]), out["warnings"]
+
+
+@pytest.mark.parametrize("sigma", [1e-8, 1e-12, 1e-100])
+def test_an_extreme_roll_sigma_holds_the_roll_fixed(sigma):
+    # A roll prior at the roll of fSpy's camera (atan2(x_cam . up, y_cam . up), up = +Z) agrees with
+    # the lines, so the camera stays fSpy's. Before: "the rotation is undetermined", at 1e-12 another
+    # camera (focal length 738 px for 649), at 1e-100 a ValueError from the rotation update.
+    oracle = fspy_oracle(STATE, 993, 577)
+    r = oracle[2]
+    data = _fspy_lines()
+    data["priors"]["roll"] = {"value": math.degrees(math.atan2(r[2, 0], r[2, 1])), "sigma": sigma}
+    out = solve_json(data)
+    assert_same(out, oracle, tol=1e-8)
+    assert any("roll's sigma" in w and "held fixed" in w for w in out["warnings"]), out["warnings"]
 
 
 # ---------------------------------------------------------------------------------------------------
