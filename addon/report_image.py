@@ -159,8 +159,10 @@ def caption_lines(cam, result):
     return result_text.caption(result, cam.name, cam.photo_match.residual_scale, iface_)
 
 
-def ensure_gpu(scene):
-    """Make the GPU usable headless: Blender's GPU module works there after one render."""
+def ensure_gpu(scene, camera=None):
+    """Make the GPU usable headless: Blender's GPU module works there after one render (through the
+    scene camera, else `camera`). That render leaves its "Render Result" image in bpy.data: removed
+    again, so a report image (written or failed) leaves bpy.data as it was."""
     try:
         gpu.types.GPUOffScreen(4, 4).free()
         return
@@ -174,7 +176,9 @@ def ensure_gpu(scene):
         render.resolution_y,
         render.resolution_percentage,
     )
+    results = {image.name for image in bpy.data.images if image.type == "RENDER_RESULT"}
     try:
+        scene.camera = scene.camera or camera
         if scene.camera is None:
             raise RuntimeError("the scene needs a camera to render")
         render.engine = "BLENDER_WORKBENCH"
@@ -182,6 +186,8 @@ def ensure_gpu(scene):
         render.resolution_percentage = 100
         bpy.ops.render.render()
     finally:
+        for image in [i for i in bpy.data.images if i.type == "RENDER_RESULT" and i.name not in results]:
+            bpy.data.images.remove(image)
         (
             scene.camera,
             render.engine,
@@ -216,7 +222,7 @@ def write_report(cam, scene, path, result):
     Memory stays near 30 bytes a pixel above what Blender holds already (it was 165): the photo as
     float32 (the only form Blender hands its pixels over in) and the GPU's offscreen buffer; the
     overlay is read back, composited in place and written as PNG rows a band at a time."""
-    ensure_gpu(scene)
+    ensure_gpu(scene, cam)
     image = cam.photo_match.image
     width, height = state.image_size(image)
     photo = np.empty(width * height * 4, dtype=np.float32)

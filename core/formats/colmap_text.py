@@ -24,9 +24,15 @@ import numpy as np
 from ..errors import ResectionError
 from ..geometry.rotation import quaternion_from_matrix
 from ..validation import MAX_COORDINATE, MAX_DISTORTION
+from .bounded_read import read_bounded
 from .exports import FLIP, colmap_folder, colmap_model, write_files
 
 FILES = ("cameras.txt", "images.txt", "points3D.txt")
+# The most bytes one of FILES may hold. A real model of a few thousand photos has an images.txt of
+# hundreds of MB (its POINTS2D lines: some 30 bytes a keypoint); 1 GiB takes those, and stops a runaway
+# file (a log or a disk image named images.txt) before it fills the memory: read as text and split
+# into lines it needs several times its size.
+MAX_MODEL_BYTES = 1 << 30
 # (focal parameters, then the indices of k1, k2, k3 after the principal point, and the indices that
 # must be zero: tangential and rational terms), by model.
 MODELS = {
@@ -61,13 +67,23 @@ def matrix_from_quaternion(q):
     )
 
 
+def _too_large(path):
+    n = MAX_MODEL_BYTES
+    limit = (
+        f"{n >> 30} GiB" if n % (1 << 30) == 0 else f"{n >> 20} MiB" if n % (1 << 20) == 0 else f"{n} bytes"
+    )
+    return ResectionError(
+        f"{path} is larger than {limit}, the limit for one file of a COLMAP text model (a model of "
+        "thousands of photos stays below it): is it the right file?"
+    )
+
+
 def _lines(path):
     """(line number, stripped line) of every line but comments; blank lines kept (an image's POINTS2D
     line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
+    raw = read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path))
     try:
-        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark (Windows editors) is no data
-    except OSError as exc:
-        raise ResectionError(f"cannot read {path}: {exc.strerror or exc}") from None
+        text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is no data
     except UnicodeDecodeError:
         raise ResectionError(f"{path} is not UTF-8 text") from None
     lines = ((i + 1, line.strip()) for i, line in enumerate(text.splitlines()))

@@ -6,14 +6,18 @@ Each operator either does what it can (switching to a photo match whose photo is
 switches, so the user can choose the photo again) or refuses with one message and changes nothing.
 """
 
+import importlib
+import json
 import os
 import shutil
+import subprocess
+import sys
 
 import bpy
 import pytest
 
 from tests.blender import helpers
-from tests.blender.env import reset
+from tests.blender.env import MODULE, ROOT, ZIP, reset
 from tests.blender.test_editor import _draw_panel
 from tests.blender.test_mistakes import assert_refused, snapshot
 
@@ -270,3 +274,82 @@ def test_a_gcp_list_naming_the_photo_of_a_linked_photo_match_imports_nothing(lin
         bpy.ops.resect.import_gcp_list, "Nothing imported", "is linked from the library", filepath=str(gcp)
     )
     assert "gcpA" not in bpy.data.objects
+
+
+def test_a_colmap_file_beyond_the_size_limit_is_refused_with_the_limit(api, tmp_path, tmp_image, monkeypatch):
+    """A runaway images.txt (here the limit is lowered to 1 MiB, and the file is a valid model padded
+    with a comment line) was read whole whatever its size; now one message names the file and limit."""
+    from tests.blender.test_colmap_import import make_model
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_ties=20, n_photos=3)
+    reader = importlib.import_module(f"{MODULE}.core.formats.colmap_text")
+    monkeypatch.setattr(reader, "MAX_MODEL_BYTES", 1 << 20)
+    path = folder / "images.txt"
+    path.write_bytes(b"#" * (1 << 20) + b"\n" + path.read_bytes())
+    assert_refused(
+        bpy.ops.resect.import_colmap,
+        "Nothing imported",
+        "images.txt is larger than 1 MiB, the limit for one file of a COLMAP text model",
+        filepath=str(folder),
+    )
+
+
+# The first report image of a headless session renders once to make the GPU usable (report_image.py):
+# only a fresh process takes that path, so it runs in one.
+_FIRST_REPORT = """
+import json, os, sys
+sys.path.insert(0, os.getcwd())
+from tests.blender.env import reset
+import bpy
+from tests.blender import helpers
+api = reset()
+photo = os.path.join(sys.argv[1], "photo.png")
+img = bpy.data.images.new("photo.png", 800, 600)
+img.filepath_raw, img.file_format = photo, "PNG"
+img.save()
+bpy.data.images.remove(img)
+cam, _ = helpers.make_match(api, photo, helpers.true_camera(), n=8)
+api.solve(cam)
+bpy.context.view_layer.objects.active = cam
+if sys.argv[2] == "none":
+    bpy.context.scene.camera = None
+def names():
+    return {k: sorted(i.name for i in getattr(bpy.data, k)) for k in dir(bpy.data)
+            if isinstance(getattr(bpy.data, k, None), bpy.types.bpy_prop_collection)}
+before = names() | {"scene camera": [getattr(bpy.context.scene.camera, "name", None)]}
+try:
+    bpy.ops.resect.write_report_image("EXEC_DEFAULT", True, filepath=sys.argv[3])
+    message = ""
+except RuntimeError as exc:
+    message = str(exc)
+after = names() | {"scene camera": [getattr(bpy.context.scene.camera, "name", None)]}
+print("RESULT " + json.dumps({"before": before, "after": after, "message": message}))
+"""
+
+
+@pytest.mark.parametrize("scene_camera", ["photo match", "none"])
+def test_the_first_report_image_of_a_session_leaves_no_render_result_behind(api, tmp_path, scene_camera):
+    """Its one render (to make the GPU usable headless) left a "Render Result" image in bpy.data when
+    writing then failed; with no scene camera it was refused ("the scene needs a camera to render")."""
+    env = dict(os.environ, PR_ZIP=ZIP)
+    env.pop("BLENDER_USER_RESOURCES", None)
+
+    def first_report(target):
+        proc = subprocess.run(
+            [sys.executable, "-c", _FIRST_REPORT, str(tmp_path), scene_camera, str(target)],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=env,
+        )
+        line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
+        assert line, proc.stderr[-2000:]
+        return json.loads(line[-1][len("RESULT ") :])
+
+    failed = first_report(tmp_path / "gone" / "report.png")
+    assert "Cannot write the report image" in failed["message"] and "No such file" in failed["message"]
+    assert failed["after"] == failed["before"]
+    written = first_report(tmp_path / "report.png")
+    assert written["message"] == "" and (tmp_path / "report.png").stat().st_size > 1000
+    assert written["after"] == written["before"]

@@ -215,6 +215,21 @@ def test_values_no_model_holds_are_refused(tmp_path, file, old, new, words):
     _refused(lambda: colmap_text.read(folder), *words)
 
 
+@pytest.mark.parametrize("file", ["cameras.txt", "images.txt", "points3D.txt"])
+def test_a_model_file_beyond_the_size_limit_is_refused_with_the_limit(tmp_path, monkeypatch, file):
+    # Before: read whole, whatever its size (a runaway file filled the memory). The limit is lowered to
+    # 1 MiB here to keep the test small; the file is a valid model padded with comment lines.
+    monkeypatch.setattr(colmap_text, "MAX_MODEL_BYTES", 1 << 20)
+    folder = _model(tmp_path)
+    path = folder / file
+    text = path.read_bytes()
+    path.write_bytes(b"#" * ((1 << 20) - len(text) - 1) + b"\n" + text)
+    assert path.stat().st_size == 1 << 20
+    _check_hand_model(*colmap_text.read(folder))  # at the limit: read
+    path.write_bytes(b"#" + path.read_bytes())
+    _refused(lambda: colmap_text.read(folder), file, "larger than 1 MiB", "COLMAP text model")
+
+
 def test_a_binary_model_is_named_with_the_conversion(tmp_path):
     for name in ("cameras.bin", "images.bin", "points3D.bin"):
         (tmp_path / name).write_bytes(b"\0" * 8)
