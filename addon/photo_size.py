@@ -3,9 +3,15 @@
 
 Picked pixels only mean something on the photo they were picked on. The size of that photo is kept
 on the camera (an ID property, saved in the .blend). If the photo's file is later replaced by one of
-another size, the points are scaled when the new photo has the same shape (a resized copy: pixel
-coordinates with the origin at the corner scale exactly), and the solve is refused when it has
-another shape (a crop or another photo: the picks would be silently wrong).
+another size, the points are scaled when the new photo is a resized copy (pixel coordinates with the
+origin at the corner scale exactly), and the solve is refused when it has another shape (a crop or
+another photo: the picks would be silently wrong) or is too small to carry them.
+
+A resized copy has each side the old one times one scale s, rounded to whole pixels by whatever rule
+the resizer used (nearest, down or up): |s * old - new| < 1 on both sides for some s. Each side's pick
+is scaled by that side's own new / old, so the rounding moves a carried pick by up to one pixel of the
+new photo; on a photo under MIN_SIDE px a side (a 1 x 1 or 8 x 8 placeholder, a thumbnail) that is
+more than 1 % of it, coarser than any pick: refused as well.
 """
 
 from bpy.app.translations import pgettext_rpt as rpt_
@@ -14,6 +20,8 @@ from ..core import ResectionError
 from . import state
 
 KEY = "photo_resection_photo_size"
+# The smallest side of a replaced photo the picks are carried to (see the module's docstring).
+MIN_SIDE = 100
 
 
 def record(cam, size):
@@ -21,28 +29,61 @@ def record(cam, size):
 
 
 def picked_size(cam):
+    """The size the picks were made on, or None when unknown (never recorded, or not a positive size:
+    a script's edit of the property)."""
     stored = cam.get(KEY)
-    return None if stored is None else (int(stored[0]), int(stored[1]))
+    try:
+        size = (int(stored[0]), int(stored[1]))
+    except (TypeError, ValueError, IndexError, KeyError):
+        return None
+    return size if min(size) > 0 else None
+
+
+def one_scale(old, new):
+    """Whether new is old times one scale, each side rounded to whole pixels: some s with
+    |s * old - new| < 1 on both sides (the module's docstring)."""
+    low = max((n - 1) / o for n, o in zip(new, old))
+    high = min((n + 1) / o for n, o in zip(new, old))
+    return low < high
 
 
 def stale_picks(cam, data):
     """Compare the photo's size with the one the points were picked on; scale data's picks (and the
     principal point) in place when it only changed scale. Returns (old, new) or None; raises
-    ResectionError when the photo changed shape."""
+    ResectionError when the photo has no pixels, or changed shape, or is too small to carry them."""
     old, new = picked_size(cam), tuple(data["image_size"])
     if old is None or old == new:
         return None
-    sx, sy = new[0] / old[0], new[1] / old[1]
     pm = cam.photo_match
-    if abs(sx - sy) * max(old) > 1.0 and (len(pm.points) or len(pm.lines)):
+    if min(new) <= 0:  # Blender's size of a photo whose file is missing: never a division by zero
         raise ResectionError(
-            rpt_(
-                "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
-                "{old_width} x {old_height} px photo (was the file replaced?); its shape differs, so the "
-                "points cannot be carried over: load the original photo again, or remove the pairs and "
-                "pick anew"
-            ).format(photo=pm.image.name, width=new[0], height=new[1], old_width=old[0], old_height=old[1])
+            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
+                pm.image.name, pm.image.filepath
+            )
         )
+    if len(pm.points) or len(pm.lines):
+        sizes = {"photo": pm.image.name, "width": new[0], "height": new[1], "old_width": old[0]}
+        sizes["old_height"] = old[1]
+        if min(new) < MIN_SIDE:
+            raise ResectionError(
+                rpt_(
+                    "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
+                    "{old_width} x {old_height} px photo (was the file replaced?); under {min_side} px a "
+                    "side it is too small to carry the points over (the rounding of its size alone moves "
+                    "them by over 1% of the photo): load the original photo again, or remove the pairs "
+                    "and pick anew"
+                ).format(min_side=MIN_SIDE, **sizes)
+            )
+        if not one_scale(old, new):
+            raise ResectionError(
+                rpt_(
+                    "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
+                    "{old_width} x {old_height} px photo (was the file replaced?); its shape differs, so "
+                    "the points cannot be carried over: load the original photo again, or remove the "
+                    "pairs and pick anew"
+                ).format(**sizes)
+            )
+    sx, sy = new[0] / old[0], new[1] / old[1]
     for point in data["points"]:
         point["image"] = [point["image"][0] * sx, point["image"][1] * sy]
     # The lines' endpoints, the origin and the reference distance were drawn on the same photo.

@@ -353,3 +353,77 @@ def test_the_first_report_image_of_a_session_leaves_no_render_result_behind(api,
     written = first_report(tmp_path / "report.png")
     assert written["message"] == "" and (tmp_path / "report.png").stat().st_size > 1000
     assert written["after"] == written["before"]
+
+
+@pytest.fixture
+def picked(api, tmp_image):
+    """An 800 x 600 photo match with 8 pairs, not solved, and its true camera."""
+    truth = helpers.true_camera()
+    cam, _ = helpers.make_match(api, tmp_image(800, 600), truth, n=8)
+    bpy.context.view_layer.objects.active = cam
+    return cam, truth
+
+
+def _replace_photo(cam, tmp_image, width, height):
+    image = cam.photo_match.image
+    os.replace(tmp_image(width, height, "copy.png"), bpy.path.abspath(image.filepath))
+    image.reload()
+    assert tuple(image.size) == (width, height)
+
+
+@pytest.mark.parametrize("size", [(1, 1), (8, 8), (2, 2), (80, 60), (132, 99)])
+def test_a_photo_replaced_by_a_tiny_copy_is_refused_with_both_sizes(api, picked, tmp_image, size):
+    """1 x 1, 2 x 2 and 80 x 60 (a tenth of 800 x 600) passed the old shape check and the picks were
+    scaled onto a photo too small to hold them; 8 x 8 and 132 x 99 were said to differ in shape."""
+    cam, _ = picked
+    picks = [tuple(p.image) for p in cam.photo_match.points]
+    _replace_photo(cam, tmp_image, *size)
+    message = assert_refused(
+        bpy.ops.resect.solve, f"now {size[0]} x {size[1]} px", "800 x 600 px", "was the file replaced"
+    )
+    assert (
+        "under 100 px a side it is too small to carry the points over" in message and "pick anew" in message
+    )
+    assert [tuple(p.image) for p in cam.photo_match.points] == picks
+
+
+@pytest.mark.parametrize(
+    ("size", "scale"),
+    [((400, 300), (0.5, 0.5)), ((533, 400), (533 / 800, 400 / 600)), ((799, 600), (799 / 800, 1.0))],
+)
+def test_a_photo_replaced_by_a_resized_copy_carries_the_picks_side_by_side(
+    api, picked, tmp_image, size, scale
+):
+    """Half the size, two thirds (533.3 rounded down) and one column less (799.5 rounded down, or a crop
+    of one pixel: the same within a pixel): each side's picks are scaled by that side's new / old."""
+    cam, truth = picked
+    picks = [tuple(p.image) for p in cam.photo_match.points]
+    _replace_photo(cam, tmp_image, *size)
+    assert bpy.ops.resect.solve() == {"FINISHED"}
+    scaled = [tuple(p.image) for p in cam.photo_match.points]
+    assert scaled == [pytest.approx((u * scale[0], v * scale[1]), abs=1e-3) for u, v in picks]
+    if size == (400, 300):
+        assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 2e-4)
+
+
+@pytest.mark.parametrize("size", [(600, 600), (800, 500), (120, 100)])
+def test_a_photo_replaced_by_another_shape_is_still_refused_as_one(api, picked, tmp_image, size):
+    cam, _ = picked
+    _replace_photo(cam, tmp_image, *size)
+    message = assert_refused(bpy.ops.resect.solve, f"now {size[0]} x {size[1]} px", "800 x 600 px")
+    assert "its shape differs" in message
+
+
+def test_a_photo_whose_file_is_missing_is_refused_as_missing_not_as_a_size(api, picked):
+    """Blender reports a missing file's size as 0 x 0: one message, never a division by zero."""
+    cam, _ = picked
+    image = cam.photo_match.image
+    path = bpy.path.abspath(image.filepath)
+    os.rename(path, path + ".moved")
+    image.reload()
+    assert tuple(image.size) == (0, 0)
+    assert_refused(bpy.ops.resect.solve, "has no pixels", "missing")
+    photo_size = importlib.import_module(f"{MODULE}.addon.photo_size")
+    data = {"image_size": [0, 0], "points": [], "principal_point": [0.0, 0.0]}
+    with pytest.raises(photo_size.ResectionError, match="has no pixels"):
+        photo_size.stale_picks(cam, data)
