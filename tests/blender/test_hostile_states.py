@@ -8,6 +8,7 @@ switches, so the user can choose the photo again) or refuses with one message an
 
 import importlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -427,3 +428,28 @@ def test_a_photo_whose_file_is_missing_is_refused_as_missing_not_as_a_size(api, 
     data = {"image_size": [0, 0], "points": [], "principal_point": [0.0, 0.0]}
     with pytest.raises(photo_size.ResectionError, match="has no pixels"):
         photo_size.stale_picks(cam, data)
+
+
+def test_an_fspy_import_solves_with_a_roll_and_reference_sigma_far_below_the_lines(api, capsys):
+    """fSpy's project with a roll prior at fSpy's own roll, sigma 1e-8 deg, and a reference distance of
+    sigma 1e-9 m (both typed in the panel): the rank test of the normal equations said "the rotation is
+    undetermined". Now the camera is fSpy's, and the report says the sigmas were held fixed."""
+    from core.closed_forms.fspy_camera import camera_from_fspy
+    from core.formats.fspy_file import read_fspy
+    from tests.blender.test_fspy_import import DEFAULTS, _check_as_fspy, _import, _only_photo_match
+
+    fspy = camera_from_fspy(read_fspy(DEFAULTS.read_bytes()))
+    assert _import(DEFAULTS) == {"FINISHED"}
+    cam = _only_photo_match()
+    r = fspy.cam_to_world
+    pr = cam.photo_match.priors
+    pr.use_roll, pr.roll_deg, pr.roll_sigma_deg = True, math.degrees(math.atan2(r[2, 0], r[2, 1])), 1e-8
+    cam.photo_match.reference.sigma = 1e-9
+    bpy.context.view_layer.objects.active = cam
+    capsys.readouterr()
+    assert bpy.ops.resect.solve() == {"FINISHED"}
+    assert cam.photo_match.has_result, cam.photo_match.error
+    _check_as_fspy(cam, fspy)
+    out = capsys.readouterr().out
+    assert "the roll's sigma 1e-08 is below the fixed one" in out, out
+    assert "the reference distance's sigma 1e-09 is below the fixed one" in out, out
