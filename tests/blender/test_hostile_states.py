@@ -6,14 +6,19 @@ Each operator either does what it can (switching to a photo match whose photo is
 switches, so the user can choose the photo again) or refuses with one message and changes nothing.
 """
 
+import importlib
+import json
+import math
 import os
 import shutil
+import subprocess
+import sys
 
 import bpy
 import pytest
 
 from tests.blender import helpers
-from tests.blender.env import reset
+from tests.blender.env import MODULE, ROOT, ZIP, reset
 from tests.blender.test_editor import _draw_panel
 from tests.blender.test_mistakes import assert_refused, snapshot
 
@@ -270,3 +275,181 @@ def test_a_gcp_list_naming_the_photo_of_a_linked_photo_match_imports_nothing(lin
         bpy.ops.resect.import_gcp_list, "Nothing imported", "is linked from the library", filepath=str(gcp)
     )
     assert "gcpA" not in bpy.data.objects
+
+
+def test_a_colmap_file_beyond_the_size_limit_is_refused_with_the_limit(api, tmp_path, tmp_image, monkeypatch):
+    """A runaway images.txt (here the limit is lowered to 1 MiB, and the file is a valid model padded
+    with a comment line) was read whole whatever its size; now one message names the file and limit."""
+    from tests.blender.test_colmap_import import make_model
+
+    _, _, folder = make_model(tmp_path, tmp_image, n_ties=20, n_photos=3)
+    reader = importlib.import_module(f"{MODULE}.core.formats.colmap_text")
+    monkeypatch.setattr(reader, "MAX_MODEL_BYTES", 1 << 20)
+    path = folder / "images.txt"
+    path.write_bytes(b"#" * (1 << 20) + b"\n" + path.read_bytes())
+    assert_refused(
+        bpy.ops.resect.import_colmap,
+        "Nothing imported",
+        "images.txt is larger than 1 MiB, the limit for one file of a COLMAP model",
+        filepath=str(folder),
+    )
+
+
+# The first report image of a headless session renders once to make the GPU usable (report_image.py):
+# only a fresh process takes that path, so it runs in one.
+_FIRST_REPORT = """
+import json, os, sys
+sys.path.insert(0, os.getcwd())
+from tests.blender.env import reset
+import bpy
+from tests.blender import helpers
+api = reset()
+photo = os.path.join(sys.argv[1], "photo.png")
+img = bpy.data.images.new("photo.png", 800, 600)
+img.filepath_raw, img.file_format = photo, "PNG"
+img.save()
+bpy.data.images.remove(img)
+cam, _ = helpers.make_match(api, photo, helpers.true_camera(), n=8)
+api.solve(cam)
+bpy.context.view_layer.objects.active = cam
+if sys.argv[2] == "none":
+    bpy.context.scene.camera = None
+def names():
+    return {k: sorted(i.name for i in getattr(bpy.data, k)) for k in dir(bpy.data)
+            if isinstance(getattr(bpy.data, k, None), bpy.types.bpy_prop_collection)}
+before = names() | {"scene camera": [getattr(bpy.context.scene.camera, "name", None)]}
+try:
+    bpy.ops.resect.write_report_image("EXEC_DEFAULT", True, filepath=sys.argv[3])
+    message = ""
+except RuntimeError as exc:
+    message = str(exc)
+after = names() | {"scene camera": [getattr(bpy.context.scene.camera, "name", None)]}
+print("RESULT " + json.dumps({"before": before, "after": after, "message": message}))
+"""
+
+
+@pytest.mark.parametrize("scene_camera", ["photo match", "none"])
+def test_the_first_report_image_of_a_session_leaves_no_render_result_behind(api, tmp_path, scene_camera):
+    """Its one render (to make the GPU usable headless) left a "Render Result" image in bpy.data when
+    writing then failed; with no scene camera it was refused ("the scene needs a camera to render")."""
+    env = dict(os.environ, PR_ZIP=ZIP)
+    env.pop("BLENDER_USER_RESOURCES", None)
+
+    def first_report(target):
+        proc = subprocess.run(
+            [sys.executable, "-c", _FIRST_REPORT, str(tmp_path), scene_camera, str(target)],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=env,
+        )
+        line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
+        assert line, proc.stderr[-2000:]
+        return json.loads(line[-1][len("RESULT ") :])
+
+    failed = first_report(tmp_path / "gone" / "report.png")
+    assert "Cannot write the report image" in failed["message"] and "No such file" in failed["message"]
+    assert failed["after"] == failed["before"]
+    written = first_report(tmp_path / "report.png")
+    assert written["message"] == "" and (tmp_path / "report.png").stat().st_size > 1000
+    assert written["after"] == written["before"]
+
+
+@pytest.fixture
+def picked(api, tmp_image):
+    """An 800 x 600 photo match with 8 pairs, not solved, and its true camera."""
+    truth = helpers.true_camera()
+    cam, _ = helpers.make_match(api, tmp_image(800, 600), truth, n=8)
+    bpy.context.view_layer.objects.active = cam
+    return cam, truth
+
+
+def _replace_photo(cam, tmp_image, width, height):
+    image = cam.photo_match.image
+    os.replace(tmp_image(width, height, "copy.png"), bpy.path.abspath(image.filepath))
+    image.reload()
+    assert tuple(image.size) == (width, height)
+
+
+@pytest.mark.parametrize("size", [(1, 1), (8, 8), (2, 2), (80, 60), (132, 99)])
+def test_a_photo_replaced_by_a_tiny_copy_is_refused_with_both_sizes(api, picked, tmp_image, size):
+    """1 x 1, 2 x 2 and 80 x 60 (a tenth of 800 x 600) passed the old shape check and the picks were
+    scaled onto a photo too small to hold them; 8 x 8 and 132 x 99 were said to differ in shape."""
+    cam, _ = picked
+    picks = [tuple(p.image) for p in cam.photo_match.points]
+    _replace_photo(cam, tmp_image, *size)
+    message = assert_refused(
+        bpy.ops.resect.solve, f"now {size[0]} x {size[1]} px", "800 x 600 px", "was the file replaced"
+    )
+    assert (
+        "under 100 px a side it is too small to carry the points over" in message and "pick anew" in message
+    )
+    assert [tuple(p.image) for p in cam.photo_match.points] == picks
+
+
+@pytest.mark.parametrize(
+    ("size", "scale"),
+    [((400, 300), (0.5, 0.5)), ((533, 400), (533 / 800, 400 / 600)), ((799, 600), (799 / 800, 1.0))],
+)
+def test_a_photo_replaced_by_a_resized_copy_carries_the_picks_side_by_side(
+    api, picked, tmp_image, size, scale
+):
+    """Half the size, two thirds (533.3 rounded down) and one column less (799.5 rounded down, or a crop
+    of one pixel: the same within a pixel): each side's picks are scaled by that side's new / old."""
+    cam, truth = picked
+    picks = [tuple(p.image) for p in cam.photo_match.points]
+    _replace_photo(cam, tmp_image, *size)
+    assert bpy.ops.resect.solve() == {"FINISHED"}
+    scaled = [tuple(p.image) for p in cam.photo_match.points]
+    assert scaled == [pytest.approx((u * scale[0], v * scale[1]), abs=1e-3) for u, v in picks]
+    if size == (400, 300):
+        assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 2e-4)
+
+
+@pytest.mark.parametrize("size", [(600, 600), (800, 500), (120, 100)])
+def test_a_photo_replaced_by_another_shape_is_still_refused_as_one(api, picked, tmp_image, size):
+    cam, _ = picked
+    _replace_photo(cam, tmp_image, *size)
+    message = assert_refused(bpy.ops.resect.solve, f"now {size[0]} x {size[1]} px", "800 x 600 px")
+    assert "its shape differs" in message
+
+
+def test_a_photo_whose_file_is_missing_is_refused_as_missing_not_as_a_size(api, picked):
+    """Blender reports a missing file's size as 0 x 0: one message, never a division by zero."""
+    cam, _ = picked
+    image = cam.photo_match.image
+    path = bpy.path.abspath(image.filepath)
+    os.rename(path, path + ".moved")
+    image.reload()
+    assert tuple(image.size) == (0, 0)
+    assert_refused(bpy.ops.resect.solve, "has no pixels", "missing")
+    photo_size = importlib.import_module(f"{MODULE}.addon.photo_size")
+    data = {"image_size": [0, 0], "points": [], "principal_point": [0.0, 0.0]}
+    with pytest.raises(photo_size.ResectionError, match="has no pixels"):
+        photo_size.stale_picks(cam, data)
+
+
+def test_an_fspy_import_solves_with_a_roll_and_reference_sigma_far_below_the_lines(api, capsys):
+    """fSpy's project with a roll prior at fSpy's own roll, sigma 1e-8 deg, and a reference distance of
+    sigma 1e-9 m (both typed in the panel): the rank test of the normal equations said "the rotation is
+    undetermined". Now the camera is fSpy's, and the report says the sigmas were held fixed."""
+    from core.closed_forms.fspy_camera import camera_from_fspy
+    from core.formats.fspy_file import read_fspy
+    from tests.blender.test_fspy_import import DEFAULTS, _check_as_fspy, _import, _only_photo_match
+
+    fspy = camera_from_fspy(read_fspy(DEFAULTS.read_bytes()))
+    assert _import(DEFAULTS) == {"FINISHED"}
+    cam = _only_photo_match()
+    r = fspy.cam_to_world
+    pr = cam.photo_match.priors
+    pr.use_roll, pr.roll_deg, pr.roll_sigma_deg = True, math.degrees(math.atan2(r[2, 0], r[2, 1])), 1e-8
+    cam.photo_match.reference.sigma = 1e-9
+    bpy.context.view_layer.objects.active = cam
+    capsys.readouterr()
+    assert bpy.ops.resect.solve() == {"FINISHED"}
+    assert cam.photo_match.has_result, cam.photo_match.error
+    _check_as_fspy(cam, fspy)
+    out = capsys.readouterr().out
+    assert "the roll's sigma 1e-08 is below the fixed one" in out, out
+    assert "the reference distance's sigma 1e-09 is below the fixed one" in out, out

@@ -97,3 +97,12 @@ def test_a_track_naming_a_missing_image_is_refused(model):
     struct.pack_into("<i", data, 8 + struct.calcsize("<Q3d3Bd") + 8, 77)
     (model / "points3D.bin").write_bytes(bytes(data))
     _fails(model, "points3D.bin", "names image 77")
+
+
+def test_a_binary_file_beyond_the_size_limit_is_refused_with_the_limit(model, monkeypatch):
+    size = max((model / name).stat().st_size for name in FILES)
+    largest = next(name for name in FILES if (model / name).stat().st_size == size)
+    monkeypatch.setattr(colmap_text, "MAX_MODEL_BYTES", size)
+    assert colmap_text.read(model) == colmap_text.read(DATA / "bin")  # at the limit: read
+    monkeypatch.setattr(colmap_text, "MAX_MODEL_BYTES", size - 1)
+    _fails(model, largest, "larger than", "the limit for one file of a COLMAP model")
