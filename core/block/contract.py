@@ -32,7 +32,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .. import line_input
-from ..adjustment import lines, selfcal
+from ..adjustment import lines, selfcal, weight_range
 from ..adjustment.parameters import POSE
 from ..contract import convergence, refuse_far_outside
 from ..errors import ResectionError
@@ -272,13 +272,14 @@ def block_from_json(data):
         names.append(name)
         sizes.append(size)
         photo_lens.append(lens_index[lens_name])
-        spec = _photo_lines(photo, where, size, controls, lens)
-        line_specs.append(spec)
+        line_specs.append(_photo_lines(photo, where, size, controls, lens))
+        lens.photos.append(p_i)
+    _unique(names, "the photos")
+    obs_w, line_specs, held = _held(names, line_specs, obs_photo, obs_w, obs_on, obs_check)
+    for name, spec in zip(names, line_specs):
         if spec:
             distances += [(name, d) for d in spec[1].distances]
             axes += [(name, a) for a in spec[1].axes]
-        lens.photos.append(p_i)
-    _unique(names, "the photos")
     for ln in lenses:
         ln.units = ln.units or "mm"
         given = ln.pp
@@ -313,9 +314,38 @@ def block_from_json(data):
         point_index=point_index,
         camera_rows=[camera_rows.build(p, *spec) if spec else None for p, spec in enumerate(line_specs)],
         point_priors=point_priors.from_specs(distances, axes, point_index),
+        warnings=held,
     )
     _check_lens_scale(block)
     return block, sizes
+
+
+def _held(names, line_specs, obs_photo, obs_w, obs_on, obs_check):
+    """(weights, line_specs, warnings) with the sigmas too small or too large beside the block's others
+    held (weight_range.held, against the median image-unit sigma of the whole block: its normal
+    equations weigh every photo's rows together)."""
+    photo = np.array(obs_photo, dtype=int)
+    weights = np.array(obs_w, dtype=float)
+    usable = np.array(obs_on, dtype=bool) & ~np.array(obs_check, dtype=bool)
+    empty = line_input.PhotoPriors()
+    sigmas = list(1.0 / np.sqrt(weights[usable]))
+    for spec in line_specs:
+        if spec:
+            sigmas += weight_range.image_sigmas(spec[0], spec[1], [])
+    if not sigmas:
+        return obs_w, line_specs, []
+    median = float(np.median(sigmas))
+    bounds = np.searchsorted(photo, np.arange(len(names) + 1))  # the observations are in photo order
+    out, warnings = [], []
+    for p, (name, spec) in enumerate(zip(names, line_specs)):
+        mine = slice(bounds[p], bounds[p + 1])
+        segments, pri = spec if spec else ([], empty)
+        segments, pri, weights[mine], said = weight_range.held(
+            segments, pri, weights[mine], median, f"photo {name}: "
+        )
+        out.append((segments, pri) if spec else None)
+        warnings += said
+    return weights, out, warnings
 
 
 def _refuse_one_spot(xy, enabled, scale, units, where):

@@ -53,6 +53,8 @@ class Block:
     camera_rows: list = field(default_factory=list)
     # Distances and axes between two points (point_priors.PointPrior).
     point_priors: list = field(default_factory=list)
+    # What the input said that the adjustment changed (weight_range.held: sigmas held).
+    warnings: list = field(default_factory=list)
 
     @property
     def n_photos(self):

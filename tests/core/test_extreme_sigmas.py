@@ -1,0 +1,151 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Extreme standard deviations in the block adjustment and the single photo's lines solve: tiny ones
+(1e-5 .. 1e-100 beside 1) and huge ones (1e10 .. 1e300, rows nearly weightless).
+
+Each case failed before weight_range held it: "the block does not determine all its unknowns", "the
+datum is missing", a wrong block, "the camera's position is undetermined", or an OverflowError. The
+answers are established without the code under test: a noise-free block gives its true cameras for
+any weights (the synthetic scene's stations), and fSpy's project (as many rows as unknowns) gives
+fSpy's own closed-form camera for any weights.
+"""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from core import adjust_json, solve_json
+from tests.core.test_hostile_inputs import _fspy_lines
+from tests.core.test_lines_block import cameras, origin_reference
+from tests.core.test_lines_block_priors import building, true_distance, with_priors
+from tests.core.test_lines_fspy import assert_same
+from tests.core.test_vanishing import STATE, fspy_oracle
+
+TINY = [1e-5, 1e-8, 1e-12, 1e-100]
+HUGE = [1e10, 1e100, 1e300]
+
+
+def _assert_true_cameras(out, stations, tol=1e-9):
+    for photo, station in zip(out["photos"], stations):
+        assert photo["oriented"]
+        assert np.linalg.norm(np.array(photo["position"]) - station) < tol * np.linalg.norm(station)
+
+
+def _held(out, *words):
+    assert any(all(w in x for w in words) for x in out["warnings"]), out["warnings"]
+
+
+# ---------------------------------------------------------------------------------------------------
+# The block: the two photos of the house with lines, the origin's pixel and a reference distance
+
+
+def _house(where, sigma):
+    data = origin_reference()  # noise free
+    photo = data["photos"][0]
+    if where == "line":
+        photo["lines"][0]["sigma"] = sigma
+    elif where == "roll":
+        r = cameras()[0].cam_to_world
+        photo["priors"]["roll"] = {"value": math.degrees(math.atan2(r[2, 0], r[2, 1])), "sigma": sigma}
+    elif where == "point":
+        photo["points"][0]["weight"] = 1.0 / sigma**2
+    else:
+        photo["priors"][where]["sigma"] = sigma
+    return data
+
+
+@pytest.mark.parametrize("sigma", TINY)
+@pytest.mark.parametrize("where", ["line", "origin", "reference", "roll"])
+def test_a_tiny_sigma_in_a_block_photo_still_gives_the_true_block(where, sigma):
+    # Before (from 1e-8; the roll at 1e-12 a camera 1.6 m off): "the block does not determine all its
+    # unknowns (the reduced normal equations are singular)".
+    out = adjust_json(_house(where, sigma))
+    _assert_true_cameras(out, [c.station for c in cameras()])
+    _held(out, "photo P0: ", f"sigma {sigma:.3g}", "held")
+
+
+@pytest.mark.parametrize(
+    "where, sigma",
+    [("line", s) for s in HUGE] + [("origin", s) for s in HUGE] + [("point", 1e10), ("point", 1e150)],
+)
+def test_a_huge_image_sigma_in_a_block_photo_is_held_and_gives_the_true_block(where, sigma):
+    # A point's weight 1 / sigma^2 (1e-300 at sigma 1e150). Before: the same cameras (the other photo
+    # and the lines fix them), without a word of the weights ignored.
+    out = adjust_json(_house(where, sigma))
+    _assert_true_cameras(out, [c.station for c in cameras()])
+    _held(out, "photo P0: ", "is above 1000 times the median sigma", "as good as weightless")
+
+
+def test_a_whole_photo_of_nearly_weightless_points_still_gives_the_true_block():
+    # Every point of one photo with weight 1e-20 (sigma 1e10) beside the others' 1. Before: "the block
+    # does not determine all its unknowns".
+    blk, _, _ = building(seed=5, n_control=8)
+    data = blk.to_json()
+    for p in data["photos"][0]["points"]:
+        p["weight"] = 1e-20
+    out = adjust_json(data)
+    _assert_true_cameras(out, blk.stations)
+    _held(out, "photo IMG_0: a point's sigma 1e+10 is above 1000 times")
+
+
+# ---------------------------------------------------------------------------------------------------
+# The block: priors between points
+
+
+@pytest.mark.parametrize("sigma", [1e-12, 1e-100])
+def test_a_tiny_distance_sigma_holds_the_distance_fixed(sigma):
+    # Before: "the block does not determine all its unknowns".
+    blk, a, b = building(seed=5, n_control=8)
+    prior = {"from": blk.names[a], "to": blk.names[b], "value": true_distance(blk, a, b), "sigma": sigma}
+    out = adjust_json(with_priors(blk.to_json(), [prior]))
+    _assert_true_cameras(out, blk.stations)
+    _held(out, f"the distance {blk.names[a]}-{blk.names[b]}'s sigma {sigma:.3g}", "held fixed")
+    assert out["priors"][0]["normalised"] is None  # fixed, as given with sigma 0
+
+
+@pytest.mark.parametrize("sigma", [1e-8, 1e-12, 1e-100])
+def test_a_tiny_axis_sigma_holds_the_axis_fixed(sigma):
+    blk, a, b = building(seed=5, n_control=8)
+    prior = {"from": blk.names[a], "to": blk.names[b], "axis": "x", "sigma": sigma}
+    out = adjust_json(with_priors(blk.to_json(), axes=[prior]))
+    _assert_true_cameras(out, blk.stations)
+    _held(out, f"the axis {blk.names[a]}-{blk.names[b]}'s sigma {sigma:.3g}", "held fixed")
+
+
+@pytest.mark.parametrize("sigma", [1e-8, 1e-12, 1e-100])
+def test_tiny_prior_sigmas_that_complete_the_datum_still_place_the_block(sigma):
+    # Two control points, a distance and an axis fix the datum (test_lines_block_priors). Before: "the
+    # block does not determine all its unknowns", and from 1e-12 "the datum is missing".
+    blk, a, b = building(seed=3, n_control=2)
+    A, B = blk.names[a], blk.names[b]
+    data = with_priors(
+        blk.to_json(),
+        [{"from": A, "to": B, "value": true_distance(blk, a, b), "sigma": sigma}],
+        [{"from": A, "to": B, "axis": "x", "sigma": sigma}],
+    )
+    out = adjust_json(data)
+    _assert_true_cameras(out, blk.stations)
+    _held(out, "distance", "held fixed")
+    _held(out, "axis", "held fixed")
+
+
+def test_sigmas_within_the_range_are_left_as_given():
+    data = origin_reference()
+    data["photos"][0]["lines"][0]["sigma"] = 2e-3  # 2e-3 and 5e2 of the median 1: both within
+    data["photos"][1]["priors"]["origin"]["sigma"] = 5e2
+    assert not any("held" in w for w in adjust_json(copy.deepcopy(data))["warnings"])
+
+
+# ---------------------------------------------------------------------------------------------------
+# The single photo: huge sigmas in fSpy's project
+
+
+@pytest.mark.parametrize("sigma", [1e5, 1e10, 1e100, 1e300])
+def test_a_huge_origin_sigma_still_gives_fspys_camera(sigma):
+    # Before: "the camera's position is undetermined", at 1e300 an OverflowError.
+    data = _fspy_lines()
+    data["priors"]["origin"]["sigma"] = sigma
+    out = solve_json(data)
+    assert_same(out, fspy_oracle(STATE, 993, 577), tol=1e-8)
+    _held(out, f"the origin's sigma {sigma:.3g} is above 1000 times", "as good as weightless")
