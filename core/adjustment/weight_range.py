@@ -12,10 +12,10 @@ so an image-unit sigma is compared with the median of the image-unit sigmas (lin
 of the photo, or of the whole block (whose normal equations weigh every photo's rows together): one
 below MIN_RATIO times it already makes its row as good as exact (its weight a million times the
 others'), and is held there; one above 1 / MIN_RATIO times it makes its row as good as weightless,
-and is held there. A roll, height, reference distance, distance or axis sigma below the fixed one
-(priors.FIXED_SIGMA of its natural size, what sigma 0 gives) is held as fixed. The solution is the
-limit of a vanishing (or growing) sigma to well within the others' noise; a warning names each sigma
-held.
+and is held there, as is a reference distance's sigma above 1 / MIN_RATIO times its length. A roll,
+height, reference distance, distance or axis sigma below the fixed one (priors.FIXED_SIGMA of its
+natural size, what sigma 0 gives) is held as fixed. The solution is the limit of a vanishing (or
+growing) sigma to well within the others' noise; a warning names each sigma held.
 """
 
 import dataclasses
@@ -104,6 +104,16 @@ def held(segments, spec, point_weights, median=None, where=""):
     if ref is not None and 0.0 < ref["sigma"] < FIXED_SIGMA * ref["length"]:
         below_fixed("the reference distance's", ref["sigma"], FIXED_SIGMA * ref["length"])
         spec.reference = ref | {"sigma": 0.0}
+    elif ref is not None and ref["sigma"] > ref["length"] / MIN_RATIO:
+        # The only scale of a photo without control points: weightless beside the lines, it leaves
+        # the position undetermined to rounding error.
+        top = ref["length"] / MIN_RATIO
+        warnings.append(
+            f"{where}the reference distance's sigma {ref['sigma']:.3g} is above {1.0 / MIN_RATIO:g} times "
+            f"its length ({ref['length']:.3g}), more than float64 can weigh against the lines: it is held "
+            f"at {top:.3g}, as good as weightless"
+        )
+        spec.reference = ref | {"sigma": top}
     # Between two points of a block (point_priors.py): a distance's natural size is its value, an
     # axis's 1 degree (its sigma's unit).
     spec.distances = [_fixed_pair(d, d[2], "distance", below_fixed) for d in spec.distances]

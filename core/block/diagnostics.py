@@ -9,9 +9,10 @@ import math
 
 import numpy as np
 
+from ..adjustment.weight_range import MIN_RATIO
 from ..robustness.diagnostics import LARGE_RESIDUAL_PX
 from ..validation import name_list
-from .observations import TIE
+from .observations import TIE, WEIGHTED
 
 WEAK_ANGLE_DEG = 2.0  # rays of a tie point closer to parallel than this fix it poorly in depth
 FEW_POINTS = 6  # a photo oriented from fewer points than this has little redundancy
@@ -97,7 +98,27 @@ def singular(block, lay):
     )
     return (
         "the block does not determine all its unknowns (the reduced normal equations are singular): "
-        "a photo may see too few points, or its points lie on one line" + lens
+        "a photo may see too few points, or its points lie on one line" + lens + _loose_control(block)
+    )
+
+
+def _loose_control(block):
+    """The words on weighted control points whose sigmas are above 1 / MIN_RATIO times the spread of the
+    control (weight_range.py): they leave the block's position to rounding error, so no fixed or
+    weighted control can place it."""
+    weighted = block.point_kind == WEIGHTED
+    if not weighted.any():
+        return ""
+    known = block.point_kind != TIE
+    world = block.point_world[known]
+    spread = float(np.sqrt(np.mean(np.sum((world - world.mean(axis=0)) ** 2, axis=1))))
+    largest = float(block.point_sigma[weighted].max())
+    if not largest > spread / MIN_RATIO:
+        return ""
+    return (
+        f"; or the weighted control points' sigmas (up to {largest:.3g}) are above {1.0 / MIN_RATIO:g} times "
+        f"the spread of the control ({spread:.3g}), so they leave the block's position free: give them "
+        "smaller sigmas, or fix some (no sigma)"
     )
 
 

@@ -105,7 +105,9 @@ def _robust_vp(segments, group):
         ends = np.array([v_down(segments[i].ends) for i in members])
         sig = np.array([segments[i].sigma for i in members])
         label = f"the lines along {group.label}"
-        fit = {"weights": 1.0 / sig**2, "sigma_px": float(np.median(sig)), "label": label}
+        # The weights 1 / sigma^2 already carry each segment's noise: the parallel test's sigma for
+        # weight 1 is then 1 (a median sigma there too divided the chi-square by it squared again).
+        fit = {"weights": 1.0 / sig**2, "sigma_px": 1.0, "label": label}
         vp = vanishing.fit_vanishing_point(ends, leave_one_out=False, **fit)
         if len(members) < 4 or vp.at_infinity:
             return vp

@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from core import adjust_json, solve_json
+from core import ResectionError, adjust_json, solve_json
 from tests.core.test_hostile_inputs import _fspy_lines
 from tests.core.test_lines_block import cameras, origin_reference
 from tests.core.test_lines_block_priors import building, true_distance, with_priors
@@ -149,3 +149,79 @@ def test_a_huge_origin_sigma_still_gives_fspys_camera(sigma):
     out = solve_json(data)
     assert_same(out, fspy_oracle(STATE, 993, 577), tol=1e-8)
     _held(out, f"the origin's sigma {sigma:.3g} is above 1000 times", "as good as weightless")
+
+
+def _parallel_chi2(data, sigmas):
+    """The chi-square of "fSpy's two x lines are parallel" for endpoint sigmas (px), written out here:
+    the common direction d maximising sum w (h . d)^2 of the half segments h (w = 1 / sigma^2), each
+    residual |h x d| of variance sigma^2 / 2 (the model of closed_forms/vanishing.py)."""
+    half = np.array([0.5 * np.subtract(*np.array(s["endpoints"])[::-1]) for s in data["lines"][:2]])
+    w = 1.0 / np.asarray(sigmas, dtype=float) ** 2
+    d = np.linalg.eigh(np.einsum("i,ij,ik->jk", w, half, half))[1][:, -1]
+    res = half[:, 0] * d[1] - half[:, 1] * d[0]
+    return float(np.sum(2.0 * w * res**2))
+
+
+CHI2_95_1 = 3.841  # the chi-square distribution's 95 % quantile, 1 degree of freedom (2 lines - 1)
+
+
+@pytest.mark.parametrize("sigmas", [(1.0, 10.0), (5.0, 5.0), (10.0, 10.0)])
+def test_lines_with_larger_sigmas_that_are_not_parallel_give_fspys_camera(sigmas):
+    # Chi-square 18.7, 43.0 and 10.8: not parallel at 95 %. Before: "the lines along x are parallel in
+    # the photo": the start's test divided the weighted residuals by the median sigma squared once more.
+    data = _fspy_lines()
+    assert [s["direction"] for s in data["lines"][:2]] == ["x", "x"]
+    assert _parallel_chi2(data, sigmas) > CHI2_95_1
+    for s, sigma in zip(data["lines"], sigmas):
+        s["sigma"] = sigma
+    assert_same(solve_json(data), fspy_oracle(STATE, 993, 577), tol=1e-8)
+
+
+@pytest.mark.parametrize("sigmas", [(1.0, 30.0), (20.0, 20.0), (1.0, 1e300)])
+def test_lines_that_may_be_parallel_within_their_sigmas_give_no_focal_length(sigmas):
+    # Chi-square 2.1, 2.7 and 0 (the second line held at 1000 times the median sigma): parallel within
+    # their noise, so their vanishing point and the focal length are unknown. Before, at 1e300: "give
+    # one positive finite weight per segment", of a weight the user never gave.
+    data = _fspy_lines()
+    held = (sigmas[0], min(sigmas[1], 1e3))  # 1000 times the median sigma of the lines and origin, 1
+    assert _parallel_chi2(data, held) < CHI2_95_1
+    for s, sigma in zip(data["lines"], sigmas):
+        s["sigma"] = sigma
+    with pytest.raises(ResectionError, match="the lines along x are parallel in the photo"):
+        solve_json(data)
+
+
+@pytest.mark.parametrize("sigma", [1e4, 1e10, 1e100, 1e300])
+def test_a_huge_reference_sigma_still_gives_fspys_camera(sigma):
+    # The reference distance (length 1) is the project's only scale. Before: "the camera's position is
+    # undetermined: mark the world origin and give a reference distance".
+    data = _fspy_lines()
+    data["priors"]["reference"]["sigma"] = sigma
+    out = solve_json(data)
+    assert_same(out, fspy_oracle(STATE, 993, 577), tol=1e-8)
+    _held(out, f"the reference distance's sigma {sigma:.3g} is above 1000 times its length (1)")
+
+
+@pytest.mark.parametrize("sigma", [1e12, [1e-5, 1.0, 1e10]])
+def test_control_sigmas_that_leave_the_block_free_are_named(sigma):
+    # Every control point weighted with a sigma (or its Z sigma) ten orders of magnitude beyond the
+    # control's spread of some metres: the block's position (its height) is known to no better than
+    # that, which float64 cannot carry beside the pixels. Before: only "a photo may see too few points,
+    # or its points lie on one line", which they do not.
+    blk, _, _ = building(seed=5, n_control=8)
+    data = blk.to_json()
+    for c in data["control_points"]:
+        c["sigma"] = sigma
+    with pytest.raises(ResectionError) as error:
+        adjust_json(data)
+    largest = max(np.ravel(sigma))
+    assert f"the weighted control points' sigmas (up to {largest:.3g}) are above 1000 times" in str(
+        error.value
+    )
+
+
+def test_one_loose_control_point_among_fixed_ones_is_no_trouble():
+    blk, _, _ = building(seed=5, n_control=8)
+    data = blk.to_json()
+    data["control_points"][0]["sigma"] = 1e12
+    _assert_true_cameras(adjust_json(data), blk.stations)
