@@ -89,6 +89,10 @@ _ALIASES = {
         "level",
         "hgt",
         "ht",
+        "orthometric_height",
+        "ortho_height",
+        "ellipsoidal_height",
+        "ellipsoid_height",
     },
     "sigma": {"sigma", "std", "stdev", "stddev", "std_dev", "sd", "accuracy", "acc", "precision"},
     "u": {"u", "px", "pixel_x", "image_x", "im_x", "col", "column"},
@@ -448,9 +452,23 @@ def _described(fields):
     )
 
 
+# A fifth value written without a decimal point and at least 1 ("101", "7", "1E3"): a surveyor's
+# numeric point code as often as a sigma (and then one in mm as often as in metres).
+_WHOLE = re.compile(r"[+-]?[0-9]+([eE][+]?[0-9]+)?")
+
+
+def _whole(text):
+    t = text.strip()
+    return bool(_WHOLE.fullmatch(t)) and float(t) >= 1.0
+
+
 def read_control_points(text, north_first=False, notes=None):
     """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma or
     description; ``north_first``: name, N, E, Z (a header's bare X is then the northing).
+
+    Without a header a fifth value is a sigma when it is a number with a decimal point (or 0), a
+    point code or remark when it is text or when any line of the file has text there; a whole number
+    (a numeric code or a sigma in mm as often as in metres) is refused as ambiguous, with a header asked.
 
     Returns a list of :class:`ControlPointRow` in file order, ``xyz`` always (east, north, height).
     Raises one :class:`ResectionError` listing every malformed line (with its number), duplicate
@@ -462,13 +480,18 @@ def read_control_points(text, north_first=False, notes=None):
         text, what, set(_CONTROL_5) | {"description"}, expected, north_first
     )
     positional = _CONTROL_5 if not north_first else ("name", "y", "x", "z", "sigma")
+    # One column means one thing: once a line without header has a point code or remark after Z,
+    # the fifth value of every line is one, numbers too ("101"), not a sigma.
+    coded = header is None and any(_described(_trim(f, 4)) for _, f in parsed)
     rows = []
     for number, fields in parsed:
         here = []
         try:
             if header is None:
                 fields = _trim(fields, 4)
-                if _described(fields):
+                if _described(fields) or (
+                    coded and len(fields) >= 5 and all(numeric_like(t) for t, _ in fields[1:4])
+                ):
                     fields = fields[:4] + [(" ".join(t for t, _ in fields[4:]), False)]
                     columns = positional[:4] + ("description",)
                 elif len(fields) < 4:
@@ -487,6 +510,13 @@ def read_control_points(text, north_first=False, notes=None):
                         "five values without a decimal point may hold a decimal comma (12,5 for 12.5) "
                         "instead of name, X, Y, Z, sigma; write decimals with a point, or add a header "
                         "line (name,X,Y,Z,sigma)"
+                    )
+                elif len(fields) == 5 and _whole(fields[4][0]):
+                    # Read as a sigma, a code 101 would weigh the point down to nothing, unseen.
+                    raise LineError(
+                        f"the fifth value {fields[4][0].strip()!r} has no decimal point: a point code "
+                        "(PENZD, PNEZD) or a sigma? Add a header line (name,X,Y,Z,code or "
+                        "name,X,Y,Z,sigma), or write a sigma with a decimal point (0.02)"
                     )
                 else:
                     columns = positional[: len(fields)]

@@ -580,3 +580,52 @@ def test_a_decimal_comma_anywhere_names_its_line(good, bad_at):
     a, b = good[bad_at]
     lines[bad_at] = f"P{bad_at};{a},{b};1;2"
     _fails(read_control_points, "\n".join(lines), f"line {bad_at + 1}: X '{a},{b}'", "decimal point")
+
+
+# Civil 3D, Carlson and TBC write numeric point codes (101, 7) as often as text ones: without a
+# header a whole number after Z is a code or a sigma (in metres, or mm), and read as a sigma of 101 m
+# it would weigh the point down to nothing without a word.
+@pytest.mark.parametrize(
+    "text",
+    [
+        "1,400123.456,5000123.456,101.2,101\n2,400180.5,5000150.0,102.0,205\n",
+        "1 400123.456 5000123.456 101.2 7\n2 400180.5 5000150.0 102.0 7\n",
+        "A 1.5 2.5 3.5 1\n",
+        "A 1.5 2.5 3.5 1E3\n",
+    ],
+)
+def test_a_whole_number_after_z_without_header_is_refused_as_ambiguous(text):
+    msg = _fails(read_control_points, text, "line 1", "no decimal point", "point code", "header line")
+    assert "nothing was imported" in msg
+
+
+def test_a_whole_number_code_reads_with_a_header_and_a_sigma_with_a_decimal_point():
+    coded = "Point,Easting,Northing,Elevation,Code\n1,400123.456,5000123.456,101.2,101\n"
+    assert _points(read_control_points(coded)) == [UTM_ENZ[0]]
+    sigma = "name,x,y,z,sigma\nA,1,2,3,5\n"
+    assert _points(read_control_points(sigma)) == [("A", (1.0, 2.0, 3.0), 5.0)]
+    assert _points(read_control_points("A 1 2 3 5.0\nB 1 2 4 0\nC 1 2 5 5e-3\n")) == [
+        ("A", (1.0, 2.0, 3.0), 5.0),
+        ("B", (1.0, 2.0, 4.0), 0.0),
+        ("C", (1.0, 2.0, 5.0), 0.005),
+    ]
+
+
+def test_in_a_file_of_point_codes_a_numeric_code_is_a_code_too():
+    # Line 2's "101" and line 3's "0.5" sit in the code column of this file, not a sigma column.
+    text = (
+        "1,400123.456,5000123.456,101.2,CP\n2,400180.5,5000150.0,102.0,101\n"
+        "3,400190.5,5000160.0,103.0,0.5\n4,400200.5,5000170.0,104.0,12 old nail\n"
+        "5,400210.5,5000180.0,105.0\n"
+    )
+    rows = read_control_points(text)
+    assert [r.sigma for r in rows] == [None] * 5
+    assert [r.xyz[2] for r in rows] == [101.2, 102.0, 103.0, 104.0, 105.0]
+    rows = read_control_points(text.replace(",", " "))
+    assert [r.sigma for r in rows] == [None] * 5
+
+
+def test_height_column_names_of_gnss_exports():
+    for name in ("Orthometric Height", "Ellipsoidal Height (m)"):
+        text = f"Point Id,Easting,Northing,{name},Code\n1,400123.456,5000123.456,101.2,GCP\n"
+        assert _points(read_control_points(text)) == [UTM_ENZ[0]]
