@@ -36,6 +36,13 @@ MODEL_IDS = {
     9: ("RADIAL_FISHEYE", 5),
     10: ("THIN_PRISM_FISHEYE", 12),
     11: ("RAD_TAN_THIN_PRISM_FISHEYE", 16),
+    # Models of newer COLMAP releases (ids as in pycolmap 4.2.1).
+    12: ("SIMPLE_DIVISION", 4),
+    13: ("DIVISION", 5),
+    14: ("SIMPLE_FISHEYE", 3),
+    15: ("FISHEYE", 4),
+    16: ("EUCM", 6),
+    17: ("EQUIRECTANGULAR", 2),
 }
 _CAMERA = struct.Struct("<iiQQ")
 _IMAGE = struct.Struct("<i7di")
@@ -119,9 +126,20 @@ def camera_lines(data, path):
     return lines
 
 
+def _points2d(points):
+    """The POINTS2D line "X Y POINT3D_ID ..." of their records (repr of Python floats: _num's text,
+    built field by field in one pass: a model has millions of them)."""
+    fields = [""] * (3 * len(points))
+    fields[0::3] = map(repr, points["x"].tolist())
+    fields[1::3] = map(repr, points["y"].tolist())
+    fields[2::3] = map(str, points["id"].tolist())
+    return " ".join(fields)
+
+
 def image_lines(data, path):
-    """images.txt's two lines per image (record number, text) of the bytes of images.bin."""
-    r, lines = _Reader(data, path), []
+    """images.txt's two lines per image (record number, text) of the bytes of images.bin, one image
+    at a time (the lines of all would take more memory than the file)."""
+    r = _Reader(data, path)
     for k in range(r.count(_IMAGE.size + 1 + _COUNT.size)):
         image_id, *q_t, cam_id = r.take(_IMAGE)
         name = r.name()
@@ -130,24 +148,22 @@ def image_lines(data, path):
             raise ResectionError(f"{path} record {k + 1}: image {image_id} has the name {name!r}")
         (n,) = r.take(_COUNT)
         points = r.array(_POINT2D, n)
-        lines.append((k + 1, " ".join([str(image_id), *map(_num, q_t), str(cam_id), name])))
-        lines.append((k + 1, " ".join(f"{_num(p['x'])} {_num(p['y'])} {int(p['id'])}" for p in points)))
+        yield k + 1, " ".join([str(image_id), *map(_num, q_t), str(cam_id), name])
+        yield k + 1, _points2d(points)
     r.end()
-    return lines
 
 
 def point_lines(data, path):
-    """points3D.txt's lines (record number, text) of the bytes of points3D.bin."""
-    r, lines = _Reader(data, path), []
+    """points3D.txt's lines (record number, text) of the bytes of points3D.bin, one at a time."""
+    r = _Reader(data, path)
     for k in range(r.count(_POINT.size + _COUNT.size)):
         pid, x, y, z, red, green, blue, error = r.take(_POINT)
         (n,) = r.take(_COUNT)
-        track = r.array(_TRACK, n)
+        track = r.array(_TRACK, n)  # IMAGE_ID, POINT2D_IDX pairs: as int32 in a row, the TRACK[] line
         fields = [str(pid), _num(x), _num(y), _num(z), str(red), str(green), str(blue), _num(error)]
-        fields += [f"{int(t['image'])} {int(t['index'])}" for t in track]
-        lines.append((k + 1, " ".join(fields)))
+        fields += map(str, track.view("<i4").tolist())
+        yield k + 1, " ".join(fields)
     r.end()
-    return lines
 
 
 READERS = {"cameras.bin": camera_lines, "images.bin": image_lines, "points3D.bin": point_lines}

@@ -96,11 +96,10 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
     """The numbers of fields: finite, at most `limit` in size (validation.MAX_COORDINATE: no camera or
     point of a model is that large, and the solve refuses them)."""
     try:
-        values = [float(f) for f in fields]
+        values = list(map(float, fields))
     except ValueError:
-        raise ResectionError(
-            f"{_where(path, number)}: expected numbers, got {' '.join(fields)[:60]!r}"
-        ) from None
+        bad = next(f for f in fields if not _is_float(f))
+        raise ResectionError(f"{_where(path, number)}: expected numbers, got {bad[:60]!r}") from None
     if count is not None and len(values) != count:
         raise ResectionError(f"{_where(path, number)}: expected {count} numbers, got {len(values)}")
     if not all(math.isfinite(v) for v in values):
@@ -112,6 +111,14 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
             "or point of a model: the model is damaged"
         )
     return values
+
+
+def _is_float(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _camera(fields, path, number):
@@ -203,12 +210,9 @@ def read(folder, form=None):
             cameras[cam_id] = (lens, size)
     photos, poses, images = [], {}, {}
     path = paths["images.txt"]
-    lines = _model_lines(path)
-    i = 0
-    while i < len(lines):
-        number, line = lines[i]
+    lines = iter(_model_lines(path))
+    for number, line in lines:
         if not line:
-            i += 1
             continue
         fields = line.split()
         if len(fields) < 10:
@@ -226,23 +230,23 @@ def read(folder, form=None):
                 f"{_where(path, number)}: image {name} names camera {cam_id}, which "
                 f"{paths['cameras.txt'].name} lacks"
             )
-        points_line = lines[i + 1][1] if i + 1 < len(lines) else ""
+        # The POINTS2D line; a file may end without the last image's (empty) one.
+        points_number, points_line = next(lines, (number + 1, ""))
         xs = points_line.split()
         if len(xs) % 3:
             raise ResectionError(
-                f"{_where(path, lines[i + 1][0])}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
+                f"{_where(path, points_number)}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
                 f"has two lines, the second its POINTS2D (empty when it has none): is that of image {name} "
                 "missing?"
             )
-        points, seen = [], set()
-        images[fields[0]] = (name, xs[2::3])  # the POINT3D_ID of each POINT2D, for the tracks
-        for k in range(0, len(xs), 3):
-            pid = xs[k + 2]
-            if pid == "-1" or pid in seen:
-                continue
-            seen.add(pid)
-            u, v = _floats(xs[k : k + 2], path, lines[i + 1][0], 2)
-            points.append({"name": f"P{pid}", "image": [u, v]})
+        ids = xs[2::3]  # the POINT3D_ID of each POINT2D, for the tracks
+        images[fields[0]] = (name, ids)
+        # The first POINT2D of each 3D point is its pick (read backwards, the first one is kept).
+        first = dict(zip(reversed(ids), range(len(ids) - 1, -1, -1)))
+        first.pop("-1", None)
+        picked = sorted(first.values())
+        uv = _floats([xs[3 * k + j] for k in picked for j in (0, 1)], path, points_number)
+        points = [{"name": f"P{ids[k]}", "image": uv[2 * n : 2 * n + 2]} for n, k in enumerate(picked)]
         lens, size = cameras[cam_id]
         if points:
             photos.append(
@@ -257,7 +261,6 @@ def read(folder, form=None):
         r_cv = matrix_from_quaternion(q_t[:4])
         rotation = r_cv.T @ FLIP  # cam_to_world: R_cv = FLIP R^T
         poses[name] = {"position": (-r_cv.T @ np.array(q_t[4:])).tolist(), "rotation": rotation.tolist()}
-        i += 2
     points = {}
     path = paths["points3D.txt"]
     for number, line in _model_lines(path):

@@ -244,6 +244,18 @@ def test_a_missing_points2d_line_names_the_image(tmp_path):
     _refused(lambda: colmap_text.read(_model(tmp_path, images=images)), "images.txt line 3", "image left.jpg")
 
 
+def test_a_file_ending_without_the_last_images_empty_points2d_line_reads(tmp_path):
+    images = IMAGES + "8 1 0 0 0 1 0 5 1 third.jpg"  # no POINTS2D line, no newline
+    block, colmap = colmap_text.read(_model(tmp_path, images=images))
+    assert colmap["photos"]["third.jpg"]["position"] == [-1.0, 0.0, -5.0]
+    assert [p["name"] for p in block["photos"]] == ["left.jpg", "right.jpg"]
+
+
+def test_a_bad_pixel_among_many_is_named_itself(tmp_path):
+    images = IMAGES.replace("340 210 2", "340 2l0 2")
+    _refused(lambda: colmap_text.read(_model(tmp_path, images=images)), "images.txt line 3", "'2l0'")
+
+
 # ---------------------------------------------------------------------------------------------------
 # fSpy projects edited by hand or damaged
 
