@@ -128,3 +128,145 @@ def test_an_existing_model_is_replaced_only_when_asked(adjusted, tmp_path):
     (tmp_path / "file").write_text("x", encoding="utf-8")
     with pytest.raises(ResectionError, match="is a file"):
         colmap_text.write(data, out, tmp_path / "file")
+
+
+def _varied_reconstruction():
+    """A model built with pycolmap's API, as COLMAP leaves one: four camera models with ids not 1..n,
+    image names with folders, blanks and non-ASCII letters, an image without points, an image id of
+    2**31 - 1, a point id of 2**40, tracks from one image to all, a POINT2D without a 3D point."""
+    rng = np.random.default_rng(3)
+    rec = pycolmap.Reconstruction()
+    cameras = [
+        (7, "SIMPLE_RADIAL", [800.0, 320.0, 240.0, -0.02]),
+        (42, "PINHOLE", [900.0, 900.0, 400.0, 300.0]),
+        (1000, "OPENCV", [700.0, 700.0, 300.0, 200.0, 0.01, -0.003, 0.0, 0.0]),
+        (3, "SIMPLE_PINHOLE", [500.0, 250.0, 250.0]),
+    ]
+    for cam_id, model, params in cameras:
+        camera = pycolmap.Camera(camera_id=cam_id, model=model, width=640, height=480, params=params)
+        rec.add_camera_with_trivial_rig(camera)
+    names = ["sub/IMG 1.jpg", "a b/c d e.JPG", "plain.jpg", "ünï/фото.jpg", "none.jpg", "x" * 300]
+    ids = [5, 17, 2**31 - 1, 99, 100, 101]
+    for k, (image_id, name) in enumerate(zip(ids, names)):
+        keypoints = rng.uniform(0, 480, size=(0 if name == "none.jpg" else 60, 2))
+        image = pycolmap.Image(name=name, keypoints=keypoints, camera_id=cameras[k % 4][0], image_id=image_id)
+        q = rng.normal(size=4)
+        pose = pycolmap.Rigid3d(pycolmap.Rotation3d(q / np.linalg.norm(q)), rng.normal(size=3) * 10)
+        rec.add_image_with_trivial_frame(image, pose)
+    seen = [i for i in ids if rec.images[i].num_points2D()]
+    for j in range(59):  # keypoint 59 of each image stays without a 3D point
+        track = pycolmap.Track()
+        for image_id in seen:
+            if j == 0 or rng.random() < 0.5:
+                track.add_element(image_id, j)
+        if j == 3:
+            point = pycolmap.Point3D()
+            point.xyz, point.track = rng.normal(size=3), track
+            rec.add_point3D_with_id(2**40, point)
+        elif track.length():
+            rec.add_point3D(rng.normal(size=3) * 5, track)
+    return rec
+
+
+@pytest.mark.parametrize("form", ["bin", "txt"])
+def test_every_pose_point_and_pick_of_a_varied_model_is_pycolmaps(tmp_path, form):
+    rec = _varied_reconstruction()
+    (rec.write_binary if form == "bin" else rec.write_text)(str(tmp_path))
+    block, colmap = colmap_text.read(tmp_path)
+    assert len(colmap["photos"]) == 6 and f"P{2**40}" in colmap["points"]
+    for image in rec.images.values():  # rec itself: pycolmap's text reader cuts names at a blank
+        rot, pos = _cam_to_world(image)
+        pose = colmap["photos"][image.name]
+        assert np.abs(np.array(pose["rotation"]) - rot).max() < 1e-14
+        assert np.abs(np.array(pose["position"]) - pos).max() < 1e-13
+    assert colmap["points"] == {f"P{i}": list(p.xyz) for i, p in rec.points3D.items()}
+    picks = {}
+    for image in rec.images.values():
+        first = {}
+        for p2 in image.points2D:
+            if p2.has_point3D():
+                first.setdefault(f"P{p2.point3D_id}", list(p2.xy))
+        if first:
+            picks[image.name] = first
+    assert {p["name"]: {q["name"]: q["image"] for q in p["points"]} for p in block["photos"]} == picks
+    lenses = {lens["name"]: lens for lens in block["lenses"]}
+    assert sorted(lenses) == ["camera 1000", "camera 3", "camera 42", "camera 7"]
+    assert lenses["camera 1000"]["distortion"] == {"k1": 0.01, "k2": -0.003, "k3": 0.0}
+    assert lenses["camera 42"]["focal_length"] == 900.0 and lenses["camera 42"]["principal_point"] == [
+        400.0,
+        300.0,
+    ]
+
+
+def test_the_text_and_binary_forms_of_one_model_read_alike(tmp_path):
+    rec = _varied_reconstruction()
+    (tmp_path / "txt").mkdir()
+    (tmp_path / "bin").mkdir()
+    rec.write_text(str(tmp_path / "txt"))
+    rec.write_binary(str(tmp_path / "bin"))
+    assert colmap_text.read(tmp_path / "txt") == colmap_text.read(tmp_path / "bin")
+
+
+@pytest.mark.parametrize("model", [m for m in dir(pycolmap.CameraModelId) if m.isupper() and m != "INVALID"])
+def test_every_camera_model_of_a_binary_model_is_read_or_refused_by_name(tmp_path, model):
+    rec = pycolmap.Reconstruction()
+    camera = pycolmap.Camera.create_from_model_name(1, model, 500.0, 640, 480)
+    rec.add_camera_with_trivial_rig(camera)
+    rec.add_image_with_trivial_frame(
+        pycolmap.Image(name="a.jpg", camera_id=1, image_id=1), pycolmap.Rigid3d()
+    )
+    rec.write_binary(str(tmp_path))
+    if model in colmap_text.MODELS:
+        assert colmap_text.read(tmp_path)[1]["photos"]["a.jpg"]["position"] == [0.0, 0.0, 0.0]
+    else:
+        with pytest.raises(ResectionError, match=f"the model {model}, which has no exact form here"):
+            colmap_text.read(tmp_path)
+
+
+def test_a_rig_of_two_cameras_gives_each_image_its_own_pose(tmp_path):
+    """COLMAP 4's rigs: a frame's pose is the rig's, each camera's sits at its offset in the rig; the
+    binary model writes each image's own pose (cam_from_world), as the model of COLMAP 3 did."""
+    rng = np.random.default_rng(0)
+    rec = pycolmap.Reconstruction()
+    for cam_id, f in ((1, 500.0), (2, 600.0)):
+        rec.add_camera(
+            pycolmap.Camera(
+                camera_id=cam_id, model="SIMPLE_PINHOLE", width=640, height=480, params=[f, 320, 240]
+            )
+        )
+    rig = pycolmap.Rig(rig_id=1)
+    rig.add_ref_sensor(rec.cameras[1].sensor_id)
+    rig.add_sensor(
+        rec.cameras[2].sensor_id, pycolmap.Rigid3d(pycolmap.Rotation3d([0.1, 0.2, 0.3]), [0.5, 0, 0])
+    )
+    rec.add_rig(rig)
+    track = pycolmap.Track()
+    for f in range(3):
+        frame = pycolmap.Frame(frame_id=f + 1, rig_id=1)
+        q = rng.normal(size=4)
+        frame.rig_from_world = pycolmap.Rigid3d(
+            pycolmap.Rotation3d(q / np.linalg.norm(q)), rng.normal(size=3)
+        )
+        for c in (1, 2):
+            frame.add_data_id(pycolmap.data_t(pycolmap.sensor_t(pycolmap.SensorType.CAMERA, c), 10 * f + c))
+        rec.add_frame(frame)
+        for c in (1, 2):
+            image = pycolmap.Image(
+                name=f"cam{c}/f{f}.jpg", keypoints=[[100.0, 200.0]], camera_id=c, image_id=10 * f + c
+            )
+            image.frame_id = f + 1
+            rec.add_image(image)
+            track.add_element(10 * f + c, 0)
+        rec.register_frame(f + 1)
+    rec.add_point3D([0.0, 0.0, 5.0], track)
+    rec.write_binary(str(tmp_path))
+    _, colmap = colmap_text.read(tmp_path)
+    assert len(colmap["photos"]) == 6
+    for image in rec.images.values():
+        rot, pos = _cam_to_world(image)
+        assert np.abs(np.array(colmap["photos"][image.name]["rotation"]) - rot).max() < 1e-14
+        assert np.abs(np.array(colmap["photos"][image.name]["position"]) - pos).max() < 1e-14
+    # COLMAP 3's model had no rigs.bin and frames.bin: the same model without them reads alike.
+    (tmp_path / "rigs.bin").unlink()
+    (tmp_path / "frames.bin").unlink()
+    assert colmap_text.read(tmp_path)[1] == colmap
