@@ -10,7 +10,10 @@ import shutil
 import struct
 from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from core import ResectionError
 from core.formats import colmap_text
@@ -106,3 +109,43 @@ def test_a_binary_file_beyond_the_size_limit_is_refused_with_the_limit(model, mo
     assert colmap_text.read(model) == colmap_text.read(DATA / "bin")  # at the limit: read
     monkeypatch.setattr(colmap_text, "MAX_MODEL_BYTES", size - 1)
     _fails(model, largest, "larger than", "the limit for one file of a COLMAP model")
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    name=st.sampled_from(FILES),
+    edits=st.lists(
+        st.tuples(st.sampled_from(["set", "insert", "delete", "cut"]), st.floats(0, 1), st.integers(0, 255)),
+        min_size=1,
+        max_size=4,
+    ),
+)
+def test_damaged_bytes_give_one_resection_error_or_a_sound_model(model, name, edits):
+    data = bytearray((DATA / "bin" / name).read_bytes())
+    for kind, where, byte in edits:
+        at = min(int(where * len(data)), max(len(data) - 1, 0))
+        if kind == "set" and data:
+            data[at] = byte
+        elif kind == "insert":
+            data[at:at] = bytes([byte])
+        elif kind == "delete" and data:
+            del data[at]
+        elif kind == "cut":
+            del data[at:]
+    (model / name).write_bytes(bytes(data))
+    try:
+        block, colmap = colmap_text.read(model)
+    except ResectionError as exc:
+        assert str(exc)
+        return
+    # Read: every number finite and every pick a point of the model, as in any sound model.
+    numbers = [
+        v for pose in colmap["photos"].values() for v in (*pose["position"], *np.ravel(pose["rotation"]))
+    ]
+    numbers += [v for xyz in colmap["points"].values() for v in xyz]
+    for photo in block["photos"]:
+        assert photo["name"] in colmap["photos"]
+        for pick in photo["points"]:
+            assert pick["name"] in colmap["points"]
+            numbers += pick["image"]
+    assert np.isfinite(numbers).all()
