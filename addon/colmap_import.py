@@ -41,19 +41,50 @@ class Model:
     notes: list = field(default_factory=list)  # warnings for the report
 
 
+# Newer COLMAP releases write the rigs and frames of a model beside it (the poses stay in images):
+# chosen in the file browser they stand for their folder.
+RIG_FILES = {"rigs.txt": "txt", "frames.txt": "txt", "rigs.bin": "bin", "frames.bin": "bin"}
+
+
+def _holds_model(folder):
+    names = (*colmap_text.FILES, *colmap_binary.READERS)
+    return any((folder / name).is_file() for name in names)
+
+
+def _model_in(folder):
+    """The folder, or the one subfolder that holds a model when it holds none itself: COLMAP writes
+    its models to sparse/0, sparse/1, ... and "sparse" is the folder a user would choose."""
+    if _holds_model(folder):
+        return folder
+    try:
+        subs = sorted(d for d in folder.iterdir() if d.is_dir() and _holds_model(d))
+    except OSError:
+        return folder
+    if len(subs) > 1:
+        raise ResectionError(
+            rpt_("'{folder}' holds no COLMAP model, but its folders {names} do: choose one of them").format(
+                folder=folder, names=", ".join(d.name for d in subs)
+            )
+        )
+    return subs[0] if subs else folder
+
+
 def model_folder(path):
     """(folder, form) of a COLMAP model from what the file browser gave: the folder itself (form None:
-    the binary model if it is complete, else the text one), or one of its files (that form)."""
+    the binary model if it is complete, else the text one) or its one model subfolder, or one of its
+    files (that form)."""
     text = photo_setup.file_path(path, rpt_("COLMAP model"))
     p = Path(bpy.path.abspath(text))
     if p.is_dir():
-        return p, None
+        return _model_in(p), None
     if not p.exists():
         raise ResectionError(rpt_("'{path}' does not exist").format(path=p))
     if p.name in colmap_text.FILES:
         return p.parent, "txt"
     if p.name in colmap_binary.READERS:
         return p.parent, "bin"
+    if p.name in RIG_FILES:
+        return p.parent, RIG_FILES[p.name]
     raise ResectionError(
         rpt_("'{path}' is not a COLMAP model: choose its folder, its cameras.txt or its cameras.bin").format(
             path=p

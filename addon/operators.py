@@ -287,7 +287,9 @@ class RESECT_OT_import_colmap(ImportReporting, bpy.types.Operator, ImportHelper)
     bl_options = {"REGISTER", "UNDO"}
 
     filter_glob: StringProperty(
-        default="cameras.txt;images.txt;points3D.txt;cameras.bin;images.bin;points3D.bin", options={"HIDDEN"}
+        default="cameras.txt;images.txt;points3D.txt;rigs.txt;frames.txt;"
+        "cameras.bin;images.bin;points3D.bin;rigs.bin;frames.bin",
+        options={"HIDDEN"},
     )
     image_folder: StringProperty(
         name="Photos",

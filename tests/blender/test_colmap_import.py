@@ -458,3 +458,27 @@ def test_the_scripting_api_imports_and_exports_without_replacing_by_surprise(api
     for i, photo in enumerate(data["photos"]):
         assert np.abs(np.array(colmap["photos"][photo["name"]]["position"]) - blk.stations[i]).max() < 1e-5
     assert len(api.export_block_colmap(tmp_path / "model", overwrite=True)) == 3
+
+
+def test_colmaps_sparse_folder_or_a_rig_file_stands_for_its_model(api, tmp_path, tmp_image):
+    """COLMAP writes its models to sparse/0, sparse/1, ...: choosing "sparse" takes its one model and
+    names them when there are several; rigs and frames files (newer COLMAP) stand for their folder."""
+    blk, _, folder = make_model(tmp_path, tmp_image)
+    cams = import_model(tmp_path / "sparse")
+    assert len(cams) == len(blk.stations)
+    assert (
+        max(pose_error(c, blk, int(c["photo_resection_colmap_name"][4:-4]))[0] for c in cams) < 1e-5
+    )  # float32 in Blender
+    reset()
+    (folder.parent / "1").mkdir()
+    (folder.parent / "1" / "cameras.bin").write_bytes(b"")
+    assert_refused(
+        bpy.ops.resect.import_colmap,
+        "holds no COLMAP model",
+        "0, 1",
+        "choose one",
+        filepath=str(folder.parent),
+    )
+    reset()
+    data = ROOT / "tests" / "data" / "colmap_binary"
+    assert len(import_model(data / "bin" / "frames.bin")) == 4
