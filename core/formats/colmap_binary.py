@@ -2,8 +2,10 @@
 """COLMAP's binary model (cameras.bin, images.bin, points3D.bin), read as the lines of its text model.
 
 COLMAP writes a binary model by default (``sparse/0``). Its records hold what the text model's lines
-hold, field for field, so they are turned into those lines here (every number in ``repr``, which reads
-back to the same float64) and colmap_text.py reads and checks both forms alike.
+hold, field for field, so they are turned into the fields of those lines here (ids and counts as their
+text, every float64 as a Python float: the value its ``repr`` in a text model reads back as) and
+colmap_text.py reads and checks both forms alike. A model holds millions of POINTS2D: their fields are
+built from whole arrays (``tolist``), one record at a time.
 
 The layout, little-endian, as COLMAP's src/colmap/scene/reconstruction_io.cc writes it:
 
@@ -106,12 +108,8 @@ class _Reader:
             )
 
 
-def _num(v):
-    return repr(float(v))
-
-
 def camera_lines(data, path):
-    """cameras.txt's lines (record number, text) of the bytes of cameras.bin."""
+    """cameras.txt's lines (record number, fields) of the bytes of cameras.bin."""
     r, lines = _Reader(data, path), []
     for k in range(r.count(_CAMERA.size)):
         cam_id, model_id, width, height = r.take(_CAMERA)
@@ -121,24 +119,23 @@ def camera_lines(data, path):
             )
         model, n_params = MODEL_IDS[model_id]
         params = r.doubles(n_params)
-        lines.append((k + 1, " ".join([str(cam_id), model, str(width), str(height), *map(_num, params)])))
+        lines.append((k + 1, [str(cam_id), model, str(width), str(height), *params.tolist()]))
     r.end()
     return lines
 
 
 def _points2d(points):
-    """The POINTS2D line "X Y POINT3D_ID ..." of their records (repr of Python floats: _num's text,
-    built field by field in one pass: a model has millions of them)."""
-    fields = [""] * (3 * len(points))
-    fields[0::3] = map(repr, points["x"].tolist())
-    fields[1::3] = map(repr, points["y"].tolist())
+    """The fields X, Y, POINT3D_ID, ... of a POINTS2D line, of their records."""
+    fields = [None] * (3 * len(points))
+    fields[0::3] = points["x"].tolist()
+    fields[1::3] = points["y"].tolist()
     fields[2::3] = map(str, points["id"].tolist())
-    return " ".join(fields)
+    return fields
 
 
 def image_lines(data, path):
-    """images.txt's two lines per image (record number, text) of the bytes of images.bin, one image
-    at a time (the lines of all would take more memory than the file)."""
+    """images.txt's two lines per image (record number, fields) of the bytes of images.bin, one image
+    at a time (the fields of all would take more memory than the file)."""
     r = _Reader(data, path)
     for k in range(r.count(_IMAGE.size + 1 + _COUNT.size)):
         image_id, *q_t, cam_id = r.take(_IMAGE)
@@ -148,21 +145,21 @@ def image_lines(data, path):
             raise ResectionError(f"{path} record {k + 1}: image {image_id} has the name {name!r}")
         (n,) = r.take(_COUNT)
         points = r.array(_POINT2D, n)
-        yield k + 1, " ".join([str(image_id), *map(_num, q_t), str(cam_id), name])
+        yield k + 1, [str(image_id), *q_t, str(cam_id), name]
         yield k + 1, _points2d(points)
     r.end()
 
 
 def point_lines(data, path):
-    """points3D.txt's lines (record number, text) of the bytes of points3D.bin, one at a time."""
+    """points3D.txt's lines (record number, fields) of the bytes of points3D.bin, one at a time."""
     r = _Reader(data, path)
     for k in range(r.count(_POINT.size + _COUNT.size)):
         pid, x, y, z, red, green, blue, error = r.take(_POINT)
         (n,) = r.take(_COUNT)
-        track = r.array(_TRACK, n)  # IMAGE_ID, POINT2D_IDX pairs: as int32 in a row, the TRACK[] line
-        fields = [str(pid), _num(x), _num(y), _num(z), str(red), str(green), str(blue), _num(error)]
+        track = r.array(_TRACK, n)  # IMAGE_ID, POINT2D_IDX pairs: as int32 in a row, the TRACK[] fields
+        fields = [str(pid), x, y, z, str(red), str(green), str(blue), error]
         fields += map(str, track.view("<i4").tolist())
-        yield k + 1, " ".join(fields)
+        yield k + 1, fields
     r.end()
 
 

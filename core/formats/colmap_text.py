@@ -81,15 +81,16 @@ def _too_large(path):
 
 
 def _lines(path):
-    """(line number, stripped line) of every line but comments; blank lines kept (an image's POINTS2D
-    line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
+    """(line number, fields split at blanks) of every line but comments; blank lines kept (an image's
+    POINTS2D line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
     raw = read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path))
     try:
         text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is no data
     except UnicodeDecodeError:
         raise ResectionError(f"{path} is not UTF-8 text") from None
     lines = ((i + 1, line.strip()) for i, line in enumerate(text.splitlines()))
-    return [(number, line) for number, line in lines if not line.startswith("#")]
+    # Split a line at a time: the fields of all lines of a large model take several times its size.
+    return ((number, line.split()) for number, line in lines if not line.startswith("#"))
 
 
 def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
@@ -102,13 +103,13 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
         raise ResectionError(f"{_where(path, number)}: expected numbers, got {bad[:60]!r}") from None
     if count is not None and len(values) != count:
         raise ResectionError(f"{_where(path, number)}: expected {count} numbers, got {len(values)}")
-    if not all(math.isfinite(v) for v in values):
+    if not all(map(math.isfinite, values)):
         raise ResectionError(f"{_where(path, number)}: expected {count or len(values)} finite numbers")
-    huge = [f for f, v in zip(fields, values) if abs(v) > limit]
-    if huge:
+    if values and max(map(abs, values)) > limit:
+        huge = [f for f, v in zip(fields, values) if abs(v) > limit]
         raise ResectionError(
-            f"{_where(path, number)}: the value {huge[0][:30]} is beyond {limit:g}, larger than any camera "
-            "or point of a model: the model is damaged"
+            f"{_where(path, number)}: the value {str(huge[0])[:30]} is beyond {limit:g}, larger than any "
+            "camera or point of a model: the model is damaged"
         )
     return values
 
@@ -185,7 +186,9 @@ def _model_files(folder, form):
 
 
 def _model_lines(path):
-    """The text model's lines of one file, read from the binary file when `path` is one."""
+    """(line or record number, fields) of the text model's lines of one file, or of the records of
+    the binary file when `path` is one (colmap_binary.py: its numbers as the floats their text reads
+    as, so both forms go through the one reading and checking below)."""
     if path.suffix != ".bin":
         return _lines(path)
     return colmap_binary.READERS[path.name](
@@ -202,19 +205,18 @@ def read(folder, form=None):
     paths = _model_files(folder, form)
     cameras = {}
     path = paths["cameras.txt"]
-    for number, line in _model_lines(path):
-        if line:
-            cam_id, lens, size = _camera(line.split(), path, number)
+    for number, fields in _model_lines(path):
+        if fields:
+            cam_id, lens, size = _camera(fields, path, number)
             if cam_id in cameras:
                 raise ResectionError(f"{_where(path, number)}: camera {cam_id} twice")
             cameras[cam_id] = (lens, size)
     photos, poses, images = [], {}, {}
     path = paths["images.txt"]
     lines = iter(_model_lines(path))
-    for number, line in lines:
-        if not line:
+    for number, fields in lines:
+        if not fields:
             continue
-        fields = line.split()
         if len(fields) < 10:
             raise ResectionError(
                 f"{_where(path, number)}: expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME"
@@ -231,8 +233,7 @@ def read(folder, form=None):
                 f"{paths['cameras.txt'].name} lacks"
             )
         # The POINTS2D line; a file may end without the last image's (empty) one.
-        points_number, points_line = next(lines, (number + 1, ""))
-        xs = points_line.split()
+        points_number, xs = next(lines, (number + 1, []))
         if len(xs) % 3:
             raise ResectionError(
                 f"{_where(path, points_number)}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
@@ -263,9 +264,8 @@ def read(folder, form=None):
         poses[name] = {"position": (-r_cv.T @ np.array(q_t[4:])).tolist(), "rotation": rotation.tolist()}
     points = {}
     path = paths["points3D.txt"]
-    for number, line in _model_lines(path):
-        if line:
-            fields = line.split()
+    for number, fields in _model_lines(path):
+        if fields:
             if len(fields) < 8 or len(fields) % 2:
                 raise ResectionError(
                     f"{_where(path, number)}: expected POINT3D_ID X Y Z R G B ERROR and TRACK[] pairs"
