@@ -452,23 +452,27 @@ def _described(fields):
     )
 
 
-# A fifth value written without a decimal point and at least 1 ("101", "7", "1E3"): a surveyor's
-# numeric point code as often as a sigma (and then one in mm as often as in metres).
+# A number written without a decimal point ("101", "0", "1E3").
 _WHOLE = re.compile(r"[+-]?[0-9]+([eE][+]?[0-9]+)?")
 
 
-def _whole(text):
-    t = text.strip()
-    return bool(_WHOLE.fullmatch(t)) and float(t) >= 1.0
+def _whole_codes(rows):
+    """The fifth values of lines without header (name, X, Y, Z and one more) when they are all whole
+    numbers, not all zero: Civil 3D's, Carlson's and TBC's numeric point codes (101, 7). A sigma
+    is written with a decimal point (0.02); a whole one would be 1 m or more, or in mm. Else []."""
+    fifths = [f[4][0].strip() for f in rows if len(f) == 5 and f[4][0].strip()]
+    if fifths and all(_WHOLE.fullmatch(t) for t in fifths) and any(float(t) != 0.0 for t in fifths):
+        return fifths
+    return []
 
 
 def read_control_points(text, north_first=False, notes=None):
     """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma or
     description; ``north_first``: name, N, E, Z (a header's bare X is then the northing).
 
-    Without a header a fifth value is a sigma when it is a number with a decimal point (or 0), a
-    point code or remark when it is text or when any line of the file has text there; a whole number
-    (a numeric code or a sigma in mm as often as in metres) is refused as ambiguous, with a header asked.
+    Without a header the fifth column is read as a whole: point codes or remarks when a line has
+    text there, or when all its values are whole numbers (101, 7: then with a note, since a sigma of
+    such values would be 1 m or more, or in mm), else sigmas.
 
     Returns a list of :class:`ControlPointRow` in file order, ``xyz`` always (east, north, height).
     Raises one :class:`ResectionError` listing every malformed line (with its number), duplicate
@@ -483,6 +487,13 @@ def read_control_points(text, north_first=False, notes=None):
     # One column means one thing: once a line without header has a point code or remark after Z,
     # the fifth value of every line is one, numbers too ("101"), not a sigma.
     coded = header is None and any(_described(_trim(f, 4)) for _, f in parsed)
+    codes = [] if header is not None or coded else _whole_codes([_trim(f, 4) for _, f in parsed])
+    if codes and notes is not None:
+        shown = ", ".join(dict.fromkeys(codes[:MAX_LISTED]))
+        notes.append(
+            f"the values after Z ({shown}) are whole numbers: read as point codes, not as sigmas; if they "
+            "are sigmas, add a header line (name,X,Y,Z,sigma) or write them with a decimal point (5.0)"
+        )
     rows = []
     for number, fields in parsed:
         here = []
@@ -511,13 +522,8 @@ def read_control_points(text, north_first=False, notes=None):
                         "instead of name, X, Y, Z, sigma; write decimals with a point, or add a header "
                         "line (name,X,Y,Z,sigma)"
                     )
-                elif len(fields) == 5 and _whole(fields[4][0]):
-                    # Read as a sigma, a code 101 would weigh the point down to nothing, unseen.
-                    raise LineError(
-                        f"the fifth value {fields[4][0].strip()!r} has no decimal point: a point code "
-                        "(PENZD, PNEZD) or a sigma? Add a header line (name,X,Y,Z,code or "
-                        "name,X,Y,Z,sigma), or write a sigma with a decimal point (0.02)"
-                    )
+                elif len(fields) == 5 and codes:
+                    columns = positional[:4] + ("description",)
                 else:
                     columns = positional[: len(fields)]
             else:

@@ -58,6 +58,16 @@ def test_a_pnezd_survey_file_imports_with_north_first(api, tmp_path):
         assert tuple(world[k] + origin[k] for k in range(3)) == pytest.approx(xyz, abs=1e-3)
 
 
+def test_a_pnezd_file_of_numeric_point_codes_imports_with_a_warning(api, tmp_path, capsys):
+    """Civil 3D's PNEZD export with numeric codes: the codes are no sigmas, and the report says so."""
+    path = _csv(tmp_path, ["1,5000123.456,400123.456,101.2,101", "2,5000150.0,400180.5,102.0,205"])
+    assert bpy.ops.resect.import_control_points(filepath=path, north_first=True) == {"FINISHED"}
+    assert tuple(bpy.data.objects["1"]["photo_resection_world"]) == (400123.456, 5000123.456, 101.2)
+    assert tuple(bpy.data.objects["2"]["photo_resection_world"]) == (400180.5, 5000150.0, 102.0)
+    out = capsys.readouterr().out
+    assert "Warning: the values after Z (101, 205) are whole numbers: read as point codes" in out, out
+
+
 def test_a_file_that_looks_north_first_is_noted(api, tmp_path):
     import importlib
 

@@ -583,32 +583,36 @@ def test_a_decimal_comma_anywhere_names_its_line(good, bad_at):
 
 
 # Civil 3D, Carlson and TBC write numeric point codes (101, 7) as often as text ones: without a
-# header a whole number after Z is a code or a sigma (in metres, or mm), and read as a sigma of 101 m
-# it would weigh the point down to nothing without a word.
+# header a column of whole numbers after Z is read as codes, with a note (a sigma of 101 m would
+# weigh the point down to nothing without a word; sigmas are written with a decimal point).
 @pytest.mark.parametrize(
-    "text",
+    "text, shown",
     [
-        "1,400123.456,5000123.456,101.2,101\n2,400180.5,5000150.0,102.0,205\n",
-        "1 400123.456 5000123.456 101.2 7\n2 400180.5 5000150.0 102.0 7\n",
-        "A 1.5 2.5 3.5 1\n",
-        "A 1.5 2.5 3.5 1E3\n",
+        ("1,400123.456,5000123.456,101.2,101\n2,400180.5,5000150.0,102.0,205\n", "101, 205"),
+        ("1 400123.456 5000123.456 101.2 7\n2 400180.5 5000150.0 102.0 7\n", "(7)"),
+        ("1;400123.456;5000123.456;101.2;1E3\n2;400180.5;5000150.0;102.0;0\n", "1E3, 0"),
     ],
 )
-def test_a_whole_number_after_z_without_header_is_refused_as_ambiguous(text):
-    msg = _fails(read_control_points, text, "line 1", "no decimal point", "point code", "header line")
-    assert "nothing was imported" in msg
+def test_whole_numbers_after_z_without_header_are_point_codes_with_a_note(text, shown):
+    notes = []
+    assert _points(read_control_points(text, notes=notes)) == UTM_ENZ
+    assert len(notes) == 1 and shown in notes[0] and "point codes, not as sigmas" in notes[0]
+    assert "header line (name,X,Y,Z,sigma)" in notes[0]
 
 
-def test_a_whole_number_code_reads_with_a_header_and_a_sigma_with_a_decimal_point():
+def test_sigmas_with_a_decimal_point_or_a_header_are_sigmas():
+    notes = []
+    text = "A 1 2 3 5.0\nB 1 2 4 0\nC 1 2 5 5e-3\nD 1 2 6 1\n"
+    assert [r.sigma for r in read_control_points(text, notes=notes)] == [5.0, 0.0, 0.005, 1.0]
+    assert [r.sigma for r in read_control_points("A 1 2 3 0\nB 1 2 4 0\n", notes=notes)] == [0.0, 0.0]
+    assert [r.sigma for r in read_control_points("name,x,y,z,sigma\nA,1,2,3,5\n", notes=notes)] == [5.0]
+    assert notes == []
     coded = "Point,Easting,Northing,Elevation,Code\n1,400123.456,5000123.456,101.2,101\n"
-    assert _points(read_control_points(coded)) == [UTM_ENZ[0]]
-    sigma = "name,x,y,z,sigma\nA,1,2,3,5\n"
-    assert _points(read_control_points(sigma)) == [("A", (1.0, 2.0, 3.0), 5.0)]
-    assert _points(read_control_points("A 1 2 3 5.0\nB 1 2 4 0\nC 1 2 5 5e-3\n")) == [
-        ("A", (1.0, 2.0, 3.0), 5.0),
-        ("B", (1.0, 2.0, 4.0), 0.0),
-        ("C", (1.0, 2.0, 5.0), 0.005),
-    ]
+    assert _points(read_control_points(coded, notes=notes)) == [UTM_ENZ[0]] and notes == []
+
+
+def test_whole_numbers_in_a_comma_file_of_whole_coordinates_stay_ambiguous():
+    _fails(read_control_points, "B,12,5,20,30\n", "line 1", "decimal comma")
 
 
 def test_in_a_file_of_point_codes_a_numeric_code_is_a_code_too():
