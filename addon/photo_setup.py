@@ -293,6 +293,16 @@ def import_control_points(context, text, north_first=False, notes=None):
     objects; warnings that did not stop the import go to the list `notes`.
     """
     rows = survey_files.read_control_points(text, north_first, notes)  # raises, naming every bad line
+    weighted = [r.name for r in rows if r.sigma]
+    if weighted and notes is not None:
+        # A control point here is an Empty at a known place, held fixed in the solve: say so rather
+        # than drop the file's standard deviations unseen.
+        notes.append(
+            rpt_(
+                "the sigmas of {n} point(s) ({names}) are not used: control points are held fixed in the "
+                "solve"
+            ).format(n=len(weighted), names=", ".join(weighted[:3]) + (" ..." if len(weighted) > 3 else ""))
+        )
     before = set(control_points_by_name(context.scene))
     placed = _place(context, [(r.name, r.xyz) for r in rows])
     added = [o for name, o in placed.items() if name not in before]

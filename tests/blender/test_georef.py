@@ -68,6 +68,17 @@ def test_a_pnezd_file_of_numeric_point_codes_imports_with_a_warning(api, tmp_pat
     assert "Warning: the values after Z (101, 205) are whole numbers: read as point codes" in out, out
 
 
+def test_sigmas_of_a_survey_file_are_said_to_be_unused(api, tmp_path, capsys):
+    """Control points are held fixed in the add-on: a file's sigmas are reported, not dropped unseen."""
+    path = _csv(tmp_path, ["A 1.0 2.0 3.0 0.02", "B 4.0 5.0 6.0 0", "C 7.0 8.0 9.0 0.05"])
+    assert bpy.ops.resect.import_control_points(filepath=path) == {"FINISHED"}
+    out = capsys.readouterr().out
+    assert "Warning: the sigmas of 2 point(s) (A, C) are not used: control points are held fixed" in out, out
+    path = _csv(tmp_path, ["D 1.0 2.0 3.0", "E 4.0 5.0 6.0 0"])
+    assert bpy.ops.resect.import_control_points(filepath=path) == {"FINISHED"}
+    assert "sigmas" not in capsys.readouterr().out
+
+
 def test_a_file_that_looks_north_first_is_noted(api, tmp_path):
     import importlib
 
