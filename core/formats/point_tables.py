@@ -452,8 +452,8 @@ def _described(fields):
     )
 
 
-# A number written without a decimal point ("101", "0", "1E3").
-_WHOLE = re.compile(r"[+-]?[0-9]+([eE][+]?[0-9]+)?")
+# A number written as digits alone ("101", "0"); repr() of a float never is one ("5.0", "1e+16").
+_WHOLE = re.compile(r"[+-]?[0-9]+")
 
 
 def _whole_codes(rows):

@@ -590,7 +590,7 @@ def test_a_decimal_comma_anywhere_names_its_line(good, bad_at):
     [
         ("1,400123.456,5000123.456,101.2,101\n2,400180.5,5000150.0,102.0,205\n", "101, 205"),
         ("1 400123.456 5000123.456 101.2 7\n2 400180.5 5000150.0 102.0 7\n", "(7)"),
-        ("1;400123.456;5000123.456;101.2;1E3\n2;400180.5;5000150.0;102.0;0\n", "1E3, 0"),
+        ("1;400123.456;5000123.456;101.2;12\n2;400180.5;5000150.0;102.0;0\n", "12, 0"),
     ],
 )
 def test_whole_numbers_after_z_without_header_are_point_codes_with_a_note(text, shown):
@@ -604,6 +604,7 @@ def test_sigmas_with_a_decimal_point_or_a_header_are_sigmas():
     notes = []
     text = "A 1 2 3 5.0\nB 1 2 4 0\nC 1 2 5 5e-3\nD 1 2 6 1\n"
     assert [r.sigma for r in read_control_points(text, notes=notes)] == [5.0, 0.0, 0.005, 1.0]
+    assert [r.sigma for r in read_control_points("A 1 2 3 1e+16\n", notes=notes)] == [1e16]  # repr()
     assert [r.sigma for r in read_control_points("A 1 2 3 0\nB 1 2 4 0\n", notes=notes)] == [0.0, 0.0]
     assert [r.sigma for r in read_control_points("name,x,y,z,sigma\nA,1,2,3,5\n", notes=notes)] == [5.0]
     assert notes == []
