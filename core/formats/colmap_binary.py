@@ -9,13 +9,13 @@ built from whole arrays (``tolist``), one record at a time.
 
 The layout, little-endian, as COLMAP's src/colmap/scene/reconstruction_io.cc writes it:
 
-- cameras.bin: uint64 count; per camera int32 CAMERA_ID, int32 MODEL_ID, uint64 WIDTH, uint64 HEIGHT,
+- cameras.bin: uint64 count; per camera uint32 CAMERA_ID, int32 MODEL_ID, uint64 WIDTH, uint64 HEIGHT,
   float64 PARAMS[] (their number fixed by the model);
-- images.bin: uint64 count; per image int32 IMAGE_ID, float64 QW QX QY QZ TX TY TZ, int32 CAMERA_ID,
+- images.bin: uint64 count; per image uint32 IMAGE_ID, float64 QW QX QY QZ TX TY TZ, uint32 CAMERA_ID,
   NAME ending in a zero byte, uint64 POINTS2D count, then per point float64 X, Y and int64 POINT3D_ID
   (-1: none);
 - points3D.bin: uint64 count; per point uint64 POINT3D_ID, float64 X Y Z, uint8 R G B, float64 ERROR,
-  uint64 track length, then per element int32 IMAGE_ID and int32 POINT2D_IDX.
+  uint64 track length, then per element uint32 IMAGE_ID and uint32 POINT2D_IDX.
 """
 
 import struct
@@ -46,12 +46,12 @@ MODEL_IDS = {
     16: ("EUCM", 6),
     17: ("EQUIRECTANGULAR", 2),
 }
-_CAMERA = struct.Struct("<iiQQ")
-_IMAGE = struct.Struct("<i7di")
+_CAMERA = struct.Struct("<IiQQ")  # COLMAP's ids (camera_t, image_t, point2D_t) are unsigned
+_IMAGE = struct.Struct("<I7dI")
 _POINT = struct.Struct("<Q3d3Bd")
 _COUNT = struct.Struct("<Q")
 _POINT2D = np.dtype([("x", "<f8"), ("y", "<f8"), ("id", "<i8")])
-_TRACK = np.dtype([("image", "<i4"), ("index", "<i4")])
+_TRACK = np.dtype([("image", "<u4"), ("index", "<u4")])
 MAX_NAME = 4096  # bytes of an image name: a longer one is a damaged file, not a path
 
 
@@ -156,9 +156,9 @@ def point_lines(data, path):
     for k in range(r.count(_POINT.size + _COUNT.size)):
         pid, x, y, z, red, green, blue, error = r.take(_POINT)
         (n,) = r.take(_COUNT)
-        track = r.array(_TRACK, n)  # IMAGE_ID, POINT2D_IDX pairs: as int32 in a row, the TRACK[] fields
+        track = r.array(_TRACK, n)  # IMAGE_ID, POINT2D_IDX pairs: as uint32 in a row, the TRACK[] fields
         fields = [str(pid), x, y, z, str(red), str(green), str(blue), error]
-        fields += map(str, track.view("<i4").tolist())
+        fields += map(str, track.view("<u4").tolist())
         yield k + 1, fields
     r.end()
 

@@ -270,3 +270,28 @@ def test_a_rig_of_two_cameras_gives_each_image_its_own_pose(tmp_path):
     (tmp_path / "rigs.bin").unlink()
     (tmp_path / "frames.bin").unlink()
     assert colmap_text.read(tmp_path)[1] == colmap
+
+
+def test_ids_beyond_two_to_the_31_read_alike_in_both_forms(tmp_path):
+    """COLMAP's camera and image ids are unsigned 32-bit: 3e9 is camera 3000000000, not a negative."""
+    rec = pycolmap.Reconstruction()
+    camera = pycolmap.Camera(
+        camera_id=3_000_000_000, model="SIMPLE_PINHOLE", width=640, height=480, params=[500, 320, 240]
+    )
+    rec.add_camera_with_trivial_rig(camera)
+    image = pycolmap.Image(
+        name="a.jpg", keypoints=[[1.0, 2.0], [3.0, 4.0]], camera_id=3_000_000_000, image_id=4_000_000_000
+    )
+    rec.add_image_with_trivial_frame(image, pycolmap.Rigid3d())
+    track = pycolmap.Track()
+    track.add_element(4_000_000_000, 1)
+    rec.add_point3D([0.0, 0.0, 1.0], track)
+    read = {}
+    for form, write in (("bin", rec.write_binary), ("txt", rec.write_text)):
+        (tmp_path / form).mkdir()
+        write(str(tmp_path / form))
+        read[form] = colmap_text.read(tmp_path / form)
+    assert read["bin"] == read["txt"]
+    block, _ = read["bin"]
+    assert [lens["name"] for lens in block["lenses"]] == ["camera 3000000000"]
+    assert block["photos"][0]["points"] == [{"name": "P1", "image": [3.0, 4.0]}]
