@@ -121,8 +121,8 @@ def read_model(path, image_folder=""):
         if not all(v == round(v) and v <= largest for v in (width, height)):
             raise ResectionError(
                 rpt_(
-                    "{lens}: the image size {width:g} x {height:g} of cameras.txt is not one Blender can "
-                    "show: whole pixels, at most {largest} a side"
+                    "{lens}: the image size {width:g} x {height:g} of the model's cameras is not one "
+                    "Blender can show: whole pixels, at most {largest} a side"
                 ).format(lens=ln["name"], width=width, height=height, largest=largest)
             )
         try:  # the lens Blender would need (with the default 36 mm sensor, fit AUTO)
@@ -155,7 +155,7 @@ def read_model(path, image_folder=""):
         model.notes.append(
             rpt_(
                 "{n} photo file(s) not found ({names}): their photo matches show a blank image of the "
-                "size in cameras.txt; load the photo in the Image Editor (Image > Replace) to see it"
+                "size of the model's camera; load the photo in the Image Editor (Image > Replace) to see it"
             ).format(n=len(missing), names=_shown(missing))
         )
     unused = sorted(set(colmap["photos"]) - {p["name"] for p in photos})
