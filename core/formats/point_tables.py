@@ -489,7 +489,8 @@ def read_control_points(text, north_first=False, notes=None):
     coded = header is None and any(_described(_trim(f, 4)) for _, f in parsed)
     codes = [] if header is not None or coded else _whole_codes([_trim(f, 4) for _, f in parsed])
     if codes and notes is not None:
-        shown = ", ".join(dict.fromkeys(codes[:MAX_LISTED]))
+        distinct = list(dict.fromkeys(codes))
+        shown = ", ".join(distinct[:MAX_LISTED]) + (", ..." if len(distinct) > MAX_LISTED else "")
         notes.append(
             f"the values after Z ({shown}) are whole numbers: read as point codes, not as sigmas; if they "
             "are sigmas, add a header line (name,X,Y,Z,sigma) or write them with a decimal point (5.0)"
