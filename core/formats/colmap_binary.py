@@ -2,18 +2,20 @@
 """COLMAP's binary model (cameras.bin, images.bin, points3D.bin), read as the lines of its text model.
 
 COLMAP writes a binary model by default (``sparse/0``). Its records hold what the text model's lines
-hold, field for field, so they are turned into those lines here (every number in ``repr``, which reads
-back to the same float64) and colmap_text.py reads and checks both forms alike.
+hold, field for field, so they are turned into the fields of those lines here (ids and counts as their
+text, every float64 as a Python float: the value its ``repr`` in a text model reads back as) and
+colmap_text.py reads and checks both forms alike. A model holds millions of POINTS2D: their fields are
+built from whole arrays (``tolist``), one record at a time.
 
 The layout, little-endian, as COLMAP's src/colmap/scene/reconstruction_io.cc writes it:
 
-- cameras.bin: uint64 count; per camera int32 CAMERA_ID, int32 MODEL_ID, uint64 WIDTH, uint64 HEIGHT,
+- cameras.bin: uint64 count; per camera uint32 CAMERA_ID, int32 MODEL_ID, uint64 WIDTH, uint64 HEIGHT,
   float64 PARAMS[] (their number fixed by the model);
-- images.bin: uint64 count; per image int32 IMAGE_ID, float64 QW QX QY QZ TX TY TZ, int32 CAMERA_ID,
+- images.bin: uint64 count; per image uint32 IMAGE_ID, float64 QW QX QY QZ TX TY TZ, uint32 CAMERA_ID,
   NAME ending in a zero byte, uint64 POINTS2D count, then per point float64 X, Y and int64 POINT3D_ID
   (-1: none);
 - points3D.bin: uint64 count; per point uint64 POINT3D_ID, float64 X Y Z, uint8 R G B, float64 ERROR,
-  uint64 track length, then per element int32 IMAGE_ID and int32 POINT2D_IDX.
+  uint64 track length, then per element uint32 IMAGE_ID and uint32 POINT2D_IDX.
 """
 
 import struct
@@ -36,13 +38,20 @@ MODEL_IDS = {
     9: ("RADIAL_FISHEYE", 5),
     10: ("THIN_PRISM_FISHEYE", 12),
     11: ("RAD_TAN_THIN_PRISM_FISHEYE", 16),
+    # Models of newer COLMAP releases (ids as in pycolmap 4.2.1).
+    12: ("SIMPLE_DIVISION", 4),
+    13: ("DIVISION", 5),
+    14: ("SIMPLE_FISHEYE", 3),
+    15: ("FISHEYE", 4),
+    16: ("EUCM", 6),
+    17: ("EQUIRECTANGULAR", 2),
 }
-_CAMERA = struct.Struct("<iiQQ")
-_IMAGE = struct.Struct("<i7di")
+_CAMERA = struct.Struct("<IiQQ")  # COLMAP's ids (camera_t, image_t, point2D_t) are unsigned
+_IMAGE = struct.Struct("<I7dI")
 _POINT = struct.Struct("<Q3d3Bd")
 _COUNT = struct.Struct("<Q")
 _POINT2D = np.dtype([("x", "<f8"), ("y", "<f8"), ("id", "<i8")])
-_TRACK = np.dtype([("image", "<i4"), ("index", "<i4")])
+_TRACK = np.dtype([("image", "<u4"), ("index", "<u4")])
 MAX_NAME = 4096  # bytes of an image name: a longer one is a damaged file, not a path
 
 
@@ -99,12 +108,8 @@ class _Reader:
             )
 
 
-def _num(v):
-    return repr(float(v))
-
-
 def camera_lines(data, path):
-    """cameras.txt's lines (record number, text) of the bytes of cameras.bin."""
+    """cameras.txt's lines (record number, fields) of the bytes of cameras.bin."""
     r, lines = _Reader(data, path), []
     for k in range(r.count(_CAMERA.size)):
         cam_id, model_id, width, height = r.take(_CAMERA)
@@ -114,14 +119,24 @@ def camera_lines(data, path):
             )
         model, n_params = MODEL_IDS[model_id]
         params = r.doubles(n_params)
-        lines.append((k + 1, " ".join([str(cam_id), model, str(width), str(height), *map(_num, params)])))
+        lines.append((k + 1, [str(cam_id), model, str(width), str(height), *params.tolist()]))
     r.end()
     return lines
 
 
+def _points2d(points):
+    """The fields X, Y, POINT3D_ID, ... of a POINTS2D line, of their records."""
+    fields = [None] * (3 * len(points))
+    fields[0::3] = points["x"].tolist()
+    fields[1::3] = points["y"].tolist()
+    fields[2::3] = map(str, points["id"].tolist())
+    return fields
+
+
 def image_lines(data, path):
-    """images.txt's two lines per image (record number, text) of the bytes of images.bin."""
-    r, lines = _Reader(data, path), []
+    """images.txt's two lines per image (record number, fields) of the bytes of images.bin, one image
+    at a time (the fields of all would take more memory than the file)."""
+    r = _Reader(data, path)
     for k in range(r.count(_IMAGE.size + 1 + _COUNT.size)):
         image_id, *q_t, cam_id = r.take(_IMAGE)
         name = r.name()
@@ -130,24 +145,22 @@ def image_lines(data, path):
             raise ResectionError(f"{path} record {k + 1}: image {image_id} has the name {name!r}")
         (n,) = r.take(_COUNT)
         points = r.array(_POINT2D, n)
-        lines.append((k + 1, " ".join([str(image_id), *map(_num, q_t), str(cam_id), name])))
-        lines.append((k + 1, " ".join(f"{_num(p['x'])} {_num(p['y'])} {int(p['id'])}" for p in points)))
+        yield k + 1, [str(image_id), *q_t, str(cam_id), name]
+        yield k + 1, _points2d(points)
     r.end()
-    return lines
 
 
 def point_lines(data, path):
-    """points3D.txt's lines (record number, text) of the bytes of points3D.bin."""
-    r, lines = _Reader(data, path), []
+    """points3D.txt's lines (record number, fields) of the bytes of points3D.bin, one at a time."""
+    r = _Reader(data, path)
     for k in range(r.count(_POINT.size + _COUNT.size)):
         pid, x, y, z, red, green, blue, error = r.take(_POINT)
         (n,) = r.take(_COUNT)
-        track = r.array(_TRACK, n)
-        fields = [str(pid), _num(x), _num(y), _num(z), str(red), str(green), str(blue), _num(error)]
-        fields += [f"{int(t['image'])} {int(t['index'])}" for t in track]
-        lines.append((k + 1, " ".join(fields)))
+        track = r.array(_TRACK, n)  # IMAGE_ID, POINT2D_IDX pairs: as uint32 in a row, the TRACK[] fields
+        fields = [str(pid), x, y, z, str(red), str(green), str(blue), error]
+        fields += map(str, track.view("<u4").tolist())
+        yield k + 1, fields
     r.end()
-    return lines
 
 
 READERS = {"cameras.bin": camera_lines, "images.bin": image_lines, "points3D.bin": point_lines}

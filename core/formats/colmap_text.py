@@ -81,37 +81,45 @@ def _too_large(path):
 
 
 def _lines(path):
-    """(line number, stripped line) of every line but comments; blank lines kept (an image's POINTS2D
-    line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
+    """(line number, fields split at blanks) of every line but comments; blank lines kept (an image's
+    POINTS2D line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
     raw = read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path))
     try:
         text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is no data
     except UnicodeDecodeError:
         raise ResectionError(f"{path} is not UTF-8 text") from None
     lines = ((i + 1, line.strip()) for i, line in enumerate(text.splitlines()))
-    return [(number, line) for number, line in lines if not line.startswith("#")]
+    # Split a line at a time: the fields of all lines of a large model take several times its size.
+    return ((number, line.split()) for number, line in lines if not line.startswith("#"))
 
 
 def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
     """The numbers of fields: finite, at most `limit` in size (validation.MAX_COORDINATE: no camera or
     point of a model is that large, and the solve refuses them)."""
     try:
-        values = [float(f) for f in fields]
+        values = list(map(float, fields))
     except ValueError:
-        raise ResectionError(
-            f"{_where(path, number)}: expected numbers, got {' '.join(fields)[:60]!r}"
-        ) from None
+        bad = next(f for f in fields if not _is_float(f))
+        raise ResectionError(f"{_where(path, number)}: expected numbers, got {bad[:60]!r}") from None
     if count is not None and len(values) != count:
         raise ResectionError(f"{_where(path, number)}: expected {count} numbers, got {len(values)}")
-    if not all(math.isfinite(v) for v in values):
+    if not all(map(math.isfinite, values)):
         raise ResectionError(f"{_where(path, number)}: expected {count or len(values)} finite numbers")
-    huge = [f for f, v in zip(fields, values) if abs(v) > limit]
-    if huge:
+    if values and max(map(abs, values)) > limit:
+        huge = [f for f, v in zip(fields, values) if abs(v) > limit]
         raise ResectionError(
-            f"{_where(path, number)}: the value {huge[0][:30]} is beyond {limit:g}, larger than any camera "
-            "or point of a model: the model is damaged"
+            f"{_where(path, number)}: the value {str(huge[0])[:30]} is beyond {limit:g}, larger than any "
+            "camera or point of a model: the model is damaged"
         )
     return values
+
+
+def _is_float(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _camera(fields, path, number):
@@ -178,7 +186,9 @@ def _model_files(folder, form):
 
 
 def _model_lines(path):
-    """The text model's lines of one file, read from the binary file when `path` is one."""
+    """(line or record number, fields) of the text model's lines of one file, or of the records of
+    the binary file when `path` is one (colmap_binary.py: its numbers as the floats their text reads
+    as, so both forms go through the one reading and checking below)."""
     if path.suffix != ".bin":
         return _lines(path)
     return colmap_binary.READERS[path.name](
@@ -195,22 +205,18 @@ def read(folder, form=None):
     paths = _model_files(folder, form)
     cameras = {}
     path = paths["cameras.txt"]
-    for number, line in _model_lines(path):
-        if line:
-            cam_id, lens, size = _camera(line.split(), path, number)
+    for number, fields in _model_lines(path):
+        if fields:
+            cam_id, lens, size = _camera(fields, path, number)
             if cam_id in cameras:
                 raise ResectionError(f"{_where(path, number)}: camera {cam_id} twice")
             cameras[cam_id] = (lens, size)
     photos, poses, images = [], {}, {}
     path = paths["images.txt"]
-    lines = _model_lines(path)
-    i = 0
-    while i < len(lines):
-        number, line = lines[i]
-        if not line:
-            i += 1
+    lines = iter(_model_lines(path))
+    for number, fields in lines:
+        if not fields:
             continue
-        fields = line.split()
         if len(fields) < 10:
             raise ResectionError(
                 f"{_where(path, number)}: expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME"
@@ -226,23 +232,22 @@ def read(folder, form=None):
                 f"{_where(path, number)}: image {name} names camera {cam_id}, which "
                 f"{paths['cameras.txt'].name} lacks"
             )
-        points_line = lines[i + 1][1] if i + 1 < len(lines) else ""
-        xs = points_line.split()
+        # The POINTS2D line; a file may end without the last image's (empty) one.
+        points_number, xs = next(lines, (number + 1, []))
         if len(xs) % 3:
             raise ResectionError(
-                f"{_where(path, lines[i + 1][0])}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
+                f"{_where(path, points_number)}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
                 f"has two lines, the second its POINTS2D (empty when it has none): is that of image {name} "
                 "missing?"
             )
-        points, seen = [], set()
-        images[fields[0]] = (name, xs[2::3])  # the POINT3D_ID of each POINT2D, for the tracks
-        for k in range(0, len(xs), 3):
-            pid = xs[k + 2]
-            if pid == "-1" or pid in seen:
-                continue
-            seen.add(pid)
-            u, v = _floats(xs[k : k + 2], path, lines[i + 1][0], 2)
-            points.append({"name": f"P{pid}", "image": [u, v]})
+        ids = xs[2::3]  # the POINT3D_ID of each POINT2D, for the tracks
+        images[fields[0]] = (name, ids)
+        # The first POINT2D of each 3D point is its pick (read backwards, the first one is kept).
+        first = dict(zip(reversed(ids), range(len(ids) - 1, -1, -1)))
+        first.pop("-1", None)
+        picked = sorted(first.values())
+        uv = _floats([xs[3 * k + j] for k in picked for j in (0, 1)], path, points_number)
+        points = [{"name": f"P{ids[k]}", "image": uv[2 * n : 2 * n + 2]} for n, k in enumerate(picked)]
         lens, size = cameras[cam_id]
         if points:
             photos.append(
@@ -257,12 +262,10 @@ def read(folder, form=None):
         r_cv = matrix_from_quaternion(q_t[:4])
         rotation = r_cv.T @ FLIP  # cam_to_world: R_cv = FLIP R^T
         poses[name] = {"position": (-r_cv.T @ np.array(q_t[4:])).tolist(), "rotation": rotation.tolist()}
-        i += 2
     points = {}
     path = paths["points3D.txt"]
-    for number, line in _model_lines(path):
-        if line:
-            fields = line.split()
+    for number, fields in _model_lines(path):
+        if fields:
             if len(fields) < 8 or len(fields) % 2:
                 raise ResectionError(
                     f"{_where(path, number)}: expected POINT3D_ID X Y Z R G B ERROR and TRACK[] pairs"

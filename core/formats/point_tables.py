@@ -89,6 +89,10 @@ _ALIASES = {
         "level",
         "hgt",
         "ht",
+        "orthometric_height",
+        "ortho_height",
+        "ellipsoidal_height",
+        "ellipsoid_height",
     },
     "sigma": {"sigma", "std", "stdev", "stddev", "std_dev", "sd", "accuracy", "acc", "precision"},
     "u": {"u", "px", "pixel_x", "image_x", "im_x", "col", "column"},
@@ -448,9 +452,27 @@ def _described(fields):
     )
 
 
+# A number written as digits alone ("101", "0"); repr() of a float never is one ("5.0", "1e+16").
+_WHOLE = re.compile(r"[+-]?[0-9]+")
+
+
+def _whole_codes(rows):
+    """The fifth values of lines without header (name, X, Y, Z and one more) when they are all whole
+    numbers, not all zero: Civil 3D's, Carlson's and TBC's numeric point codes (101, 7). A sigma
+    is written with a decimal point (0.02); a whole one would be 1 m or more, or in mm. Else []."""
+    fifths = [f[4][0].strip() for f in rows if len(f) == 5 and f[4][0].strip()]
+    if fifths and all(_WHOLE.fullmatch(t) for t in fifths) and any(float(t) != 0.0 for t in fifths):
+        return fifths
+    return []
+
+
 def read_control_points(text, north_first=False, notes=None):
     """The control points of a CSV or whitespace table: name, X, Y, Z and an optional sigma or
     description; ``north_first``: name, N, E, Z (a header's bare X is then the northing).
+
+    Without a header the fifth column is read as a whole: point codes or remarks when a line has
+    text there, or when all its values are whole numbers (101, 7: then with a note, since a sigma of
+    such values would be 1 m or more, or in mm), else sigmas.
 
     Returns a list of :class:`ControlPointRow` in file order, ``xyz`` always (east, north, height).
     Raises one :class:`ResectionError` listing every malformed line (with its number), duplicate
@@ -462,13 +484,26 @@ def read_control_points(text, north_first=False, notes=None):
         text, what, set(_CONTROL_5) | {"description"}, expected, north_first
     )
     positional = _CONTROL_5 if not north_first else ("name", "y", "x", "z", "sigma")
+    # One column means one thing: once a line without header has a point code or remark after Z,
+    # the fifth value of every line is one, numbers too ("101"), not a sigma.
+    coded = header is None and any(_described(_trim(f, 4)) for _, f in parsed)
+    codes = [] if header is not None or coded else _whole_codes([_trim(f, 4) for _, f in parsed])
+    if codes and notes is not None:
+        distinct = list(dict.fromkeys(codes))
+        shown = ", ".join(distinct[:MAX_LISTED]) + (", ..." if len(distinct) > MAX_LISTED else "")
+        notes.append(
+            f"the values after Z ({shown}) are whole numbers: read as point codes, not as sigmas; if they "
+            "are sigmas, add a header line (name,X,Y,Z,sigma) or write them with a decimal point (5.0)"
+        )
     rows = []
     for number, fields in parsed:
         here = []
         try:
             if header is None:
                 fields = _trim(fields, 4)
-                if _described(fields):
+                if _described(fields) or (
+                    coded and len(fields) >= 5 and all(numeric_like(t) for t, _ in fields[1:4])
+                ):
                     fields = fields[:4] + [(" ".join(t for t, _ in fields[4:]), False)]
                     columns = positional[:4] + ("description",)
                 elif len(fields) < 4:
@@ -488,6 +523,8 @@ def read_control_points(text, north_first=False, notes=None):
                         "instead of name, X, Y, Z, sigma; write decimals with a point, or add a header "
                         "line (name,X,Y,Z,sigma)"
                     )
+                elif len(fields) == 5 and codes:
+                    columns = positional[:4] + ("description",)
                 else:
                     columns = positional[: len(fields)]
             else:

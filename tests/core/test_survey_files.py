@@ -580,3 +580,57 @@ def test_a_decimal_comma_anywhere_names_its_line(good, bad_at):
     a, b = good[bad_at]
     lines[bad_at] = f"P{bad_at};{a},{b};1;2"
     _fails(read_control_points, "\n".join(lines), f"line {bad_at + 1}: X '{a},{b}'", "decimal point")
+
+
+# Civil 3D, Carlson and TBC write numeric point codes (101, 7) as often as text ones: without a
+# header a column of whole numbers after Z is read as codes, with a note (a sigma of 101 m would
+# weigh the point down to nothing without a word; sigmas are written with a decimal point).
+@pytest.mark.parametrize(
+    "text, shown",
+    [
+        ("1,400123.456,5000123.456,101.2,101\n2,400180.5,5000150.0,102.0,205\n", "101, 205"),
+        ("1 400123.456 5000123.456 101.2 7\n2 400180.5 5000150.0 102.0 7\n", "(7)"),
+        ("1;400123.456;5000123.456;101.2;12\n2;400180.5;5000150.0;102.0;0\n", "12, 0"),
+    ],
+)
+def test_whole_numbers_after_z_without_header_are_point_codes_with_a_note(text, shown):
+    notes = []
+    assert _points(read_control_points(text, notes=notes)) == UTM_ENZ
+    assert len(notes) == 1 and shown in notes[0] and "point codes, not as sigmas" in notes[0]
+    assert "header line (name,X,Y,Z,sigma)" in notes[0]
+
+
+def test_sigmas_with_a_decimal_point_or_a_header_are_sigmas():
+    notes = []
+    text = "A 1 2 3 5.0\nB 1 2 4 0\nC 1 2 5 5e-3\nD 1 2 6 1\n"
+    assert [r.sigma for r in read_control_points(text, notes=notes)] == [5.0, 0.0, 0.005, 1.0]
+    assert [r.sigma for r in read_control_points("A 1 2 3 1e+16\n", notes=notes)] == [1e16]  # repr()
+    assert [r.sigma for r in read_control_points("A 1 2 3 0\nB 1 2 4 0\n", notes=notes)] == [0.0, 0.0]
+    assert [r.sigma for r in read_control_points("name,x,y,z,sigma\nA,1,2,3,5\n", notes=notes)] == [5.0]
+    assert notes == []
+    coded = "Point,Easting,Northing,Elevation,Code\n1,400123.456,5000123.456,101.2,101\n"
+    assert _points(read_control_points(coded, notes=notes)) == [UTM_ENZ[0]] and notes == []
+
+
+def test_whole_numbers_in_a_comma_file_of_whole_coordinates_stay_ambiguous():
+    _fails(read_control_points, "B,12,5,20,30\n", "line 1", "decimal comma")
+
+
+def test_in_a_file_of_point_codes_a_numeric_code_is_a_code_too():
+    # Line 2's "101" and line 3's "0.5" sit in the code column of this file, not a sigma column.
+    text = (
+        "1,400123.456,5000123.456,101.2,CP\n2,400180.5,5000150.0,102.0,101\n"
+        "3,400190.5,5000160.0,103.0,0.5\n4,400200.5,5000170.0,104.0,12 old nail\n"
+        "5,400210.5,5000180.0,105.0\n"
+    )
+    rows = read_control_points(text)
+    assert [r.sigma for r in rows] == [None] * 5
+    assert [r.xyz[2] for r in rows] == [101.2, 102.0, 103.0, 104.0, 105.0]
+    rows = read_control_points(text.replace(",", " "))
+    assert [r.sigma for r in rows] == [None] * 5
+
+
+def test_height_column_names_of_gnss_exports():
+    for name in ("Orthometric Height", "Ellipsoidal Height (m)"):
+        text = f"Point Id,Easting,Northing,{name},Code\n1,400123.456,5000123.456,101.2,GCP\n"
+        assert _points(read_control_points(text)) == [UTM_ENZ[0]]
