@@ -63,8 +63,12 @@ def test_integer_sigma_files_say_how_to_be_read():
         read_control_points("B,12,5,20,30\n")
     (row,) = read_control_points("name,X,Y,Z,sigma\nB,12,5,20,30\n")
     assert row.xyz == (12.0, 5.0, 20.0) and row.sigma == 30.0
-    (row,) = read_control_points("B;12;5;20;30\n")  # semicolons cannot be decimal commas here
-    assert row.sigma == 30.0
+    # Semicolons cannot be decimal commas here; a whole number after Z without a header is a point
+    # code as often as a sigma: read as a code, and the note says how to have it read as a sigma.
+    notes = []
+    (row,) = read_control_points("B;12;5;20;30\n", notes=notes)
+    assert row.xyz == (12.0, 5.0, 20.0) and row.sigma is None
+    assert len(notes) == 1 and "read as point codes" in notes[0] and "name,X,Y,Z,sigma" in notes[0]
 
 
 @pytest.mark.parametrize(
