@@ -276,16 +276,16 @@ class RESECT_OT_project_photo(Reporting, bpy.types.Operator):
             mat, targets, faceless = project(context, cam, context.selected_objects, wm.progress_update)
         finally:
             wm.progress_end()
-        if faceless:
-            self.report(
-                {"WARNING"}, rpt_("Left out (no faces to show the photo on): {}").format(", ".join(faceless))
-            )
         self.report(
             {"INFO"},
             rpt_(
                 "'{mat}' shows the photo on {n} object(s); their own materials are kept in their meshes"
             ).format(mat=mat.name, n=len(targets)),
         )
+        if faceless:  # last: the status bar shows only the last report, and this one must be seen
+            self.report(
+                {"WARNING"}, rpt_("Left out (no faces to show the photo on): {}").format(", ".join(faceless))
+            )
         state.tag_redraw(context)
         return {"FINISHED"}
 

@@ -65,6 +65,18 @@ Phase "imports": Ctrl+S; a click on File in the top bar, N (New), G (General): 5
 (Import), Up (the last entry), Return: 59 fSpy's file browser, the path typed; 60 the fSpy photo
 match, solved; File, M, Up, Up, Return: 61 COLMAP's, the model's cameras.txt typed; 62 its photo
 matches; 63 Ctrl+Z; 64 Ctrl+Shift+Z. Phases are listed in Flow.phases.
+Phase "project_faceless" (after block_again, before imports): Ctrl+S, Ctrl+O and the sample's path,
+Ctrl+Space if its photo had the window; Shift+A over the 3D View, "circle" typed in the Add menu's
+search, Return: a mesh circle (edges, no faces); 65 A selects everything; the sidebar scrolled to
+Project Photo, a click: 66 every mesh with faces shows the photo, the status bar the warning that the
+circle was left out; Ctrl+Page Up to the Scripting workspace, A and Ctrl+C over its Info editor:
+67 the reports copied; Ctrl+Page Down back to Layout.
+Phase "crosswise": New Photo Match with the sample's photo, Ctrl+Space, Shift+Home, Live unticked;
+six points each clicked where the next one is in the photo (68); Solve: 69 the panel warns that the
+residuals are large; Ctrl+S, Ctrl+O and the same path: 70 the warning shown again; 71 Solve again.
+Phase "linked" (after imports): a click on File, L (Link): the file browser, the saved walkthrough's
+Object folder typed, the camera's name typed (72); Return: linked; a click on its row (73); a click
+on its photo and Tab: 74 nothing paired or chosen, the buttons greyed out (their polls read back).
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
@@ -123,6 +135,17 @@ GCP_CRS = "EPSG:32633"
 # The phase imports: the real fSpy project and the COLMAP model run_gui.sh wrote (make_colmap.py).
 FSPY = os.path.join(INPUT, "defaults.fspy")
 COLMAP_MODEL = os.path.join(INPUT, "colmap", "sparse", "0", "cameras.txt")
+# The phase project_faceless: Add > Mesh > Circle (typed in the Add menu's search) is a ring of
+# edges with no faces (its Fill Type is Nothing), selected with the rest for Project Photo.
+FACELESS = "Circle"
+LEFT_OUT = "Left out (no faces to show the photo on): Circle"  # project_photo's warning, in full
+# The phase crosswise: six points of a new photo match each clicked where the next one is in the
+# photo (the last where the first is). No single pair explains the misfit (core/robustness/
+# diagnostics.large_residuals): the camera is not presented as sound.
+CROSSWISE = 6
+# The phase linked: the walkthrough's photo match linked (File > Link) from the file it was saved to.
+LINKED = "house_photo Camera"
+GREYED = ("pair_remove", "pair_auto", "import_pairs", "step_control_point")  # the sidebar's, state.poll_local
 SAVED = os.path.join(OUT, "saved")
 SAVE_NAME = "walkthrough.blend"
 POLL = 0.05  # seconds between two looks at the state
@@ -461,6 +484,14 @@ class Geometry:
         }
 
 
+def fitted():
+    """The photo fills its editor as Shift+Home fits it (to 3 %): the smaller of the two ratios of
+    the region's size to the photo's."""
+    geo = Geometry()
+    fit = min(geo.region.width / geo.size[0], geo.region.height / geo.size[1])
+    return abs(geo.space.zoom[0] - fit) < 0.03 * fit
+
+
 def view3d_state():
     areas = [a for a in window().screen.areas if a.type == "VIEW_3D"]
     if len(areas) != 1:
@@ -488,6 +519,50 @@ def panel_lines(text, region):
     # Tab strip, panel and box margins, the icon column: what is left for the text of a label.
     room = region.width - 3.5 * unit
     return {"lines": lines, "widths": [blf.dimensions(0, line)[0] for line in lines], "room": room}
+
+
+class PanelReader:
+    """A stand-in for UILayout that keeps what a panel's draw() labels say ([text, icon]): the panel
+    read back as it would be drawn now (Blender shows no drawn label to Python)."""
+
+    def __init__(self, log):
+        self.log = log
+
+    def label(self, text="", icon="NONE", **_):
+        self.log.append([text, icon])
+
+    def __getattr__(self, name):  # row, column, box, operator, prop, template_list, separator ...
+        return lambda *_, **__: PanelReader(self.log)
+
+
+def panel_messages(area_type="IMAGE_EDITOR"):
+    """The messages of the Photo Match panel in the sidebar of the editor `area_type`, each as
+    [icon, text]: ui.wrapped draws one over several labels, the icon on the first, BLANK1 after."""
+    from types import SimpleNamespace
+
+    area = find_area(area_type)
+    log = []
+    with bpy.context.temp_override(window=window(), area=area, region=find_region(area, "UI")):
+        _addon("ui").PhotoMatchPanel.draw(SimpleNamespace(layout=PanelReader(log)), bpy.context)
+    messages = []
+    for text, icon in log:
+        if icon == "BLANK1" and messages:
+            messages[-1][1] += " " + text
+        else:
+            messages.append([icon, text])
+    return messages
+
+
+def status_bar_box():
+    """(left, top, right, bottom) on the screen of the status bar: the strip below the screen's areas
+    (a global area, not one of them), where the last report is shown."""
+    win = window()
+    return [0, screen_height() - min(a.y for a in win.screen.areas), win.width, screen_height()]
+
+
+def theme_rgb(space, name):
+    """A theme colour (0..255 RGB) of an editor's theme, e.g. ("info", "info_warning")."""
+    return [round(255 * c) for c in getattr(getattr(bpy.context.preferences.themes[0], space), name)[:3]]
 
 
 def text_width(text, size):
@@ -1097,7 +1172,10 @@ class Flow:
             self.draw_lines,
             self.lines_reopen,
             self.block_again,
+            self.project_faceless,
+            self.crosswise,
             self.imports,
+            self.linked,
         ]
         only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
         if not only:
@@ -1237,6 +1315,9 @@ class Flow:
             if at is not None:
                 return at
             near = self.buttons[key][1] if near is None else near  # moved: look near there first
+            # The mouse off the sidebar: the tooltip of the button it rested on would hide rows.
+            yield from command(f"move {box[0] - 40} {self.buttons[key][1]}")
+            yield 0.3
         shot = shot or f"button-{self.result['probes']}"
         yield from redraw("before finding a button")
         yield from command(f"grab {shot}")
@@ -1416,8 +1497,9 @@ class Flow:
         name = _addon("control_list").next_control_point(bpy.context, photo_camera()).name
         yield from self.pick(shot, name, self.truth[name])
 
-    def pick(self, shot, name, true_pixel, state=None):
-        """A click at `true_pixel` of the photo, where the point `name` that the header names is."""
+    def pick(self, shot, name, true_pixel, state=None, record=True):
+        """A click at `true_pixel` of the photo, where the point `name` that the header names is
+        (record=False: a click put elsewhere on purpose, left out of the picks checked for accuracy)."""
         cam = photo_camera()
         geo = Geometry()
         click = geo.pixel_to_screen(*true_pixel)
@@ -1437,9 +1519,10 @@ class Flow:
 
         picked = yield from wait_until(added, 10.0, f"the click to pair '{name}'")
         check(math.dist(picked, expected) < 0.01, f"'{name}' picked at {picked}, the mouse was at {expected}")
-        self.result.setdefault("picks", []).append(
-            {"name": name, "photo": cam.name, "picked": picked, "true": list(true_pixel)}
-        )
+        if record:
+            self.result.setdefault("picks", []).append(
+                {"name": name, "photo": cam.name, "picked": picked, "true": list(true_pixel)}
+            )
         if shot:
             yield from self.screenshot(
                 shot,
@@ -2143,32 +2226,8 @@ class Flow:
         """A new photo match on the sample's photo; the Draw Lines tool; segments along X, Y and Z
         (keys 1, 2, 3); the origin and a reference distance (the tool's Mode), its length typed;
         Solve.       -> 40-lines-tool, 41-lines-drawn, 42-reference, 43-lines-solved, 44-lines-result"""
-        before = {o.name for o in photo_matches()}
-        if not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
-            yield from self.scroll_sidebar(-200)  # New Photo Match is at the top of the 3D View's panel
-        at = yield from self.button("bpy.ops.resect.new_photo_match()")
-        yield from command(f"click {at[0]} {at[1]}")
-        _, _, spot = yield from self.file_browser_open(PHOTO, "New Photo Match for lines")
-        yield from self.file_browser_accept(
-            spot, "New Photo Match", lambda: {o.name for o in photo_matches()} - before
-        )
-        yield from wait_until(
-            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"], 10.0, "an Image Editor"
-        )
-        yield from redraw("the new Image Editor")
-        cam = photo_camera()
-        check(cam.name not in before and not cam.photo_match.points, f"the new photo match is {cam.name!r}")
-        # The photo given the window (Ctrl+Space), fitted (Shift+Home): the lines drawn at about 1:1.
-        spot = Geometry().spot()
-        yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
-        yield from wait_until(lambda: len(window().screen.areas) == 1, 5.0, "Ctrl+Space to maximize")
-        yield from redraw("maximized")
-        spot = Geometry().spot()
-        zoom = Geometry().space.zoom[0]
-        yield from command(f"key {spot[0]} {spot[1]} shift+Home")
-        yield from wait_until(lambda: Geometry().space.zoom[0] != zoom, 5.0, "Shift+Home to fit the photo")
+        yield from self.another_photo_match("for lines", "tabs-lines-image")
         geo = Geometry()
-        yield from self.click_tab(window(), geo.ui, "tabs-lines-image")
         yield from self.choose_tool(geo.area, LINE_TOOL, active_tool_id)
         yield from self.screenshot("40-lines-tool", "the Draw Lines tool", lines_state, **self.tool_choice)
         # Mode Origin first: a click on the corner (a press there later would grab a line's end).
@@ -2224,6 +2283,37 @@ class Flow:
         )
         yield from self.scroll_sidebar(200)
         yield from self.screenshot("44-lines-result", "the result box", lines_state)
+
+    def another_photo_match(self, what, tabs_shot):
+        """New Photo Match with the sample's photo (its button, the path typed in the file browser);
+        the photo given the window (Ctrl+Space) and fitted (Shift+Home); the Image Editor's Photo
+        Match tab. Returns the new photo match."""
+        before = {o.name for o in photo_matches()}
+        if not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            yield from self.scroll_sidebar(-200)  # New Photo Match is at the top of the 3D View's panel
+        at = yield from self.button("bpy.ops.resect.new_photo_match()")
+        yield from command(f"click {at[0]} {at[1]}")
+        _, _, spot = yield from self.file_browser_open(PHOTO, f"New Photo Match {what}")
+        yield from self.file_browser_accept(
+            spot, "New Photo Match", lambda: {o.name for o in photo_matches()} - before
+        )
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"], 10.0, "an Image Editor"
+        )
+        yield from redraw("the new Image Editor")
+        cam = photo_camera()
+        check(cam.name not in before and not cam.photo_match.points, f"the new photo match is {cam.name!r}")
+        # The photo given the window (Ctrl+Space), fitted (Shift+Home): worked on at about 1:1.
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
+        yield from wait_until(lambda: len(window().screen.areas) == 1, 5.0, "Ctrl+Space to maximize")
+        yield from redraw("maximized")
+        spot = Geometry().spot()
+        yield from command(f"key {spot[0]} {spot[1]} shift+Home")
+        # The zoom that fits the photo (it may have been that already: the same photo shown before).
+        yield from wait_until(fitted, 5.0, "Shift+Home to fit the photo")
+        yield from self.click_tab(window(), Geometry().ui, tabs_shot)
+        return cam
 
     def tool_mode(self, mode):
         """The Draw Lines tool's Mode chosen by a click in the Tool tab of the Image Editor's sidebar:
@@ -2531,6 +2621,173 @@ class Flow:
         yield from wait_until(lambda: params.filename == name, 10.0, f"the file name ({what})")
         return [fx, fy]
 
+    # --- Phase: Project Photo on a selection with a mesh that has no faces -----------------------
+
+    def open_sample_with_a_3d_view(self):
+        """Ctrl+S, Ctrl+O and the sample's path; the screen as it was saved, given back its 3D View
+        (Ctrl+Space over a maximized photo), the Photo Match panel in a sidebar (N when none is)."""
+        if [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            spot = Geometry().spot()
+        else:
+            spot = self.view3d_spot()
+        yield from self.open_file(SAMPLE, spot)
+        if len(window().screen.areas) == 1 and window().screen.areas[0].type == "IMAGE_EDITOR":
+            spot = Geometry().spot()
+            yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
+            yield from wait_until(lambda: len(window().screen.areas) > 1, 5.0, "Ctrl+Space to restore")
+            yield from redraw("the layout back")
+        editors = [a.type for a in window().screen.areas]
+        if "IMAGE_EDITOR" not in editors and not find_area("VIEW_3D").spaces.active.show_region_ui:
+            yield from self.open_sidebar(None)
+
+    def project_faceless(self):
+        """The sample reopened; Add > Mesh > Circle (Shift+A over the 3D View, "circle" typed in the
+        menu's search, Return): edges only; A selects everything; Project Photo: every mesh with
+        faces shows the photo, the circle is left out, and the Info editor (the Scripting workspace,
+        reached by Ctrl+Page Up) lists the warning: A and Ctrl+C there copy it.
+        -> 65-circle-added, 66-faceless-projected, 67-faceless-warning"""
+        yield from self.open_sample_with_a_3d_view()
+        if not photo_camera().photo_match.has_result:  # PR_GUI_PHASES: the sample as shipped
+            yield from self.click_solve("Solve the sample")
+        x, y = self.view3d_spot(0.5, 0.5)
+        before = set(bpy.context.scene.objects.keys())
+        yield from command(f"move {x} {y}")
+        yield 0.3
+        yield from command(f"key {x} {y} shift+a")
+        yield 0.8
+        yield from command("type circle")
+        yield 0.8
+        yield from command("shot 65a-add-menu-search")
+        yield from command(f"key {x} {y} Return")
+        new = yield from wait_until(
+            lambda: sorted(set(bpy.context.scene.objects.keys()) - before), 10.0, "Add > Mesh > Circle"
+        )
+        check(new == [FACELESS], f"the Add menu's search for 'circle' added {new}")
+        yield from command(f"move {x} {y + 20}")
+        yield 0.3
+        yield from command(f"key {x} {y + 20} a")
+        yield from wait_until(
+            lambda: all(o.select_get() for o in bpy.context.scene.objects if o.visible_get()),
+            5.0,
+            "A to select all",
+        )
+        yield from self.screenshot(
+            "65-circle-added",
+            "a circle added, all selected",
+            projection_state,
+            add_at=[x, y],
+            new_objects=new,
+            mesh_counts={
+                o.name: [len(o.data.vertices), len(o.data.edges), len(o.data.polygons)]
+                for o in bpy.context.scene.objects
+                if o.type == "MESH"
+            },
+        )
+        yield from self.scroll_sidebar(200)  # Project Photo is at the bottom of the panel
+        _, ui = self.sidebar()
+        at = yield from self.button("bpy.ops.resect.project_photo()", near=screen_box(window(), ui)[3])
+        with_faces = [o.name for o in bpy.context.scene.objects if o.type == "MESH" and o.data.polygons]
+
+        def projected():
+            objects = bpy.context.scene.objects
+            return all(
+                objects[n].material_slots
+                and all(
+                    s.material and s.material.name.startswith("Photo of") for s in objects[n].material_slots
+                )
+                for n in with_faces
+            )
+
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(projected, 60.0, "Project Photo with the circle selected")
+        yield 1.0  # the reports in the status bar
+        yield from self.screenshot(
+            "66-faceless-projected",
+            "projected, the circle left out",
+            projection_state,
+            project_click=at,
+            status_bar=status_bar_box(),
+            report_colours={k: theme_rgb("info", f"info_{k}") for k in ("warning", "info", "error")},
+        )
+        # The Info editor of the Scripting workspace lists this session's reports: Ctrl+Page Up goes
+        # from the first workspace tab (Layout) round to the last (Scripting), Ctrl+Page Down back.
+        here = window().workspace.name
+        cx, cy = window().width // 2, screen_height() // 2
+        yield from command(f"key {cx} {cy} ctrl+Page_Up")
+        yield from wait_until(
+            lambda: window().workspace.name == "Scripting", 10.0, f"Ctrl+Page Up from {here} to Scripting"
+        )
+        yield from redraw("the Scripting workspace")
+        info = find_area("INFO")
+        ix, iy = [round(v) for v in to_screen(window(), find_region(info, "WINDOW"), info.width // 2, 20)]
+        yield from command(f"move {ix} {iy}")
+        yield 0.3
+        yield from command(f"key {ix} {iy} a")  # every report selected
+        yield 0.3
+        at_info, probes = yield from self.probe([(ix, iy)], lambda t: LEFT_OUT in t, confirm=False)
+        check(at_info is not None, f"Ctrl+C in the Info editor copied no '{LEFT_OUT}': {probes}")
+        copied = bpy.context.window_manager.clipboard
+        yield from redraw("the reports selected")
+        yield from self.screenshot(
+            "67-faceless-warning",
+            "the warning in the Info editor",
+            scene_state,
+            reports=copied.splitlines(),
+            workspace=window().workspace.name,
+            info_at=[ix, iy],
+        )
+        yield from command(f"key {cx} {cy} ctrl+Page_Down")
+        yield from wait_until(lambda: window().workspace.name == here, 10.0, f"Ctrl+Page Down back to {here}")
+        yield from redraw(f"back in {here}")
+
+    # --- Phase: pairs picked crosswise, the large-residual warning, saved and reopened -------------
+
+    def crosswise(self):
+        """A new photo match on the sample's photo, Live unticked; six points each clicked where the
+        next one is in the photo; Solve: the panel warns that the residuals are large; Ctrl+S and
+        Ctrl+O: the warning shown again; Solve again: the same warning.
+        -> 68-crosswise-picked, 69-crosswise-solved, 70-crosswise-reopened, 71-crosswise-solved-again"""
+        yield from self.scroll_sidebar(-200)  # New Photo Match at the top of the panel
+        cam = yield from self.another_photo_match("to pick crosswise", "tabs-crosswise-image")
+        solve = yield from self.button("bpy.ops.resect.solve()")
+        live = yield from self.find_prop("photo_match.live_solve", 0.6, near=solve[1])
+        yield from command(f"click {live[0]} {live[1]}")
+        yield from wait_until(lambda: not photo_camera().photo_match.live_solve, 5.0, "the Live toggle")
+        names = sorted(self.truth)[:CROSSWISE]  # the tool's "next" order: the unpaired points by name
+        for i, name in enumerate(names):
+            shown = _addon("control_list").next_control_point(bpy.context, photo_camera()).name
+            check(shown == name, f"the header names {shown!r}, not {name!r}")
+            yield from self.pick(None, name, self.truth[names[(i + 1) % len(names)]], record=False)
+        yield from self.screenshot(
+            "68-crosswise-picked", "picked crosswise", crosswise=names, messages=panel_messages()
+        )
+        self.large_camera = cam.name
+        yield from self.click_solve("Solve the crosswise pairs")
+        _, ui = self.sidebar()
+        result = json.loads(photo_camera().photo_match.result_json)
+        yield from self.screenshot(
+            "69-crosswise-solved",
+            "the large-residual warning",
+            solve_click=solve,
+            messages=panel_messages(),
+            warning_lines=[panel_lines(_addon("ui").px_words(w), ui) for w in result["warnings"]],
+        )
+        saved = editor_state()
+        yield from self.open_file(bpy.data.filepath, Geometry().spot())
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"] and photo_matches(),
+            10.0,
+            "the photo's editor reopened",
+        )
+        yield from self.screenshot(
+            "70-crosswise-reopened", "reopened", saved=saved, messages=panel_messages(), loads=_loads["n"]
+        )
+        yield from self.scroll_sidebar(-200)
+        again = yield from self.click_solve("Solve the crosswise pairs after reopening")
+        yield from self.screenshot(
+            "71-crosswise-solved-again", "solved again", solve_click=again, messages=panel_messages()
+        )
+
     # --- Phase: File > New, then File > Import of an fSpy project and of a COLMAP model -----------
 
     def imports(self):
@@ -2590,6 +2847,75 @@ class Flow:
         yield from wait_until(lambda: len(photo_matches()) > 1, 10.0, "Ctrl+Shift+Z to redo it")
         yield from redraw("redone")
         yield from self.screenshot("64-colmap-redone", "the import redone", colmap_state, keys_at=[x, y])
+
+    # --- Phase: a photo match linked from a library ------------------------------------------------
+
+    def linked(self):
+        """File > Link (a click on File, L), the saved walkthrough's Object folder typed in the file
+        browser and the camera's name typed, Return: its photo match linked into the new file; a
+        click on its row shows its photo; a click on the photo and Tab pair and choose nothing: what
+        would change it is greyed out, for the reason its poll gives.
+        -> 72-link-browser, 73-linked, 74-linked-greyed"""
+        menu = yield from self.file_menu(["l"])
+        win, area = yield from wait_until(file_browser, 10.0, "File > Link's file browser")
+        operator = area.spaces.active.active_operator.bl_idname
+        check(operator == "WM_OT_link", f"File, L opened {operator}, not File > Link")
+        folder = os.path.join(SAVED, SAVE_NAME, "Object")
+        name_at = yield from self.file_browser_save(folder, LINKED, "File > Link", fb=(win, area))
+        yield from redraw("the camera's name typed")
+        yield from self.screenshot(
+            "72-link-browser", "File > Link", scene_state, menu=menu, operator=operator, folder=folder
+        )
+
+        def linked_in():
+            obj = bpy.context.scene.objects.get(LINKED)
+            return obj is not None and obj.library is not None
+
+        yield from self.file_browser_accept(name_at, "File > Link", linked_in)
+        yield from redraw("linked")
+        # The Image Editor (empty since the COLMAP import's undo) was at its Tool tab.
+        ui = find_region(find_area("IMAGE_EDITOR"), "UI")
+        yield from self.click_tab(window(), ui, "tabs-linked-image")
+        yield from self.show_photo(LINKED, None)
+        cam = photo_camera()
+        yield from self.screenshot(
+            "73-linked",
+            "the linked photo match shown",
+            library=cam.library.name if cam.library else None,
+            linked_note=_addon("state").linked_note(cam),
+            polls=self.greyed_polls(),
+        )
+        # Real input on it: a click on the photo (the picking tool) and Tab (the next point).
+        before = editor_state()
+        geo = Geometry()
+        x0, y0, x1, y1 = geo.visible()
+        click = [round(v) for v in to_screen(window(), geo.region, (x0 + x1) / 2, (y0 + y1) / 2)]
+        yield from command(f"move {click[0]} {click[1]}")
+        yield 0.3
+        yield from command(f"click {click[0]} {click[1]}")
+        yield from command(f"key {click[0]} {click[1]} Tab")
+        yield 1.5  # what would have happened has
+        yield from self.screenshot(
+            "74-linked-greyed",
+            "nothing changed",
+            before=before,
+            click=click,
+            linked_note=_addon("state").linked_note(photo_camera()),
+            polls=self.greyed_polls(),
+        )
+
+    def greyed_polls(self):
+        """The polls of the buttons and the picking tool that would change the active photo match, read
+        where they are drawn: the Image Editor's sidebar and its photo."""
+        geo = Geometry()
+        polls = {}
+        with bpy.context.temp_override(window=window(), area=geo.area, region=geo.ui):
+            for name in GREYED:
+                polls[name] = getattr(bpy.ops.resect, name).poll()
+        with bpy.context.temp_override(window=window(), area=geo.area, region=geo.region):
+            polls["pick_point"] = bpy.ops.resect.pick_point.poll()
+            polls["solve"] = bpy.ops.resect.solve.poll()
+        return polls
 
     def file_menu(self, keys):
         """A click on File in the top bar (found in a screenshot of the strip above the screen's

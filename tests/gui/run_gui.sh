@@ -141,7 +141,7 @@ while :; do
         click) xdotool mousemove "$a" "$b" click 1 ;;
         move) xdotool mousemove "$a" "$b" ;;
         key) xdotool mousemove "$a" "$b" key "$c" ;;
-        type) xdotool type --delay 12 "$a" ;;
+        type) xdotool type --delay 12 "$a${b:+ $b}${c:+ $c}" ;;  # the rest of the line: words too
         drag) # drag X1 Y1 "X2 Y2": onto the point, press, move there in 20 steps of 0.15 s, release;
             # halfway the mouse rests 3 s, as a user looking at the camera (a slow solve can then end
             # before the next events: Blender handles all queued events in one go, timers after them)

@@ -100,9 +100,23 @@ STEPS = [
     "62-colmap-imported",
     "63-colmap-undone",
     "64-colmap-redone",
+    # Phase "project_faceless" (runs after block_again, before imports): a mesh without faces selected.
+    "65-circle-added",
+    "66-faceless-projected",
+    "67-faceless-warning",
+    # Phase "crosswise" (after project_faceless): pairs picked crosswise, saved and reopened.
+    "68-crosswise-picked",
+    "69-crosswise-solved",
+    "70-crosswise-reopened",
+    "71-crosswise-solved-again",
+    # Phase "linked" (after imports): the walkthrough's photo match linked from its file.
+    "72-link-browser",
+    "73-linked",
+    "74-linked-greyed",
 ]
-# The order they are taken in (bake_texture's come between project_photo's and draw_lines').
-RUN_ORDER = STEPS[:39] + STEPS[44:47] + STEPS[39:44] + STEPS[47:]
+# The order they are taken in (bake_texture's come between project_photo's and draw_lines';
+# project_faceless' and crosswise's between block_again's and imports'; linked's last).
+RUN_ORDER = STEPS[:39] + STEPS[44:47] + STEPS[39:44] + STEPS[47:57] + STEPS[64:71] + STEPS[57:64] + STEPS[71:]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
 TIMEOUT = 1200  # seconds, a safety net only; a run takes 5-7 min after the chroot is built (once)
 TOOL = "photo_resection.pick_points"
@@ -931,6 +945,116 @@ def test_measure_tie_points_places_a_new_tie_point_with_the_cameras_held(run):
     assert undone["cameras"] == before["cameras"]
 
 
+# --- Phase "project_faceless": Project Photo with a mesh of edges only among the selection -----------
+
+FACELESS = "Circle"  # driver.FACELESS: Add > Mesh > Circle, its Fill Type Nothing
+LEFT_OUT = "Left out (no faces to show the photo on): Circle"  # project_photo's warning, in full
+
+
+def _warm(image, box):
+    """Pixels of a warning's yellow (the status bar's warning icon) in a box of a screenshot; the
+    icon of an INFO report is blue, an ERROR's red."""
+    b, g, r = (_crop(image, box)[..., k].astype(int) for k in range(3))
+    return int(((r - b > 80) & (g - b > 40) & (r > 150)).sum())
+
+
+def test_add_mesh_circle_from_the_add_menus_search_gives_a_mesh_without_faces(run):
+    state = run["states"]["65-circle-added"]
+    assert state["new_objects"] == [FACELESS] and state["last_operator"] == "OBJECT_OT_select_all"
+    assert state["mesh_counts"][FACELESS] == [32, 32, 0]  # the circle's defaults: a ring of edges
+    assert state["slots"][FACELESS] == []
+    # A selected everything: the circle and the house's meshes with faces.
+    assert set(state["mesh_counts"]) <= set(state["selected"])
+    assert sum(1 for *_, faces in state["mesh_counts"].values() if faces) == 8
+
+
+def test_project_photo_leaves_the_faceless_mesh_out_and_the_user_is_told(run):
+    selected, state, info = (
+        run["states"][s] for s in ("65-circle-added", "66-faceless-projected", "67-faceless-warning")
+    )
+    assert state["last_operator"] == "RESECT_OT_project_photo"
+    material = f"Photo of {state['camera']}"
+    with_faces = [name for name, (*_, faces) in selected["mesh_counts"].items() if faces]
+    for name in with_faces:  # every slot of every mesh with faces shows the photo
+        assert state["slots"][name] and all(s == ["OBJECT", material] for s in state["slots"][name]), name
+    assert state["slots"][FACELESS] == [] and material in state["photo_materials"]
+    # The status bar shows the last report: the warning, with its yellow icon (measured 301 px), not
+    # the INFO on what was projected (a blue icon, seen there while the warning came first).
+    box = state["status_bar"]
+    assert _warm(run["shots"]["66-faceless-projected"], box) > 100
+    assert _warm(run["shots"]["65-circle-added"], box) < 20
+    # The Info editor (Scripting workspace, A and Ctrl+C) lists both reports, the warning last.
+    assert info["workspace"] == "Scripting"
+    assert info["reports"][-1] == LEFT_OUT
+    assert info["reports"][-2] == (
+        f"'{material}' shows the photo on {len(with_faces)} object(s); their own materials are kept in "
+        "their meshes"
+    )
+
+
+# --- Phase "crosswise": pairs picked crosswise, the large-residual warning, saved and reopened -------
+
+LARGE = "the residuals are large (RMS "  # core/robustness/diagnostics.large_residuals, a pixel photo
+
+
+def _house_pixels():
+    """{name: (u, v)}: where each control point is in the sample's photo (its pairs file)."""
+    import csv
+
+    with open(ROOT / "examples" / "house_points.csv", newline="") as f:
+        return {row["name"]: (float(row["u"]), float(row["v"])) for row in csv.DictReader(f)}
+
+
+def _large(state):
+    warnings = [w for w in state["warnings"] if w.startswith(LARGE)]
+    assert len(warnings) == 1, state["warnings"]
+    return warnings[0]
+
+
+def test_pairs_picked_crosswise_give_the_large_residual_warning_in_the_panel(run):
+    picked, state = run["states"]["68-crosswise-picked"], run["states"]["69-crosswise-solved"]
+    names, pixels = picked["crosswise"], _house_pixels()
+    assert len(names) == len(picked["pairs"]) == 6 and not picked["has_result"]
+    assert picked["live_solve"] is False  # only Solve solves
+    for i, name in enumerate(names):  # each clicked where the next point is (the last: the first)
+        assert math.dist(_pair(picked, name)["image"], pixels[names[(i + 1) % len(names)]]) <= 2.0, name
+    assert state["last_operator"] == "RESECT_OT_solve" and state["error"] == ""
+    # No single pair explains the misfit: none is held out, and the camera is not presented as sound
+    # (measured RMS 115.7 px, the focal length solved to 1 mm).
+    assert state["held_out"] == [] and all(p["enabled"] for p in state["pairs"])
+    warning = _large(state)
+    assert f"RMS {state['rms']:.3g} px" in warning and state["rms"] > 20.0
+    assert warning.rsplit("(", 1)[1].rstrip(")") in names  # the worst pair named
+    # The panel (its draw() read back) shows it in full under the headline, both with the error icon.
+    assert ["ERROR", warning] in state["messages"]
+    headline = state["messages"][state["messages"].index(["ERROR", warning]) - 1]
+    assert headline[0] == "ERROR" and headline[1].startswith("RMS ") and "6 pairs" in headline[1]
+    assert not any(text.startswith(LARGE) for _, text in picked["messages"])
+    assert all(fits(w) for w in state["warning_lines"]), state["warning_lines"]
+    # The box appears in the sidebar: measured 102738 px changed there.
+    box = state["geometry"]["sidebar_box"]
+    assert changed_in(run, "68-crosswise-picked", "69-crosswise-solved", box) > 30000
+
+
+def test_the_large_residual_warning_is_shown_after_reopening_and_again_after_solving(run):
+    solved, reopened, again = (
+        run["states"][s]
+        for s in ("69-crosswise-solved", "70-crosswise-reopened", "71-crosswise-solved-again")
+    )
+    assert reopened["filepath"] == str(OUT / "input" / "sample.blend")
+    assert reopened["saved"]["filepath"] == reopened["filepath"]
+    assert reopened["camera"] == solved["camera"] and reopened["pairs"] == solved["pairs"]
+    # As saved: the result and its warning, shown by the panel as before.
+    warning = _large(solved)
+    assert reopened["warnings"] == solved["warnings"] and reopened["rms"] == solved["rms"]
+    assert ["ERROR", warning] in reopened["messages"]
+    # Solve again: the same misfit and the same warning (measured the same RMS to 1e-14).
+    assert again["last_operator"] == "RESECT_OT_solve" and again["error"] == ""
+    assert again["rms"] == pytest.approx(solved["rms"], rel=1e-6)
+    assert _large(again) == warning and ["ERROR", warning] in again["messages"]
+    assert again["held_out"] == []
+
+
 # --- Phase "imports": File > New, File > Import of an fSpy project and of a COLMAP model --------------
 
 
@@ -1024,3 +1148,34 @@ def test_file_import_colmap_model_places_each_image_at_its_pose_and_undo_removes
     # Ctrl+Z: only the fSpy photo match left; Ctrl+Shift+Z: the import back.
     assert undone["photo_matches"] == ["defaults Camera"] and undone["ties"] == {}
     assert redone["cameras"] == state["cameras"] and redone["ties"] == state["ties"]
+
+
+# --- Phase "linked": the walkthrough's photo match linked (File > Link) from its file ---------------
+
+
+def test_file_link_brings_the_saved_photo_match_in_from_its_file(run):
+    browser, state = run["states"]["72-link-browser"], run["states"]["73-linked"]
+    assert browser["operator"] == "WM_OT_link" and browser["windows"] == 2
+    assert browser["folder"] == str(OUT / "saved" / "walkthrough.blend" / "Object")
+    # As the first session saved it (the block phase's Ctrl+S kept its last pick): linked, not copied.
+    saved = run["states"]["25-picked-after-reopen"]
+    assert state["camera"] == "house_photo Camera" and state["library"] == "walkthrough.blend"
+    assert state["pairs"] == saved["pairs"] and state["has_result"]
+    assert state["image_shown"] == state["photo"] == PHOTO
+
+
+def test_a_linked_photo_match_greys_out_what_would_change_it_and_says_why(run):
+    shown, state = run["states"]["73-linked"], run["states"]["74-linked-greyed"]
+    note = state["linked_note"]
+    assert note.startswith("the camera 'house_photo Camera' is linked from the library 'walkthrough.blend'")
+    assert "Make Local" in note
+    # The sidebar's Remove, By Name, Import, Previous / Next and the picking tool are greyed out (their
+    # polls set that note as the message, state.poll_local).
+    greyed = ["pair_remove", "pair_auto", "import_pairs", "step_control_point", "pick_point"]
+    assert all(shown["polls"][name] is False for name in greyed), shown["polls"]
+    assert state["polls"] == shown["polls"]
+    # A click on the photo and Tab paired and chose nothing.
+    before = state["before"]
+    assert state["pairs"] == before["pairs"] == shown["pairs"]
+    assert state["next_control"] == before["next_control"]
+    assert state["last_operator"] == before["last_operator"] != "RESECT_OT_pick_point"
