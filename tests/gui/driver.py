@@ -77,6 +77,10 @@ residuals are large; Ctrl+S, Ctrl+O and the same path: 70 the warning shown agai
 Phase "linked" (after imports): a click on File, L (Link): the file browser, the saved walkthrough's
 Object folder typed, the camera's name typed (72); Return: linked; a click on its row (73); a click
 on its photo and Tab: 74 nothing paired or chosen, the buttons greyed out (their polls read back).
+Phase "colmap_binary" (last): File, M, Up, Up, Return: 75 COLMAP's file browser, a binary model's
+cameras.bin typed (pycolmap's own write, tests/data/colmap_binary); Return: 76 its photo matches.
+Phase "north_first" (last): the sidebar's Import (control points), a PNEZD file typed, a click on
+North First in the file browser's options (77); Return: 78 the points read east first.
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
@@ -135,6 +139,12 @@ GCP_CRS = "EPSG:32633"
 # The phase imports: the real fSpy project and the COLMAP model run_gui.sh wrote (make_colmap.py).
 FSPY = os.path.join(INPUT, "defaults.fspy")
 COLMAP_MODEL = os.path.join(INPUT, "colmap", "sparse", "0", "cameras.txt")
+# The phase colmap_binary: pycolmap's binary write of a small model (tests/data/colmap_binary/bin,
+# copied by run_gui.sh): COLMAP's default output, its cameras.bin chosen.
+COLMAP_BINARY = os.path.join(INPUT, "colmap_bin", "cameras.bin")
+# The phase north_first: the control points as a surveyor's PNEZD file (name, N, E, Z, code), written
+# by run_gui.sh from examples/house_points.csv; Import Control Points with North First ticked.
+PNEZD_CSV = os.path.join(INPUT, "control_pnezd.csv")
 # The phase project_faceless: Add > Mesh > Circle (typed in the Add menu's search) is a ring of
 # edges with no faces (its Fill Type is Nothing), selected with the rest for Project Photo.
 FACELESS = "Circle"
@@ -1176,6 +1186,8 @@ class Flow:
             self.crosswise,
             self.imports,
             self.linked,
+            self.colmap_binary,
+            self.north_first,
         ]
         only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
         if not only:
@@ -2916,6 +2928,88 @@ class Flow:
             polls["pick_point"] = bpy.ops.resect.pick_point.poll()
             polls["solve"] = bpy.ops.resect.solve.poll()
         return polls
+
+    # --- Phase: File > Import of a COLMAP binary model --------------------------------------------
+
+    def colmap_binary(self):
+        """File, M, Up, Up, Return: Import COLMAP Model; the binary model's cameras.bin typed; Return:
+        its images as photo matches beside the ones there.
+        -> 75-colmap-binary-browser, 76-colmap-binary-imported"""
+        before = sorted(c.name for c in photo_matches())
+        menu = yield from self.file_menu(["m", "Up", "Up", "Return"])
+        win, area, spot = yield from self.file_browser_open(COLMAP_BINARY, "Import COLMAP Model (binary)")
+        operator = area.spaces.active.active_operator.bl_idname
+        yield from self.screenshot(
+            "75-colmap-binary-browser", "the binary model typed", scene_state, menu=menu, operator=operator
+        )
+        yield from self.file_browser_accept(
+            spot, "Import COLMAP Model (binary)", lambda: len(photo_matches()) > len(before)
+        )
+        yield from redraw("the binary model imported")
+        yield from self.screenshot(
+            "76-colmap-binary-imported", "the binary model imported", colmap_state, before=before
+        )
+
+    # --- Phase: Import Control Points of a PNEZD file with North First ticked ------------------------
+
+    def north_first(self):
+        """The sidebar's Import (control points); a PNEZD file typed; a click on North First in the file
+        browser's options; Return: the points read east first.
+        -> 77-north-first-ticked, 78-north-first-imported"""
+        if not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
+            view = find_area("VIEW_3D")
+            if not view.spaces.active.show_region_ui:  # PR_GUI_PHASES: from the empty scene
+                yield from self.open_sidebar(shot=None)
+        at = yield from self.button("bpy.ops.resect.import_control_points()")
+        yield from command(f"click {at[0]} {at[1]}")
+        win, area, spot = yield from self.file_browser_open(PNEZD_CSV, "Import Control Points (PNEZD)")
+        operator = area.spaces.active.active_operator
+        props = find_region(area, "TOOL_PROPS")
+        check(props.width > 1, "the file browser shows no options region (TOOL_PROPS)")
+        shot = f"north-first-options-{self.result['probes']}"
+        yield from command(f"grab {shot}")
+        # The options hold one checkbox, North First: the pixels of an unticked checkbox's colour.
+        import numpy as np
+
+        left, top, right, bottom = screen_box(win, props)
+        box = read_raw(shot)[top:bottom, left:right]
+        colour = [
+            round(255 * c) for c in bpy.context.preferences.themes[0].user_interface.wcol_option.inner[:3]
+        ]
+        ys, xs = np.nonzero(abs(box - np.array(colour)).max(axis=2) <= 1)
+        check(len(xs) > 20, f"no checkbox in the file browser's options {screen_box(win, props)}")
+        tick_at = [left + int(np.median(xs)), top + int(np.median(ys))]
+        ticked_before = operator.north_first
+        yield from self.click_still(tick_at)
+        yield from wait_until(lambda: operator.north_first, 5.0, "a click on North First")
+        yield from self.screenshot(
+            "77-north-first-ticked",
+            "North First ticked",
+            scene_state,
+            button=at,
+            tick_at=tick_at,
+            ticked_before=ticked_before,
+            operator=operator.bl_idname,
+        )
+        before = set(scene_state()["control_points"])
+        yield from self.file_browser_accept(
+            spot, "Import Control Points (PNEZD)", lambda: set(scene_state()["control_points"]) > before
+        )
+        yield from self.screenshot(
+            "78-north-first-imported",
+            "the PNEZD file imported",
+            lambda: (
+                scene_state()
+                | {
+                    "controls": {
+                        o.name: list(o.matrix_world.translation)
+                        for o in bpy.context.scene.objects
+                        if o.type == "EMPTY" and o.photo_control.is_control
+                    }
+                }
+            ),
+            before=sorted(before),
+        )
 
     def file_menu(self, keys):
         """A click on File in the top bar (found in a screenshot of the strip above the screen's

@@ -68,12 +68,16 @@ image = next(i for i in bpy.data.images if i.packed_file)
 open('$OUT/input/' + bpy.path.basename(image.filepath), 'wb').write(image.packed_file.data)
 " >"$OUT/prepare.log" 2>&1 || { cat "$OUT/prepare.log" >&2; log "extracting the photo failed"; exit 1; }
 cut -d, -f1-4 examples/house_points.csv >"$OUT/input/control_points.csv"
+# The north_first phase's file: the same points as a surveyor's PNEZD file (northing first, a code).
+awk -F, 'NR > 1 { print $1 "," $3 "," $2 "," $4 ",CP" }' examples/house_points.csv >"$OUT/input/control_pnezd.csv"
 cp sample_blend/block.blend "$OUT/input/block.blend"  # the block phase opens it (Ctrl+O)
 cp "$SAMPLE" "$OUT/input/sample.blend"  # the project_photo phase opens it (Ctrl+O)
 # The imports phase's files: the real fSpy project (tests/data/fspy: fSpy's own defaults.fspy) and a
 # COLMAP text model of the block sample's true cameras (tests/gui/make_colmap.py, the core's writer)
 # with the block's photos in COLMAP's layout (colmap/images beside colmap/sparse/0).
 cp tests/data/fspy/defaults.fspy "$OUT/input/defaults.fspy"
+# The colmap_binary phase's model: pycolmap's binary write of tests/data/colmap_binary (no photos).
+rm -rf "$OUT/input/colmap_bin" && cp -r tests/data/colmap_binary/bin "$OUT/input/colmap_bin"
 python3 tests/gui/make_colmap.py "$OUT/input/colmap" >"$OUT/colmap.log" 2>&1 ||
     { cat "$OUT/colmap.log" >&2; log "writing the COLMAP model failed"; exit 1; }
 mkdir -p "$OUT/input/colmap/images"

@@ -113,6 +113,12 @@ STEPS = [
     "72-link-browser",
     "73-linked",
     "74-linked-greyed",
+    # Phase "colmap_binary" (last): File > Import of a COLMAP binary model (pycolmap's write).
+    "75-colmap-binary-browser",
+    "76-colmap-binary-imported",
+    # Phase "north_first" (last): Import Control Points of a PNEZD file, North First ticked.
+    "77-north-first-ticked",
+    "78-north-first-imported",
 ]
 # The order they are taken in (bake_texture's come between project_photo's and draw_lines';
 # project_faceless' and crosswise's between block_again's and imports'; linked's last).
@@ -1148,6 +1154,40 @@ def test_file_import_colmap_model_places_each_image_at_its_pose_and_undo_removes
     # Ctrl+Z: only the fSpy photo match left; Ctrl+Shift+Z: the import back.
     assert undone["photo_matches"] == ["defaults Camera"] and undone["ties"] == {}
     assert redone["cameras"] == state["cameras"] and redone["ties"] == state["ties"]
+
+
+def test_file_import_colmap_binary_model_places_each_image_at_its_pose(run):
+    browser, state = run["states"]["75-colmap-binary-browser"], run["states"]["76-colmap-binary-imported"]
+    assert browser["operator"] == "RESECT_OT_import_colmap"
+    # The same model as pycolmap wrote it in text (tests/data/colmap_binary/make.py), read here.
+    cameras, images, points = _read_colmap(ROOT / "tests" / "data" / "colmap_binary" / "text")
+    ((_, width, height, _),) = cameras.values()
+    new = {c: n for c, n in state["colmap_names"].items() if c not in state["before"]}
+    assert sorted(new.values()) == sorted(images) and len(new) == 4
+    for cam, file_name in new.items():
+        image = images[file_name]
+        m = np.array(state["cameras"][cam])
+        assert np.abs(m[:3, 3] - image["centre"]).max() < 1e-4, cam
+        assert np.abs(m[:3, :3] - image["rotation"]).max() < 1e-5, cam
+        assert state["images"][cam][1] == [width, height]  # no photo file: a blank one of its size
+        assert state["pairs"][cam] == sum(1 for _, _, pid in image["points"] if pid != -1)
+    for xyz in points.values():  # a tie point at each 3D point
+        assert min(math.dist(xyz, t) for t in state["ties"].values()) < 1e-5
+
+
+def test_import_control_points_with_north_first_reads_a_pnezd_file_east_first(run):
+    ticked, state = run["states"]["77-north-first-ticked"], run["states"]["78-north-first-imported"]
+    assert ticked["operator"] == "RESECT_OT_import_control_points" and not ticked["ticked_before"]
+    truth = {}
+    for line in (ROOT / "examples" / "house_points.csv").read_text().splitlines()[1:]:
+        name, x, y, z = line.split(",")[:4]
+        truth[name] = (float(x), float(y), float(z))
+    new = {n: xyz for n, xyz in state["controls"].items() if n not in state["before"]}
+    # Each point once, at its X (east), Y (north), Z: the file's second column was Y.
+    assert len(new) == len(truth)
+    for name, xyz in new.items():
+        base = name.rsplit(".", 1)[0] if name not in truth else name  # Blender's .001 beside an old one
+        assert xyz == pytest.approx(truth[base], abs=1e-5), name
 
 
 # --- Phase "linked": the walkthrough's photo match linked (File > Link) from its file ---------------
