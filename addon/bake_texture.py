@@ -356,14 +356,14 @@ class RESECT_OT_bake_photo_texture(Reporting, bpy.types.Operator):
             image, mat, notes = bake(context, cams, obj, int(self.size), wm.progress_update, self.margin)
         finally:
             wm.progress_end()
-        for note in notes:
-            self.report({"WARNING"}, note)
         self.report(
             {"INFO"},
             rpt_(
                 "Baked {n} photo(s) into '{image}' ({size} px, packed in the .blend), shown by '{mat}'"
             ).format(n=len(cams), image=image.name, size=self.size, mat=mat.name),
         )
+        for note in notes:  # last: the status bar shows only the last report
+            self.report({"WARNING"}, note)
         state.tag_redraw(context)
         return {"FINISHED"}
 

@@ -230,17 +230,12 @@ class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, Impor
         with state.busy(context):
             text = photo_setup.read_survey_file(self.filepath)
             added, moved = photo_setup.import_control_points(context, text, self.north_first, notes)
-        for note in notes:
-            self.report({"WARNING"}, note)
         self.report(
             {"INFO"},
             rpt_("Imported {added} control point(s), moved {moved}").format(
                 added=len(added), moved=len(moved)
             ),
         )
-        note = photo_setup.renamed_note(added)
-        if note:
-            self.report({"WARNING"}, note)
         if not had_origin and georef.ORIGIN in context.scene:
             o = georef.origin(context.scene)
             self.report(
@@ -250,6 +245,10 @@ class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, Impor
                     "float32 locations keep millimetres; results are in the original coordinates"
                 ).format(x=o[0], y=o[1], z=o[2]),
             )
+        # Warnings last: the status bar shows only the last report.
+        for note in [*notes, photo_setup.renamed_note(added)]:
+            if note:
+                self.report({"WARNING"}, note)
         state.tag_redraw(context)
         return {"FINISHED"}
 
@@ -308,8 +307,6 @@ class RESECT_OT_import_colmap(ImportReporting, bpy.types.Operator, ImportHelper)
     def run(self, context):
         model = colmap_import.read_model(self.filepath, self.image_folder)  # every check, no change
         cams, ties, messages = colmap_import.build(context, model, self.refine_lenses)
-        for msg in messages:
-            self.report({"WARNING"}, msg)
         activate(context, cams[0], self.report)
         self.report(
             {"INFO"},
@@ -317,6 +314,8 @@ class RESECT_OT_import_colmap(ImportReporting, bpy.types.Operator, ImportHelper)
                 photos=len(cams), lenses=len(model.lenses), ties=len(ties)
             ),
         )
+        for msg in messages:  # last: the status bar shows only the last report
+            self.report({"WARNING"}, msg)
         state.tag_redraw(context)
         return {"FINISHED"}
 
