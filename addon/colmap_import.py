@@ -21,6 +21,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from ..core import ResectionError
 from ..core.formats import colmap_binary, colmap_text
 from . import camera_model, georef, lens, photo_problem, photo_setup, photo_size, placement, state
+from .reporting import shown_names
 
 # The image NAME in images.txt, kept on the camera: Export Block to COLMAP writes it back.
 COLMAP_NAME = "photo_resection_colmap_name"
@@ -44,10 +45,12 @@ class Model:
 # Newer COLMAP releases write the rigs and frames of a model beside it (the poses stay in images):
 # chosen in the file browser they stand for their folder.
 RIG_FILES = {"rigs.txt": "txt", "frames.txt": "txt", "rigs.bin": "bin", "frames.bin": "bin"}
+# Every file that may be chosen for a model (the import's file browser shows these).
+FILE_NAMES = (*colmap_text.FILES, *colmap_binary.READERS, *RIG_FILES)
 
 
 def _holds_model(folder):
-    names = (*colmap_text.FILES, *colmap_binary.READERS)
+    names = (*colmap_text.FILES, *colmap_binary.READERS)  # a model's own files, not its rigs
     return any((folder / name).is_file() for name in names)
 
 
@@ -156,20 +159,16 @@ def read_model(path, image_folder=""):
             rpt_(
                 "{n} photo file(s) not found ({names}): their photo matches show a blank image of the "
                 "size of the model's camera; load the photo in the Image Editor (Image > Replace) to see it"
-            ).format(n=len(missing), names=_shown(missing))
+            ).format(n=len(missing), names=shown_names(missing))
         )
     unused = sorted(set(colmap["photos"]) - {p["name"] for p in photos})
     if unused:
         model.notes.append(
             rpt_("{n} image(s) see no 3D point and were left out: {names}").format(
-                n=len(unused), names=_shown(unused)
+                n=len(unused), names=shown_names(unused)
             )
         )
     return model
-
-
-def _shown(names, n=3):
-    return ", ".join(names[:n]) + (" ..." if len(names) > n else "")
 
 
 def _photo_image(photo, notes, resized):
@@ -279,7 +278,7 @@ def build(context, model, refine=False):
             rpt_(
                 "{n} photo(s) have another size than cameras.txt says ({names}): their points are "
                 "scaled to the photo at the first solve (refused if its shape differs)"
-            ).format(n=len(resized), names=_shown(resized))
+            ).format(n=len(resized), names=shown_names(resized))
         )
     return cams, list(ties.values()), messages + sorted(lens_notes)
 

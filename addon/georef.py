@@ -15,6 +15,7 @@ from mathutils import Vector
 
 from ..core import ResectionError
 from ..core.validation import MAX_COORDINATE
+from .reporting import shown_names
 
 EXACT = "photo_resection_world"
 ORIGIN = "photo_resection_origin"
@@ -35,7 +36,7 @@ def check_coordinates(named):
     MAX_COORDINATE no local origin keeps them apart in float32 (a wrong column or unit, a typo)."""
     huge = [name for name, xyz in named if any(abs(v) > MAX_COORDINATE for v in xyz)]
     if huge:
-        shown = ", ".join(huge[:3]) + (" ..." if len(huge) > 3 else "")
+        shown = shown_names(huge)
         raise ResectionError(
             rpt_(
                 "{names}: the coordinates are too large (beyond {limit:g}): check the columns and units"

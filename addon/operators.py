@@ -285,11 +285,7 @@ class RESECT_OT_import_colmap(ImportReporting, bpy.types.Operator, ImportHelper)
     bl_label = "Import COLMAP Model"
     bl_options = {"REGISTER", "UNDO"}
 
-    filter_glob: StringProperty(
-        default="cameras.txt;images.txt;points3D.txt;rigs.txt;frames.txt;"
-        "cameras.bin;images.bin;points3D.bin;rigs.bin;frames.bin",
-        options={"HIDDEN"},
-    )
+    filter_glob: StringProperty(default=";".join(colmap_import.FILE_NAMES), options={"HIDDEN"})
     image_folder: StringProperty(
         name="Photos",
         description="The folder of the photos; empty: the images folder beside the model (COLMAP's "

@@ -11,6 +11,7 @@ from mathutils import Vector
 from ..core import ResectionError
 from ..core.formats import survey_files
 from . import exif, georef, photo_size, state
+from .reporting import shown_names
 
 DEFAULT_SENSOR_WIDTH = 36.0
 # The name a control point was given (imported, or passed to add_control_point), exactly: Blender's
@@ -301,7 +302,7 @@ def import_control_points(context, text, north_first=False, notes=None):
             rpt_(
                 "the sigmas of {n} point(s) ({names}) are not used: control points are held fixed in the "
                 "solve"
-            ).format(n=len(weighted), names=", ".join(weighted[:3]) + (" ..." if len(weighted) > 3 else ""))
+            ).format(n=len(weighted), names=shown_names(weighted))
         )
     before = set(control_points_by_name(context.scene))
     placed = _place(context, [(r.name, r.xyz) for r in rows])

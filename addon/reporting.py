@@ -18,6 +18,11 @@ from ..core.formats.survey_files import NOTHING_IMPORTED
 from . import state
 
 
+def shown_names(names, n=3):
+    """The first n names for a message, then " ..." when there are more."""
+    return ", ".join(names[:n]) + (" ..." if len(names) > n else "")
+
+
 class Reporting:
     """Mixin for operators: `execute` runs `run`; a handled exception is reported once and cancels."""
 

@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from ..adjustment.weight_range import MIN_RATIO
+from ..geometry.spread import rms_spread
 from ..robustness.diagnostics import LARGE_RESIDUAL_PX
 from ..validation import name_list
 from .observations import TIE, WEIGHTED
@@ -111,7 +112,7 @@ def _loose_control(block):
         return ""
     known = block.point_kind != TIE
     world = block.point_world[known]
-    spread = float(np.sqrt(np.mean(np.sum((world - world.mean(axis=0)) ** 2, axis=1))))
+    spread = rms_spread(world)
     largest = float(block.point_sigma[weighted].max())
     if not largest > spread / MIN_RATIO:
         return ""

@@ -80,10 +80,15 @@ def _too_large(path):
     )
 
 
+def _bytes(path):
+    """The bytes of one file of a model, at most MAX_MODEL_BYTES."""
+    return read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path))
+
+
 def _lines(path):
     """(line number, fields split at blanks) of every line but comments; blank lines kept (an image's
     POINTS2D line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
-    raw = read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path))
+    raw = _bytes(path)
     try:
         text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is no data
     except UnicodeDecodeError:
@@ -191,9 +196,7 @@ def _model_lines(path):
     as, so both forms go through the one reading and checking below)."""
     if path.suffix != ".bin":
         return _lines(path)
-    return colmap_binary.READERS[path.name](
-        read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path)), path
-    )
+    return colmap_binary.READERS[path.name](_bytes(path), path)
 
 
 def read(folder, form=None):

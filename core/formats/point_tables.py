@@ -486,8 +486,10 @@ def read_control_points(text, north_first=False, notes=None):
     positional = _CONTROL_5 if not north_first else ("name", "y", "x", "z", "sigma")
     # One column means one thing: once a line without header has a point code or remark after Z,
     # the fifth value of every line is one, numbers too ("101"), not a sigma.
-    coded = header is None and any(_described(_trim(f, 4)) for _, f in parsed)
-    codes = [] if header is not None or coded else _whole_codes([_trim(f, 4) for _, f in parsed])
+    if header is None:
+        parsed = [(number, _trim(fields, 4)) for number, fields in parsed]
+    coded = header is None and any(_described(f) for _, f in parsed)
+    codes = [] if header is not None or coded else _whole_codes([f for _, f in parsed])
     if codes and notes is not None:
         distinct = list(dict.fromkeys(codes))
         shown = ", ".join(distinct[:MAX_LISTED]) + (", ..." if len(distinct) > MAX_LISTED else "")
@@ -500,10 +502,8 @@ def read_control_points(text, north_first=False, notes=None):
         here = []
         try:
             if header is None:
-                fields = _trim(fields, 4)
-                if _described(fields) or (
-                    coded and len(fields) >= 5 and all(numeric_like(t) for t, _ in fields[1:4])
-                ):
+                # A described line makes `coded`; in a coded file every line with a fifth value is one.
+                if coded and len(fields) >= 5 and all(numeric_like(t) for t, _ in fields[1:4]):
                     fields = fields[:4] + [(" ".join(t for t, _ in fields[4:]), False)]
                     columns = positional[:4] + ("description",)
                 elif len(fields) < 4:

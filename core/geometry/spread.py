@@ -12,7 +12,7 @@ import numpy as np
 
 
 def rms_spread(xy):
-    """sqrt(sum |x_i - mean(x)|^2 / n) for image points xy of shape (n, 2)."""
+    """sqrt(sum |x_i - mean(x)|^2 / n) for points xy of shape (n, 2) (image) or (n, 3) (world)."""
     # np.add.reduce rather than mean/sum: the same bits, without their per-call overhead.
     centred = xy - np.add.reduce(xy, axis=0) / len(xy)
     return math.sqrt(float(np.add.reduce(centred * centred, axis=None)) / len(xy))

@@ -1123,6 +1123,19 @@ def test_file_import_fspy_gives_a_photo_match_on_fspys_lines_solved(run):
         assert math.degrees(math.acos(min(1.0, cos))) < 0.05, line
 
 
+def _assert_at_colmap_poses(state, new, images, points):
+    """Each new photo match (camera -> image name) at its image's COLMAP pose (float32 in Blender),
+    paired with each 3D point it sees; a tie point at each 3D point."""
+    for cam, file_name in new.items():
+        image = images[file_name]
+        m = np.array(state["cameras"][cam])
+        assert np.abs(m[:3, 3] - image["centre"]).max() < 1e-4, cam
+        assert np.abs(m[:3, :3] - image["rotation"]).max() < 1e-5, cam
+        assert state["pairs"][cam] == sum(1 for _, _, pid in image["points"] if pid != -1)
+    for xyz in points.values():
+        assert min(math.dist(xyz, t) for t in state["ties"].values()) < 1e-5
+
+
 def test_file_import_colmap_model_places_each_image_at_its_pose_and_undo_removes_it(run):
     browser, state, undone, redone = (
         run["states"][s]
@@ -1134,23 +1147,16 @@ def test_file_import_colmap_model_places_each_image_at_its_pose_and_undo_removes
     truth = _block_truth()
     new = {c: n for c, n in state["colmap_names"].items() if n is not None}
     assert sorted(new.values()) == sorted(images) and len(new) == 7
+    _assert_at_colmap_poses(state, new, images, points)
     for cam, file_name in new.items():
-        image = images[file_name]
         m = np.array(state["cameras"][cam])
-        # At COLMAP's pose (float32 in Blender) ...
-        assert np.abs(m[:3, 3] - image["centre"]).max() < 1e-4, cam
-        assert np.abs(m[:3, :3] - image["rotation"]).max() < 1e-5, cam
         # ... which is the block's true camera (what make_colmap.py wrote)
         true = next(t for n, t in truth.true_cameras().items() if truth.photo_name(n) == file_name)
         assert math.dist(m[:3, 3], true["location"]) < 1e-4, cam
         assert state["lenses"][cam] == pytest.approx(truth.LENS_MM, abs=1e-3)
         assert state["lens_groups"][cam] == "COLMAP camera 1"
         assert state["images"][cam] == ["FILE", [640, 480]]  # the photo found in images/
-        assert state["pairs"][cam] == sum(1 for _, _, pid in image["points"] if pid != -1)
-    # A tie point per 3D point, at its position.
     assert len(state["ties"]) == state["ties_placed"] == len(points)
-    for xyz in points.values():
-        assert min(math.dist(xyz, t) for t in state["ties"].values()) < 1e-5
     # Ctrl+Z: only the fSpy photo match left; Ctrl+Shift+Z: the import back.
     assert undone["photo_matches"] == ["defaults Camera"] and undone["ties"] == {}
     assert redone["cameras"] == state["cameras"] and redone["ties"] == state["ties"]
@@ -1164,15 +1170,9 @@ def test_file_import_colmap_binary_model_places_each_image_at_its_pose(run):
     ((_, width, height, _),) = cameras.values()
     new = {c: n for c, n in state["colmap_names"].items() if c not in state["before"]}
     assert sorted(new.values()) == sorted(images) and len(new) == 4
-    for cam, file_name in new.items():
-        image = images[file_name]
-        m = np.array(state["cameras"][cam])
-        assert np.abs(m[:3, 3] - image["centre"]).max() < 1e-4, cam
-        assert np.abs(m[:3, :3] - image["rotation"]).max() < 1e-5, cam
+    _assert_at_colmap_poses(state, new, images, points)
+    for cam in new:
         assert state["images"][cam][1] == [width, height]  # no photo file: a blank one of its size
-        assert state["pairs"][cam] == sum(1 for _, _, pid in image["points"] if pid != -1)
-    for xyz in points.values():  # a tie point at each 3D point
-        assert min(math.dist(xyz, t) for t in state["ties"].values()) < 1e-5
 
 
 def test_import_control_points_with_north_first_reads_a_pnezd_file_east_first(run):
