@@ -18,7 +18,7 @@ from mathutils import Matrix
 
 from ..core import ResectionError
 from ..core.geometry.rotation import opk_from_world_to_image
-from . import camera_model, focal_policy, georef, placement, state
+from . import camera_model, focal_policy, georef, photo_size, placement, state
 
 
 def camera_principal_distance(cam_obj, size):
@@ -61,14 +61,7 @@ def photo_size_px(cam_obj):
         raise ResectionError(
             rpt_("photo match '{}' has no photo: choose one in its panel").format(cam_obj.name)
         )
-    size = state.image_size(image)
-    if size is None:
-        raise ResectionError(
-            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
-                image.name, image.filepath
-            )
-        )
-    return size
+    return photo_size.pixel_size(image)
 
 
 def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False):

@@ -24,6 +24,19 @@ KEY = "photo_resection_photo_size"
 MIN_SIDE = 100
 
 
+def pixel_size(image):
+    """(width, height) in pixels of a photo; ResectionError when it has no pixels (its file missing
+    or moved: Blender gives it the size 0 x 0)."""
+    size = state.image_size(image)
+    if size is None or min(size) <= 0:
+        raise ResectionError(
+            rpt_("the photo '{photo}' has no pixels (is the file '{path}' missing?)").format(
+                photo=image.name, path=image.filepath
+            )
+        )
+    return size
+
+
 def record(cam, size):
     cam[KEY] = [int(size[0]), int(size[1])]
 
@@ -56,11 +69,7 @@ def stale_picks(cam, data):
         return None
     pm = cam.photo_match
     if min(new) <= 0:  # Blender's size of a photo whose file is missing: never a division by zero
-        raise ResectionError(
-            rpt_("the photo '{}' has no pixels (is the file '{}' missing?)").format(
-                pm.image.name, pm.image.filepath
-            )
-        )
+        pixel_size(pm.image)
     if len(pm.points) or len(pm.lines):
         sizes = {"photo": pm.image.name, "width": new[0], "height": new[1], "old_width": old[0]}
         sizes["old_height"] = old[1]

@@ -87,14 +87,7 @@ def _orientation(image):
 def upright_copy(image, orientation, progress=lambda step: None):
     """A new Image of the photo's pixels turned as displayed, packed (PNG, or EXR for a float photo).
     `progress(step)` is called before each of the 3 slow steps (a 12 MP photo takes seconds)."""
-    size = state.image_size(image)
-    if size is None:
-        raise ResectionError(
-            rpt_("the photo '{photo}' has no pixels (is the file '{path}' missing?)").format(
-                photo=image.name, path=image.filepath
-            )
-        )
-    width, height = size
+    width, height = photo_size.pixel_size(image)
     try:
         pixels = np.empty(width * height * 4, dtype=np.float32)
     except MemoryError:
@@ -128,10 +121,9 @@ def upright_copy(image, orientation, progress=lambda step: None):
     return copy
 
 
-def _earlier_copy(image, orientation):
-    """The upright copy another photo match of the same photo already made (one copy a photo), or None."""
-    width, height = state.image_size(image) or (0, 0)
-    size = (height, width) if orientation in exif.QUARTER_TURNED else (width, height)
+def _earlier_copy(image, size):
+    """The upright copy of `size` (width, height) another photo match of the same photo already made
+    (one copy a photo), or None."""
     for other in bpy.data.images:
         if (
             other.get(photo_editor.TURNED_FROM) == image.name
@@ -160,8 +152,9 @@ def turn_upright(context, cam):
     if old is None:
         raise ResectionError(rpt_("photo match '{camera}' has no photo").format(camera=cam.name))
     value, info = _orientation(old)
-    old_size = state.image_size(old)
-    copy = _earlier_copy(old, value)
+    old_size = photo_size.pixel_size(old)
+    (u0, v0), size = turned_point(tuple(pm.principal_point), old_size, value)
+    copy = _earlier_copy(old, size)
     if copy is None:
         wm = context.window_manager
         wm.progress_begin(0, 3)
@@ -169,8 +162,6 @@ def turn_upright(context, cam):
             copy = upright_copy(old, value, wm.progress_update)
         finally:
             wm.progress_end()
-    size = state.image_size(copy)
-    (u0, v0), _ = turned_point(tuple(pm.principal_point), old_size, value)
     for bg in cam.data.background_images:
         if bg.source == "IMAGE" and bg.image == old:
             bg.image, bg.show_background_image = copy, True

@@ -3074,6 +3074,15 @@ class Flow:
         yield from self.open_file(bpy.data.filepath, spot)
         check(_loads["n"] > loads, f"{what}: the file was not read again")
 
+    def save_and_reopen_photo(self, what):
+        """save_and_reopen, then the wait for the reopened file's Image Editor and photo matches."""
+        yield from self.save_and_reopen(what)
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"] and photo_matches(),
+            10.0,
+            f"{what}: the photo's editor reopened",
+        )
+
     # --- Phase: Import Control Points of a PNEZD file with North First ticked ------------------------
 
     def north_first(self):
@@ -3276,12 +3285,7 @@ class Flow:
             info_at=info_at,
         )
         yield from self.back_from_reports(here)
-        yield from self.save_and_reopen("the turned photo's match")
-        yield from wait_until(
-            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"] and photo_matches(),
-            10.0,
-            "the turned photo's editor reopened",
-        )
+        yield from self.save_and_reopen_photo("the turned photo's match")
         yield from self.screenshot(
             "89-turned-reopened",
             "the turned photo's match reopened",
@@ -3320,12 +3324,7 @@ class Flow:
         )
         yield from command(f"key {at[0]} {at[1]} ctrl+shift+z")
         yield from wait_until(size_is(turned), 10.0, "Ctrl+Shift+Z after the undo")
-        yield from self.save_and_reopen("the upright photo")
-        yield from wait_until(
-            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"] and photo_matches(),
-            10.0,
-            "the upright photo's editor reopened",
-        )
+        yield from self.save_and_reopen_photo("the upright photo")
         yield from redraw("the upright photo reopened")
         yield from self.screenshot(
             "92-upright-reopened",
