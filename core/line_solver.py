@@ -345,7 +345,7 @@ def solve(problem, segments, spec, signed=False):
         raise ResectionError(
             line_diagnostics.undetermined_message(missing, spec, st.directions, len(idx) > 0)
         )
-    warnings += line_diagnostics.roll_warning(spec, state)
+    warnings += line_diagnostics.roll_warning(spec, state, segments)
     warnings += line_diagnostics.reference_warning(spec, setup, state)
     return line_report.report(
         problem,

@@ -165,11 +165,15 @@ def focal_length(groups, pp):
 
 def orthogonality_warnings(groups, focal, pp):
     """Plain words for perpendicular directions whose vanishing points, with this focal length, are not
-    90 deg apart (more than vanishing.ORTHOGONALITY_WARNING_DEG): the axes assigned are probably wrong."""
+    90 deg apart (more than vanishing.ORTHOGONALITY_WARNING_DEG): the axes assigned are probably wrong.
+
+    Only pairs of vanishing points placed by their segments: one parallel within the noise may lie
+    anywhere far out, and its direction is then known only up to an angle of about f / distance
+    (the tilt of a camera looking down at a building, where the horizontal edges' point is far away)."""
     out = []
     fin = [g for g in groups if g.vp is not None]
     for a, b in itertools.combinations(fin, 2):
-        if not _perpendicular(a, b) or (a.vp.at_infinity and b.vp.at_infinity):
+        if not _perpendicular(a, b) or a.vp.at_infinity or b.vp.at_infinity:
             continue
         da, db = (g.vp.camera_direction(focal, v_down(pp)) for g in (a, b))
         angle = float(np.degrees(np.arccos(min(1.0, abs(float(da @ db))))))

@@ -151,9 +151,12 @@ def prior_warnings(prior_out):
     return out
 
 
-def roll_warning(spec, state):
+def roll_warning(spec, state, segments):
+    """A rolled camera, when segments along the world axes (or axis priors) set its roll: the usual
+    cause is swapped axes. Points alone may lie in any frame, and the photo may be taken on its side."""
+    on_axes = any(s.enabled and s.through is None for s in segments) or bool(spec.axes)
     roll = priors.roll_deg(state.cam_to_world)
-    if spec.roll is None and abs(roll) > ROLL_WARNING_DEG:
+    if on_axes and spec.roll is None and abs(roll) > ROLL_WARNING_DEG:
         return [
             f"the camera is rolled by {roll:.0f} deg (world Z does not run up the photo): if the photo is "
             "upright, the lines' axes are probably swapped; check which axis is vertical"

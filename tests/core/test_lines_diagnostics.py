@@ -282,3 +282,58 @@ def test_a_wrong_segment_among_three_per_direction_is_named_with_its_axis(wrong,
     data["remove_outliers"] = True
     again = solve_json(data)
     assert abs(again["focal_length"] - cam.focal) / cam.focal < 0.03
+
+
+def _house_points(cam):
+    """The house's corners as control points seen by `cam` (no lines)."""
+    corners = [(x, y, z) for x in (0.0, 10.0) for y in (0.0, 8.0) for z in (0.0, 6.0)]
+    corners += [(5.0, 0.0, 2.5), (0.0, 4.0, 4.0)]
+    image = cam.project(np.array(corners, dtype=float))
+    return [
+        {"name": f"C{i}", "world": list(w), "image": uv.tolist()}
+        for i, (w, uv) in enumerate(zip(corners, image))
+    ]
+
+
+@pytest.mark.parametrize("lines", [None, []])
+def test_a_photo_taken_on_its_side_with_points_and_a_prior_is_not_said_to_have_swapped_axes(lines):
+    # Points alone fix the roll, whatever it is: a portrait photo's camera is rolled by 90 degrees,
+    # and no line can have a swapped axis. (Before, a focal length prior with points only, or an
+    # empty list of lines, warned that "the lines' axes are probably swapped".)
+    cam = house_camera(roll_deg=90.0)
+    data = {
+        "image_units": "px",
+        "image_size": list(SIZE),
+        "principal_point": cam.pp.tolist(),
+        "points": _house_points(cam),
+        "priors": {"focal_length": {"value": 1500.0, "sigma": 1.0}},
+    }
+    if lines is not None:
+        data["lines"] = lines
+    out = solve_json(data)
+    assert np.linalg.norm(np.array(out["position"]) - cam.station) < 1e-6 * np.linalg.norm(cam.station)
+    assert not any("rolled" in w for w in out["warnings"]), out["warnings"]
+
+
+def test_a_vertical_aerial_photo_with_a_focal_prior_is_not_said_to_be_rolled():
+    # Looking straight down, the "roll" is the direction the photo's top faces (here about -113 deg).
+    with open("examples/casa_grande.json") as f:
+        data = json.load(f)
+    plain = solve_json(copy.deepcopy(data))
+    data["priors"] = {"focal_length": {"value": 152.01, "sigma": 1.0}}
+    out = solve_json(data)
+    assert np.allclose(out["position"], plain["position"], rtol=0, atol=1e-3)
+    assert not any("rolled" in w for w in out["warnings"]), out["warnings"]
+
+
+@pytest.mark.parametrize("behind", [6.0, 30.0, 60.0])
+def test_exact_lines_seen_from_above_with_a_known_focal_length_give_no_oblique_axes_warning(behind):
+    # A drone's view of the house, looking down 45-80 deg: the edges along y meet far above the photo
+    # (parallel within their noise), so the angle to that point is not measured. Before, the warning
+    # said the y and z lines were 79, 45 or 28 deg apart on lines that fit to 1e-13 px.
+    station = (5.0, 4.0 - behind, 30.0)
+    cam = Camera(station, look_at(station, (5.0, 4.0, 0.0)), 1500.0)
+    data = lines_input(cam, segments(cam, house_edges()), focal_length={"value": 1500.0, "sigma": 0})
+    out = solve_json(data)
+    assert np.linalg.norm(np.array(out["position"]) - station) < 1e-9 * np.linalg.norm(station)
+    assert not any("perpendicular" in w for w in out["warnings"]), out["warnings"]
