@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from ..errors import ResectionError
 from ..fields import shown
-from ..validation import name_list
+from ..validation import MAX_COORDINATE, name_list
 from .point_tables import ImagePointRow, degrees_like
 from .text_table import NOTHING_IMPORTED, LineError, data_lines, numeric_like, parse_number, raise_problems
 
@@ -130,10 +130,13 @@ def read_odm_gcp(text):
         fields = _odm_fields(line)
         if len(fields) < 6:
             labels = [*_ODM_NUMBERS, "image_name"]
+            # OpenDroneMap splits at blanks and tabs only: a comma-separated line is one value.
+            commas = " (separate the values with blanks or tabs, not commas)" if "," in line else ""
             problems.append(
                 (
                     number,
-                    f"{len(fields)} values, {name_list(labels[len(fields) :])} missing: give {_ODM_FORMAT}",
+                    f"{len(fields)} value{'s' if len(fields) != 1 else ''}, "
+                    f"{name_list(labels[len(fields) :])} missing: give {_ODM_FORMAT}{commas}",
                 )
             )
             continue
@@ -143,6 +146,13 @@ def read_odm_gcp(text):
                 values.append(parse_number(value, label))
             except LineError as exc:
                 here.append(str(exc))
+                continue
+            if abs(values[-1]) > MAX_COORDINATE:
+                # As in a table of points (point_tables._numbers): the solve refuses such values.
+                here.append(
+                    f"{label} {shown(value)} is beyond {MAX_COORDINATE:g}, larger than any survey or "
+                    "photo: check the units and the columns"
+                )
         if here:
             problems.append((number, "; ".join(here)))
             continue

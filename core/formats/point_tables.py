@@ -88,6 +88,19 @@ _ALIASES = {
         "pointno",
         "point_number",
         "no",
+        # With a number sign: French and Spanish "N°", English "No.", German "Nr.", "Pt#", "Point #".
+        "n°",
+        "n.°",
+        "n.o",
+        "no.",
+        "nr.",
+        "pt.",
+        "pt#",
+        "pt_#",
+        "pnt#",
+        "point#",
+        "point_#",
+        "id#",
     },
     "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"},
     "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"},
@@ -741,8 +754,11 @@ def read_control_points(text, north_first=False, notes=None):
                     count = f"{len(fields)} value{'s' if len(fields) > 1 else ''}"
                     raise LineError(f"{count}, {missing} missing: give {expected}")
                 elif len(fields) in accuracies and all(
-                    numeric_like(t) or non_finite(t) for t, _ in fields[1:]
+                    numeric_like(t) or non_finite(t) or (k < 4 and not t.strip())
+                    for k, (t, _) in enumerate(fields[1:], 1)
                 ):
+                    # Empty X, Y and Z (a marker never surveyed, its accuracies kept) are left out
+                    # below; an empty one beside others is refused there as empty.
                     if _comma_hint(sep, fields):
                         raise LineError(
                             f"{shown(', '.join(t for t, _ in fields[1:]))} is ambiguous in a comma-separated "

@@ -5,8 +5,8 @@ The tokenizer of the survey files (point_tables.py, odm_gcp.py). A line's fields
 comma, a semicolon, a tab or runs of blanks, detected once per file from its first data lines; a
 field in double quotes may contain the separator (``""`` is a quote inside quotes). Blank lines and
 lines starting with ``#`` are skipped, CR-LF line ends, a byte-order mark and a Ctrl-Z after the last
-line are fine; bytes are UTF-8, or UTF-16 with its byte-order mark; Excel's first line ``sep=;``
-names the separator.
+line are fine; bytes are UTF-8, or UTF-16 (with its byte-order mark, or told by its zero bytes);
+Excel's first line ``sep=;`` names the separator.
 
 Numbers are plain decimals read with Python's ``float`` on the original text, so float64 values
 such as UTM coordinates survive exactly. Decimal commas (``1,5``), thousands separators and
@@ -55,9 +55,14 @@ class LineError(Exception):
     """A problem with one line (or one field of it); collected with the line number."""
 
 
+def _file(what):
+    """ "the control points file", "the GCP file": what a message calls the file of `what`."""
+    return what if what.endswith("file") else f"{what} file"
+
+
 def _too_large(what, where=""):
     return ResectionError(
-        f"the {what} file{where} is larger than {size_text(MAX_SURVEY_BYTES)}, the limit for "
+        f"the {_file(what)}{where} is larger than {size_text(MAX_SURVEY_BYTES)}, the limit for "
         "one import: split it, or keep the points this photo sees"
     )
 
@@ -93,24 +98,47 @@ def data_lines(text, what, comments=None):
     return out
 
 
+def _utf16_without_bom(data):
+    """ "utf-16-le" or "utf-16-be" for bytes that are UTF-16 text without a byte-order mark (a .NET
+    or Java program's "Unicode" output): the high byte of most characters zero, on one side only;
+    else None. No UTF-8 text holds a zero byte."""
+    if len(data) < 2 or len(data) % 2 or b"\0" not in data:
+        return None
+    even, odd = data[0::2].count(0), data[1::2].count(0)
+    if odd >= len(data) // 4 and even == 0:
+        return "utf-16-le"
+    if even >= len(data) // 4 and odd == 0:
+        return "utf-16-be"
+    return None
+
+
 def _decoded(data, what):
     """The text of a file's bytes: UTF-8 (with or without a byte-order mark), or UTF-16 when it starts
-    with UTF-16's byte-order mark (Excel's "Unicode Text", Notepad's "Unicode")."""
-    if data[:2] in UTF16_BOMS:
+    with UTF-16's byte-order mark (Excel's "Unicode Text", Notepad's "Unicode") or has the zero bytes
+    of UTF-16 text without one."""
+    encoding = "utf-16" if data[:2] in UTF16_BOMS else _utf16_without_bom(data)
+    if encoding:
         try:
-            return data.decode("utf-16")
+            return data.decode(encoding)
         except UnicodeDecodeError:
             raise ResectionError(
-                f"the {what} file starts as UTF-16 text but is damaged: save it as UTF-8"
+                f"the {_file(what)} starts as UTF-16 text but is damaged: save it as UTF-8"
             ) from None
     try:
-        return data.decode("utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         raise ResectionError(
-            f"the {what} file is not UTF-8 text (line {line}, byte {exc.start + 1} is not valid; "
+            f"the {_file(what)} is not UTF-8 text (line {line}, byte {exc.start + 1} is not valid; "
             "Windows-1252 or Latin-1?): save it as UTF-8 (in Excel: CSV UTF-8)"
         ) from None
+    if "\0" in text:  # no text holds a zero byte: a binary file, or damaged UTF-16
+        line = text.count("\n", 0, text.index("\0")) + 1
+        raise ResectionError(
+            f"the {_file(what)} is not text: line {line} holds a zero byte (a binary file, or damaged "
+            "UTF-16 text?): save it as UTF-8 text"
+        )
+    return text
 
 
 def declared_separator(lines, what):

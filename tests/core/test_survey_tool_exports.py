@@ -1,0 +1,106 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Survey files as other tools write them, where earlier passes did not go: point-number headers
+with a number sign (N°, No., Pt#), markers never surveyed in a file without header, UTF-16 without
+a byte-order mark, and OpenDroneMap gcp_list.txt lines a user typed or converted by hand."""
+
+import pytest
+
+from core import ResectionError
+from core.formats.survey_files import read_control_points, read_image_points, read_odm_gcp
+
+POINTS = [("101", (512301.254, 5402011.512, 231.402)), ("102", (512330.1, 5402030.2, 231.8))]
+
+
+@pytest.mark.parametrize(
+    "header",
+    [
+        "N°;X;Y;Z",  # French and Spanish exports (Covadis, Mensura, TopoCal)
+        "N.º;X;Y;Z",
+        "No.;Easting;Northing;Elevation",
+        "Nr.;Rechtswert;Hochwert;Höhe",  # German
+        "Pt#;E;N;Z",
+        "Point #;Easting;Northing;Elevation",
+        "ID#;X;Y;Z",
+    ],
+)
+def test_a_point_number_column_with_a_number_sign_names_the_points(header):
+    text = header + "\n" + "".join(f"{n};{x!r};{y!r};{z!r}\n" for n, (x, y, z) in POINTS)
+    rows = read_control_points(text)
+    assert [(r.name, r.xyz) for r in rows] == POINTS
+
+
+def test_n_alone_stays_the_northing_beside_a_number_sign_name():
+    rows = read_control_points("N°,N,E,Z\n101,5402011.512,512301.254,231.402\n")
+    assert [(r.name, r.xyz) for r in rows] == [POINTS[0]]
+    rows = read_image_points("Pt#,u,v\n101,10.5,20.5\n")
+    assert [(r.name, r.uv) for r in rows] == [("101", (10.5, 20.5))]
+
+
+@pytest.mark.parametrize(
+    "blank, accuracies",
+    [(",,,", ",0.02,0.05"), (",,,", ",0.01,0.01,0.03"), (", , ,", ",0.02,0.05")],
+)
+def test_a_marker_without_coordinates_but_with_accuracies_is_left_out_without_header(blank, accuracies):
+    # Pix4D's and Metashape's marker lists keep the accuracies of a marker that was never surveyed.
+    values = accuracies.count(",")
+    given = ",0.02,0.03" if values == 2 else ",0.01,0.02,0.03"
+    text = f"A{blank}{accuracies}\n" + "".join(f"{n},{x!r},{y!r},{z!r}{given}\n" for n, (x, y, z) in POINTS)
+    notes = []
+    rows = read_control_points(text, notes=notes)
+    assert [(r.name, r.xyz) for r in rows] == POINTS
+    expected = (0.02, 0.02, 0.03) if values == 2 else (0.01, 0.02, 0.03)
+    assert [r.sigma_xyz for r in rows] == [expected, expected]
+    assert notes == ["'A' has no coordinates (empty X, Y and Z): left out"]
+
+
+def test_a_line_with_only_some_coordinates_and_accuracies_is_refused_for_the_empty_one():
+    text = "A,512301.254,,231.402,0.02,0.05\nB,512330.1,5402030.2,231.8,0.02,0.05\n"
+    with pytest.raises(ResectionError, match="line 1: Y is empty: give a number"):
+        read_control_points(text)
+
+
+@pytest.mark.parametrize("encoding", ["utf-16-le", "utf-16-be"])
+def test_utf16_without_a_byte_order_mark_reads_as_its_text(encoding):
+    text = "Name\tEasting\tNorthing\tHöhe\r\n" + "".join(
+        f"{n}\t{x!r}\t{y!r}\t{z!r}\r\n" for n, (x, y, z) in POINTS
+    )
+    assert read_control_points(text.encode(encoding)) == read_control_points(text)
+    odm = "EPSG:32633\n512301.254 5402011.512 231.402 1200.5 800.25 IMG_1.JPG 101\n"
+    assert read_odm_gcp(odm.encode(encoding)).points == read_odm_gcp(odm).points
+
+
+def test_a_zero_byte_is_refused_as_not_text_with_its_line():
+    data = b"name,x,y,z\nA,1.5,2.5,3.5\nB,4.5\x00,5.5,6.5\n"
+    with pytest.raises(ResectionError) as info:
+        read_control_points(data)
+    assert str(info.value) == (
+        "the control points file is not text: line 3 holds a zero byte (a binary file, or damaged "
+        "UTF-16 text?): save it as UTF-8 text"
+    )
+
+
+def test_a_gcp_file_of_commas_says_that_odm_splits_at_blanks():
+    text = "EPSG:32633\n512301.254,5402011.512,231.402,1200.5,800.25,IMG_1.JPG,101\n"
+    with pytest.raises(ResectionError) as info:
+        read_odm_gcp(text)
+    assert str(info.value).endswith(
+        "line 2: 1 value, geo_y, geo_z, im_x, im_y and image_name missing: give "
+        "geo_x geo_y geo_z im_x im_y image_name [gcp_name] (separate the values with blanks or tabs, not "
+        "commas)"
+    )
+
+
+@pytest.mark.parametrize("column, value", [(0, "1e300"), (2, "-4e15"), (3, "3e200"), (4, "1e13")])
+def test_gcp_values_beyond_any_survey_or_photo_are_refused_by_line(column, value):
+    fields = ["512301.254", "5402011.512", "231.402", "1200.5", "800.25", "IMG_1.JPG", "101"]
+    fields[column] = value
+    text = "EPSG:32633\n512330.1 5402030.2 231.8 10 20 IMG_1.JPG 102\n" + " ".join(fields) + "\n"
+    label = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")[column]
+    with pytest.raises(ResectionError, match=rf"line 3: {label} '{value}' is beyond 1e\+12"):
+        read_odm_gcp(text)
+
+
+def test_a_gcp_file_that_is_not_utf8_is_named_once():
+    with pytest.raises(ResectionError) as info:
+        read_odm_gcp("EPSG:32633\n512301.2 5402011.5 231.4 1200 800 café.jpg\n".encode("latin-1"))
+    assert str(info.value).startswith("the GCP file is not UTF-8 text (line 2,")
