@@ -88,19 +88,26 @@ _ALIASES = {
         "pointno",
         "point_number",
         "no",
-        # With a number sign: French and Spanish "N°", English "No.", German "Nr.", "Pt#", "Point #".
+        # With a number sign (French and Spanish "N°", "N.º"; "Pt#", "Point #"; "No." and "Nr." are
+        # "no" and "nr", as _normal reads a dot).
         "n°",
-        "n.°",
-        "n.o",
-        "no.",
-        "nr.",
-        "pt.",
+        "n_°",
+        "n_o",
         "pt#",
         "pt_#",
         "pnt#",
         "point#",
         "point_#",
         "id#",
+        "nummer",
+        "punktnummer",
+        "punktnr",
+        "punkt_nr",
+        "pkt",
+        "pktnr",
+        "pkt_nr",
+        "numero",
+        "matricule",
     },
     "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"},
     "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"},
@@ -143,6 +150,8 @@ _ALIASES = {
     },
     "z_ellipsoidal": {
         "ellipsoidal_height",
+        "ell_height",
+        "ell_h",
         "ellipsoid_height",
         "ellipsoidal_h",
         "h_ellipsoidal",
@@ -301,11 +310,12 @@ class ImagePointRow:
 
 def _normal(text):
     """A header name in a canonical spelling: lower case, no accents (a localised export's
-    "Elevación", "Höhe"), no unit, underscores for blanks."""
+    "Elevación", "Höhe"), no unit, underscores for blanks and the dots of abbreviations ("Pt. No.",
+    "Elev.", "Ortho. Height", "Std. Dev.")."""
     t = unicodedata.normalize("NFKD", text.strip().lower())
     t = "".join(ch for ch in t if not unicodedata.combining(ch))
     t = _UNIT.sub("", t).strip()
-    return re.sub(r"[\s\-]+", "_", t).strip("_")
+    return re.sub(r"[\s\-.]+", "_", t).strip("_")
 
 
 # With north_first a bare X is the northing and Y the easting, their accuracies too.

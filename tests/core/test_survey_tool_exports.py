@@ -29,6 +29,33 @@ def test_a_point_number_column_with_a_number_sign_names_the_points(header):
     assert [(r.name, r.xyz) for r in rows] == POINTS
 
 
+@pytest.mark.parametrize(
+    "header",
+    [
+        "Pt. ID,Easting,Northing,Elev.",
+        "Pt. No.,E (m),N (m),H (m)",
+        "Point ID,Easting,Northing,Ortho. Height",
+        "Pt No,E,N,Ell. Height",  # an ellipsoidal height alone is the Z
+        "Nummer,Ost,Nord,Höhe",
+        "Punktnummer,Rechtswert,Hochwert,Höhe",
+        "Pkt,E,N,H",
+        "Número,Este,Norte,Cota",
+        "Matricule,X,Y,Z",
+    ],
+)
+def test_abbreviated_and_localised_header_names_of_survey_packages(header):
+    text = header + "\n" + "".join(f"{n},{x!r},{y!r},{z!r}\n" for n, (x, y, z) in POINTS)
+    assert [(r.name, r.xyz) for r in read_control_points(text)] == POINTS
+
+
+def test_an_abbreviated_standard_deviation_is_the_sigma_and_the_ellipsoidal_height_left_out():
+    text = "Pt. ID,Easting,Northing,Ortho. Height,Ell. Height,Std. Dev.\n" + "".join(
+        f"{n},{x!r},{y!r},{z!r},{z + 47.5!r},0.02\n" for n, (x, y, z) in POINTS
+    )
+    rows = read_control_points(text)
+    assert [(r.name, r.xyz, r.sigma) for r in rows] == [(n, xyz, 0.02) for n, xyz in POINTS]
+
+
 def test_n_alone_stays_the_northing_beside_a_number_sign_name():
     rows = read_control_points("N°,N,E,Z\n101,5402011.512,512301.254,231.402\n")
     assert [(r.name, r.xyz) for r in rows] == [POINTS[0]]
