@@ -64,14 +64,15 @@ def scale_to_scene(project, scene):
 
 
 def _write_photo(project, stem):
-    """The photo's bytes as a file next to the .blend (or in the temporary folder); its path."""
+    """The photo's bytes as a file next to the .blend (or in the temporary folder): (its path, True
+    when written now, False when an earlier import's file of the same bytes is reused)."""
     folder = os.path.dirname(bpy.data.filepath) if bpy.data.filepath else tempfile.gettempdir()
     ext = EXTENSIONS[project.image_format]
     path, k = os.path.join(folder, stem + ext), 1
     while os.path.exists(path):
         with open(path, "rb") as f:
             if f.read() == project.image:
-                return path  # the same photo, written by an earlier import
+                return path, False  # the same photo, written by an earlier import
         k += 1
         path = os.path.join(folder, f"{stem}.{k:03d}{ext}")
     try:
@@ -86,7 +87,20 @@ def _write_photo(project, stem):
                 ".blend: save the .blend in a folder you can write to, then import again"
             ).format(folder=folder, reason=exc.strerror or exc)
         ) from None
-    return path
+    return path, True
+
+
+def _load_photo(project, stem):
+    """The photo inside as a Blender Image; a photo Blender cannot read (damaged after its header) is
+    refused without leaving the file written for it."""
+    path, written = _write_photo(project, stem)
+    try:
+        return photo_setup.load_image(path)
+    except ResectionError:
+        if written:
+            with contextlib.suppress(OSError):
+                os.remove(path)
+        raise
 
 
 def _place_fspy(scene, cam, fspy, scale):
@@ -153,7 +167,7 @@ def import_fspy(context, path):
     except ValueError as exc:
         raise ResectionError(str(exc)) from None
 
-    image = photo_setup.load_image(_write_photo(project, stem))
+    image = _load_photo(project, stem)
     image.pack()
     cam = photo_setup.new_photo_match(context, image, name=stem)
     data = cam.data

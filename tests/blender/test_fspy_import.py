@@ -413,3 +413,26 @@ def test_scripting_api_imports_a_project(api, tmp_path):
         bad.write_bytes(RAW[:100])
         api.import_fspy(str(bad))
     assert len([o for o in bpy.data.objects if o.type == "CAMERA"]) == 1
+
+
+def _cut_photo(tmp_path):
+    """The PNG inside cut after its header (its IHDR still gives 993 x 577): a photo Blender cannot
+    show, whatever the size fSpy's file announces."""
+    state, image = _split(RAW)
+    path = tmp_path / "cutphoto.fspy"
+    path.write_bytes(_pack(state, image[:64]))
+    return path
+
+
+def _jpeg_header_only(tmp_path):
+    """A JPEG of a start-of-frame header (993 x 577) and no scan."""
+    state, _ = _split(RAW)
+    sof = b"\xff\xc0\x00\x11\x08" + struct.pack(">HH", 577, 993) + b"\x03\x01\x22\x00\x02\x11\x01\x03\x11\x01"
+    path = tmp_path / "sofonly.fspy"
+    path.write_bytes(_pack(state, b"\xff\xd8" + sof + b"\xff\xd9"))
+    return path
+
+
+@pytest.mark.parametrize("make", [_cut_photo, _jpeg_header_only], ids=["png", "jpeg"])
+def test_a_photo_inside_that_blender_cannot_read_is_refused_and_not_left_on_disk(api, tmp_path, make):
+    _assert_refused(make(tmp_path), "photo")
