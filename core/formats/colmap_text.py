@@ -14,7 +14,8 @@ owns the conversions used here: FLIP and colmap_model; the quaternion is core/ge
 - :func:`write` writes an adjusted block (the input and the output of ``adjust_json``) as a model with
   its tracks, for COLMAP or OpenDroneMap to take over.
 Models read: SIMPLE_PINHOLE, PINHOLE and OPENCV with fx = fy, SIMPLE_RADIAL, RADIAL, and FULL_OPENCV
-without tangential or rational terms; others are refused by name.
+without tangential or rational terms; others are refused by name when an image of the model uses
+them (or when the model has no other camera).
 """
 
 import math
@@ -45,6 +46,8 @@ MODELS = {
     "OPENCV": (2, (0, 1), (2, 3)),
     "FULL_OPENCV": (2, (0, 1, 4), (2, 3, 5, 6, 7)),
 }
+# Every model name of COLMAP's (colmap_binary.py): those not in MODELS are refused by name.
+COLMAP_MODELS = frozenset(name for name, _ in colmap_binary.MODEL_IDS.values())
 N_PARAMS = {
     "SIMPLE_PINHOLE": 3,
     "PINHOLE": 4,
@@ -202,14 +205,24 @@ def read(folder, form=None):
     ResectionError names the file and line (or record) of a fault."""
     folder = Path(folder)
     paths = _model_files(folder, form)
-    cameras = {}
+    cameras, refused = {}, {}
     path = paths["cameras.txt"]
     for number, fields in _model_lines(path):
         if fields:
-            cam_id, lens, size = _camera(fields, path, number)
-            if cam_id in cameras:
-                raise ResectionError(f"{_where(path, number)}: camera {cam_id} twice")
+            if fields[0] in cameras or fields[0] in refused:
+                raise ResectionError(f"{_where(path, number)}: camera {fields[0]} twice")
+            try:
+                cam_id, lens, size = _camera(fields, path, number)
+            except ResectionError as exc:
+                if len(fields) < 2 or fields[1] not in COLMAP_MODELS:
+                    raise
+                # A camera of COLMAP's that no image of the model uses (a fisheye of images that were
+                # not registered) stays out of the way; the first image that uses it is refused.
+                refused[fields[0]] = exc
+                continue
             cameras[cam_id] = (lens, size)
+    if refused and not cameras:  # no camera to read: name the first
+        raise next(iter(refused.values()))
     photos, poses, images = [], {}, {}
     path = paths["images.txt"]
     lines = iter(_model_lines(path))
@@ -226,6 +239,8 @@ def read(folder, form=None):
             raise ResectionError(f"{_where(path, number)}: image {fields[0]} ({name}) twice")
         if np.linalg.norm(q_t[:4]) < 1e-12:
             raise ResectionError(f"{_where(path, number)}: image {name} has a zero quaternion QW QX QY QZ")
+        if cam_id in refused:
+            raise refused[cam_id]
         if cam_id not in cameras:
             raise ResectionError(
                 f"{_where(path, number)}: image {name} names camera {cam_id}, which "

@@ -295,3 +295,37 @@ def test_ids_beyond_two_to_the_31_read_alike_in_both_forms(tmp_path):
     block, _ = read["bin"]
     assert [lens["name"] for lens in block["lenses"]] == ["camera 3000000000"]
     assert block["photos"][0]["points"] == [{"name": "P1", "image": [3.0, 4.0]}]
+
+
+@pytest.mark.parametrize("form", ["bin", "txt"])
+def test_a_fisheye_camera_no_image_uses_leaves_the_model_readable(tmp_path, form):
+    """COLMAP keeps every camera of its database in a model, also one whose images were not
+    registered (a fisheye beside a drone's lens): it is no reason to refuse the photos of the other."""
+    rec = _varied_reconstruction()
+    fisheye = pycolmap.Camera.create_from_model_name(555, "OPENCV_FISHEYE", 300.0, 640, 480)
+    rec.add_camera_with_trivial_rig(fisheye)
+    (rec.write_binary if form == "bin" else rec.write_text)(str(tmp_path))
+    block, colmap = colmap_text.read(tmp_path)
+    assert sorted(lens["name"] for lens in block["lenses"]) == [
+        "camera 1000",
+        "camera 3",
+        "camera 42",
+        "camera 7",
+    ]
+    assert len(colmap["photos"]) == 6
+    # An image that uses it is refused by the camera's name, as before.
+    image = pycolmap.Image(name="fish.jpg", keypoints=[[10.0, 20.0]], camera_id=555, image_id=7777)
+    rec.add_image_with_trivial_frame(image, pycolmap.Rigid3d())
+    (rec.write_binary if form == "bin" else rec.write_text)(str(tmp_path))
+    with pytest.raises(ResectionError, match="camera 555 has the model OPENCV_FISHEYE, which has no exact"):
+        colmap_text.read(tmp_path)
+
+
+def test_an_unused_camera_still_counts_for_a_camera_given_twice(tmp_path):
+    (tmp_path / "cameras.txt").write_text(
+        "1 SIMPLE_PINHOLE 640 480 500 320 240\n2 FOV 640 480 500 500 320 240 0.1\n2 PINHOLE 640 480 5 5 3 2\n"
+    )
+    (tmp_path / "images.txt").write_text("1 1 0 0 0 0 0 5 1 a.jpg\n100 200 1\n")
+    (tmp_path / "points3D.txt").write_text("1 0 0 0 128 128 128 0.5 1 0\n")
+    with pytest.raises(ResectionError, match="cameras.txt line 3: camera 2 twice"):
+        colmap_text.read(tmp_path)
