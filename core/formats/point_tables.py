@@ -696,6 +696,7 @@ def _described(fields):
 
 # A number written as digits alone ("101", "0"); repr() of a float never is one ("5.0", "1e+16").
 _WHOLE = re.compile(r"[+-]?[0-9]+")
+_NUMBER_WITH_POINT = re.compile(r"[+-]?(?:[0-9]*\.[0-9]+|[0-9]+\.)(?:[eE][+-]?[0-9]+)?")
 
 
 def _whole_codes(rows):
@@ -775,6 +776,7 @@ def read_control_points(text, north_first=False, notes=None):
                             "file: numbers without a decimal point may hold decimal commas (12,5 for 12.5); "
                             "write decimals with a point, or add a header line"
                         )
+                    _refuse_blank_in_name(sep, fields)
                     # Pix4D's horizontal and vertical accuracies, or Metashape's X, Y and Z ones.
                     columns = accuracies[len(fields)]
                     six += len(fields) == 6
@@ -800,6 +802,7 @@ def read_control_points(text, north_first=False, notes=None):
                 elif len(fields) == 5 and codes:
                     columns = positional[:4] + ("description",)
                 else:
+                    _refuse_blank_in_name(sep, fields)
                     columns = positional[: len(fields)]
             else:
                 columns = header
@@ -859,6 +862,24 @@ def read_control_points(text, north_first=False, notes=None):
             f"eastings: if the header (line {header_line}) names them the other way round, swap their names"
         )
     return rows
+
+
+def _refuse_blank_in_name(sep, fields):
+    """LineError for a line of a file split at blanks that reads as name, X, Y, Z and a sigma or
+    accuracies only if its name is its first word: "Point 1 512301.25 5402011.51 231.40" is X 1 and a
+    sigma of 231.4 m, which no survey has; its name is "Point 1", written without quotes."""
+    if sep is not None or len(fields) < 5 or any(quoted for _, quoted in fields[:2]):
+        return
+    x, first_sigma = fields[1][0].strip(), fields[4][0].strip()
+    if not (_WHOLE.fullmatch(x) and _NUMBER_WITH_POINT.fullmatch(first_sigma)):
+        return
+    if float(first_sigma) >= _PIXEL_LIKE:
+        name = f"{fields[0][0].strip()} {x}"
+        raise LineError(
+            f"read as name, X, Y, Z and {'a sigma' if len(fields) == 5 else 'accuracies'}, this point has "
+            f"X {x} and a standard deviation of {shown(first_sigma)}, larger than any survey's: if its "
+            f'name is {shown(name)!r}, put it in quotes ("{shown(name)}"), or add a header line'
+        )
 
 
 def _unsurveyed(fields, columns):

@@ -135,8 +135,8 @@ def _decoded(data, what):
     if "\0" in text:  # no text holds a zero byte: a binary file, or damaged UTF-16
         line = text.count("\n", 0, text.index("\0")) + 1
         raise ResectionError(
-            f"the {_file(what)} is not text: line {line} holds a zero byte (a binary file, or damaged "
-            "UTF-16 text?): save it as UTF-8 text"
+            f"the {_file(what)} is not text: line {line} holds a NUL (zero) byte (a binary file, or "
+            "damaged UTF-16 text?): save it as UTF-8 text"
         )
     return text
 

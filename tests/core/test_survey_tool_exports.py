@@ -101,8 +101,8 @@ def test_a_zero_byte_is_refused_as_not_text_with_its_line():
     with pytest.raises(ResectionError) as info:
         read_control_points(data)
     assert str(info.value) == (
-        "the control points file is not text: line 3 holds a zero byte (a binary file, or damaged "
-        "UTF-16 text?): save it as UTF-8 text"
+        "the control points file is not text: line 3 holds a NUL (zero) byte (a binary file, or "
+        "damaged UTF-16 text?): save it as UTF-8 text"
     )
 
 
@@ -131,3 +131,28 @@ def test_a_gcp_file_that_is_not_utf8_is_named_once():
     with pytest.raises(ResectionError) as info:
         read_odm_gcp("EPSG:32633\n512301.2 5402011.5 231.4 1200 800 café.jpg\n".encode("latin-1"))
     assert str(info.value).startswith("the GCP file is not UTF-8 text (line 2,")
+
+
+@pytest.mark.parametrize("after_z", ["", " 0.02", " 0.02 0.03"])
+def test_a_name_with_a_blank_in_a_blank_separated_file_is_not_read_as_x_and_a_sigma(after_z):
+    # Before: the point 'Point' at X 1, Y 512301.254, Z 5402011.512, with a sigma of 231.402 m.
+    line = "Point 1 512301.254 5402011.512 231.402" + after_z
+    with pytest.raises(ResectionError) as info:
+        read_control_points(line + "\n")
+    message = str(info.value)
+    assert message.startswith("could not read the control points (nothing was imported): line 1: read as ")
+    assert "X 1 and a standard deviation of 231.402" in message
+    assert message.endswith(
+        """if its name is 'Point 1', put it in quotes ("Point 1"), or add a header line"""
+    )
+    rows = read_control_points(f'"Point 1" 512301.254 5402011.512 231.402{after_z}\n')
+    assert [(r.name, r.xyz) for r in rows] == [("Point 1", (512301.254, 5402011.512, 231.402))]
+
+
+@pytest.mark.parametrize(
+    "line, sigma",
+    [("A 100 200.5 300.5 0.02", 0.02), ("A 100.0 200.5 300.5 20.5", 20.5), ("A,1,200.5,300.5,231.4", 231.4)],
+)
+def test_a_whole_x_with_a_survey_sigma_or_in_a_comma_file_stays_a_point(line, sigma):
+    (row,) = read_control_points(line + "\n")
+    assert row.name == "A" and row.sigma == sigma
