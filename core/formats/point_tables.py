@@ -758,6 +758,7 @@ def read_control_points(text, north_first=False, notes=None):
             if header is None:
                 # A described line makes `coded`; in a coded file every line with a fifth value is one.
                 if coded and len(fields) >= 5 and all(numeric_like(t) for t, _ in fields[1:4]):
+                    _refuse_blank_in_name(sep, fields, coded=True)
                     fields = fields[:4] + [(" ".join(t for t, _ in fields[4:]), False)]
                     columns = positional[:4] + ("description",)
                 elif len(fields) < 4:
@@ -864,21 +865,29 @@ def read_control_points(text, north_first=False, notes=None):
     return rows
 
 
-def _refuse_blank_in_name(sep, fields):
-    """LineError for a line of a file split at blanks that reads as name, X, Y, Z and a sigma or
-    accuracies only if its name is its first word: "Point 1 512301.25 5402011.51 231.40" is X 1 and a
-    sigma of 231.4 m, which no survey has; its name is "Point 1", written without quotes."""
+def _refuse_blank_in_name(sep, fields, coded=False):
+    """LineError for a line of a file split at blanks that reads as name, X, Y, Z and a sigma,
+    accuracies or a point code only if its name is its first word: "Point 1 512301.25 5402011.51
+    231.40" is X 1 and a sigma of 231.4 m, which no survey has (with `coded`, of a file of point
+    codes: a code that starts with a decimal number, as the height would); its name is "Point 1",
+    written without quotes."""
     if sep is not None or len(fields) < 5 or any(quoted for _, quoted in fields[:2]):
         return
-    x, first_sigma = fields[1][0].strip(), fields[4][0].strip()
-    if not (_WHOLE.fullmatch(x) and _NUMBER_WITH_POINT.fullmatch(first_sigma)):
+    x, fifth = fields[1][0].strip(), fields[4][0].strip()
+    if not (_WHOLE.fullmatch(x) and _NUMBER_WITH_POINT.fullmatch(fifth)):
         return
-    if float(first_sigma) >= _PIXEL_LIKE:
-        name = f"{fields[0][0].strip()} {x}"
+    name = f"{fields[0][0].strip()} {x}"
+    quote = f'if its name is {shown(name)!r}, put it in quotes ("{shown(name)}")'
+    if coded:
+        code = " ".join(t for t, _ in fields[4:])
+        raise LineError(
+            f"read as name, X, Y, Z and a code, this point has X {x} and the code {shown(code)!r}: {quote}"
+        )
+    if float(fifth) >= _PIXEL_LIKE:
         raise LineError(
             f"read as name, X, Y, Z and {'a sigma' if len(fields) == 5 else 'accuracies'}, this point has "
-            f"X {x} and a standard deviation of {shown(first_sigma)}, larger than any survey's: if its "
-            f'name is {shown(name)!r}, put it in quotes ("{shown(name)}"), or add a header line'
+            f"X {x} and a standard deviation of {shown(fifth)}, larger than any survey's: {quote}, or add "
+            "a header line"
         )
 
 

@@ -156,3 +156,18 @@ def test_a_name_with_a_blank_in_a_blank_separated_file_is_not_read_as_x_and_a_si
 def test_a_whole_x_with_a_survey_sigma_or_in_a_comma_file_stays_a_point(line, sigma):
     (row,) = read_control_points(line + "\n")
     assert row.name == "A" and row.sigma == sigma
+
+
+def test_a_name_with_a_blank_in_a_blank_separated_file_of_point_codes_is_refused():
+    text = "101 512301.254 5402011.512 231.402 CP\nPoint 1 512330.1 5402030.2 231.8 CP\n"
+    with pytest.raises(ResectionError) as info:
+        read_control_points(text)
+    assert str(info.value).endswith(
+        """line 2: read as name, X, Y, Z and a code, this point has X 1 and the code '231.8 CP': if its """
+        """name is 'Point 1', put it in quotes ("Point 1")"""
+    )
+    rows = read_control_points(text.replace("Point 1", '"Point 1"'))
+    assert [(r.name, r.xyz) for r in rows] == [POINTS[0], ("Point 1", (512330.1, 5402030.2, 231.8))]
+    # A code that starts with a whole number is a code ("12 inch" pipe).
+    rows = read_control_points("101 512301 5402011.512 231.402 12 inch\n102 512330.1 5402030.2 231.8 CP\n")
+    assert [r.name for r in rows] == ["101", "102"]
