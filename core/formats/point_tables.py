@@ -24,6 +24,7 @@ import math
 import re
 import unicodedata
 from dataclasses import dataclass, field
+from fractions import Fraction
 from types import SimpleNamespace
 
 from ..errors import ResectionError
@@ -45,6 +46,47 @@ from .text_table import (
 )
 
 _UNIT = re.compile(r"\s*[(\[][^()\[\]]*[)\]]$")  # "X (m)", "Easting [m]"
+# Length units of a header name ("Sigma (mm)", "X [ft]"), in metres; the survey foot is 1200/3937 m.
+# Exact fractions, so that a sigma of 9 mm is 0.009 m, the float nearest, not 9 * 0.001.
+_METRES = {
+    "m": Fraction(1),
+    "mm": Fraction(1, 1000),
+    "cm": Fraction(1, 100),
+    "km": Fraction(1000),
+    "ft": Fraction(3048, 10000),
+    "US ft": Fraction(1200, 3937),
+    "in": Fraction(254, 10000),
+}
+_UNIT_NAMES = {
+    "m": "m",
+    "meter": "m",
+    "meters": "m",
+    "metre": "m",
+    "metres": "m",
+    "mm": "mm",
+    "millimeter": "mm",
+    "millimeters": "mm",
+    "millimetre": "mm",
+    "millimetres": "mm",
+    "cm": "cm",
+    "centimeter": "cm",
+    "centimeters": "cm",
+    "centimetre": "cm",
+    "centimetres": "cm",
+    "km": "km",
+    "ft": "ft",
+    "feet": "ft",
+    "foot": "ft",
+    "intlft": "ft",
+    "ift": "ft",
+    "usft": "US ft",
+    "ussurveyfeet": "US ft",
+    "ussurveyfoot": "US ft",
+    "sft": "US ft",
+    "in": "in",
+    "inch": "in",
+    "inches": "in",
+}
 
 
 def _accuracy_names(*axes):
@@ -468,10 +510,12 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
     if not declared:
         sep = detect_separator(lines, _is_column_name)
     columns = header_line = None
+    header_fields = []
     first = _fields_or_none(lines[0][1], sep)
     if first and not any(numeric_like(t) for t, _ in first[1:]) and any(_key(t) for t, _ in first):
         header_line = lines[0][0]
         columns = _header_columns(header_line, first, allowed, expected, what, north_first, notes)
+        header_fields = first
         lines = lines[1:]
         if not lines:
             raise ResectionError(f"the {what} file has a header (line {header_line}) but no points")
@@ -491,7 +535,7 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
             known = all(k in allowed or _geographic(t) for (t, _), k in zip(named, keys))
             if known or coordinates:
                 columns = _header_columns(number, named, allowed, expected, what, north_first, notes)
-                header_line = number
+                header_line, header_fields = number, named
         elif coordinates and keys[:4] != (
             ["name", "y", "x", "z"] if north_first else ["name", "x", "y", "z"]
         ):
@@ -502,13 +546,58 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
                 "field for each value (then it is the header), or remove it"
             )
             raise_problems(what, [(number, message)])
+    units = _column_units(header_fields, columns or [], what, header_line)
     parsed, problems = [], []
     for number, line in lines:
         try:
             parsed.append((number, split_fields(line, sep)))
         except LineError as exc:
             problems.append((number, str(exc)))
-    return sep, columns, header_line, parsed, problems
+    return sep, columns, header_line, parsed, problems, units
+
+
+def _unit_of(text):
+    """The length unit a header name gives in brackets ("Sigma (mm)": "mm"), None without a unit
+    of length ("u (px)", "Error", "Lateral RMS")."""
+    match = _UNIT.search(text.strip())
+    if match is None:
+        return None
+    unit = re.sub(r"[\s._\-]+", "", match.group().strip(" ([])").lower())
+    return _UNIT_NAMES.get(unit)
+
+
+def _column_units(fields, columns, what, header_line):
+    """{column key: length unit} of the header's coordinate and accuracy columns that name one;
+    ResectionError when X, Y and Z name different units (each is read in its own)."""
+    units = {}
+    for (text, _), key in zip(fields, columns):
+        unit = _unit_of(text) if key else None
+        if unit is not None:
+            units[key] = unit
+    given = {units[k] for k in ("x", "y", "z") if k in units}
+    if len(given) > 1:
+        said = ", ".join(f"{_LABEL[k]} in {units[k]}" for k in ("x", "y", "z") if k in units)
+        raise_problems(
+            what,
+            [(header_line, f"the header gives {said}: give X, Y and Z in one unit")],
+        )
+    return units
+
+
+def _sigma_scales(units, notes):
+    """{accuracy column key: factor} turning each accuracy column given in another length unit than
+    the coordinates (their header's unit, else metres) into the coordinates' unit, with a note."""
+    coordinates = next((units[k] for k in ("x", "y", "z") if k in units), "m")
+    scales = {}
+    for key in ("sigma", *_ACCURACIES):
+        unit = units.get(key)
+        if unit is not None and unit != coordinates:
+            scales[key] = _METRES[unit] / _METRES[coordinates]
+    if scales and notes is not None:
+        said = name_list([f"the {_LABEL[k]} in {units[k]}" for k in scales])
+        verb = "is" if len(scales) == 1 else "are"
+        notes.append(f"{said} {verb} converted to {coordinates}, the unit of the coordinates")
+    return scales
 
 
 def _fields_or_none(line, sep):
@@ -726,11 +815,12 @@ def read_control_points(text, north_first=False, notes=None):
     # Control points leave out columns of other names (with a note); a list for the notes of this
     # read alone, so that the caller's choice of passing `notes` does not change what is read.
     said = []
-    sep, header, header_line, parsed, problems = _read_table(
+    sep, header, header_line, parsed, problems, units = _read_table(
         text, what, set(_CONTROL_5) | _LEFT_OUT | set(_ACCURACIES), expected, north_first, said
     )
     if notes is not None:
         notes.extend(said)
+    scales = _sigma_scales(units, notes)  # "Sigma (mm)" beside coordinates in metres
     # Without a header, north_first swaps X and Y, and their accuracies.
     swap = (lambda layout: tuple(_NORTH_FIRST.get(k, k) for k in layout)) if north_first else tuple
     positional = swap(_CONTROL_5)
@@ -819,7 +909,9 @@ def read_control_points(text, north_first=False, notes=None):
             continue
         xyz, xyz_text = _numbers(values, ("x", "y", "z"), here)
         sigma = _deviation(values, "sigma", "sigma", here)
-        sigma_xyz = _accuracies(values, here)
+        if sigma is not None and "sigma" in scales:
+            sigma = float(Fraction(sigma) * scales["sigma"])
+        sigma_xyz = _accuracies(values, here, scales)
         if here:
             problems.append((number, "; ".join(here)))
             continue
@@ -915,14 +1007,14 @@ def _deviation(values, key, label, problems_here):
     return value
 
 
-def _accuracies(values, problems_here):
+def _accuracies(values, problems_here, scales):
     """(sigma X, sigma Y, sigma Z) of a line's accuracy columns (None where empty), or None if it has
-    none; a horizontal accuracy is that of X and Y."""
+    none; a horizontal accuracy is that of X and Y. `scales`: _sigma_scales."""
     given = {}
     for key in _ACCURACIES:
         value = _deviation(values, key, f"the {_LABEL[key]}", problems_here)
         if value is not None:
-            given[key] = value
+            given[key] = float(Fraction(value) * scales[key]) if key in scales else value
     if not given:
         return None
     if "sigma_h" in given or "sigma_v" in given:
@@ -948,7 +1040,7 @@ def read_image_points(text):
     """
     what = "image points"
     expected = "name, X, Y, Z, u, v or name, u, v"
-    sep, header, header_line, parsed, problems = _read_table(text, what, set(_IMAGE_6), expected)
+    sep, header, header_line, parsed, problems, _ = _read_table(text, what, set(_IMAGE_6), expected)
     layout = None
     if header is None:
         for _, fields in parsed:

@@ -171,3 +171,49 @@ def test_a_name_with_a_blank_in_a_blank_separated_file_of_point_codes_is_refused
     # A code that starts with a whole number is a code ("12 inch" pipe).
     rows = read_control_points("101 512301 5402011.512 231.402 12 inch\n102 512330.1 5402030.2 231.8 CP\n")
     assert [r.name for r in rows] == ["101", "102"]
+
+
+@pytest.mark.parametrize(
+    "header, values, sigma, sigma_xyz, note",
+    [
+        ("Name,X,Y,Z,Sigma (mm)", "5", 0.005, None, "the sigma in mm is converted to m"),
+        ("Name,X (m),Y (m),Z (m),Std [cm]", "2", 0.02, None, "the sigma in cm is converted to m"),
+        (
+            "Name,Easting,Northing,Elevation,H accuracy (mm),V accuracy (mm)",
+            "5,9",
+            None,
+            (0.005, 0.005, 0.009),
+            "the horizontal accuracy in mm and the vertical accuracy in mm are converted to m",
+        ),
+        ("Name,X (ft),Y (ft),Z (ft),Sigma (in)", "6", 0.5, None, "the sigma in in is converted to ft"),
+        ("Name,X,Y,Z,Sigma (m)", "0.02", 0.02, None, None),
+        (
+            "#Label,X/Easting,Y/Northing,Z/Altitude,Accuracy_X/Y_(m),Accuracy_Z_(m)",
+            "0.01,0.02",
+            None,
+            (0.01, 0.01, 0.02),
+            None,
+        ),
+    ],
+)
+def test_accuracies_in_another_unit_than_the_coordinates_are_converted_with_a_note(
+    header, values, sigma, sigma_xyz, note
+):
+    # Before: a "Sigma (mm)" of 5 was a standard deviation of 5 m.
+    text = header + "\n" + "".join(f"{n},{x!r},{y!r},{z!r},{values}\n" for n, (x, y, z) in POINTS)
+    notes = []
+    rows = read_control_points(text, notes=notes)
+    assert [(r.name, r.xyz, r.sigma, r.sigma_xyz) for r in rows] == [
+        (n, xyz, sigma, sigma_xyz) for n, xyz in POINTS
+    ]
+    assert notes == ([f"{note}, the unit of the coordinates"] if note else [])
+
+
+def test_coordinates_in_two_units_are_refused():
+    text = "Name,Easting (US ft),Northing (US ft),Elevation (m)\n101,1680781.5,17723129.0,231.402\n"
+    with pytest.raises(ResectionError) as info:
+        read_control_points(text)
+    assert str(info.value) == (
+        "could not read the control points (nothing was imported): line 1: the header gives X in US ft, "
+        "Y in US ft, Z in m: give X, Y and Z in one unit"
+    )
