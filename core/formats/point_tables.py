@@ -151,8 +151,11 @@ _ALIASES = {
         "numero",
         "matricule",
     },
-    "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"},
-    "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"},
+    # Trimble's and Civil 3D's "Grid Easting", "Local Northing", "Point Elevation" too.
+    "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"}
+    | {"grid_easting", "local_easting"},
+    "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"}
+    | {"grid_northing", "local_northing"},
     "z": {
         "z",
         "h",
@@ -178,6 +181,10 @@ _ALIASES = {
         "ht",
         "orthometric_height",
         "ortho_height",
+        "point_elevation",
+        "grid_elevation",
+        "local_elevation",
+        "local_height",
         # Beside an ellipsoidal height (below) the orthometric one must be known as Z, in each language.
         "altura_ortometrica",
         "altitud_ortometrica",
@@ -242,6 +249,8 @@ _ALIASES = {
         "codigo",
         "codice",
         "code_description",
+        "full_description",
+        "raw_description",
         "descripcion_del_codigo",
     },
     # Read and left out: what another program computed (Metashape's estimates and their errors).

@@ -48,6 +48,23 @@ def test_abbreviated_and_localised_header_names_of_survey_packages(header):
     assert [(r.name, r.xyz) for r in read_control_points(text)] == POINTS
 
 
+@pytest.mark.parametrize(
+    "header",
+    [
+        "Point Number,Northing,Easting,Point Elevation,Full Description",  # Civil 3D
+        "Point Number,Northing,Easting,Elevation,Raw Description",
+        "Name,Grid Northing,Grid Easting,Elevation,Code",  # Trimble Access
+        "Name,Local Northing,Local Easting,Local Elevation,Code",
+        "Pt#,Northing,Easting,Elevation,Description",  # Carlson
+    ],
+)
+def test_northing_first_headers_of_civil_and_field_software(header):
+    text = header + "\n" + "".join(f"{n},{y!r},{x!r},{z!r},CP\n" for n, (x, y, z) in POINTS)
+    notes = []
+    assert [(r.name, r.xyz) for r in read_control_points(text, notes=notes)] == POINTS
+    assert notes == []  # the description is a known column, left out without a note
+
+
 def test_an_abbreviated_standard_deviation_is_the_sigma_and_the_ellipsoidal_height_left_out():
     text = "Pt. ID,Easting,Northing,Ortho. Height,Ell. Height,Std. Dev.\n" + "".join(
         f"{n},{x!r},{y!r},{z!r},{z + 47.5!r},0.02\n" for n, (x, y, z) in POINTS
