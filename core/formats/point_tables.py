@@ -1072,10 +1072,11 @@ def read_image_points(text):
                         if sep is None and len(fields) > 3
                         else _comma_hint(sep, fields)
                     )
+                    count = f"{len(fields)} value{'s' if len(fields) != 1 else ''}"
                     if layout is None:
-                        raise LineError(f"{len(fields)} values, expected {expected}{hint}")
+                        raise LineError(f"{count}, expected {expected}{hint}")
                     raise LineError(
-                        f"{len(fields)} values, expected {len(layout)} ({_labels(layout)}) like the first "
+                        f"{count}, expected {len(layout)} ({_labels(layout)}) like the first "
                         f"point: give every line the same columns{hint}"
                     )
                 columns = layout

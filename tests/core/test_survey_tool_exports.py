@@ -234,3 +234,10 @@ def test_coordinates_in_two_units_are_refused():
         "could not read the control points (nothing was imported): line 1: the header gives X in US ft, "
         "Y in US ft, Z in m: give X, Y and Z in one unit"
     )
+
+
+def test_an_image_point_line_of_one_value_says_one_value():
+    with pytest.raises(
+        ResectionError, match="line 1: 1 value, expected 3 \\(name, u and v\\) like the first"
+    ):
+        read_image_points("A\nB,1,2\n")
