@@ -200,6 +200,20 @@ def test_the_radial_camera_models_give_the_same_lens(api, tmp_path, tmp_image, m
         assert tuple(pm.principal_point) == pytest.approx((cx, cy))
 
 
+def test_a_fisheye_camera_no_image_uses_does_not_stop_the_import(api, tmp_path, tmp_image):
+    """COLMAP keeps the cameras of images it did not register: a fisheye among them is no reason to
+    refuse the photos of the lens it could (before: Nothing imported, camera 2 has the model ...)."""
+    blk, data, folder = make_model(tmp_path, tmp_image)
+    with open(folder / "cameras.txt", "a") as f:
+        f.write("2 OPENCV_FISHEYE 1920 1080 800 800 960 540 0.01 0 0 0\n")
+    cams = import_model(folder)
+    assert len(cams) == len(data["photos"])
+    assert {c.photo_match.lens_group for c in cams} == {"COLMAP camera 1"}
+    for i, cam in enumerate(cams):
+        dx, dr = pose_error(cam, blk, i)
+        assert dx < 1e-5 and dr < 1e-6
+
+
 @pytest.mark.parametrize(
     ("line", "words"),
     [
