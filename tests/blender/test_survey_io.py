@@ -54,3 +54,17 @@ def test_a_bad_pair_file_changes_nothing(api, tmp_image, tmp_path):
     with pytest.raises(RuntimeError, match="line 3"):
         bpy.ops.resect.import_pairs(filepath=str(bad))
     assert len(bpy.data.objects) == objects and len(cam.photo_match.points) == 0
+
+
+def test_a_french_export_in_utf16_without_byte_order_mark_imports_its_points(api, tmp_path):
+    """A point-number column headed N° and a file of UTF-16 without its byte-order mark (before: the
+    header refused; the UTF-16 read as lines of one value each)."""
+    text = "N°\tX\tY\tZ\r\nB1\t512301.254\t5402011.512\t231.402\r\nB2\t512330.1\t5402030.2\t231.8\r\n"
+    path = tmp_path / "points.txt"
+    path.write_bytes(text.encode("utf-16-le"))
+    assert bpy.ops.resect.import_control_points(filepath=str(path)) == {"FINISHED"}
+    points = {o.name: o for o in bpy.data.objects if o.name in ("B1", "B2")}
+    assert sorted(points) == ["B1", "B2"]
+    # The exact world coordinates each Empty keeps beside its float32 location (georef.world).
+    assert list(points["B1"]["photo_resection_world"]) == [512301.254, 5402011.512, 231.402]
+    assert list(points["B2"]["photo_resection_world"]) == [512330.1, 5402030.2, 231.8]
