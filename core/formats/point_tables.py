@@ -11,7 +11,9 @@
 The first line is a header when its coordinates are not numbers and it names a known column; so is
 a comment line just before the first point that names a known column for each of its fields
 (Metashape writes ``#Label,X/Easting,...``). With a header the columns may come in any order, and a
-description or code column, and another program's estimated values and errors, are left out. Fields,
+description or code column, and another program's estimated values and errors, are left out; a
+length unit in brackets after a name ("Sigma (mm)") converts an accuracy to the coordinates' unit
+(metres unless their names say otherwise), and X, Y and Z must name one unit. Fields,
 numbers and the one error listing every bad line come from text_table.py; the text of every number
 is kept beside its value. Names that a spreadsheet would run as a formula are written with an
 apostrophe in front (:func:`escape_formula`).
