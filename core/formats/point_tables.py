@@ -11,7 +11,9 @@
 The first line is a header when its coordinates are not numbers and it names a known column; so is
 a comment line just before the first point that names a known column for each of its fields
 (Metashape writes ``#Label,X/Easting,...``). With a header the columns may come in any order, and a
-description or code column, and another program's estimated values and errors, are left out. Fields,
+description or code column, and another program's estimated values and errors, are left out; a
+length unit in brackets after a name ("Sigma (mm)") converts an accuracy to the coordinates' unit
+(metres unless their names say otherwise), and X, Y and Z must name one unit. Fields,
 numbers and the one error listing every bad line come from text_table.py; the text of every number
 is kept beside its value. Names that a spreadsheet would run as a formula are written with an
 apostrophe in front (:func:`escape_formula`).
@@ -24,6 +26,7 @@ import math
 import re
 import unicodedata
 from dataclasses import dataclass, field
+from fractions import Fraction
 from types import SimpleNamespace
 
 from ..errors import ResectionError
@@ -45,6 +48,47 @@ from .text_table import (
 )
 
 _UNIT = re.compile(r"\s*[(\[][^()\[\]]*[)\]]$")  # "X (m)", "Easting [m]"
+# Length units of a header name ("Sigma (mm)", "X [ft]"), in metres; the survey foot is 1200/3937 m.
+# Exact fractions, so that a sigma of 9 mm is 0.009 m, the float nearest, not 9 * 0.001.
+_METRES = {
+    "m": Fraction(1),
+    "mm": Fraction(1, 1000),
+    "cm": Fraction(1, 100),
+    "km": Fraction(1000),
+    "ft": Fraction(3048, 10000),
+    "US ft": Fraction(1200, 3937),
+    "in": Fraction(254, 10000),
+}
+_UNIT_NAMES = {
+    "m": "m",
+    "meter": "m",
+    "meters": "m",
+    "metre": "m",
+    "metres": "m",
+    "mm": "mm",
+    "millimeter": "mm",
+    "millimeters": "mm",
+    "millimetre": "mm",
+    "millimetres": "mm",
+    "cm": "cm",
+    "centimeter": "cm",
+    "centimeters": "cm",
+    "centimetre": "cm",
+    "centimetres": "cm",
+    "km": "km",
+    "ft": "ft",
+    "feet": "ft",
+    "foot": "ft",
+    "intlft": "ft",
+    "ift": "ft",
+    "usft": "US ft",
+    "ussurveyfeet": "US ft",
+    "ussurveyfoot": "US ft",
+    "sft": "US ft",
+    "in": "in",
+    "inch": "in",
+    "inches": "in",
+}
 
 
 def _accuracy_names(*axes):
@@ -88,9 +132,32 @@ _ALIASES = {
         "pointno",
         "point_number",
         "no",
+        # With a number sign (French and Spanish "N°", "N.º"; "Pt#", "Point #"; "No." and "Nr." are
+        # "no" and "nr", as _normal reads a dot).
+        "n°",
+        "n_°",
+        "n_o",
+        "pt#",
+        "pt_#",
+        "pnt#",
+        "point#",
+        "point_#",
+        "id#",
+        "nummer",
+        "punktnummer",
+        "punktnr",
+        "punkt_nr",
+        "pkt",
+        "pktnr",
+        "pkt_nr",
+        "numero",
+        "matricule",
     },
-    "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"},
-    "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"},
+    # Trimble's and Civil 3D's "Grid Easting", "Local Northing", "Point Elevation" too.
+    "x": {"x", "east", "easting", "eastings", "e", "rechtswert", "ost", "est", "este", "oost"}
+    | {"grid_easting", "local_easting"},
+    "y": {"y", "north", "northing", "northings", "n", "hochwert", "nord", "norte", "noord"}
+    | {"grid_northing", "local_northing"},
     "z": {
         "z",
         "h",
@@ -116,6 +183,10 @@ _ALIASES = {
         "ht",
         "orthometric_height",
         "ortho_height",
+        "point_elevation",
+        "grid_elevation",
+        "local_elevation",
+        "local_height",
         # Beside an ellipsoidal height (below) the orthometric one must be known as Z, in each language.
         "altura_ortometrica",
         "altitud_ortometrica",
@@ -130,6 +201,8 @@ _ALIASES = {
     },
     "z_ellipsoidal": {
         "ellipsoidal_height",
+        "ell_height",
+        "ell_h",
         "ellipsoid_height",
         "ellipsoidal_h",
         "h_ellipsoidal",
@@ -178,6 +251,8 @@ _ALIASES = {
         "codigo",
         "codice",
         "code_description",
+        "full_description",
+        "raw_description",
         "descripcion_del_codigo",
     },
     # Read and left out: what another program computed (Metashape's estimates and their errors).
@@ -288,11 +363,12 @@ class ImagePointRow:
 
 def _normal(text):
     """A header name in a canonical spelling: lower case, no accents (a localised export's
-    "Elevación", "Höhe"), no unit, underscores for blanks."""
+    "Elevación", "Höhe"), no unit, underscores for blanks and the dots of abbreviations ("Pt. No.",
+    "Elev.", "Ortho. Height", "Std. Dev.")."""
     t = unicodedata.normalize("NFKD", text.strip().lower())
     t = "".join(ch for ch in t if not unicodedata.combining(ch))
     t = _UNIT.sub("", t).strip()
-    return re.sub(r"[\s\-]+", "_", t).strip("_")
+    return re.sub(r"[\s\-.]+", "_", t).strip("_")
 
 
 # With north_first a bare X is the northing and Y the easting, their accuracies too.
@@ -445,10 +521,12 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
     if not declared:
         sep = detect_separator(lines, _is_column_name)
     columns = header_line = None
+    header_fields = []
     first = _fields_or_none(lines[0][1], sep)
     if first and not any(numeric_like(t) for t, _ in first[1:]) and any(_key(t) for t, _ in first):
         header_line = lines[0][0]
         columns = _header_columns(header_line, first, allowed, expected, what, north_first, notes)
+        header_fields = first
         lines = lines[1:]
         if not lines:
             raise ResectionError(f"the {what} file has a header (line {header_line}) but no points")
@@ -468,7 +546,7 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
             known = all(k in allowed or _geographic(t) for (t, _), k in zip(named, keys))
             if known or coordinates:
                 columns = _header_columns(number, named, allowed, expected, what, north_first, notes)
-                header_line = number
+                header_line, header_fields = number, named
         elif coordinates and keys[:4] != (
             ["name", "y", "x", "z"] if north_first else ["name", "x", "y", "z"]
         ):
@@ -479,13 +557,58 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
                 "field for each value (then it is the header), or remove it"
             )
             raise_problems(what, [(number, message)])
+    units = _column_units(header_fields, columns or [], what, header_line)
     parsed, problems = [], []
     for number, line in lines:
         try:
             parsed.append((number, split_fields(line, sep)))
         except LineError as exc:
             problems.append((number, str(exc)))
-    return sep, columns, header_line, parsed, problems
+    return sep, columns, header_line, parsed, problems, units
+
+
+def _unit_of(text):
+    """The length unit a header name gives in brackets ("Sigma (mm)": "mm"), None without a unit
+    of length ("u (px)", "Error", "Lateral RMS")."""
+    match = _UNIT.search(text.strip())
+    if match is None:
+        return None
+    unit = re.sub(r"[\s._\-]+", "", match.group().strip(" ([])").lower())
+    return _UNIT_NAMES.get(unit)
+
+
+def _column_units(fields, columns, what, header_line):
+    """{column key: length unit} of the header's coordinate and accuracy columns that name one;
+    ResectionError when X, Y and Z name different units (each is read in its own)."""
+    units = {}
+    for (text, _), key in zip(fields, columns):
+        unit = _unit_of(text) if key else None
+        if unit is not None:
+            units[key] = unit
+    given = {units[k] for k in ("x", "y", "z") if k in units}
+    if len(given) > 1:
+        said = ", ".join(f"{_LABEL[k]} in {units[k]}" for k in ("x", "y", "z") if k in units)
+        raise_problems(
+            what,
+            [(header_line, f"the header gives {said}: give X, Y and Z in one unit")],
+        )
+    return units
+
+
+def _sigma_scales(units, notes):
+    """{accuracy column key: factor} turning each accuracy column given in another length unit than
+    the coordinates (their header's unit, else metres) into the coordinates' unit, with a note."""
+    coordinates = next((units[k] for k in ("x", "y", "z") if k in units), "m")
+    scales = {}
+    for key in ("sigma", *_ACCURACIES):
+        unit = units.get(key)
+        if unit is not None and unit != coordinates:
+            scales[key] = _METRES[unit] / _METRES[coordinates]
+    if scales and notes is not None:
+        said = name_list([f"the {_LABEL[k]} in {units[k]}" for k in scales])
+        verb = "is" if len(scales) == 1 else "are"
+        notes.append(f"{said} {verb} converted to {coordinates}, the unit of the coordinates")
+    return scales
 
 
 def _fields_or_none(line, sep):
@@ -673,6 +796,7 @@ def _described(fields):
 
 # A number written as digits alone ("101", "0"); repr() of a float never is one ("5.0", "1e+16").
 _WHOLE = re.compile(r"[+-]?[0-9]+")
+_NUMBER_WITH_POINT = re.compile(r"[+-]?(?:[0-9]*\.[0-9]+|[0-9]+\.)(?:[eE][+-]?[0-9]+)?")
 
 
 def _whole_codes(rows):
@@ -702,11 +826,12 @@ def read_control_points(text, north_first=False, notes=None):
     # Control points leave out columns of other names (with a note); a list for the notes of this
     # read alone, so that the caller's choice of passing `notes` does not change what is read.
     said = []
-    sep, header, header_line, parsed, problems = _read_table(
+    sep, header, header_line, parsed, problems, units = _read_table(
         text, what, set(_CONTROL_5) | _LEFT_OUT | set(_ACCURACIES), expected, north_first, said
     )
     if notes is not None:
         notes.extend(said)
+    scales = _sigma_scales(units, notes)  # "Sigma (mm)" beside coordinates in metres
     # Without a header, north_first swaps X and Y, and their accuracies.
     swap = (lambda layout: tuple(_NORTH_FIRST.get(k, k) for k in layout)) if north_first else tuple
     positional = swap(_CONTROL_5)
@@ -734,6 +859,7 @@ def read_control_points(text, north_first=False, notes=None):
             if header is None:
                 # A described line makes `coded`; in a coded file every line with a fifth value is one.
                 if coded and len(fields) >= 5 and all(numeric_like(t) for t, _ in fields[1:4]):
+                    _refuse_blank_in_name(sep, fields, coded=True)
                     fields = fields[:4] + [(" ".join(t for t, _ in fields[4:]), False)]
                     columns = positional[:4] + ("description",)
                 elif len(fields) < 4:
@@ -741,14 +867,18 @@ def read_control_points(text, north_first=False, notes=None):
                     count = f"{len(fields)} value{'s' if len(fields) > 1 else ''}"
                     raise LineError(f"{count}, {missing} missing: give {expected}")
                 elif len(fields) in accuracies and all(
-                    numeric_like(t) or non_finite(t) for t, _ in fields[1:]
+                    numeric_like(t) or non_finite(t) or (k < 4 and not t.strip())
+                    for k, (t, _) in enumerate(fields[1:], 1)
                 ):
+                    # Empty X, Y and Z (a marker never surveyed, its accuracies kept) are left out
+                    # below; an empty one beside others is refused there as empty.
                     if _comma_hint(sep, fields):
                         raise LineError(
                             f"{shown(', '.join(t for t, _ in fields[1:]))} is ambiguous in a comma-separated "
                             "file: numbers without a decimal point may hold decimal commas (12,5 for 12.5); "
                             "write decimals with a point, or add a header line"
                         )
+                    _refuse_blank_in_name(sep, fields)
                     # Pix4D's horizontal and vertical accuracies, or Metashape's X, Y and Z ones.
                     columns = accuracies[len(fields)]
                     six += len(fields) == 6
@@ -774,6 +904,7 @@ def read_control_points(text, north_first=False, notes=None):
                 elif len(fields) == 5 and codes:
                     columns = positional[:4] + ("description",)
                 else:
+                    _refuse_blank_in_name(sep, fields)
                     columns = positional[: len(fields)]
             else:
                 columns = header
@@ -789,7 +920,9 @@ def read_control_points(text, north_first=False, notes=None):
             continue
         xyz, xyz_text = _numbers(values, ("x", "y", "z"), here)
         sigma = _deviation(values, "sigma", "sigma", here)
-        sigma_xyz = _accuracies(values, here)
+        if sigma is not None and "sigma" in scales:
+            sigma = float(Fraction(sigma) * scales["sigma"])
+        sigma_xyz = _accuracies(values, here, scales)
         if here:
             problems.append((number, "; ".join(here)))
             continue
@@ -835,6 +968,32 @@ def read_control_points(text, north_first=False, notes=None):
     return rows
 
 
+def _refuse_blank_in_name(sep, fields, coded=False):
+    """LineError for a line of a file split at blanks that reads as name, X, Y, Z and a sigma,
+    accuracies or a point code only if its name is its first word: "Point 1 512301.25 5402011.51
+    231.40" is X 1 and a sigma of 231.4 m, which no survey has (with `coded`, of a file of point
+    codes: a code that starts with a decimal number, as the height would); its name is "Point 1",
+    written without quotes."""
+    if sep is not None or len(fields) < 5 or any(quoted for _, quoted in fields[:2]):
+        return
+    x, fifth = fields[1][0].strip(), fields[4][0].strip()
+    if not (_WHOLE.fullmatch(x) and _NUMBER_WITH_POINT.fullmatch(fifth)):
+        return
+    name = f"{fields[0][0].strip()} {x}"
+    quote = f'if its name is {shown(name)!r}, put it in quotes ("{shown(name)}")'
+    if coded:
+        code = " ".join(t for t, _ in fields[4:])
+        raise LineError(
+            f"read as name, X, Y, Z and a code, this point has X {x} and the code {shown(code)!r}: {quote}"
+        )
+    if float(fifth) >= _PIXEL_LIKE:
+        raise LineError(
+            f"read as name, X, Y, Z and {'a sigma' if len(fields) == 5 else 'accuracies'}, this point has "
+            f"X {x} and a standard deviation of {shown(fifth)}, larger than any survey's: {quote}, or add "
+            "a header line"
+        )
+
+
 def _unsurveyed(fields, columns):
     """True for a line with a name but nothing in its X, Y and Z columns (absent or blank)."""
     texts = {key: text for (text, _), key in zip(fields, columns) if key}
@@ -859,14 +1018,14 @@ def _deviation(values, key, label, problems_here):
     return value
 
 
-def _accuracies(values, problems_here):
+def _accuracies(values, problems_here, scales):
     """(sigma X, sigma Y, sigma Z) of a line's accuracy columns (None where empty), or None if it has
-    none; a horizontal accuracy is that of X and Y."""
+    none; a horizontal accuracy is that of X and Y. `scales`: _sigma_scales."""
     given = {}
     for key in _ACCURACIES:
         value = _deviation(values, key, f"the {_LABEL[key]}", problems_here)
         if value is not None:
-            given[key] = value
+            given[key] = float(Fraction(value) * scales[key]) if key in scales else value
     if not given:
         return None
     if "sigma_h" in given or "sigma_v" in given:
@@ -892,7 +1051,7 @@ def read_image_points(text):
     """
     what = "image points"
     expected = "name, X, Y, Z, u, v or name, u, v"
-    sep, header, header_line, parsed, problems = _read_table(text, what, set(_IMAGE_6), expected)
+    sep, header, header_line, parsed, problems, _ = _read_table(text, what, set(_IMAGE_6), expected)
     layout = None
     if header is None:
         for _, fields in parsed:
@@ -915,10 +1074,11 @@ def read_image_points(text):
                         if sep is None and len(fields) > 3
                         else _comma_hint(sep, fields)
                     )
+                    count = f"{len(fields)} value{'s' if len(fields) != 1 else ''}"
                     if layout is None:
-                        raise LineError(f"{len(fields)} values, expected {expected}{hint}")
+                        raise LineError(f"{count}, expected {expected}{hint}")
                     raise LineError(
-                        f"{len(fields)} values, expected {len(layout)} ({_labels(layout)}) like the first "
+                        f"{count}, expected {len(layout)} ({_labels(layout)}) like the first "
                         f"point: give every line the same columns{hint}"
                     )
                 columns = layout
