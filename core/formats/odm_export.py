@@ -3,10 +3,11 @@
 
 The file is the one core/formats/odm_gcp.py reads: the coordinate system on the first line, then one line
 ``geo_x geo_y geo_z im_x im_y image_name gcp_name`` per image point of a control point. The image
-points are written as the adjust_json input holds them (pixels from the top-left of the image, y
-down: ODM's convention and ours), the world positions as surveyed, every number in its shortest exact
-form, so reading the file back gives the same doubles. Left out: tie points (ODM finds its own),
-disabled picks and check points (ODM would use a check point as control).
+points are written in ODM's pixels (y down from the top, counted from the centre of the top-left
+pixel: ours less odm_gcp.PIXEL_CENTRE), the world positions as surveyed, every number in its
+shortest exact form, so reading the file back gives the same doubles (for pixels at least half a
+pixel from the top and left edges, where taking off a half is exact). Left out: tie points (ODM
+finds its own), disabled picks and check points (ODM would use a check point as control).
 """
 
 from pathlib import Path
@@ -15,7 +16,7 @@ from ..block.contract import block_from_json
 from ..errors import ResectionError
 from ..validation import name_list
 from .exports import check_folder, target_path, write_files
-from .odm_gcp import check_odm_crs
+from .odm_gcp import PIXEL_CENTRE, check_odm_crs
 
 FILE_NAME = "gcp_list.txt"
 
@@ -53,7 +54,7 @@ def odm_gcp_text(data, crs):
             continue
         image = _field(photo["name"], "the photo")
         for p in picks:
-            values = (*world[p["name"]], *p["image"])
+            values = (*world[p["name"]], *(float(x) - PIXEL_CENTRE for x in p["image"]))
             numbers = " ".join(repr(float(v)) for v in values)
             lines.append(f"{numbers} {image} {_field(p['name'], 'the control point')}")
     if mm:

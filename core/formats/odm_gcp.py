@@ -18,6 +18,10 @@ from .point_tables import ImagePointRow, degrees_like
 from .text_table import NOTHING_IMPORTED, LineError, data_lines, numeric_like, parse_number, raise_problems
 
 _ODM_NUMBERS = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")
+# ODM's engine, OpenSfM, counts pixels from the centre of the top-left pixel (its
+# features.normalized_image_coordinates adds 0.5 to the file's values); ours from that pixel's corner
+# (README, Conventions): ours = the file's + PIXEL_CENTRE, on reading and (less) on writing.
+PIXEL_CENTRE = 0.5
 _ODM_FORMAT = "geo_x geo_y geo_z im_x im_y image_name [gcp_name]"
 
 
@@ -104,7 +108,8 @@ def read_odm_gcp(text):
     further columns are ignored. A line without gcp_name is named after its coordinates
     (``gcp_<geo_x>_<geo_y>``, with ``_<geo_z>`` when points differ only in height), or after the
     named GCP with exactly these coordinates, so one control point is shared by every image that
-    sees it. (im_x, im_y) are kept as written: pixels from the top-left of the image, y down.
+    sees it. (im_x, im_y) are pixels from the centre of the image's top-left pixel, y down; `uv` is
+    in our pixels, from its corner (PIXEL_CENTRE added).
     """
     what = "GCP file"
     lines = data_lines(text, what)
@@ -157,7 +162,8 @@ def read_odm_gcp(text):
             problems.append((number, "; ".join(here)))
             continue
         name = fields[6] if len(fields) > 6 and fields[6] else None
-        parsed.append((number, tuple(values[:3]), fields[5], (values[3], values[4]), name))
+        uv = (values[3] + PIXEL_CENTRE, values[4] + PIXEL_CENTRE)
+        parsed.append((number, tuple(values[:3]), fields[5], uv, name))
     # Names for unnamed lines: the named GCP at exactly these coordinates, else from the coordinates.
     named_at = {}
     for _, xyz, _, _, name in parsed:

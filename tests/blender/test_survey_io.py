@@ -19,6 +19,8 @@ def test_odm_gcp_list_gives_control_points_and_the_photo_matchs_pairs(api, tmp_i
     lines = ["EPSG:32617"]
     for i, p in enumerate(points):
         u, v = helpers.pixel_of(scene, truth, p)
+        # ODM's pixels count from the centre of the top-left pixel (OpenSfM), ours from its corner.
+        u, v = u - 0.5, v - 0.5
         lines.append(f"{p[0]!r} {p[1]!r} {p[2]!r} {u!r} {v!r} images/drone_0001.png gcp{i}")
         lines.append(f"{p[0]!r} {p[1]!r} {p[2]!r} 10.0 20.0 drone_0002.png gcp{i}")
     gcp = tmp_path / "gcp_list.txt"

@@ -67,6 +67,20 @@ def test_written_file_reads_back_identically(data, tmp_path):
     assert not any(p.name.startswith("T") for p in gcps.points)
 
 
+def test_pixels_are_written_as_odm_counts_them(data):
+    # OpenSfM (ODM's engine) reads a GCP's pixel (0, 0) as the centre of the top-left pixel
+    # (features.normalized_image_coordinates adds 0.5); that centre is (0.5, 0.5) in our pixels.
+    photo = data["photos"][0]
+    control = {c["name"] for c in data["control_points"]}
+    pick, other = [p for p in photo["points"][1:] if p["name"] in control][:2]
+    pick["image"] = [0.5, 0.5]
+    other["image"] = [1999.75, 1000.0]
+    lines = odm_gcp_text(data, CRS).splitlines()
+    by_name = {line.split()[6]: line.split()[3:5] for line in lines[1:] if line.split()[5] == photo["name"]}
+    assert by_name[pick["name"]] == ["0.0", "0.0"]
+    assert by_name[other["name"]] == ["1999.25", "999.5"]
+
+
 def test_an_existing_file_is_kept_unless_overwrite(data, tmp_path):
     path = tmp_path / "gcp.txt"
     path.write_text("mine\n", encoding="utf-8")

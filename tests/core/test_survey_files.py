@@ -399,12 +399,14 @@ ODM = """EPSG:32617
 def test_odm_epsg_with_six_and_seven_columns():
     gcps = read_odm_gcp(ODM)
     assert gcps.crs == "EPSG:32617"
+    # The file's pixels count from the centre of the top-left pixel (OpenSfM's reading), ours from its
+    # corner: half a pixel more.
     assert [(p.name, p.image, p.uv, p.line) for p in gcps.points] == [
-        ("gcp1", "DJI_0001.JPG", (1200.5, 800.75), 2),
-        ("gcp1", "DJI_0002.JPG", (300.0, 400.0), 3),
-        ("gcp2", "DJI_0001.JPG", (5.0, 6.0), 4),
-        ("gcp_430950.5_3634750.5", "DJI_0002.JPG", (7.0, 8.0), 5),
-        ("gcp_430950.5_3634750.5", "DJI_0003.JPG", (9.0, 10.0), 6),
+        ("gcp1", "DJI_0001.JPG", (1201.0, 801.25), 2),
+        ("gcp1", "DJI_0002.JPG", (300.5, 400.5), 3),
+        ("gcp2", "DJI_0001.JPG", (5.5, 6.5), 4),
+        ("gcp_430950.5_3634750.5", "DJI_0002.JPG", (7.5, 8.5), 5),
+        ("gcp_430950.5_3634750.5", "DJI_0003.JPG", (9.5, 10.5), 6),
     ]
     assert gcps.points[0].xyz == (430823.492, 3634795.016, 100.25)
     assert [p.generated_name for p in gcps.points] == [False, False, False, True, True]
@@ -419,8 +421,8 @@ def test_odm_images_share_control_points():
     }
     rows = odm_image_points(gcps, "DJI_0002.JPG")
     assert [(r.name, r.xyz, r.uv, r.line) for r in rows] == [
-        ("gcp1", (430823.492, 3634795.016, 100.25), (300.0, 400.0), 3),
-        ("gcp_430950.5_3634750.5", (430950.5, 3634750.5, 95.5), (7.0, 8.0), 5),
+        ("gcp1", (430823.492, 3634795.016, 100.25), (300.5, 400.5), 3),
+        ("gcp_430950.5_3634750.5", (430950.5, 3634750.5, 95.5), (7.5, 8.5), 5),
     ]
 
 
@@ -447,10 +449,10 @@ def test_odm_unnamed_points_that_differ_only_in_height():
 
 def test_odm_image_names_match_exactly_then_by_base_name():
     gcps = read_odm_gcp("EPSG:32617\n1 2 3 4 5 images/a.JPG\n1 2 3 6 7 a.jpg\n4 5 6 8 9 b.jpg\n")
-    assert [r.uv for r in odm_image_points(gcps, "a.jpg")] == [(6.0, 7.0)]
-    assert [r.uv for r in odm_image_points(gcps, "images/a.JPG")] == [(4.0, 5.0)]
-    assert [r.uv for r in odm_image_points(gcps, "/home/me/photos/a.JPG")] == [(4.0, 5.0)]
-    assert [r.uv for r in odm_image_points(gcps, "C:\\photos\\b.jpg")] == [(8.0, 9.0)]
+    assert [r.uv for r in odm_image_points(gcps, "a.jpg")] == [(6.5, 7.5)]
+    assert [r.uv for r in odm_image_points(gcps, "images/a.JPG")] == [(4.5, 5.5)]
+    assert [r.uv for r in odm_image_points(gcps, "/home/me/photos/a.JPG")] == [(4.5, 5.5)]
+    assert [r.uv for r in odm_image_points(gcps, "C:\\photos\\b.jpg")] == [(8.5, 9.5)]
     _fails(lambda g: odm_image_points(g, "A.JPG"), gcps, "no points for the image 'A.JPG'", "'b.jpg'")
     two = read_odm_gcp("EPSG:32617\n1 2 3 4 5 x/a.jpg\n1 2 3 6 7 y/a.jpg\n")
     _fails(lambda g: odm_image_points(g, "a.jpg"), two, "'x/a.jpg' and 'y/a.jpg'", "as written")
