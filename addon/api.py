@@ -161,6 +161,18 @@ def _object(obj, what):
     raise ResectionError(rpt_("the {what} must be a Blender object, got {obj!r}").format(what=what, obj=obj))
 
 
+def _objects(objects, what, listed):
+    """The live Blender objects (each a `what`) of a list, tuple or other iterable `objects` (the
+    `listed`), else ResectionError."""
+    if isinstance(objects, (str, bytes, bpy.types.ID)) or not hasattr(objects, "__iter__"):
+        raise ResectionError(
+            rpt_("{listed} must be a list of Blender objects, got {objects!r}").format(
+                listed=listed, objects=objects
+            )
+        )
+    return [_object(o, what) for o in objects]
+
+
 def _camera(camera):
     _object(camera, "camera")
     if not state.is_photo_match(camera):
@@ -250,7 +262,7 @@ def project_photo(camera, objects):
     (material, the objects that got it: meshes without faces are left out). Raises ResectionError,
     changing nothing, if the camera was never solved or no object has a surface."""
     cam = _camera(camera)
-    objs = [_object(o, "object") for o in objects]
+    objs = _objects(objects, "object", rpt_("the objects to project the photo onto"))
     mat, targets, _faceless = project_photo_module.project(bpy.context, cam, objs)
     return mat, targets
 
@@ -259,7 +271,7 @@ def bake_photo_texture(cameras, object, size):  # noqa: A002  (the documented ke
     """Bake the photos of the solved `cameras` into the UV map of the mesh `object` (a new one by
     Smart UV Project if it has none it can use) as a size x size image packed in the .blend, and
     give the object a material showing it; returns the image. Raises ResectionError on bad input."""
-    cams = [_camera(c) for c in cameras]
+    cams = [_camera(c) for c in _objects(cameras, "camera", rpt_("the cameras to bake from"))]
     obj = _object(object, "object")
     image, _mat, _notes = bake_texture.bake(bpy.context, cams, obj, size)
     return image

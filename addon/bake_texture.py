@@ -172,6 +172,22 @@ def linked_note(obj):
     return rpt_("'{}' is linked from a library and cannot be baked").format(obj.name)
 
 
+def _texture_size(size):
+    """A whole number of pixels from 16 to 8192 (512 or 512.0), else ResectionError naming what was
+    given (never a size cut down or a text read as a number)."""
+    try:
+        value = None if isinstance(size, (bool, str, bytes)) else float(size)
+    except (TypeError, ValueError, OverflowError):
+        value = None
+    if value is None or not value.is_integer() or not 16 <= value <= 8192:
+        raise ResectionError(
+            rpt_("the texture size must be a whole number of pixels from 16 to 8192, got {size!r}").format(
+                size=size
+            )
+        )
+    return int(value)
+
+
 def bake(context, cams, obj, size, progress=None, margin=MARGIN):
     """The baked image of `obj` from the photos of `cams` and a material showing it; returns
     (image, material, notes)."""
@@ -180,12 +196,7 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
     linked = linked_note(obj)
     if linked:
         raise ResectionError(linked)
-    try:
-        size = int(size)
-    except (TypeError, ValueError):
-        size = 0
-    if not 16 <= size <= 8192:
-        raise ResectionError(rpt_("the texture size must be between 16 and 8192 pixels, not {}").format(size))
+    size = _texture_size(size)
     views = [(cam, camera_view.solved_view(cam)) for cam in cams]
     if not views:
         raise ResectionError(rpt_("no solved photo-match camera to bake the photo texture from"))

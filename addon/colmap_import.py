@@ -224,7 +224,7 @@ def _set_lens(cam, ln, size, refine):
     pm.k1, pm.k2, pm.k3 = k
     # COLMAP adjusted these already: kept as they are unless the user asks to refine them.
     pm.focal_unknown = False
-    pm.focal_source = "COLMAP"
+    pm.focal_source = rpt_("from the COLMAP model")
     pm.solve_focal = pm.solve_principal_point = refine
     pm.solve_k1 = refine and k[0] != 0.0
     pm.solve_k2 = refine and k[1] != 0.0

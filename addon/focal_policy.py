@@ -54,11 +54,24 @@ def model_text(cam):
     if pm.solve_focal:
         return iface_("Focal {mm:.1f} mm: solved").format(mm=lens)
     if is_known(pm):
-        source = iface_("EXIF") if pm.focal_source else iface_("as set")
-        return iface_("Focal {mm:.1f} mm: fixed ({source})").format(mm=lens, source=source)
+        return iface_("Focal {mm:.1f} mm: fixed ({source})").format(mm=lens, source=_source_word(pm))
     if determined(pm):
         return iface_("Focal {mm:.1f} mm: solved (no EXIF)").format(mm=lens)
     return iface_("Focal unknown: solved from {n} pairs").format(n=MIN_PAIRS_FREE)
+
+
+def _source_word(pm):
+    """Where a held focal length came from, in a word: focal_source is exif.describe's "EXIF: ...", an
+    importer's sentence naming COLMAP or fSpy, or "" for a lens the user (or a script) set."""
+    source = pm.focal_source
+    if not source:
+        return iface_("as set")
+    if source.startswith("EXIF"):
+        return "EXIF"
+    for tool in ("COLMAP", "fSpy"):
+        if tool in source:
+            return tool
+    return iface_("imported")
 
 
 def hint(cam):

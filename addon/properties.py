@@ -475,7 +475,7 @@ class PR_BlockDisplay(bpy.types.PropertyGroup):
         name="Confidence",
         description="Probability that the true point lies inside its ellipsoid",
         items=[
-            ("68", "68%", "About one standard deviation in each direction"),
+            ("68", "68%", "1.87 standard deviations along each axis of the ellipsoid (68% of a 3D normal)"),
             ("95", "95%", "The usual confidence level of survey reports"),
             ("99", "99%", "A cautious bound"),
         ],

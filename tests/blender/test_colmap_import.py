@@ -103,6 +103,10 @@ def test_each_image_becomes_a_photo_match_at_colmap_pose_with_its_tie_points(api
         dx, dr = pose_error(cam, blk, i)
         assert dx < 1e-5 and dr < 1e-6  # float32 in Blender, 22 m from the origin
         assert not pm.solve_focal and not pm.use_image_centre
+        # The panel names where the held lens came from (it said "EXIF" before).
+        model_text = importlib.import_module(f"{MODULE}.addon.focal_policy").model_text(cam)
+        assert model_text == f"Focal {cam.data.lens:.1f} mm: fixed (COLMAP)"
+        assert pm.focal_source == "from the COLMAP model"
         assert tuple(pm.principal_point) == pytest.approx(data["lenses"][0]["principal_point"])
         picks = [p for p in data["photos"][i]["points"] if p["name"][0] == "T"]
         assert len(pm.points) == len(picks) > 10

@@ -11,6 +11,7 @@ to docs/ when PR_DOCS_IMAGES is set.
 
 import importlib
 import os
+import re
 
 import bpy
 import numpy as np
@@ -346,6 +347,16 @@ def test_refusals_change_nothing(api):
         api.project_photo(cam, [bpy.data.objects["Wall FL base"]])  # an Empty: no surface
     with pytest.raises(api.ResectionError, match="texture size"):
         api.bake_photo_texture([cam], bpy.data.objects["Step"], 4)
+    # A script's wrong types: one message each, never a TypeError or a size quietly cut down.
+    for size in ("big", 512.5, float("inf"), None, True):
+        words = r"texture size must be a whole number.*got " + re.escape(repr(size))
+        with pytest.raises(api.ResectionError, match=words):
+            api.bake_photo_texture([cam], bpy.data.objects["Step"], size)
+    for objects in (None, 5, "Walls", bpy.data.objects["Walls"]):
+        with pytest.raises(api.ResectionError, match="objects to project the photo onto must be a list"):
+            api.project_photo(cam, objects)
+    with pytest.raises(api.ResectionError, match="cameras to bake from must be a list"):
+        api.bake_photo_texture(None, bpy.data.objects["Step"], 512)
     with pytest.raises(api.ResectionError, match="mesh"):
         api.bake_photo_texture([cam], bpy.data.objects["Wall FL base"], 256)
     with pytest.raises(api.ResectionError, match="no solved"):
