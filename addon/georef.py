@@ -10,6 +10,7 @@ chosen on the first import): the Empty sits at `world - origin`. The solve reads
 
 import math
 
+import bpy
 from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Vector
 
@@ -62,12 +63,54 @@ def set_exact(empty, scene, xyz):
     empty.location = Vector((xyz[0] - o[0], xyz[1] - o[1], xyz[2] - o[2]))
 
 
-def world(empty, scene, scene_origin=None):
+def evaluated_objects():
+    """The objects Blender evaluates (world_matrix's `evaluated`), as pointers: read once for many."""
+    return {o.original.as_pointer() for o in bpy.context.view_layer.depsgraph.objects}
+
+
+def world_matrix(obj, evaluated=None):
+    """The object's world matrix as Blender shows it once the object is visible again.
+
+    An object Blender does not evaluate (hidden in viewports, in a collection disabled in viewports
+    or excluded from the view layer) keeps the matrix_world of its last evaluation, which a move
+    since (its own, by a re-import, or its parent's) leaves stale. Its matrix is composed as Blender
+    composes it: parent's world matrix @ parent inverse @ its own transform (matrix_basis holds the
+    deltas). Constraints and bone parents of such an object cannot be composed here: see
+    unevaluated_note. `evaluated`: evaluated_objects(), read once by a caller of many."""
+    evaluated = evaluated_objects() if evaluated is None else evaluated
+    if obj.as_pointer() in evaluated:
+        return obj.matrix_world
+    if obj.parent is None:
+        return obj.matrix_basis
+    if obj.parent_type != "OBJECT":
+        return obj.matrix_world
+    return world_matrix(obj.parent, evaluated) @ obj.matrix_parent_inverse @ obj.matrix_basis
+
+
+def unevaluated_note(obj, evaluated=None):
+    """Why world_matrix cannot give `obj`'s position (it is not evaluated and has constraints or a
+    bone or vertex parent, it or an ancestor that is not evaluated either), or ""."""
+    evaluated = evaluated_objects() if evaluated is None else evaluated
+    node = obj
+    while node is not None and node.as_pointer() not in evaluated:
+        if any(not c.mute and c.influence > 0.0 for c in node.constraints) or (
+            node.parent is not None and node.parent_type != "OBJECT"
+        ):
+            return rpt_(
+                "'{name}' is hidden in viewports (or its collection is disabled in viewports or "
+                "excluded from the view layer), so Blender does not update its position (it has "
+                "constraints or a bone parent): show it, then solve"
+            ).format(name=obj.name)
+        node = node.parent
+    return ""
+
+
+def world(empty, scene, scene_origin=None, evaluated=None):
     """The control point's world coordinates in float64, in the original (georeferenced) system.
 
-    scene_origin: origin(scene), read once by a caller that reads many points."""
+    scene_origin, evaluated: origin(scene), evaluated_objects(), read once by a caller of many."""
     o = origin(scene) if scene_origin is None else scene_origin
-    loc = empty.matrix_world.translation
+    loc = world_matrix(empty, evaluated).translation
     local = (loc.x + o[0], loc.y + o[1], loc.z + o[2])
     exact = empty.get(EXACT)
     if exact is not None and empty.parent is None:

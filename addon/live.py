@@ -128,7 +128,7 @@ def apply(context, cam, result, recast=True):
     """Place the camera from a result; returns the messages for the report. `recast` casts the
     derived control points again (mesh_points.py): after a full solve, not at every drag step."""
     messages = []
-    changed = photo_setup.use_photo_resolution(context.scene, cam)
+    changed = photo_setup.solved_resolution(context.scene, cam)
     if changed:
         messages.append(changed)
     photo_problem.apply_result(cam, result)

@@ -15,7 +15,7 @@ from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
 from ..core.geometry import image_projection
-from . import control_list, line_overlay, photo_problem, picking, state
+from . import control_list, georef, line_overlay, photo_problem, picking, state
 
 PICKED = (1.0, 0.85, 0.1, 1.0)  # yellow: where the user put the point
 REPROJECTED = (0.2, 0.9, 1.0, 1.0)  # cyan: where the solved camera sees the control point
@@ -56,7 +56,8 @@ def reprojections(cam_obj, scene, size, undistorted=False):
     out = [None] * len(pairs)
     if not live:
         return out
-    world = [tuple(points[i].matrix_world.translation) for i in live]
+    evaluated = georef.evaluated_objects()  # hidden control points too, as the solve reads them
+    world = [tuple(georef.world_matrix(points[i], evaluated).translation) for i in live]
     station, cam_to_world = photo_problem.camera_pose(cam_obj)
     c, pp, k = _interior(cam_obj, size, undistorted)
     pixels = image_projection.world_to_pixel(world, station, cam_to_world, c, pp, size, k)

@@ -77,7 +77,15 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     pm = cam_obj.photo_match
     size = photo_size_px(cam_obj)
     if cam_obj.data.type != "PERSP":
-        raise ResectionError(rpt_("camera '{}' must be a perspective camera").format(cam_obj.name))
+        # A photo is a central projection: refused rather than switched, so the user's camera type
+        # (and an orthographic scale or panorama set up on purpose) is never changed behind their back.
+        kind = cam_obj.data.bl_rna.properties["type"].enum_items[cam_obj.data.type].name
+        raise ResectionError(
+            rpt_(
+                "the camera '{camera}' is {kind}, but a photo is a perspective view: set its Type to "
+                "Perspective (Camera properties > Lens), then solve"
+            ).format(camera=cam_obj.name, kind=kind)
+        )
     # matrix_world of objects created or moved by a script is only current after an update.
     if update:
         bpy.context.view_layer.update()
@@ -85,6 +93,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     # One set of names: scene.objects.get searches the whole scene at every call.
     in_scene = set(scene.objects.keys())
     scene_origin = georef.origin(scene)
+    evaluated = georef.evaluated_objects()  # hidden control points: see georef.world_matrix
     for pair in pm.points:
         cp = pair.control_point
         if cp is None:
@@ -99,10 +108,13 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
             )
         if not ties and state.is_tie_point(cp):
             continue  # its world position is unknown: only a block (block.py) can use it
+        stale = georef.unevaluated_note(cp, evaluated)
+        if stale:
+            raise ResectionError(stale)
         points.append(
             {
                 "name": pair.name,
-                "world": list(georef.world(cp, scene, scene_origin)),
+                "world": list(georef.world(cp, scene, scene_origin, evaluated)),
                 "image": [float(pair.image[0]), float(pair.image[1])],
                 "weight": float(pair.weight),
                 "enabled": bool(pair.enabled) and not pair.held_out,

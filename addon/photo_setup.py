@@ -243,6 +243,54 @@ def use_photo_resolution(scene, cam):
     )
 
 
+def solved_resolution(scene, cam):
+    """After a solve of `cam`: the render resolution follows its photo (use_photo_resolution) unless
+    another photo match is the scene camera. There is one resolution per scene, and that camera's
+    photo lines up only at its own: it is kept, with a note when `cam` would need another one.
+    Returns a message or None."""
+    other = scene.camera
+    if other is None or other == cam or not state.is_photo_match(other):
+        return use_photo_resolution(scene, cam)
+    size = state.image_size(cam.photo_match.image)
+    render = scene.render
+    if size is None or size == (render.resolution_x, render.resolution_y):
+        return None
+    return rpt_(
+        "The render resolution stays {width} x {height} px for the scene camera '{scene_camera}': "
+        "activate '{camera}' (its {photo_width} x {photo_height} px photo) to look through it"
+    ).format(
+        width=render.resolution_x,
+        height=render.resolution_y,
+        scene_camera=other.name,
+        camera=cam.name,
+        photo_width=size[0],
+        photo_height=size[1],
+    )
+
+
+def other_scenes_note(scene, cam):
+    """A note naming the other scenes whose camera is `cam` and whose render frame has another shape
+    than its photo (resolution times pixel aspect): the photo does not line up there. Those scenes'
+    settings are the user's and are left alone. Returns the note or None."""
+    size = state.image_size(cam.photo_match.image)
+    if size is None:
+        return None
+    off = []
+    for other in bpy.data.scenes:
+        r = other.render
+        width, height = r.resolution_x * r.pixel_aspect_x, r.resolution_y * r.pixel_aspect_y
+        shape_differs = abs(width * size[1] - height * size[0]) > 1e-6 * width * size[1]
+        if other != scene and other.camera == cam and shape_differs:
+            off.append(other.name)
+    if not off:
+        return None
+    return rpt_(
+        "'{camera}' is also the camera of the scene {scenes}, whose render frame has another shape than "
+        "its {width} x {height} px photo: the photo does not line up there until that scene's "
+        "resolution is set to the photo's"
+    ).format(camera=cam.name, scenes=shown_names(off), width=size[0], height=size[1])
+
+
 def add_control_point(context, name, location):
     """An Empty marked as control point at a world location (in the original coordinates when the
     scene has a local origin, see georef.py), in the "Control Points" collection."""

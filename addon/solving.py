@@ -63,14 +63,16 @@ def check_placement(scene, cam, result):
 def place(context, cam, result, rescale=None, resolution=True):
     """Write a checked solution to `cam` (pose, lens, residuals, keyframes); returns the messages.
 
-    resolution=False leaves the render resolution alone (a block sets it for the scene camera only)."""
+    resolution=False leaves the render resolution alone (a block sets it for the scene camera only;
+    a single solve leaves it to the scene camera's photo, photo_setup.solved_resolution)."""
     scene = context.scene
     messages = []
     for message in (
         placement.single_user_data(cam),
         lens.single_user_clip(cam),
         photo_size.apply_rescale(cam, rescale),
-        photo_setup.use_photo_resolution(scene, cam) if resolution else None,
+        photo_setup.solved_resolution(scene, cam) if resolution else None,
+        photo_setup.other_scenes_note(scene, cam),
         photo_problem.apply_result(cam, result),
         placement.keyframe(cam, scene.frame_current),
         lens.show_undistorted(cam, result),

@@ -1,0 +1,224 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Scene, camera and render states a user may have when solving: the photo lines up through the
+solved camera, or the solve is refused with one message and nothing changes.
+
+"Lines up" is checked as a user sees it: each control point's world position projected through the
+Blender camera with the scene's render settings (bpy_extras' world_to_camera_view: resolution,
+pixel aspect, shift, sensor fit), on the photo fitted into that frame, against its picked pixel.
+"""
+
+import bpy
+import pytest
+from mathutils import Euler
+
+from tests.blender import helpers
+from tests.blender.test_mistakes import snapshot
+
+LINED_UP = 0.05  # pixels: a noise-free solve, float32 rounding only
+
+
+def _match(api, path, size, truth, n=8):
+    """A photo match of `truth` picked on a photo of `size` (the resolution set to it while picking)."""
+    scene = bpy.context.scene
+    kept = scene.render.resolution_x, scene.render.resolution_y
+    scene.render.resolution_x, scene.render.resolution_y = size
+    cam, empties = helpers.make_match(api, path, truth, n=n)
+    scene.render.resolution_x, scene.render.resolution_y = kept
+    return cam, empties
+
+
+@pytest.fixture
+def two_matches(api, tmp_image):
+    """'A' (a landscape 800 x 600 photo, solved, the scene camera) and 'B' (a portrait 600 x 900 photo of
+    the same control points, not solved), with the resolution at A's photo."""
+    scene = bpy.context.scene
+    truth_a = helpers.true_camera(location=(4.0, -9.0, 3.0), rotation=(1.25, 0.0, 0.4))
+    a, empties = _match(api, tmp_image(800, 600, "a.png"), (800, 600), truth_a)
+    a.name = "A"
+    scene.camera = a
+    scene.render.resolution_x, scene.render.resolution_y = 800, 600
+    api.solve(a)
+    truth_b = helpers.true_camera(location=(-6.0, -7.0, 2.0), rotation=(1.3, 0.0, -0.7))
+    b = api.new_photo_match(tmp_image(600, 900, "b.png"))
+    b.name = "B"
+    b.data.lens = truth_b.data.lens
+    scene.render.resolution_x, scene.render.resolution_y = 600, 900
+    for e in empties:
+        api.add_image_point(b, e, helpers.pixel_of(scene, truth_b, e.matrix_world.translation))
+    scene.render.resolution_x, scene.render.resolution_y = 800, 600
+    assert scene.camera == a and helpers.max_seen_error_px(scene, a, api, (800, 600)) < LINED_UP
+    return a, b
+
+
+def test_solving_another_photo_match_keeps_the_scene_cameras_photo_lined_up(two_matches, api):
+    """Solve on the active photo match B used to set the resolution to B's photo while the view and
+    the render still go through A: A's photo was then 130 px off, with nothing said about A."""
+    a, b = two_matches
+    scene = bpy.context.scene
+    bpy.context.view_layer.objects.active = b
+    reports = _solve_reports(b)
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (800, 600)
+    assert helpers.max_seen_error_px(scene, a, api, (800, 600)) < LINED_UP
+    assert any("stays 800 x 600 px for the scene camera 'A': activate 'B'" in r for r in reports)
+    # Activating B makes it the scene camera; the resolution follows and B's photo lines up.
+    assert bpy.ops.resect.activate_photo_match(camera="B") == {"FINISHED"}
+    assert scene.camera == b and (scene.render.resolution_x, scene.render.resolution_y) == (600, 900)
+    assert helpers.max_seen_error_px(scene, b, api, (600, 900)) < LINED_UP
+
+
+def test_solve_all_leaves_the_resolution_to_the_scene_camera(two_matches, api):
+    """Solve All solves A, then B (by name): the resolution used to end at the last one's photo."""
+    a, b = two_matches
+    scene = bpy.context.scene
+    assert bpy.ops.resect.solve_all() == {"FINISHED"}
+    assert b.photo_match.has_result
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (800, 600)
+    assert helpers.max_seen_error_px(scene, a, api, (800, 600)) < LINED_UP
+
+
+def test_solving_the_scene_camera_still_sets_the_resolution_to_its_photo(two_matches, api):
+    a, _ = two_matches
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 1920, 1080
+    scene.render.pixel_aspect_x = 2.0
+    bpy.context.view_layer.objects.active = a
+    reports = _solve_reports(a)
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (800, 600)
+    assert scene.render.pixel_aspect_x == 1.0
+    assert any("Render resolution set to 800 x 600 px" in r for r in reports)
+    assert helpers.max_seen_error_px(scene, a, api, (800, 600)) < LINED_UP
+
+
+def _solve_reports(cam):
+    """Solve through the operator; returns the texts it reported (the solve's messages)."""
+    import importlib
+
+    from tests.blender.env import MODULE
+
+    solving = importlib.import_module(MODULE + ".addon.solving")
+    _, messages = solving.solve_camera(bpy.context, cam)
+    return messages
+
+
+@pytest.fixture
+def on_a_site(api, tmp_image):
+    """A photo match whose control points are children of a 'Site' Empty, and its true camera."""
+    scene = bpy.context.scene
+    site = bpy.data.objects.new("Site", None)
+    scene.collection.objects.link(site)
+    site.location, site.rotation_euler = (0.5, -0.3, 0.2), Euler((0.1, -0.2, 0.3))
+    bpy.context.view_layer.update()
+    truth = helpers.true_camera()
+    scene.render.resolution_x, scene.render.resolution_y = 800, 600
+    cam, empties = helpers.make_match(api, tmp_image(800, 600), truth, n=8, parent=site)
+    scene.camera = cam
+    return cam, empties, site, truth
+
+
+def _hide(how, empties):
+    coll = bpy.data.collections["Control Points"]
+    layer = bpy.context.view_layer.layer_collection.children[coll.name]
+    if how == "collection disabled in viewports":
+        coll.hide_viewport = True
+    elif how == "collection excluded":
+        layer.exclude = True
+    else:
+        for e in empties:
+            e.hide_viewport = True
+    bpy.context.view_layer.update()
+
+    def show():
+        coll.hide_viewport = layer.exclude = False
+        for e in empties:
+            e.hide_viewport = False
+        bpy.context.view_layer.update()
+
+    return show
+
+
+HIDDEN = ["collection disabled in viewports", "collection excluded", "objects disabled in viewports"]
+
+
+@pytest.mark.parametrize("how", HIDDEN)
+def test_control_points_moved_while_hidden_are_solved_where_they_are(api, on_a_site, how):
+    """Hidden control points are not evaluated: their matrix_world stays where it was when they were
+    hidden. The site moved since (and the photo picked there) used to give a camera 1 m off."""
+    cam, empties, site, truth = on_a_site
+    scene = bpy.context.scene
+    show = _hide(how, empties)
+    site.location.x += 1.0
+    truth.location.x += 1.0
+    bpy.context.view_layer.update()
+    for pair in cam.photo_match.points:
+        e = pair.control_point
+        pair.image = helpers.pixel_of(scene, truth, site.matrix_world @ e.matrix_parent_inverse @ e.location)
+    api.solve(cam)
+    show()
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 2e-4)
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
+
+
+def test_control_points_reimported_while_hidden_are_solved_where_the_file_puts_them(api, tmp_image, tmp_path):
+    scene = bpy.context.scene
+    truth = helpers.true_camera()
+    scene.render.resolution_x, scene.render.resolution_y = 800, 600
+    cam, empties = helpers.make_match(api, tmp_image(800, 600), truth, n=8)
+    show = _hide("collection excluded", empties)
+    # The survey is corrected: every point 0.5 m higher; the camera was 0.5 m higher too.
+    rows = [f"{e.name},{e.location.x},{e.location.y},{e.location.z + 0.5}" for e in empties]
+    (tmp_path / "cp.csv").write_text("\n".join(rows) + "\n")
+    api.import_control_points(str(tmp_path / "cp.csv"))
+    truth.location.z += 0.5
+    api.solve(cam)
+    show()
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 2e-4)
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
+
+
+def test_a_hidden_control_point_with_a_constraint_is_refused_and_nothing_changes(api, on_a_site):
+    cam, empties, site, _ = on_a_site
+    empties[0].constraints.new("COPY_LOCATION").target = site
+    _hide("collection disabled in viewports", empties)
+    before = snapshot()
+    with pytest.raises(api.ResectionError, match=f"'{empties[0].name}' is hidden in viewports.*show it"):
+        api.solve(cam)
+    assert snapshot() == before
+
+
+@pytest.mark.parametrize("kind,shown", [("ORTHO", "Orthographic"), ("PANO", "Panoramic")])
+def test_a_camera_that_is_not_perspective_is_refused_saying_how_to_fix_it(api, on_a_site, kind, shown):
+    """The type is the user's (an orthographic scale or a panorama may be set up on purpose): Solve
+    says what to change rather than change it, and the panel says it before Solve is pressed."""
+    cam, *_ = on_a_site
+    cam.data.type = kind
+    bpy.context.view_layer.objects.active = cam
+    before = snapshot()
+    with pytest.raises(RuntimeError, match=f"is {shown}, but a photo is a perspective view: set its Type"):
+        bpy.ops.resect.solve()
+    assert snapshot() == before and cam.data.type == kind
+    import importlib
+
+    from tests.blender.env import MODULE
+
+    solving = importlib.import_module(MODULE + ".addon.solving")
+    assert any("set its Type to Perspective" in note for note in solving.diagnose(bpy.context, cam))
+    cam.data.type = "PERSP"
+    assert bpy.ops.resect.solve() == {"FINISHED"}
+    assert helpers.max_seen_error_px(bpy.context.scene, cam, api, (800, 600)) < LINED_UP
+
+
+def test_another_scene_looking_through_the_camera_at_another_shape_is_named(api, on_a_site):
+    cam, *_ = on_a_site
+    other = bpy.data.scenes.new("Comp")
+    other.collection.objects.link(cam)
+    other.camera = cam
+    other.render.resolution_x, other.render.resolution_y = 1920, 1080
+    same = bpy.data.scenes.new("Half")  # the photo's shape at half size: lines up there too
+    same.collection.objects.link(cam)
+    same.camera = cam
+    same.render.resolution_x, same.render.resolution_y = 400, 300
+    messages = _solve_reports(cam)
+    assert any("also the camera of the scene Comp," in m for m in messages)
+    assert not any("Half" in m for m in messages)
+    assert (other.render.resolution_x, other.render.resolution_y) == (1920, 1080)  # the user's
+    assert helpers.max_seen_error_px(same, cam, api, (800, 600)) < LINED_UP
