@@ -12,6 +12,8 @@ Blender shows an object at its evaluated matrix_world, which is more than the ma
 - **keyframes**: the next frame change re-evaluates the action. An animated camera gets its solved
   pose (and lens, shift) keyframed on the current frame, on the channels that are animated; F-curve
   modifiers and NLA strips, which a keyframe cannot override, are refused;
+- **scale**: the camera view ignores the object's scale, but the camera's Scale and its children
+  do not: the solved pose is written at the camera's present world scale (kept_scale);
 - **shared camera data**: lens and shift live in the camera data, which several objects can use.
   A photo match never writes into data another object uses: it gets its own copy first.
 
@@ -142,8 +144,28 @@ def parent_matrix(cam):
     return np.array(cam.matrix_world, dtype=np.float64) @ np.linalg.inv(basis)
 
 
-def local_matrix(cam, world):
-    """The camera's own transform that puts it at `world` (a 4x4 camera-to-world), through its parent.
+def _sheared(local):
+    a = local[:3, :3]
+    norms = np.linalg.norm(a, axis=0)
+    gram = (a / norms).T @ (a / norms)
+    return np.max(np.abs(gram - np.eye(3))) > SHEAR_TOLERANCE
+
+
+def kept_scale(cam, world):
+    """`world` (the solved rotation and station) scaled as the camera is now in the world: Blender's
+    camera view ignores an object's scale, but the camera's Scale and its children do not, so a
+    solve leaves them as they were. A zero scale gives `world` itself."""
+    world = np.array(world, dtype=np.float64)
+    norms = np.linalg.norm(np.array(cam.matrix_world, dtype=np.float64)[:3, :3], axis=0)
+    if not np.all(np.isfinite(norms)) or np.min(norms) < 1e-12:
+        return world
+    world[:3, :3] = world[:3, :3] * norms
+    return world
+
+
+def placed_matrix(cam, world):
+    """(matrix_world to write, the camera's own transform giving it) for the solved pose `world`
+    (a 4x4 camera-to-world), through the camera's parent, the camera's scale kept (kept_scale).
 
     Raises ResectionError if the parent makes that pose unrepresentable (singular, or shear)."""
     parent = parent_matrix(cam)
@@ -153,21 +175,25 @@ def local_matrix(cam, world):
                 cam.parent.name
             )
         )
-    local = np.linalg.solve(parent, np.array(world, dtype=np.float64))
-    a = local[:3, :3]
-    norms = np.linalg.norm(a, axis=0)
-    gram = (a / norms).T @ (a / norms)
-    if np.max(np.abs(gram - np.eye(3))) > SHEAR_TOLERANCE:
-        scale = tuple(round(s, 3) for s in cam.parent.matrix_world.to_scale())
-        raise ResectionError(
-            rpt_(
-                "the camera's parent '{}' is scaled unevenly {scale} and rotated relative to "
-                "the solved camera, so Blender cannot show the camera at the solved pose under it (it would "
-                "be sheared): clear the parent keeping the transform (Alt+P), or apply the parent's scale "
-                "(Ctrl+A), then solve"
-            ).format(cam.parent.name, scale=scale)
-        )
-    return local
+    for target in (kept_scale(cam, world), np.array(world, dtype=np.float64)):
+        # The second, at unit scale, for a scale that only a parent scaled unevenly can show.
+        local = np.linalg.solve(parent, target)
+        if not _sheared(local):
+            return target, local
+    scale = tuple(round(s, 3) for s in cam.parent.matrix_world.to_scale())
+    raise ResectionError(
+        rpt_(
+            "the camera's parent '{}' is scaled unevenly {scale} and rotated relative to "
+            "the solved camera, so Blender cannot show the camera at the solved pose under it (it would "
+            "be sheared): clear the parent keeping the transform (Alt+P), or apply the parent's scale "
+            "(Ctrl+A), then solve"
+        ).format(cam.parent.name, scale=scale)
+    )
+
+
+def local_matrix(cam, world):
+    """The camera's own transform that puts it at the solved pose `world` (placed_matrix)."""
+    return placed_matrix(cam, world)[1]
 
 
 def single_user_data(cam):
@@ -186,13 +212,13 @@ def single_user_data(cam):
 
 
 def write_pose(cam, world):
-    """Set the camera's transform so that its matrix_world is `world`, through its parent.
+    """Set the camera's transform so that Blender shows it at `world`, through its parent.
 
     Blender's matrix_world setter divides the parent out itself (the same local matrix as
-    local_matrix, which is called first so an unrepresentable pose raises before anything changes),
-    and unlike matrix_basis it updates matrix_world at once."""
-    local_matrix(cam, world)
-    cam.matrix_world = Matrix(np.asarray(world, dtype=np.float64).tolist())
+    placed_matrix, which is called first so an unrepresentable pose raises before anything changes),
+    and unlike matrix_basis it updates matrix_world at once. The camera's scale is kept."""
+    target, _ = placed_matrix(cam, world)
+    cam.matrix_world = Matrix(target.tolist())
 
 
 def keyframe(cam, frame):

@@ -28,8 +28,13 @@ def match(api, tmp_image):
 
 
 def _evaluated(cam):
+    """Where Blender's camera view is: matrix_world without the object's scale, which the view
+    ignores (and a solve keeps: test_the_solve_keeps_the_cameras_scale_and_its_childrens_place)."""
     bpy.context.view_layer.update()
-    return cam.matrix_world.copy()
+    mw = cam.matrix_world
+    view = mw.to_3x3().normalized().to_4x4()
+    view.translation = mw.translation
+    return view
 
 
 def _assert_at_truth(cam, truth):
@@ -383,3 +388,32 @@ def test_animated_parent_brings_the_camera_back_on_the_solved_frame(api, match):
     scene.frame_set(10)
     api.solve(cam)
     _assert_at_truth(cam, truth)  # frame 17 and back to 10: the rig moves, and returns with the camera
+
+
+@pytest.mark.parametrize("parent_scale", [None, 2.5], ids=["no-parent", "scaled-parent"])
+@pytest.mark.parametrize("scale", [(2.0, 2.0, 2.0), (1.0, 3.0, 0.5)], ids=["uniform", "uneven"])
+def test_the_solve_keeps_the_cameras_scale_and_its_childrens_place(api, match, scale, parent_scale):
+    """A camera scaled for display, with a child 5 units in front of it (a plate, a rig): the solve
+    used to reset the Scale to 1, pulling the child to half its distance. The view ignores the scale."""
+    cam, truth = match
+    scene = bpy.context.scene
+    if parent_scale is not None:
+        cam.parent = _parent(scale=(parent_scale,) * 3)
+    cam.scale = scale
+    child = bpy.data.objects.new("Plate", None)
+    scene.collection.objects.link(child)
+    child.parent = cam
+    child.location = (0.0, 0.0, -5.0)
+    bpy.context.view_layer.update()
+    in_camera = (cam.matrix_world.inverted() @ child.matrix_world).translation
+    api.solve(cam)
+    _assert_at_truth(cam, truth)
+    assert tuple(cam.scale) == pytest.approx(scale, rel=1e-6)
+    assert tuple((cam.matrix_world.inverted() @ child.matrix_world).translation) == pytest.approx(
+        tuple(in_camera), abs=1e-5
+    )
+    world_scale = cam.matrix_world.to_scale()
+    expected = truth.matrix_world @ Vector([in_camera[k] * world_scale[k] for k in range(3)])
+    assert (child.matrix_world.translation - expected).length < 1e-3
+    # Through the camera with the scene's render settings, the photo lines up.
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < 0.05
