@@ -268,6 +268,37 @@ def solved_resolution(scene, cam):
     )
 
 
+def fit_background(cam):
+    """Put the photo's background images (the photo, and its undistorted clip) back to fitting the
+    camera frame: an offset, scale, rotation or flip moves the photo off the solved camera's view.
+    Returns a message naming what was reset, or None."""
+    pm = cam.photo_match
+    changed = []
+    for bg in cam.data.background_images:
+        if not (
+            bg.source == "IMAGE" and bg.image == pm.image or bg.source == "MOVIE_CLIP" and bg.clip == pm.clip
+        ):
+            continue  # another background of the user's own
+        for name, neutral in (
+            ("offset", (0.0, 0.0)),
+            ("scale", 1.0),
+            ("rotation", 0.0),
+            ("use_flip_x", False),
+            ("use_flip_y", False),
+        ):
+            value = getattr(bg, name)
+            if (tuple(value) if name == "offset" else value) != neutral:
+                setattr(bg, name, neutral)
+                if name not in changed:
+                    changed.append(name)
+    if not changed:
+        return None
+    return rpt_(
+        "The photo's background image on '{camera}' had its {settings} changed, which moves the photo "
+        "off the solved view: reset to fit the camera frame"
+    ).format(camera=cam.name, settings=", ".join(n.replace("use_", "").replace("_", " ") for n in changed))
+
+
 def other_scenes_note(scene, cam):
     """A note naming the other scenes whose camera is `cam` and whose render frame has another shape
     than its photo (resolution times pixel aspect): the photo does not line up there. Those scenes'

@@ -76,6 +76,7 @@ def place(context, cam, result, rescale=None, resolution=True):
         photo_problem.apply_result(cam, result),
         placement.keyframe(cam, scene.frame_current),
         lens.show_undistorted(cam, result),
+        photo_setup.fit_background(cam),
         mesh_points.reproject_derived(context, cam),
     ):
         if message:

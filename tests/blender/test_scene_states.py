@@ -222,3 +222,30 @@ def test_another_scene_looking_through_the_camera_at_another_shape_is_named(api,
     assert not any("Half" in m for m in messages)
     assert (other.render.resolution_x, other.render.resolution_y) == (1920, 1080)  # the user's
     assert helpers.max_seen_error_px(same, cam, api, (800, 600)) < LINED_UP
+
+
+@pytest.mark.parametrize(
+    "setting,value,named",
+    [("offset", (0.1, -0.05), "offset"), ("scale", 1.2, "scale"), ("rotation", 0.1, "rotation")]
+    + [("use_flip_x", True, "flip x"), ("use_flip_y", True, "flip y")],
+)
+def test_a_background_photo_moved_off_the_frame_is_fitted_again(
+    api, on_a_site, tmp_image, setting, value, named
+):
+    """A photo nudged by hand in the camera's Background Images (before solving, say) stayed off the
+    solved view: the camera was right, the photo seen through it was not."""
+    cam, *_ = on_a_site
+    photo_bg = cam.data.background_images[0]
+    setattr(photo_bg, setting, value)
+    own = cam.data.background_images.new()  # a background of the user's own is left alone
+    own.image = bpy.data.images.load(tmp_image(64, 64, "logo.png"))
+    setattr(own, setting, value)
+    messages = _solve_reports(cam)
+    assert any(f"had its {named} changed" in m and "reset to fit the camera frame" in m for m in messages)
+    assert tuple(photo_bg.offset) == (0.0, 0.0) and photo_bg.scale == 1.0 and photo_bg.rotation == 0.0
+    assert not photo_bg.use_flip_x and not photo_bg.use_flip_y
+    kept = getattr(own, setting)
+    assert (tuple(kept) if setting == "offset" else kept) == pytest.approx(value)
+    assert helpers.max_seen_error_px(bpy.context.scene, cam, api, (800, 600)) < LINED_UP
+    # Solved again, nothing to reset: nothing said.
+    assert not any("background image" in m for m in _solve_reports(cam))
