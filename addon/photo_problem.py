@@ -101,6 +101,14 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
                 rpt_("pair '{}' has no control point: pair it or remove it").format(pair.name)
             )
         if cp.name not in in_scene:
+            if cp.users_collection:  # e.g. shown only through a collection instance, at the instance's place
+                raise ResectionError(
+                    rpt_(
+                        "the control point '{}' of pair '{}' is not in the scene: its collection '{}' is "
+                        "not linked to it (a collection instance shows it moved by the instance): link "
+                        "that collection to the scene, then solve"
+                    ).format(cp.name, pair.name, cp.users_collection[0].name)
+                )
             raise ResectionError(
                 rpt_("the control point '{}' of pair '{}' is not in the scene (deleted?)").format(
                     cp.name, pair.name

@@ -249,3 +249,25 @@ def test_a_background_photo_moved_off_the_frame_is_fitted_again(
     assert helpers.max_seen_error_px(bpy.context.scene, cam, api, (800, 600)) < LINED_UP
     # Solved again, nothing to reset: nothing said.
     assert not any("background image" in m for m in _solve_reports(cam))
+
+
+def test_control_points_shown_only_through_a_collection_instance_are_refused_naming_the_collection(
+    api, on_a_site
+):
+    """The Empties are seen in the viewport (instanced, moved by the instance), but their collection
+    is not in the scene: the message used to ask whether they were deleted."""
+    cam, empties, _, _ = on_a_site
+    scene = bpy.context.scene
+    points = bpy.data.collections["Control Points"]
+    scene.collection.children.unlink(points)
+    instance = bpy.data.objects.new("Survey", None)
+    instance.instance_type, instance.instance_collection = "COLLECTION", points
+    instance.location = (3.0, 0.0, 0.0)
+    scene.collection.objects.link(instance)
+    before = snapshot()
+    with pytest.raises(api.ResectionError, match="its collection 'Control Points' is not linked to it"):
+        api.solve(cam)
+    assert snapshot() == before
+    scene.collection.children.link(points)
+    api.solve(cam)
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
