@@ -27,7 +27,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
 from ..core import ResectionError
-from . import state
+from . import georef, state
 
 # The object channels that make its transform, and the camera-data channels a solve writes.
 POSE_PATHS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
@@ -131,8 +131,8 @@ def parent_matrix(cam):
     """The matrix (float64) that Blender multiplies the camera's own transform by."""
     if cam.parent is None:
         return np.eye(4)
-    if cam.parent_type == "OBJECT":
-        return np.array(cam.parent.matrix_world, dtype=np.float64) @ np.array(
+    if cam.parent_type == "OBJECT":  # a hidden parent's matrix_world can be stale: georef.world_matrix
+        return np.array(georef.world_matrix(cam.parent), dtype=np.float64) @ np.array(
             cam.matrix_parent_inverse, dtype=np.float64
         )
     # Bone, vertex and other parents: what is left of matrix_world once the own transform is divided out.
@@ -217,8 +217,17 @@ def write_pose(cam, world):
     Blender's matrix_world setter divides the parent out itself (the same local matrix as
     placed_matrix, which is called first so an unrepresentable pose raises before anything changes),
     and unlike matrix_basis it updates matrix_world at once. The camera's scale is kept."""
-    target, _ = placed_matrix(cam, world)
+    target, local = placed_matrix(cam, world)
     cam.matrix_world = Matrix(target.tolist())
+    parent = cam.parent
+    if (
+        parent is not None
+        and cam.parent_type == "OBJECT"
+        and parent.as_pointer() not in georef.evaluated_objects()
+    ):
+        # The setter divided out the parent's stale matrix_world (it is hidden, not evaluated):
+        # the own transform from the parent Blender will show (matrix_world stays as just set).
+        cam.matrix_basis = Matrix(local.tolist())
 
 
 def keyframe(cam, frame):

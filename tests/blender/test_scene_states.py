@@ -271,3 +271,34 @@ def test_control_points_shown_only_through_a_collection_instance_are_refused_nam
     scene.collection.children.link(points)
     api.solve(cam)
     assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
+
+
+@pytest.mark.parametrize("how", ["disabled in viewports", "excluded"])
+def test_a_hidden_camera_on_a_rig_moved_while_hidden_lines_up_once_shown(api, tmp_image, how):
+    """A photo match (not the scene camera) and its rig in a collection that is hidden: the rig's
+    matrix_world is stale, and the camera was placed under the old rig: 495 px off once shown."""
+    scene = bpy.context.scene
+    truth = helpers.true_camera()
+    cam, _ = _match(api, tmp_image(800, 600), (800, 600), truth)
+    scene.camera = None
+    rig = bpy.data.objects.new("Rig", None)
+    crew = bpy.data.collections.new("Crew")
+    scene.collection.children.link(crew)
+    crew.objects.link(rig)
+    scene.collection.objects.unlink(cam)
+    crew.objects.link(cam)
+    cam.parent = rig
+    bpy.context.view_layer.update()
+    layer = bpy.context.view_layer.layer_collection.children["Crew"]
+    if how == "excluded":
+        layer.exclude = True
+    else:
+        crew.hide_viewport = True
+    bpy.context.view_layer.update()
+    rig.location, rig.rotation_euler = (1.0, 2.0, 3.0), Euler((0.2, 0.3, 0.4))
+    bpy.context.view_layer.update()
+    api.solve(cam)
+    layer.exclude = crew.hide_viewport = False
+    bpy.context.view_layer.update()
+    assert cam.parent == rig
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
