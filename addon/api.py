@@ -183,13 +183,12 @@ def add_image_point(camera, control_point, uv):
             raise ResectionError(
                 rpt_("'{}' is not an Empty: only Empties can be control points").format(control_point.name)
             )
-        if control_point.library is not None:
-            raise ResectionError(
-                rpt_("'{}' is linked from a library and cannot be marked").format(control_point.name)
-            )
     photo_setup.check_pair(camera, control_point)
     cp = control_point
     if cp is not None and not cp.photo_control.is_control and not cp.photo_control.is_tie:
+        # A linked Empty already marked in its library pairs as it is; one to be marked cannot be.
+        if cp.library is not None:
+            raise ResectionError(rpt_("'{}' is linked from a library and cannot be marked").format(cp.name))
         photo_setup.mark_control_point(bpy.context, control_point)
     return photo_setup.add_pair(camera, control_point, pixel).name
 

@@ -302,3 +302,38 @@ def test_a_hidden_camera_on_a_rig_moved_while_hidden_lines_up_once_shown(api, tm
     bpy.context.view_layer.update()
     assert cam.parent == rig
     assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
+
+
+def test_control_points_linked_from_a_survey_library_pair_and_solve(api, tmp_image, tmp_path):
+    """Control points kept in a survey .blend and linked into the shot (marked there): the scripting
+    API refused to pair them ("cannot be marked"), though they need no marking."""
+    scene = bpy.context.scene
+    truth = helpers.true_camera()
+    cam, empties = _match(api, tmp_image(800, 600), (800, 600), truth)
+    scene.camera = cam
+    picks = [(p.control_point.name, tuple(p.image)) for p in cam.photo_match.points]
+    library = str(tmp_path / "survey.blend")
+    bpy.data.libraries.write(library, set(empties))
+    cam.photo_match.points.clear()
+    for e in empties:
+        bpy.data.objects.remove(e)
+    with bpy.data.libraries.load(library, link=True) as (source, target):
+        target.objects = list(source.objects)
+    survey = bpy.data.collections.new("Survey")
+    scene.collection.children.link(survey)
+    for obj in target.objects:
+        survey.objects.link(obj)
+    assert all(o.library is not None and o.photo_control.is_control for o in target.objects)
+    for name, uv in picks:
+        api.add_image_point(cam, bpy.data.objects[name], uv)
+    api.solve(cam)
+    assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 2e-4)
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
+    # A linked Empty that is not a control point yet still cannot be marked (it is read-only).
+    bpy.data.libraries.write(str(tmp_path / "props.blend"), {bpy.data.objects.new("Post", None)})
+    with bpy.data.libraries.load(str(tmp_path / "props.blend"), link=True) as (source, target):
+        target.objects = ["Post"]
+    survey.objects.link(target.objects[0])
+    with pytest.raises(api.ResectionError, match="'Post' is linked from a library and cannot be marked"):
+        api.add_image_point(cam, target.objects[0], (10.0, 10.0))
+    assert len(cam.photo_match.points) == len(picks)
