@@ -63,9 +63,24 @@ def set_exact(empty, scene, xyz):
     empty.location = Vector((xyz[0] - o[0], xyz[1] - o[1], xyz[2] - o[2]))
 
 
+class EvaluatedObjects:
+    """`obj in EvaluatedObjects()`: whether Blender evaluates `obj` (world_matrix's `evaluated`). A
+    shown object is; for a hidden one the depsgraph's objects are read, once for many questions."""
+
+    def __init__(self):
+        self._pointers = None
+
+    def __contains__(self, obj):
+        if obj.visible_get():
+            return True
+        if self._pointers is None:
+            self._pointers = {o.original.as_pointer() for o in bpy.context.view_layer.depsgraph.objects}
+        return obj.as_pointer() in self._pointers
+
+
 def evaluated_objects():
-    """The objects Blender evaluates (world_matrix's `evaluated`), as pointers: read once for many."""
-    return {o.original.as_pointer() for o in bpy.context.view_layer.depsgraph.objects}
+    """A fresh EvaluatedObjects (the depsgraph as it is now)."""
+    return EvaluatedObjects()
 
 
 def world_matrix(obj, evaluated=None):
@@ -78,7 +93,7 @@ def world_matrix(obj, evaluated=None):
     deltas). Constraints and bone parents of such an object cannot be composed here: see
     unevaluated_note. `evaluated`: evaluated_objects(), read once by a caller of many."""
     evaluated = evaluated_objects() if evaluated is None else evaluated
-    if obj.as_pointer() in evaluated:
+    if obj in evaluated:
         return obj.matrix_world
     if obj.parent is None:
         return obj.matrix_basis
@@ -92,7 +107,7 @@ def unevaluated_note(obj, evaluated=None):
     bone or vertex parent, it or an ancestor that is not evaluated either), or ""."""
     evaluated = evaluated_objects() if evaluated is None else evaluated
     node = obj
-    while node is not None and node.as_pointer() not in evaluated:
+    while node is not None and node not in evaluated:
         if any(not c.mute and c.influence > 0.0 for c in node.constraints) or (
             node.parent is not None and node.parent_type != "OBJECT"
         ):

@@ -220,11 +220,7 @@ def write_pose(cam, world):
     target, local = placed_matrix(cam, world)
     cam.matrix_world = Matrix(target.tolist())
     parent = cam.parent
-    if (
-        parent is not None
-        and cam.parent_type == "OBJECT"
-        and parent.as_pointer() not in georef.evaluated_objects()
-    ):
+    if parent is not None and cam.parent_type == "OBJECT" and parent not in georef.evaluated_objects():
         # The setter divided out the parent's stale matrix_world (it is hidden, not evaluated):
         # the own transform from the parent Blender will show (matrix_world stays as just set).
         cam.matrix_basis = Matrix(local.tolist())
