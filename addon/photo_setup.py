@@ -128,11 +128,23 @@ def load_image(path):
         raise ResectionError(
             rpt_("the photo '{path}' cannot be read: {exc}").format(path=path, exc=exc)
         ) from None
-    if state.image_size(image) is None:
+    size = state.image_size(image)
+    # The render resolution holds at most this a side (more is clamped, silently): the camera's frame
+    # would not have the photo's shape, and the photo would not line up.
+    largest = bpy.types.RenderSettings.bl_rna.properties["resolution_x"].hard_max
+    if size is None or max(size) > largest:
         if image.as_pointer() not in before:  # a refused photo leaves no Image behind
             bpy.data.images.remove(image)
+        if size is None:
+            raise ResectionError(
+                rpt_("the photo '{path}' has no pixels (not an image Blender can read?)").format(path=path)
+            )
         raise ResectionError(
-            rpt_("the photo '{path}' has no pixels (not an image Blender can read?)").format(path=path)
+            rpt_(
+                "the photo '{path}' is {width} x {height} px, but Blender renders at most {largest} px a "
+                "side, so no camera frame has its shape: scale it down (both sides by one factor) and "
+                "use that copy"
+            ).format(path=path, width=size[0], height=size[1], largest=largest)
         )
     return image
 

@@ -337,3 +337,14 @@ def test_control_points_linked_from_a_survey_library_pair_and_solve(api, tmp_ima
     with pytest.raises(api.ResectionError, match="'Post' is linked from a library and cannot be marked"):
         api.add_image_point(cam, target.objects[0], (10.0, 10.0))
     assert len(cam.photo_match.points) == len(picks)
+
+
+def test_a_photo_wider_than_blender_renders_is_refused_and_leaves_nothing(api, tmp_image):
+    """A 70 000 px wide photo (a stitched one): the render resolution was clamped to 65 536 px, so the
+    camera frame was 6 % narrower than the photo, silently."""
+    path = tmp_image(70000, 100, "stitched.png")
+    before = snapshot()
+    with pytest.raises(RuntimeError, match="is 70000 x 100 px, but Blender renders at most 65536 px a side"):
+        bpy.ops.resect.new_photo_match(filepath=path)
+    assert snapshot() == before
+    assert (bpy.context.scene.render.resolution_x, bpy.context.scene.render.resolution_y) != (65536, 100)
