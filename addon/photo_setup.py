@@ -129,10 +129,11 @@ def load_image(path):
             rpt_("the photo '{path}' cannot be read: {exc}").format(path=path, exc=exc)
         ) from None
     size = state.image_size(image)
-    # The render resolution holds at most this a side (more is clamped, silently): the camera's frame
-    # would not have the photo's shape, and the photo would not line up.
-    largest = bpy.types.RenderSettings.bl_rna.properties["resolution_x"].hard_max
-    if size is None or max(size) > largest:
+    # The render resolution holds this range a side (beyond it is clamped, silently): the camera's
+    # frame would not have the photo's shape, and the photo would not line up.
+    resolution = bpy.types.RenderSettings.bl_rna.properties["resolution_x"]
+    smallest, largest = resolution.hard_min, resolution.hard_max
+    if size is None or max(size) > largest or min(size) < smallest:
         if image.as_pointer() not in before:  # a refused photo leaves no Image behind
             bpy.data.images.remove(image)
         if size is None:
@@ -141,10 +142,10 @@ def load_image(path):
             )
         raise ResectionError(
             rpt_(
-                "the photo '{path}' is {width} x {height} px, but Blender renders at most {largest} px a "
-                "side, so no camera frame has its shape: scale it down (both sides by one factor) and "
+                "the photo '{path}' is {width} x {height} px, but Blender renders {smallest} to {largest} "
+                "px a side, so no camera frame has its shape: scale it (both sides by one factor) and "
                 "use that copy"
-            ).format(path=path, width=size[0], height=size[1], largest=largest)
+            ).format(path=path, width=size[0], height=size[1], smallest=smallest, largest=largest)
         )
     return image
 

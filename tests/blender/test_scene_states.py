@@ -339,12 +339,13 @@ def test_control_points_linked_from_a_survey_library_pair_and_solve(api, tmp_ima
     assert len(cam.photo_match.points) == len(picks)
 
 
-def test_a_photo_wider_than_blender_renders_is_refused_and_leaves_nothing(api, tmp_image):
+@pytest.mark.parametrize("size", [(70000, 100), (3, 400)])
+def test_a_photo_beyond_blenders_render_resolution_is_refused_and_leaves_nothing(api, tmp_image, size):
     """A 70 000 px wide photo (a stitched one): the render resolution was clamped to 65 536 px, so the
-    camera frame was 6 % narrower than the photo, silently."""
-    path = tmp_image(70000, 100, "stitched.png")
+    camera frame was 6 % narrower than the photo, silently (and a 3 px side became 4)."""
+    path = tmp_image(*size, "stitched.png")
     before = snapshot()
-    with pytest.raises(RuntimeError, match="is 70000 x 100 px, but Blender renders at most 65536 px a side"):
+    words = f"is {size[0]} x {size[1]} px, but Blender renders 4 to 65536 px a side"
+    with pytest.raises(RuntimeError, match=words):
         bpy.ops.resect.new_photo_match(filepath=path)
     assert snapshot() == before
-    assert (bpy.context.scene.render.resolution_x, bpy.context.scene.render.resolution_y) != (65536, 100)
