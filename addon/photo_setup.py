@@ -312,6 +312,34 @@ def fit_background(cam):
     ).format(camera=cam.name, settings=", ".join(n.replace("use_", "").replace("_", " ") for n in changed))
 
 
+def frame_has_shape(render, size):
+    """Whether the render frame (resolution times pixel aspect) has the shape of a photo of `size`:
+    only then does the photo, fitted into the camera frame, line up (camera_model.py)."""
+    width, height = render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
+    return abs(width * size[1] - height * size[0]) <= 1e-6 * width * size[1]
+
+
+def frame_note(scene, cam):
+    """For the panel: the scene's render frame has not the shape of the photo (the resolution or pixel
+    aspect was changed since), so the photo does not line up through the camera; or ""."""
+    size = state.image_size(cam.photo_match.image)
+    render = scene.render
+    if size is None or frame_has_shape(render, size):
+        return ""
+    return rpt_(
+        "The render frame ({width} x {height} px, pixel aspect {aspect_x:g}:{aspect_y:g}) has not the "
+        "shape of the {photo_width} x {photo_height} px photo: the photo does not line up through the "
+        "camera. Use Photo Resolution sets it back"
+    ).format(
+        width=render.resolution_x,
+        height=render.resolution_y,
+        aspect_x=render.pixel_aspect_x,
+        aspect_y=render.pixel_aspect_y,
+        photo_width=size[0],
+        photo_height=size[1],
+    )
+
+
 def other_scenes_note(scene, cam):
     """A note naming the other scenes whose camera is `cam` and whose render frame has another shape
     than its photo (resolution times pixel aspect): the photo does not line up there. Those scenes'
@@ -319,13 +347,11 @@ def other_scenes_note(scene, cam):
     size = state.image_size(cam.photo_match.image)
     if size is None:
         return None
-    off = []
-    for other in bpy.data.scenes:
-        r = other.render
-        width, height = r.resolution_x * r.pixel_aspect_x, r.resolution_y * r.pixel_aspect_y
-        shape_differs = abs(width * size[1] - height * size[0]) > 1e-6 * width * size[1]
-        if other != scene and other.camera == cam and shape_differs:
-            off.append(other.name)
+    off = [
+        s.name
+        for s in bpy.data.scenes
+        if s != scene and s.camera == cam and not frame_has_shape(s.render, size)
+    ]
     if not off:
         return None
     return rpt_(

@@ -12,6 +12,7 @@ from . import (
     line_overlay,
     live,
     photo_problem,
+    photo_setup,
     picking,
     result_text,
     solving,
@@ -194,6 +195,14 @@ class PhotoMatchPanel:
         result = photo_problem.last_result(cam)
         if result is not None:
             draw_summary(layout, result, pm, width)
+            frame = photo_setup.frame_note(scene, cam)
+            if frame:
+                box = layout.box()
+                wrapped(box, frame, width, "ERROR")
+                op = box.operator(
+                    "resect.activate_photo_match", text="Use Photo Resolution", icon="IMAGE_DATA"
+                )
+                op.camera = cam.name
 
         # The camera model at a glance: focal length, fixed or solved, and where it came from.
         box = layout.box()

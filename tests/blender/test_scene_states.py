@@ -349,3 +349,34 @@ def test_a_photo_beyond_blenders_render_resolution_is_refused_and_leaves_nothing
     with pytest.raises(RuntimeError, match=words):
         bpy.ops.resect.new_photo_match(filepath=path)
     assert snapshot() == before
+
+
+@pytest.mark.parametrize("change", ["resolution", "pixel aspect"])
+def test_the_panel_says_when_the_render_frame_no_longer_has_the_photos_shape(api, on_a_site, change):
+    """The resolution set for a final render after solving (or a pixel aspect): the photo no longer
+    lines up through the camera, and nothing said so."""
+    from tests.blender.test_editor import _draw_panel
+
+    cam, *_ = on_a_site
+    scene = bpy.context.scene
+    bpy.context.view_layer.objects.active = cam
+    api.solve(cam)
+
+    def note():
+        return " ".join(text for kind, text in _draw_panel() if kind == "label")
+
+    assert "has not the shape" not in note()
+    if change == "resolution":
+        scene.render.resolution_x, scene.render.resolution_y = 1920, 1080
+        assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) > 10.0  # what the note is about
+        assert "The render frame (1920 x 1080 px, pixel aspect 1:1) has not the shape" in note()
+    else:
+        scene.render.pixel_aspect_y = 2.0
+        assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) > 10.0
+        assert "(800 x 600 px, pixel aspect 1:2) has not the shape of the 800 x 600 px photo" in note()
+    assert ("operator", "resect.activate_photo_match") in _draw_panel()
+    assert bpy.ops.resect.activate_photo_match(camera=cam.name) == {"FINISHED"}
+    assert "has not the shape" not in note()
+    scene.render.resolution_percentage = 50  # the frame keeps its shape at any percentage: no note
+    assert "has not the shape" not in note()
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
