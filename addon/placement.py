@@ -128,16 +128,21 @@ def check(cam):
 
 
 def parent_matrix(cam):
-    """The matrix (float64) that Blender multiplies the camera's own transform by."""
+    """The matrix (float64) that Blender multiplies the camera's own transform by.
+
+    Of a shown camera: its matrix_world with its own transform divided out, which holds whatever the
+    parent does (an object and the parent inverse, a bone, vertices, a curve's path: a camera on a
+    rail with Path Animation), constraints being refused by check(). A hidden camera's matrix_world
+    can be stale: an object parent is then composed (georef.world_matrix)."""
     if cam.parent is None:
         return np.eye(4)
-    if cam.parent_type == "OBJECT":  # a hidden parent's matrix_world can be stale: georef.world_matrix
+    basis = np.array(cam.matrix_basis, dtype=np.float64)
+    singular = abs(np.linalg.det(basis[:3, :3])) < 1e-12
+    if cam.parent_type == "OBJECT" and (singular or cam not in georef.evaluated_objects()):
         return np.array(georef.world_matrix(cam.parent), dtype=np.float64) @ np.array(
             cam.matrix_parent_inverse, dtype=np.float64
         )
-    # Bone, vertex and other parents: what is left of matrix_world once the own transform is divided out.
-    basis = np.array(cam.matrix_basis, dtype=np.float64)
-    if abs(np.linalg.det(basis[:3, :3])) < 1e-12:
+    if singular:
         raise ResectionError(
             rpt_("the camera '{}' has a zero scale: set its scale to 1, then solve").format(cam.name)
         )
@@ -214,16 +219,14 @@ def single_user_data(cam):
 def write_pose(cam, world):
     """Set the camera's transform so that Blender shows it at `world`, through its parent.
 
-    Blender's matrix_world setter divides the parent out itself (the same local matrix as
-    placed_matrix, which is called first so an unrepresentable pose raises before anything changes),
-    and unlike matrix_basis it updates matrix_world at once. The camera's scale is kept."""
+    matrix_world is set (it updates at once, unlike matrix_basis), then the own transform from
+    placed_matrix (called first, so an unrepresentable pose raises before anything changes): the
+    matrix_world setter divides out only the parent's matrix_world, stale for a hidden parent and
+    without a curve's path. The camera's scale is kept."""
     target, local = placed_matrix(cam, world)
     cam.matrix_world = Matrix(target.tolist())
-    parent = cam.parent
-    if parent is not None and cam.parent_type == "OBJECT" and parent not in georef.evaluated_objects():
-        # The setter divided out the parent's stale matrix_world (it is hidden, not evaluated):
-        # the own transform from the parent Blender will show (matrix_world stays as just set).
-        cam.matrix_basis = Matrix(local.tolist())
+    if cam.parent is not None:
+        cam.matrix_basis = Matrix(local.tolist())  # matrix_world stays as just set
 
 
 def keyframe(cam, frame):

@@ -417,3 +417,28 @@ def test_the_solve_keeps_the_cameras_scale_and_its_childrens_place(api, match, s
     assert (child.matrix_world.translation - expected).length < 1e-3
     # Through the camera with the scene's render settings, the photo lines up.
     assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < 0.05
+
+
+@pytest.mark.parametrize("follow", [False, True], ids=["path", "path-follow"])
+def test_camera_on_a_rail_with_path_animation(api, match, follow):
+    """A camera parented to a curve with Path Animation (a dolly rail): Blender moves the child along
+    the path, which the parent's matrix_world does not hold. The solve was 363 px off (600 with
+    Follow) through the camera; at another point of the path it moves with the rail, as a child does."""
+    cam, truth = match
+    curve = bpy.data.curves.new("Rail", "CURVE")
+    curve.dimensions = "3D"
+    spline = curve.splines.new("POLY")
+    spline.points.add(1)
+    spline.points[0].co, spline.points[1].co = (0.0, 0.0, 0.0, 1.0), (10.0, 0.0, 2.0, 1.0)
+    curve.use_path, curve.use_path_follow = True, follow
+    curve.path_duration, curve.eval_time = 100, 30.0
+    rail = bpy.data.objects.new("Rail", curve)
+    bpy.context.scene.collection.objects.link(rail)
+    rail.location, rail.rotation_euler = (1.0, -1.0, 0.5), Euler((0.0, 0.1, 0.5))
+    cam.parent = rail
+    api.solve(cam)
+    _assert_at_truth(cam, truth)
+    assert helpers.max_seen_error_px(bpy.context.scene, cam, api, (800, 600)) < 0.05
+    at = _evaluated(cam).translation.copy()
+    curve.eval_time = 60.0
+    assert (_evaluated(cam).translation - at).length > 1.0
