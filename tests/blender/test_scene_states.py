@@ -7,6 +7,9 @@ Blender camera with the scene's render settings (bpy_extras' world_to_camera_vie
 pixel aspect, shift, sensor fit), on the photo fitted into that frame, against its picked pixel.
 """
 
+import struct
+import zlib
+
 import bpy
 import pytest
 from mathutils import Euler
@@ -339,11 +342,28 @@ def test_control_points_linked_from_a_survey_library_pair_and_solve(api, tmp_ima
     assert len(cam.photo_match.points) == len(picks)
 
 
+def _png(path, width, height):
+    """A grey 8-bit RGB PNG written directly (Blender 4.2 cannot save an image over 65536 px wide)."""
+    row = b"\x00" + b"\x80" * (3 * width)  # filter type 0, then the pixels
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(row * height))
+        + chunk(b"IEND", b"")
+    )
+    return str(path)
+
+
 @pytest.mark.parametrize("size", [(70000, 100), (3, 400)])
-def test_a_photo_beyond_blenders_render_resolution_is_refused_and_leaves_nothing(api, tmp_image, size):
+def test_a_photo_beyond_blenders_render_resolution_is_refused_and_leaves_nothing(api, tmp_path, size):
     """A 70 000 px wide photo (a stitched one): the render resolution was clamped to 65 536 px, so the
     camera frame was 6 % narrower than the photo, silently (and a 3 px side became 4)."""
-    path = tmp_image(*size, "stitched.png")
+    path = _png(tmp_path / "stitched.png", *size)
     before = snapshot()
     words = f"is {size[0]} x {size[1]} px, but Blender renders 4 to 65536 px a side"
     with pytest.raises(RuntimeError, match=words):
