@@ -103,18 +103,21 @@ def world_matrix(obj, evaluated=None):
 
 
 def unevaluated_note(obj, evaluated=None):
-    """Why world_matrix cannot give `obj`'s position (it is not evaluated and has constraints or a
-    bone or vertex parent, it or an ancestor that is not evaluated either), or ""."""
+    """Why world_matrix cannot give `obj`'s position (it is not evaluated and has constraints, a bone
+    or vertex parent or a curve with Path Animation, it or an ancestor not evaluated either), or ""."""
     evaluated = evaluated_objects() if evaluated is None else evaluated
     node = obj
     while node is not None and node not in evaluated:
-        if any(not c.mute and c.influence > 0.0 for c in node.constraints) or (
-            node.parent is not None and node.parent_type != "OBJECT"
+        parent = node.parent
+        if (
+            any(not c.mute and c.influence > 0.0 for c in node.constraints)
+            or (parent is not None and node.parent_type != "OBJECT")
+            or (parent is not None and parent.type == "CURVE" and parent.data.use_path)  # on its path
         ):
             return rpt_(
                 "'{name}' is hidden in viewports (or its collection is disabled in viewports or "
                 "excluded from the view layer), so Blender does not update its position (it has "
-                "constraints or a bone parent): show it, then solve"
+                "constraints, or a bone or path parent): show it, then solve"
             ).format(name=obj.name)
         node = node.parent
     return ""

@@ -178,9 +178,19 @@ def test_control_points_reimported_while_hidden_are_solved_where_the_file_puts_t
     assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
 
 
-def test_a_hidden_control_point_with_a_constraint_is_refused_and_nothing_changes(api, on_a_site):
+@pytest.mark.parametrize("what", ["constraint", "path parent"])
+def test_a_hidden_control_point_blender_places_by_more_is_refused_and_nothing_changes(api, on_a_site, what):
+    """A constraint, or a parent curve with Path Animation, places it beyond what can be composed."""
     cam, empties, site, _ = on_a_site
-    empties[0].constraints.new("COPY_LOCATION").target = site
+    if what == "constraint":
+        empties[0].constraints.new("COPY_LOCATION").target = site
+    else:
+        curve = bpy.data.curves.new("Path", "CURVE")
+        curve.splines.new("POLY").points.add(1)
+        curve.use_path = True
+        path = bpy.data.objects.new("Path", curve)
+        bpy.context.scene.collection.objects.link(path)
+        empties[0].parent = path
     _hide("collection disabled in viewports", empties)
     before = snapshot()
     with pytest.raises(api.ResectionError, match=f"'{empties[0].name}' is hidden in viewports.*show it"):
@@ -400,3 +410,24 @@ def test_the_panel_says_when_the_render_frame_no_longer_has_the_photos_shape(api
     scene.render.resolution_percentage = 50  # the frame keeps its shape at any percentage: no note
     assert "has not the shape" not in note()
     assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
+
+
+def test_one_undo_restores_the_scale_the_background_and_the_pose(api, on_a_site):
+    cam, *_ = on_a_site
+    name = cam.name
+    cam.scale = (2.0, 2.0, 2.0)
+    cam.data.background_images[0].offset = (0.2, 0.1)
+    bpy.context.view_layer.objects.active = cam
+    bpy.context.view_layer.update()
+    before = [list(r) for r in cam.matrix_world]
+    bpy.ops.ed.undo_push(message="before solve")
+    assert bpy.ops.resect.solve("EXEC_DEFAULT", True) == {"FINISHED"}
+    cam = bpy.data.objects[name]
+    assert tuple(cam.data.background_images[0].offset) == (0.0, 0.0)
+    assert tuple(cam.scale) == pytest.approx((2.0, 2.0, 2.0))
+    bpy.ops.ed.undo()
+    cam = bpy.data.objects[name]  # undo invalidates Python references
+    bpy.context.view_layer.update()
+    assert [list(r) for r in cam.matrix_world] == before
+    assert tuple(cam.data.background_images[0].offset) == pytest.approx((0.2, 0.1))
+    assert not cam.photo_match.has_result
