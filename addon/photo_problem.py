@@ -296,6 +296,28 @@ def lens_settings(cam_obj, result):
         raise ResectionError(str(exc)) from None
 
 
+def shift_note(cam_obj, result):
+    """Before apply_result: a note when the camera's lens shift (set in its Camera properties, say)
+    put the principal point elsewhere than the solve used, which apply_result then replaces; or None.
+    The photo match's principal point is the one solved with (Camera Model panel)."""
+    if "principal_point" in result.get("solved", []):
+        return None
+    size = result["image_size"] if "image_size" in result else state.image_size(cam_obj.photo_match.image)
+    _, shifted = camera_interior(cam_obj, size)
+    last = last_result(cam_obj)
+    # The shift the add-on wrote itself: the last solve's, else none (a new photo match's).
+    own = (last or {}).get("principal_point") or (size[0] / 2.0, size[1] / 2.0)
+    u0, v0 = result["principal_point"]
+    if min(math.dist(shifted, own), math.dist(shifted, (u0, v0))) <= 0.5:  # pixels
+        return None
+    cam = cam_obj.data
+    return rpt_(
+        "The lens shift of '{camera}' ({shift_x:.3f}, {shift_y:.3f}) was not used: the solve takes the "
+        "principal point of the photo match ({u0:.1f}, {v0:.1f} px) and the shift now follows it. For "
+        "a photo off its centre, set the principal point in the Camera Model panel (or solve it)"
+    ).format(camera=cam_obj.name, shift_x=cam.shift_x, shift_y=cam.shift_y, u0=u0, v0=v0)
+
+
 def apply_result(cam_obj, result):
     """Place the camera and store the result on its photo match (pairs get their residuals).
 

@@ -73,6 +73,7 @@ def place(context, cam, result, rescale=None, resolution=True):
         photo_size.apply_rescale(cam, rescale),
         photo_setup.solved_resolution(scene, cam) if resolution else None,
         photo_setup.other_scenes_note(scene, cam),
+        photo_problem.shift_note(cam, result),
         photo_problem.apply_result(cam, result),
         placement.keyframe(cam, scene.frame_current),
         lens.show_undistorted(cam, result),

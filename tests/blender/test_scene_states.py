@@ -431,3 +431,18 @@ def test_one_undo_restores_the_scale_the_background_and_the_pose(api, on_a_site)
     assert [list(r) for r in cam.matrix_world] == before
     assert tuple(cam.data.background_images[0].offset) == pytest.approx((0.2, 0.1))
     assert not cam.photo_match.has_result
+
+
+def test_a_lens_shift_set_on_the_camera_is_said_to_be_replaced(api, on_a_site):
+    """A shift typed into the camera's properties was dropped by the next solve without a word: the
+    solve takes the photo match's principal point (here the true one), and the shift follows it."""
+    cam, *_ = on_a_site
+    first = _solve_reports(cam)
+    assert not any("lens shift" in m for m in first)
+    cam.data.shift_x, cam.data.shift_y = 0.1, -0.05
+    messages = _solve_reports(cam)
+    assert any("The lens shift of 'photo Camera' (0.100, -0.050) was not used" in m for m in messages)
+    assert (cam.data.shift_x, cam.data.shift_y) == pytest.approx((0.0, 0.0), abs=1e-7)
+    assert helpers.max_seen_error_px(bpy.context.scene, cam, api, (800, 600)) < LINED_UP
+    # Solved again, the shift is the solve's own: nothing to say.
+    assert not any("lens shift" in m for m in _solve_reports(cam))
