@@ -257,12 +257,12 @@ def use_photo_resolution(scene, cam):
 
 
 def solved_resolution(scene, cam):
-    """After a solve of `cam`: the render resolution follows its photo (use_photo_resolution) unless
-    another photo match is the scene camera. There is one resolution per scene, and that camera's
-    photo lines up only at its own: it is kept, with a note when `cam` would need another one.
-    Returns a message or None."""
+    """After a solve of `cam`: the render resolution follows its photo (use_photo_resolution) when it
+    is the scene camera (or there is none). There is one resolution per scene and it is the scene
+    camera's: another photo match's photo lines up only at its own, a render camera renders at it.
+    It is kept, with a note when `cam` would need another one. Returns a message or None."""
     other = scene.camera
-    if other is None or other == cam or not state.is_photo_match(other):
+    if other is None or other == cam:
         return use_photo_resolution(scene, cam)
     size = state.image_size(cam.photo_match.image)
     render = scene.render

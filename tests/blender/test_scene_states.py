@@ -446,3 +446,21 @@ def test_a_lens_shift_set_on_the_camera_is_said_to_be_replaced(api, on_a_site):
     assert helpers.max_seen_error_px(bpy.context.scene, cam, api, (800, 600)) < LINED_UP
     # Solved again, the shift is the solve's own: nothing to say.
     assert not any("lens shift" in m for m in _solve_reports(cam))
+
+
+def test_solving_while_a_render_camera_is_the_scene_camera_keeps_its_resolution(api, on_a_site):
+    """The user's own render camera at 1920 x 1080: a solve of the photo match used to set the render
+    to the photo's 800 x 600, changing the user's render."""
+    cam, *_ = on_a_site
+    scene = bpy.context.scene
+    render_cam = bpy.data.objects.new("Render", bpy.data.cameras.new("Render"))
+    scene.collection.objects.link(render_cam)
+    scene.camera = render_cam
+    scene.render.resolution_x, scene.render.resolution_y = 1920, 1080
+    messages = _solve_reports(cam)
+    assert (scene.render.resolution_x, scene.render.resolution_y) == (1920, 1080)
+    assert any(
+        "stays 1920 x 1080 px for the scene camera 'Render': activate 'photo Camera'" in m for m in messages
+    )
+    assert bpy.ops.resect.activate_photo_match(camera=cam.name) == {"FINISHED"}
+    assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
