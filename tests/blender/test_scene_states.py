@@ -77,6 +77,8 @@ def test_solve_all_leaves_the_resolution_to_the_scene_camera(two_matches, api):
     assert b.photo_match.has_result
     assert (scene.render.resolution_x, scene.render.resolution_y) == (800, 600)
     assert helpers.max_seen_error_px(scene, a, api, (800, 600)) < LINED_UP
+    assert bpy.ops.resect.activate_photo_match(camera="B") == {"FINISHED"}
+    assert helpers.max_seen_error_px(scene, b, api, (600, 900)) < LINED_UP
 
 
 def test_solving_the_scene_camera_still_sets_the_resolution_to_its_photo(two_matches, api):
@@ -93,7 +95,7 @@ def test_solving_the_scene_camera_still_sets_the_resolution_to_its_photo(two_mat
 
 
 def _solve_reports(cam):
-    """Solve through the operator; returns the texts it reported (the solve's messages)."""
+    """Solve as the Solve button does (solving.solve_camera); returns the messages it reports."""
     import importlib
 
     from tests.blender.env import MODULE
