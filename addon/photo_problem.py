@@ -77,7 +77,15 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     pm = cam_obj.photo_match
     size = photo_size_px(cam_obj)
     if cam_obj.data.type != "PERSP":
-        raise ResectionError(rpt_("camera '{}' must be a perspective camera").format(cam_obj.name))
+        # A photo is a central projection: refused rather than switched, so the user's camera type
+        # (and an orthographic scale or panorama set up on purpose) is never changed behind their back.
+        kind = cam_obj.data.bl_rna.properties["type"].enum_items[cam_obj.data.type].name
+        raise ResectionError(
+            rpt_(
+                "the camera '{camera}' is {kind}, but a photo is a perspective view: set its Type to "
+                "Perspective (Camera properties > Lens), then solve"
+            ).format(camera=cam_obj.name, kind=kind)
+        )
     # matrix_world of objects created or moved by a script is only current after an update.
     if update:
         bpy.context.view_layer.update()
@@ -85,6 +93,7 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     # One set of names: scene.objects.get searches the whole scene at every call.
     in_scene = set(scene.objects.keys())
     scene_origin = georef.origin(scene)
+    evaluated = georef.evaluated_objects()  # hidden control points: see georef.world_matrix
     for pair in pm.points:
         cp = pair.control_point
         if cp is None:
@@ -92,6 +101,14 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
                 rpt_("pair '{}' has no control point: pair it or remove it").format(pair.name)
             )
         if cp.name not in in_scene:
+            if cp.users_collection:  # e.g. shown only through a collection instance, at the instance's place
+                raise ResectionError(
+                    rpt_(
+                        "the control point '{}' of pair '{}' is not in the scene: its collection '{}' is "
+                        "not linked to it (a collection instance shows it moved by the instance): link "
+                        "that collection to the scene, then solve"
+                    ).format(cp.name, pair.name, cp.users_collection[0].name)
+                )
             raise ResectionError(
                 rpt_("the control point '{}' of pair '{}' is not in the scene (deleted?)").format(
                     cp.name, pair.name
@@ -99,10 +116,13 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
             )
         if not ties and state.is_tie_point(cp):
             continue  # its world position is unknown: only a block (block.py) can use it
+        stale = georef.unevaluated_note(cp, evaluated)
+        if stale:
+            raise ResectionError(stale)
         points.append(
             {
                 "name": pair.name,
-                "world": list(georef.world(cp, scene, scene_origin)),
+                "world": list(georef.world(cp, scene, scene_origin, evaluated)),
                 "image": [float(pair.image[0]), float(pair.image[1])],
                 "weight": float(pair.weight),
                 "enabled": bool(pair.enabled) and not pair.held_out,
@@ -274,6 +294,28 @@ def lens_settings(cam_obj, result):
         )
     except ValueError as exc:
         raise ResectionError(str(exc)) from None
+
+
+def shift_note(cam_obj, result):
+    """Before apply_result: a note when the camera's lens shift (set in its Camera properties, say)
+    put the principal point elsewhere than the solve used, which apply_result then replaces; or None.
+    The photo match's principal point is the one solved with (Camera Model panel)."""
+    if "principal_point" in result.get("solved", []):
+        return None
+    size = result["image_size"] if "image_size" in result else state.image_size(cam_obj.photo_match.image)
+    _, shifted = camera_interior(cam_obj, size)
+    last = last_result(cam_obj)
+    # The shift the add-on wrote itself: the last solve's, else none (a new photo match's).
+    own = (last or {}).get("principal_point") or (size[0] / 2.0, size[1] / 2.0)
+    u0, v0 = result["principal_point"]
+    if min(math.dist(shifted, own), math.dist(shifted, (u0, v0))) <= 0.5:  # pixels
+        return None
+    cam = cam_obj.data
+    return rpt_(
+        "The lens shift of '{camera}' ({shift_x:.3f}, {shift_y:.3f}) was not used: the solve takes the "
+        "principal point of the photo match ({u0:.1f}, {v0:.1f} px) and the shift now follows it. For "
+        "a photo off its centre, set the principal point in the Camera Model panel (or solve it)"
+    ).format(camera=cam_obj.name, shift_x=cam.shift_x, shift_y=cam.shift_y, u0=u0, v0=v0)
 
 
 def apply_result(cam_obj, result):

@@ -128,11 +128,24 @@ def load_image(path):
         raise ResectionError(
             rpt_("the photo '{path}' cannot be read: {exc}").format(path=path, exc=exc)
         ) from None
-    if state.image_size(image) is None:
+    size = state.image_size(image)
+    # The render resolution holds this range a side (beyond it is clamped, silently): the camera's
+    # frame would not have the photo's shape, and the photo would not line up.
+    resolution = bpy.types.RenderSettings.bl_rna.properties["resolution_x"]
+    smallest, largest = resolution.hard_min, resolution.hard_max
+    if size is None or max(size) > largest or min(size) < smallest:
         if image.as_pointer() not in before:  # a refused photo leaves no Image behind
             bpy.data.images.remove(image)
+        if size is None:
+            raise ResectionError(
+                rpt_("the photo '{path}' has no pixels (not an image Blender can read?)").format(path=path)
+            )
         raise ResectionError(
-            rpt_("the photo '{path}' has no pixels (not an image Blender can read?)").format(path=path)
+            rpt_(
+                "the photo '{path}' is {width} x {height} px, but Blender renders {smallest} to {largest} "
+                "px a side, so no camera frame has its shape: scale it (both sides by one factor) and "
+                "use that copy"
+            ).format(path=path, width=size[0], height=size[1], smallest=smallest, largest=largest)
         )
     return image
 
@@ -241,6 +254,111 @@ def use_photo_resolution(scene, cam):
         old_height=current[1],
         old_percentage=current[2],
     )
+
+
+def solved_resolution(scene, cam):
+    """After a solve of `cam`: the render resolution follows its photo (use_photo_resolution) when it
+    is the scene camera (or there is none). There is one resolution per scene and it is the scene
+    camera's: another photo match's photo lines up only at its own, a render camera renders at it.
+    It is kept, with a note when `cam` would need another one. Returns a message or None."""
+    other = scene.camera
+    if other is None or other == cam:
+        return use_photo_resolution(scene, cam)
+    size = state.image_size(cam.photo_match.image)
+    render = scene.render
+    if size is None or size == (render.resolution_x, render.resolution_y):
+        return None
+    return rpt_(
+        "The render resolution stays {width} x {height} px for the scene camera '{scene_camera}': "
+        "activate '{camera}' (its {photo_width} x {photo_height} px photo) to look through it"
+    ).format(
+        width=render.resolution_x,
+        height=render.resolution_y,
+        scene_camera=other.name,
+        camera=cam.name,
+        photo_width=size[0],
+        photo_height=size[1],
+    )
+
+
+def fit_background(cam):
+    """Put the photo's background images (the photo, and its undistorted clip) back to fitting the
+    camera frame: an offset, scale, rotation or flip moves the photo off the solved camera's view.
+    Returns a message naming what was reset, or None."""
+    pm = cam.photo_match
+    changed = []
+    for bg in cam.data.background_images:
+        if not (
+            bg.source == "IMAGE" and bg.image == pm.image or bg.source == "MOVIE_CLIP" and bg.clip == pm.clip
+        ):
+            continue  # another background of the user's own
+        for name, neutral in (
+            ("offset", (0.0, 0.0)),
+            ("scale", 1.0),
+            ("rotation", 0.0),
+            ("use_flip_x", False),
+            ("use_flip_y", False),
+        ):
+            value = getattr(bg, name)
+            if (tuple(value) if name == "offset" else value) != neutral:
+                setattr(bg, name, neutral)
+                if name not in changed:
+                    changed.append(name)
+    if not changed:
+        return None
+    return rpt_(
+        "The photo's background image on '{camera}' had its {settings} changed, which moves the photo "
+        "off the solved view: reset to fit the camera frame"
+    ).format(camera=cam.name, settings=", ".join(n.replace("use_", "").replace("_", " ") for n in changed))
+
+
+def frame_has_shape(render, size):
+    """Whether the render frame (resolution times pixel aspect) has the shape of a photo of `size`:
+    only then does the photo, fitted into the camera frame, line up (camera_model.py)."""
+    width, height = render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
+    return abs(width * size[1] - height * size[0]) <= 1e-6 * width * size[1]
+
+
+def frame_note(scene, cam):
+    """For the panel: the scene's render frame has not the shape of the photo (the resolution or pixel
+    aspect was changed since), so the photo does not line up through the camera; or ""."""
+    size = state.image_size(cam.photo_match.image)
+    render = scene.render
+    if size is None or frame_has_shape(render, size):
+        return ""
+    return rpt_(
+        "The render frame ({width} x {height} px, pixel aspect {aspect_x:g}:{aspect_y:g}) has not the "
+        "shape of the {photo_width} x {photo_height} px photo: the photo does not line up through the "
+        "camera. Use Photo Resolution sets it back"
+    ).format(
+        width=render.resolution_x,
+        height=render.resolution_y,
+        aspect_x=render.pixel_aspect_x,
+        aspect_y=render.pixel_aspect_y,
+        photo_width=size[0],
+        photo_height=size[1],
+    )
+
+
+def other_scenes_note(scene, cam):
+    """A note naming the other scenes whose camera is `cam` and whose render frame has another shape
+    than its photo (resolution times pixel aspect): the photo does not line up there. Those scenes'
+    settings are the user's and are left alone. Returns the note or None."""
+    size = state.image_size(cam.photo_match.image)
+    if size is None:
+        return None
+    off = [
+        s.name
+        for s in bpy.data.scenes
+        if s != scene and s.camera == cam and not frame_has_shape(s.render, size)
+    ]
+    if not off:
+        return None
+    return rpt_(
+        "'{camera}' is also the camera of the scene {scenes}, whose render frame has another shape than "
+        "its {width} x {height} px photo: the photo does not line up there until that scene's "
+        "resolution is set to the photo's"
+    ).format(camera=cam.name, scenes=shown_names(off), width=size[0], height=size[1])
 
 
 def add_control_point(context, name, location):
