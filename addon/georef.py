@@ -92,6 +92,8 @@ def world_matrix(obj, evaluated=None):
     composes it: parent's world matrix @ parent inverse @ its own transform (matrix_basis holds the
     deltas). Constraints and bone parents of such an object cannot be composed here: see
     unevaluated_note. `evaluated`: evaluated_objects(), read once by a caller of many."""
+    if obj.visible_get():  # shown, so evaluated: the common case, without the set (a drag step's cost)
+        return obj.matrix_world
     evaluated = evaluated_objects() if evaluated is None else evaluated
     if obj in evaluated:
         return obj.matrix_world
@@ -105,6 +107,8 @@ def world_matrix(obj, evaluated=None):
 def unevaluated_note(obj, evaluated=None):
     """Why world_matrix cannot give `obj`'s position (it is not evaluated and has constraints, a bone
     or vertex parent or a curve with Path Animation, it or an ancestor not evaluated either), or ""."""
+    if obj.visible_get():
+        return ""
     evaluated = evaluated_objects() if evaluated is None else evaluated
     node = obj
     while node is not None and node not in evaluated:
