@@ -5,7 +5,8 @@ It never blocks Blender's UI: the whole flow is one generator, advanced by a ``b
 callback; each ``yield`` returns control to Blender for that many seconds. The real input comes from
 the shell (tests/gui/run_gui.sh), which is a plain executor of commands written here:
 
-    OUT/cmd/NNNN         one line: "shot NAME" | "grab NAME" | "raw NAME" | "click X Y" | "move X Y"
+    OUT/cmd/NNNN         one line: "shot NAME" | "grab NAME" | "raw NAME" | "click X Y"
+                         | "ctrlclick X Y" (a click with Ctrl held) | "move X Y"
                          | "key X Y KEYS" | "type TEXT" | "drag X1 Y1 X2 Y2" | "down X Y" | "up X Y"
                          | "wheel X Y N" | "quit"
     OUT/cmd/NNNN.done    written by the shell once the command has been carried out
@@ -93,8 +94,12 @@ the reports copied; Ctrl+Page Down; Ctrl+S, Ctrl+O: 85 reopened.
 Phase "turned_photo": New Photo Match, a JPEG with EXIF Orientation 6 typed, Return: 86 the
 photo as stored (on its side), the warning in the status bar and the popup; Escape: 87 the note in
 the panel; 88 the reports copied in the Info editor; Ctrl+S, Ctrl+O: 89 the note shown again.
-Phase "turn_upright" (last): a click on the panel's Turn Upright: 90 the photo replaced by its
+Phase "turn_upright": a click on the panel's Turn Upright: 90 the photo replaced by its
 upright copy; Ctrl+Z: 91 on its side again; Ctrl+Shift+Z, Ctrl+S, Ctrl+O: 92 upright, reopened.
+Phase "remove_points" (last): New Photo Match with the sample's photo, three clicks pick three
+points (93); the mouse on the first, Ctrl+click: 94 it is removed, Ctrl+Z: 95 back; X on the second:
+96, Ctrl+Z: 97; Delete on the third: 98, Ctrl+Z: 100 (99 is the failure's screenshot); the Draw Lines
+tool, a drag draws a line (101); Delete on its middle: 102 removed; Ctrl+Z: 103 back.
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
@@ -173,6 +178,8 @@ LEFT_OUT = "Left out (no faces to show the photo on): Circle"  # project_photo's
 CROSSWISE = 6
 # The phase linked: the walkthrough's photo match linked (File > Link) from the file it was saved to.
 LINKED = "house_photo Camera"
+# The phase remove_points: three house points whose true pixels are where the three points are picked.
+REMOVE_AT = ("Eave FL", "Ridge R", "Path end right")
 GREYED = ("pair_remove", "pair_auto", "import_pairs", "step_control_point")  # the sidebar's, state.poll_local
 SAVED = os.path.join(OUT, "saved")
 SAVE_NAME = "walkthrough.blend"
@@ -1271,6 +1278,7 @@ class Flow:
             self.survey_formats,
             self.turned_photo,
             self.turn_upright,
+            self.remove_points,
         ]
         only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
         if not only:
@@ -3332,6 +3340,82 @@ class Flow:
             lambda: editor_state() | upright_state(),
             loads=_loads["n"],
         )
+
+    # --- Phase: image points removed by Ctrl+click, X and Delete; a line by Delete; each undone -----
+
+    def remove_points(self):
+        """A new photo match of the sample's photo, three points picked (three clicks); the mouse
+        on one point at a time: Ctrl+click, X, Delete each removes the point under it, Ctrl+Z puts it
+        back; then the Draw Lines tool, a line drawn, Delete on its middle removes it, Ctrl+Z.
+        -> 93-points-picked, 94/95 Ctrl+click, 96/97 X, 98/100 Delete, 101-103 the line"""
+        yield from self.panel_shown()
+        yield from self.another_photo_match("for removing points", "tabs-remove-image")
+        if len(scene_state()["control_points"]) < 3:  # PR_GUI_PHASES: the empty scene has none
+            at = yield from self.button("bpy.ops.resect.import_control_points()")
+            yield from command(f"click {at[0]} {at[1]}")
+            _, _, spot = yield from self.file_browser_open(CONTROL_CSV, "Import Control Points (remove)")
+            yield from self.file_browser_accept(
+                spot, "Import Control Points (remove)", lambda: len(scene_state()["control_points"]) >= 3
+            )
+        # Three points well apart in the photo (the sample's corners where the truth has them), each
+        # for the control point the header names: which one does not matter here.
+        spots = [self.truth[n] for n in REMOVE_AT]
+        for true_pixel in spots:
+            name = _addon("control_list").next_control_point(bpy.context, photo_camera()).name
+            yield from self.pick(None, name, true_pixel, record=False)
+        picked = yield from self.screenshot("93-points-picked", "three points picked", spots=spots)
+        shots = (
+            ("ctrl-click", "ctrlclick", "94-ctrl-click-removed", "95-ctrl-click-undone"),
+            ("x", "x", "96-x-removed", "97-x-undone"),
+            ("delete", "Delete", "98-delete-removed", "100-delete-undone"),
+        )
+        for (what, key, removed_shot, undone_shot), true_pixel in zip(shots, spots):
+            geo = Geometry()
+            at = geo.pixel_to_screen(*true_pixel)
+            count = len(photo_camera().photo_match.points)
+            yield from self.seen_at(at)  # the key goes to the point the mouse is on
+            if key == "ctrlclick":
+                yield from command(f"ctrlclick {at[0]} {at[1]}")
+            else:
+                yield from command(f"key {at[0]} {at[1]} {key}")
+            yield from wait_until(
+                lambda c=count: len(photo_camera().photo_match.points) == c - 1, 10.0, f"{what} to remove"
+            )
+            yield from self.screenshot(
+                removed_shot, f"a point removed by {what}", key=what, at=at, operator=last_operator()
+            )
+            spot = geo.spot()
+            yield from command(f"key {spot[0]} {spot[1]} ctrl+z")
+            yield from wait_until(
+                lambda c=count: len(photo_camera().photo_match.points) == c, 10.0, f"Ctrl+Z after {what}"
+            )
+            yield from self.screenshot(undone_shot, f"{what} undone", key=what, undo_at=spot)
+        check(editor_state()["pairs"] == picked["pairs"], "the points after the undos are not as picked")
+        # The Draw Lines tool: one line along an edge of the house, then Delete on its middle.
+        geo = Geometry()
+        yield from self.choose_tool(geo.area, LINE_TOOL, active_tool_id)
+        if line_tool_mode() != "LINE":  # the mode an earlier phase left
+            yield from self.tool_mode("LINE")
+        ms = load_script(MAKE_SAMPLE)
+        name, _, a, b = load_script(HOUSE_LINES).house_lines(ms)[0]
+        drawn = yield from self.stroke("line", a, b, name=name)
+        yield from self.screenshot("101-line-drawn", "a line drawn", lines_state, drawn=drawn)
+        geo = Geometry()
+        middle = geo.pixel_to_screen((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+        count = len(photo_camera().photo_match.lines)
+        yield from command(f"move {middle[0]} {middle[1]}")
+        yield 0.5  # no hover operator to wait for: the key carries the mouse position
+        yield from command(f"key {middle[0]} {middle[1]} Delete")
+        yield from wait_until(
+            lambda: len(photo_camera().photo_match.lines) == count - 1, 10.0, "Delete to remove the line"
+        )
+        yield from self.screenshot(
+            "102-line-deleted", "the line deleted", lines_state, at=middle, operator=last_operator()
+        )
+        spot = geo.spot()
+        yield from command(f"key {spot[0]} {spot[1]} ctrl+z")
+        yield from wait_until(lambda: len(photo_camera().photo_match.lines) == count, 10.0, "Ctrl+Z")
+        yield from self.screenshot("103-line-undone", "the line's deletion undone", lines_state, undo_at=spot)
 
     def file_menu(self, keys):
         """A click on File in the top bar (found in a screenshot of the strip above the screen's

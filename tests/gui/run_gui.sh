@@ -13,7 +13,7 @@
 #
 # Blender starts with no file (a new scene, as a new user sees it) and runs tests/gui/driver.py,
 # which does the checks and writes commands for this script to carry out: build/gui/cmd/NNNN holds
-# one line ("shot NAME", "grab NAME", "raw NAME", "click X Y", "move X Y", "key X Y KEYS",
+# one line ("shot NAME", "grab NAME", "raw NAME", "click X Y", "ctrlclick X Y", "move X Y", "key X Y KEYS",
 # "type TEXT", "drag X1 Y1 X2 Y2", "down X Y", "up X Y", "wheel X Y N" or "quit"); this script carries
 # it out and answers with
 # build/gui/cmd/NNNN.done. Before Blender starts, the user's files are written to build/gui/input:
@@ -149,6 +149,8 @@ while :; do
         grab) import -window root -depth 8 "rgb:$OUT/raw/$a.rgb" ;;
         raw) convert "$OUT/$a.png" -depth 8 "rgb:$OUT/raw/$a.rgb" ;;
         click) xdotool mousemove "$a" "$b" click 1 ;;
+        ctrlclick) # a click with Ctrl held: Ctrl down a moment before the press, up after the release
+            xdotool mousemove "$a" "$b" keydown ctrl; sleep 0.3; xdotool click 1; sleep 0.2; xdotool keyup ctrl ;;
         move) xdotool mousemove "$a" "$b" ;;
         key) xdotool mousemove "$a" "$b" key "$c" ;;
         type) xdotool type --delay 12 "$a${b:+ $b}${c:+ $c}" ;;  # the rest of the line: words too

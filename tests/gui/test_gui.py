@@ -136,6 +136,18 @@ STEPS = [
     "90-upright",
     "91-upright-undone",
     "92-upright-reopened",
+    # Phase "remove_points" (last): image points removed by Ctrl+click, X and Delete, a line by
+    # Delete, each undone (99 is the failure's screenshot: no step takes it).
+    "93-points-picked",
+    "94-ctrl-click-removed",
+    "95-ctrl-click-undone",
+    "96-x-removed",
+    "97-x-undone",
+    "98-delete-removed",
+    "100-delete-undone",
+    "101-line-drawn",
+    "102-line-deleted",
+    "103-line-undone",
 ]
 # The order they are taken in (bake_texture's come between project_photo's and draw_lines';
 # project_faceless' and crosswise's between block_again's and imports'; linked's last).
@@ -1455,3 +1467,48 @@ def test_the_upright_photo_is_kept_after_saving_and_reopening(run):
     ):
         assert reopened[key] == upright[key], key
     assert reopened["image_shown"] == "turned_photo (upright)"
+
+
+# --- Phase "remove_points": image points removed by Ctrl+click, X and Delete; a line by Delete ------
+
+
+def _around(at, r):
+    return [at[0] - r, at[1] - r, at[0] + r, at[1] + r]
+
+
+@pytest.mark.parametrize(
+    "key,removed,undone",
+    [
+        ("ctrl-click", "94-ctrl-click-removed", "95-ctrl-click-undone"),
+        ("x", "96-x-removed", "97-x-undone"),
+        ("delete", "98-delete-removed", "100-delete-undone"),
+    ],
+)
+def test_the_image_point_under_the_mouse_is_removed_by_the_key_and_ctrl_z_puts_it_back(
+    run, key, removed, undone
+):
+    picked, gone, back = (run["states"][s] for s in ("93-points-picked", removed, undone))
+    assert gone["key"] == key and gone["operator"] == "RESECT_OT_delete_point"
+    assert gone["active_tool"] == TOOL and len(picked["pairs"]) == 3
+    # The point under the mouse, and only it: the others as they were.
+    index = ["ctrl-click", "x", "delete"].index(key)
+    assert gone["pairs"] == picked["pairs"][:index] + picked["pairs"][index + 1 :]
+    assert back["pairs"] == picked["pairs"]  # one Ctrl+Z: the same point at the same pixel
+    # Its marker is gone from the photo, and back after the undo: measured 84-89 px changed in the
+    # 24 x 24 px around it when removed, 0 after Ctrl+Z (1 run).
+    box = _around(gone["at"], 12)
+    assert changed_in(run, "93-points-picked", removed, box) > 40
+    assert changed_in(run, "93-points-picked", undone, box) < 10
+
+
+def test_delete_over_a_line_with_the_draw_lines_tool_removes_it_and_ctrl_z_puts_it_back(run):
+    drawn, gone, back = (run["states"][s] for s in ("101-line-drawn", "102-line-deleted", "103-line-undone"))
+    assert drawn["active_tool"] == "photo_resection.draw_lines" == gone["active_tool"]
+    assert len(drawn["lines"]) == 1 and gone["lines"] == [] and back["lines"] == drawn["lines"]
+    assert gone["operator"] == "RESECT_OT_delete_line"
+    assert gone["pairs"] == back["pairs"] == drawn["pairs"]  # the image points untouched
+    # The line is gone where the mouse was (its middle): measured 121 px changed in the 30 x 30 px
+    # around it, 0 after Ctrl+Z (1 run).
+    box = _around(gone["at"], 15)
+    assert changed_in(run, "101-line-drawn", "102-line-deleted", box) > 50
+    assert changed_in(run, "101-line-drawn", "103-line-undone", box) < 10
