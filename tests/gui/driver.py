@@ -400,6 +400,11 @@ def photo_matches():
     return [o for o in bpy.context.scene.objects if o.type == "CAMERA" and o.photo_match.is_photo_match]
 
 
+def match_key(obj):
+    """A photo match told apart from one of the same name linked from another file (File > Link)."""
+    return obj.name, obj.library.filepath if obj.library else ""
+
+
 def photo_camera():
     """The scene camera, looked up afresh (undo invalidates every Python reference)."""
     cam = bpy.context.scene.camera
@@ -2391,21 +2396,22 @@ class Flow:
         """New Photo Match with the sample's photo (its button, the path typed in the file browser);
         the photo given the window (Ctrl+Space) and fitted (Shift+Home); the Image Editor's Photo
         Match tab. Returns the new photo match."""
-        before = {o.name for o in photo_matches()}
+        before = {match_key(o) for o in photo_matches()}
         if not [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
             yield from self.scroll_sidebar(-200)  # New Photo Match is at the top of the 3D View's panel
         at = yield from self.button("bpy.ops.resect.new_photo_match()")
         yield from command(f"click {at[0]} {at[1]}")
         _, _, spot = yield from self.file_browser_open(PHOTO, f"New Photo Match {what}")
         yield from self.file_browser_accept(
-            spot, "New Photo Match", lambda: {o.name for o in photo_matches()} - before
+            spot, "New Photo Match", lambda: {match_key(o) for o in photo_matches()} - before
         )
         yield from wait_until(
             lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"], 10.0, "an Image Editor"
         )
         yield from redraw("the new Image Editor")
         cam = photo_camera()
-        check(cam.name not in before and not cam.photo_match.points, f"the new photo match is {cam.name!r}")
+        fresh = match_key(cam) not in before and not cam.photo_match.points
+        check(fresh, f"the new photo match is {cam.name!r}")
         # The photo given the window (Ctrl+Space), fitted (Shift+Home): worked on at about 1:1.
         spot = Geometry().spot()
         yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
