@@ -106,9 +106,14 @@ class RESECT_OT_activate_photo_match(Reporting, bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     camera: StringProperty(name="Camera")
+    # A local object and one linked from another file may share a name: the row says which.
+    library: StringProperty(name="Library", description="The file it is linked from (none: this file's own)")
 
     def run(self, context):
-        cam = context.scene.objects.get(self.camera)
+        same = [o for o in context.scene.objects if o.name == self.camera]
+        # objects.get() takes whichever comes first, the linked one too: the row's own one.
+        cam = next((o for o in same if (o.library.filepath if o.library else "") == self.library), None)
+        cam = cam or (same[0] if same else None)
         if not state.is_photo_match(cam):
             raise ResectionError(rpt_("'{name}' is not a photo-match camera").format(name=self.camera))
         activate(context, cam, self.report)

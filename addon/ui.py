@@ -162,6 +162,7 @@ class PhotoMatchPanel:
                     depress=obj == cam,
                 )
                 op.camera = obj.name
+                op.library = obj.library.filepath if obj.library else ""
             row = box.row(align=True)
             row.operator("resect.solve_all", icon="FILE_REFRESH")
             row.operator("resect.solve_block", icon="CON_CAMERASOLVER")

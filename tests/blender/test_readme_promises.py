@@ -170,3 +170,61 @@ def test_prior_from_lens_takes_the_cameras_lens_and_says_it_and_is_one_undo_step
     # One Ctrl+Z: the prior as it was, the lens change before it kept.
     assert priors.use_focal is False and priors.focal_mm == pytest.approx(20.0)
     assert cam.data.lens == pytest.approx(42.5)
+
+
+# --- The Photo matches rows: a click on a row switches to that row's photo match ---------------------
+
+
+class _Layout:
+    """Records the operator buttons a panel draws, with the properties set on them."""
+
+    def __init__(self, log):
+        self.log = log
+        self.alert = False
+        self.enabled = True
+
+    def _child(self, *args, **kwargs):
+        return _Layout(self.log)
+
+    row = column = box = split = _child
+
+    def operator(self, idname, text=None, **kwargs):
+        props = SimpleNamespace()
+        self.log.append((idname, text, props))
+        return props
+
+    def __getattr__(self, name):  # labels, props, lists, separators: not looked at here
+        return lambda *args, **kwargs: None
+
+
+def _rows(api):
+    log = []
+    _module(api, "ui").PhotoMatchPanel.draw(SimpleNamespace(layout=_Layout(log)), bpy.context)
+    return [vars(props) for idname, _, props in log if idname == "resect.activate_photo_match"]
+
+
+def test_a_row_switches_to_its_own_photo_match_when_a_linked_one_has_the_same_name(api, tmp_image, tmp_path):
+    """File > Link of a photo match, then New Photo Match of the same photo: both are named
+    'wall Camera' (Blender lets a linked and a local object share a name)."""
+    path = tmp_image(640, 480, "wall.png")
+    name = api.new_photo_match(path).name
+    library = str(tmp_path / "linked.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=library)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    from tests.blender.env import enable
+
+    api = enable()
+    with bpy.data.libraries.load(library, link=True) as (_, linked_data):
+        linked_data.objects = [name]
+    bpy.context.scene.collection.objects.link(linked_data.objects[0])
+    local = api.new_photo_match(path)
+    cams = {bool(o.library): o for o in bpy.context.scene.objects if o.type == "CAMERA"}
+    assert local.name == cams[True].name == name and cams[False] == local
+    rows = _rows(api)
+    # The panel draws a row for each photo match, in the scene's order: row i is match i's.
+    matches = _module(api, "state").photo_matches(bpy.context.scene)
+    assert len(rows) == len(matches) == 2 and {m.library is None for m in matches} == {True, False}
+    for row, match in zip(rows, matches):
+        assert row["camera"] == name
+        assert bpy.ops.resect.activate_photo_match(**row) == {"FINISHED"}
+        assert bpy.context.scene.camera == match, f"the row of {match.library or 'this file'}"
