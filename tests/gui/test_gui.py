@@ -1494,8 +1494,8 @@ def test_the_image_point_under_the_mouse_is_removed_by_the_key_and_ctrl_z_puts_i
     index = ["ctrl-click", "x", "delete"].index(key)
     assert gone["pairs"] == picked["pairs"][:index] + picked["pairs"][index + 1 :]
     assert back["pairs"] == picked["pairs"]  # one Ctrl+Z: the same point at the same pixel
-    # Its marker is gone from the photo, and back after the undo: measured 84-89 px changed in the
-    # 24 x 24 px around it when removed, 0 after Ctrl+Z (1 run).
+    # Its marker is gone from the photo, and back after the undo: measured 81-89 px changed in the
+    # 24 x 24 px around it when removed, 0 after Ctrl+Z (3 runs).
     box = _around(gone["at"], 12)
     assert changed_in(run, "93-points-picked", removed, box) > 40
     assert changed_in(run, "93-points-picked", undone, box) < 10
@@ -1508,7 +1508,7 @@ def test_delete_over_a_line_with_the_draw_lines_tool_removes_it_and_ctrl_z_puts_
     assert gone["operator"] == "RESECT_OT_delete_line"
     assert gone["pairs"] == back["pairs"] == drawn["pairs"]  # the image points untouched
     # The line is gone where the mouse was (its middle): measured 121 px changed in the 30 x 30 px
-    # around it, 0 after Ctrl+Z (1 run).
+    # around it, 0 after Ctrl+Z (3 runs).
     box = _around(gone["at"], 15)
     assert changed_in(run, "101-line-drawn", "102-line-deleted", box) > 50
     assert changed_in(run, "101-line-drawn", "103-line-undone", box) < 10
