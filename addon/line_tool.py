@@ -3,7 +3,7 @@
 
 Drag to draw a segment along the axis shown in the tool's header (keys 1, 2, 3 or Shift+X, Y, Z
 choose X, Y or Z, also while drawing; X alone deletes, as in the picking tool); drag an endpoint to
-move it; Ctrl-click or X over a segment deletes it. The tool's Mode sets the world origin's pixel
+move it; Ctrl-click, X or Delete over a segment deletes it. The tool's Mode sets the world origin's pixel
 (a click) or the reference distance (a drag along an axis from the origin) instead, with no control
 points needed. As with picking (picking.py), only the left mouse button and a few keys are bound, so
 zooming and panning work as usual, and the solve and the overlay follow while a handle is dragged
@@ -414,7 +414,7 @@ class PR_TL_draw_lines(bpy.types.WorkSpaceTool):
     bl_label = "Draw Lines"
     bl_description = (
         "Drag to draw a line along the axis shown in the header (1, 2, 3 or Shift+X, Y, Z: X, Y, Z, also "
-        "while drawing), drag an endpoint to move it, Ctrl-click or X to delete a line. Mode Origin: "
+        "while drawing), drag an endpoint to move it, Ctrl-click, X or Delete to delete a line. Mode Origin: "
         "click the world origin; Mode Reference: drag a known length along an axis from the origin"
     )
     bl_icon = "ops.gpencil.primitive_line"

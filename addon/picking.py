@@ -197,7 +197,7 @@ class PR_TL_pick_points(bpy.types.WorkSpaceTool):
     bl_label = "Pick Image Points"
     bl_description = (
         'Click to add an image point for the control point shown as "Next click" (Tab / Shift+Tab: '
-        "next / previous unpaired), drag a point to move it, Ctrl-click or X to delete it"
+        "next / previous unpaired), drag a point to move it, Ctrl-click, X or Delete to delete it"
     )
     bl_icon = "ops.gpencil.primitive_circle"
     bl_widget = None
