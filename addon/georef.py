@@ -127,12 +127,13 @@ def unevaluated_note(obj, evaluated=None):
     return ""
 
 
-def world(empty, scene, scene_origin=None, evaluated=None):
+def world(empty, scene, scene_origin=None, evaluated=None, shown=None):
     """The control point's world coordinates in float64, in the original (georeferenced) system.
 
-    scene_origin, evaluated: origin(scene), evaluated_objects(), read once by a caller of many."""
+    scene_origin, evaluated: origin(scene), evaluated_objects(), read once by a caller of many;
+    shown: empty.visible_get() if the caller has it (then its matrix_world is current)."""
     o = origin(scene) if scene_origin is None else scene_origin
-    loc = world_matrix(empty, evaluated).translation
+    loc = (empty.matrix_world if shown else world_matrix(empty, evaluated)).translation
     local = (loc.x + o[0], loc.y + o[1], loc.z + o[2])
     exact = empty.get(EXACT)
     if exact is not None and empty.parent is None:

@@ -116,13 +116,14 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
             )
         if not ties and state.is_tie_point(cp):
             continue  # its world position is unknown: only a block (block.py) can use it
-        stale = georef.unevaluated_note(cp, evaluated)
+        shown = cp.visible_get()  # once: a call costs about a microsecond, and a drag step reads 200
+        stale = "" if shown else georef.unevaluated_note(cp, evaluated)
         if stale:
             raise ResectionError(stale)
         points.append(
             {
                 "name": pair.name,
-                "world": list(georef.world(cp, scene, scene_origin, evaluated)),
+                "world": list(georef.world(cp, scene, scene_origin, evaluated, shown)),
                 "image": [float(pair.image[0]), float(pair.image[1])],
                 "weight": float(pair.weight),
                 "enabled": bool(pair.enabled) and not pair.held_out,
