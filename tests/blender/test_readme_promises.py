@@ -11,6 +11,7 @@ import pytest
 
 from tests.blender import helpers
 from tests.blender.env import ROOT
+from tests.blender.test_from_pose import _Layout
 
 
 def _module(api, name):
@@ -173,28 +174,6 @@ def test_prior_from_lens_takes_the_cameras_lens_and_says_it_and_is_one_undo_step
 
 
 # --- The Photo matches rows: a click on a row switches to that row's photo match ---------------------
-
-
-class _Layout:
-    """Records the operator buttons a panel draws, with the properties set on them."""
-
-    def __init__(self, log):
-        self.log = log
-        self.alert = False
-        self.enabled = True
-
-    def _child(self, *args, **kwargs):
-        return _Layout(self.log)
-
-    row = column = box = split = _child
-
-    def operator(self, idname, text=None, **kwargs):
-        props = SimpleNamespace()
-        self.log.append((idname, text, props))
-        return props
-
-    def __getattr__(self, name):  # labels, props, lists, separators: not looked at here
-        return lambda *args, **kwargs: None
 
 
 def _rows(api):
