@@ -130,6 +130,13 @@ def draw_lines(layout, context, cam, width):
         )
 
 
+def _activates(op, cam):
+    """Point an activate_photo_match button at `cam`: by name and the file it is linked from, as a
+    local and a linked photo match may share a name."""
+    op.camera = cam.name
+    op.library = cam.library.filepath if cam.library else ""
+
+
 class PhotoMatchPanel:
     bl_region_type = "UI"
     bl_category = "Photo Match"
@@ -162,8 +169,7 @@ class PhotoMatchPanel:
                     icon="RADIOBUT_ON" if obj == cam else "RADIOBUT_OFF",
                     depress=obj == cam,
                 )
-                op.camera = obj.name
-                op.library = obj.library.filepath if obj.library else ""
+                _activates(op, obj)
             row = box.row(align=True)
             row.operator("resect.solve_all", icon="FILE_REFRESH")
             row.operator("resect.solve_block", icon="CON_CAMERASOLVER")
@@ -203,7 +209,7 @@ class PhotoMatchPanel:
                 op = box.operator(
                     "resect.activate_photo_match", text="Use Photo Resolution", icon="IMAGE_DATA"
                 )
-                op.camera = cam.name
+                _activates(op, cam)
 
         # The camera model at a glance: focal length, fixed or solved, and where it came from.
         box = layout.box()
