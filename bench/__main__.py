@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from core import Problem, ResectionError, solve
+from core.robustness import diagnostics
 from synth import scenes
 
 from . import THREADS, lines
@@ -116,12 +117,17 @@ def speed(rng, sizes=(4, 10, 100, 1000), count=40, repeat=3):
         " false`; 'default': the same plus the search for wrong and swapped pairs (on by default, off"
         f" while dragging). OpenCV {cv2.__version__}: SQPnP + solvePnPRefineLM (default criteria), the"
         " pose-only baseline. PoseLib and COLMAP: robust estimate + refinement with default options, the"
-        " baseline of the default solve. Ratios are ours / theirs.\n"
+        " baseline of the default solve. Ratios are ours / theirs. 'default, px': the default solve on"
+        " the same points given in pixels with the photo's size, as Blender and `image_units: px` give"
+        " them; the check for mirrored input then runs only when the RMS exceeds"
+        f" {diagnostics.MIRROR_GATE_PX} px, while for unit-free input (the 'default' column) it runs"
+        f" once the RMS exceeds {diagnostics.MIRROR_GATE:g} of the principal distance (0.16 px at"
+        " c = 800 px, so on every noisy general scene).\n"
     )
     table, groups = [], {}
     for kind in ("general", "aerial-utm"):
         for n in sizes:
-            cols = {k: [] for k in ("pose", "full", "cv", "poselib", "colmap")}
+            cols = {k: [] for k in ("pose", "full", "px", "cv", "poselib", "colmap")}
             groups[f"{kind}-{n}"] = []
             for _ in range(count):
                 s = scenes.KINDS[kind](rng, n)
@@ -131,6 +137,9 @@ def speed(rng, sizes=(4, 10, 100, 1000), count=40, repeat=3):
                 both = Problem(s.world, photo, s.principal_distance)
                 cols["pose"].append(_time(lambda prob=prob: solve(prob), repeat))
                 cols["full"].append(_time(lambda both=both: solve(both), repeat))
+                c_px, size = s.principal_distance / s.pixel_size, PHOTO_PX[kind]
+                px = Problem(s.world, photo / s.pixel_size, c_px, image_size=size)
+                cols["px"].append(_time(lambda px=px: solve(px), repeat))
                 cols["cv"].append(_time(_opencv_default(s.world, photo, s.principal_distance), repeat))
                 if n >= 4:
                     world_c, img, c_px = _pixels(s, photo)
@@ -141,16 +150,19 @@ def speed(rng, sizes=(4, 10, 100, 1000), count=40, repeat=3):
     label = f"OpenCV {newest['version']}" if newest else "newest OpenCV"
     print(
         f"| scene | n | pose-only | OpenCV {cv2.__version__} | ratio | {label} | default | ratio to OpenCV"
-        f" {cv2.__version__} | PoseLib | COLMAP | ratio to COLMAP |"
+        f" {cv2.__version__} | default, px | ratio to OpenCV {cv2.__version__} | PoseLib | COLMAP | ratio to"
+        " COLMAP (default) | ratio to COLMAP (default, px) |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     us = _us
     for kind, n, m in table:
         new = newest["medians"].get(f"{kind}-{n}") if newest else None
         print(
             f"| {kind} | {n} | {us(m['pose'])} | {us(m['cv'])} | {m['pose'] / m['cv']:.1f}x "
             f"| {us(new) if new else '-'} | {us(m['full'])} | {m['full'] / m['cv']:.1f}x "
-            f"| {us(m['poselib'])} | {us(m['colmap'])} | {m['full'] / m['colmap']:.2f}x |"
+            f"| {us(m['px'])} | {m['px'] / m['cv']:.1f}x "
+            f"| {us(m['poselib'])} | {us(m['colmap'])} | {m['full'] / m['colmap']:.2f}x "
+            f"| {m['px'] / m['colmap']:.2f}x |"
         )
     if reason:
         print(f"\nNo column for the newest OpenCV: {reason}.")
@@ -306,6 +318,9 @@ def blunders(rng, count=200):
 
 
 SIZES = {"general": (640, 480), "planar": (640, 480), "aerial-utm": (230, 230)}
+# The photo in pixels for the 'default, px' column: the general scene's points reach +-400 px from the
+# centre (x, y within +-2 at 4 m with c = 800 px); the aerial frame is 230 mm of 15 um pixels.
+PHOTO_PX = {"general": (800, 800), "aerial-utm": (15333, 15333)}
 # calibrateCamera with the focal length free only (principal point, aspect, distortion fixed).
 FOCAL_ONLY = 1 | 4 | 2 | 8 | 128 | 256 | 512  # USE_INTRINSIC_GUESS, FIX_PRINCIPAL_POINT, FIX_ASPECT_RATIO,
 # ZERO_TANGENT_DIST, FIX_K1, FIX_K2, FIX_K3 (cv2.CALIB_* values)
