@@ -71,6 +71,11 @@ ODM_CRS_FORMS = (
 )
 
 
+def geographic_epsg(code):
+    """True for an EPSG code of a geographic coordinate system (longitude, latitude in degrees)."""
+    return 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG
+
+
 def check_odm_crs(crs, line=1):
     """Refuse a gcp_list.txt coordinate system that is geographic (degrees) or not one ODM reads.
 
@@ -85,8 +90,7 @@ def check_odm_crs(crs, line=1):
     )
     epsg = _EPSG.fullmatch(crs.strip())
     if epsg:
-        code = int(epsg.group(1))
-        if 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG:
+        if geographic_epsg(int(epsg.group(1))):
             raise ResectionError(degrees)
         return
     proj = _PROJ.search(crs)

@@ -21,6 +21,7 @@ apostrophe in front (:func:`escape_formula`).
 Everything here is pure Python.
 """
 
+import decimal
 import functools
 import math
 import re
@@ -76,6 +77,10 @@ _UNIT_NAMES = {
     "centimetre": "cm",
     "centimetres": "cm",
     "km": "km",
+    "kilometer": "km",
+    "kilometers": "km",
+    "kilometre": "km",
+    "kilometres": "km",
     "ft": "ft",
     "feet": "ft",
     "foot": "ft",
@@ -567,14 +572,24 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
     return sep, columns, header_line, parsed, problems, units
 
 
+def length_unit(word):
+    """The canonical length unit ("m", "mm", "ft", "US ft", ...) of a unit's name in any of the
+    spellings known here ("Metres", "US survey feet", LandXML's "USSurveyFoot"), None if unknown."""
+    return _UNIT_NAMES.get(re.sub(r"[\s._\-]+", "", word.lower()))
+
+
+def metres_per(unit):
+    """The exact length of one `unit` (a :func:`length_unit`) in metres, a Fraction."""
+    return _METRES[unit]
+
+
 def _unit_of(text):
     """The length unit a header name gives in brackets ("Sigma (mm)": "mm"), None without a unit
     of length ("u (px)", "Error", "Lateral RMS")."""
     match = _UNIT.search(text.strip())
     if match is None:
         return None
-    unit = re.sub(r"[\s._\-]+", "", match.group().strip(" ([])").lower())
-    return _UNIT_NAMES.get(unit)
+    return length_unit(match.group().strip(" ([])"))
 
 
 def _column_units(fields, columns, what, header_line):
@@ -727,16 +742,19 @@ def _numbers(values, keys, problems_here):
     return out, tuple(values[k].strip() for k in keys)
 
 
-def degrees_like(points):
+def degrees_like(points, texts=None):
     """Why the world points (X, Y, Z) look like longitude and latitude in degrees, or None.
 
-    See _DEGREES_SPAN: X and Y within +-180 (one of them within +-90), spanning at most 0.1 and lying
-    at least 100 spans from 0, while Z spans at least 100 times more than X and Y.
+    Three points or more: see _DEGREES_SPAN: X and Y within +-180 (one of them within +-90),
+    spanning at most 0.1 and lying at least 100 spans from 0, while Z spans at least 100 times more
+    than X and Y. One or two points have no spans to compare: their digits decide (see
+    _FEW_DEGREES). `texts`: the (X, Y, Z) texts as written in the file, one triple a point (else
+    the shortest decimals of the floats).
     """
     if len(points) < 3:
-        return None
+        return _few_degrees_like(points, texts)
     xs, ys, zs = zip(*points)
-    if max(map(abs, xs + ys)) > 180.0 or any(min(abs(x), abs(y)) > 90.0 for x, y in zip(xs, ys)):
+    if not _degree_range(xs, ys):
         return None
     span = max(max(xs) - min(xs), max(ys) - min(ys))
     height = max(zs) - min(zs)
@@ -747,13 +765,73 @@ def degrees_like(points):
         return None
     return (
         f"X and Y differ by at most {span:.3g} near {xs[0]:g}, {ys[0]:g} while Z differs by {height:.3g}: "
-        "they look like longitude and latitude in degrees (or X and Y in other units than Z); the resection "
-        "needs projected coordinates in metres: convert them (e.g. to their UTM zone)"
+        f"{_DEGREES_ADVICE}"
     )
 
 
-def _refuse_degrees(what, points):
-    reason = degrees_like(points)
+_DEGREES_ADVICE = (
+    "they look like longitude and latitude in degrees (or X and Y in other units than Z); the resection "
+    "needs projected coordinates in metres: convert them (e.g. to their UTM zone)"
+)
+# One or two points in degrees: a GNSS or GIS export writes longitude and latitude to 6-10 decimals
+# (1e-6 degree is 0.1 m, 1e-10 is 0.01 mm) and the height in metres to the millimetre or centimetre.
+# In metres, 6 decimals would be micrometres, which no survey writes for X and Y but not for Z. So
+# points whose X and Y have 6 to 10 decimals and Z at least 3 fewer, more than a degree from 0, 0
+# (a local survey near its origin; in degrees the open sea) and, for two, within _DEGREES_SPAN of
+# each other, are taken for degrees. Longer texts are a float printed whole (a program's export of
+# metres), not a written precision; coordinates with fewer decimals say nothing either way.
+_FEW_DEGREES = {"min_decimals": 6, "max_decimals": 10, "z_fewer": 3, "off_origin": 1.0}
+
+
+def _degree_range(xs, ys):
+    """True when X and Y are within +-180 and one of each point's two within +-90."""
+    return max(map(abs, xs + ys)) <= 180.0 and all(min(abs(x), abs(y)) <= 90.0 for x, y in zip(xs, ys))
+
+
+def _decimals(text):
+    """The digits after the decimal point of a number's text ("408.20": 2, "4.2e-3": 4), or None."""
+    try:
+        exponent = decimal.Decimal(text.strip()).as_tuple().exponent
+    except (decimal.InvalidOperation, AttributeError):
+        return None
+    return max(0, -exponent) if isinstance(exponent, int) else None
+
+
+def _few_degrees_like(points, texts):
+    """degrees_like of one or two points (see _FEW_DEGREES); None for none."""
+    if not points:
+        return None
+    xs, ys, _ = zip(*points)
+    if (
+        not _degree_range(xs, ys)
+        or min(max(abs(x), abs(y)) for x, y in zip(xs, ys)) < _FEW_DEGREES["off_origin"]
+    ):
+        return None
+    if max(max(xs) - min(xs), max(ys) - min(ys)) > _DEGREES_SPAN:
+        return None
+    texts = texts or [None] * len(points)
+    written = [t if t is not None else tuple(repr(float(c)) for c in p) for p, t in zip(points, texts)]
+    for triple in written:
+        dx, dy, dz = (_decimals(t) for t in triple)
+        if None in (dx, dy, dz):
+            return None
+        fine = min(dx, dy)
+        if not (
+            _FEW_DEGREES["min_decimals"] <= fine
+            and max(dx, dy) <= _FEW_DEGREES["max_decimals"]
+            and dz <= fine - _FEW_DEGREES["z_fewer"]
+        ):
+            return None
+    x, y, z = written[0]
+    return (
+        f"X and Y ({x}, {y}) are written to {min(_decimals(x), _decimals(y))} decimals or more (micrometres, "
+        f"if they were metres) and Z ({z}) to {_decimals(z)}: {_DEGREES_ADVICE}"
+    )
+
+
+def refuse_degrees(what, points, texts=None):
+    """ResectionError when :func:`degrees_like` finds the points in degrees."""
+    reason = degrees_like(points, texts)
     if reason:
         raise ResectionError(f"could not read the {what}{NOTHING_IMPORTED}: {reason}")
 
@@ -941,7 +1019,7 @@ def read_control_points(text, north_first=False, notes=None):
             )
         if notes is not None:
             notes.append(f"{names} {'have' if many else 'has'} no coordinates (empty X, Y and Z): left out")
-    _refuse_degrees(what, [r.xyz for r in rows])
+    refuse_degrees(what, [r.xyz for r in rows], [r.xyz_text for r in rows])
     if notes is not None and header is None and _swapped_like(rows):
         east, north = (3, 2) if north_first else (2, 3)
         notes.append(
@@ -1108,7 +1186,8 @@ def read_image_points(text):
         )
     check_duplicates(rows, problems)
     raise_problems(what, problems, stopped=stopped)
-    _refuse_degrees(what, [r.xyz for r in rows if r.xyz is not None])
+    located = [r for r in rows if r.xyz is not None]
+    refuse_degrees(what, [r.xyz for r in located], [r.xyz_text for r in located])
     return rows
 
 

@@ -67,6 +67,12 @@ def _too_large(what, where=""):
     )
 
 
+def refuse_too_large(text, what):
+    """ResectionError when a survey text (str or bytes) is longer than MAX_SURVEY_BYTES."""
+    if isinstance(text, (str, bytes, bytearray)) and len(text) > MAX_SURVEY_BYTES:
+        raise _too_large(what)
+
+
 def read_file(path, what="survey"):
     """The bytes of a survey file, reading at most MAX_SURVEY_BYTES + 1; ResectionError, never OSError."""
     return read_bounded(path, MAX_SURVEY_BYTES, lambda: _too_large(what, f" {path}"))
@@ -77,10 +83,9 @@ def data_lines(text, what, comments=None):
 
     A list given as ``comments`` receives (line number, text after the #) of every comment line.
     """
-    if isinstance(text, (str, bytes, bytearray)) and len(text) > MAX_SURVEY_BYTES:
-        raise _too_large(what)
+    refuse_too_large(text, what)
     if isinstance(text, (bytes, bytearray)):
-        text = _decoded(bytes(text), what)
+        text = decoded(bytes(text), what)
     if not isinstance(text, str):
         raise ResectionError(f"the {what} must be given as text, got {type(text).__name__}")
     if text.startswith("\ufeff"):
@@ -112,7 +117,7 @@ def _utf16_without_bom(data):
     return None
 
 
-def _decoded(data, what):
+def decoded(data, what):
     """The text of a file's bytes: UTF-8 (with or without a byte-order mark), or UTF-16 when it starts
     with UTF-16's byte-order mark (Excel's "Unicode Text", Notepad's "Unicode") or has the zero bytes
     of UTF-16 text without one."""
