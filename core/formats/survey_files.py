@@ -8,13 +8,14 @@ What the add-on and the tests import. The work is done by four modules, one conc
 - point_tables.py: control-point and image-point tables (``name, X, Y, Z [, sigma or accuracies]``,
   ``name, X, Y, Z, u, v`` or ``name, u, v``), read and written;
 - odm_gcp.py: OpenDroneMap's ``gcp_list.txt``, and the rule that matches a photo to its image names;
-- leica_gsi.py: the point coordinates of a Leica GSI-8 or GSI-16 file, told from a table by its words.
+- leica_gsi.py: the point coordinates of a Leica GSI-8 or GSI-16 file, told from a table by its words;
+- landxml.py: the COGO points of a LandXML 1.0-1.2 file, told from a table by its first character.
 
 Every reader takes the text (str, or bytes in UTF-8) and returns all of it or raises one
 :class:`ResectionError` naming every bad line. Everything here is pure Python.
 """
 
-from . import leica_gsi, point_tables
+from . import landxml, leica_gsi, point_tables
 from .odm_gcp import (
     ODM_CRS_FORMS,
     OdmGcp,
@@ -64,8 +65,15 @@ __all__ = [
 
 
 def read_control_points(text, north_first=False, notes=None):
-    """Control points of a survey file: a Leica GSI file by its words (easting, northing and height
-    named, so ``north_first`` does not apply), else a table (point_tables.read_control_points)."""
+    """Control points of a survey file: a LandXML file (XML) or a Leica GSI file by its words (both
+    say which value is the northing, so ``north_first`` does not apply), else a table
+    (point_tables.read_control_points)."""
+    if landxml.looks_like_landxml(text):
+        if north_first and notes is not None:
+            notes.append(
+                "North First does not apply to a LandXML file: it lists northing, easting, elevation"
+            )
+        return landxml.read_control_points(text, notes)
     if leica_gsi.looks_like_gsi(text):
         if north_first and notes is not None:
             notes.append("North First does not apply to a GSI file: its words name the easting and northing")
