@@ -239,8 +239,9 @@ def export_camera(camera, path, format, overwrite=False):  # noqa: A002  (the do
 
 def import_control_points(path, north_first=False):
     """Control points from a CSV or whitespace file (name, X, Y, Z, optional sigma or description),
-    all or nothing; north_first: name, N, E, Z. Returns the Empties added or moved. Large
-    coordinates put the scene at a local origin."""
+    a Leica GSI file or a LandXML file (its CgPoints, converted to metres), all or nothing;
+    north_first: name, N, E, Z. Returns the Empties added or moved. Large coordinates put the scene
+    at a local origin."""
     added, moved = photo_setup.import_control_points(
         bpy.context,
         photo_setup.read_survey_file(photo_setup.file_path(path, "control-point file")),

@@ -217,13 +217,13 @@ def _selected_vertex_locations(context):
 
 class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, ImportHelper):
     """Import control points (name, X, Y, Z, optional sigma, accuracies or description) from a CSV or
-    whitespace text file, or from a Leica GSI file"""
+    whitespace text file, a Leica GSI file or a LandXML file (its COGO points)"""
 
     bl_idname = "resect.import_control_points"
     bl_label = "Import Control Points"
     bl_options = {"REGISTER", "UNDO"}
 
-    filter_glob: StringProperty(default="*.csv;*.txt;*.xyz;*.dat;*.gsi", options={"HIDDEN"})
+    filter_glob: StringProperty(default="*.csv;*.txt;*.xyz;*.dat;*.gsi;*.xml", options={"HIDDEN"})
     north_first: BoolProperty(
         name="North First",
         description="The file lists northings before eastings (name, N, E, Z: a PNEZD file, or X "

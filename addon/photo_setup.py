@@ -424,7 +424,8 @@ def read_survey_file(path):
 
 
 def import_control_points(context, text, north_first=False, notes=None):
-    """Control points from survey text (CSV or whitespace; core/formats/survey_files.py), all or nothing.
+    """Control points from survey text (CSV or whitespace, GSI, LandXML; core/formats/survey_files.py),
+    all or nothing.
 
     The whole file is read before anything is created; Empties of the same name in the Control
     Points collection are moved, others added. A local origin is chosen for large coordinates.
