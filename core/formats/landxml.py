@@ -104,7 +104,8 @@ class _Collector:
             self.current = None
 
     def data(self, text):
-        if self.current is not None:
+        # The point's own text, not that of another vendor's elements inside it.
+        if self.current is not None and self.stack[-1] == "CgPoint":
             self.current.text.append(text)
 
     def doctype(self, name, pubid, system):
@@ -125,10 +126,10 @@ def looks_like_landxml(text):
     LandXML by :func:`read_control_points`."""
     if isinstance(text, (bytes, bytearray)):
         head = bytes(text[:400])
-        if head[:2] in UTF16_BOMS or head[:2] in (b"<\0", b"\0<"):
-            head = head.decode("utf-16" if head[:2] in UTF16_BOMS else "utf-16-le", "ignore").encode()
-            head = head.replace(b"\0", b"")
-        return head.removeprefix(b"\xef\xbb\xbf").lstrip()[:1] == b"<"
+        if head[:2] in UTF16_BOMS:
+            head = head[2:]
+        # UTF-16 (with or without its byte-order mark) writes "<" and blanks with a zero byte beside.
+        return head.removeprefix(b"\xef\xbb\xbf").replace(b"\0", b"").lstrip()[:1] == b"<"
     return isinstance(text, str) and text.removeprefix("\ufeff").lstrip()[:1] == "<"
 
 

@@ -281,3 +281,15 @@ def test_told_from_a_table_by_its_content_and_north_first_does_not_apply():
     assert not survey_files.landxml.looks_like_landxml("name,x,y,z\n<A>,1,2,3\n")
     assert survey_files.landxml.looks_like_landxml(b"\xef\xbb\xbf  \n<?xml version='1.0'?><LandXML/>")
     assert survey_files.landxml.looks_like_landxml(_xml(THREE).encode("utf-16-le"))
+
+
+def test_a_vendors_element_inside_a_point_is_left_out():
+    point = '<CgPoint name="A">5402011.512 512301.254 412.752<v:x xmlns:v="urn:v">9 9 9</v:x></CgPoint>'
+    assert _points(read_control_points(_xml([point, *THREE[1:]]))) == THREE_XYZ
+
+
+def test_utf16_without_byte_order_mark_and_with_leading_blanks_is_told_as_xml():
+    text = "\n  " + _xml(THREE).replace('encoding="UTF-8"', 'encoding="UTF-16"').split("\n", 1)[1]
+    for encoding in ("utf-16-le", "utf-16-be"):
+        assert survey_files.landxml.looks_like_landxml(text.encode(encoding))
+        assert _points(read_control_points(text.encode(encoding))) == THREE_XYZ
