@@ -333,13 +333,19 @@ def read_control_points(text, notes=None):
             problems.append(
                 (line, f"a CgPoint refers to {shown(ref)!r} (pntRef), which no CgPoint of the file is named")
             )
-    for name, (line, _) in referred.items():
-        if name in named:
+    for name, (line, texts) in referred.items():
+        if name in named and _values(named[name][1]) != _values(texts):
+            first = min(line, named[name][0])
             problems.append(
-                (line, f"the name {shown(name)!r} is given two positions (lines {named[name][0]} and {line})")
+                (
+                    max(line, named[name][0]),
+                    f"the name {shown(name)!r} is given two positions (lines {first} and "
+                    f"{max(line, named[name][0])}): names must be unique",
+                )
             )
     raise_problems(WHAT, problems, intro=_REFUSED)
     where = {**referred, **named}
+    order = list(dict.fromkeys(order))  # a name given by a reference and by its own coordinates
     flat = [n for n in order if len(where[n][1]) == 2]
     points = [(n, *where[n]) for n in order if len(where[n][1]) == 3]
     flat_names = name_list([repr(shown(n)) for n in flat], limit=MAX_LISTED) if flat else ""

@@ -293,3 +293,14 @@ def test_utf16_without_byte_order_mark_and_with_leading_blanks_is_told_as_xml():
     for encoding in ("utf-16-le", "utf-16-be"):
         assert survey_files.landxml.looks_like_landxml(text.encode(encoding))
         assert _points(read_control_points(text.encode(encoding))) == THREE_XYZ
+
+
+def test_a_reference_and_a_point_of_one_name_are_one_point_if_at_one_place():
+    same = [
+        *THREE,
+        '<CgPoint name="D" pntRef="A"/>',
+        '<CgPoint name="D">5402011.512 512301.254 412.752</CgPoint>',
+    ]
+    assert _points(read_control_points(_xml(same)))[3:] == [("D", THREE_XYZ[0][1])]
+    other = [*THREE, '<CgPoint name="D" pntRef="A"/>', '<CgPoint name="D">1 2 3</CgPoint>']
+    _fails(_xml(other), "line 9", "'D' is given two positions (lines 8 and 9)")
