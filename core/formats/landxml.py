@@ -13,22 +13,22 @@ takes; ``code`` and ``desc`` are the surveyor's, left out here.
 Read with the standard library's ``xml.etree`` parser, fed line by line so that every point and
 every error has its line; a document type declaration (which could define entities that expand a
 small file into gigabytes) is refused before anything expands, and the text is bounded by
-text_table.MAX_SURVEY_BYTES. The coordinates are converted from the file's linear unit to metres
-with point_tables' unit table, exactly (a Fraction, then the nearest float). A file is read whole or
-not at all: one :class:`ResectionError` names every bad point.
+text_table.MAX_SURVEY_BYTES. The coordinates are kept in the file's linear unit, as a table's or a
+GSI file's are, so that the camera found is in the survey's own grid (a State Plane system in US
+survey feet stays in feet); a note names a unit other than metres. A file is read whole or not at
+all: one :class:`ResectionError` names every bad point.
 Everything here is pure Python.
 """
 
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
-from fractions import Fraction
 from xml.parsers import expat
 
 from ..errors import ResectionError
 from ..validation import MAX_COORDINATE, name_list
 from .odm_gcp import geographic_epsg
-from .point_tables import ControlPointRow, length_unit, metres_per, refuse_degrees
+from .point_tables import ControlPointRow, length_unit, refuse_degrees
 from .text_table import (
     MAX_LISTED,
     NOTHING_IMPORTED,
@@ -364,19 +364,12 @@ def read_control_points(text, notes=None):
     # Read as written: northing, easting, elevation; the rows are (east, north, height).
     texts = [(t[1], t[0], t[2]) for _, _, t in points]
     refuse_degrees(WHAT, [tuple(float(c) for c in t) for t in texts], texts)
-    scale = metres_per(unit)
-    if scale != 1 and notes is not None:
-        notes.append(f"the {_FILE}'s coordinates are in {_UNIT_WORDS[unit]}: converted to metres")
-    rows, beyond = [], []
-    for (name, line, _), t in zip(points, texts):
-        if scale == 1:
-            rows.append(ControlPointRow(name, tuple(float(c) for c in t), None, line, t))
-            continue
-        xyz = tuple(float(Fraction(c) * scale) for c in t)
-        if max(map(abs, xyz)) > MAX_COORDINATE:
-            beyond.append(
-                (line, f"the point {shown(name)!r} is beyond {MAX_COORDINATE:g} m: check the units")
-            )
-        rows.append(ControlPointRow(name, xyz, None, line))
-    raise_problems(WHAT, beyond, intro=_REFUSED)
-    return rows
+    if unit != "m" and notes is not None:
+        notes.append(
+            f"the {_FILE}'s coordinates are in {_UNIT_WORDS[unit]}: kept in that unit (one Blender unit "
+            "is one of them), so the camera is found in the survey's own grid and unit"
+        )
+    return [
+        ControlPointRow(name, tuple(float(c) for c in t), None, line, t)
+        for (name, line, _), t in zip(points, texts)
+    ]

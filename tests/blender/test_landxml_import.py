@@ -2,8 +2,6 @@
 """Import Control Points of a LandXML file: the COGO points as Empties, one undo step, a bad file
 refused with one message and the scene as it was (files: tests/data/landxml, CC0)."""
 
-from fractions import Fraction
-
 import bpy
 import pytest
 
@@ -37,17 +35,11 @@ def test_a_landxml_file_imports_into_the_control_points_collection(api, capsys):
     assert "Warning: 'B1' has no elevation (2D): left out" in out
 
 
-def test_us_survey_feet_are_placed_in_metres(api, capsys):
+def test_us_survey_feet_are_placed_as_written(api, capsys):
     added = api.import_control_points(str(DATA / "control_1_0_usft.xml"))
     assert [o.name for o in added] == ["101", "102", "103"]
-    foot = Fraction(1200, 3937)
-    assert tuple(bpy.data.objects["101"][WORLD]) == (
-        float(2000000 * foot),
-        float(1000000 * foot),
-        float(500 * foot),
-    )
-    north = bpy.data.objects["102"][WORLD][1] - bpy.data.objects["101"][WORLD][1]
-    assert north == pytest.approx(120.0, abs=1e-9)  # 393.7 US ft
+    assert tuple(bpy.data.objects["101"][WORLD]) == (2000000.0, 1000000.0, 500.0)
+    assert tuple(bpy.data.objects["103"][WORLD]) == (2000393.7, 1000000.0, 496.063)
     assert _import(DATA / "control_1_0_usft.xml") == {"FINISHED"}
     assert "Warning: the LandXML file's coordinates are in US survey feet" in capsys.readouterr().out
 

@@ -4,7 +4,6 @@
 The files are written by hand from the LandXML 1.2 schema's facts (tests/data/landxml/README.md, CC0).
 """
 
-from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -14,7 +13,6 @@ from core.formats import survey_files
 from core.formats.survey_files import MAX_SURVEY_BYTES, read_control_points, read_file
 
 DATA = Path(__file__).parent.parent / "data" / "landxml"
-US_FT = Fraction(1200, 3937)  # metres in a US survey foot (its definition)
 
 
 def _xml(points, units='<Metric linearUnit="meter"/>', namespace="http://www.landxml.org/schema/LandXML-1.2"):
@@ -68,37 +66,40 @@ def test_a_metric_landxml_1_2_file_gives_its_points_east_north_height():
     assert notes == ["'B1' has no elevation (2D): left out"]
 
 
-def test_us_survey_feet_are_converted_to_metres_exactly():
+def test_us_survey_feet_are_kept_in_feet_as_written():
+    # Kept in the file's unit, as tables and GSI files are: the camera is then found in the survey's
+    # own State Plane grid, in feet.
     notes = []
     rows = read_control_points(read_file(DATA / "control_1_0_usft.xml"), notes=notes)
     assert [r.name for r in rows] == ["101", "102", "103"]
-    assert rows[0].xyz == (float(2000000 * US_FT), float(1000000 * US_FT), float(500 * US_FT))
-    # 393.7 US ft is 120 m exactly, 3.937 US ft 1.2 m: 102 is 120 m north of 101, 103 120 m east.
-    assert rows[1].xyz[1] - rows[0].xyz[1] == pytest.approx(120.0, abs=1e-9)
-    assert rows[2].xyz[0] - rows[0].xyz[0] == pytest.approx(120.0, abs=1e-9)
-    assert rows[1].xyz[2] - rows[0].xyz[2] == pytest.approx(1.2, abs=1e-9)
+    assert [r.xyz for r in rows] == [
+        (2000000.0, 1000000.0, 500.0),
+        (2000000.0, 1000393.7, 503.937),
+        (2000393.7, 1000000.0, 496.063),
+    ]
     assert notes == [
-        "the LandXML file's coordinates are in US survey feet (1200/3937 m): converted to metres"
+        "the LandXML file's coordinates are in US survey feet (1200/3937 m): kept in that unit (one "
+        "Blender unit is one of them), so the camera is found in the survey's own grid and unit"
     ]
 
 
 @pytest.mark.parametrize(
-    ("units", "metres", "said"),
+    ("units", "said"),
     [
-        ('<Imperial linearUnit="foot"/>', Fraction(3048, 10000), "international feet (0.3048 m)"),
-        ('<Metric linearUnit="millimeter"/>', Fraction(1, 1000), "millimetres"),
-        ('<Metric linearUnit="centimeter"/>', Fraction(1, 100), "centimetres"),
-        ('<Metric linearUnit="kilometer"/>', Fraction(1000), "kilometres"),
-        ('<Imperial linearUnit="inch"/>', Fraction(254, 10000), "inches"),
+        ('<Imperial linearUnit="foot"/>', "international feet (0.3048 m)"),
+        ('<Metric linearUnit="millimeter"/>', "millimetres"),
+        ('<Metric linearUnit="centimeter"/>', "centimetres"),
+        ('<Metric linearUnit="kilometer"/>', "kilometres"),
+        ('<Imperial linearUnit="inch"/>', "inches"),
     ],
 )
-def test_each_linear_unit_of_the_schema_is_converted_to_metres(units, metres, said):
+def test_each_linear_unit_of_the_schema_is_named_and_kept(units, said):
     notes = []
     rows = read_control_points(
         _xml(['<CgPoint name="P">1000 2000 30.5</CgPoint>'] + THREE[1:], units), notes=notes
     )
-    assert rows[0].xyz == (float(2000 * metres), float(1000 * metres), float(Fraction("30.5") * metres))
-    assert notes == [f"the LandXML file's coordinates are in {said}: converted to metres"]
+    assert rows[0].xyz == (2000.0, 1000.0, 30.5)
+    assert len(notes) == 1 and notes[0].startswith(f"the LandXML file's coordinates are in {said}: kept")
 
 
 def test_metres_are_kept_as_written_and_a_file_without_units_is_said_to_be_read_as_metres():
