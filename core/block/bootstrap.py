@@ -329,7 +329,7 @@ def _from_control(block, usable, frame, seen_control):
 
 def _from_pair(block, usable, frame, seen_control):
     state, oriented, known, method = _start(block, frame, seen_control)
-    pair = _relative_start(block, state, usable, oriented, known, method)
+    pair, pair_angles = _relative_start(block, state, usable, oriented, known, method)
     movable = np.ones(block.n_points, dtype=bool)  # the control points too, until the block is placed
     placed = []
 
@@ -349,11 +349,15 @@ def _from_pair(block, usable, frame, seen_control):
         angles = _grow(block, state, usable, oriented, known, movable, method, "points", settle)
     if not placed:
         _place(block, state, frame, known, oriented, seen_control, final=True)
+    # The pair's points not intersected again since keep their angles from the pair (a similarity
+    # keeps angles): without them a block of two photos had none, and no weak-depth warning.
+    angles = np.where(np.isnan(angles), pair_angles, angles)
     return Orientation(state, frame, oriented, known, angles, method, pair)
 
 
 def _relative_start(block, state, usable, oriented, known, method):
-    """Orient the best pair relatively (photo a at the origin); the pair, or ResectionError."""
+    """Orient the best pair relatively (photo a at the origin); (the pair, the intersection angles of
+    the points), or ResectionError."""
     focal_known = np.isfinite(state.focal[block.photo_lens])
     sel = usable & focal_known[block.obs_photo]
     incidence = np.zeros((block.n_photos, block.n_points))
@@ -383,18 +387,43 @@ def _relative_start(block, state, usable, oriented, known, method):
         trial = oriented.copy()
         trial[[a, b]] = True
         every = np.ones(block.n_points, dtype=bool)
-        positions, ok, _ = intersect(block, state, usable, trial, every)
+        positions, ok, angles = intersect(block, state, usable, trial, every)
         if ok.sum() < MIN_RELATIVE:
             continue
         oriented[:] = trial
         method[a] = method[b] = "relative orientation"
         state.points[:] = positions
         known[:] = ok
-        return (a, b)
+        return (a, b), angles
     names = block.photo_names
+    if tried:
+        # Pairs sharing enough points were tried and gave no pose, or rays meeting nowhere: photos taken
+        # from one spot (a turn of the camera alone) have no baseline for a relative orientation.
+        a, b = divmod(int(order[0]), block.n_photos)
+        raise ResectionError(
+            f"no photo sees 4 or more control points, and the photos that share points (such as "
+            f"{names[a]} and {names[b]}, {int(common[a, b])} points) could not be oriented relatively: "
+            "their rays do not meet, as when the photos were taken from the same spot; pick 4 or more "
+            "control points in a photo, or add photos taken from other positions"
+        )
     raise ResectionError(
         "no photo sees 4 or more control points, and no two photos share 5 or more points from which "
         f"to orient them relatively ({name_list(names)}): pick more control points or tie points"
+    )
+
+
+def _parallel(block, oriented, known, seen_control):
+    """The words on control points seen in 2 or more oriented photos whose rays did not meet (not
+    intersected, so they cannot place the block), or "": photos taken from nearly one spot."""
+    sel = block.usable() & oriented[block.obs_photo]
+    count = np.bincount(block.obs_point[sel], minlength=block.n_points)
+    lost = [j for j in seen_control if count[j] >= 2 and not known[j]]
+    if not lost:
+        return ""
+    return (
+        f"; {name_list([block.point_names[j] for j in lost])} "
+        f"{'are' if len(lost) > 1 else 'is'} seen in the oriented photos, but the rays do not meet, as "
+        "when the photos were taken from nearly the same spot (add photos taken from other positions)"
     )
 
 
@@ -437,8 +466,10 @@ def _place(block, state, frame, known, oriented, seen_control, final):
             )
             raise ResectionError(
                 f"the datum is missing: the block needs 3 control points not on one line, each seen in 2 or "
-                f"more oriented photos, and has {len(placed)}{have}: pick more control points in the photos, "
-                "or give priors.distances and priors.axes between points that fix the scale and the rotation"
+                f"more oriented photos, and has {len(placed)}{have}"
+                f"{_parallel(block, oriented, known, seen_control)}: "
+                "pick more control points in the photos, or give priors.distances and priors.axes between "
+                "points that fix the scale and the rotation"
             )
         s, r, t = sim
     idx = np.flatnonzero(oriented)

@@ -213,6 +213,7 @@ def block_from_json(data):
     point_index = {n: i for i, n in enumerate(point_names)}
     obs_photo, obs_point, obs_xy, obs_w, obs_on, obs_check = [], [], [], [], [], []
     line_specs, distances, axes = [], [], []
+    held_by = {}  # (lens name, "focal_length" or "principal_point") -> (photo, value) of a fixed prior
     for p_i, photo in enumerate(photos):
         where = f"photo #{p_i + 1}"
         photo = as_mapping(photo, where, PHOTO_KEYS)
@@ -272,7 +273,7 @@ def block_from_json(data):
         names.append(name)
         sizes.append(size)
         photo_lens.append(lens_index[lens_name])
-        line_specs.append(_photo_lines(photo, where, size, controls, lens))
+        line_specs.append(_photo_lines(photo, where, size, controls, lens, held_by))
         lens.photos.append(p_i)
     _unique(names, "the photos")
     obs_w, line_specs, held = _held(names, line_specs, obs_photo, obs_w, obs_on, obs_check)
@@ -378,7 +379,21 @@ def _check_lens_scale(block):
             )
 
 
-def _photo_lines(photo, where, size, controls, lens):
+def _hold(held_by, lens, what, value, where, shown_value):
+    """Record that the photo `where` fixes `what` of `lens` at `value`; refused when another photo of
+    the lens fixed it at another value (one lens is one camera: the last would silently win)."""
+    key = (lens.name, what)
+    if key in held_by and not np.allclose(held_by[key][1], value, rtol=1e-9, atol=0.0):
+        other, first = held_by[key][0], held_by[key][1]
+        raise ResectionError(
+            f"{where}: priors.{what} fixes lens {lens.name} at {shown_value(value)}, and {other} fixes it at "
+            f"{shown_value(first)}: the photos of one lens share one {what.replace('_', ' ')}; give them "
+            "the same value, or a sigma, or give this photo its own lens"
+        )
+    held_by.setdefault(key, (where, value))
+
+
+def _photo_lines(photo, where, size, controls, lens, held_by):
     """(Segments, PhotoPriors) of a block photo, or None; fixed lens priors lock the lens's values."""
     if "lines" not in photo and "priors" not in photo:
         return None
@@ -401,16 +416,21 @@ def _photo_lines(photo, where, size, controls, lens):
             "k1-k3: undistort the photo first, or leave its lines out"
         )
     if spec.focal_length is not None and spec.focal_length[1] == 0.0:
+        _hold(held_by, lens, "focal_length", spec.focal_length[0], where, lambda v: f"{v:g}")
         lens.focal = spec.focal_length[0]  # fixed: held out of the unknowns
         lens.free = tuple(s for s in lens.free if s != 0)
     elif spec.focal_length is not None and lens.focal is None:
         lens.focal = spec.focal_length[0]  # the prior starts an unknown focal length
     if spec.principal_point is not None and spec.principal_point[1] == 0.0:
-        lens.pp = (
-            list(interior.photo_to_pixel(spec.principal_point[0], size)) if size else spec.principal_point[0]
-        )
+        given = interior.photo_to_pixel(spec.principal_point[0], size) if size else spec.principal_point[0]
+        _hold(held_by, lens, "principal_point", np.asarray(given, dtype=float), where, _shown_point)
+        lens.pp = list(given) if size else given
         lens.free = tuple(s for s in lens.free if s not in (1, 2))
     return segments, spec
+
+
+def _shown_point(xy):
+    return f"({xy[0]:g}, {xy[1]:g})"
 
 
 def _options(data):

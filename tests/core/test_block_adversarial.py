@@ -1,0 +1,110 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A block attacked as a demanding user would: contradicting lens priors, photos taken from one spot,
+a pair oriented relatively. Each gives the true answer or one message naming what to change."""
+
+import numpy as np
+import pytest
+
+from core import ResectionError, adjust_json
+from synth import block_scenes
+from synth.scenes import look_at
+
+
+@pytest.fixture(scope="module")
+def building():
+    return block_scenes.building(np.random.default_rng(8), n_ties=60)
+
+
+def _focal_free(building):
+    return building.to_json(
+        np.random.default_rng(1), noise_px=0.5, solve={"focal_length": True}, lens_focal=1000.0
+    )
+
+
+def test_two_photos_fixing_their_shared_lens_at_two_focal_lengths_are_refused(building):
+    data = _focal_free(building)
+    data["photos"][0]["priors"] = {"focal_length": {"value": 1100.0}}
+    data["photos"][1]["priors"] = {"focal_length": {"value": 1200.0}}
+    # The second value used to win silently: every camera about 1.7 m off the truth.
+    with pytest.raises(
+        ResectionError,
+        match=r"photo IMG_1: priors.focal_length fixes lens cam at 1200, and photo IMG_0 fixes it at 1100",
+    ):
+        adjust_json(data)
+
+
+def test_two_photos_fixing_their_shared_lens_at_one_focal_length_adjust_it(building):
+    data = _focal_free(building)
+    for photo in data["photos"][:2]:
+        photo["priors"] = {"focal_length": {"value": 1100.0}}
+    out = adjust_json(data)
+    assert out["lenses"][0]["focal_length"] == 1100.0 and out["lenses"][0]["solved"] == []
+    for photo, station in zip(out["photos"], building.stations):
+        assert np.linalg.norm(np.array(photo["position"]) - station) < 0.1  # 0.5 px noise
+
+
+def test_two_photos_fixing_their_shared_principal_point_at_two_places_are_refused(building):
+    data = building.to_json(solve={"principal_point": True})
+    data["photos"][0]["priors"] = {"principal_point": {"value": [612.0, 408.0]}}
+    data["photos"][2]["priors"] = {"principal_point": {"value": [600.0, 400.0]}}
+    with pytest.raises(
+        ResectionError,
+        match=r"photo IMG_2: priors.principal_point fixes lens cam at \(600, 400\), and photo IMG_0",
+    ):
+        adjust_json(data)
+
+
+def _true_angle_deg(block, j):
+    rays = [block.world[j] - s for s in block.stations]
+    cos = rays[0] @ rays[1] / (np.linalg.norm(rays[0]) * np.linalg.norm(rays[1]))
+    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+
+
+def test_a_pair_oriented_relatively_gives_every_tie_point_its_intersection_angle():
+    blk = block_scenes.relative_pair(np.random.default_rng(1))
+    out = adjust_json(blk.to_json())
+    assert [p["method"] for p in out["photos"]] == ["relative orientation"] * 2
+    ties = [(j, p) for j, p in enumerate(out["points"]) if p["kind"] == "tie" and len(p["photos"]) == 2]
+    assert len(ties) >= 30
+    for j, p in ties:  # null before: the pair's angles were dropped
+        assert p["intersection_angle"] == pytest.approx(_true_angle_deg(blk, j), abs=1e-6)
+
+
+def _one_spot(noise=0.0):
+    """The relative pair with its second photo taken from the first's station, turned."""
+    blk = block_scenes.relative_pair(np.random.default_rng(1))
+    blk.stations[1] = blk.stations[0]
+    blk.rotations[1] = look_at(blk.stations[0], (0.5, 0.3, 0.0), up=(0.0, 1.0, 0.0))
+    blk.seen = None
+    blk.project()
+    return blk.to_json(np.random.default_rng(2), noise_px=noise) if noise else blk.to_json()
+
+
+def test_a_pair_taken_from_one_spot_is_refused_saying_so():
+    # Before: "no two photos share 5 or more points", where they share 43.
+    with pytest.raises(
+        ResectionError, match=r"such as IMG_0 and IMG_1, 43 points\) could not be oriented relatively"
+    ) as info:
+        adjust_json(_one_spot())
+    assert "taken from the same spot" in str(info.value)
+
+
+def test_a_noisy_pair_taken_from_one_spot_warns_that_depth_is_weak():
+    # The noise gives the pair a false baseline (0.19 m at 12 m): the cameras are placed with standard
+    # errors of metres, and the rays meet at about 1 deg, which is now said (no warning before).
+    out = adjust_json(_one_spot(noise=0.5))
+    assert any("meet at a small angle" in w and "depth is weak" in w for w in out["warnings"]), out[
+        "warnings"
+    ]
+    std = [max(p["std_errors"]["position"]) for p in out["photos"]]
+    assert min(std) > 1.0
+
+
+def test_control_whose_rays_do_not_meet_is_named_when_the_datum_is_missing():
+    blk = block_scenes.relative_pair(np.random.default_rng(1))
+    blk.stations[1] = blk.stations[0] + [1e-3, 0.0, 0.0]  # a baseline of 1 mm at 12 m
+    blk.seen = None
+    blk.project()
+    with pytest.raises(ResectionError, match="the datum is missing") as info:
+        adjust_json(blk.to_json(np.random.default_rng(2), noise_px=0.5))
+    assert "A and C are seen in the oriented photos, but the rays do not meet" in str(info.value)
