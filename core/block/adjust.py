@@ -102,6 +102,7 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     # Judged without the flagged observations (the search's last adjustment): what they explain is gone.
     warnings += diagnostics.large_residuals(block, lay, stats.residuals, bool(outliers or line_outliers))
     lay, res, stats, active = first
+    warnings += diagnostics.mostly_flagged(block, outliers, usable)
     warnings += diagnostics.few_points(block, lay)
     if not res.converged:
         warnings.append(

@@ -17,6 +17,7 @@ from .observations import TIE, WEIGHTED
 
 WEAK_ANGLE_DEG = 2.0  # rays of a tie point closer to parallel than this fix it poorly in depth
 FEW_POINTS = 6  # a photo oriented from fewer points than this has little redundancy
+MOSTLY_FLAGGED = 4  # flagged points, half or more of a photo's, that say the whole photo does not fit
 
 
 def not_connected(block, oriented):
@@ -73,6 +74,23 @@ def intersection(block, usable, oriented, known, angles):
             f"{name_list([block.point_names[j] for j in weak])} meet at a small angle (down to "
             f"{low:.2g} deg): {'their' if len(weak) > 1 else 'its'} depth is weak; pick "
             f"{'them' if len(weak) > 1 else 'it'} in a photo taken from further to the side"
+        )
+    return out
+
+
+def mostly_flagged(block, outliers, usable):
+    """Photos where data snooping flagged half or more of the usable points (MOSTLY_FLAGGED or more):
+    no wrong pick explains that; the photo as a whole does not fit (mirrored, turned a quarter, or
+    picked on another photo), and its camera, placed by the few points left, is not to be trusted."""
+    flagged = np.bincount(block.obs_photo[np.asarray(outliers, dtype=int)], minlength=block.n_photos)
+    picks = np.bincount(block.obs_photo[usable], minlength=block.n_photos)
+    out = []
+    for p in np.flatnonzero((flagged >= MOSTLY_FLAGGED) & (2 * flagged >= picks)):
+        out.append(
+            f"photo {block.photo_names[p]}: {flagged[p]} of its {picks[p]} points look wrong, so the photo "
+            "itself does not fit the block and its camera is not to be trusted: check that it is not "
+            "mirrored or turned (as a scan or an EXIF Orientation can leave it) and that its points were "
+            "picked on this photo"
         )
     return out
 

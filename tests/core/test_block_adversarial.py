@@ -108,3 +108,42 @@ def test_control_whose_rays_do_not_meet_is_named_when_the_datum_is_missing():
     with pytest.raises(ResectionError, match="the datum is missing") as info:
         adjust_json(blk.to_json(np.random.default_rng(2), noise_px=0.5))
     assert "A and C are seen in the oriented photos, but the rays do not meet" in str(info.value)
+
+
+def _mirrored(data, photo):
+    width = data["photos"][photo]["image_size"][0]
+    for point in data["photos"][photo]["points"]:
+        point["image"] = [width - point["image"][0], point["image"][1]]
+    return data
+
+
+@pytest.mark.parametrize("remove", [False, True])
+def test_a_mirrored_photo_is_named_as_not_fitting_the_block(building, remove):
+    data = _mirrored(building.to_json(), 4)
+    data["remove_outliers"] = remove
+    out = adjust_json(data)
+    # 23 of its 26 picks are flagged; the 3 left place its camera 36 m from the truth, exactly (no
+    # redundancy): before, only "fewer than 6 points" said anything about it.
+    camera = out["photos"][4]
+    assert np.linalg.norm(np.array(camera["position"]) - building.stations[4]) > 10.0
+    said = [w for w in out["warnings"] if w.startswith("photo IMG_4: ")]
+    assert said == [
+        "photo IMG_4: 23 of its 26 points look wrong, so the photo itself does not fit the block and its "
+        "camera is not to be trusted: check that it is not mirrored or turned (as a scan or an EXIF "
+        "Orientation can leave it) and that its points were picked on this photo"
+    ]
+    for photo, station in zip(out["photos"][:4], building.stations[:4]):
+        if remove:
+            assert np.linalg.norm(np.array(photo["position"]) - station) < 1e-9
+
+
+def test_two_swapped_tie_points_flag_the_picks_not_the_photo(building):
+    data = building.to_json()
+    ties = [p for p in data["photos"][1]["points"] if p["name"].startswith("T")]
+    ties[0]["name"], ties[1]["name"] = ties[1]["name"], ties[0]["name"]
+    data["remove_outliers"] = True
+    out = adjust_json(data)
+    assert sorted(o["name"] for o in out["outliers"]) == sorted([ties[0]["name"], ties[1]["name"]])
+    assert not any("does not fit the block" in w for w in out["warnings"])
+    for photo, station in zip(out["photos"], building.stations):
+        assert np.linalg.norm(np.array(photo["position"]) - station) < 1e-9
