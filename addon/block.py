@@ -18,7 +18,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Vector
 
 from ..core import ResectionError, adjust_json
-from . import georef, photo_problem, photo_size, placement, solving, state
+from . import focal_policy, georef, photo_problem, photo_size, placement, solving, state
 
 
 def lens_name(cam):
@@ -69,7 +69,7 @@ def block_input(context, own_lenses=False):
     if why:
         raise ResectionError(why)
     context.view_layer.update()  # matrix_world of Empties moved by a script
-    lenses, photos, controls, meta = {}, [], {}, []
+    groups, photos, controls, meta = {}, [], {}, []
     remove_outliers = False
     cams = [cam for cam in state.photo_matches(scene) if len(cam.photo_match.points)]
     if len(cams) < 2:
@@ -83,14 +83,7 @@ def block_input(context, own_lenses=False):
         placement.check(cam)
         rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
         name = cam.name if own_lenses else lens_name(cam)
-        if name not in lenses:  # the first photo of a group (by name) gives its lens
-            lenses[name] = {
-                "name": name,
-                "focal_length": data["focal_length"],
-                "principal_point": data["principal_point"],
-                "distortion": data["distortion"],
-                "solve": data["solve"],
-            }
+        groups.setdefault(name, []).append((cam, data))
         remove_outliers |= data["remove_outliers"]
         names, points = {}, []
         for pair, point in zip(cam.photo_match.points, data["points"]):
@@ -127,12 +120,71 @@ def block_input(context, own_lenses=False):
         photos.append(photo)
         meta.append((cam, names, rescale))
     data = {
-        "lenses": list(lenses.values()),
+        "lenses": [group_lens(name, members) for name, members in groups.items()],
         "control_points": list(controls.values()),
         "photos": photos,
         "remove_outliers": remove_outliers,
     }
     return data, meta
+
+
+def group_lens(name, members):
+    """The block lens of a lens group from its photos [(camera, problem input)]. What one photo solves,
+    the group solves: the lens must not depend on which photo's name sorts first (a Solve ticked on
+    the second photo was ignored). A value that two photos hold differently is refused: one lens
+    group is one camera (the first photo's value was taken for all, moving the others' cameras
+    unsaid). A focal length marked unknown and held (too few pairs to solve it) is Blender's guess,
+    not a value: a photo that knows it gives it."""
+    first, data = members[0]
+    size = data["image_size"]
+    alike = [(c, d) for c, d in members if list(d["image_size"]) == list(size)]  # the core names the rest
+    solve = {
+        "focal_length": any(d["solve"]["focal_length"] for _, d in members),
+        "principal_point": any(d["solve"]["principal_point"] for _, d in members),
+        "distortion": [
+            k for k in ("k1", "k2", "k3") if any(k in d["solve"]["distortion"] for _, d in members)
+        ],
+    }
+    known = [(c, d) for c, d in alike if focal_policy.is_known(c.photo_match)] or alike[:1]
+    held = []
+    if not solve["focal_length"]:
+        source, focal = known[0][0], known[0][1]["focal_length"]
+        other = next((c for c, d in known if not math.isclose(d["focal_length"], focal, rel_tol=1e-6)), None)
+        if other is not None:
+            held.append(
+                rpt_("{first} holds the focal length at {a:.4g} mm, {cam} at {b:.4g} mm").format(
+                    first=source.name, a=source.data.lens, cam=other.name, b=other.data.lens
+                )
+            )
+    else:
+        focal = data["focal_length"]  # a start
+    if not solve["principal_point"] and any(
+        not math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-6)
+        for _, d in alike
+        for a, b in zip(d["principal_point"], data["principal_point"])
+    ):
+        held.append(rpt_("they hold different principal points (lens shift)"))
+    if any(
+        d["distortion"][k] != data["distortion"][k]
+        for _, d in alike
+        for k in ("k1", "k2", "k3")
+        if k not in solve["distortion"]
+    ):
+        held.append(rpt_("they hold different distortion (k1 to k3)"))
+    if held:
+        raise ResectionError(
+            rpt_(
+                "lens group '{group}': {what}; the photos of one lens group share one lens: make them alike, "
+                "solve it (Solve in the Lens box of one photo), or give one photo another lens group"
+            ).format(group=name, what="; ".join(held))
+        )
+    return {
+        "name": name,
+        "focal_length": focal,
+        "principal_point": data["principal_point"],
+        "distortion": data["distortion"],
+        "solve": solve,
+    }
 
 
 def photo_result(entry, result, names, image_size):

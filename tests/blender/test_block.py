@@ -199,6 +199,38 @@ def test_lens_groups_share_a_lens_and_photos_without_one_have_their_own(api, tmp
     assert len(result["lenses"]) == 2
 
 
+def test_a_solve_ticked_on_any_photo_of_a_lens_group_solves_the_groups_lens(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    cams[0].data.lens = 33.0  # the first photo by name holds a wrong focal length (truth 30 mm)
+    cams[2].photo_match.solve_focal = True  # the last one asks for it to be solved
+    result = api.solve_block()
+    # Before, the first photo's lens was the group's: 33 mm held, every camera 0.7-0.9 m off.
+    assert result["lenses"][0]["solved"] == ["focal_length"]
+    for cam, (station, _) in zip(cams, truths):
+        assert cam.data.lens == pytest.approx(LENS_MM, abs=1e-4)
+        assert np.max(np.abs(np.array(cam.matrix_world)[:3, 3] - station)) < 1e-4
+
+
+def test_two_photos_of_a_lens_group_holding_two_focal_lengths_are_refused(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    cams[1].data.lens = 33.0
+    bpy.context.view_layer.update()
+    bpy.ops.ed.undo_push(message="before")
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    message = str(info.value)
+    # Before: solved with the first photo's 30 mm, and the second camera's lens set to it unsaid.
+    assert (
+        f"lens group 'Camera A': {cams[0].name} holds the focal length at 30 mm, {cams[1].name} at 33 mm"
+        in message
+    ), message
+    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
+    assert snapshot() == before
+
+
 def test_solve_block_undo_and_save_reopen(api, tmp_image, tmp_path):
     cams, truths = make_block(api, tmp_image)
     add_ties(api, cams, truths)
