@@ -97,6 +97,7 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
                 break
             lay, res, stats = trial
             state = res.state
+        without = res  # the adjustment without the flagged observations
         if remove_outliers and (outliers or line_outliers):
             first = (lay, res, stats, working)
     # Judged without the flagged observations (the search's last adjustment): what they explain is gone.
@@ -104,7 +105,16 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     lay, res, stats, active = first
     warnings += diagnostics.mostly_flagged(block, outliers, usable)
     warnings += diagnostics.few_points(block, lay)
-    if not res.converged:
+    if not res.converged and (outliers or line_outliers) and not remove_outliers and without.converged:
+        # The flagged observations, hundreds of sigmas off, pull against the rest: such a block may
+        # converge only linearly (a wrong 3D line with the focal length held: a rate near 0.88, 1e-3 of
+        # a standard error from the optimum at the limit), where without them it converges at once.
+        warnings.append(
+            f"the adjustment with the flagged observations stopped after {res.iterations} iterations before "
+            "the changes fell below the checking values (they pull against the rest); without them it "
+            f"converged in {without.iterations}: leaving them out (remove_outliers) gives that solution"
+        )
+    elif not res.converged:
         warnings.append(
             f"the adjustment stopped after {res.iterations} iterations before the changes fell below the "
             "checking values; the result may not be the least-squares optimum"

@@ -8,6 +8,7 @@ import pytest
 from core import ResectionError, adjust_json
 from synth import block_scenes
 from synth.scenes import look_at
+from tests.core.test_lines_block import through_input
 
 
 @pytest.fixture(scope="module")
@@ -147,3 +148,25 @@ def test_two_swapped_tie_points_flag_the_picks_not_the_photo(building):
     assert not any("does not fit the block" in w for w in out["warnings"])
     for photo, station in zip(out["photos"], building.stations):
         assert np.linalg.norm(np.array(photo["position"]) - station) < 1e-9
+
+
+def test_a_block_slowed_by_a_flagged_line_says_that_leaving_it_out_converges():
+    data = through_input(noise=0.5, seed=0)
+    bad = next(s for s in data["photos"][1]["lines"] if s.get("through") == ["C1", "C2"])
+    bad["through"] = ["C1", "C4"]  # the segment of P1 on C1-C2 said to be on C1-C4, focal length held
+    name = bad["name"]
+    data["lenses"][0]["solve"] = {}
+    data["lenses"][0]["focal_length"] = 1500.0
+    out = adjust_json(data)
+    assert out["outliers"] == [{"photo": "P1", "name": name, "kind": "line"}]
+    # Before: "... the result may not be the least-squares optimum", with nothing on why or what to do.
+    assert not out["converged"] and out["iterations"] == 100
+    assert (
+        "the adjustment with the flagged observations stopped after 100 iterations before the changes fell "
+        "below the checking values (they pull against the rest); without them it converged in 7: leaving "
+        "them out (remove_outliers) gives that solution"
+    ) in out["warnings"]
+    assert not any("may not be the least-squares optimum" in w for w in out["warnings"])
+    left_out = adjust_json({**data, "remove_outliers": True})
+    assert left_out["converged"] and left_out["iterations"] == 7
+    assert not any("stopped after" in w for w in left_out["warnings"])
