@@ -107,12 +107,13 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     warnings += diagnostics.few_points(block, lay)
     if not res.converged and (outliers or line_outliers) and not remove_outliers and without.converged:
         # The flagged observations, hundreds of sigmas off, pull against the rest: such a block may
-        # converge only linearly (a wrong 3D line with the focal length held: a rate near 0.88, 1e-3 of
-        # a standard error from the optimum at the limit), where without them it converges at once.
+        # converge only linearly (a wrong 3D line with the focal length held: a rate near 0.88; at the
+        # limit 3e-5 to 3.6 standard errors from its optimum), where without them it converges at once.
         warnings.append(
             f"the adjustment with the flagged observations stopped after {res.iterations} iterations before "
-            "the changes fell below the checking values (they pull against the rest); without them it "
-            f"converged in {without.iterations}: leaving them out (remove_outliers) gives that solution"
+            "the changes fell below the checking values (they pull against the rest), so the result may "
+            f"not be its least-squares optimum; without them it converged in {without.iterations}: leaving "
+            "them out (remove_outliers) gives that solution"
         )
     elif not res.converged:
         warnings.append(

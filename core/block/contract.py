@@ -714,6 +714,9 @@ def _output(block, sizes, result):
         out["priors"] = point_priors.output(
             block.point_priors, [None if w is None else np.array(w) for w in worlds]
         )
+        out["warnings"] += point_priors.unmet(
+            block.point_priors, [None if w is None else np.array(w) for w in worlds]
+        )
         out["warnings"] += [
             f"priors.{'distances' if e['name'] == 'distance' else 'axes'} {e['from']}-{e['to']} (photo "
             f"{e['photo']}) took no part: a point of it is not in the adjustment (a tie point needs 2 photos)"

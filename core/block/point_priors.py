@@ -48,18 +48,30 @@ class PointPrior:
 
 def from_specs(distances, axes, point_index):
     """PointPriors from the parsed (photo, (from, to, value, sigma)), (photo, (from, to, axis, sigma))."""
-    out = []
+    out, given = [], {}
     for photo, (a, b, value, sigma) in distances:
         ia, ib = _indices(a, b, point_index, photo, "distances")
+        _once(given, ("distances", frozenset((a, b))), photo, f"priors.distances {a}-{b}")
         p = priors.soft("distance", value, sigma, value)
         out.append(PointPrior("distance", ia, ib, value, p.sigma, p.fixed, (a, b), photo))
     for photo, spec in axes:
         a, b, axis = spec[:3]
         sigma = spec[3] if len(spec) > 3 else 0.0
         ia, ib = _indices(a, b, point_index, photo, "axes")
+        _once(given, ("axes", frozenset((a, b)), axis), photo, f"priors.axes {a}-{b} along {axis}")
         p = priors.soft("axis", 0.0, math.radians(sigma), math.radians(1.0))
         out.append(PointPrior("axis", ia, ib, AXES.index(axis), p.sigma, p.fixed, (a, b), photo))
     return out
+
+
+def _once(given, key, photo, what):
+    """A distance (or an axis) between one pair of points given twice would be two rows pulling the
+    same points to two values (a fixed pair of them took 96 iterations, its residuals blamed on the
+    picks): refused, naming both photos."""
+    if key in given:
+        where = "in its priors" if given[key] == photo else f"(also in photo {given[key]}'s priors)"
+        raise ResectionError(f"photo {photo}: {what} is given twice {where}: give it once")
+    given[key] = photo
 
 
 def _indices(a, b, point_index, photo, key):
@@ -112,6 +124,38 @@ def output(items, points_world):
                 entry["residual"], norm = [math.degrees(x) for x in r], [float(x) for x in v]
             entry["normalised"] = None if p.fixed else norm
         out.append(entry)
+    return out
+
+
+UNMET = 10.0  # a prior's residual beyond this many of its sigmas (fixed: FIXED_SIGMA) is not met
+
+
+def unmet(items, points_world):
+    """Warnings for the priors the adjusted block leaves more than UNMET sigmas from their values: they
+    contradict the control, or each other (fixed control points with a distance that is not theirs:
+    the prior cannot move them, and nothing else said so)."""
+    out = []
+    for p in items:
+        xa, xb = points_world[p.a], points_world[p.b]
+        if xa is None or xb is None:
+            continue
+        v, _ = residuals([p], np.array([xa]), np.array([xb]), 1.0)
+        if not np.max(np.abs(v)) > UNMET:
+            continue
+        a, b = p.names
+        if p.kind == "distance":
+            computed = p.value - float(v[0] * p.sigma)
+            what = f"priors.distances {a}-{b} (photo {p.photo}): the block gives {computed:.6g} for "
+            what += f"{p.value:.6g}"
+        else:
+            off = math.degrees(math.asin(min(1.0, float(np.hypot(*(v * p.sigma))))))
+            what = (
+                f"priors.axes {a}-{b} (photo {p.photo}): the line is {off:.3g} deg from {AXES[int(p.value)]}"
+            )
+        out.append(
+            f"{what}, {np.max(np.abs(v)):.3g} times its {'fixed ' if p.fixed else ''}sigma: the prior "
+            "contradicts the control points or the other priors; check its value and its points"
+        )
     return out
 
 

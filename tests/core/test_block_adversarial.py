@@ -163,10 +163,66 @@ def test_a_block_slowed_by_a_flagged_line_says_that_leaving_it_out_converges():
     assert not out["converged"] and out["iterations"] == 100
     assert (
         "the adjustment with the flagged observations stopped after 100 iterations before the changes fell "
-        "below the checking values (they pull against the rest); without them it converged in 7: leaving "
-        "them out (remove_outliers) gives that solution"
+        "below the checking values (they pull against the rest), so the result may not be its least-squares "
+        "optimum; without them it converged in 7: leaving them out (remove_outliers) gives that solution"
     ) in out["warnings"]
-    assert not any("may not be the least-squares optimum" in w for w in out["warnings"])
+    assert not any("the result may not be the least-squares optimum" in w for w in out["warnings"])
     left_out = adjust_json({**data, "remove_outliers": True})
     assert left_out["converged"] and left_out["iterations"] == 7
     assert not any("stopped after" in w for w in left_out["warnings"])
+
+
+def _with_priors(building, priors, photo=0):
+    data = building.to_json(np.random.default_rng(1), noise_px=0.5)
+    data["photos"][photo]["priors"] = priors
+    return data
+
+
+def test_one_distance_given_twice_is_refused(building):
+    twice = [{"from": "T1", "to": "T2", "value": 3.0}, {"from": "T2", "to": "T1", "value": 4.0}]
+    # Before: 96 iterations (35 s here), sigma0 139 and a warning blaming the pick T2 in IMG_2.
+    with pytest.raises(
+        ResectionError, match=r"photo IMG_0: priors.distances T2-T1 is given twice in its priors"
+    ):
+        adjust_json(_with_priors(building, {"distances": twice}))
+    data = _with_priors(building, {"axes": [{"from": "T1", "to": "T2", "axis": "z"}]})
+    data["photos"][3]["priors"] = {"axes": [{"from": "T2", "to": "T1", "axis": "z"}]}
+    with pytest.raises(
+        ResectionError, match=r"photo IMG_3: priors.axes T2-T1 along z is given twice \(also in photo"
+    ):
+        adjust_json(data)
+
+
+def _true_distance(building, a, b):
+    names = list(building.names)
+    return float(np.linalg.norm(building.world[names.index(b)] - building.world[names.index(a)]))
+
+
+@pytest.mark.parametrize(
+    "sigma, times", [(None, "3.33e+03 times its fixed sigma"), (0.01, "265 times its sigma")]
+)
+def test_a_distance_that_contradicts_the_control_is_named(building, sigma, times):
+    true = _true_distance(building, "C0", "C1")
+    prior = {"from": "C0", "to": "C1", "value": true * 1.5} | ({} if sigma is None else {"sigma": sigma})
+    out = adjust_json(_with_priors(building, {"distances": [prior]}))
+    # Two fixed control points cannot move: the cameras stay right, the prior is simply not met, and
+    # nothing said so before (its residual only, in "priors").
+    for photo, station in zip(out["photos"], building.stations):
+        assert np.linalg.norm(np.array(photo["position"]) - station) < 0.1
+    said = [w for w in out["warnings"] if w.startswith("priors.distances C0-C1")]
+    assert said == [
+        f"priors.distances C0-C1 (photo IMG_0): the block gives {true:.6g} for {true * 1.5:.6g}, {times}: "
+        "the prior contradicts the control points or the other priors; check its value and its points"
+    ]
+
+
+def test_an_axis_that_contradicts_the_control_is_named_and_a_true_one_is_not(building):
+    names = list(building.names)
+    d = building.world[names.index("C1")] - building.world[names.index("C0")]
+    off = float(np.degrees(np.arccos(abs(d[2]) / np.linalg.norm(d))))
+    out = adjust_json(_with_priors(building, {"axes": [{"from": "C0", "to": "C1", "axis": "z"}]}))
+    said = [w for w in out["warnings"] if w.startswith("priors.axes")]
+    assert len(said) == 1 and f"the line is {off:.3g} deg from z" in said[0], said
+    true = _true_distance(building, "T1", "T2")
+    met = adjust_json(_with_priors(building, {"distances": [{"from": "T1", "to": "T2", "value": true}]}))
+    assert not [w for w in met["warnings"] if w.startswith("priors.")]
