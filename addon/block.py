@@ -137,7 +137,23 @@ def group_lens(name, members):
     not a value: a photo that knows it gives it."""
     first, data = members[0]
     size = data["image_size"]
-    alike = [(c, d) for c, d in members if list(d["image_size"]) == list(size)]  # the core names the rest
+    other = next(((c, d["image_size"]) for c, d in members if list(d["image_size"]) != list(size)), None)
+    if other is not None:
+        raise ResectionError(
+            rpt_(
+                "lens group '{group}': {a} is {wa:g}x{ha:g} px and {b} {wb:g}x{hb:g} px, but the photos of "
+                "one lens group share one camera and its size: give {b} another lens group (empty: a lens "
+                "of its own)"
+            ).format(
+                group=name,
+                a=first.name,
+                wa=size[0],
+                ha=size[1],
+                b=other[0].name,
+                wb=other[1][0],
+                hb=other[1][1],
+            )
+        )
     solve = {
         "focal_length": any(d["solve"]["focal_length"] for _, d in members),
         "principal_point": any(d["solve"]["principal_point"] for _, d in members),
@@ -145,7 +161,7 @@ def group_lens(name, members):
             k for k in ("k1", "k2", "k3") if any(k in d["solve"]["distortion"] for _, d in members)
         ],
     }
-    known = [(c, d) for c, d in alike if focal_policy.is_known(c.photo_match)] or alike[:1]
+    known = [(c, d) for c, d in members if focal_policy.is_known(c.photo_match)] or members[:1]
     held = []
     if not solve["focal_length"]:
         source, focal = known[0][0], known[0][1]["focal_length"]
@@ -160,13 +176,13 @@ def group_lens(name, members):
         focal = data["focal_length"]  # a start
     if not solve["principal_point"] and any(
         not math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-6)
-        for _, d in alike
+        for _, d in members
         for a, b in zip(d["principal_point"], data["principal_point"])
     ):
         held.append(rpt_("they hold different principal points (lens shift)"))
     if any(
         d["distortion"][k] != data["distortion"][k]
-        for _, d in alike
+        for _, d in members
         for k in ("k1", "k2", "k3")
         if k not in solve["distortion"]
     ):

@@ -231,6 +231,26 @@ def test_two_photos_of_a_lens_group_holding_two_focal_lengths_are_refused(api, t
     assert snapshot() == before
 
 
+def test_photos_of_two_sizes_in_one_lens_group_are_refused_naming_the_group(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    cams[1].photo_match.image = bpy.data.images.load(tmp_image(400, 300, name="small.png"))
+    bpy.context.view_layer.update()
+    bpy.ops.ed.undo_push(message="before")
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    message = str(info.value)
+    # Before: the core's "photo ... differ from the other photos of lens Camera A ... give this photo its
+    # own lens", in the JSON's words.
+    assert (
+        f"lens group 'Camera A': {cams[0].name} is 800x600 px and {cams[1].name} 400x300 px" in message
+        and f"give {cams[1].name} another lens group" in message
+    ), message
+    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
+    assert snapshot() == before
+
+
 def test_solve_block_undo_and_save_reopen(api, tmp_image, tmp_path):
     cams, truths = make_block(api, tmp_image)
     add_ties(api, cams, truths)
