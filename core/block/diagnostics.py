@@ -27,8 +27,9 @@ def not_connected(block, oriented):
     verb = "is" if len(names) == 1 else "are"
     return [
         f"photo{'s' if len(names) > 1 else ''} {name_list(names)} {verb} not connected to the block: "
-        "each needs 4 or more points that are control points or tie points seen in oriented photos; "
-        "pick more tie points shared with the other photos"
+        "each needs 4 or more points that are control points or tie points intersected from the oriented "
+        "photos (seen in 2 or more of them, taken from different spots); pick more tie points shared with "
+        "the other photos"
     ]
 
 

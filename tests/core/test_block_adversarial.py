@@ -226,3 +226,28 @@ def test_an_axis_that_contradicts_the_control_is_named_and_a_true_one_is_not(bui
     true = _true_distance(building, "T1", "T2")
     met = adjust_json(_with_priors(building, {"distances": [{"from": "T1", "to": "T2", "value": true}]}))
     assert not [w for w in met["warnings"] if w.startswith("priors.")]
+
+
+def test_photos_turned_about_one_spot_are_not_connected_by_their_tie_points():
+    """Four photos from one station, turned to four sides, sharing tie points; only the first sees
+    control: the tie points cannot be intersected (no baseline), so the others stay unoriented."""
+    rng = np.random.default_rng(3)
+    world = rng.uniform([-10, -10, 0], [10, 10, 6], (200, 3))
+    stations = np.array([[0.0, 0.0, 20.0]] * 4)
+    rotations = np.array(
+        [look_at(stations[0], t, up=(0, 1, 0)) for t in [(3, 0, 0), (0, 3, 0), (-3, 0, 0), (0, -3, 0)]]
+    )
+    names = [f"C{j}" for j in range(12)] + [f"T{j}" for j in range(188)]
+    blk = block_scenes.Block(stations, rotations, world, names, np.arange(200) < 12, focal=1000.0)
+    data = blk.to_json()
+    for photo in data["photos"][1:]:
+        photo["points"] = [p for p in photo["points"] if not p["name"].startswith("C")]
+    out = adjust_json(data)
+    assert [p["oriented"] for p in out["photos"]] == [True, False, False, False]
+    assert np.linalg.norm(np.array(out["photos"][0]["position"]) - stations[0]) < 1e-9
+    # Before: "... or tie points seen in oriented photos", which these are.
+    assert (
+        "photos IMG_1, IMG_2 and IMG_3 are not connected to the block: each needs 4 or more points that are "
+        "control points or tie points intersected from the oriented photos (seen in 2 or more of them, taken "
+        "from different spots); pick more tie points shared with the other photos"
+    ) in out["warnings"]
