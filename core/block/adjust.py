@@ -108,7 +108,7 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     if not res.converged and (outliers or line_outliers) and not remove_outliers and without.converged:
         # The flagged observations, hundreds of sigmas off, pull against the rest: such a block may
         # converge only linearly (a wrong 3D line with the focal length held: a rate near 0.88; at the
-        # limit 3e-5 to 3.6 standard errors from its optimum), where without them it converges at once.
+        # limit 4e-6 to 3.6 standard errors from its optimum), where without them it converges at once.
         warnings.append(
             f"the adjustment with the flagged observations stopped after {res.iterations} iterations before "
             "the changes fell below the checking values (they pull against the rest), so the result may "
