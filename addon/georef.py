@@ -127,6 +127,25 @@ def unevaluated_note(obj, evaluated=None):
     return ""
 
 
+def may_follow(obj, mover):
+    """Whether `obj`'s world position may change when `mover` (the camera a drag moves) moves or
+    the frame changes (playback during a drag): `mover` among it and its ancestors, or one of them
+    with a constraint, animation data (keys, drivers) or a parent other than an object (a bone, a
+    vertex, a curve with Path Animation). Errs on the side of True: it only decides what
+    photo_problem.DragPoints reads again at every drag step."""
+    node = obj
+    while node is not None:
+        if node == mover or len(node.constraints) or node.animation_data is not None:
+            return True
+        parent = node.parent
+        if parent is not None and node.parent_type != "OBJECT":
+            return True
+        if parent is not None and parent.type == "CURVE" and parent.data.use_path:
+            return True
+        node = parent
+    return False
+
+
 def world(empty, scene, scene_origin=None, evaluated=None, shown=None):
     """The control point's world coordinates in float64, in the original (georeferenced) system.
 

@@ -8,7 +8,8 @@ takes about 2 ms, one that frees the focal length about 1 s). Each step refines 
 when that refinement does not converge or its RMS jumps. A solve that still takes longer than
 the live budget is not repeated at every mouse step: the next one waits until as much time has
 passed again as the last one took (so the solver gets at most about half of the time, and the
-camera still follows). Live Solve is never switched off here.
+camera still follows). Live Solve is never switched off here. A drag reads the control points'
+positions once, at its first step (photo_problem.DragPoints: about 2.5 ms a step less at 200 pairs).
 
 On release (or a plain click) the full solve runs, with the search for wrong pairs. If it flags the
 pair just placed, that pair is held out (properties: ``held_out``) and the camera is placed from the
@@ -73,30 +74,37 @@ def has_lines(cam):
     return any(line.enabled for line in cam.photo_match.lines)
 
 
-def solvable(cam):
-    """Worth a live solve: four usable pairs, or lines (with priors and pairs, checked by the core)."""
-    return usable_pairs(cam) >= MIN_PAIRS or has_lines(cam)
+def solvable(cam, drag=None):
+    """Worth a live solve: four usable pairs, or lines (with priors and pairs, checked by the core).
+    `drag`: the photo_problem.DragPoints of the drag in progress, which knows the tie points."""
+    return (drag.usable(cam) if drag is not None else usable_pairs(cam)) >= MIN_PAIRS or has_lines(cam)
 
 
-def solve(context, cam, detect_outliers=True, include="", pose_only=False, update=True, start=None):
+def solve(
+    context, cam, detect_outliers=True, include="", pose_only=False, update=True, start=None, drag=None
+):
     """Solve without touching the scene: the result dict; raises ResectionError.
 
     `include` names a held-out pair to use all the same (to test it again after it was moved);
     `pose_only` holds the interior orientation at the camera's current values; `update=False`
     reads the Empties' matrix_world as they are (see DragSolver.step). `start`, a result of the
     same photo, is the refinement's start for a pose-only solve without distortion (the core's
-    `initial`: no closed-form seeds are searched when it converges).
+    `initial`: no closed-form seeds are searched when it converges). `drag`: a DragPoints (see
+    photo_problem.problem_input).
     """
-    data = photo_problem.problem_input(cam, context.scene, detect_outliers=detect_outliers, update=update)
+    data = photo_problem.problem_input(
+        cam, context.scene, detect_outliers=detect_outliers, update=update, drag=drag
+    )
     if pose_only:
         data["solve"] = {"focal_length": False, "principal_point": False, "distortion": []}
         if start is not None and not any(data["distortion"].values()):
             data["initial"] = {"position": start["position"], "omega_phi_kappa": start["omega_phi_kappa"]}
-    pairs = {p.name: p for p in cam.photo_match.points}  # tie pairs are not in data (by name)
-    for point in data["points"]:
-        pair = pairs.get(point["name"])
-        if pair is not None and pair.name == include and pair.enabled and not pair.is_check:
-            point["enabled"] = True
+    if any(point["name"] == include for point in data["points"]):  # the pairs read only then
+        pairs = {p.name: p for p in cam.photo_match.points}  # tie pairs are not in data (by name)
+        for point in data["points"]:
+            pair = pairs.get(point["name"])
+            if pair is not None and pair.name == include and pair.enabled and not pair.is_check:
+                point["enabled"] = True
     t0 = time.perf_counter()
     result = solve_json(data)
     result["image_size"] = data["image_size"]
@@ -149,28 +157,32 @@ class DragSolver:
         self.next_at = 0.0
         self.skipped = 0
         self.last = None  # this drag's last result: the start of the next step's refinement
+        self.points = photo_problem.DragPoints()  # the control points as this drag's first step read them
 
     def _solve(self, context, cam):
         # The last solve's interior orientation is on the camera: hold it while dragging.
         # A drag moves only a picked pixel and the camera: the Empties are as the last update
-        # left them, so the scene update (2-3 ms for 200 pairs) is left to Blender's redraw.
+        # left them, so the scene update (2-3 ms for 200 pairs) is left to Blender's redraw, and
+        # their positions are read at the first step only (self.points), except those that can
+        # follow the camera or the frame (georef.may_follow).
         # Lines fix the focal length and the principal point through their vanishing points: a
         # drag of a line must move them too (a lines-only solve is small: milliseconds).
         pose_only = cam.photo_match.has_result and not has_lines(cam)
         start = (self.last or photo_problem.last_result(cam)) if pose_only else None
         if start is not None and not {"position", "omega_phi_kappa", "rms"} <= start.keys():
             start = None
-        result = solve(context, cam, detect_outliers=False, pose_only=pose_only, update=False, start=start)
+        quick = {"detect_outliers": False, "pose_only": pose_only, "update": False, "drag": self.points}
+        result = solve(context, cam, start=start, **quick)
         if start is not None and not _continues(start, result):
             # The refinement from the last pose did not settle where a small move leads: the full
             # search of the closed-form seeds decides.
-            result = solve(context, cam, detect_outliers=False, pose_only=pose_only, update=False)
+            result = solve(context, cam, **quick)
         return result
 
     def step(self, context, cam):
         """A quick solve (no search for wrong pairs) if its turn has come; on failure the camera stays."""
         now = time.perf_counter()
-        if now < self.next_at or not solvable(cam):
+        if now < self.next_at or not solvable(cam, self.points):
             self.skipped += now < self.next_at
             return
         try:

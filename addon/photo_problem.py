@@ -13,6 +13,7 @@ import json
 import math
 
 import bpy
+import numpy as np
 from bpy.app.translations import pgettext_rpt as rpt_
 from mathutils import Matrix
 
@@ -64,13 +65,15 @@ def photo_size_px(cam_obj):
     return photo_size.pixel_size(image)
 
 
-def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False):
+def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False, drag=None):
     """The core input dict for a photo-match camera; raises ResectionError naming what is wrong.
 
     detect_outliers=False skips the search for wrong pairs (for live solving while dragging);
     update=False reads matrix_world as it is (a panel's draw must not update the scene).
     Pairs with a tie point (position unknown) are left out of a single photo's input; ties=True
     keeps them, one entry per pair in the order of the pairs (block.py reads them by position).
+    `drag`: a DragPoints of the drag in progress (live.DragSolver), whose control points' positions
+    were read at its first step (the same entries as pair_points gives).
     """
     if not state.is_photo_match(cam_obj):
         raise ResectionError("select a photo-match camera first (Photo Match > New Photo Match)")
@@ -89,47 +92,8 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
     # matrix_world of objects created or moved by a script is only current after an update.
     if update:
         bpy.context.view_layer.update()
-    points = []
-    # One set of names: scene.objects.get searches the whole scene at every call.
-    in_scene = set(scene.objects.keys())
-    scene_origin = georef.origin(scene)
-    evaluated = georef.evaluated_objects()  # hidden control points: see georef.world_matrix
-    for pair in pm.points:
-        cp = pair.control_point
-        if cp is None:
-            raise ResectionError(
-                rpt_("pair '{}' has no control point: pair it or remove it").format(pair.name)
-            )
-        if cp.name not in in_scene:
-            if cp.users_collection:  # e.g. shown only through a collection instance, at the instance's place
-                raise ResectionError(
-                    rpt_(
-                        "the control point '{}' of pair '{}' is not in the scene: its collection '{}' is "
-                        "not linked to it (a collection instance shows it moved by the instance): link "
-                        "that collection to the scene, then solve"
-                    ).format(cp.name, pair.name, cp.users_collection[0].name)
-                )
-            raise ResectionError(
-                rpt_("the control point '{}' of pair '{}' is not in the scene (deleted?)").format(
-                    cp.name, pair.name
-                )
-            )
-        if not ties and state.is_tie_point(cp):
-            continue  # its world position is unknown: only a block (block.py) can use it
-        shown = cp.visible_get()  # once: a call costs about a microsecond, and a drag step reads 200
-        stale = "" if shown else georef.unevaluated_note(cp, evaluated)
-        if stale:
-            raise ResectionError(stale)
-        points.append(
-            {
-                "name": pair.name,
-                "world": list(georef.world(cp, scene, scene_origin, evaluated, shown)),
-                "image": [float(pair.image[0]), float(pair.image[1])],
-                "weight": float(pair.weight),
-                "enabled": bool(pair.enabled) and not pair.held_out,
-                "check": bool(pair.is_check),
-            }
-        )
+    cached = drag is not None and not ties
+    points = drag.points(cam_obj, scene) if cached else pair_points(cam_obj, scene, ties)
     data = {
         "image_units": "px",
         "image_size": list(size),
@@ -159,6 +123,132 @@ def problem_input(cam_obj, scene, detect_outliers=True, update=True, ties=False)
         if "principal_point" in priors:
             data["solve"]["principal_point"] = True
     return data
+
+
+def _control_point(pair, in_scene):
+    """The pair's control point; ResectionError when it has none or it is not in the scene."""
+    cp = pair.control_point
+    if cp is None:
+        raise ResectionError(rpt_("pair '{}' has no control point: pair it or remove it").format(pair.name))
+    if cp.name not in in_scene:
+        if cp.users_collection:  # e.g. shown only through a collection instance, at the instance's place
+            raise ResectionError(
+                rpt_(
+                    "the control point '{}' of pair '{}' is not in the scene: its collection '{}' is "
+                    "not linked to it (a collection instance shows it moved by the instance): link "
+                    "that collection to the scene, then solve"
+                ).format(cp.name, pair.name, cp.users_collection[0].name)
+            )
+        raise ResectionError(
+            rpt_("the control point '{}' of pair '{}' is not in the scene (deleted?)").format(
+                cp.name, pair.name
+            )
+        )
+    return cp
+
+
+def _control_world(cp, scene, scene_origin, evaluated):
+    """[x, y, z] of a control point (georef.world); ResectionError when Blender does not update it."""
+    shown = cp.visible_get()  # once: a call costs about a microsecond, and a drag step reads 200
+    stale = "" if shown else georef.unevaluated_note(cp, evaluated)
+    if stale:
+        raise ResectionError(stale)
+    return list(georef.world(cp, scene, scene_origin, evaluated, shown))
+
+
+def _entry(name, world, image, weight, enabled, held_out, check):
+    return {
+        "name": name,
+        "world": world,
+        "image": [float(image[0]), float(image[1])],
+        "weight": float(weight),
+        "enabled": bool(enabled) and not held_out,
+        "check": bool(check),
+    }
+
+
+def pair_points(cam_obj, scene, ties=False):
+    """The contract's "points" of a photo match (problem_input's); raises ResectionError."""
+    points = []
+    # One set of names: scene.objects.get searches the whole scene at every call.
+    in_scene = set(scene.objects.keys())
+    scene_origin = georef.origin(scene)
+    evaluated = georef.evaluated_objects()  # hidden control points: see georef.world_matrix
+    for pair in cam_obj.photo_match.points:
+        cp = _control_point(pair, in_scene)
+        if not ties and state.is_tie_point(cp):
+            continue  # its world position is unknown: only a block (block.py) can use it
+        world = _control_world(cp, scene, scene_origin, evaluated)
+        flags = (pair.enabled, pair.held_out, pair.is_check)
+        points.append(_entry(pair.name, world, pair.image, pair.weight, *flags))
+    return points
+
+
+def _pair_arrays(pairs, n):
+    """(image (n, 2), weight, enabled, held_out, is_check) of every pair, one foreach_get each."""
+    image, weight = np.empty(2 * n), np.empty(n)
+    pairs.foreach_get("image", image)
+    pairs.foreach_get("weight", weight)
+    flags = []
+    for prop in ("enabled", "held_out", "is_check"):
+        values = np.empty(n, dtype=bool)
+        pairs.foreach_get(prop, values)
+        flags.append(values.tolist())
+    return (image.reshape(n, 2).tolist(), weight.tolist(), *flags)
+
+
+class DragPoints:
+    """pair_points during one drag (live.DragSolver), for one photo match: a drag moves picked pixels
+    (or lines) and the camera, nothing else, so each control point's position, visibility and tie
+    state are read at the first step and reused. The pixels, weights and switches are read at every
+    step (one foreach_get each). A control point whose position can follow the moved camera or the
+    frame (georef.may_follow) is read again at every step, and everything once the pairs change.
+    Holds no Blender data (a Python reference to it may not outlive an event)."""
+
+    def __init__(self):
+        self._names = None  # the pairs' names when scanned
+        self._ties = []  # per pair: its control point is a tie point
+        self._worlds = None  # (pair index, [x, y, z] or None: read at every step) per solved pair
+
+    def _scan(self, pairs):
+        n = len(pairs)
+        if self._names is None or len(self._names) != n:
+            self._names = [p.name for p in pairs]
+            self._ties = [state.is_tie_point(p.control_point) for p in pairs]
+            self._worlds = None
+
+    def usable(self, cam_obj, include=""):
+        """live.usable_pairs from the scanned tie states."""
+        pairs = cam_obj.photo_match.points
+        self._scan(pairs)
+        _, _, enabled, held_out, _ = _pair_arrays(pairs, len(pairs))
+        return sum(
+            1
+            for name, e, h, tie in zip(self._names, enabled, held_out, self._ties)
+            if e and (not h or name == include) and not tie
+        )
+
+    def points(self, cam_obj, scene):
+        """pair_points(cam_obj, scene): the same entries."""
+        pairs = cam_obj.photo_match.points
+        self._scan(pairs)
+        scene_origin, evaluated = georef.origin(scene), georef.evaluated_objects()
+        if self._worlds is None:
+            in_scene, worlds = set(scene.objects.keys()), []
+            for i, pair in enumerate(pairs):
+                cp = _control_point(pair, in_scene)
+                if not self._ties[i]:
+                    world = _control_world(cp, scene, scene_origin, evaluated)
+                    worlds.append((i, None if georef.may_follow(cp, cam_obj) else world))
+            self._worlds = worlds
+        image, weight, enabled, held_out, check = _pair_arrays(pairs, len(pairs))
+        points = []
+        for i, world in self._worlds:
+            if world is None:
+                world = _control_world(pairs[i].control_point, scene, scene_origin, evaluated)
+            name = self._names[i]
+            points.append(_entry(name, list(world), image[i], weight[i], enabled[i], held_out[i], check[i]))
+        return points
 
 
 def _point_name(cam_obj, empty, line, what):
@@ -338,12 +428,17 @@ def apply_result(cam_obj, result):
         pm.principal_point = (u0, v0)
     pm.k1, pm.k2, pm.k3 = (result["distortion"][k] for k in ("k1", "k2", "k3"))
     by_name = {r["name"]: r for r in result["residuals"]}
-    for pair in pm.points:
+    # The residuals in one foreach_set each (a drag step writes 200); a pair without one keeps its own.
+    pairs, n = pm.points, len(pm.points)
+    has, residual = np.zeros(n, dtype=bool), np.empty((n, 2))
+    pairs.foreach_get("residual", residual.ravel())
+    for i, pair in enumerate(pairs):
         res = by_name.get(pair.name)
-        pair.has_residual = bool(res and res["image"] is not None)
-        if pair.has_residual:
-            pair.residual = res["image"]
+        if res and res["image"] is not None:
+            has[i], residual[i] = True, res["image"]
         pair.flag = (res.get("flag") or "") if res else ""
+    pairs.foreach_set("has_residual", has)
+    pairs.foreach_set("residual", residual.ravel())
     lines = {r["name"]: r for r in result.get("lines", [])}
     for line in pm.lines:
         res = lines.get(line.name)
