@@ -11,6 +11,7 @@ import math
 
 import bpy
 import gpu
+import numpy as np
 from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
@@ -67,10 +68,23 @@ def reprojections(cam_obj, scene, size, undistorted=False):
     return out
 
 
+def _images(pairs):
+    """Every pair's picked pixel (u, v), in one foreach_get."""
+    image = np.empty((len(pairs), 2))
+    pairs.foreach_get("image", image.ravel())
+    return [tuple(p) for p in image.tolist()]
+
+
+def _flags(pairs, prop):
+    values = np.empty(len(pairs), dtype=bool)
+    pairs.foreach_get(prop, values)
+    return values.tolist()
+
+
 def undistorted_picks(cam_obj, size):
     """The picked pixels of every pair in the undistorted photo's coordinates
     (core/geometry/image_projection.py)."""
-    picks = [tuple(pair.image) for pair in cam_obj.photo_match.points]
+    picks = _images(cam_obj.photo_match.points)
     if not picks:
         return []
     c, pp, k = _interior(cam_obj, size, undistorted=False)
@@ -89,20 +103,23 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
     labels = []
     if size is None:
         return {"lines": lines, "labels": labels}
-    reproj = reprojections(cam_obj, scene, size, undistorted) if pm.has_result else [None] * len(pm.points)
-    picks = undistorted_picks(cam_obj, size) if undistorted else [tuple(p.image) for p in pm.points]
+    pairs = pm.points
+    reproj = reprojections(cam_obj, scene, size, undistorted) if pm.has_result else [None] * len(pairs)
+    # The switches in one foreach_get each (a drag step draws 200 pairs).
+    enabled, held_out, is_check = (_flags(pairs, prop) for prop in ("enabled", "held_out", "is_check"))
+    picks = undistorted_picks(cam_obj, size) if undistorted else _images(pairs)
     scale = pm.residual_scale
-    for pair, rp, picked in zip(pm.points, reproj, picks):
+    for pair, rp, picked, on, held, check in zip(pairs, reproj, picks, enabled, held_out, is_check):
         x, y = to_region(*picked)
-        colour = OUTLIER if pair.flag == "outlier" else CHECK if pair.is_check else PICKED
-        colour = HELD_OUT if pair.held_out else colour if pair.enabled else DISABLED
+        colour = OUTLIER if pair.flag == "outlier" else CHECK if check else PICKED
+        colour = HELD_OUT if held else colour if on else DISABLED
         cp = pair.control_point
         if cp is not None and cp.photo_control.is_tie:  # a tie point: a diamond, not a cross
             top, right, bottom, left = (x, y + MARK), (x + MARK, y), (x, y - MARK), (x - MARK, y)
             lines[colour] += [top, right, right, bottom, bottom, left, left, top]
         else:
             lines[colour] += [(x - MARK, y), (x + MARK, y), (x, y - MARK), (x, y + MARK)]
-        labels.append((x + MARK + 2, y + 2, pair.name + (" (held out)" if pair.held_out else ""), colour))
+        labels.append((x + MARK + 2, y + 2, pair.name + (" (held out)" if held else ""), colour))
         if rp is None:
             continue
         rx, ry = to_region(*rp)
@@ -129,7 +146,9 @@ def draw_geometry(geo):
     for colour, coords in geo["lines"].items():
         if not coords:
             continue
-        batch = batch_for_shader(shader, "LINES", {"pos": [(x, y, 0.0) for x, y in coords]})
+        pos = np.zeros((len(coords), 3), dtype=np.float32)  # z = 0; the GPU's float32, as a list gives
+        pos[:, :2] = coords
+        batch = batch_for_shader(shader, "LINES", {"pos": pos})
         shader.uniform_float("viewportSize", (width, height))
         shader.uniform_float("lineWidth", 2.0)
         shader.uniform_float("color", colour)
