@@ -146,9 +146,7 @@ def draw_geometry(geo):
     for colour, coords in geo["lines"].items():
         if not coords:
             continue
-        pos = np.zeros((len(coords), 3), dtype=np.float32)  # z = 0; the GPU's float32, as a list gives
-        pos[:, :2] = coords
-        batch = batch_for_shader(shader, "LINES", {"pos": pos})
+        batch = batch_for_shader(shader, "LINES", {"pos": [(x, y, 0.0) for x, y in coords]})
         shader.uniform_float("viewportSize", (width, height))
         shader.uniform_float("lineWidth", 2.0)
         shader.uniform_float("color", colour)

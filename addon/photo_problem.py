@@ -428,17 +428,12 @@ def apply_result(cam_obj, result):
         pm.principal_point = (u0, v0)
     pm.k1, pm.k2, pm.k3 = (result["distortion"][k] for k in ("k1", "k2", "k3"))
     by_name = {r["name"]: r for r in result["residuals"]}
-    # The residuals in one foreach_set each (a drag step writes 200); a pair without one keeps its own.
-    pairs, n = pm.points, len(pm.points)
-    has, residual = np.zeros(n, dtype=bool), np.empty((n, 2))
-    pairs.foreach_get("residual", residual.ravel())
-    for i, pair in enumerate(pairs):
+    for pair in pm.points:
         res = by_name.get(pair.name)
-        if res and res["image"] is not None:
-            has[i], residual[i] = True, res["image"]
+        pair.has_residual = bool(res and res["image"] is not None)
+        if pair.has_residual:
+            pair.residual = res["image"]
         pair.flag = (res.get("flag") or "") if res else ""
-    pairs.foreach_set("has_residual", has)
-    pairs.foreach_set("residual", residual.ravel())
     lines = {r["name"]: r for r in result.get("lines", [])}
     for line in pm.lines:
         res = lines.get(line.name)
