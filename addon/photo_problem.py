@@ -156,13 +156,13 @@ def _control_world(cp, scene, scene_origin, evaluated):
     return list(georef.world(cp, scene, scene_origin, evaluated, shown))
 
 
-def _entry(name, world, image, weight, enabled, held_out, check):
+def _entry(name, world, image, weight, enabled, check):
     return {
         "name": name,
         "world": world,
         "image": [float(image[0]), float(image[1])],
         "weight": float(weight),
-        "enabled": bool(enabled) and not held_out,
+        "enabled": enabled,
         "check": bool(check),
     }
 
@@ -179,8 +179,8 @@ def pair_points(cam_obj, scene, ties=False):
         if not ties and state.is_tie_point(cp):
             continue  # its world position is unknown: only a block (block.py) can use it
         world = _control_world(cp, scene, scene_origin, evaluated)
-        flags = (pair.enabled, pair.held_out, pair.is_check)
-        points.append(_entry(pair.name, world, pair.image, pair.weight, *flags))
+        enabled = bool(pair.enabled) and not pair.held_out
+        points.append(_entry(pair.name, world, pair.image, pair.weight, enabled, pair.is_check))
     return points
 
 
@@ -246,8 +246,8 @@ class DragPoints:
         for i, world in self._worlds:
             if world is None:
                 world = _control_world(pairs[i].control_point, scene, scene_origin, evaluated)
-            name = self._names[i]
-            points.append(_entry(name, list(world), image[i], weight[i], enabled[i], held_out[i], check[i]))
+            on = enabled[i] and not held_out[i]
+            points.append(_entry(self._names[i], list(world), image[i], weight[i], on, check[i]))
         return points
 
 
