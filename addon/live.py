@@ -9,7 +9,8 @@ when that refinement does not converge or its RMS jumps. A solve that still take
 the live budget is not repeated at every mouse step: the next one waits until as much time has
 passed again as the last one took (so the solver gets at most about half of the time, and the
 camera still follows). Live Solve is never switched off here. A drag reads the control points'
-positions once, at its first step (photo_problem.DragPoints: about 2.5 ms a step less at 200 pairs).
+positions once, at its first step (photo_problem.DragPoints: at 200 pairs the input takes 0.2 ms a
+step instead of 1.2 ms on a quiet machine).
 
 On release (or a plain click) the full solve runs, with the search for wrong pairs. If it flags the
 pair just placed, that pair is held out (properties: ``held_out``) and the camera is placed from the
