@@ -37,22 +37,29 @@ def _interior(cam_obj, size, undistorted):
     return c, pp, (0.0, 0.0, 0.0) if undistorted else (pm.k1, pm.k2, pm.k3)
 
 
-def reprojections(cam_obj, scene, size, undistorted=False):
+def _control_points(pairs):
+    """Every pair's control point (or None) and whether it is a tie point: read once for a drawing."""
+    points = [pair.control_point for pair in pairs]
+    return points, [cp is not None and cp.photo_control.is_tie for cp in points]
+
+
+def reprojections(cam_obj, scene, size, undistorted=False, controls=None):
     """Pixel (u, v) of every pair's control point through the camera as it is now, or None.
 
     Through the lens distortion for the original photo; without it for the undistorted one. The
     projection is the core's (core/geometry/image_projection.py), which also gives the solver's residuals.
+    `controls`: _control_points of the pairs, when the caller has them.
     """
     pairs = cam_obj.photo_match.points
     in_scene = set(scene.objects.keys())  # scene.objects.get searches the scene at every call
-    points = [pair.control_point for pair in pairs]
+    points, ties = controls if controls is not None else _control_points(pairs)
     live = [
         i
-        for i, cp in enumerate(points)
+        for i, (cp, tie) in enumerate(zip(points, ties))
         if cp is not None
         and cp.name in in_scene
         # A tie point has no position to project until Solve Block has placed it.
-        and (not cp.photo_control.is_tie or cp.photo_control.placed)
+        and (not tie or cp.photo_control.placed)
     ]
     out = [None] * len(pairs)
     if not live:
@@ -104,17 +111,21 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
     if size is None:
         return {"lines": lines, "labels": labels}
     pairs = pm.points
-    reproj = reprojections(cam_obj, scene, size, undistorted) if pm.has_result else [None] * len(pairs)
+    controls = _control_points(pairs)
+    reproj = (
+        reprojections(cam_obj, scene, size, undistorted, controls) if pm.has_result else [None] * len(pairs)
+    )
     # The switches in one foreach_get each (a drag step draws 200 pairs).
     enabled, held_out, is_check = (_flags(pairs, prop) for prop in ("enabled", "held_out", "is_check"))
     picks = undistorted_picks(cam_obj, size) if undistorted else _images(pairs)
     scale = pm.residual_scale
-    for pair, rp, picked, on, held, check in zip(pairs, reproj, picks, enabled, held_out, is_check):
+    for pair, tie, rp, picked, on, held, check in zip(
+        pairs, controls[1], reproj, picks, enabled, held_out, is_check
+    ):
         x, y = to_region(*picked)
         colour = OUTLIER if pair.flag == "outlier" else CHECK if check else PICKED
         colour = HELD_OUT if held else colour if on else DISABLED
-        cp = pair.control_point
-        if cp is not None and cp.photo_control.is_tie:  # a tie point: a diamond, not a cross
+        if tie:  # a tie point: a diamond, not a cross
             top, right, bottom, left = (x, y + MARK), (x + MARK, y), (x, y - MARK), (x - MARK, y)
             lines[colour] += [top, right, right, bottom, bottom, left, left, top]
         else:
