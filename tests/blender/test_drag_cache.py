@@ -164,3 +164,29 @@ def test_a_drag_writes_the_residuals_of_the_pairs_solved_and_keeps_the_others(ap
         assert tuple(pair.residual) == pytest.approx(by_name[pair.name]["image"], abs=1e-6)
     assert not pm.points[-1].has_residual and tuple(pm.points[-1].residual) == (7.0, -3.0)
     assert pm.points[0].residual[0] == pytest.approx(by_name[pm.points[0].name]["image"][0], abs=1e-6)
+
+
+def test_the_overlay_draws_a_tie_point_as_a_diamond_and_projects_it_once_placed(api, tmp_image):
+    """The overlay reads each pair's control point once a drawing, for its mark and its reprojection."""
+    overlay = _module("overlay")
+    cam, empties = _solved_match(api, tmp_image, n=8, seed=24)
+    scene = bpy.context.scene
+    tie = bpy.data.objects.new("Tie", None)
+    scene.collection.objects.link(tie)
+    tie.location = empties[0].location  # where CP00 is: seen by the camera
+    tie.photo_control.is_tie = True
+    _module("photo_setup").add_pair(cam, tie, (321.0, 234.0))
+    bpy.context.view_layer.update()
+
+    def drawn():
+        geo = overlay.geometry(cam, scene, lambda u, v: (u, 600 - v))
+        marks = geo["lines"][overlay.PICKED]
+        tie_mark = [(321.0, 366.0 + overlay.MARK), (321.0 + overlay.MARK, 366.0)]
+        return geo, all(p in marks for p in tie_mark), overlay.reprojections(cam, scene, (800, 600))
+
+    geo, diamond, reproj = drawn()
+    assert diamond and len(geo["lines"][overlay.PICKED]) == 8 * 4 + 8  # eight crosses and one diamond
+    assert reproj[-1] is None and all(r is not None for r in reproj[:-1])  # not placed: nothing to project
+    tie.photo_control.placed = True
+    geo, diamond, reproj = drawn()
+    assert diamond and reproj[-1] == pytest.approx(reproj[0], abs=1e-6)  # placed: projected like CP00
