@@ -11,6 +11,7 @@ import math
 
 import bpy
 import gpu
+import numpy as np
 from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
@@ -36,22 +37,29 @@ def _interior(cam_obj, size, undistorted):
     return c, pp, (0.0, 0.0, 0.0) if undistorted else (pm.k1, pm.k2, pm.k3)
 
 
-def reprojections(cam_obj, scene, size, undistorted=False):
+def _control_points(pairs):
+    """Every pair's control point (or None) and whether it is a tie point: read once for a drawing."""
+    points = [pair.control_point for pair in pairs]
+    return points, [cp is not None and cp.photo_control.is_tie for cp in points]
+
+
+def reprojections(cam_obj, scene, size, undistorted=False, controls=None):
     """Pixel (u, v) of every pair's control point through the camera as it is now, or None.
 
     Through the lens distortion for the original photo; without it for the undistorted one. The
     projection is the core's (core/geometry/image_projection.py), which also gives the solver's residuals.
+    `controls`: _control_points of the pairs, when the caller has them.
     """
     pairs = cam_obj.photo_match.points
     in_scene = set(scene.objects.keys())  # scene.objects.get searches the scene at every call
-    points = [pair.control_point for pair in pairs]
+    points, ties = controls if controls is not None else _control_points(pairs)
     live = [
         i
-        for i, cp in enumerate(points)
+        for i, (cp, tie) in enumerate(zip(points, ties))
         if cp is not None
         and cp.name in in_scene
         # A tie point has no position to project until Solve Block has placed it.
-        and (not cp.photo_control.is_tie or cp.photo_control.placed)
+        and (not tie or cp.photo_control.placed)
     ]
     out = [None] * len(pairs)
     if not live:
@@ -67,10 +75,23 @@ def reprojections(cam_obj, scene, size, undistorted=False):
     return out
 
 
+def _images(pairs):
+    """Every pair's picked pixel (u, v), in one foreach_get."""
+    image = np.empty((len(pairs), 2))
+    pairs.foreach_get("image", image.ravel())
+    return [tuple(p) for p in image.tolist()]
+
+
+def _flags(pairs, prop):
+    values = np.empty(len(pairs), dtype=bool)
+    pairs.foreach_get(prop, values)
+    return values.tolist()
+
+
 def undistorted_picks(cam_obj, size):
     """The picked pixels of every pair in the undistorted photo's coordinates
     (core/geometry/image_projection.py)."""
-    picks = [tuple(pair.image) for pair in cam_obj.photo_match.points]
+    picks = _images(cam_obj.photo_match.points)
     if not picks:
         return []
     c, pp, k = _interior(cam_obj, size, undistorted=False)
@@ -89,20 +110,27 @@ def geometry(cam_obj, scene, to_region, undistorted=False):
     labels = []
     if size is None:
         return {"lines": lines, "labels": labels}
-    reproj = reprojections(cam_obj, scene, size, undistorted) if pm.has_result else [None] * len(pm.points)
-    picks = undistorted_picks(cam_obj, size) if undistorted else [tuple(p.image) for p in pm.points]
+    pairs = pm.points
+    controls = _control_points(pairs)
+    reproj = (
+        reprojections(cam_obj, scene, size, undistorted, controls) if pm.has_result else [None] * len(pairs)
+    )
+    # The switches in one foreach_get each (a drag step draws 200 pairs).
+    enabled, held_out, is_check = (_flags(pairs, prop) for prop in ("enabled", "held_out", "is_check"))
+    picks = undistorted_picks(cam_obj, size) if undistorted else _images(pairs)
     scale = pm.residual_scale
-    for pair, rp, picked in zip(pm.points, reproj, picks):
+    for pair, tie, rp, picked, on, held, check in zip(
+        pairs, controls[1], reproj, picks, enabled, held_out, is_check
+    ):
         x, y = to_region(*picked)
-        colour = OUTLIER if pair.flag == "outlier" else CHECK if pair.is_check else PICKED
-        colour = HELD_OUT if pair.held_out else colour if pair.enabled else DISABLED
-        cp = pair.control_point
-        if cp is not None and cp.photo_control.is_tie:  # a tie point: a diamond, not a cross
+        colour = OUTLIER if pair.flag == "outlier" else CHECK if check else PICKED
+        colour = HELD_OUT if held else colour if on else DISABLED
+        if tie:  # a tie point: a diamond, not a cross
             top, right, bottom, left = (x, y + MARK), (x + MARK, y), (x, y - MARK), (x - MARK, y)
             lines[colour] += [top, right, right, bottom, bottom, left, left, top]
         else:
             lines[colour] += [(x - MARK, y), (x + MARK, y), (x, y - MARK), (x, y + MARK)]
-        labels.append((x + MARK + 2, y + 2, pair.name + (" (held out)" if pair.held_out else ""), colour))
+        labels.append((x + MARK + 2, y + 2, pair.name + (" (held out)" if held else ""), colour))
         if rp is None:
             continue
         rx, ry = to_region(*rp)
