@@ -172,6 +172,7 @@ class LineDrag(modal_tool.HandleDrag):
         x, y = event.mouse_region_x, event.mouse_region_y
         pixel = region_to_pixel(context.region, size, x, y)
         key = nearest_handle(cam, to_region, x, y)
+        self.remember(context, cam)
         self.created = key is None
         self.was = (None if key is None else get_handle(cam, key), self._flags(cam))
         if key is None:
@@ -225,6 +226,7 @@ class LineDrag(modal_tool.HandleDrag):
     def release(self, context, cam):
         if self.created and self.key[0] != "origin" and self._too_short(cam, self.key):
             self.restore(cam)  # a click, not a drag: no line of zero length
+            self.before.put_back(context, cam)
             return {"CANCELLED"}
         if cam.photo_match.live_solve:
             outcome = live.release_lines(context, cam)

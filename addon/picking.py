@@ -79,7 +79,9 @@ class PointDrag(modal_tool.HandleDrag):
         region = context.region
         x, y = event.mouse_region_x, event.mouse_region_y
         index = nearest_pair(region, cam, size, x, y)
-        if index < 0:
+        self.remember(context, cam)
+        self.created = index < 0
+        if self.created:
             index = new_pair(context, cam, region_to_pixel(region, size, x, y))
         self.index, self.report = index, report
         pair = cam.photo_match.points[index]
@@ -99,7 +101,10 @@ class PointDrag(modal_tool.HandleDrag):
         return {"FINISHED"}
 
     def restore(self, cam):
-        cam.photo_match.points[self.index].image = self.start
+        if self.created:  # Esc cancels the press too: no pair is left where it was pressed
+            cam.photo_match.points.remove(self.index)
+        else:
+            cam.photo_match.points[self.index].image = self.start
 
 
 class RESECT_OT_pick_point(Reporting, bpy.types.Operator):

@@ -236,6 +236,49 @@ def test_the_picking_tools_modal_drag_adds_moves_and_cancels(api, tmp_image):
         assert len(cam.photo_match.points) == 6
 
 
+def _drag_state(cam):
+    """What a user sees of a photo match after a drag: its pairs, result, error, camera and lens."""
+    pm, data = cam.photo_match, cam.data
+    pairs = [(p.name, tuple(p.image), p.has_residual, tuple(p.residual), p.flag) for p in pm.points]
+    lens = (data.lens, data.shift_x, data.shift_y, data.sensor_width, data.sensor_height)
+    return pairs, pm.result_json, pm.has_result, pm.error, pm.next_control, pm.active_point, lens
+
+
+def test_esc_cancels_the_press_and_what_the_quick_solves_wrote(api, tmp_image):
+    """Esc after a live drag: the camera, its lens, the stored result and every residual as before the
+    press, and a pair the press added removed (Blender keeps no undo step of a cancelled operator)."""
+    picking = _module("picking")
+    truth = helpers.true_camera()
+    cam, empties = helpers.make_match(api, tmp_image(800, 600), truth, n=8, noise=0.5)
+    pm = cam.photo_match
+    pm.points.remove(7)
+    bpy.context.view_layer.objects.active = cam
+    api.solve(cam)
+    pm.live_solve = True
+    h = 600
+    before, matrix = _drag_state(cam), cam.matrix_world.copy()
+    ctx = _Context((800, 600))
+    with bpy.context.temp_override(**helpers.image_editor(pm.image)):
+        # An existing pair dragged 60 px: each step re-solves; the camera and residuals follow.
+        u, v = pm.points[0].image
+        drag = picking.PointDrag(ctx, _event("LEFTMOUSE", u, h - v), print)
+        drag.handle(ctx, _event("MOUSEMOVE", u + 60.0, h - v + 20.0))
+        moved = _drag_state(cam)
+        assert moved[1] != before[1] and moved[0] != before[0] and cam.matrix_world != matrix
+        assert drag.handle(ctx, _event("ESC")) == {"CANCELLED"}
+        assert _drag_state(cam) == before and cam.matrix_world == matrix
+        # A press away from the pairs adds one for the next control point; Esc removes it again.
+        far = max(
+            ((x, y) for x in range(40, 800, 40) for y in range(40, 600, 40)),
+            key=lambda q: min((q[0] - p.image[0]) ** 2 + (h - q[1] - p.image[1]) ** 2 for p in pm.points),
+        )
+        drag = picking.PointDrag(ctx, _event("LEFTMOUSE", *far), print)
+        assert len(pm.points) == 8 and pm.points[7].control_point == empties[7]
+        drag.handle(ctx, _event("MOUSEMOVE", far[0] + 5.0, far[1] + 5.0))
+        assert drag.handle(ctx, _event("RIGHTMOUSE")) == {"CANCELLED"}
+        assert len(pm.points) == 7 and _drag_state(cam) == before and cam.matrix_world == matrix
+
+
 def test_tool_keymap_binds_drawing_deleting_and_axis_keys(api):
     km = [
         k
