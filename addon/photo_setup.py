@@ -10,7 +10,7 @@ from mathutils import Vector
 
 from ..core import ResectionError
 from ..core.formats import survey_files
-from . import exif, georef, photo_size, state
+from . import camera_model, exif, georef, photo_size, state
 from .reporting import shown_names
 
 DEFAULT_SENSOR_WIDTH = 36.0
@@ -312,19 +312,44 @@ def fit_background(cam):
     ).format(camera=cam.name, settings=", ".join(n.replace("use_", "").replace("_", " ") for n in changed))
 
 
-def frame_has_shape(render, size):
-    """Whether the render frame (resolution times pixel aspect) has the shape of a photo of `size`:
-    only then does the photo, fitted into the camera frame, line up (camera_model.py)."""
+def frame_lines_up(render, cam, size):
+    """Whether the photo of `size`, drawn as `cam`'s background in the render frame (resolution
+    times pixel aspect), lines up through it. A frame of the photo's shape always does. Another one
+    does only if the photo spans it along the dimension the sensor is fitted to (camera_model.py),
+    the one the solve fitted on the photo's own frame: e.g. a narrower frame for a landscape photo
+    with sensor fit Auto and the background set to Fit only adds a margin above and below."""
     width, height = render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
-    return abs(width * size[1] - height * size[0]) <= 1e-6 * width * size[1]
+    if abs(width * size[1] - height * size[0]) <= 1e-6 * width * size[1]:
+        return True
+    fit = camera_model.fit_dimension(cam.data.sensor_fit, width, height)
+    if fit != camera_model.fit_dimension(cam.data.sensor_fit, *size):
+        return False
+    pm = cam.photo_match
+    method = next(
+        (
+            bg.frame_method
+            for bg in cam.data.background_images
+            if bg.source == "IMAGE"
+            and bg.image == pm.image
+            or bg.source == "MOVIE_CLIP"
+            and bg.clip == pm.clip
+        ),
+        "FIT",
+    )
+    if method == "STRETCH":  # the photo stretched to the frame's shape
+        return False
+    narrower = width * size[1] < height * size[0]  # than the photo
+    # Fit spans the width of a narrower frame, Crop (the photo fills the frame) that of a wider one.
+    spans = "HORIZONTAL" if narrower == (method == "FIT") else "VERTICAL"
+    return fit == spans
 
 
 def frame_note(scene, cam):
-    """For the panel: the scene's render frame has not the shape of the photo (the resolution or pixel
-    aspect was changed since), so the photo does not line up through the camera; or ""."""
+    """For the panel: the photo does not line up through the camera in the scene's render frame (its
+    resolution or pixel aspect was changed since, to another shape: frame_lines_up); or ""."""
     size = state.image_size(cam.photo_match.image)
     render = scene.render
-    if size is None or frame_has_shape(render, size):
+    if size is None or frame_lines_up(render, cam, size):
         return ""
     return rpt_(
         "The render frame ({width} x {height} px, pixel aspect {aspect_x:g}:{aspect_y:g}) has not the "
@@ -342,15 +367,16 @@ def frame_note(scene, cam):
 
 def other_scenes_note(scene, cam):
     """A note naming the other scenes whose camera is `cam` and whose render frame has another shape
-    than its photo (resolution times pixel aspect): the photo does not line up there. Those scenes'
-    settings are the user's and are left alone. Returns the note or None."""
+    than its photo (resolution times pixel aspect) in which the photo does not line up
+    (frame_lines_up). Those scenes' settings are the user's and are left alone. Returns the note or
+    None."""
     size = state.image_size(cam.photo_match.image)
     if size is None:
         return None
     off = [
         s.name
         for s in bpy.data.scenes
-        if s != scene and s.camera == cam and not frame_has_shape(s.render, size)
+        if s != scene and s.camera == cam and not frame_lines_up(s.render, cam, size)
     ]
     if not off:
         return None

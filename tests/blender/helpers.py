@@ -99,24 +99,29 @@ def max_reprojection_px(scene, cam, api):
     return worst
 
 
-def seen_pixel(scene, cam, world, size):
+def seen_pixel(scene, cam, world, size, method="FIT"):
     """Where a world point shows on the photo (size: its pixels) when looking through `cam`: Blender's
     projection into the camera frame of the scene's render settings (resolution, pixel aspect, shift,
-    sensor fit), with the photo drawn fitted into that frame, as a background image set to Fit."""
+    sensor fit), with the photo drawn into that frame as a background image set to `method` (Fit:
+    fitted inside it, Crop: filling it, Stretch: stretched to its shape)."""
     v = world_to_camera_view(scene, cam, Vector(world))
     r = scene.render
     frame = (r.resolution_x * r.pixel_aspect_x) / (r.resolution_y * r.pixel_aspect_y)
     photo = size[0] / size[1]
     wf, hf = (photo / frame, 1.0) if frame > photo else (1.0, frame / photo)  # the photo's part of the frame
+    if method == "CROP":  # the other side spans the frame: the part is over 1 along the other
+        wf, hf = (1.0, frame / photo) if frame > photo else (photo / frame, 1.0)
+    elif method == "STRETCH":
+        wf = hf = 1.0
     return ((v.x - 0.5) / wf + 0.5) * size[0], (0.5 - (v.y - 0.5) / hf) * size[1]
 
 
-def max_seen_error_px(scene, cam, api, size):
+def max_seen_error_px(scene, cam, api, size, method="FIT"):
     """Largest distance between a picked pixel and where its control point shows through `cam`."""
     bpy.context.view_layer.update()
     worst = 0.0
     for p in api.image_points(cam):
-        u, v = seen_pixel(scene, cam, p["control_point"].matrix_world.translation, size)
+        u, v = seen_pixel(scene, cam, p["control_point"].matrix_world.translation, size, method)
         worst = max(worst, float(np.hypot(u - p["image"][0], v - p["image"][1])))
     return worst
 

@@ -414,6 +414,41 @@ def test_the_panel_says_when_the_render_frame_no_longer_has_the_photos_shape(api
     assert helpers.max_seen_error_px(scene, cam, api, (800, 600)) < LINED_UP
 
 
+@pytest.mark.parametrize(
+    "size,method,lines_up",
+    [
+        ((700, 600), "FIT", True),  # narrower than the 4:3 photo: only a margin above and below it
+        ((1000, 600), "FIT", False),  # wider: the photo spans the frame's height, the sensor its width
+        ((600, 800), "FIT", False),  # portrait: the sensor is fitted to the frame's height
+        ((1000, 600), "CROP", True),  # wider, the photo filling it: it spans the width, as the sensor
+        ((700, 600), "CROP", False),
+        ((700, 600), "STRETCH", False),
+    ],
+)
+def test_the_frame_note_is_shown_when_the_photo_does_not_line_up_and_only_then(
+    api, on_a_site, size, method, lines_up
+):
+    """Every frame of another shape than the photo's used to get the note that the photo does not
+    line up: Resolution X 1000 for a 1200 x 800 photo (the real GUI's phase frame_note) lines up
+    exactly, with a margin above and below the photo."""
+    from tests.blender.test_editor import _draw_panel
+
+    cam, *_ = on_a_site
+    scene = bpy.context.scene
+    bpy.context.view_layer.objects.active = cam
+    api.solve(cam)
+    cam.data.background_images[0].frame_method = method
+    scene.render.resolution_x, scene.render.resolution_y = size
+    error = helpers.max_seen_error_px(scene, cam, api, (800, 600), method)
+    note = " ".join(text for kind, text in _draw_panel() if kind == "label")
+    button = ("operator", "resect.activate_photo_match") in _draw_panel()
+    if lines_up:
+        assert error < LINED_UP and "has not the shape" not in note and not button
+    else:
+        assert error > 10.0 and button
+        assert f"The render frame ({size[0]} x {size[1]} px, pixel aspect 1:1) has not the shape" in note
+
+
 def test_one_undo_restores_the_scale_the_background_and_the_pose(api, on_a_site):
     cam, *_ = on_a_site
     name = cam.name
