@@ -100,6 +100,17 @@ Phase "remove_points" (last): New Photo Match with the sample's photo, three cli
 points (93); the mouse on the first, Ctrl+click: 94 it is removed, Ctrl+Z: 95 back; X on the second:
 96, Ctrl+Z: 97; Delete on the third: 98, Ctrl+Z: 100 (99 is the failure's screenshot); the Draw Lines
 tool, a drag draws a line (101); Delete on its middle: 102 removed; Ctrl+Z: 103 back.
+Phase "frame_note": Ctrl+O of a fresh copy of the sample (scene_states.blend), Solve (104); Ctrl+Tab
+over the Properties editor to its Output tab, a click on Resolution X, 1000 typed, Return: 105 no
+note (a margin above and below the photo, still lined up); 1600 typed: 106 the panel's note; a click
+on its Use Photo Resolution: 107 the photo's resolution, the note gone (an Image Editor made for the
+photo); Ctrl+Z: 108 1600 and the note back.
+Phase "render_camera": Shift+A, "camera" typed in the Add menu's search, Return; Ctrl+Numpad 0 makes
+it the scene camera, 1920 typed as Resolution X (109); Numpad 3, Home, a click on the photo match
+selects it (110); Solve: 111 the resolution kept, the panel's note; 112 the report to activate it
+copied in the Info editor; a click on Use Photo Resolution and Numpad 0: 113 lined up through it.
+Phase "hidden_moved": a click on the Empty of Eave FL through the camera selects it; G, Z, 0.5 typed,
+Return: 114 moved up; H hides it; Solve: 115 the solve used it where it is now.
 
 OUT/result.json says whether the flow got through ({"ok": true}) or where it failed.
 """
@@ -180,6 +191,17 @@ CROSSWISE = 6
 LINKED = "house_photo Camera"
 # The phase remove_points: three house points whose true pixels are where the three points are picked.
 REMOVE_AT = ("Eave FL", "Ridge R", "Path end right")
+# The phases frame_note, render_camera and hidden_moved: a fresh copy of the sample (run_gui.sh), the
+# widths typed as Resolution X in the Output properties (the frame then has not the photo's shape),
+# the user's own render camera (Add > Camera, its default name) and a control point moved (G, Z, the
+# distance typed) and hidden (H).
+SCENE_STATES = os.path.join(INPUT, "scene_states.blend")
+MARGIN_WIDTH = "1000"  # narrower than the 1200 x 800 photo: a margin above and below, lined up
+FRAME_WIDTH = "1600"  # wider: the photo no longer lines up
+RENDER_WIDTH = "1920"
+RENDER_CAMERA = "Camera"
+MOVED_POINT = "Eave FL"
+MOVE_UP = "0.5"
 GREYED = ("pair_remove", "pair_auto", "import_pairs", "step_control_point")  # the sidebar's, state.poll_local
 SAVED = os.path.join(OUT, "saved")
 SAVE_NAME = "walkthrough.blend"
@@ -1085,6 +1107,71 @@ def turned_state():
     }
 
 
+def seen_px(scene, cam, world, size):
+    """Where a world point shows on the photo (size: its pixels, top-left, v down) looking through
+    `cam`: Blender's projection into the frame of the scene's render settings (resolution, pixel
+    aspect, shift, sensor fit), the photo fitted into that frame as its background image is."""
+    from bpy_extras.object_utils import world_to_camera_view
+
+    v = world_to_camera_view(scene, cam, Vector(world))
+    r = scene.render
+    frame = (r.resolution_x * r.pixel_aspect_x) / (r.resolution_y * r.pixel_aspect_y)
+    photo = size[0] / size[1]
+    wf, hf = (photo / frame, 1.0) if frame > photo else (1.0, frame / photo)  # the photo's part of the frame
+    return ((v.x - 0.5) / wf + 0.5) * size[0], (0.5 - (v.y - 0.5) / hf) * size[1]
+
+
+def seen_errors(cam, worlds=None):
+    """{pair: [distance in px from its picked pixel to where its control point shows through `cam`,
+    the length of the residual the solve stored]}; `worlds` puts named points elsewhere."""
+    scene = bpy.context.scene
+    size = tuple(cam.photo_match.image.size)
+    out = {}
+    for p in cam.photo_match.points:
+        world = (worlds or {}).get(p.name) or p.control_point.matrix_world.translation
+        seen = seen_px(scene, cam, world, size)
+        out[p.name] = [math.dist(seen, p.image), math.hypot(*p.residual) if p.has_residual else None]
+    return out
+
+
+def frame_state():
+    """The render frame, the scene camera, the photo match the panel is for and what it says."""
+    scene = bpy.context.scene
+    render = scene.render
+    active = bpy.context.view_layer.objects.active
+    is_match = _addon("state").is_photo_match  # the panel's photo match: state.active_photo_match's rule
+    cam = active if is_match(active) else scene.camera if is_match(scene.camera) else None
+    kind = "IMAGE_EDITOR" if [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"] else "VIEW_3D"
+    ui = find_region(find_area(kind), "UI")
+    out = scene_state()
+    out.update(
+        render_size=[render.resolution_x, render.resolution_y],
+        percentage=render.resolution_percentage,
+        pixel_aspect=[render.pixel_aspect_x, render.pixel_aspect_y],
+        scene_camera=scene.camera.name if scene.camera else None,
+        active_object=active.name if active else None,
+        selected=sorted(o.name for o in bpy.context.selected_objects),
+        panel_for=cam.name if cam else None,
+        panel_area=kind,
+        panel_category=ui.active_panel_category,
+        sidebar_box=screen_box(window(), ui),
+        messages=panel_messages(kind),
+        properties_tab=find_area("PROPERTIES").spaces.active.context,
+    )
+    if cam is not None:
+        pm = cam.photo_match
+        result = json.loads(pm.result_json) if pm.has_result and pm.result_json else None
+        out.update(
+            photo_size=list(pm.image.size),
+            frame_note=_addon("photo_setup").frame_note(scene, cam),
+            camera_matrix=matrix(cam),
+            rms=result["rms"] if result else None,
+            result_id=pm.result_json[-200:] if pm.has_result else None,
+            seen=seen_errors(cam),
+        )
+    return out
+
+
 def line_tool_mode():
     """The Draw Lines tool's Mode (its operator's properties, as the tool settings show them)."""
     tool = bpy.context.workspace.tools.from_space_image_mode("VIEW", create=False)
@@ -1284,6 +1371,9 @@ class Flow:
             self.turned_photo,
             self.turn_upright,
             self.remove_points,
+            self.frame_note,
+            self.render_camera,
+            self.hidden_moved,
         ]
         only = [n for n in os.environ.get("PR_GUI_PHASES", "").split(",") if n]
         if not only:
@@ -1453,9 +1543,10 @@ class Flow:
         yield from wait_until(solved, 20.0, what)
         return at
 
-    def find_prop(self, suffix, x_fraction, near=None, timeout=2.0):
-        """Screen (x, y) of the sidebar button whose data path (Ctrl+Shift+C) ends with `suffix`."""
-        win, ui = self.sidebar()
+    def find_prop(self, suffix, x_fraction, near=None, timeout=2.0, region=None):
+        """Screen (x, y) of the sidebar button (or the `region`'s) whose data path (Ctrl+Shift+C) ends
+        with `suffix`."""
+        win, ui = (window(), region) if region is not None else self.sidebar()
         left, top, right, bottom = screen_box(win, ui)
         x = left + round((right - left) * x_fraction)
         ys = list(range(top + round(self.unit / 2), bottom, round(self.unit / 2)))
@@ -1464,7 +1555,9 @@ class Flow:
         at, probes = yield from self.probe(
             [(x, y) for y in ys], lambda t: t.endswith(suffix), key="ctrl+shift+c", timeout=timeout
         )
-        check(at is not None, f"no sidebar button at x {x} has a data path ending in {suffix!r}: {probes}")
+        check(
+            at is not None, f"no button at x {x} in {ui.type} has a data path ending in {suffix!r}: {probes}"
+        )
         return at
 
     def find_list_row(self, wanted):
@@ -2732,14 +2825,15 @@ class Flow:
 
     # --- Phase: Project Photo on a selection with a mesh that has no faces -----------------------
 
-    def open_sample_with_a_3d_view(self):
-        """Ctrl+S, Ctrl+O and the sample's path; the screen as it was saved, given back its 3D View
-        (Ctrl+Space over a maximized photo), the Photo Match panel in a sidebar (N when none is)."""
+    def open_sample_with_a_3d_view(self, path=SAMPLE):
+        """Ctrl+S, Ctrl+O and the sample's path (or another copy's); the screen as it was saved, given
+        back its 3D View (Ctrl+Space over a maximized photo), the Photo Match panel in a sidebar (N
+        when none is)."""
         if [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"]:
             spot = Geometry().spot()
         else:
             spot = self.view3d_spot()
-        yield from self.open_file(SAMPLE, spot)
+        yield from self.open_file(path, spot)
         if len(window().screen.areas) == 1 and window().screen.areas[0].type == "IMAGE_EDITOR":
             spot = Geometry().spot()
             yield from command(f"key {spot[0]} {spot[1]} ctrl+space")
@@ -3422,6 +3516,251 @@ class Flow:
         yield from command(f"key {spot[0]} {spot[1]} ctrl+z")
         yield from wait_until(lambda: len(photo_camera().photo_match.lines) == count, 10.0, "Ctrl+Z")
         yield from self.screenshot("103-line-undone", "the line's deletion undone", lines_state, undo_at=spot)
+
+    # --- Phases: the render frame, a photo match that is not the scene camera, a hidden moved point --
+
+    def scene_states_sample(self):
+        """The fresh copy of the sample opened (Ctrl+O) unless it is open, with a 3D View and the panel
+        in a sidebar; Solve clicked if it has no result (the sample as shipped)."""
+        if bpy.data.filepath != SCENE_STATES:
+            yield from self.open_sample_with_a_3d_view(SCENE_STATES)
+        if not photo_camera().photo_match.has_result:
+            yield from self.click_solve("Solve the sample")
+
+    def type_resolution_x(self, width):
+        """Ctrl+Tab over the Properties editor until its Output tab shows; a click on Resolution X
+        (found by its data path), the width typed, Return. Returns where it clicked."""
+        area = find_area("PROPERTIES")
+        space, region = area.spaces.active, find_region(area, "WINDOW")
+        x, y = [round(v) for v in to_screen(window(), region, region.width // 2, region.height // 2)]
+        for _ in range(20):  # the tabs, one Ctrl+Tab each, round to the first
+            if space.context == "OUTPUT":
+                break
+            before = space.context
+            yield from command(f"key {x} {y} ctrl+Tab")
+            yield from wait_until(lambda b=before: space.context != b, 5.0, "Ctrl+Tab to the next tab")
+        check(space.context == "OUTPUT", f"Ctrl+Tab never showed the Output tab (at {space.context})")
+        yield from redraw("the Output tab")
+        near = getattr(self, "resolution_at", [0, screen_box(window(), region)[1] + 2 * self.unit])[1]
+        at = yield from self.find_prop("render.resolution_x", 0.7, near=near, timeout=1.0, region=region)
+        self.resolution_at = at
+        yield from self.click_still(at)  # a click (no drag) on a number field edits its text
+        yield 0.3
+        yield from command(f"key {at[0]} {at[1]} ctrl+a")
+        yield from command(f"type {width}")
+        yield from command(f"key {at[0]} {at[1]} Return")
+        render = bpy.context.scene.render
+        yield from wait_until(lambda: render.resolution_x == int(width), 5.0, f"Resolution X {width} typed")
+        return at
+
+    def use_photo_resolution(self, cam_name):
+        """Generator: screen (x, y) of the panel's Use Photo Resolution for the photo match `cam_name`
+        (an Activate Photo Match button: Ctrl+C copies its command with the camera's name)."""
+
+        def wanted(text):
+            return text.startswith("bpy.ops.resect.activate_photo_match(") and f'"{cam_name}"' in text
+
+        return (yield from self.button(wanted))
+
+    def photo_editor_ready(self):
+        """After a photo match was activated from the 3D View's panel: the Image Editor it makes
+        when the screen has none, its sidebar on the Photo Match tab (a click on it when not), the
+        3D View's sidebar closed (N) to leave the view its room."""
+        yield from wait_until(
+            lambda: [a for a in window().screen.areas if a.type == "IMAGE_EDITOR"], 10.0, "an Image Editor"
+        )
+        yield from redraw("the photo's editor")
+        geo = Geometry()
+        if geo.ui.active_panel_category != CATEGORY:
+            yield from self.click_tab(window(), geo.ui, f"tabs-frame-image-{self.result['probes']}")
+        view, region = view3d_region()
+        if view.spaces.active.show_region_ui:
+            x, y = [round(v) for v in to_screen(window(), region, region.width // 3, region.height // 2)]
+            yield from command(f"key {x} {y} n")
+            yield from wait_until(lambda: not view.spaces.active.show_region_ui, 5.0, "N to close")
+        yield from redraw("the photo's editor ready")
+
+    def frame_note(self):
+        """The fresh sample, solved; Resolution X typed in the Output properties: a narrower frame
+        (a margin above and below the photo) gets no note, a wider one the panel's note that the
+        photo does not line up; a click on its Use Photo Resolution: the photo's resolution, the
+        note gone; Ctrl+Z: the typed width and the note back.
+        -> 104-frame-solved, 105-margin-typed, 106-width-typed, 107-photo-resolution,
+           108-resolution-undone"""
+        yield from self.panel_shown()
+        yield from self.scene_states_sample()
+        yield from self.screenshot("104-frame-solved", "the sample solved", frame_state)
+        typed = yield from self.type_resolution_x(MARGIN_WIDTH)
+        yield from redraw("the narrower width typed")
+        yield from self.screenshot("105-margin-typed", "no frame note", frame_state, typed_at=typed)
+        typed = yield from self.type_resolution_x(FRAME_WIDTH)
+        yield from redraw("the width typed")
+        yield from self.screenshot("106-width-typed", "the frame note", frame_state, typed_at=typed)
+        cam = photo_camera()
+        size = tuple(cam.photo_match.image.size)
+        render = bpy.context.scene.render
+        at = yield from self.use_photo_resolution(cam.name)
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(
+            lambda: (render.resolution_x, render.resolution_y) == size, 10.0, "Use Photo Resolution"
+        )
+        yield from self.photo_editor_ready()
+        yield from self.screenshot("107-photo-resolution", "the photo's resolution", frame_state, button=at)
+        yield from command(f"key {at[0]} {at[1]} ctrl+z")
+        yield from wait_until(lambda: render.resolution_x == int(FRAME_WIDTH), 10.0, "Ctrl+Z")
+        yield from self.screenshot("108-resolution-undone", "Ctrl+Z", frame_state, keys_at=at)
+
+    def render_camera(self):
+        """The user's own render camera: Shift+A over the 3D View, "camera" typed in the Add menu's
+        search, Return; Ctrl+Numpad 0 makes it the scene camera; its width typed as Resolution X.
+        Numpad 3 and Home show the photo match from the side, a click on it selects it; Solve: the
+        resolution stays, the panel's note and the report say to activate it; a click on Use Photo
+        Resolution activates it; Numpad 0: the photo lines up through it.
+        -> 109-render-camera, 110-match-selected, 111-match-solved, 112-stays-report, 113-activated"""
+        yield from self.panel_shown()
+        yield from self.scene_states_sample()
+        match = photo_camera().name
+        x, y = self.view3d_spot(0.5, 0.5)
+        before = set(bpy.context.scene.objects.keys())
+        yield from command(f"move {x} {y}")
+        yield 0.3
+        yield from command(f"key {x} {y} shift+a")
+        yield 0.8
+        yield from command("type camera")
+        yield 0.8
+        yield from command(f"key {x} {y} Return")
+        new = yield from wait_until(
+            lambda: sorted(set(bpy.context.scene.objects.keys()) - before), 10.0, "Add > Camera"
+        )
+        check(new == [RENDER_CAMERA], f"the Add menu's search for 'camera' added {new}")
+        yield from command(f"key {x} {y} ctrl+KP_0")
+        yield from wait_until(
+            lambda: getattr(bpy.context.scene.camera, "name", None) == RENDER_CAMERA, 5.0, "Ctrl+Numpad 0"
+        )
+        typed = yield from self.type_resolution_x(RENDER_WIDTH)
+        yield from self.screenshot(
+            "109-render-camera", "the render camera", frame_state, new_objects=new, typed_at=typed
+        )
+        # From the side (Numpad 3, looking along -X), everything framed (Home): nothing in front of
+        # the photo match, which stands off the house's +X side.
+        view = find_area("VIEW_3D")
+        yield from command(f"key {x} {y} KP_3")
+        yield from wait_until(
+            lambda: view.spaces.active.region_3d.view_perspective != "CAMERA", 5.0, "Numpad 3"
+        )
+        yield from command(f"key {x} {y} Home")
+        yield 1.0  # the view glides there
+        yield from redraw("the view framed")
+        at = [round(c) for c in world_to_screen(bpy.context.scene.objects[match].matrix_world.translation)]
+        left, top, right, _ = view3d_state()["box"]
+        right = min(right, view3d_state()["sidebar_box"][0])
+        check(left + 20 < at[0] < right - 20 and top + 20 < at[1], f"the photo match at {at} is off the view")
+        for _ in range(3):  # a click again on the same spot cycles through what is under the mouse
+            yield from self.click_still(at)
+            with contextlib.suppress(FlowError):
+                yield from wait_until(lambda: active_name() == match, 2.0, "the click to select it")
+            if active_name() == match:
+                break
+        check(active_name() == match, f"clicks on the photo match selected {active_name()!r}")
+        yield from self.screenshot(
+            "110-match-selected", "the photo match selected", frame_state, select_click=at
+        )
+        solve = yield from self.button("bpy.ops.resect.solve()")
+        pm = bpy.context.scene.objects[match].photo_match
+        stored = pm.result_json
+        yield from command(f"click {solve[0]} {solve[1]}")
+        yield from wait_until(lambda: pm.result_json != stored, 20.0, "Solve of the photo match")
+        yield 1.0  # the reports in the status bar
+        yield from self.screenshot(
+            "111-match-solved", "solved, not the scene camera", frame_state, solve_click=solve
+        )
+        reports, info_at, here = yield from self.copy_reports("The render resolution stays")
+        yield from self.screenshot(
+            "112-stays-report",
+            "the reports in the Info editor",
+            scene_state,
+            reports=reports[-8:],
+            workspace=window().workspace.name,
+            info_at=info_at,
+        )
+        yield from self.back_from_reports(here)
+        at = yield from self.use_photo_resolution(match)
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(
+            lambda: getattr(bpy.context.scene.camera, "name", None) == match, 10.0, "Use Photo Resolution"
+        )
+        yield from self.photo_editor_ready()
+        x, y = self.view3d_spot(0.5, 0.5)
+        yield from command(f"key {x} {y} KP_0")
+        yield from wait_until(
+            lambda: view.spaces.active.region_3d.view_perspective == "CAMERA", 5.0, "Numpad 0"
+        )
+        yield from command(f"key {x} {y} Home")  # in the camera view: the camera's frame fitted
+        yield 1.0
+        yield from self.screenshot("113-activated", "activated, through it", frame_state, button=at)
+
+    def hidden_moved(self):
+        """A click on a control point's Empty in the camera view selects it; G, Z, the distance typed,
+        Return move it up; H hides it; Solve: the solve used where it is now.
+        -> 114-point-moved, 115-hidden-solved"""
+        yield from self.panel_shown()
+        yield from self.scene_states_sample()
+        view = find_area("VIEW_3D")
+        if view.spaces.active.region_3d.view_perspective != "CAMERA":
+            x, y = self.view3d_spot()
+            yield from command(f"key {x} {y} KP_0")
+            yield from wait_until(
+                lambda: view.spaces.active.region_3d.view_perspective == "CAMERA", 5.0, "Numpad 0"
+            )
+        yield from redraw("through the camera")
+        point = bpy.context.scene.objects[MOVED_POINT]
+        old = list(point.matrix_world.translation)
+        at = [round(c) for c in world_to_screen(point.matrix_world.translation)]
+        for _ in range(4):  # a click again on the same spot cycles through what is under the mouse
+            yield from self.click_still(at)
+            with contextlib.suppress(FlowError):
+                yield from wait_until(lambda: active_name() == MOVED_POINT, 2.0, "the click to select it")
+            if active_name() == MOVED_POINT:
+                break
+        check(active_name() == MOVED_POINT, f"clicks on {MOVED_POINT!r} selected {active_name()!r}")
+        selected = sorted(o.name for o in bpy.context.selected_objects)
+        check(selected == [MOVED_POINT], f"selected: {selected}")
+        x, y = at[0], at[1] - 60  # G moves what is selected wherever the mouse is: off the panel's side
+        yield from command(f"move {x} {y}")
+        yield 0.3
+        yield from command(f"key {x} {y} g")
+        yield 0.5
+        yield from command(f"key {x} {y} z")
+        yield 0.3
+        yield from command(f"type {MOVE_UP}")
+        yield 0.3
+        yield from command(f"key {x} {y} Return")
+        yield from wait_until(
+            lambda: abs(point.matrix_world.translation.z - old[2] - float(MOVE_UP)) < 1e-4, 5.0, "G, Z, typed"
+        )
+        yield from self.screenshot(
+            "114-point-moved", "the point moved", frame_state, select_click=at, old=old, moved=MOVED_POINT
+        )
+        yield from command(f"key {x} {y} h")
+        yield from wait_until(lambda: point.hide_get(), 5.0, "H to hide it")
+        cam = photo_camera()
+        before = matrix(cam)
+        stored = cam.photo_match.result_json
+        solve = yield from self.button("bpy.ops.resect.solve()")
+        yield from command(f"click {solve[0]} {solve[1]}")
+        yield from wait_until(lambda: photo_camera().photo_match.result_json != stored, 20.0, "Solve")
+        yield from self.screenshot(
+            "115-hidden-solved",
+            "solved with the point hidden",
+            frame_state,
+            old=old,
+            moved=MOVED_POINT,
+            before=before,
+            hidden=point.hide_get(),
+            location=list(point.location),
+            old_seen=seen_errors(photo_camera(), {MOVED_POINT: old})[MOVED_POINT],
+            solve_click=solve,
+        )
 
     def file_menu(self, keys):
         """A click on File in the top bar (found in a screenshot of the strip above the screen's

@@ -78,6 +78,7 @@ convert "$OUT/input/house_photo.png" -depth 8 "rgb:$OUT/input/house_photo.rgb"
 python3 tests/gui/make_user_files.py "$OUT/input"
 cp sample_blend/block.blend "$OUT/input/block.blend"  # the block phase opens it (Ctrl+O)
 cp "$SAMPLE" "$OUT/input/sample.blend"  # the project_photo phase opens it (Ctrl+O)
+cp "$SAMPLE" "$OUT/input/scene_states.blend"  # the frame_note, render_camera and hidden_moved phases open it
 # The imports phase's files: the real fSpy project (tests/data/fspy: fSpy's own defaults.fspy) and a
 # COLMAP text model of the block sample's true cameras (tests/gui/make_colmap.py, the core's writer)
 # with the block's photos in COLMAP's layout (colmap/images beside colmap/sparse/0).

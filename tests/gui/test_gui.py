@@ -148,6 +148,22 @@ STEPS = [
     "101-line-drawn",
     "102-line-deleted",
     "103-line-undone",
+    # Phase "frame_note": Resolution X typed in the Output properties; Use Photo Resolution; Ctrl+Z.
+    "104-frame-solved",
+    "105-margin-typed",
+    "106-width-typed",
+    "107-photo-resolution",
+    "108-resolution-undone",
+    # Phase "render_camera": a render camera made the scene camera; the photo match selected, solved,
+    # activated from the panel.
+    "109-render-camera",
+    "110-match-selected",
+    "111-match-solved",
+    "112-stays-report",
+    "113-activated",
+    # Phase "hidden_moved": a control point moved (G, Z, the distance typed) and hidden (H); Solve.
+    "114-point-moved",
+    "115-hidden-solved",
 ]
 # The order they are taken in (bake_texture's come between project_photo's and draw_lines';
 # project_faceless' and crosswise's between block_again's and imports'; linked's last).
@@ -1512,3 +1528,129 @@ def test_delete_over_a_line_with_the_draw_lines_tool_removes_it_and_ctrl_z_puts_
     box = _around(gone["at"], 15)
     assert changed_in(run, "101-line-drawn", "102-line-deleted", box) > 50
     assert changed_in(run, "101-line-drawn", "103-line-undone", box) < 10
+
+
+# --- Phases "frame_note", "render_camera", "hidden_moved": the render frame, a photo match that is ---
+# --- not the scene camera, a control point moved and hidden --------------------------------------------
+
+MATCH = "house_photo Camera"  # the sample's photo match
+
+
+def _frame_note(width):
+    """photo_setup.frame_note for a render frame `width` x 800 px and the sample's 1200 x 800 px photo."""
+    return (
+        f"The render frame ({width} x 800 px, pixel aspect 1:1) has not the shape of the 1200 x 800 px "
+        "photo: the photo does not line up through the camera. Use Photo Resolution sets it back"
+    )
+
+
+def _frame_notes(state):
+    return [[icon, text] for icon, text in state["messages"] if "has not the shape" in text]
+
+
+def _off_by(state):
+    """How far the photo is off through the camera: for each pair, the distance from its picked pixel
+    to where its control point shows (Blender's projection in the scene's render frame, the photo
+    fitted in it, read by the driver) against the length of the residual the solve stored; the worst."""
+    return max(abs(seen - residual) for seen, residual in state["seen"].values())
+
+
+def test_resolution_x_typed_gives_the_frame_note_only_when_the_photo_no_longer_lines_up(run):
+    solved, margin, typed = (
+        run["states"][s] for s in ("104-frame-solved", "105-margin-typed", "106-width-typed")
+    )
+    assert solved["panel_for"] == solved["scene_camera"] == MATCH and solved["rms"] is not None
+    assert solved["render_size"] == solved["photo_size"] == [1200, 800] and _frame_notes(solved) == []
+    # Lined up: each point shows where the solve says, to float32 rounding (measured 7e-5 px).
+    assert _off_by(solved) < 0.05
+    # 1000 typed in the Output properties: a narrower frame, a margin above and below the photo: it
+    # still lines up (measured 8e-5 px), and no note says otherwise.
+    assert margin["properties_tab"] == "OUTPUT" and margin["render_size"] == [1000, 800]
+    assert _off_by(margin) < 0.05 and _frame_notes(margin) == [] and margin["frame_note"] == ""
+    # 1600: wider, the photo is off (measured 199.3 px), and the panel says so in full, with its button.
+    assert typed["render_size"] == [1600, 800] and _off_by(typed) > 50
+    assert _frame_notes(typed) == [["ERROR", _frame_note(1600)]] and typed["frame_note"] == _frame_note(1600)
+    assert typed["camera_matrix"] == solved["camera_matrix"]  # typing changed the frame only
+    # The note's box in the panel: the sidebar drawn anew below the summary (measured 117771 px
+    # changed, one run); for the width that keeps the photo lined up only the Solve button's highlight
+    # and the camera frame seen through the sidebar (measured 5002 px).
+    box = typed["sidebar_box"]
+    assert changed_in(run, "105-margin-typed", "106-width-typed", box) > 30000
+    assert changed_in(run, "104-frame-solved", "105-margin-typed", box) < 20000
+
+
+def test_use_photo_resolution_sets_the_photos_and_ctrl_z_brings_the_typed_width_back(run):
+    typed, fixed, undone = (
+        run["states"][s] for s in ("106-width-typed", "107-photo-resolution", "108-resolution-undone")
+    )
+    assert fixed["last_operator"] == "RESECT_OT_activate_photo_match" and fixed["scene_camera"] == MATCH
+    assert fixed["render_size"] == [1200, 800] and fixed["percentage"] == 100
+    assert fixed["pixel_aspect"] == [1.0, 1.0]
+    assert _frame_notes(fixed) == [] and _off_by(fixed) < 0.05
+    assert fixed["camera_matrix"] == typed["camera_matrix"]
+    # Ctrl+Z: the typed width and its note back.
+    assert undone["render_size"] == [1600, 800] and _frame_notes(undone) == [["ERROR", _frame_note(1600)]]
+    # The panel (in the Image Editor activating made for the photo): the note's box gone, and back
+    # after Ctrl+Z (measured 125129 px changed, one run).
+    assert fixed["panel_area"] == undone["panel_area"] == "IMAGE_EDITOR"
+    assert changed_in(run, "107-photo-resolution", "108-resolution-undone", undone["sidebar_box"]) > 30000
+
+
+def test_solving_a_photo_match_that_is_not_the_scene_camera_keeps_the_resolution_and_says_so(run):
+    camera, selected, solved, info = (
+        run["states"][s]
+        for s in ("109-render-camera", "110-match-selected", "111-match-solved", "112-stays-report")
+    )
+    # The user's render camera (Add > Camera, Ctrl+Numpad 0) at the width typed for it.
+    assert camera["new_objects"] == ["Camera"] and camera["scene_camera"] == "Camera"
+    assert camera["render_size"] == [1920, 800] and camera["panel_for"] is None
+    # A click in the 3D View selected the photo match: the panel is its, the scene camera stays.
+    assert selected["last_operator"] == "VIEW3D_OT_select" and selected["selected"] == [MATCH]
+    assert selected["panel_for"] == MATCH and selected["scene_camera"] == "Camera"
+    # Solve on it: solved anew, the render resolution the render camera's, the panel's note.
+    assert solved["last_operator"] == "RESECT_OT_solve" and solved["result_id"] != selected["result_id"]
+    assert solved["render_size"] == [1920, 800] and solved["scene_camera"] == "Camera"
+    assert _frame_notes(solved) == [["ERROR", _frame_note(1920)]]
+    # The report (the Info editor, A and Ctrl+C) says to activate it.
+    reports = info["reports"]
+    last = len(reports) - 1 - reports[::-1].index("bpy.ops.resect.solve()")
+    after = _reports_after(reports[last:], "bpy.ops.resect.solve()")
+    assert after[0] == (
+        f"The render resolution stays 1920 x 800 px for the scene camera 'Camera': activate '{MATCH}' "
+        "(its 1200 x 800 px photo) to look through it"
+    )
+    assert after[-1].startswith("Solved: RMS")
+
+
+def test_activating_it_from_the_panel_lines_its_photo_up_through_the_scene_camera(run):
+    solved, activated = run["states"]["111-match-solved"], run["states"]["113-activated"]
+    assert activated["last_operator"] == "RESECT_OT_activate_photo_match"
+    assert activated["scene_camera"] == MATCH and activated["render_size"] == [1200, 800]
+    assert activated["view3d"]["perspective"] == "CAMERA"  # Numpad 0: through the scene camera
+    # In the render camera's frame its photo was off (measured 358.8 px); now every control point shows
+    # where the solve says (measured 7e-5 px), within 2 px of its picked pixel (the picking noise:
+    # measured 1.08 px at most).
+    assert _off_by(solved) > 50 and _off_by(activated) < 0.05
+    assert max(seen for seen, _ in activated["seen"].values()) < 2.0
+    assert activated["camera_matrix"] == solved["camera_matrix"]
+    # The note's box gone from the panel (measured 127600 px changed, two runs).
+    assert _frame_notes(activated) == []
+    assert changed_in(run, "111-match-solved", "113-activated", activated["sidebar_box"]) > 30000
+
+
+def test_a_control_point_moved_by_g_and_hidden_by_h_is_solved_where_it_is_now(run):
+    moved, solved = run["states"]["114-point-moved"], run["states"]["115-hidden-solved"]
+    point = solved["moved"]
+    assert moved["last_operator"] == "TRANSFORM_OT_translate" and moved["selected"] == [point]
+    old = moved["old"]
+    assert solved["location"] == pytest.approx([old[0], old[1], old[2] + 0.5], abs=1e-6)  # G, Z, 0.5
+    assert solved["hidden"] is True and solved["last_operator"] == "RESECT_OT_solve"
+    # The solve used the point where it is now: its residual is the distance from its picked pixel to
+    # where its new place shows through the solved camera (measured 25.26 px, to 1e-4 px), not to where
+    # its old place shows (measured 3.8 px); so for every other pair.
+    seen, residual = solved["seen"][point]
+    assert residual > 10 and abs(seen - residual) < 0.05 and _off_by(solved) < 0.05
+    assert abs(solved["old_seen"][0] - residual) > 5
+    assert _max_diff(solved["camera_matrix"], solved["before"]) > 1e-3  # the camera moved with it
+    # The panel says which pair no longer fits.
+    assert any(text.startswith(f"the pair {point} looks wrong (") for _, text in solved["messages"])
