@@ -15,7 +15,7 @@ from bpy_extras import view3d_utils
 from gpu_extras.batch import batch_for_shader
 
 from ..core.geometry import image_projection
-from . import control_list, georef, line_overlay, photo_problem, picking, state
+from . import control_list, georef, line_overlay, photo_problem, photo_setup, picking, state
 
 PICKED = (1.0, 0.85, 0.1, 1.0)  # yellow: where the user put the point
 REPROJECTED = (0.2, 0.9, 1.0, 1.0)  # cyan: where the solved camera sees the control point
@@ -204,10 +204,14 @@ def camera_frame_mapper(scene, cam_obj, region, rv3d):
         return None
     # view_frame's corners: top-right, bottom-right, bottom-left, top-left.
     tr, br, _, tl = pts
-    right, down = (tr - tl) / size[0], (br - tr) / size[1]
+    # The photo where its background image draws it in the frame (Fit: with a margin when the frame
+    # has another shape), so that the marks sit on it.
+    across, drop = photo_setup.photo_part(scene.render, cam_obj, size)
+    origin = tl + (tr - tl) * ((1.0 - across) / 2) + (br - tr) * ((1.0 - drop) / 2)
+    right, down = (tr - tl) * (across / size[0]), (br - tr) * (drop / size[1])
 
     def to_region(u, v):
-        p = tl + right * u + down * v
+        p = origin + right * u + down * v
         return p.x, p.y
 
     return to_region

@@ -312,18 +312,21 @@ def fit_background(cam):
     ).format(camera=cam.name, settings=", ".join(n.replace("use_", "").replace("_", " ") for n in changed))
 
 
-def frame_lines_up(render, cam, size):
-    """Whether the photo of `size`, drawn as `cam`'s background in the render frame (resolution
-    times pixel aspect), lines up through it. A frame of the photo's shape always does. Another one
-    does only if the photo spans it along the dimension the sensor is fitted to (camera_model.py),
-    the one the solve fitted on the photo's own frame: e.g. a narrower frame for a landscape photo
-    with sensor fit Auto and the background set to Fit only adds a margin above and below."""
-    width, height = render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
-    if abs(width * size[1] - height * size[0]) <= 1e-6 * width * size[1]:
-        return True
-    fit = camera_model.fit_dimension(cam.data.sensor_fit, width, height)
-    if fit != camera_model.fit_dimension(cam.data.sensor_fit, *size):
-        return False
+def _frame_size(render):
+    """The render frame's width and height in square units: resolution times pixel aspect."""
+    return render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
+
+
+def _same_shape(width, height, size):
+    return abs(width * size[1] - height * size[0]) <= 1e-6 * width * size[1]
+
+
+def photo_part(render, cam, size):
+    """(across, down): the width and height of the photo of `size` as `cam`'s background image draws
+    it in the render frame, as fractions of the frame's, centred (over 1: cut off). By the
+    background's frame method: Fit draws it inside the frame, Crop fills the frame, Stretch gives it
+    the frame's shape."""
+    width, height = _frame_size(render)
     pm = cam.photo_match
     method = next(
         (
@@ -336,12 +339,31 @@ def frame_lines_up(render, cam, size):
         ),
         "FIT",
     )
-    if method == "STRETCH":  # the photo stretched to the frame's shape
+    if method == "STRETCH" or _same_shape(width, height, size):
+        return 1.0, 1.0
+    frame, photo = width / height, size[0] / size[1]
+    wider = frame > photo
+    if wider == (method == "FIT"):  # it spans the frame's height
+        return photo / frame, 1.0
+    return 1.0, frame / photo
+
+
+def frame_lines_up(render, cam, size):
+    """Whether the photo of `size`, drawn as `cam`'s background in the render frame (photo_part),
+    lines up through it. A frame of the photo's shape always does. Another one does only if the
+    photo spans it along the dimension the sensor is fitted to (camera_model.py), the one the solve
+    fitted on the photo's own frame: e.g. a narrower frame for a landscape photo with sensor fit
+    Auto and the background set to Fit only adds a margin above and below."""
+    width, height = _frame_size(render)
+    if _same_shape(width, height, size):
+        return True
+    fit = camera_model.fit_dimension(cam.data.sensor_fit, width, height)
+    if fit != camera_model.fit_dimension(cam.data.sensor_fit, *size):
         return False
-    narrower = width * size[1] < height * size[0]  # than the photo
-    # Fit spans the width of a narrower frame, Crop (the photo fills the frame) that of a wider one.
-    spans = "HORIZONTAL" if narrower == (method == "FIT") else "VERTICAL"
-    return fit == spans
+    across, down = photo_part(render, cam, size)
+    if (across, down) == (1.0, 1.0):  # stretched to the frame's other shape
+        return False
+    return (across if fit == "HORIZONTAL" else down) == 1.0
 
 
 def frame_note(scene, cam):
