@@ -1134,6 +1134,22 @@ def seen_errors(cam, worlds=None):
     return out
 
 
+def marks_off(cam):
+    """Screen px between the overlay's mark of each pick in the 3D View's camera view (where
+    overlay.camera_frame_mapper draws it) and where Blender shows the pair's control point there;
+    the worst, or None when the view does not look through `cam`."""
+    view, region = view3d_region()
+    rv3d = view.spaces.active.region_3d
+    if rv3d.view_perspective != "CAMERA" or bpy.context.scene.camera != cam:
+        return None
+    mapper = _addon("overlay").camera_frame_mapper(bpy.context.scene, cam, region, rv3d)
+    worst = 0.0
+    for p in cam.photo_match.points:
+        shown = world_to_screen(p.control_point.matrix_world.translation)
+        worst = max(worst, math.dist(shown, to_screen(window(), region, *mapper(*p.image))))
+    return worst
+
+
 def frame_state():
     """The render frame, the scene camera, the photo match the panel is for and what it says."""
     scene = bpy.context.scene
@@ -1168,6 +1184,7 @@ def frame_state():
             rms=result["rms"] if result else None,
             result_id=pm.result_json[-200:] if pm.has_result else None,
             seen=seen_errors(cam),
+            marks_off=marks_off(cam),
         )
     return out
 

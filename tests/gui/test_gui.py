@@ -1544,6 +1544,12 @@ def _frame_note(width):
     )
 
 
+def _yellow(image, box):
+    """Where a screenshot shows the overlay's yellow (overlay.PICKED: the picks and their names)."""
+    b, g, r = (_crop(image, box)[..., k].astype(int) for k in range(3))
+    return (r > 215) & (abs(g - 217) < 30) & (b < 80)
+
+
 def _frame_notes(state):
     return [[icon, text] for icon, text in state["messages"] if "has not the shape" in text]
 
@@ -1567,9 +1573,19 @@ def test_resolution_x_typed_gives_the_frame_note_only_when_the_photo_no_longer_l
     # still lines up (measured 8e-5 px), and no note says otherwise.
     assert margin["properties_tab"] == "OUTPUT" and margin["render_size"] == [1000, 800]
     assert _off_by(margin) < 0.05 and _frame_notes(margin) == [] and margin["frame_note"] == ""
+    # The overlay's marks of the picks sit where the 3D View shows the control points through the
+    # camera, in that frame too: drawn on the photo where its background shows it (measured 0.59
+    # screen px at most in both; 35.5 px when they were stretched over the taller frame).
+    assert solved["marks_off"] < 2.0 and margin["marks_off"] < 2.0
+    # So on the screen: the yellow of the marks and their names is where it was before the width was
+    # typed (measured 99.9 % of its pixels; 14.7 % when they were stretched).
+    box = view3d_box(margin)
+    a, b = (_yellow(run["shots"][s], box) for s in ("104-frame-solved", "105-margin-typed"))
+    assert (a & b).sum() > 0.8 * a.sum() > 500
     # 1600: wider, the photo is off (measured 199.3 px), and the panel says so in full, with its button.
     assert typed["render_size"] == [1600, 800] and _off_by(typed) > 50
     assert _frame_notes(typed) == [["ERROR", _frame_note(1600)]] and typed["frame_note"] == _frame_note(1600)
+    assert typed["marks_off"] > 20  # the marks on the photo, off the scene with it (measured 82.6 px)
     assert typed["camera_matrix"] == solved["camera_matrix"]  # typing changed the frame only
     # The note's box in the panel: the sidebar drawn anew below the summary (measured 117771 px
     # changed, one run); for the width that keeps the photo lined up only the Solve button's highlight
