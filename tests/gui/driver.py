@@ -2420,7 +2420,9 @@ class Flow:
         yield from wait_until(projected, 60.0, "Project Photo")
         started = time.monotonic()
         yield from self.shading("RENDERED", (0, -150))
-        yield 6.0  # Cycles refines the view for a few seconds (the walls' emission needs few samples)
+        # Cycles refines the view for a few seconds (the walls' emission needs few samples): 6 s gave
+        # only 4 samples at a load of 5.6 on 2 cores (colour error 18.6 against the limit 10), so 12.
+        yield 12.0
         yield from self.screenshot(
             "38-photo-projected",
             "the photo projected",
@@ -2432,7 +2434,7 @@ class Flow:
         x, y = self.view3d_spot()
         yield from command(f"key {x} {y} ctrl+z")
         yield from wait_until(lambda: not projected(), 10.0, "Ctrl+Z to undo Project Photo")
-        yield 6.0  # the walls' own material rendered as long: what the photo's colours are compared with
+        yield 12.0  # the walls' own material rendered as long: what the photo's colours are compared with
         yield from self.screenshot(
             "39-projection-undone", "Project Photo undone", projection_state, undo_at=[x, y]
         )
