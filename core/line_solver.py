@@ -23,7 +23,7 @@ from .closed_forms import line_start
 from .errors import ResectionError
 from .geometry import rotation
 from .problem import Problem
-from .robustness import line_checks, line_diagnostics
+from .robustness import line_ambiguity, line_checks, line_diagnostics
 
 # Flag at most this share of the tested groups (the rest cannot be told apart from a wrong camera).
 MAX_FLAGGED_SHARE = 0.3
@@ -285,34 +285,54 @@ def solve(problem, segments, spec, signed=False):
         obs_weights = np.r_[obs_weights, 1.0 / spec.origin[1] ** 2]
         obs_names = obs_names + ["origin"]
     enabled = [s for s in segments if s.enabled]
-    spread = [obs_world, st.station[None]] + [s.through for s in enabled if s.through is not None]
-    cloud = np.concatenate(spread)
-    centroid = cloud.mean(axis=0)
-    scale = float(np.sqrt(np.mean(np.sum((cloud - centroid) ** 2, axis=1))))
-    c0, pp0 = float(st.focal), np.asarray(st.principal_point, dtype=float)
     free = list(selfcal.POSE) + ([selfcal.FOCAL] if interior.focal_free else [])
     free += [selfcal.PPX, selfcal.PPY] if interior.pp_free else []
     items = priors.photo_priors(spec, interior.focal_free, interior.pp_free)
-    eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
-    setup = _Setup(
-        obs_world,
-        obs_photo,
-        obs_weights,
-        obs_names,
-        enabled,
-        centroid,
-        scale,
-        c0,
-        pp0,
-        free,
-        items,
-        eps_pos,
-        eps_rot,
-    )
-    state0 = selfcal.State((st.station - centroid) / scale, st.cam_to_world, 1.0, np.zeros(2))
+
+    def setup_for(station):
+        spread = [obs_world, station[None]] + [s.through for s in enabled if s.through is not None]
+        cloud = np.concatenate(spread)
+        centroid = cloud.mean(axis=0)
+        scale = float(np.sqrt(np.mean(np.sum((cloud - centroid) ** 2, axis=1))))
+        c0, pp0 = float(st.focal), np.asarray(st.principal_point, dtype=float)
+        eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
+        return _Setup(
+            obs_world,
+            obs_photo,
+            obs_weights,
+            obs_names,
+            enabled,
+            centroid,
+            scale,
+            c0,
+            pp0,
+            free,
+            items,
+            eps_pos,
+            eps_rot,
+        )
+
     point_on = np.ones(len(obs_world), dtype=bool)
     line_on = np.ones(len(enabled), dtype=bool)
-    model, result = _adjust(setup, state0, point_on, line_on)
+    # Every camera the lines allow (line_start: up to four half turns apart), each adjusted with all the
+    # data; the data, or line_ambiguity's rules when they cannot, choose one.
+    tried = []
+    starts = st.alternatives or [(st.cam_to_world, st.station)]
+    for r0, station0 in starts:
+        setup = setup_for(station0)
+        state0 = selfcal.State((station0 - setup.centroid) / setup.scale, r0, 1.0, np.zeros(2))
+        tried.append((setup, *_adjust(setup, state0, point_on, line_on)))
+    if len(tried) > 1:
+        worlds = [(t[2].state.cam_to_world, t[0].centroid + t[0].scale * t[2].state.station) for t in tried]
+        plane = spec.height[2] if spec.height is not None else 0.0
+        pick, told = line_ambiguity.choose(
+            [w[0] for w in worlds], [w[1] for w in worlds], [t[2].cost for t in tried], signed, plane
+        )
+        warnings += told
+    else:
+        pick, told = 0, []
+    setup, model, result = tried[pick]
+    st.cam_to_world, st.station = starts[pick]
     if not math.isfinite(result.cost):
         raise ResectionError(
             "no camera fits these lines and points with the points in front of it: check the pairs"
@@ -345,7 +365,8 @@ def solve(problem, segments, spec, signed=False):
         raise ResectionError(
             line_diagnostics.undetermined_message(missing, spec, st.directions, len(idx) > 0)
         )
-    warnings += line_diagnostics.roll_warning(spec, state, segments)
+    if not told:  # the ambiguity's warning already says that Z does not run up the photo
+        warnings += line_diagnostics.roll_warning(spec, state, segments)
     warnings += line_diagnostics.reference_warning(spec, setup, state)
     return line_report.report(
         problem,

@@ -65,6 +65,9 @@ class Start:
     constraints: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     directions: list = field(default_factory=list)
+    # Every rotation the lines allow that places the camera, with its station, this one first:
+    # line_solver lets the least squares of all the data choose (line_ambiguity.py).
+    alternatives: list = field(default_factory=list)
 
 
 def directions(segments):
@@ -264,23 +267,24 @@ def _cost(cam_to_world, focal, pp, station, world, photo):
     return float(np.sum((photo - pred) ** 2))
 
 
-def position(cands, focal, pp, priors, world, photo):
-    """(cam_to_world, station, how) of the first candidate rotation that places the camera, or raise."""
+def placements(cands, focal, pp, priors, world, photo):
+    """[(cam_to_world, station, how, cost)] of every candidate rotation that places the camera, in the
+    candidates' order, or raise when none does. With control points (and the origin): those that put
+    them in front, with the cost of their reprojection; else fSpy's constructions from the origin (cost
+    0)."""
     if priors.origin is not None:
         world = np.r_[world, np.zeros((1, 3))]
         photo = np.r_[photo, priors.origin[0][None]]
     if len(world) >= 2:
-        best = None
+        placed = []
         for r in cands:
             c = station_from_points(r, focal, pp, world, photo)
             if c is None or not _in_front(r, c, world):
                 continue
-            cost = _cost(r, focal, pp, c, world, photo)
-            if best is None or cost < best[0]:
-                best = (cost, r, c)
-        if best is not None:
+            placed.append((_cost(r, focal, pp, c, world, photo), r, c))
+        if placed:
             what = "the control points" + (" and the origin" if priors.origin is not None else "")
-            return best[1], best[2], f"position: from {what}"
+            return [(r, c, f"position: from {what}", cost) for cost, r, c in placed]
     if priors.origin is None:
         raise ResectionError(
             "the camera's position is undetermined: mark the world origin in the photo and give a reference "
@@ -288,7 +292,7 @@ def position(cands, focal, pp, priors, world, photo):
         )
     o = v_down(priors.origin[0])
     p = v_down(pp)
-    errors = []
+    errors, placed = [], []
     for r in cands:
         try:
             if priors.reference is not None:
@@ -308,12 +312,20 @@ def position(cands, focal, pp, priors, world, photo):
                     "the scale is undetermined: add a reference distance, the camera height or a control "
                     "point"
                 )
-            return r, fspy_camera.station_from_origin(r, focal, p, o, depth), how
+            placed.append((r, fspy_camera.station_from_origin(r, focal, p, o, depth), how, 0.0))
         except ResectionError as error:
             errors.append(error)
-            if "undetermined" in str(error):
+            if "undetermined" in str(error) and not placed:
                 raise
-    raise errors[0]
+    if not placed:
+        raise errors[0]
+    return placed
+
+
+def position(cands, focal, pp, priors, world, photo):
+    """(cam_to_world, station, how) of the candidate rotation that places the camera (with control
+    points the one of least cost, else the first), or raise."""
+    return min(placements(cands, focal, pp, priors, world, photo), key=lambda p: p[3])[:3]
 
 
 def start(segments, priors, known_focal, known_pp, world, photo, signed=False):
@@ -345,7 +357,9 @@ def start(segments, priors, known_focal, known_pp, world, photo, signed=False):
     cands, how_r = rotations(groups, f, pp, priors.roll, signed)
     if not cands:
         return out
-    r, c, how_c = position(cands, f, pp, priors, world, photo)
+    placed = placements(cands, f, pp, priors, world, photo)
+    r, c, how_c, _ = min(placed, key=lambda p: p[3])
     out.cam_to_world, out.station = r, c
+    out.alternatives = [p[:2] for p in placed]
     out.constraints += [how_r, how_c]
     return out
