@@ -314,24 +314,35 @@ def solve(problem, segments, spec, signed=False):
 
     point_on = np.ones(len(obs_world), dtype=bool)
     line_on = np.ones(len(enabled), dtype=bool)
-    # Every camera the lines allow (line_start: up to four half turns apart), each adjusted with all the
-    # data; the data, or line_ambiguity's rules when they cannot, choose one.
-    tried = []
+    # Every camera the lines allow (line_start: up to four half turns about world axes through the
+    # origin). Lines, the origin and a reference distance fit each equally (line_ambiguity.py), so
+    # they are adjusted, and compared, only when other data may tell them apart.
     starts = st.alternatives or [(st.cam_to_world, st.station)]
-    for r0, station0 in starts:
+    symmetric = not len(idx) and spec.roll is None and spec.height is None
+    symmetric = symmetric and not any(s.through is not None for s in enabled)
+
+    def adjusted(k):
+        r0, station0 = starts[k]
         setup = setup_for(station0)
         state0 = selfcal.State((station0 - setup.centroid) / setup.scale, r0, 1.0, np.zeros(2))
-        tried.append((setup, *_adjust(setup, state0, point_on, line_on)))
-    if len(tried) > 1:
-        worlds = [(t[2].state.cam_to_world, t[0].centroid + t[0].scale * t[2].state.station) for t in tried]
-        plane = spec.height[2] if spec.height is not None else 0.0
-        pick, told = line_ambiguity.choose(
-            [w[0] for w in worlds], [w[1] for w in worlds], [t[2].cost for t in tried], signed, plane
-        )
-        warnings += told
+        return (setup, *_adjust(setup, state0, point_on, line_on))
+
+    pick, told = 0, []
+    if len(starts) == 1:
+        chosen = adjusted(0)
+    elif symmetric:
+        rotations, stations = zip(*starts)
+        pick, told = line_ambiguity.choose(rotations, stations, [0.0] * len(starts), signed)
+        chosen = adjusted(pick)
     else:
-        pick, told = 0, []
-    setup, model, result = tried[pick]
+        tried = [adjusted(k) for k in range(len(starts))]
+        rotations = [t[2].state.cam_to_world for t in tried]
+        stations = [t[0].centroid + t[0].scale * t[2].state.station for t in tried]
+        plane = spec.height[2] if spec.height is not None else 0.0
+        pick, told = line_ambiguity.choose(rotations, stations, [t[2].cost for t in tried], signed, plane)
+        chosen = tried[pick]
+    warnings += told
+    setup, model, result = chosen
     st.cam_to_world, st.station = starts[pick]
     if not math.isfinite(result.cost):
         raise ResectionError(
