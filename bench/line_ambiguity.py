@@ -9,7 +9,7 @@ two control points instead, with segments on 3D lines. Every number compared is 
 was built with. A result is
 
 - ``ok``: the camera found is the true one (rotation within 0.05 deg, station within 0.5 % of its
-  distance);
+  distance; with noise 2 deg and 10 %: not another camera), with or without a warning;
 - ``refused``: one ResectionError;
 - ``wrong+told``: not the truth, but a warning names the ambiguity (the word "upside down" or "cannot
   tell");
@@ -178,7 +178,7 @@ KINDS = ("plain", "signed", "pp_free", "roll", "height", "points", "through")
 AXES = ("xyz", "xy", "xz", "yz", "zx", "yx")
 
 
-def classify(solve_json, error_type, cam, data):
+def classify(solve_json, error_type, cam, data, noise=0.0):
     try:
         out = solve_json(data)
     except error_type as error:
@@ -186,7 +186,8 @@ def classify(solve_json, error_type, cam, data):
     c, s = cam[0], cam[1]
     rot = rotation_deg(out["rotation"], c)
     pos = np.linalg.norm(np.array(out["position"]) - s) / np.linalg.norm(s - [5, 4, 3])
-    if rot < 0.05 and pos < 5e-3:
+    # Exact data: the camera to 0.05 deg and 0.5 %; with noise, not another camera (2 deg, 10 %).
+    if (rot < 0.05 and pos < 5e-3) or (noise and rot < 2.0 and pos < 0.1):
         return "ok", ""
     text = " ".join(out["warnings"])
     if any(t in text for t in TOLD):
@@ -215,7 +216,7 @@ def sweep(solve_json, error_type, trials, noise, seed=7, verbose=False):
             data = build(cam, kind, axes, rng, noise)
             if data is None:
                 continue
-            result, why = classify(solve_json, error_type, cam, data)
+            result, why = classify(solve_json, error_type, cam, data, noise)
             key = (kind, result)
             counts[key] = counts.get(key, 0) + 1
             if result != "ok":

@@ -327,19 +327,25 @@ def solve(problem, segments, spec, signed=False):
         state0 = selfcal.State((station0 - setup.centroid) / setup.scale, r0, 1.0, np.zeros(2))
         return (setup, *_adjust(setup, state0, point_on, line_on))
 
+    # The first direction with a vanishing point sets the sign (line_start.rotations), unless its
+    # segments are parallel in the photo.
+    first = next((g for g in st.directions if g.vp is not None), None)
+    first = first.label if first is not None and first.vp.at_infinity else None
     pick, told = 0, []
     if len(starts) == 1:
         chosen = adjusted(0)
     elif symmetric:
         rotations, stations = zip(*starts)
-        pick, told = line_ambiguity.choose(rotations, stations, [0.0] * len(starts), signed)
+        pick, told = line_ambiguity.choose(rotations, stations, [0.0] * len(starts), signed, first=first)
         chosen = adjusted(pick)
     else:
         tried = [adjusted(k) for k in range(len(starts))]
         rotations = [t[2].state.cam_to_world for t in tried]
         stations = [t[0].centroid + t[0].scale * t[2].state.station for t in tried]
         plane = spec.height[2] if spec.height is not None else 0.0
-        pick, told = line_ambiguity.choose(rotations, stations, [t[2].cost for t in tried], signed, plane)
+        pick, told = line_ambiguity.choose(
+            rotations, stations, [t[2].cost for t in tried], signed, plane, first
+        )
         chosen = tried[pick]
     warnings += told
     setup, model, result = chosen
@@ -376,7 +382,7 @@ def solve(problem, segments, spec, signed=False):
         raise ResectionError(
             line_diagnostics.undetermined_message(missing, spec, st.directions, len(idx) > 0)
         )
-    if not told:  # the ambiguity's warning already says that Z does not run up the photo
+    if not any(line_ambiguity.UPSIDE_DOWN in w for w in told):  # it says Z does not run up the photo
         warnings += line_diagnostics.roll_warning(spec, state, segments)
     warnings += line_diagnostics.reference_warning(spec, setup, state)
     return line_report.report(

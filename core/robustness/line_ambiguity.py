@@ -12,7 +12,8 @@ is -2 log L + const, so a lead above the chi-square quantile of one degree of fr
 the other camera).
 
 When the data cannot tell (the candidates' costs tie), the rules of line_start decide: the first
-direction's sign as given (fSpy's convention, README) settles the half turn about Z; up or down is
+direction's sign as given (fSpy's convention, README) settles the half turn about Z (a warning
+when its segments are parallel in the photo, which then cannot say which way it runs); up or down is
 settled by two cues, world +Z rising in the photo and the camera above the plane of the origin. When
 they agree, that camera; when they disagree, one warning names the ambiguity and says how to settle
 it, and the camera taken is the one with Z rising if Z clearly rises (a level photo), else the one
@@ -26,6 +27,8 @@ import numpy as np
 # The chi-square quantile of one degree of freedom at 0.1 % (as line_checks.ALPHA): a cost lead below
 # it does not reject the other camera.
 TIE = 10.83
+# The words of the warnings on up or down (the roll warning is then not repeated).
+UPSIDE_DOWN = "turned upside down"
 # Final rotations closer than this (degrees) are one camera reached from two starts.
 SAME_DEG = 1.0
 # World +Z clearly rises in the photo when the camera's y axis has at least this Z component (60 deg).
@@ -53,10 +56,26 @@ def tied(rotations, costs):
     return out
 
 
-def choose(rotations, stations, costs, signed, plane=0.0):
+def choose(rotations, stations, costs, signed, plane=0.0, first=None):
     """(index, warnings): the camera to take among the adjusted candidates (cam_to_world, station in
     world, cost, in line_start's order of preference), with one warning when the data cannot tell
-    it from its upside-down twin. ``signed``: the directions' signs are meant, so they decide."""
+    it from its upside-down twin. ``signed``: the directions' signs are meant, so they decide.
+    ``first``: the label of the first direction when its segments are parallel in the photo (their
+    vanishing point at infinity within the noise), so that its sign cannot say which way it runs."""
+    index, warnings = _up_or_down(rotations, stations, costs, signed, plane)
+    if signed or first is None:
+        return index, warnings
+    up = np.asarray(rotations[index])[2, 1] >= 0.0
+    if any(i != index and (np.asarray(rotations[i])[2, 1] >= 0.0) == up for i in tied(rotations, costs)):
+        warnings.append(
+            f"the lines along {first} are parallel in the photo, so they cannot tell which way {first} runs "
+            "into the scene: this camera and the one turned half a turn about Z, facing the other way, "
+            "fit alike; add a control point, or give every axis's sign (signed directions)"
+        )
+    return index, warnings
+
+
+def _up_or_down(rotations, stations, costs, signed, plane):
     ties = tied(rotations, costs)
     if not ties:
         return 0, []

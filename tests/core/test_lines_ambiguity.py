@@ -153,3 +153,29 @@ def test_choose_keeps_the_order_of_preference_between_tied_half_turns_about_z():
     # A lead beyond the tie decides, whatever the order.
     index, warnings = line_ambiguity.choose([level, half_z], [(-10, -10, 2), (10, 10, 2)], [30.0, 3.0], False)
     assert (index, warnings) == (1, [])
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_first_axis_parallel_in_the_photo_is_named_as_ambiguous(reverse):
+    # Looking along +Y, tilted down: the edges along x (the first direction) are parallel in the photo,
+    # so nothing says whether +x runs left or right: the camera half a turn about Z (on the far side
+    # of the house, facing back) fits alike. Before, the drawing order chose one without a word.
+    station = (5.0, -20.0, 8.0)
+    cam = Camera(station, look_at(station, TARGET), 1200.0)
+    lines = segments(cam, edges())
+    if reverse:
+        for line in lines:
+            line["endpoints"] = line["endpoints"][::-1]
+    out = solve_json(lines_input(cam, lines))
+    twin = np.diag([-1.0, -1.0, 1.0])
+    found = np.array(out["position"])
+    assert min(np.linalg.norm(found - cam.station), np.linalg.norm(found - twin @ cam.station)) < 1e-6
+    (warning,) = told(out)
+    assert "lines along x are parallel in the photo" in warning and "half a turn about Z" in warning
+    # A control point settles it.
+    world = np.array([10.0, 0.0, 6.0])
+    data = lines_input(cam, lines)
+    data["points"] = [{"name": "A", "world": world.tolist(), "image": cam.project(world)[0].tolist()}]
+    out = solve_json(data)
+    assert_is(out, cam)
+    assert not told(out), out["warnings"]
