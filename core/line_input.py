@@ -16,7 +16,7 @@ from .closed_forms import vanishing
 from .errors import ResectionError
 from .fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from .geometry import interior
-from .validation import MIN_SPREAD
+from .validation import MAX_COORDINATE, MIN_SPREAD
 
 LINE_KEYS = {"name", "endpoints", "direction", "through", "sigma", "enabled"}
 PRIOR_KEYS = {"focal_length", "principal_point", "roll", "height", "origin", "reference", "distances", "axes"}
@@ -100,6 +100,16 @@ def _sigma(spec, where, default=None):
     if 0.0 < s < MIN_SPREAD:  # its weight 1 / sigma^2 would overflow: it means fixed
         raise ResectionError(f"{where}: sigma {s:g} is too small to weigh: give 0 to hold the value fixed")
     return s
+
+
+def _world_size(value, where, what):
+    """A length, height or plane in world units that double precision can solve with, or one error."""
+    if abs(value) > MAX_COORDINATE or 0.0 < abs(value) < MIN_SPREAD:
+        raise ResectionError(
+            f"{where}: the {what} {value:g} is beyond what can be solved with (|value| from "
+            f"{MIN_SPREAD:g} to {MAX_COORDINATE:g} world units): check its units"
+        )
+    return value
 
 
 def _point_pair(value, worlds, where):
@@ -227,6 +237,8 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
             raise ResectionError(
                 f"priors.height: the camera's height above the plane must be positive, got {value:g}"
             )
+        _world_size(value, "priors.height", "height")
+        _world_size(plane, "priors.height", "plane")
         out.height = (value, _sigma(h, "priors.height"), plane)
     if "origin" in spec:
         o = as_mapping(spec["origin"], "priors.origin", {"image", "sigma"})
@@ -255,6 +267,7 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
         length = as_number(required(r, "length", "priors.reference"), "priors.reference: length")
         if not length > 0.0:
             raise ResectionError(f"priors.reference: length must be positive, got {length:g}")
+        _world_size(length, "priors.reference", "length")
         anchor = None
         if "anchor" in r:
             # fSpy's anchor: a point of the plane through the origin normal to the axis, on the line.

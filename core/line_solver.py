@@ -353,6 +353,9 @@ def solve(problem, segments, spec, signed=False):
     if not math.isfinite(result.cost):
         raise ResectionError(
             "no camera fits these lines and points with the points in front of it: check the pairs"
+            if len(idx)
+            else "no camera fits these lines and priors: check the values and units of the origin, the "
+            "reference distance and the camera height"
         )
     state = result.state
     jac, jw = _world_jacobian(setup, model, state)

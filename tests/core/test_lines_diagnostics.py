@@ -223,6 +223,10 @@ def test_a_prior_that_contradicts_the_lines_is_warned_about():
         ("focal", "no lens for this photo"),
         ("roll", "from -180 to 180"),
         ("nothing", "nothing to solve from"),
+        # Before: "no camera fits these lines and points with the points in front of it" (no points).
+        ("reference", r"priors.reference: the length 1e\+300 is beyond"),
+        ("tiny reference", "priors.reference: the length 1e-300 is beyond"),
+        ("height", r"priors.height: the plane 1e\+300 is beyond"),
     ],
 )
 def test_impossible_values_are_refused_in_words(where, words):
@@ -236,6 +240,10 @@ def test_impossible_values_are_refused_in_words(where, words):
         data["priors"]["focal_length"] = {"value": 1e-9, "sigma": 0}
     elif where == "roll":
         data["priors"]["roll"] = {"value": 1e308, "sigma": 1.0}
+    elif where.endswith("reference"):
+        data["priors"]["reference"]["length"] = 1e-300 if where.startswith("tiny") else 1e300
+    elif where == "height":
+        data["priors"]["height"] = {"value": 1.7, "sigma": 0.1, "plane": 1e300}
     else:
         data["lines"] = [dict(line, enabled=False) for line in data["lines"]]
     with pytest.raises(ResectionError, match=words):
