@@ -227,10 +227,18 @@ def test_axis_choices_where_z_does_not_rise_keep_fspys_camera_after_the_solve(ap
     solving = importlib.import_module(f"{MODULE}.addon.solving")
     solving.solve_camera(bpy.context, cam)
     _check_as_fspy(cam, fspy)
-    # Without fSpy's rule the camera with world +Z rising in the photo is chosen: half a turn away.
     cam.photo_match.signed_directions = False
-    solving.solve_camera(bpy.context, cam)
-    assert _angle_deg(_cam_to_world(cam), fspy.cam_to_world) == pytest.approx(180.0, abs=0.05)
+    result, _ = solving.solve_camera(bpy.context, cam)
+    angle = _angle_deg(_cam_to_world(cam), fspy.cam_to_world)
+    if fspy.cam_to_world[2, 1] < -0.5:
+        # Without fSpy's rule the camera with world +Z clearly rising in the photo is chosen: half a turn
+        # away.
+        assert angle == pytest.approx(180.0, abs=0.05)
+    else:
+        # A Y-up project: world Z runs across the photo, so nothing tells fSpy's camera from it turned
+        # upside down. The one above the origin is taken (fSpy's here), and a warning says so.
+        assert angle == pytest.approx(0.0, abs=0.05)
+        assert any("cannot tell" in w and "upside down" in w for w in result["warnings"]), result["warnings"]
 
 
 def test_one_vanishing_point_with_the_horizon_along_minus_y_keeps_fspys_roll(api, tmp_path):
