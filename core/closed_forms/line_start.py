@@ -18,10 +18,10 @@ No initial values. The chain (each step says in plain words what fixed what, for
    pixel and the reference distance or the camera height (fspy_camera.py).
 
 A vanishing point fixes its direction only up to sign (a segment has no arrow), so two directions
-give four rotations that explain the lines equally. Control points choose among them (the one that
-puts them in front with the least residuals); otherwise the camera has world +Z rising in the photo
-(not upside down), and of the two such, the one with fSpy's sign: the first direction, as given,
-points into the scene, towards its vanishing point.
+give four rotations that explain the lines equally. They are ordered here: world +Z rising in the
+photo (not upside down) first, and of the two such, the one with fSpy's sign (the first direction, as
+given, points into the scene, towards its vanishing point); every one that can be placed is kept
+(Start.alternatives), and line_solver lets all the data choose (robustness/line_ambiguity.py).
 
 Coordinates here are the photo frame's (x right, y up, image units) turned to vanishing.py's
 convention (v down) by (x, -y); the results go back to the photo frame.
