@@ -76,6 +76,7 @@ def choose(rotations, stations, costs, signed, plane=0.0, first=None):
 
 
 def _up_or_down(rotations, stations, costs, signed, plane):
+    """choose without the half turn about Z: the tied camera to take, and the warning on up or down."""
     ties = tied(rotations, costs)
     if not ties:
         return 0, []
