@@ -23,7 +23,7 @@ from .closed_forms import line_start
 from .errors import ResectionError
 from .geometry import rotation
 from .problem import Problem
-from .robustness import line_checks, line_diagnostics
+from .robustness import line_ambiguity, line_checks, line_diagnostics
 
 # Flag at most this share of the tested groups (the rest cannot be told apart from a wrong camera).
 MAX_FLAGGED_SHARE = 0.3
@@ -285,37 +285,77 @@ def solve(problem, segments, spec, signed=False):
         obs_weights = np.r_[obs_weights, 1.0 / spec.origin[1] ** 2]
         obs_names = obs_names + ["origin"]
     enabled = [s for s in segments if s.enabled]
-    spread = [obs_world, st.station[None]] + [s.through for s in enabled if s.through is not None]
-    cloud = np.concatenate(spread)
-    centroid = cloud.mean(axis=0)
-    scale = float(np.sqrt(np.mean(np.sum((cloud - centroid) ** 2, axis=1))))
-    c0, pp0 = float(st.focal), np.asarray(st.principal_point, dtype=float)
     free = list(selfcal.POSE) + ([selfcal.FOCAL] if interior.focal_free else [])
     free += [selfcal.PPX, selfcal.PPY] if interior.pp_free else []
     items = priors.photo_priors(spec, interior.focal_free, interior.pp_free)
-    eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
-    setup = _Setup(
-        obs_world,
-        obs_photo,
-        obs_weights,
-        obs_names,
-        enabled,
-        centroid,
-        scale,
-        c0,
-        pp0,
-        free,
-        items,
-        eps_pos,
-        eps_rot,
-    )
-    state0 = selfcal.State((st.station - centroid) / scale, st.cam_to_world, 1.0, np.zeros(2))
+
+    def setup_for(station):
+        spread = [obs_world, station[None]] + [s.through for s in enabled if s.through is not None]
+        cloud = np.concatenate(spread)
+        centroid = cloud.mean(axis=0)
+        scale = float(np.sqrt(np.mean(np.sum((cloud - centroid) ** 2, axis=1))))
+        c0, pp0 = float(st.focal), np.asarray(st.principal_point, dtype=float)
+        eps_pos, eps_rot = checking_values(problem.eps_position, problem.eps_rotation_arcsec, scale)
+        return _Setup(
+            obs_world,
+            obs_photo,
+            obs_weights,
+            obs_names,
+            enabled,
+            centroid,
+            scale,
+            c0,
+            pp0,
+            free,
+            items,
+            eps_pos,
+            eps_rot,
+        )
+
     point_on = np.ones(len(obs_world), dtype=bool)
     line_on = np.ones(len(enabled), dtype=bool)
-    model, result = _adjust(setup, state0, point_on, line_on)
+    # Every camera the lines allow (line_start: up to four half turns about world axes through the
+    # origin). Lines, the origin and a reference distance fit each equally (line_ambiguity.py), so
+    # they are adjusted, and compared, only when other data may tell them apart.
+    starts = st.alternatives or [(st.cam_to_world, st.station)]
+    symmetric = not len(idx) and spec.roll is None and spec.height is None
+    symmetric = symmetric and not any(s.through is not None for s in enabled)
+
+    def adjusted(k):
+        r0, station0 = starts[k]
+        setup = setup_for(station0)
+        state0 = selfcal.State((station0 - setup.centroid) / setup.scale, r0, 1.0, np.zeros(2))
+        return (setup, *_adjust(setup, state0, point_on, line_on))
+
+    # The first direction with a vanishing point sets the sign (line_start.rotations), unless its
+    # segments are parallel in the photo.
+    first = next((g for g in st.directions if g.vp is not None), None)
+    first = first.label if first is not None and first.vp.at_infinity else None
+    pick, told = 0, []
+    if len(starts) == 1:
+        chosen = adjusted(0)
+    elif symmetric:
+        rotations, stations = zip(*starts)
+        pick, told = line_ambiguity.choose(rotations, stations, [0.0] * len(starts), signed, first=first)
+        chosen = adjusted(pick)
+    else:
+        tried = [adjusted(k) for k in range(len(starts))]
+        rotations = [t[2].state.cam_to_world for t in tried]
+        stations = [t[0].centroid + t[0].scale * t[2].state.station for t in tried]
+        plane = spec.height[2] if spec.height is not None else 0.0
+        pick, told = line_ambiguity.choose(
+            rotations, stations, [t[2].cost for t in tried], signed, plane, first
+        )
+        chosen = tried[pick]
+    warnings += told
+    setup, model, result = chosen
+    st.cam_to_world, st.station = starts[pick]
     if not math.isfinite(result.cost):
         raise ResectionError(
             "no camera fits these lines and points with the points in front of it: check the pairs"
+            if len(idx)
+            else "no camera fits these lines and priors: check the values and units of the origin, the "
+            "reference distance and the camera height"
         )
     state = result.state
     jac, jw = _world_jacobian(setup, model, state)
@@ -345,7 +385,8 @@ def solve(problem, segments, spec, signed=False):
         raise ResectionError(
             line_diagnostics.undetermined_message(missing, spec, st.directions, len(idx) > 0)
         )
-    warnings += line_diagnostics.roll_warning(spec, state, segments)
+    if not any(line_ambiguity.UPSIDE_DOWN in w for w in told):  # it says Z does not run up the photo
+        warnings += line_diagnostics.roll_warning(spec, state, segments)
     warnings += line_diagnostics.reference_warning(spec, setup, state)
     return line_report.report(
         problem,
