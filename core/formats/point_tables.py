@@ -578,11 +578,6 @@ def length_unit(word):
     return _UNIT_NAMES.get(re.sub(r"[\s._\-]+", "", word.lower()))
 
 
-def metres_per(unit):
-    """The exact length of one `unit` (a :func:`length_unit`) in metres, a Fraction."""
-    return _METRES[unit]
-
-
 def _unit_of(text):
     """The length unit a header name gives in brackets ("Sigma (mm)": "mm"), None without a unit
     of length ("u (px)", "Error", "Lateral RMS")."""
