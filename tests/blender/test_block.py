@@ -89,6 +89,17 @@ def world(api, obj):
     return np.array(module(api, "georef").world(obj, bpy.context.scene))
 
 
+def refused_once():
+    """Solve Block as its button runs it, refused: the one error message, the scene as it was."""
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    message = str(info.value)
+    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
+    assert snapshot() == before
+    return message
+
+
 def test_solve_block_places_every_camera_and_tie_point(api, tmp_image):
     cams, truths = make_block(api, tmp_image)
     ties = add_ties(api, cams, truths)
@@ -218,17 +229,12 @@ def test_two_photos_of_a_lens_group_holding_two_focal_lengths_are_refused(api, t
     cams[1].data.lens = 33.0
     bpy.context.view_layer.update()
     bpy.ops.ed.undo_push(message="before")
-    before = snapshot()
-    with pytest.raises(RuntimeError) as info:
-        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
-    message = str(info.value)
+    message = refused_once()
     # Before: solved with the first photo's 30 mm, and the second camera's lens set to it unsaid.
     assert (
         f"lens group 'Camera A': {cams[0].name} holds the focal length at 30 mm, {cams[1].name} at 33 mm"
         in message
     ), message
-    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
-    assert snapshot() == before
 
 
 def test_photos_of_two_sizes_in_one_lens_group_are_refused_naming_the_group(api, tmp_image):
@@ -237,18 +243,13 @@ def test_photos_of_two_sizes_in_one_lens_group_are_refused_naming_the_group(api,
     cams[1].photo_match.image = bpy.data.images.load(tmp_image(400, 300, name="small.png"))
     bpy.context.view_layer.update()
     bpy.ops.ed.undo_push(message="before")
-    before = snapshot()
-    with pytest.raises(RuntimeError) as info:
-        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
-    message = str(info.value)
+    message = refused_once()
     # Before: the core's "photo ... differ from the other photos of lens Camera A ... give this photo its
     # own lens", in the JSON's words.
     assert (
         f"lens group 'Camera A': {cams[0].name} is 800x600 px and {cams[1].name} 400x300 px" in message
         and f"give {cams[1].name} another lens group" in message
     ), message
-    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
-    assert snapshot() == before
 
 
 def test_solve_block_undo_and_save_reopen(api, tmp_image, tmp_path):
@@ -296,13 +297,8 @@ def test_no_control_is_refused_with_one_message_and_the_scene_untouched(api, tmp
     cams, truths = make_block(api, tmp_image, control=())
     add_ties(api, cams, truths)
     bpy.context.view_layer.update()
-    before = snapshot()
-    with pytest.raises(RuntimeError) as info:
-        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
-    message = str(info.value)
+    message = refused_once()
     assert "Cannot solve the block" in message and "control" in message, message
-    assert sum(line.startswith("Error:") for line in message.splitlines()) == 1, message
-    assert snapshot() == before
     assert not bpy.data.objects["Tie0"].photo_control.placed
 
 
