@@ -344,6 +344,13 @@ def _track_to_a_missing_image(text):
     return "\n".join(lines) + "\n"
 
 
+def _track_without_its_last_image(text):
+    lines = text.splitlines()
+    i = next(k for k in range(len(lines) - 1, -1, -1) if len(lines[k].split()) >= 12)
+    lines[i] = " ".join(lines[i].split()[:-2])
+    return "\n".join(lines) + "\n"
+
+
 def _nan_point(text):
     lines = text.splitlines()
     fields = lines[-1].split()
@@ -386,6 +393,7 @@ HOSTILE = {
         ("fx != fy",),
     ),
     "track naming a missing image": ("points3D.txt", _track_to_a_missing_image, ("names image 99",)),
+    "a track short of an image": ("points3D.txt", _track_without_its_last_image, ("leaves the image out",)),
     "NaN in points3D.txt": ("points3D.txt", _nan_point, ("points3D.txt line", "finite")),
     "NaN in a quaternion": ("images.txt", _nan_quaternion, ("images.txt line", "finite")),
     "no points3D.txt": ("points3D.txt", None, ("points3D.txt missing",)),

@@ -239,6 +239,18 @@ def test_part_of_a_binary_model_names_what_it_lacks(tmp_path):
     assert block["photos"] == [] and colmap == {"photos": {}, "points": {}}
 
 
+def test_a_track_that_leaves_out_an_image_seeing_its_point_is_refused(tmp_path):
+    # Before: read, right.jpg's pick of point 2 kept though point 2's track knew only left.jpg (the
+    # files of two models, or a points3D.txt edited by hand).
+    points = POINTS.replace("1 1 7 1\n", "1 1\n")
+    _refused(
+        lambda: colmap_text.read(_model(tmp_path, points=points)),
+        "images.txt",
+        "image right.jpg sees the point 2",
+        "leaves the image out",
+    )
+
+
 def test_a_missing_points2d_line_names_the_image(tmp_path):
     images = IMAGES.replace("300 200 1 340 210 2 10 10 -1\n", "")
     _refused(lambda: colmap_text.read(_model(tmp_path, images=images)), "images.txt line 3", "image left.jpg")
