@@ -59,7 +59,7 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     usable = block.usable()
     orient = bootstrap.orient(block, usable)
     frame = orient.frame
-    warnings = list(block.warnings) + diagnostics.not_connected(block, orient.oriented)
+    warnings = list(block.warnings) + diagnostics.not_connected(block, orient.oriented, usable)
     warnings += diagnostics.seen_once(block, usable)
     warnings += diagnostics.intersection(block, usable, orient.oriented, orient.known, orient.angles)
     eps = checking_values(eps_position, eps_rotation_arcsec, frame.scale)

@@ -20,17 +20,32 @@ FEW_POINTS = 6  # a photo oriented from fewer points than this has little redund
 MOSTLY_FLAGGED = 4  # flagged points, half or more of a photo's, that say the whole photo does not fit
 
 
-def not_connected(block, oriented):
-    names = [block.photo_names[i] for i in np.flatnonzero(~oriented)]
-    if not names:
-        return []
-    verb = "is" if len(names) == 1 else "are"
-    return [
-        f"photo{'s' if len(names) > 1 else ''} {name_list(names)} {verb} not connected to the block: "
-        "each needs 4 or more points that are control points or tie points intersected from the oriented "
-        "photos (seen in 2 or more of them, taken from different spots); pick more tie points shared with "
-        "the other photos"
-    ]
+def not_connected(block, oriented, usable):
+    """The photos left unoriented: those with too few points taking part (all disabled or check
+    points) named as such, as picking more tie points would not help them; the others together."""
+    left = np.flatnonzero(~oriented)
+    taking_part = np.bincount(block.obs_photo[usable], minlength=block.n_photos)
+    picked = np.bincount(block.obs_photo, minlength=block.n_photos)
+    out, rest = [], []
+    for i in left:
+        n = int(taking_part[i])
+        if n >= 4 or n == picked[i]:
+            rest.append(block.photo_names[i])
+            continue
+        some = "none of its points takes part" if n == 0 else f"only {n} of its points take part"
+        out.append(
+            f"photo {block.photo_names[i]} is not connected to the block: {some} (the others are disabled "
+            "or check points) and it needs 4 or more: enable them, or pick more"
+        )
+    if rest:
+        verb = "is" if len(rest) == 1 else "are"
+        out.append(
+            f"photo{'s' if len(rest) > 1 else ''} {name_list(rest)} {verb} not connected to the block: "
+            "each needs 4 or more points that are control points or tie points intersected from the "
+            "oriented photos (seen in 2 or more of them, taken from different spots); pick more tie "
+            "points shared with the other photos"
+        )
+    return out
 
 
 def seen_once(block, usable):

@@ -476,3 +476,20 @@ def test_a_photo_match_without_pairs_is_left_out_and_tie_pairs_are_not_exported(
     assert all(bpy.data.objects[c].photo_match.has_result for c in ("photo0 Camera", "photo1 Camera"))
     text = module(api, "photo_setup").export_pairs(bpy.context, bpy.data.objects["photo0 Camera"])
     assert "CP0" in text and "Tie" not in text
+
+
+def test_a_photo_match_with_every_pair_disabled_is_told_to_enable_them(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    off = cams[2]
+    for pair in off.photo_match.points:  # unticked in the list, one by one
+        pair.enabled = False
+    bpy.context.view_layer.update()
+    before, names = np.array(off.matrix_world), [c.name for c in cams]
+    result = api.solve_block()
+    entry = next(p for p in result["photos"] if p["name"] == names[2])
+    assert entry["oriented"] is False
+    told = [w for w in result["warnings"] if f"photo {names[2]} is not connected" in w]
+    assert len(told) == 1 and "none of its points takes part" in told[0] and "enable them" in told[0]
+    assert np.array_equal(np.array(bpy.data.objects[names[2]].matrix_world), before)
+    assert all(bpy.data.objects[n].photo_match.has_result for n in names[:2])

@@ -41,6 +41,22 @@ def test_a_photo_without_shared_points_is_not_connected(building):
     assert all(p["oriented"] for p in out["photos"][:-1])
 
 
+@pytest.mark.parametrize("kept", [0, 3])
+def test_a_photo_with_its_points_disabled_is_told_to_enable_them(building, kept):
+    # Before: only "not connected ... pick more tie points shared with the other photos", which
+    # cannot help a photo whose points are there but disabled.
+    data = copy.deepcopy(building.to_json())
+    last = data["photos"][-1]
+    for k, point in enumerate(last["points"]):
+        point["enabled"] = k < kept
+    out = adjust_json(data)
+    assert out["photos"][-1]["oriented"] is False
+    some = "none of its points takes part" if kept == 0 else f"only {kept} of its points take part"
+    told = [w for w in out["warnings"] if f"photo {last['name']} is not connected" in w]
+    assert len(told) == 1 and some in told[0] and "enable them" in told[0], out["warnings"]
+    assert all(p["oriented"] for p in out["photos"][:-1])
+
+
 def test_a_small_intersection_angle_is_named(building):
     data = building.to_json()
     station = building.stations[0] + np.array([0.15, 0.0, 0.0])
