@@ -276,7 +276,9 @@ def read(folder, form=None):
         r_cv = matrix_from_quaternion(q_t[:4])
         rotation = r_cv.T @ FLIP  # cam_to_world: R_cv = FLIP R^T
         poses[name] = {"position": (-r_cv.T @ np.array(q_t[4:])).tolist(), "rotation": rotation.tolist()}
-    points, tracked = {}, set()  # tracked: (IMAGE_ID, POINT3D_ID) of every track element
+    # tracked: how many (image, point) pairs the tracks give. _check_track makes each one an
+    # observation of images.txt, so they all are there exactly when as many as the images' own.
+    points, tracked = {}, 0
     path = paths["points3D.txt"]
     for number, fields in _model_lines(path):
         if fields:
@@ -288,7 +290,7 @@ def read(folder, form=None):
                 raise ResectionError(f"{_where(path, number)}: point {fields[0]} twice")
             points[f"P{fields[0]}"] = _floats(fields[1:4], path, number, 3)
             _check_track(fields, images, path, number, paths["images.txt"].name)
-            tracked.update((image_id, fields[0]) for image_id in fields[8::2])
+            tracked += len(set(fields[8::2]))
     # A partial images.txt or points3D.txt (cut short, or from two models) leaves an observation
     # without its point or a track without its image: the tracks and POINTS2D must agree, both ways.
     for photo in photos:
@@ -298,16 +300,26 @@ def read(folder, form=None):
                 f"{paths['images.txt']}: image {photo['name']} sees the points {', '.join(lost[:5])}, "
                 f"which {path.name} lacks (is it complete?)"
             )
-    for image_id, (name, ids) in images.items():
-        untracked = [pid for pid in dict.fromkeys(ids) if pid != "-1" and (image_id, pid) not in tracked]
-        if untracked:
-            raise ResectionError(
-                f"{paths['images.txt']}: image {name} sees the point {untracked[0]}, whose track in "
-                f"{path.name} leaves the image out (are the files from one model?)"
-            )
+    if tracked != sum(len(set(ids) - {"-1"}) for _, ids in images.values()):
+        _untracked(images, paths)
     used = {c["lens"] for c in photos}
     lenses = [lens for lens, _ in cameras.values() if lens["name"] in used]
     return {"lenses": lenses, "control_points": [], "photos": photos}, {"photos": poses, "points": points}
+
+
+def _untracked(images, paths):
+    """Name an image that sees a point whose track leaves it out (read again: rare, so no memory is
+    spent on every model for it)."""
+    tracked = set()
+    for _, fields in _model_lines(paths["points3D.txt"]):
+        tracked.update((image_id, fields[0]) for image_id in fields[8::2])
+    for image_id, (name, ids) in images.items():
+        pid = next(p for p in [*ids, None] if p is None or (p != "-1" and (image_id, p) not in tracked))
+        if pid is not None:
+            raise ResectionError(
+                f"{paths['images.txt']}: image {name} sees the point {pid}, whose track in "
+                f"{paths['points3D.txt'].name} leaves the image out (are the files from one model?)"
+            )
 
 
 def _check_track(fields, images, path, number, images_file):

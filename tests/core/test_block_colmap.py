@@ -198,6 +198,23 @@ def test_every_pose_point_and_pick_of_a_varied_model_is_pycolmaps(tmp_path, form
     ]
 
 
+@pytest.mark.parametrize("form", ["bin", "txt"])
+def test_a_track_that_leaves_out_an_image_seeing_its_point_is_refused_in_both_forms(tmp_path, form):
+    # The image keeps the point on its POINTS2D; the point's track no longer names the image.
+    rec = _varied_reconstruction()
+    pid = next(i for i, p in rec.points3D.items() if p.track.length() >= 2)
+    track = rec.points3D[pid].track
+    image = rec.images[track.elements[-1].image_id]
+    track.delete_element(track.length() - 1)
+    (rec.write_binary if form == "bin" else rec.write_text)(str(tmp_path))
+    with pytest.raises(ResectionError) as info:
+        colmap_text.read(tmp_path)
+    assert str(info.value) == (
+        f"{tmp_path / f'images.{form}'}: image {image.name} sees the point {pid}, whose track in "
+        f"points3D.{form} leaves the image out (are the files from one model?)"
+    )
+
+
 def test_the_text_and_binary_forms_of_one_model_read_alike(tmp_path):
     rec = _varied_reconstruction()
     (tmp_path / "txt").mkdir()
