@@ -1451,6 +1451,7 @@ class Flow:
         yield from self.solve_unknown_lens()
         yield from self.live_drag()
         yield from self.undo_drag()
+        yield from self.cancel_drag()
         yield from self.hover_point()
         yield from self.save()
         yield from self.reopen()
@@ -1946,6 +1947,76 @@ class Flow:
         yield from command(f"key {spot[0]} {spot[1]} ctrl+z")
         yield from wait_until(back, 10.0, "Ctrl+Z to undo the drag")
         yield from self.screenshot("21-drag-undone", "drag undone", undo_at=spot)
+
+    def cancel_drag(self):
+        """Escape during a drag, the button still held, then the release: a press on the dragged point
+        moved with Live on (the camera follows), and a press off every point where the header's next
+        point is (it pairs it there) moved: each time the pairs, the camera and the result are as
+        before the press.                                    -> 21a-drag-cancelled, 21b-pick-cancelled"""
+        yield from self.cancelled_press("21a-drag-cancelled", self.drag["name"])
+        yield from self.cancelled_press("21b-pick-cancelled", None)
+
+    def cancelled_press(self, shot, name):
+        """A press on the pair `name` (None: where the next point is, off every pair), six mouse moves
+        of 8 px, Escape, the release, the mouse off every point; then the screenshot."""
+        cam = photo_camera()
+        pm = cam.photo_match
+        geo = Geometry()
+        before, stored, pairs = matrix(cam), pm.result_json, editor_state()["pairs"]
+        next_point = _addon("control_list").next_control_point(bpy.context, cam).name
+        start = list(pm.points[name].image) if name else list(self.truth[next_point])
+        x0, y0 = geo.pixel_to_screen(*start)
+        v0, _, v1, v_top = geo.visible()
+        rx, ry = geo.pixel_to_region(*start)
+        check(v0 + 5 < rx < v1 - 60 and 20 < ry < v_top - 5, f"the press at {start} is off the editor")
+        yield from self.seen_at([x0, y0])
+        hover = bpy.context.window_manager.photo_match_hover
+        check(hover.pair == (name or ""), f"the tool sees {hover.pair!r} under the mouse, not {name!r}")
+        yield from command(f"down {x0} {y0}")
+        seen, x, y = [before], x0, y0
+        for k in range(1, 7):  # 48 px in six moves, the camera read after each
+            x, y = x0 + 8 * k, y0 - 2 * k
+            yield from command(f"move {x} {y}")
+            yield 0.25
+            m = matrix(photo_camera())
+            if max_diff(m, seen[-1]) > 1e-6:
+                seen.append(m)
+
+        def held():  # the pair the press grabbed or added, once the mouse has taken it 10 px on
+            pm = photo_camera().photo_match
+            if name:
+                at = list(pm.points[name].image)
+            else:
+                new = [p for p in pm.points if p.control_point and p.control_point.name == next_point]
+                at = list(new[0].image) if new and len(pm.points) == len(pairs) + 1 else start
+            return at if math.dist(at, start) > 10.0 else None
+
+        during = yield from wait_until(held, 5.0, "the drag")
+        count_during = len(photo_camera().photo_match.points)
+        yield from command(f"key {x} {y} Escape")
+        yield from wait_until(
+            lambda: editor_state()["pairs"] == pairs and max_diff(matrix(photo_camera()), before) < 1e-5,
+            5.0,
+            "Escape to put the pairs and the camera back",
+        )
+        yield from command(f"up {x} {y}")
+        spot = geo.spot()  # the mouse where 21-drag-undone left it: off every point
+        yield from command(f"move {spot[0]} {spot[1]}")
+        yield 0.5
+        yield from self.screenshot(
+            shot,
+            "a press cancelled by Escape",
+            pressed_at=[x0, y0],
+            escape_at=[x, y],
+            pressed_pixel=start,
+            held_pixel=during,
+            pairs_before=pairs,
+            pairs_during=count_during,
+            matrix_before=before,
+            matrices_during=seen[1:],
+            result_kept=photo_camera().photo_match.result_json == stored,
+            next_before=next_point,
+        )
 
     def hover_point(self):
         """The mouse rests on an image point: its Empty is ringed in the 3D View.          -> 22-hover"""
@@ -2931,16 +3002,7 @@ class Flow:
             status_bar=status_bar_box(),
             report_colours={k: theme_rgb("info", f"info_{k}") for k in ("warning", "info", "error")},
         )
-        reports, info_at, here = yield from self.copy_reports(LEFT_OUT)
-        yield from self.screenshot(
-            "67-faceless-warning",
-            "the warning in the Info editor",
-            scene_state,
-            reports=reports,
-            workspace=window().workspace.name,
-            info_at=info_at,
-        )
-        yield from self.back_from_reports(here)
+        yield from self.reports_shot("67-faceless-warning", "the warning in the Info editor", LEFT_OUT)
 
     def copy_reports(self, wanted):
         """The Info editor of the Scripting workspace lists this session's reports: Ctrl+Page Up goes
@@ -2965,6 +3027,21 @@ class Flow:
         copied = bpy.context.window_manager.clipboard
         yield from redraw("the reports selected")
         return copied.splitlines(), [ix, iy], here
+
+    def reports_shot(self, name, what, wanted, last=None, **extra):
+        """copy_reports until the copy holds `wanted`, the screenshot NAME of the Info editor with the
+        copied lines (only the `last` ones, if given), then back_from_reports."""
+        reports, info_at, here = yield from self.copy_reports(wanted)
+        yield from self.screenshot(
+            name,
+            what,
+            scene_state,
+            reports=reports if last is None else reports[-last:],
+            workspace=window().workspace.name,
+            info_at=info_at,
+            **extra,
+        )
+        yield from self.back_from_reports(here)
 
     def back_from_reports(self, here):
         """Ctrl+Page Down from the Scripting workspace back to `here` (copy_reports' first one)."""
@@ -3347,17 +3424,13 @@ class Flow:
             # its name, down to the last GSI point's.
             _, probes = yield from self.find_list_row(max(files.GSI_POINTS))
             self.result["survey_list_rows"] = [copied for _, _, copied in probes]
-        reports, info_at, here = yield from self.copy_reports("the sigmas of")
-        yield from self.screenshot(
+        yield from self.reports_shot(
             "84-survey-reports",
             "the imports' reports in the Info editor",
-            scene_state,
+            "the sigmas of",
+            last=12,
             list_rows=self.result.get("survey_list_rows"),
-            reports=reports[-12:],
-            workspace=window().workspace.name,
-            info_at=info_at,
         )
-        yield from self.back_from_reports(here)
         yield from self.save_and_reopen("the GSI and Pix4D control points")
         yield from self.screenshot(
             "85-survey-reopened", "the survey points reopened", controls_state, loads=_loads["n"]
@@ -3402,16 +3475,9 @@ class Flow:
         yield from self.screenshot(
             "87-turned-panel", "the panel's orientation note", lambda: editor_state() | turned_state()
         )
-        reports, info_at, here = yield from self.copy_reports("EXIF Orientation")
-        yield from self.screenshot(
-            "88-turned-reports",
-            "the orientation warning in the Info editor",
-            scene_state,
-            reports=reports[-8:],
-            workspace=window().workspace.name,
-            info_at=info_at,
+        yield from self.reports_shot(
+            "88-turned-reports", "the orientation warning in the Info editor", "EXIF Orientation", last=8
         )
-        yield from self.back_from_reports(here)
         yield from self.save_and_reopen_photo("the turned photo's match")
         yield from self.screenshot(
             "89-turned-reopened",
@@ -3466,7 +3532,8 @@ class Flow:
         """A new photo match of the sample's photo, three points picked (three clicks); the mouse
         on one point at a time: Ctrl+click, X, Delete each removes the point under it, Ctrl+Z puts it
         back; then the Draw Lines tool, a line drawn, Delete on its middle removes it, Ctrl+Z.
-        -> 93-points-picked, 94/95 Ctrl+click, 96/97 X, 98/100 Delete, 101-103 the line"""
+        -> 93-points-picked, 94/95 Ctrl+click, 96/97 X, 98/100 Delete, 101-103 the line, 103a
+        another line's drag cancelled by Escape"""
         yield from self.panel_shown()
         yield from self.another_photo_match("for removing points", "tabs-remove-image")
         if len(scene_state()["control_points"]) < 3:  # PR_GUI_PHASES: the empty scene has none
@@ -3535,6 +3602,44 @@ class Flow:
         yield from command(f"key {spot[0]} {spot[1]} ctrl+z")
         yield from wait_until(lambda: len(photo_camera().photo_match.lines) == count, 10.0, "Ctrl+Z")
         yield from self.screenshot("103-line-undone", "the line's deletion undone", lines_state, undo_at=spot)
+        # A second line started and moved along, then Escape with the button held, the release, and
+        # the mouse back where Ctrl+Z was pressed: no line added, the first as it was.
+        lines = lines_state()["lines"]
+        _, _, a, b = load_script(HOUSE_LINES).house_lines(ms)[1]
+        a = [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2]  # from the middle of an edge: off the corners' handles
+        start, end = geo.pixel_to_screen(*a), geo.pixel_to_screen(*b)
+        handles = _addon("line_tool").handles(photo_camera())
+        near = [k for k, px in handles if math.dist(geo.pixel_to_screen(*px), start) < GRAB_RADIUS + 4]
+        check(not near, f"the cancelled line would start on the handles {near}")
+        yield from command(f"down {start[0]} {start[1]}")
+        yield from wait_until(
+            lambda: len(photo_camera().photo_match.lines) == count + 1, 10.0, "the press to start a line"
+        )
+        for k in range(1, 6):
+            x, y = (round(start[i] + (end[i] - start[i]) * k / 5) for i in range(2))
+            yield from command(f"move {x} {y}")
+            yield 0.03
+        pm = photo_camera().photo_match
+        held = yield from wait_until(
+            lambda: math.dist(pm.lines[-1].endpoint_b, a) > 10.0 and list(pm.lines[-1].endpoint_b),
+            5.0,
+            "the drag",
+        )
+        yield from command(f"key {end[0]} {end[1]} Escape")
+        yield from wait_until(lambda: lines_state()["lines"] == lines, 5.0, "Escape to take the line back")
+        yield from command(f"up {end[0]} {end[1]}")
+        yield from command(f"move {spot[0]} {spot[1]}")
+        yield 0.5
+        yield from self.screenshot(
+            "103a-line-cancelled",
+            "a line's drag cancelled by Escape",
+            lines_state,
+            pressed_at=start,
+            pressed_pixel=a,
+            escape_at=end,
+            held_end=held,
+            lines_before=lines,
+        )
 
     # --- Phases: the render frame, a photo match that is not the scene camera, a hidden moved point --
 
@@ -3693,16 +3798,9 @@ class Flow:
         yield from self.screenshot(
             "111-match-solved", "solved, not the scene camera", frame_state, solve_click=solve
         )
-        reports, info_at, here = yield from self.copy_reports("The render resolution stays")
-        yield from self.screenshot(
-            "112-stays-report",
-            "the reports in the Info editor",
-            scene_state,
-            reports=reports[-8:],
-            workspace=window().workspace.name,
-            info_at=info_at,
+        yield from self.reports_shot(
+            "112-stays-report", "the reports in the Info editor", "The render resolution stays", last=8
         )
-        yield from self.back_from_reports(here)
         at = yield from self.use_photo_resolution(match)
         yield from command(f"click {at[0]} {at[1]}")
         yield from wait_until(

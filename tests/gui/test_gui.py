@@ -49,6 +49,8 @@ STEPS = [
     "19-solved",
     "20-dragged",
     "21-drag-undone",
+    "21a-drag-cancelled",
+    "21b-pick-cancelled",
     "22-hover",
     "23-saved",
     "24-reopened",
@@ -148,6 +150,7 @@ STEPS = [
     "101-line-drawn",
     "102-line-deleted",
     "103-line-undone",
+    "103a-line-cancelled",
     # Phase "frame_note": Resolution X typed in the Output properties; Use Photo Resolution; Ctrl+Z.
     "104-frame-solved",
     "105-margin-typed",
@@ -167,7 +170,7 @@ STEPS = [
 ]
 # The order they are taken in (bake_texture's come between project_photo's and draw_lines';
 # project_faceless' and crosswise's between block_again's and imports'; linked's last).
-RUN_ORDER = STEPS[:39] + STEPS[44:47] + STEPS[39:44] + STEPS[47:57] + STEPS[64:71] + STEPS[57:64] + STEPS[71:]
+RUN_ORDER = STEPS[:41] + STEPS[46:49] + STEPS[41:46] + STEPS[49:59] + STEPS[66:73] + STEPS[59:66] + STEPS[73:]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
 # Seconds, a safety net only: run_gui.sh's own limit on the Blender session (PR_GUI_TIMEOUT, 1800 s by
 # default) and time to install and prepare. A run takes 5-8 min after the chroot is built (once),
@@ -502,6 +505,31 @@ def test_ctrl_z_undoes_the_drag(run):
     assert math.dist(pair["image"], dragged["drag_start_pixel"]) < 1e-3
     assert state["held_out"] == []
     assert _max_diff(state["camera_matrix"], dragged["matrix_before_drag"]) < 1e-5
+
+
+@pytest.mark.parametrize("step", ["21a-drag-cancelled", "21b-pick-cancelled"])
+def test_escape_during_a_drag_puts_the_pairs_and_the_camera_back(run, step):
+    undone, state = run["states"]["21-drag-undone"], run["states"][step]
+    assert state["live_solve"] is True
+    # The press took hold: the pair followed the mouse (48 screen px); a press off every point
+    # had paired the header's next point, which the release would have kept.
+    assert math.dist(state["held_pixel"], state["pressed_pixel"]) > 10.0
+    if step == "21a-drag-cancelled":
+        assert state["pairs_during"] == len(undone["pairs"])
+        # With Live on the camera followed the point while it moved.
+        assert max(_max_diff(m, state["matrix_before"]) for m in state["matrices_during"]) > 1e-4
+    else:
+        assert state["pairs_during"] == len(undone["pairs"]) + 1
+    # Escape, then the release: the pairs, the camera, its result and the next point as before.
+    assert state["pairs"] == state["pairs_before"] == undone["pairs"]
+    assert _max_diff(state["camera_matrix"], undone["camera_matrix"]) < 1e-5
+    assert state["result_kept"] and state["next_point"] == state["next_before"] == undone["next_point"]
+    assert state["held_out"] == [] and state["error"] == ""
+    # And the screen shows it: the photo, its marks and the header as after Ctrl+Z, the mouse back
+    # where Ctrl+Z was pressed.
+    left, top, _, bottom = state["geometry"]["image_box"]
+    x0, _, x1, _ = state["geometry"]["visible"]
+    assert changed_in(run, "21-drag-undone", step, [left + x0, top, left + x1, bottom]) == 0
 
 
 def test_hovering_an_image_point_rings_its_empty_in_the_3d_view(run):
@@ -1528,6 +1556,19 @@ def test_delete_over_a_line_with_the_draw_lines_tool_removes_it_and_ctrl_z_puts_
     box = _around(gone["at"], 15)
     assert changed_in(run, "101-line-drawn", "102-line-deleted", box) > 50
     assert changed_in(run, "101-line-drawn", "103-line-undone", box) < 10
+
+
+def test_escape_while_drawing_a_line_takes_it_back(run):
+    back, state = run["states"]["103-line-undone"], run["states"]["103a-line-cancelled"]
+    assert state["active_tool"] == "photo_resection.draw_lines"
+    # The press started a line whose free end followed the mouse; after Escape and the release the
+    # lines, the pairs and the solve are as before the press, and so is the photo's editor.
+    assert math.dist(state["held_end"], state["pressed_pixel"]) > 10.0
+    assert state["lines"] == state["lines_before"] == back["lines"]
+    assert state["pairs"] == back["pairs"] and state["has_result"] == back["has_result"]
+    left, top, _, bottom = state["geometry"]["image_box"]
+    x0, _, x1, _ = state["geometry"]["visible"]
+    assert changed_in(run, "103-line-undone", "103a-line-cancelled", [left + x0, top, left + x1, bottom]) == 0
 
 
 # --- Phases "frame_note", "render_camera", "hidden_moved": the render frame, a photo match that is ---
