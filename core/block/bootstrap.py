@@ -65,6 +65,11 @@ def _frame(block, usable):
     control = block.point_kind != TIE
     seen = np.unique(block.obs_point[usable & control[block.obs_point]])
     if len(seen) == 0:
+        if np.any(control[block.obs_point]):  # picked, but none takes part: "pick" would mislead
+            raise ResectionError(
+                "every control point picked in the photos is disabled or a check point there, so the "
+                "block has no datum: enable at least 3 of them (not on one line)"
+            )
         raise ResectionError(
             "no photo sees a control point, so the block has no datum: pick at least 3 control points "
             "(not on one line) in the photos"

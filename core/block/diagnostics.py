@@ -21,28 +21,36 @@ MOSTLY_FLAGGED = 4  # flagged points, half or more of a photo's, that say the wh
 
 
 def not_connected(block, oriented, usable):
-    """The photos left unoriented: those with too few points taking part (all disabled or check
-    points) named as such, as picking more tie points would not help them; the others together."""
-    left = np.flatnonzero(~oriented)
+    """The photos left unoriented: those with too few points taking part because the others are
+    disabled or check points named as such, by how many take part (picking more tie points would not
+    help them); the others together."""
     taking_part = np.bincount(block.obs_photo[usable], minlength=block.n_photos)
     picked = np.bincount(block.obs_photo, minlength=block.n_photos)
-    out, rest = [], []
-    for i in left:
+    by_count, rest = {}, []
+    for i in np.flatnonzero(~oriented):
         n = int(taking_part[i])
         if n >= 4 or n == picked[i]:
             rest.append(block.photo_names[i])
-            continue
-        some = "none of its points takes part" if n == 0 else f"only {n} of its points take part"
+        else:
+            by_count.setdefault(n, []).append(block.photo_names[i])
+    out = []
+    for n, names in sorted(by_count.items()):
+        many = len(names) > 1
+        whose = "their" if many else "its"
+        if n == 0:
+            some = f"none of {whose} points takes part (all are disabled or check points)"
+        else:
+            some = f"only {n} of {whose} points take part (the others are disabled or check points)"
         out.append(
-            f"photo {block.photo_names[i]} is not connected to the block: {some} (the others are disabled "
-            "or check points) and it needs 4 or more: enable them, or pick more"
+            f"photo{'s' if many else ''} {name_list(names)} {'are' if many else 'is'} not connected to the "
+            f"block: {some} and {'each' if many else 'it'} needs 4 or more: enable them, or pick more"
         )
     if rest:
-        verb = "is" if len(rest) == 1 else "are"
+        many = len(rest) > 1
         out.append(
-            f"photo{'s' if len(rest) > 1 else ''} {name_list(rest)} {verb} not connected to the block: "
-            "each needs 4 or more points that are control points or tie points intersected from the "
-            "oriented photos (seen in 2 or more of them, taken from different spots); pick more tie "
+            f"photo{'s' if many else ''} {name_list(rest)} {'are' if many else 'is'} not connected to the "
+            "block: each needs 4 or more points that are control points or tie points intersected from "
+            "the oriented photos (seen in 2 or more of them, taken from different spots); pick more tie "
             "points shared with the other photos"
         )
     return out

@@ -493,3 +493,14 @@ def test_a_photo_match_with_every_pair_disabled_is_told_to_enable_them(api, tmp_
     assert len(told) == 1 and "none of its points takes part" in told[0] and "enable them" in told[0]
     assert np.array_equal(np.array(bpy.data.objects[names[2]].matrix_world), before)
     assert all(bpy.data.objects[n].photo_match.has_result for n in names[:2])
+
+
+def test_a_block_with_every_control_pair_disabled_is_refused_saying_to_enable_them(api, tmp_image):
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    for cam in cams:
+        for pair in cam.photo_match.points:
+            pair.enabled = pair.control_point.photo_control.is_tie
+    message = refused_once()
+    assert "every control point picked in the photos is disabled" in message
+    assert "enable at least 3 of them" in message

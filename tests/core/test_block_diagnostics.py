@@ -57,6 +57,37 @@ def test_a_photo_with_its_points_disabled_is_told_to_enable_them(building, kept)
     assert all(p["oriented"] for p in out["photos"][:-1])
 
 
+def test_photos_with_their_points_disabled_are_named_in_one_warning(building):
+    data = copy.deepcopy(building.to_json())
+    names = [photo["name"] for photo in data["photos"][-2:]]
+    for photo in data["photos"][-2:]:
+        for point in photo["points"]:
+            point["enabled"] = False
+    out = adjust_json(data)
+    told = [w for w in out["warnings"] if "not connected" in w]
+    assert told == [
+        f"photos {names[0]} and {names[1]} are not connected to the block: none of their points takes "
+        "part (all are disabled or check points) and each needs 4 or more: enable them, or pick more"
+    ]
+
+
+def test_a_block_whose_control_pairs_are_all_disabled_is_told_to_enable_them(building):
+    # Before: "no photo sees a control point ... pick at least 3 control points", though the photos
+    # had them, disabled.
+    data = copy.deepcopy(building.to_json())
+    control = {c["name"] for c in data["control_points"]}
+    for photo in data["photos"]:
+        for point in photo["points"]:
+            if point["name"] in control:
+                point["enabled"] = False
+    with pytest.raises(ResectionError) as info:
+        adjust_json(data)
+    assert str(info.value) == (
+        "every control point picked in the photos is disabled or a check point there, so the block "
+        "has no datum: enable at least 3 of them (not on one line)"
+    )
+
+
 def test_a_small_intersection_angle_is_named(building):
     data = building.to_json()
     station = building.stations[0] + np.array([0.15, 0.0, 0.0])
