@@ -188,8 +188,18 @@ def check_geometry(problem, have_initial, active=None):
     need = 3 if have_initial else 4
     if n < need:
         listed = f" ({name_list(names())})" if n else ""
-        more = need - n
-        hint = f"pair {more} more point{'s' if more > 1 else ''}"
+        # Points given but left out (disabled, or check points) are the quicker fix: say so.
+        more, others = need - n, len(problem.names) - n
+        pair = f"pair {more} more point{'s' if more > 1 else ''}"
+        left_out = "the disabled or check point" if others == 1 else f"the {others} disabled or check points"
+        if not others:
+            hint = pair
+        elif others > more:
+            hint = f"enable {more} of {left_out}, or {pair}"
+        elif others == more:
+            hint = f"enable {left_out}, or {pair}"
+        else:
+            hint = f"enable {left_out} and pair {more - others} more"
         if n == 3:
             hint += ", or give an initial approximation to solve from three"
         raise ResectionError(f"{need} enabled points are needed to find the camera, got {n}{listed}: {hint}")

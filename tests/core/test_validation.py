@@ -23,6 +23,38 @@ def test_too_few_points(casa):
     _fails(casa, "4 enabled points are needed", "got 3", "AE-46", "initial approximation")
 
 
+@pytest.mark.parametrize(
+    "left_out, hint",
+    [
+        # Before: "pair 4 more points" for a photo whose points were all there, disabled.
+        (
+            {0: "off", 1: "off", 2: "off", 3: "off"},
+            "got 0: enable the 4 disabled or check points, or pair 4 more points",
+        ),
+        (
+            {1: "check", 2: "check", 3: "check"},
+            "got 1 (AE-46): enable the 3 disabled or check points, or pair 3 more points",
+        ),
+        (
+            {2: "off", 3: "check"},
+            "got 2 (AE-46 and AF-46): enable the 2 disabled or check points, or pair 2 more points",
+        ),
+    ],
+)
+def test_too_few_points_taking_part_says_to_enable_those_left_out(casa, left_out, hint):
+    for k, how in left_out.items():
+        casa["points"][k]["enabled" if how == "off" else "check"] = how == "check"
+    assert _fails(casa, "4 enabled points are needed").endswith(hint)
+
+
+def test_too_few_points_and_fewer_left_out_says_to_enable_them_and_pair_more(casa):
+    casa["points"] = casa["points"][:3]
+    casa["points"][2]["enabled"] = False
+    assert _fails(casa).endswith(
+        "got 2 (AE-46 and AF-46): enable the disabled or check point and pair 1 more"
+    )
+
+
 def test_three_points_with_an_initial_approximation_solve(casa):
     full = solve_json(casa)
     three = dict(casa, points=casa["points"][:3])
