@@ -57,7 +57,10 @@ def _solve(block, active, state, frame, prior, eps):
 def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True, remove_outliers=False):
     """Adjust the block; ResectionError when it cannot be oriented or determined."""
     usable = block.usable()
-    orient = bootstrap.orient(block, usable)
+    try:
+        orient = bootstrap.orient(block, usable)
+    except ResectionError as exc:
+        raise ResectionError(diagnostics.with_left_out(str(exc), usable)) from None
     frame = orient.frame
     warnings = list(block.warnings) + diagnostics.not_connected(block, orient.oriented, usable)
     warnings += diagnostics.seen_once(block, usable)

@@ -88,6 +88,28 @@ def test_a_block_whose_control_pairs_are_all_disabled_is_told_to_enable_them(bui
     )
 
 
+def test_a_block_that_cannot_be_oriented_says_how_many_points_were_left_out(building):
+    # Before: "... pick more control points or tie points", the disabled ones not mentioned.
+    data = copy.deepcopy(building.to_json())
+    control = {c["name"] for c in data["control_points"]}
+    total = sum(len(photo["points"]) for photo in data["photos"])
+    left = 0
+    for photo in data["photos"]:
+        seen = 0
+        for point in photo["points"]:
+            seen += point["name"] in control
+            if point["name"] not in control or seen > 2:  # 2 control points a photo, no tie point
+                point["enabled"] = False
+                left += 1
+    with pytest.raises(ResectionError) as info:
+        adjust_json(data)
+    message = str(info.value)
+    assert message.startswith("no photo sees 4 or more control points")
+    assert message.endswith(
+        f"({left} of the {total} image points are disabled or check points and do not count)"
+    )
+
+
 def test_a_small_intersection_angle_is_named(building):
     data = building.to_json()
     station = building.stations[0] + np.array([0.15, 0.0, 0.0])
