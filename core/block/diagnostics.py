@@ -60,7 +60,7 @@ def with_left_out(message, usable):
     """`message` (why the block cannot be oriented, which counts only the points taking part) with how
     many image points were left out as disabled or check points, when some were and it does not say."""
     left = int(np.count_nonzero(~usable))
-    if not left or "disabled" in message:
+    if not left or "disabled" in message:  # bootstrap's no-datum message already speaks of them
         return message
     points = "image point is" if left == 1 else "image points are"
     return f"{message} ({left} of the {len(usable)} {points} disabled or check points and do not count)"
