@@ -33,6 +33,12 @@ def not_connected(block, oriented, usable):
             rest.append(block.photo_names[i])
         else:
             by_count.setdefault(n, []).append(block.photo_names[i])
+
+    def head(names):
+        many = len(names) > 1
+        verb = "are" if many else "is"
+        return f"photo{'s' if many else ''} {name_list(names)} {verb} not connected to the block"
+
     out = []
     for n, names in sorted(by_count.items()):
         many = len(names) > 1
@@ -42,16 +48,13 @@ def not_connected(block, oriented, usable):
         else:
             some = f"only {n} of {whose} points take part (the others are disabled or check points)"
         out.append(
-            f"photo{'s' if many else ''} {name_list(names)} {'are' if many else 'is'} not connected to the "
-            f"block: {some} and {'each' if many else 'it'} needs 4 or more: enable them, or pick more"
+            f"{head(names)}: {some} and {'each' if many else 'it'} needs 4 or more: enable them, or pick more"
         )
     if rest:
-        many = len(rest) > 1
         out.append(
-            f"photo{'s' if many else ''} {name_list(rest)} {'are' if many else 'is'} not connected to the "
-            "block: each needs 4 or more points that are control points or tie points intersected from "
-            "the oriented photos (seen in 2 or more of them, taken from different spots); pick more tie "
-            "points shared with the other photos"
+            f"{head(rest)}: each needs 4 or more points that are control points or tie points intersected "
+            "from the oriented photos (seen in 2 or more of them, taken from different spots); pick more "
+            "tie points shared with the other photos"
         )
     return out
 
