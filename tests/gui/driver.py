@@ -2933,6 +2933,27 @@ class Flow:
         if "IMAGE_EDITOR" not in editors and not find_area("VIEW_3D").spaces.active.show_region_ui:
             yield from self.open_sidebar(None)
 
+    def add_by_search(self, word, name, what, shot=None):
+        """Shift+A over the middle of the 3D View, `word` typed in the Add menu's search (the menu
+        screenshot as `shot`, if given), Return: it must add the one object `name`. Returns the
+        mouse's x, y and the new objects' names."""
+        x, y = self.view3d_spot(0.5, 0.5)
+        before = set(bpy.context.scene.objects.keys())
+        yield from command(f"move {x} {y}")
+        yield 0.3
+        yield from command(f"key {x} {y} shift+a")
+        yield 0.8
+        yield from command(f"type {word}")
+        yield 0.8
+        if shot:
+            yield from command(f"shot {shot}")
+        yield from command(f"key {x} {y} Return")
+        new = yield from wait_until(
+            lambda: sorted(set(bpy.context.scene.objects.keys()) - before), 10.0, what
+        )
+        check(new == [name], f"the Add menu's search for {word!r} added {new}")
+        return x, y, new
+
     def project_faceless(self):
         """The sample reopened; Add > Mesh > Circle (Shift+A over the 3D View, "circle" typed in the
         menu's search, Return): edges only; A selects everything; Project Photo: every mesh with
@@ -2942,20 +2963,9 @@ class Flow:
         yield from self.open_sample_with_a_3d_view()
         if not photo_camera().photo_match.has_result:  # PR_GUI_PHASES: the sample as shipped
             yield from self.click_solve("Solve the sample")
-        x, y = self.view3d_spot(0.5, 0.5)
-        before = set(bpy.context.scene.objects.keys())
-        yield from command(f"move {x} {y}")
-        yield 0.3
-        yield from command(f"key {x} {y} shift+a")
-        yield 0.8
-        yield from command("type circle")
-        yield 0.8
-        yield from command("shot 65a-add-menu-search")
-        yield from command(f"key {x} {y} Return")
-        new = yield from wait_until(
-            lambda: sorted(set(bpy.context.scene.objects.keys()) - before), 10.0, "Add > Mesh > Circle"
+        x, y, new = yield from self.add_by_search(
+            "circle", FACELESS, "Add > Mesh > Circle", "65a-add-menu-search"
         )
-        check(new == [FACELESS], f"the Add menu's search for 'circle' added {new}")
         yield from command(f"move {x} {y + 20}")
         yield 0.3
         yield from command(f"key {x} {y + 20} a")
@@ -3744,19 +3754,7 @@ class Flow:
         yield from self.panel_shown()
         yield from self.scene_states_sample()
         match = photo_camera().name
-        x, y = self.view3d_spot(0.5, 0.5)
-        before = set(bpy.context.scene.objects.keys())
-        yield from command(f"move {x} {y}")
-        yield 0.3
-        yield from command(f"key {x} {y} shift+a")
-        yield 0.8
-        yield from command("type camera")
-        yield 0.8
-        yield from command(f"key {x} {y} Return")
-        new = yield from wait_until(
-            lambda: sorted(set(bpy.context.scene.objects.keys()) - before), 10.0, "Add > Camera"
-        )
-        check(new == [RENDER_CAMERA], f"the Add menu's search for 'camera' added {new}")
+        x, y, new = yield from self.add_by_search("camera", RENDER_CAMERA, "Add > Camera")
         yield from command(f"key {x} {y} ctrl+KP_0")
         yield from wait_until(
             lambda: getattr(bpy.context.scene.camera, "name", None) == RENDER_CAMERA, 5.0, "Ctrl+Numpad 0"
