@@ -317,6 +317,63 @@ def blunders(rng, count=200):
     print()
 
 
+def quick_check(rng, count=500):
+    """How often the quick check spares the search, and whether it ever changes what the search says."""
+    from core.robustness import robust
+
+    print("## The check that spares the search for wrong pairs: 6-29 points (scenes.hostile_photo)\n")
+    print(
+        "Each photo is solved twice: as shipped, and with the robust search run whatever the least squares"
+        " of all points shows. 'agree': the same flagged pairs, swaps and camera, bit for bit.\n"
+    )
+    print(
+        "| scene | clean photos spared the search | photos with wrong pairs | agree | the search's false"
+        " flags spared | wrong pairs missed that the search finds |"
+    )
+    print("|---|---:|---:|---:|---:|---:|")
+    shipped, passed = robust._clean_sigma, []
+
+    def recorded(ctx, obs, pred, state):
+        sigma = shipped(ctx, obs, pred, state)
+        passed.append(sigma is not None)
+        return sigma
+
+    def always_search(ctx, obs, pred, state):
+        return None if len(obs) < robust.QUICK_FROM else shipped(ctx, obs, pred, state)
+
+    def answer(prob, check):
+        robust._clean_sigma = check
+        try:
+            sol = solve(prob)
+        except ResectionError as error:
+            return str(error), [], None, None
+        finally:
+            robust._clean_sigma = shipped
+        return sol.outliers, sol.swaps, sol.station.tolist(), sol.cam_to_world.tolist()
+
+    for kind in sorted(scenes.KINDS):
+        spared = clean_count = agree = false_spared = missed = 0
+        for _ in range(count):
+            n = int(rng.integers(6, 30))
+            s, photo, wrong = scenes.hostile_photo(rng, kind, n)
+            names = [f"P{i}" for i in range(n)]
+            prob = Problem(s.world, photo, s.principal_distance, names=names)
+            passed.clear()
+            ours, searched = answer(prob, recorded), answer(prob, always_search)
+            spared += not wrong and passed[:1] == [True]
+            clean_count += not wrong
+            agree += ours == searched
+            if ours != searched:
+                found = set(searched[0]) & {names[i] for i in wrong}
+                missed += bool(found)
+                false_spared += not found
+        print(
+            f"| {kind} | {spared}/{clean_count} | {count - clean_count} | {agree}/{count} | {false_spared} "
+            f"| {missed} |"
+        )
+    print()
+
+
 SIZES = {"general": (640, 480), "planar": (640, 480), "aerial-utm": (230, 230)}
 # The photo in pixels for the 'default, px' column: the general scene's points reach +-400 px from the
 # centre (x, y within +-2 at 4 m with c = 800 px); the aerial frame is 230 mm of 15 um pixels.
@@ -450,6 +507,7 @@ def main(argv):
         accuracy(rng, sizes=(6,), count=20)
         focal(rng, count=10)
         blunders(rng, count=20)
+        quick_check(rng, count=20)
         lines.run(rng, count=10)
     elif "--speed" in argv:
         speed(rng)
@@ -460,6 +518,7 @@ def main(argv):
     elif "--figures" in argv:  # the accuracy and blunder figures only
         accuracy(rng)
         blunders(rng)
+        quick_check(rng)
     elif "--lines" in argv:  # fSpy's closed form against our least squares of lines (bench/lines.py)
         lines.run(rng)
         lines.speed(rng)
@@ -470,6 +529,7 @@ def main(argv):
         accuracy(rng)
         focal(rng)
         blunders(rng)
+        quick_check(rng)
         lines.run(rng)
         lines.speed(rng)
     boge()

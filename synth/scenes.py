@@ -154,6 +154,28 @@ KINDS = {
 }
 
 
+def hostile_photo(rng, kind, n):
+    """(scene, photo, wrong): n points of a scene of `kind` at 0.3-2 px noise, either clean or with
+    1-3 wrong pairs (as many as leave 6 good points): image points moved by up to 12 or 80 px, paired
+    with another point's image position, or two of them swapped. wrong: their sorted indices."""
+    s = KINDS[kind](rng, n)
+    photo = s.noisy(rng, float(rng.choice([0.3, 1.0, 2.0]))) / s.pixel_size
+    count = min(int(rng.choice([0, 0, 1, 1, 2, 3])), max(0, (n - 6) // 2))
+    wrong = rng.choice(n, count, replace=False)
+    how = rng.choice(["offset", "offset", "pairing", "swap"])
+    moved = wrong
+    if how == "swap" and count >= 2:
+        photo[wrong[:2]] = photo[wrong[1::-1]]
+        moved = wrong[2:]
+    largest = float(rng.choice([12.0, 80.0]))
+    for i in moved:
+        if how == "pairing":
+            photo[i] = photo[rng.integers(n)] + rng.normal(0.0, 1.0, 2)
+        else:
+            photo[i] += rng.choice([-1.0, 1.0], 2) * rng.uniform(1.0, largest, 2)
+    return s, photo * s.pixel_size, sorted(int(i) for i in wrong)
+
+
 def rotation_error_deg(r_a, r_b):
     """Angle of r_a^T r_b in degrees, accurate for tiny angles (|R_a - R_b|_F = 2 sqrt2 sin(a/2))."""
     chord = np.linalg.norm(r_a - r_b) / (2.0 * math.sqrt(2.0))

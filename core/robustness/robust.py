@@ -13,6 +13,8 @@
 3. A flagged point whose image position fits another point's control point, and the other way round,
    is reported as a swapped pair.
 The interior orientation is held at the values given (or solved on all points) during the search.
+The search runs only when the least-squares fit of all points shows a problem (_clean_sigma): on most
+clean photos it is not needed, and it costs several times the rest of the solve.
 
 A wrong pair may put its control point behind the true camera (an Empty on the other side of a room).
 No hypothesis is discarded for that: a point behind a pose scores as an infinite residual, so the
@@ -37,6 +39,13 @@ MAX_SWAP_CANDIDATES = 1000
 # With this many points or more, one wrong pair cannot hide in the least-squares fit of all points: a
 # fit whose largest test statistic stays below the critical value is clean without the robust search.
 QUICK_FROM = 30
+# Below QUICK_FROM points the quick check is stricter (_stands_out, _rest_fits): no T_i of the fit
+# of all points, nor of the fit without its worst n // LEFT_OUT_SHARE points, may reach SMALL_MARGIN
+# of the critical value. Clean photos pass 70-95 % of the time at 6-15 points, 45-60 % at 25 (bench
+# --figures). Looser settings (a margin of 0.75 or 1, 2 of 15 points left out) let through photos
+# with 2-4 small wrong pairs that the search flags: 1 in 6,000 to 3 in 1,000 photos of that kind.
+SMALL_MARGIN = 0.5
+LEFT_OUT_SHARE = 3
 _CHI2_2_MEDIAN = 1.3863  # median of chi-square with 2 degrees of freedom
 _MAX_TRIPLES = 60  # P(no clean triple) < 1e-6 with 40 % of the pairs wrong
 _ALPHA = 0.001  # family-wise: the chance that a run with good points only flags one
@@ -175,18 +184,28 @@ def _screen(world, reduced, stations, rots):
 
 
 def _residual_model(world, obs, weights, state, inliers):
-    """Predictions, residual cofactor blocks (qa, qb, qd) and the points in front, for every point.
+    """Predictions, residual cofactor blocks (qa, qb, qd) and the points in front, for every point."""
+    pred, jac, front = _geometry(world, state)
+    return pred, _cofactor_blocks(jac, weights, inliers), front
 
-    An inlier's residual has the covariance sigma^2 (W^-1 - A N^-1 A^T) (it took part in the fit); a
-    point left out is predicted with the covariance sigma^2 (W^-1 + A N^-1 A^T). The inliers are in
-    front of `state` (their fit needs it); for a point behind, the blocks are meaningless.
-    """
+
+def _geometry(world, state):
+    """Predictions, the Jacobian of the pose (2N, 6) and the points in front, for every point."""
     q = collinearity.camera_coordinates(world, state.station, state.cam_to_world)
     front = q[:, 2] < 0.0
     q = np.where(front[:, None], q, (0.0, 0.0, -1.0))  # a finite stand-in for points behind
     pred = state.p + state.f * distortion.distort(collinearity.project(q), state.k)
-    jac = selfcal.jacobian_from(q, state, list(selfcal.POSE))
-    n = len(world)
+    return pred, selfcal.jacobian_from(q, state, list(selfcal.POSE)), front
+
+
+def _cofactor_blocks(jac, weights, inliers):
+    """The 2x2 residual cofactor block of every point, as its three distinct elements (qa, qb, qd).
+
+    An inlier's residual has the covariance sigma^2 (W^-1 - A N^-1 A^T) (it took part in the fit); a
+    point left out is predicted with the covariance sigma^2 (W^-1 + A N^-1 A^T). The inliers are in
+    front of the pose (their fit needs it); for a point behind, the blocks are meaningless.
+    """
+    n = len(weights)
     a = jac.reshape(n, 2, 6)
     normal = refine.normal_equations(jac, refine.pair_weights(np.where(inliers, weights, 0.0)))
     qxx = np.linalg.inv(normal)
@@ -196,7 +215,7 @@ def _residual_model(world, obs, weights, state, inliers):
     qa = 1.0 / weights + sign * np.einsum("ij,ij->i", aq[:, 0], a[:, 0])
     qb = sign * np.einsum("ij,ij->i", aq[:, 0], a[:, 1])
     qd = 1.0 / weights + sign * np.einsum("ij,ij->i", aq[:, 1], a[:, 1])
-    return pred, (qa, qb, qd), front
+    return qa, qb, qd
 
 
 def _quadratic_form(v, blocks, sigma_s):
@@ -254,6 +273,70 @@ def _plain_fit(fit, obs, pred, q):
     return math.sqrt(float(np.sum(v * v)) / len(obs)) <= pose_search.SUSPICIOUS * spread.rms_spread(obs)
 
 
+def _clean_sigma(ctx, obs, pred, state):
+    """The noise level (scaled units) when the fit of all points shows no wrong pair, else None.
+
+    From QUICK_FROM points: the largest T_i at the robust noise level of the residuals is below the
+    critical value. With fewer points a wrong pair hides better (it pulls the fit further, and a
+    median of few residuals is a loose scale), so the check asks more (_stands_out, _rest_fits). A
+    photo that fails it takes the robust search.
+    """
+    n = len(obs)
+    every = np.ones(n, dtype=bool)
+    if n >= QUICK_FROM:
+        v = obs - pred
+        sigma = _robust_sigma(float(np.median(np.sum(v * v, axis=1))), n)
+        t, _ = _test_statistics(ctx.world, obs, ctx.weights, state, every, sigma)
+        return sigma if t.max() <= critical(n) else None
+    _, jac, _ = _geometry(ctx.world, state)  # every point is in front (_plain_fit)
+    v = obs - pred
+    unit = _quadratic_form(v, _cofactor_blocks(jac, ctx.weights, every), 1.0)
+    variance = float(np.dot(ctx.weights, np.sum(v * v, axis=1))) / (2 * n - 6)
+    if _stands_out(unit, variance) or not _rest_fits(jac, v, ctx.weights, unit):
+        return None
+    return math.sqrt(variance)
+
+
+def _stands_out(unit, variance):
+    """True when a T_i of the fit of all points reaches SMALL_MARGIN of the critical value.
+
+    unit: the T_i at sigma = 1. The noise level is the smaller of the least-squares one (variance) and
+    the one of the median T_i (chi-square(2) times sigma^2 for a good point, whatever its redundancy),
+    so that a wrong pair that inflates the first is still measured against the second.
+    """
+    n = len(unit)
+    lower_median = float(np.partition(unit, (n - 1) // 2)[(n - 1) // 2])
+    noise = max(min(variance, lower_median / _CHI2_2_MEDIAN), 1e-24)
+    return bool(unit.max() > SMALL_MARGIN * critical(n) * noise)
+
+
+def _rest_fits(jac, v, weights, unit):
+    """True when, without the worst points of the fit of all, every point passes the search's test.
+
+    A few small wrong pairs can share out their errors so that no residual stands out. Like the
+    search, the check then fits the other points (all but the max(2, n // LEFT_OUT_SHARE) largest
+    T_i) and tests every point against that fit, at SMALL_MARGIN of the critical value: a left-out
+    point that is really wrong fails there.
+    That fit is one Gauss-Newton step from the fit of all points (jac, v: its Jacobian and
+    residuals), exact to the second order in the step, which is all the test needs.
+    """
+    n = len(v)
+    rest = np.ones(n, dtype=bool)
+    rest[np.argsort(-unit, kind="stable")[: max(2, n // LEFT_OUT_SHARE)]] = False
+    w2 = refine.pair_weights(np.where(rest, weights, 0.0))
+    normal, rhs = refine.normal_equations(jac, w2, v.reshape(-1))
+    try:  # the rest may not determine a camera (a few points on a line): then the search decides
+        step = np.linalg.solve(normal, rhs)
+        blocks = _cofactor_blocks(jac, weights, rest)
+    except np.linalg.LinAlgError:
+        return False
+    v_rest = v - (jac @ step).reshape(n, 2)
+    count = int(rest.sum())
+    variance = float(np.dot(np.where(rest, weights, 0.0), np.sum(v_rest * v_rest, axis=1))) / (2 * count - 6)
+    t = _quadratic_form(v_rest, blocks, math.sqrt(max(variance, 1e-24)))
+    return bool(np.isfinite(variance) and t.max() <= SMALL_MARGIN * critical(n, 2 * count - 6))
+
+
 def detect(ctx, fit):
     """Wrong and swapped pairs among the active points of `ctx` (fit.Context), given the fit on all.
 
@@ -270,12 +353,10 @@ def detect(ctx, fit):
     if fit.station is not None:  # None: no least squares of all points exists (e.g. one is behind)
         state = selfcal.State(fit.station, fit.cam_to_world, 1.0, np.zeros(2), k)
         pred, q = selfcal.predict(ctx.world, state)
-    if pred is not None and n >= QUICK_FROM and _plain_fit(fit, obs, pred, q):
-        v = obs - pred
-        sigma_all = _robust_sigma(float(np.median(np.sum(v * v, axis=1))), n)
-        t, _ = _test_statistics(ctx.world, obs, ctx.weights, state, np.ones(n, dtype=bool), sigma_all)
-        if t.max() <= critical(n):
-            out.sigma = sigma_all * c
+    if pred is not None and _plain_fit(fit, obs, pred, q):
+        sigma = _clean_sigma(ctx, obs, pred, state)
+        if sigma is not None:
+            out.sigma = sigma * c
             return out
     reduced = distortion.undistort(obs, k)
     rays = interior.rays(reduced)
