@@ -59,6 +59,8 @@ def run(block, eps_position=None, eps_rotation_arcsec=None, detect_outliers=True
     usable = block.usable()
     try:
         orient = bootstrap.orient(block, usable)
+    except bootstrap.LeftOutError:
+        raise
     except ResectionError as exc:
         raise ResectionError(diagnostics.with_left_out(str(exc), usable)) from None
     frame = orient.frame

@@ -60,13 +60,18 @@ class Orientation:
     relative_pair: tuple | None = None
 
 
+class LeftOutError(ResectionError):
+    """No orientation because the points left out (disabled or check points) were needed; the
+    message says so already."""
+
+
 def _frame(block, usable):
     """The scaled frame of the observed control points; ResectionError when there are none."""
     control = block.point_kind != TIE
     seen = np.unique(block.obs_point[usable & control[block.obs_point]])
     if len(seen) == 0:
         if np.any(control[block.obs_point]):  # picked, but none takes part: "pick" would mislead
-            raise ResectionError(
+            raise LeftOutError(
                 "every control point picked in the photos is disabled or a check point there, so the "
                 "block has no datum: enable at least 3 of them (not on one line)"
             )

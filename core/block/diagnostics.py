@@ -61,9 +61,10 @@ def not_connected(block, oriented, usable):
 
 def with_left_out(message, usable):
     """`message` (why the block cannot be oriented, which counts only the points taking part) with how
-    many image points were left out as disabled or check points, when some were and it does not say."""
+    many image points were left out as disabled or check points, when some were (bootstrap's
+    LeftOutError, which says so itself, is not passed here)."""
     left = int(np.count_nonzero(~usable))
-    if not left or "disabled" in message:  # bootstrap's no-datum message already speaks of them
+    if not left:
         return message
     points = "image point is" if left == 1 else "image points are"
     return f"{message} ({left} of the {len(usable)} {points} disabled or check points and do not count)"
