@@ -331,24 +331,21 @@ def quick_check(rng, count=500):
         " flags spared | wrong pairs missed that the search finds |"
     )
     print("|---|---:|---:|---:|---:|---:|")
-    shipped, passed = robust._clean_sigma, []
+    shipped, small_from, passed = robust._clean_sigma, robust.SMALL_QUICK_FROM, []
 
-    def recorded(ctx, obs, pred, state):
-        sigma = shipped(ctx, obs, pred, state)
+    def recorded(*args):
+        sigma = shipped(*args)
         passed.append(sigma is not None)
         return sigma
 
-    def always_search(ctx, obs, pred, state):
-        return None if len(obs) < robust.QUICK_FROM else shipped(ctx, obs, pred, state)
-
-    def answer(prob, check):
-        robust._clean_sigma = check
+    def answer(prob, check_from):
+        robust._clean_sigma, robust.SMALL_QUICK_FROM = recorded, check_from
         try:
             sol = solve(prob)
         except ResectionError as error:
             return str(error), [], None, None
         finally:
-            robust._clean_sigma = shipped
+            robust._clean_sigma, robust.SMALL_QUICK_FROM = shipped, small_from
         return sol.outliers, sol.swaps, sol.station.tolist(), sol.cam_to_world.tolist()
 
     for kind in sorted(scenes.KINDS):
@@ -359,8 +356,9 @@ def quick_check(rng, count=500):
             names = [f"P{i}" for i in range(n)]
             prob = Problem(s.world, photo, s.principal_distance, names=names)
             passed.clear()
-            ours, searched = answer(prob, recorded), answer(prob, always_search)
+            ours = answer(prob, small_from)
             spared += not wrong and passed[:1] == [True]
+            searched = answer(prob, robust.QUICK_FROM)  # the search on every photo below 30 points
             clean_count += not wrong
             agree += ours == searched
             if ours != searched:

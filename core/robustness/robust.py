@@ -44,6 +44,7 @@ QUICK_FROM = 30
 # of the critical value. Clean photos pass 70-95 % of the time at 6-15 points, 45-60 % at 25 (bench
 # --figures). Looser settings (a margin of 0.75 or 1, 2 of 15 points left out) let through photos
 # with 2-4 small wrong pairs that the search flags: 1 in 6,000 to 3 in 1,000 photos of that kind.
+SMALL_QUICK_FROM = MIN_POINTS  # QUICK_FROM: the robust search on every photo below it, as before
 SMALL_MARGIN = 0.5
 LEFT_OUT_SHARE = 3
 _CHI2_2_MEDIAN = 1.3863  # median of chi-square with 2 degrees of freedom
@@ -185,29 +186,26 @@ def _screen(world, reduced, stations, rots):
 
 def _residual_model(world, obs, weights, state, inliers):
     """Predictions, residual cofactor blocks (qa, qb, qd) and the points in front, for every point."""
-    pred, jac, front = _geometry(world, state)
-    return pred, _cofactor_blocks(jac, weights, inliers), front
-
-
-def _geometry(world, state):
-    """Predictions, the Jacobian of the pose (2N, 6) and the points in front, for every point."""
     q = collinearity.camera_coordinates(world, state.station, state.cam_to_world)
     front = q[:, 2] < 0.0
     q = np.where(front[:, None], q, (0.0, 0.0, -1.0))  # a finite stand-in for points behind
     pred = state.p + state.f * distortion.distort(collinearity.project(q), state.k)
-    return pred, selfcal.jacobian_from(q, state, list(selfcal.POSE)), front
+    jac = selfcal.jacobian_from(q, state, list(selfcal.POSE))
+    return pred, _cofactor_blocks(jac, weights, inliers), front
 
 
-def _cofactor_blocks(jac, weights, inliers):
+def _cofactor_blocks(jac, weights, inliers, normal=None):
     """The 2x2 residual cofactor block of every point, as its three distinct elements (qa, qb, qd).
 
     An inlier's residual has the covariance sigma^2 (W^-1 - A N^-1 A^T) (it took part in the fit); a
     point left out is predicted with the covariance sigma^2 (W^-1 + A N^-1 A^T). The inliers are in
-    front of the pose (their fit needs it); for a point behind, the blocks are meaningless.
+    front of the pose (their fit needs it); for a point behind, the blocks are meaningless. normal:
+    N of the inliers, when the caller has built it already.
     """
     n = len(weights)
     a = jac.reshape(n, 2, 6)
-    normal = refine.normal_equations(jac, refine.pair_weights(np.where(inliers, weights, 0.0)))
+    if normal is None:
+        normal = refine.normal_equations(jac, refine.pair_weights(np.where(inliers, weights, 0.0)))
     qxx = np.linalg.inv(normal)
     sign = np.where(inliers, -1.0, 1.0)
     aq = a @ qxx
@@ -273,7 +271,7 @@ def _plain_fit(fit, obs, pred, q):
     return math.sqrt(float(np.sum(v * v)) / len(obs)) <= pose_search.SUSPICIOUS * spread.rms_spread(obs)
 
 
-def _clean_sigma(ctx, obs, pred, state):
+def _clean_sigma(ctx, obs, pred, q, state):
     """The noise level (scaled units) when the fit of all points shows no wrong pair, else None.
 
     From QUICK_FROM points: the largest T_i at the robust noise level of the residuals is below the
@@ -283,13 +281,14 @@ def _clean_sigma(ctx, obs, pred, state):
     """
     n = len(obs)
     every = np.ones(n, dtype=bool)
+    v = obs - pred
     if n >= QUICK_FROM:
-        v = obs - pred
         sigma = _robust_sigma(float(np.median(np.sum(v * v, axis=1))), n)
         t, _ = _test_statistics(ctx.world, obs, ctx.weights, state, every, sigma)
         return sigma if t.max() <= critical(n) else None
-    _, jac, _ = _geometry(ctx.world, state)  # every point is in front (_plain_fit)
-    v = obs - pred
+    if n < SMALL_QUICK_FROM:
+        return None
+    jac = selfcal.jacobian_from(q, state, list(selfcal.POSE))  # q: every point in front (predict)
     unit = _quadratic_form(v, _cofactor_blocks(jac, ctx.weights, every), 1.0)
     variance = float(np.dot(ctx.weights, np.sum(v * v, axis=1))) / (2 * n - 6)
     if _stands_out(unit, variance) or not _rest_fits(jac, v, ctx.weights, unit):
@@ -323,16 +322,16 @@ def _rest_fits(jac, v, weights, unit):
     n = len(v)
     rest = np.ones(n, dtype=bool)
     rest[np.argsort(-unit, kind="stable")[: max(2, n // LEFT_OUT_SHARE)]] = False
-    w2 = refine.pair_weights(np.where(rest, weights, 0.0))
-    normal, rhs = refine.normal_equations(jac, w2, v.reshape(-1))
+    rest_weights = np.where(rest, weights, 0.0)
+    normal, rhs = refine.normal_equations(jac, refine.pair_weights(rest_weights), v.reshape(-1))
     try:  # the rest may not determine a camera (a few points on a line): then the search decides
         step = np.linalg.solve(normal, rhs)
-        blocks = _cofactor_blocks(jac, weights, rest)
+        blocks = _cofactor_blocks(jac, weights, rest, normal)
     except np.linalg.LinAlgError:
         return False
     v_rest = v - (jac @ step).reshape(n, 2)
     count = int(rest.sum())
-    variance = float(np.dot(np.where(rest, weights, 0.0), np.sum(v_rest * v_rest, axis=1))) / (2 * count - 6)
+    variance = float(np.dot(rest_weights, np.sum(v_rest * v_rest, axis=1))) / (2 * count - 6)
     t = _quadratic_form(v_rest, blocks, math.sqrt(max(variance, 1e-24)))
     return bool(np.isfinite(variance) and t.max() <= SMALL_MARGIN * critical(n, 2 * count - 6))
 
@@ -354,7 +353,7 @@ def detect(ctx, fit):
         state = selfcal.State(fit.station, fit.cam_to_world, 1.0, np.zeros(2), k)
         pred, q = selfcal.predict(ctx.world, state)
     if pred is not None and _plain_fit(fit, obs, pred, q):
-        sigma = _clean_sigma(ctx, obs, pred, state)
+        sigma = _clean_sigma(ctx, obs, pred, q, state)
         if sigma is not None:
             out.sigma = sigma * c
             return out

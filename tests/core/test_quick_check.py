@@ -20,16 +20,6 @@ def _hostile(rng, kind, n):
     return Problem(s.world, photo, s.principal_distance, names=names), {names[i] for i in wrong}
 
 
-def _always_search(monkeypatch):
-    """Below 30 points, the robust search on every photo (as before the quick check)."""
-    quick = robust._clean_sigma
-
-    def never_below_30(ctx, obs, pred, state):
-        return None if len(obs) < robust.QUICK_FROM else quick(ctx, obs, pred, state)
-
-    monkeypatch.setattr(robust, "_clean_sigma", never_below_30)
-
-
 def _answer(sol):
     return sol.outliers, sol.swaps, sol.station.tolist(), sol.cam_to_world.tolist()
 
@@ -42,8 +32,8 @@ def test_the_quick_check_gives_what_the_search_gives(kind, monkeypatch):
     taken = []
     check = robust._clean_sigma
 
-    def counted(ctx, obs, pred, state):
-        sigma = check(ctx, obs, pred, state)
+    def counted(*args):
+        sigma = check(*args)
         taken.append(sigma is not None)
         return sigma
 
@@ -53,7 +43,8 @@ def test_the_quick_check_gives_what_the_search_gives(kind, monkeypatch):
         taken.clear()
         quick.append(_answer(solve(prob)))
         spared += not wrong and taken[:1] == [True]
-    _always_search(monkeypatch)
+    # Below 30 points, the robust search on every photo (as before the quick check).
+    monkeypatch.setattr(robust, "SMALL_QUICK_FROM", robust.QUICK_FROM)
     agree = 0
     for (prob, wrong), ours in zip(photos, quick):
         searched = _answer(solve(prob))
