@@ -126,7 +126,7 @@ def measure_tie_points():
     and move its Empty there; returns {name: (world xyz, standard errors xyz or None, intersection
     angle in degrees, 3x3 covariance or None)}. Raises ResectionError, changing nothing, when none
     can be measured."""
-    measured, _ = measure.measure(bpy.context)
+    measured, _, _ = measure.measure(bpy.context)
     return measured
 
 

@@ -27,21 +27,49 @@ def lens_name(cam):
     return group if group else rpt_("{camera} (own lens)").format(camera=cam.name)
 
 
+def members(scene):
+    """The photo matches with In Block ticked: the ones Solve Block, Measure Tie Points and the block
+    exports take (hidden ones too: hiding is a matter of the viewport, In Block of the block)."""
+    return [cam for cam in state.photo_matches(scene) if cam.photo_match.in_block]
+
+
 def ready(scene):
     """Why Solve Block cannot run now (for poll), or "" when it can."""
-    cams = state.photo_matches(scene)
-    if len(cams) < 2:
+    every = state.photo_matches(scene)
+    if len(every) < 2:
         return rpt_("Solve Block needs two or more photo matches (Solve places a single photo)")
+    cams = members(scene)
+    if len(cams) < 2:
+        why = rpt_("Solve Block needs two or more photo matches with In Block ticked ({n} of {total})")
+        return why.format(n=len(cams), total=len(every))
     if not any(len(cam.photo_match.points) for cam in cams):
         return rpt_("Nothing to solve: pick control or tie points in the photos first")
     return ""
+
+
+def left_out_notes(scene, meta):
+    """What the user should know of the photo matches around a block gathered as `meta`
+    (block_input's): the ones left out, by In Block or for having no pairs, and the hidden ones taken."""
+    taken = {cam.name for cam, _, _ in meta}
+    notes = []
+    unticked = [cam.name for cam in state.photo_matches(scene) if not cam.photo_match.in_block]
+    if unticked:
+        notes.append(rpt_("Left out (In Block off): {names}").format(names=", ".join(unticked)))
+    empty = sorted({cam.name for cam in members(scene)} - taken)
+    if empty:
+        notes.append(rpt_("Left out (no pairs): {names}").format(names=", ".join(empty)))
+    hidden = [cam.name for cam, _, _ in meta if not cam.visible_get()]
+    if hidden:
+        note = rpt_("In the block though hidden in the viewport: {names} (untick In Block to leave one out)")
+        notes.append(note.format(names=", ".join(hidden)))
+    return notes
 
 
 def linked_note(scene, ties=True):
     """Why the block cannot be solved (or measured, ties=False) because part of it is linked from a
     library, or "": a photo match with pairs (placement.check refuses it) or, with `ties`, a tie point
     picked in two or more photos (Solve Block would move it)."""
-    cams = [cam for cam in state.photo_matches(scene) if len(cam.photo_match.points)]
+    cams = [cam for cam in members(scene) if len(cam.photo_match.points)]
     for cam in cams:
         if state.linked_note(cam):
             return state.linked_note(cam)
@@ -71,7 +99,7 @@ def block_input(context, own_lenses=False):
     context.view_layer.update()  # matrix_world of Empties moved by a script
     groups, photos, controls, meta = {}, [], {}, []
     remove_outliers = False
-    cams = [cam for cam in state.photo_matches(scene) if len(cam.photo_match.points)]
+    cams = [cam for cam in members(scene) if len(cam.photo_match.points)]
     if len(cams) < 2:
         raise ResectionError(
             rpt_("Solve Block needs pairs in two or more photo matches; only {names} has any").format(
@@ -265,9 +293,7 @@ def solve_block(context):
     for empty, point in ties:
         place_point(empty, scene, point["world"], point["std_errors"], point.get("covariance"))
     context.view_layer.update()  # matrix_world of the moved Empties, for georef.world and the panel
-    left_out = sorted({cam.name for cam in state.photo_matches(scene)} - {cam.name for cam, _, _ in meta})
-    if left_out:
-        messages.append(rpt_("Left out (no pairs): {names}").format(names=", ".join(left_out)))
+    messages += left_out_notes(scene, meta)
     not_oriented = [p["name"] for p in result["photos"] if not p["oriented"]]
     if not_oriented:
         messages.append(

@@ -81,11 +81,13 @@ def _result(context, data, meta):
     return {"lenses": data["lenses"], "photos": photos, "points": points}
 
 
-def export_colmap(context, folder, overwrite=False):
-    """Write the block as a COLMAP text model in `folder`; returns the paths written.
-    Raises ResectionError (nothing written) when no photo match is oriented, or when the folder holds
-    a model already and overwrite is False."""
+def export_colmap(context, folder, overwrite=False, notes=None):
+    """Write the block as a COLMAP text model in `folder`; returns the paths written, and adds to the
+    list `notes` which photo matches were left out. Raises ResectionError (nothing written) when no
+    photo match is oriented, or when the folder holds a model already and overwrite is False."""
     data, meta = block.block_input(context)
+    if notes is not None:
+        notes += block.left_out_notes(context.scene, meta)
     data = _by_file_name(data, meta)
     result = _result(context, data, meta)
     if not any(p["oriented"] for p in result["photos"]):
@@ -95,9 +97,12 @@ def export_colmap(context, folder, overwrite=False):
     return [str(p) for p in colmap_text.write(data, result, path, overwrite=overwrite)]
 
 
-def export_gcp_list(context, path, crs, overwrite=False):
+def export_gcp_list(context, path, crs, overwrite=False, notes=None):
     """Write the block's control points with their image points as ODM's gcp_list.txt; returns the
-    path written (an existing file is replaced only with overwrite=True)."""
+    path written (an existing file is replaced only with overwrite=True), and adds to the list `notes`
+    which photo matches were left out."""
     data, meta = block.block_input(context)
+    if notes is not None:
+        notes += block.left_out_notes(context.scene, meta)
     data = _by_file_name(data, meta)
     return str(odm_export.write_odm_gcp(data, crs, bpy.path.abspath(path), overwrite=overwrite))

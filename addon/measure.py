@@ -14,8 +14,8 @@ from . import block, georef, photo_problem, state
 
 
 def held_photos(scene):
-    """The solved photo matches (their cameras are held as they are)."""
-    return [cam for cam in state.photo_matches(scene) if cam.photo_match.has_result]
+    """The solved photo matches in the block (their cameras are held as they are)."""
+    return [cam for cam in block.members(scene) if cam.photo_match.has_result]
 
 
 def measurable(scene):
@@ -42,7 +42,8 @@ def linked_ties_note(scene, names):
 def measure(context):
     """Intersect every tie point seen in two or more solved photos with the cameras held and move
     its Empty there with its standard errors; returns ({name: (world, std, angle, cov)}, names not
-    measured). Raises ResectionError, changing nothing, when none can be measured."""
+    measured, notes on the photos left out). Raises ResectionError, changing nothing, when none can be
+    measured."""
     scene = context.scene
     wanted = measurable(scene)
     if not wanted:
@@ -69,4 +70,4 @@ def measure(context):
     for name, (world, std, _, cov) in measured.items():
         block.place_point(empties[name], scene, world, std, cov)
     context.view_layer.update()
-    return measured, [n for n in wanted if n not in measured]
+    return measured, [n for n in wanted if n not in measured], block.left_out_notes(scene, meta)

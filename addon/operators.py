@@ -349,7 +349,10 @@ class RESECT_OT_export_block_colmap(Reporting, bpy.types.Operator, ExportHelper)
         return _poll_block(cls, context)
 
     def run(self, context):
-        written = block_export.export_colmap(context, self.filepath, overwrite=True)  # the browser asked
+        notes = []
+        written = block_export.export_colmap(context, self.filepath, overwrite=True, notes=notes)  # asked
+        for note in notes:
+            self.report({"INFO"}, note)
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=", ".join(written)))
         return {"FINISHED"}
 
@@ -382,7 +385,10 @@ class RESECT_OT_export_gcp_list(Reporting, bpy.types.Operator, ExportHelper):
         return super().invoke(context, event)
 
     def run(self, context):
-        path = block_export.export_gcp_list(context, self.filepath, self.crs, overwrite=True)
+        notes = []
+        path = block_export.export_gcp_list(context, self.filepath, self.crs, overwrite=True, notes=notes)
+        for note in notes:
+            self.report({"INFO"}, note)
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=path))
         return {"FINISHED"}
 
@@ -607,11 +613,18 @@ class RESECT_OT_solve_block(Reporting, bpy.types.Operator):
             self.report({"WARNING"}, warning)
         ties = [p for p in result["points"] if p["kind"] == "tie" and p["world"] is not None]
         oriented = sum(1 for p in result["photos"] if p["oriented"])
+        total = len(state.photo_matches(context.scene))
         sigma0 = result["sigma0"]
         self.report(
             {"INFO"},
-            rpt_("Block solved: {photos} photo(s) placed, {ties} tie point(s), sigma0 {sigma0}").format(
-                photos=oriented, ties=len(ties), sigma0="-" if sigma0 is None else f"{sigma0:.3f} px"
+            rpt_(
+                "Block solved: {photos} of {total} photo match(es) placed, {ties} tie point(s), "
+                "sigma0 {sigma0}"
+            ).format(
+                photos=oriented,
+                total=total,
+                ties=len(ties),
+                sigma0="-" if sigma0 is None else f"{sigma0:.3f} px",
             ),
         )
         state.tag_redraw(context)
@@ -640,7 +653,9 @@ class RESECT_OT_measure_tie_points(Reporting, bpy.types.Operator):
         )
 
     def run(self, context):
-        measured, missed = measure.measure(context)
+        measured, missed, notes = measure.measure(context)
+        for note in notes:
+            self.report({"INFO"}, note)
         self.report(
             {"INFO"},
             rpt_("Measured {n} tie point(s): {names}").format(n=len(measured), names=", ".join(measured)),

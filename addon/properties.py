@@ -422,6 +422,13 @@ class PR_PhotoMatch(bpy.types.PropertyGroup):
         "point, distortion) in Solve Block; empty: a lens of its own",
         default="",
     )
+    in_block: BoolProperty(
+        name="In Block",
+        description="Take part in Solve Block, Measure Tie Points and the block exports. Off: left out of "
+        "them, the camera kept where it is",
+        default=True,
+        update=_redraw,
+    )
     focal_unknown: BoolProperty(
         name="Lens Unknown",
         description="No trustworthy focal length (New Photo Match found none in EXIF): the solve frees it "

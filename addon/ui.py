@@ -162,6 +162,7 @@ class PhotoMatchPanel:
             shown = matches if len(matches) <= LISTED_MATCHES else [cam] if cam else []
             for obj in shown:
                 row = box.row()
+                row.prop(obj.photo_match, "in_block", text="")  # Solve Block takes it (tooltip)
                 op = row.operator(
                     "resect.activate_photo_match",
                     text=obj.name,

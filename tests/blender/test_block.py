@@ -504,3 +504,59 @@ def test_a_block_with_every_control_pair_disabled_is_refused_saying_to_enable_th
     message = refused_once()
     assert "every control point picked in the photos is disabled" in message
     assert "enable at least 3 of them" in message
+
+
+def test_a_photo_match_with_in_block_off_is_left_out_of_the_block_saying_so(api, tmp_image, capfd):
+    """In Block unticked on one photo: Solve Block places the others and says which it left out; a
+    hidden photo match still takes part, and the report says so; with one photo left, it is greyed out."""
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    names = [cam.name for cam in cams]
+    log = _panel_labels(api)
+    assert log.count(("prop", "in_block")) == 3  # a checkbox on each photo match's row
+    cams[2].photo_match.in_block = False
+    cams[1].hide_set(True)
+    bpy.context.view_layer.update()
+    before = np.array(cams[2].matrix_world)
+    capfd.readouterr()
+    assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}
+    out = capfd.readouterr().out
+    assert f"Left out (In Block off): {names[2]}" in out, out
+    assert f"In the block though hidden in the viewport: {names[1]}" in out, out
+    assert "Block solved: 2 of 3 photo match(es) placed" in out, out
+    left = bpy.data.objects[names[2]]
+    assert not left.photo_match.has_result
+    assert np.array_equal(np.array(left.matrix_world), before)
+    for name, (station, _) in zip(names[:2], truths[:2]):
+        cam = bpy.data.objects[name]
+        assert cam.photo_match.has_result
+        assert np.max(np.abs(np.array(cam.matrix_world)[:3, 3] - station)) < 1e-5
+    bpy.data.objects[names[1]].photo_match.in_block = False
+    assert not bpy.ops.resect.solve_block.poll()
+    before = snapshot()
+    with pytest.raises(RuntimeError, match=r"two or more photo matches with In Block ticked \(1 of 3\)"):
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    assert snapshot() == before
+
+
+def test_measure_tie_points_leaves_out_a_photo_with_in_block_off(api, tmp_image, capfd):
+    """A tie point picked far off in one photo: measured with that photo left out of the block, it is
+    where the other two photos put it."""
+    cams, truths = make_block(api, tmp_image)
+    for cam in cams:
+        api.solve(cam)
+    xyz = (0.3, -0.4, 0.5)
+    tie = api.add_tie_point("Tie")
+    for k, (cam, (station, rot)) in enumerate(zip(cams, truths)):
+        u, v = pixel(station, rot, xyz)
+        api.add_image_point(cam, tie, (u + 40.0, v - 30.0) if k == 2 else (u, v))
+    cams[2].photo_match.in_block = False
+    bpy.context.view_layer.update()
+    capfd.readouterr()
+    assert bpy.ops.resect.measure_tie_points("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert f"Left out (In Block off): {cams[2].name}" in capfd.readouterr().out
+    assert np.max(np.abs(world(api, bpy.data.objects["Tie"]) - xyz)) < 1e-4
+    bpy.data.objects[cams[2].name].photo_match.in_block = True
+    bpy.context.view_layer.update()
+    assert bpy.ops.resect.measure_tie_points("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert np.max(np.abs(world(api, bpy.data.objects["Tie"]) - xyz)) > 1e-3  # the far-off pick counts

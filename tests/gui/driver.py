@@ -59,6 +59,8 @@ Phase "bake_texture" (after project_photo): 45 Bake Texture (beside Project Phot
 46 Return takes its OK: the baked texture read back where the view sees the walls; 47 Ctrl+Z.
 Phase "lines_reopen": Ctrl+S, Ctrl+O and the same path: 48 the lines as drawn; 49 Solve again.
 Phase "block_again": Ctrl+S, Ctrl+O and the block's path: 50 the block as saved; 51 Solve Block again;
+51a a click on the checkbox of a photo's row unticks In Block, Solve Block leaves it out, 51b the
+note in the Info editor (Ctrl+Page Up, A, Ctrl+C), Ctrl+Page Down back and a click ticks it again;
 52 Export Block to COLMAP (its button, the folder typed in the file browser, a name typed); 53 GCP List:
 the coordinate system typed into the browser's options, the name typed; 54 refused (names with
 blanks); a second tie point picked in two photos (55); 56 Measure Tie Points; 57 Ctrl+Z.
@@ -751,6 +753,7 @@ def block_state():
             "cameras": {c.name: matrix(c) for c in photo_matches()},
             "lenses": {c.name: c.data.lens for c in photo_matches()},
             "lens_groups": {c.name: c.photo_match.lens_group for c in photo_matches()},
+            "in_block": {c.name: c.photo_match.in_block for c in photo_matches()},
             "tie": tie_state(),
             "ties_placed": sum(o.photo_control.placed for o in ties),
             "ties": len(ties),
@@ -2760,6 +2763,44 @@ class Flow:
 
     # --- Phase: the block reopened, solved again, exported, a tie point measured -----------------
 
+    def left_out_of_block(self):
+        """A click on the checkbox left of a photo's row unticks In Block; Solve Block leaves that photo
+        out and says so in the reports; a click ticks it again.
+        -> 51a-left-out-of-block, 51b-left-out-reports"""
+        # Ctrl+Shift+C copies the path from the object: the checkbox nearest the last row's height.
+        near = self.solve_block_at[1] - self.unit
+        box_at = yield from self.find_prop("photo_match.in_block", 0.095, near=near)
+        yield from command(f"click {box_at[0]} {box_at[1]}")
+        unticked = lambda: [c.name for c in photo_matches() if not c.photo_match.in_block]  # noqa: E731
+        yield from wait_until(lambda: len(unticked()) == 1, 5.0, "In Block unticked")
+        name = unticked()[0]  # the photo of the row clicked
+        cam = lambda: bpy.context.scene.objects[name]  # noqa: E731 (looked up afresh after an undo push)
+        before = block_state()
+        other = next(c.name for c in photo_matches() if c.name != name)
+        stored = bpy.context.scene.objects[other].photo_match.result_json
+        at = yield from self.button("bpy.ops.resect.solve_block()", side="right", near=self.solve_block_at[1])
+        yield from command(f"click {at[0]} {at[1]}")
+        yield from wait_until(
+            lambda: bpy.context.scene.objects[other].photo_match.result_json != stored,
+            30.0,
+            "Solve Block with a photo left out",
+        )
+        yield from redraw("solved without it")
+        yield from self.screenshot(
+            "51a-left-out-of-block",
+            "Solve Block with In Block unticked on a photo",
+            block_state,
+            before=before,
+            left_out=name,
+            checkbox_click=box_at,
+            sidebar_box=screen_box(*self.sidebar()),
+            solve_block_click=at,
+        )
+        wanted = f"Left out (In Block off): {name}"
+        yield from self.reports_shot("51b-left-out-reports", "the photo left out, in the Info editor", wanted)
+        yield from command(f"click {box_at[0]} {box_at[1]}")
+        yield from wait_until(lambda: cam().photo_match.in_block, 5.0, "In Block ticked again")
+
     def block_again(self):
         """Ctrl+O the block sample saved by the block phase; Solve Block again (the same cameras);
         Export Block to COLMAP and to an ODM GCP list through the file browser; a new tie point
@@ -2788,6 +2829,7 @@ class Flow:
         yield from self.screenshot(
             "51-block-solved-again", "Solve Block again", block_state, before=reopened, solve_block_click=at
         )
+        yield from self.left_out_of_block()
         # Export Block to COLMAP: the COLMAP button under Measure Tie Points, a folder name typed.
         at = yield from self.button(
             "bpy.ops.resect.export_block_colmap()", near=self.solve_block_at[1] + 2 * self.unit

@@ -88,6 +88,8 @@ STEPS = [
     # Phase "block_again": the block reopened and solved again, its exports, Measure Tie Points.
     "50-block-reopened",
     "51-block-solved-again",
+    "51a-left-out-of-block",
+    "51b-left-out-reports",
     "52-colmap-exported",
     "53-gcp-browser",
     "54-gcp-refused",
@@ -170,7 +172,7 @@ STEPS = [
 ]
 # The order they are taken in (bake_texture's come between project_photo's and draw_lines';
 # project_faceless' and crosswise's between block_again's and imports'; linked's last).
-RUN_ORDER = STEPS[:41] + STEPS[46:49] + STEPS[41:46] + STEPS[49:59] + STEPS[66:73] + STEPS[59:66] + STEPS[73:]
+RUN_ORDER = STEPS[:41] + STEPS[46:49] + STEPS[41:46] + STEPS[49:61] + STEPS[68:75] + STEPS[61:68] + STEPS[75:]
 SCREEN = (1600, 900)  # run_gui.sh: xvfb-run -s '-screen 0 1600x900x24'
 # Seconds, a safety net only: run_gui.sh's own limit on the Blender session (PR_GUI_TIMEOUT, 1800 s by
 # default) and time to install and prepare. A run takes 5-8 min after the chroot is built (once),
@@ -959,6 +961,27 @@ def test_the_block_reopened_and_solved_again_gives_the_same_cameras(run):
         assert _max_diff(m, reopened["cameras"][name]) < 1e-5, name
     assert again["lenses"] == pytest.approx(reopened["lenses"], abs=1e-4)
     assert math.dist(again["tie"]["location"], reopened["tie"]["location"]) < 1e-4
+
+
+def test_in_block_unticked_leaves_a_photo_out_of_solve_block_saying_so(run):
+    again, off, reports = (
+        run["states"][s] for s in ("51-block-solved-again", "51a-left-out-of-block", "51b-left-out-reports")
+    )
+    name = off["left_out"]
+    # The click on the checkbox left of the photo's row unticked it, and only it.
+    x, y = off["checkbox_click"]
+    left, top, right, bottom = off["sidebar_box"]
+    assert left <= x < left + (right - left) // 4 and top <= y < bottom
+    assert off["in_block"] == {n: n != name for n in again["in_block"]} and len(off["in_block"]) == 7
+    assert off["last_operator"] == "RESECT_OT_solve_block"
+    # The photo left out stays where it was; the six others solved again without it: near where the
+    # seven put them (measured: 7 mm at most), not bit for bit (one photo's rays fewer).
+    assert off["cameras"][name] == off["before"]["cameras"][name]
+    moved = [_max_diff(m, again["cameras"][cam]) for cam, m in off["cameras"].items() if cam != name]
+    assert len(moved) == 6 and max(moved) < 0.05 and max(moved) > 0.0, moved
+    lines = reports["reports"]
+    assert any(f"Left out (In Block off): {name}" in line for line in lines), lines
+    assert any("Block solved: 6 of 7 photo match(es) placed" in line for line in lines), lines
 
 
 def test_export_block_to_colmap_writes_the_cameras_and_tie_points(run):
