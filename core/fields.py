@@ -47,7 +47,7 @@ def as_vector(value, length, what):
 def as_mapping(value, what, keys):
     if not isinstance(value, dict):
         raise ResectionError(f"{what} must be an object, got {shown(value)}")
-    unknown = sorted(set(value) - keys)
+    unknown = sorted(set(value) - keys, key=repr)  # keys of mixed types (Python callers) sort too
     if unknown:
         raise ResectionError(
             f"{what} has unknown key(s) {', '.join(shown(k, 40) for k in unknown[:5])}; known keys are "

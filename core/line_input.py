@@ -212,8 +212,11 @@ def priors_from_json(spec, size, worlds=None, where_photo="the input"):
     spec = as_mapping(spec, f"{where_photo}: priors", PRIOR_KEYS)
     if "focal_length" in spec:
         out.focal_length = _value_sigma(spec["focal_length"], "priors.focal_length")
-        if not out.focal_length[0] > 0.0:
-            raise ResectionError(f"priors.focal_length: value must be positive, got {out.focal_length[0]:g}")
+        if not 0.0 < out.focal_length[0] <= MAX_COORDINATE:  # beyond it squares overflow (validation)
+            raise ResectionError(
+                f"priors.focal_length: value must be positive and at most {MAX_COORDINATE:g}, got "
+                f"{out.focal_length[0]:g}"
+            )
     if "principal_point" in spec:
         pp = as_mapping(spec["principal_point"], "priors.principal_point", {"value", "sigma"})
         if "value" in pp:

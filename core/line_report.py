@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .adjustment import calibrated, lines, priors, selfcal
+from .adjustment import calibrated, lines, priors, selfcal, statistics
 from .adjustment.fit import Fit
 from .errors import ResectionError
 from .geometry import rotation
@@ -139,11 +139,15 @@ def report(
             }
         )
     warnings += line_diagnostics.prior_warnings(prior_out)
+    warnings += line_diagnostics.large_sigma0(stats.sigma0, bool(flagged))
     v = residuals[idx] if len(idx) else np.zeros((0, 2))
     if len(idx):
         rms = float(np.sqrt(np.sum(v * v) / len(idx)))
     else:
-        rms = float(np.sqrt(np.mean(line_res[line_on] ** 2))) if line_on.any() else 0.0
+        # line_on marks the enabled segments (setup.segments); line_res holds every segment.
+        used = {s.name for s, on in zip(setup.segments, line_on) if on}
+        taken = np.array([s.name in used for s in segments], dtype=bool)
+        rms = float(np.sqrt(np.mean(line_res[taken] ** 2))) if taken.any() else 0.0
     flags = ["check" if problem.check[i] else None for i in range(len(problem.names))]
     for name in flagged_points:
         if name in problem.names:
@@ -167,7 +171,8 @@ def report(
         cv = residuals[checks]
         check_rms = float(np.sqrt(np.nansum(cv * cv) / len(checks)))
     values = [station, state.cam_to_world, focal, pp, line_res, v]
-    if not all(np.all(np.isfinite(np.asarray(x, dtype=float))) for x in values):
+    finite = all(np.all(np.isfinite(np.asarray(x, dtype=float))) for x in values)
+    if not (finite and statistics.finite(stats)):
         raise ResectionError("the solve did not give finite numbers: check the units and the lines")
     s_var = None if stats.sigma0 is None else stats.sigma0**2
     solved = (["focal_length"] if selfcal.FOCAL in setup.free else []) + (

@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from . import validation
-from .adjustment import calibrated, parameters, selfcal, statistics
+from . import line_input, validation
+from .adjustment import calibrated, parameters, selfcal, statistics, weight_range
 from .adjustment.fit import Fit, context
 from .closed_forms import pose_search, seed
 from .errors import ResectionError
@@ -60,14 +60,27 @@ def _fit_pose(problem, ctx, give_up_rms=None):
     )
 
 
+def _held_weights(problem):
+    """(problem, warnings): the points' weights held within what float64 can weigh against each other,
+    as the lines' solve and the block hold them (weight_range.py), with a warning for each held."""
+    active = problem.enabled & ~problem.check
+    w = problem.weights[active]
+    # Within POINTS_RATIO^2 of each other, every weight is within it of the median: nothing is held.
+    ratio = weight_range.POINTS_RATIO
+    if not len(w) or np.maximum.reduce(w) <= np.minimum.reduce(w) / ratio**2:
+        return problem, []
+    median = float(np.median(1.0 / np.sqrt(w)))
+    _, _, weights, warnings = weight_range.held(
+        [], line_input.PhotoPriors(), problem.weights, median=median, ratio=ratio
+    )
+    return dataclasses.replace(problem, weights=weights), warnings
+
+
 def _check_finite(fit, station, residuals, stats):
     """Never a NaN or an infinity in a result: an input at the edge of double precision is refused."""
     values = [station, fit.cam_to_world, residuals, [fit.principal_distance], fit.principal_point, fit.k]
-    extra = [stats.sigma0, *(stats.std_position or []), *(stats.std_opk_deg or []), *(stats.std_extra or [])]
-    extra += [x for row in stats.correlation or [] for x in row]
     finite = bool(np.isfinite(np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in values])).all())
-    finite = finite and all(x is None or math.isfinite(x) for x in extra)
-    if not finite:
+    if not (finite and statistics.finite(stats)):
         raise ResectionError(
             "the solve did not give finite numbers: the input is at the edge of double precision "
             "(check the units of the focal length and of the coordinates)"
@@ -121,12 +134,13 @@ def solve_bounded(problem: Problem, give_up_rms) -> Solution:
     check): the answer is then a camera, not necessarily the best one. None is :func:`solve`.
     """
     validation.check_values(problem)
+    problem, held = _held_weights(problem)
     have_initial = problem.initial_station is not None
     active = problem.enabled & ~problem.check
     checked = validation.check_geometry(problem, have_initial, active)
     ctx = context(problem, active, checked)
     plan = diagnostics.plan(problem, ctx.idx, checked)
-    warnings = list(plan.warnings)
+    warnings = held + list(plan.warnings)
     calibrating = plan.count > 0 or bool(np.asarray(problem.distortion).any())
     if calibrating and have_initial:
         warnings.append("the initial approximation is not used when interior parameters are solved")

@@ -17,6 +17,9 @@ from .errors import ResectionError
 COINCIDENT = 1e-9
 COLLINEAR = 1e-6
 MAX_COORDINATE = 1e12
+# The smallest weight: below it (subnormal numbers) the normal equations underflow to singular ones.
+# Weights far below the others' are held (weight_range.py), so only the weights' scale is bounded.
+MIN_WEIGHT = 1e-300
 # Below this spread the squares of the coordinates underflow: no unit makes such numbers meaningful.
 MIN_SPREAD = 1e-100
 MAX_FIELD = 1e6  # image radius / focal length: a field of view of 179.9998 deg
@@ -102,12 +105,12 @@ def check_values(problem):
             )
     w = problem.weights
     # Both bounds hold (and no NaN, which fails them) for the usual weights: then no message.
-    plain = w.size and np.minimum.reduce(w) > 0.0 and np.maximum.reduce(w) <= MAX_COORDINATE
-    bad = None if plain else ~(np.isfinite(w) & (w > 0.0) & (w <= MAX_COORDINATE))
+    plain = w.size and np.minimum.reduce(w) >= MIN_WEIGHT and np.maximum.reduce(w) <= MAX_COORDINATE
+    bad = None if plain else ~(np.isfinite(w) & (w >= MIN_WEIGHT) & (w <= MAX_COORDINATE))
     if bad is not None and bad.any():
         raise ResectionError(
             f"point {name_list(np.asarray(names, dtype=object)[bad])}: the weight must be a positive "
-            f"number up to {MAX_COORDINATE:g} (to leave a point out, disable it)"
+            f"number from {MIN_WEIGHT:g} up to {MAX_COORDINATE:g} (to leave a point out, disable it)"
         )
     if len(set(names)) == len(names):
         return

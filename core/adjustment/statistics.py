@@ -73,6 +73,14 @@ def scaled_inverse(normal):
     return (inv_chol.T @ inv_chol) * s[:, None] * s[None, :]
 
 
+def finite(stats):
+    """True when every number the statistics report is finite (None, an undefined one, is allowed):
+    a geometry at the edge of double precision can overflow them where the camera itself did not."""
+    extra = [stats.sigma0, *(stats.std_position or []), *(stats.std_opk_deg or []), *(stats.std_extra or [])]
+    extra += [x for row in stats.correlation or [] for x in row]  # the full one's output nulls an inf
+    return all(x is None or math.isfinite(x) for x in extra)
+
+
 def _nan_to_none(matrix):
     return [[None if x != x else x for x in row] for row in matrix.tolist()]
 

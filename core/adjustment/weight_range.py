@@ -27,6 +27,10 @@ from .priors import FIXED_SIGMA
 # An image-unit sigma below this times the median of the image-unit sigmas is held there (and one
 # above its inverse times the median, there).
 MIN_RATIO = 1e-3
+# For one photo's points alone: its pose refinement (refine.py) converges within its 100 iterations
+# for weights up to about 1e4 times the others' (measured, 7 points: 14 iterations at 1e4, none of
+# 100 at 1e6: the weighted cost is a narrow curved valley), so its sigmas are held within 1e-2.
+POINTS_RATIO = 1e-2
 
 
 def image_sigmas(segments, spec, point_weights):
@@ -38,27 +42,28 @@ def image_sigmas(segments, spec, point_weights):
     return sigmas
 
 
-def held(segments, spec, point_weights, median=None, where=""):
+def held(segments, spec, point_weights, median=None, where="", ratio=MIN_RATIO):
     """(segments, spec, point_weights, warnings) with each too small (or too large) sigma held at the
     smallest (largest) one the solve can weigh: copies, the inputs are left as they were. ``median``:
     that of the whole block's image-unit sigmas (default: the photo's own); ``where`` starts each
-    warning ("photo P1: ")."""
+    warning ("photo P1: "); ``ratio``: the image-unit sigmas are held within it of the median (a
+    solve of points alone, POINTS_RATIO)."""
     if median is None:
         sigmas = image_sigmas(segments, spec, point_weights)
         median = float(np.median(sigmas)) if sigmas else 0.0
-    floor, ceiling = MIN_RATIO * median, median / MIN_RATIO
+    floor, ceiling = ratio * median, median / ratio
     warnings = []
 
     def below_the_others(what, sigma):
         warnings.append(
-            f"{where}{what} sigma {sigma:.3g} is below {MIN_RATIO:g} times the median sigma of the lines and "
+            f"{where}{what} sigma {sigma:.3g} is below {ratio:g} times the median sigma of the lines and "
             f"points ({median:.3g}), more than float64 can weigh against them: it is held at {floor:.3g}, "
             "as good as exact"
         )
 
     def above_the_others(what, sigma):
         warnings.append(
-            f"{where}{what} sigma {sigma:.3g} is above {1.0 / MIN_RATIO:g} times the median sigma of the "
+            f"{where}{what} sigma {sigma:.3g} is above {1.0 / ratio:g} times the median sigma of the "
             f"lines and points ({median:.3g}), more than float64 can weigh against them: it is held at "
             f"{ceiling:.3g}, as good as weightless"
         )
@@ -85,12 +90,14 @@ def held(segments, spec, point_weights, median=None, where=""):
                 s = dataclasses.replace(s, sigma=sigma)
         out.append(s)
     weights = np.asarray(point_weights, dtype=float)
-    if len(weights) and np.any(weights > 1.0 / floor**2):
+    with np.errstate(over="ignore", divide="ignore"):  # a bound beyond float64 is inf or 0: no bound
+        most, least = np.float64(1.0) / np.float64(floor) ** 2, np.float64(1.0) / np.float64(ceiling) ** 2
+    if len(weights) and np.any(weights > most):
         below_the_others("a point's", float(1.0 / np.sqrt(weights.max())))
-        weights = np.minimum(weights, 1.0 / floor**2)
-    if len(weights) and np.any(weights < 1.0 / ceiling**2):
+        weights = np.minimum(weights, most)
+    if len(weights) and np.any(weights < least):
         above_the_others("a point's", float(1.0 / np.sqrt(weights.min())))
-        weights = np.maximum(weights, 1.0 / ceiling**2)
+        weights = np.maximum(weights, least)
     spec = dataclasses.replace(spec)
     if spec.origin is not None:
         spec.origin = (spec.origin[0], image("the origin's", spec.origin[1]))

@@ -39,7 +39,15 @@ from ..errors import ResectionError
 from ..fields import as_flag, as_mapping, as_number, as_vector, required, shown
 from ..geometry import interior, rotation
 from ..robustness import line_diagnostics
-from ..validation import COINCIDENT, MAX_COORDINATE, MAX_DISTORTION, MAX_FIELD, MIN_SPREAD, name_list
+from ..validation import (
+    COINCIDENT,
+    MAX_COORDINATE,
+    MAX_DISTORTION,
+    MAX_FIELD,
+    MIN_SPREAD,
+    MIN_WEIGHT,
+    name_list,
+)
 from . import adjust, bootstrap, camera_rows, model, point_priors, statistics
 from .model import LENS_PARAMETERS
 from .observations import CONTROL, KIND_NAMES, TIE, WEIGHTED, Block, Lens
@@ -187,9 +195,10 @@ def _point(pt, where, photo_where):
     weight = as_number(pt.get("weight", 1.0), f"{pw}: weight")
     if weight <= 0.0:
         raise ResectionError(f"{pw}: weight must be positive (disable the point instead), got {weight:g}")
-    if weight > MAX_COORDINATE:
+    if not MIN_WEIGHT <= weight <= MAX_COORDINATE:
         raise ResectionError(
-            f"{pw}: weight must be a positive number up to {MAX_COORDINATE:g}, got {weight:g}"
+            f"{pw}: weight must be a positive number from {MIN_WEIGHT:g} up to {MAX_COORDINATE:g}, "
+            f"got {weight:g}"
         )
     enabled = as_flag(pt.get("enabled", True), f"{pw}: enabled")
     check = as_flag(pt.get("check", False), f"{pw}: check")
@@ -593,7 +602,7 @@ def _output(block, sizes, result):
     res_all, in_layout = _residuals_all(block, result)
     outlier_set = set(result.outliers)
     local = {int(p): i for i, p in enumerate(lay.photos)}
-    photos = []
+    photos, prior_warnings = [], []
     for p, name in enumerate(block.photo_names):
         lens = block.photo_lens[p]
         entry = {"name": name, "lens": block.lenses[lens].name, "oriented": bool(in_layout[p])}
@@ -658,6 +667,8 @@ def _output(block, sizes, result):
         if block.camera_rows and block.camera_rows[p] is not None:
             flagged = {name for q, name in result.line_outliers if q == p}
             entry.update(_camera_rows_output(block.camera_rows[p], st, p, lens, size, frame, flagged))
+            # A prior the solution leaves far off, in the single photo's words (line_report.py).
+            prior_warnings += [f"photo {name}: {w}" for w in line_diagnostics.prior_warnings(entry["priors"])]
         photos.append(entry)
     check_pos = _check_points(block, result, in_layout)
     pcov = statistics.point_covariance(stats, frame)
@@ -707,7 +718,7 @@ def _output(block, sizes, result):
         "check_rms": float(np.sqrt(np.sum(res_all[checks] ** 2) / len(checks))) if len(checks) else None,
         "iterations": int(result.iterations),
         "converged": bool(result.converged),
-        "warnings": list(result.warnings) + _outlier_warnings(block, result),
+        "warnings": list(result.warnings) + _outlier_warnings(block, result) + prior_warnings,
     }
     if block.point_priors:
         worlds = [p["world"] for p in points]

@@ -102,6 +102,10 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
     point of a model is that large, and the solve refuses them)."""
     try:
         values = list(map(float, fields))
+        # float() also reads "3_07" as 307 and other scripts' digits, which no COLMAP writes.
+        joined = "".join(map(str, fields))  # the binary reader's numbers are floats already
+        if "_" in joined or not joined.isascii():
+            raise ValueError
     except ValueError:
         bad = next(f for f in fields if not _is_float(f))
         raise ResectionError(f"{_where(path, number)}: expected numbers, got {bad[:60]!r}") from None
@@ -123,7 +127,7 @@ def _is_float(text):
         float(text)
     except ValueError:
         return False
-    return True
+    return not isinstance(text, str) or ("_" not in text and text.isascii())
 
 
 def _camera(fields, path, number):
@@ -333,10 +337,12 @@ def _check_track(fields, images, path, number, images_file):
                 f"{images_file} lacks (is it complete?)"
             )
         name, ids = images[image_id]
-        if not (index.isascii() and index.isdigit()) or int(index) >= len(ids) or ids[int(index)] != pid:
+        # More digits than any count of observations (int() refuses 4300 and more) is no index here.
+        digits = index.isascii() and index.isdigit() and len(index.lstrip("0")) <= len(str(len(ids)))
+        if not digits or int(index) >= len(ids) or ids[int(index)] != pid:
             raise ResectionError(
-                f"{_where(path, number)}: the track of point {pid} names observation {index} of image "
-                f"{name}, which {images_file} does not give to this point (is it complete?)"
+                f"{_where(path, number)}: the track of point {pid} names observation {index[:20]} of "
+                f"image {name}, which {images_file} does not give to this point (is it complete?)"
             )
 
 

@@ -51,6 +51,9 @@ MAX_IMAGE_BYTES = 256 << 20
 # numbers are no drawing, and fSpy's construction from them overflows (the solve refuses points beyond
 # line_input.OUTSIDE image sizes past an edge with its own message).
 MAX_RELATIVE = 1e4
+# fSpy's 1-VP focal length, in mm: shorter than any lens (the shortest fisheyes have about 1 mm), and
+# a subnormal one breaks the construction.
+MIN_FOCAL_MM = 0.01
 
 AXES = {
     "xPositive": "x",
@@ -392,6 +395,8 @@ def _project(state, version, image, name):
     if not isinstance(offsets, list) or len(offsets) != 2:
         s.fail(off_path, "is not a list of two numbers")
     offsets = np.array([s.check_number(v, [*off_path, f"[{i}]"]) for i, v in enumerate(offsets)])
+    if np.any(np.abs(offsets) > MAX_RELATIVE):  # along the axis, in the units of the points
+        s.fail(off_path, f"are {offsets[0]:g}, {offsets[1]:g}, far outside the image (0 to 1)")
     first = VanishingLines(axis1, s.segments(cp, cp_path, "firstVanishingPoint"))
     reference = ReferenceDistance(
         ref_distance,
@@ -429,6 +434,8 @@ def _project(state, version, image, name):
         settings = s.obj(state, [], "calibrationSettings1VP")
         pp_mode = s.choice(settings, set_path, "principalPointMode", ["Default", "Manual"])
         focal_mm = s.number(settings, set_path, "absoluteFocalLength", positive=True)
+        if focal_mm < MIN_FOCAL_MM:
+            s.fail([*set_path, "absoluteFocalLength"], f"is {focal_mm:g} mm, shorter than any lens")
         cp1_path = ["controlPointsState1VP"]
         cp1 = s.obj(state, [], "controlPointsState1VP")
         horizon = s.pair(s.get(cp1, cp1_path, "horizon"), [*cp1_path, "horizon"])

@@ -28,7 +28,7 @@ from xml.parsers import expat
 from ..errors import ResectionError
 from ..validation import MAX_COORDINATE, name_list
 from .odm_gcp import geographic_epsg
-from .point_tables import ControlPointRow, length_unit, refuse_degrees
+from .point_tables import UNIT_WORDS, ControlPointRow, length_unit, refuse_degrees
 from .text_table import (
     MAX_LISTED,
     NOTHING_IMPORTED,
@@ -46,15 +46,6 @@ _FILE = "LandXML file"
 _REFUSED = f"could not read the {_FILE}{NOTHING_IMPORTED}"
 _NAMESPACE = re.compile(r"http://www\.landxml\.org/schema/LandXML-[0-9]+(\.[0-9]+)*")
 _ENCODING = re.compile(rb"\s*<\?xml[^>]*?encoding\s*=\s*[\"']([A-Za-z0-9._\-]+)[\"']")
-# What a note calls the units a file may give (point_tables.length_unit's names).
-_UNIT_WORDS = {
-    "mm": "millimetres",
-    "cm": "centimetres",
-    "km": "kilometres",
-    "ft": "international feet (0.3048 m)",
-    "US ft": "US survey feet (1200/3937 m)",
-    "in": "inches",
-}
 _AXES = ("northing", "easting", "elevation")  # the order of a CgPoint's text
 
 
@@ -142,16 +133,16 @@ def _text(data):
         if not re.fullmatch(r"utf-?(8|16)", encoding, re.IGNORECASE):
             try:
                 return data.decode(encoding)
-            except LookupError:
-                raise ResectionError(
-                    f"{_REFUSED}: its XML declaration names the encoding "
-                    f"{shown(encoding)!r}, which is not known here: save it as UTF-8"
-                ) from None
             except UnicodeDecodeError as exc:
                 line = data.count(b"\n", 0, exc.start) + 1
                 raise ResectionError(
                     f"{_REFUSED}: line {line} is not {encoding} text, "
                     "as its XML declaration says: save it as UTF-8"
+                ) from None
+            except (LookupError, UnicodeError):  # unknown, or a codec that is no text encoding
+                raise ResectionError(
+                    f"{_REFUSED}: its XML declaration names the encoding "
+                    f"{shown(encoding)!r}, which is not known here: save it as UTF-8"
                 ) from None
     return decoded(data, _FILE)
 
@@ -245,18 +236,41 @@ def _values(texts):
 def _resolve(named, refs, bad, problems):
     """{name: (line, coordinate texts)} of the points that take their coordinates from another's
     (pntRef), followed through chains of references; `bad`: names of points refused already."""
+    ends = {}
     out = {}
-    for name, (line, ref) in refs.items():
-        seen = {name}
-        while ref in refs and ref not in named and ref not in seen:
-            seen.add(ref)
-            ref = refs[ref][1]
+    for name, (line, _) in refs.items():
+        looped, ref = _chain_end(name, named, refs, ends)
         if ref in named:
             out[name] = (line, named[ref][1])
         elif ref not in bad:
-            why = "a loop of references" if ref in seen else "which no CgPoint of the file is named"
+            why = "a loop of references" if looped else "which no CgPoint of the file is named"
             problems.append((line, f"the point {shown(name)!r} refers to {shown(ref)!r} (pntRef), {why}"))
     return out
+
+
+def _chain_end(name, named, refs, ends):
+    """(looped, the name) a chain of references from `name` ends at: a named point, a name no point
+    has, or, for a loop, the first point met twice (`name` itself when it is on the loop). `ends`
+    memoises every point walked through, so that each is walked once however long the chains."""
+    path, seen, ref = [name], {name}, refs[name][1]
+    while name not in ends:
+        if ref in named or ref not in refs:
+            outcome = (False, ref)
+        elif ref in ends:
+            looped, end = ends[ref]
+            outcome = (True, ref) if looped and end is None else (looped, end)  # None: on a loop
+        elif ref in seen:
+            on_loop = path.index(ref)
+            ends.update(dict.fromkeys(path[on_loop:], (True, None)))
+            path, outcome = path[:on_loop], (True, ref)
+        else:
+            path.append(ref)
+            seen.add(ref)
+            ref = refs[ref][1]
+            continue
+        ends.update(dict.fromkeys(path, outcome))
+    looped, end = ends[name]
+    return looped, name if end is None else end
 
 
 def read_control_points(text, notes=None):
@@ -366,7 +380,7 @@ def read_control_points(text, notes=None):
     refuse_degrees(WHAT, [tuple(float(c) for c in t) for t in texts], texts)
     if unit != "m" and notes is not None:
         notes.append(
-            f"the {_FILE}'s coordinates are in {_UNIT_WORDS[unit]}: kept in that unit (one Blender unit "
+            f"the {_FILE}'s coordinates are in {UNIT_WORDS[unit]}: kept in that unit (one Blender unit "
             "is one of them), so the camera is found in the survey's own grid and unit"
         )
     return [

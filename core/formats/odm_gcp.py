@@ -63,6 +63,9 @@ _EPSG = re.compile(r"epsg\s*:\s*([0-9]{1,9})", re.IGNORECASE)  # EPSG and ESRI c
 _PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
 _WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
 _GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
+_PROJ_OPTION = re.compile(r"\+o_proj=(\S+)", re.IGNORECASE)
+_PROJ_UNITS = re.compile(r"\+units=(\S+)", re.IGNORECASE)
+_PROJ_TO_METER = re.compile(r"\+to_meter=(\S+)", re.IGNORECASE)
 # EPSG 4000-4999 are geographic systems (degrees), but for these geocentric (metric X, Y, Z) ones.
 _GEOCENTRIC_EPSG = {4936, 4978}
 _DEGREE_WORDS = re.compile(r"\b(lat|lon|long|latitude|longitude|degrees?|geographic|crs84)\b", re.IGNORECASE)
@@ -74,6 +77,14 @@ ODM_CRS_FORMS = (
 def geographic_epsg(code):
     """True for an EPSG code of a geographic coordinate system (longitude, latitude in degrees)."""
     return 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG
+
+
+def _not_one(text):
+    """True unless a PROJ +to_meter value is 1 (the metre)."""
+    try:
+        return float(text) != 1.0
+    except ValueError:
+        return True
 
 
 def check_odm_crs(crs, line=1):
@@ -92,13 +103,29 @@ def check_odm_crs(crs, line=1):
     if epsg:
         if geographic_epsg(int(epsg.group(1))):
             raise ResectionError(degrees)
+        if int(epsg.group(1)) == 0:
+            raise ResectionError(f"{where}: EPSG:0 names no coordinate system; give {ODM_CRS_FORMS}")
         return
     proj = _PROJ.search(crs)
     if proj:
-        if proj.group(1).lower() in _GEOGRAPHIC_PROJ:
+        # A rotated pole (ob_tran) of a geographic system is in degrees too.
+        forms = {proj.group(1).lower(), *(m.lower() for m in _PROJ_OPTION.findall(crs))}
+        if forms & _GEOGRAPHIC_PROJ:
             raise ResectionError(degrees)
+        units = _PROJ_UNITS.search(crs)
+        to_metre = _PROJ_TO_METER.search(crs)
+        if (units and units.group(1).lower() != "m") or (to_metre and _not_one(to_metre.group(1))):
+            said = units.group(0) if units and units.group(1).lower() != "m" else to_metre.group(0)
+            raise ResectionError(
+                f"{where}: its unit is not the metre ({said}); the resection needs coordinates in metres: "
+                "convert the GCPs to a metric system (e.g. their UTM zone, EPSG:326xx) and write it on "
+                "the first line"
+            )
         return
-    if _WGS84_UTM.fullmatch(crs.strip()):
+    utm = _WGS84_UTM.fullmatch(crs.strip())
+    if utm:
+        if not 1 <= int(utm.group(1)) <= 60:
+            raise ResectionError(f"{where}: UTM zones are 1 to 60; give {ODM_CRS_FORMS}")
         return
     if _DEGREE_WORDS.search(crs) or re.fullmatch(r"wgs\s*-?\s*84", crs.strip(), re.IGNORECASE):
         raise ResectionError(degrees)

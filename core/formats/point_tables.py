@@ -48,7 +48,9 @@ from .text_table import (
     split_fields,
 )
 
-_UNIT = re.compile(r"\s*[(\[][^()\[\]]*[)\]]$")  # "X (m)", "Easting [m]"
+# "X (m)", "Easting [m]": the bracket alone (a leading \s* would make a run of blanks quadratic); the
+# callers strip the blanks before it.
+_UNIT = re.compile(r"[(\[][^()\[\]]*[)\]]$")
 # Length units of a header name ("Sigma (mm)", "X [ft]"), in metres; the survey foot is 1200/3937 m.
 # Exact fractions, so that a sigma of 9 mm is 0.009 m, the float nearest, not 9 * 0.001.
 _METRES = {
@@ -569,7 +571,28 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
             parsed.append((number, split_fields(line, sep)))
         except LineError as exc:
             problems.append((number, str(exc)))
+    _refuse_split_header(sep, columns, header_fields, header_line, parsed, what)
     return sep, columns, header_line, parsed, problems, units
+
+
+def _refuse_split_header(sep, columns, header_fields, header_line, parsed, what):
+    """A header split at blanks with more names than any point has values, one of them no column
+    name: "Name Grid Easting Northing Z" is a name written with a blank ("Grid Easting"), and the
+    columns after it would take the values one place to the left."""
+    if sep is not None or not columns or "other" not in columns or not parsed:
+        return
+    most = max(len(fields) for _, fields in parsed)
+    if most >= len(columns):
+        return
+    at = columns.index("other")
+    word = header_fields[at][0].strip()
+    joined = " ".join(t.strip() for t, _ in header_fields[at : at + 2])
+    message = (
+        f"the header names {len(columns)} columns but no point has more than {most} values, and "
+        f"{shown(word)!r} is no column name: a column name with a blank ({shown(joined)!r}?) must be in "
+        "quotes, or written with _ for the blank"
+    )
+    raise_problems(what, [(header_line, message)])
 
 
 def length_unit(word):
@@ -587,21 +610,51 @@ def _unit_of(text):
     return length_unit(match.group().strip(" ([])"))
 
 
+# What a note calls the length units a file may give (length_unit's names).
+UNIT_WORDS = {
+    "mm": "millimetres",
+    "cm": "centimetres",
+    "km": "kilometres",
+    "ft": "international feet (0.3048 m)",
+    "US ft": "US survey feet (1200/3937 m)",
+    "in": "inches",
+}
+# Units in a header's brackets that are no length: a control point's sigma cannot be in them.
+_NOT_LENGTHS = {"px", "pixel", "pixels", "deg", "degree", "degrees", "\u00b0", "rad", "mrad", "gon", "%"}
+
+
 def _column_units(fields, columns, what, header_line):
     """{column key: length unit} of the header's coordinate and accuracy columns that name one;
-    ResectionError when X, Y and Z name different units (each is read in its own)."""
-    units = {}
+    ResectionError when X, Y and Z name different units (each is read in its own), when some name a
+    unit other than metres and the others none (which unit would they be in?), or when an accuracy
+    names a unit that is no length (pixels, degrees)."""
+    units, problems = {}, []
     for (text, _), key in zip(fields, columns):
         unit = _unit_of(text) if key else None
         if unit is not None:
             units[key] = unit
-    given = {units[k] for k in ("x", "y", "z") if k in units}
+        elif key in ("sigma", *_ACCURACIES):
+            bracket = _UNIT.search(text.strip())
+            word = bracket.group().strip(" ([])").lower() if bracket else ""
+            if word in _NOT_LENGTHS:
+                problems.append(
+                    f"the header gives the {_LABEL[key]} in {shown(word)}, which is no length: a control "
+                    "point's standard deviation is in the unit of its coordinates (or in mm, cm, m, ft)"
+                )
+    coordinates = [k for k in ("x", "y", "z") if k in columns]
+    given = {units[k] for k in coordinates if k in units}
     if len(given) > 1:
-        said = ", ".join(f"{_LABEL[k]} in {units[k]}" for k in ("x", "y", "z") if k in units)
-        raise_problems(
-            what,
-            [(header_line, f"the header gives {said}: give X, Y and Z in one unit")],
+        said = ", ".join(f"{_LABEL[k]} in {units[k]}" for k in coordinates if k in units)
+        problems.append(f"the header gives {said}: give X, Y and Z in one unit")
+    elif given and given != {"m"} and any(k not in units for k in coordinates):
+        said = " and ".join(_LABEL[k] for k in coordinates if k in units)
+        bare = " and ".join(_LABEL[k] for k in coordinates if k not in units)
+        problems.append(
+            f"the header gives {said} in {next(iter(given))} but {bare} without a unit: name the unit of "
+            "X, Y and Z alike (or of none, for metres)"
         )
+    if problems:
+        raise_problems(what, [(header_line, p) for p in problems])
     return units
 
 
@@ -609,6 +662,11 @@ def _sigma_scales(units, notes):
     """{accuracy column key: factor} turning each accuracy column given in another length unit than
     the coordinates (their header's unit, else metres) into the coordinates' unit, with a note."""
     coordinates = next((units[k] for k in ("x", "y", "z") if k in units), "m")
+    if coordinates != "m" and notes is not None:
+        notes.append(
+            f"the header gives the coordinates in {UNIT_WORDS[coordinates]}: kept in that unit (one "
+            "Blender unit is one of them), so the camera is found in the survey's own grid and unit"
+        )
     scales = {}
     for key in ("sigma", *_ACCURACIES):
         unit = units.get(key)
@@ -918,9 +976,14 @@ def read_control_points(text, north_first=False, notes=None):
     if codes and notes is not None:
         distinct = list(dict.fromkeys(codes))
         listed = ", ".join(distinct[:MAX_LISTED]) + (", ..." if len(distinct) > MAX_LISTED else "")
+        # Whole numbers all along the line: "North 1 1000 2000 100" may be the point "North 1".
+        blank = sep is None and all(len(f) > 1 and _WHOLE.fullmatch(f[1][0].strip()) for _, f in parsed)
+        first = parsed[0][1] if parsed else []
+        named = f"{first[0][0].strip()} {first[1][0].strip()}" if blank and len(first) > 1 else ""
         notes.append(
             f"the values after Z ({listed}) are whole numbers: read as point codes, not as sigmas; if they "
             "are sigmas, add a header line (name,X,Y,Z,sigma) or write them with a decimal point (5.0)"
+            + (f"; if the names hold a blank (such as {shown(named)!r}), put them in quotes" if blank else "")
         )
     rows, six, unsurveyed, stopped = [], 0, [], None
     for number, fields in parsed:
@@ -994,7 +1057,7 @@ def read_control_points(text, north_first=False, notes=None):
         xyz, xyz_text = _numbers(values, ("x", "y", "z"), here)
         sigma = _deviation(values, "sigma", "sigma", here)
         if sigma is not None and "sigma" in scales:
-            sigma = float(Fraction(sigma) * scales["sigma"])
+            sigma = _in_unit(sigma, scales["sigma"], "sigma", here)
         sigma_xyz = _accuracies(values, here, scales)
         if here:
             problems.append((number, "; ".join(here)))
@@ -1091,6 +1154,16 @@ def _deviation(values, key, label, problems_here):
     return value
 
 
+def _in_unit(value, scale, label, problems_here):
+    """A standard deviation times its column's unit scale (exactly, then rounded once), or None with a
+    problem when the product is beyond float64 (1e308 km)."""
+    try:
+        return float(Fraction(value) * scale)
+    except OverflowError:
+        problems_here.append(f"{label} {value:g} is too large in its unit: check its units")
+        return None
+
+
 def _accuracies(values, problems_here, scales):
     """(sigma X, sigma Y, sigma Z) of a line's accuracy columns (None where empty), or None if it has
     none; a horizontal accuracy is that of X and Y. `scales`: _sigma_scales."""
@@ -1098,7 +1171,8 @@ def _accuracies(values, problems_here, scales):
     for key in _ACCURACIES:
         value = _deviation(values, key, f"the {_LABEL[key]}", problems_here)
         if value is not None:
-            given[key] = float(Fraction(value) * scales[key]) if key in scales else value
+            label = f"the {_LABEL[key]}"
+            given[key] = _in_unit(value, scales[key], label, problems_here) if key in scales else value
     if not given:
         return None
     if "sigma_h" in given or "sigma_v" in given:

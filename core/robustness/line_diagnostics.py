@@ -135,6 +135,23 @@ def reference_warning(spec, setup, state):
     return []
 
 
+# sigma0 (the residuals over the sigmas they were given) above which the lines and points fit worse
+# than any drawing or picking explains: as the points' LARGE_RESIDUAL_PX, 5 px at the default 1 px.
+LARGE_SIGMA0 = 5.0
+
+
+def large_sigma0(sigma0, flagged):
+    """[a warning] when the adjustment leaves residuals far above their sigmas and nothing is flagged
+    (the points-only solve's large_residuals, in sigma0's terms: lines have no single residual)."""
+    if flagged or sigma0 is None or not sigma0 > LARGE_SIGMA0:
+        return []
+    return [
+        f"the lines and points fit {sigma0:.3g} times worse than their sigmas allow (sigma0 {sigma0:.3g}) "
+        "and no single one explains it, so this camera may be wrong: check the principal point, the "
+        "priors and the axes of the lines"
+    ]
+
+
 def prior_warnings(prior_out):
     out = []
     for entry in prior_out:

@@ -3,6 +3,8 @@
 with a number sign (N°, No., Pt#), markers never surveyed in a file without header, UTF-16 without
 a byte-order mark, and OpenDroneMap gcp_list.txt lines a user typed or converted by hand."""
 
+import re
+
 import pytest
 
 from core import ResectionError
@@ -223,7 +225,39 @@ def test_accuracies_in_another_unit_than_the_coordinates_are_converted_with_a_no
     assert [(r.name, r.xyz, r.sigma, r.sigma_xyz) for r in rows] == [
         (n, xyz, sigma, sigma_xyz) for n, xyz in POINTS
     ]
-    assert notes == ([f"{note}, the unit of the coordinates"] if note else [])
+    kept = [n for n in notes if n.startswith("the header gives the coordinates in")]  # ft: tested below
+    assert [n for n in notes if n not in kept] == ([f"{note}, the unit of the coordinates"] if note else [])
+    assert len(kept) == ("(ft)" in header)
+
+
+def test_coordinates_in_another_unit_than_metres_are_kept_in_it_with_a_note():
+    # Before: a table in feet was read in feet without a word (LandXML and GSI files said so).
+    text = "Name,X (US ft),Y (US ft),Z (US ft)\n" + "".join(
+        f"{n},{x!r},{y!r},{z!r}\n" for n, (x, y, z) in POINTS
+    )
+    notes = []
+    rows = read_control_points(text, notes=notes)
+    assert [(r.name, r.xyz) for r in rows] == POINTS
+    assert notes == [
+        "the header gives the coordinates in US survey feet (1200/3937 m): kept in that unit (one Blender "
+        "unit is one of them), so the camera is found in the survey's own grid and unit"
+    ]
+
+
+@pytest.mark.parametrize(
+    "header, words",
+    [
+        ("Name,E,N,Elevation (ft)", "the header gives Z in ft but X and Y without a unit"),
+        ("Name,X,Y,Z,Sigma (px)", "the header gives the sigma in px, which is no length"),
+        ("Name,X,Y,Z,Std [deg]", "the header gives the sigma in deg, which is no length"),
+    ],
+)
+def test_units_that_leave_a_column_in_doubt_are_refused_naming_them(header, words):
+    # Before: Z read in feet beside X and Y in metres, a sigma in pixels read as metres, without a word.
+    values = ",0.5" if "Sigma" in header or "Std" in header else ""
+    text = header + "\n" + "".join(f"{n},{x!r},{y!r},{z!r}{values}\n" for n, (x, y, z) in POINTS)
+    with pytest.raises(ResectionError, match=re.escape(words)):
+        read_control_points(text, notes=[])
 
 
 def test_coordinates_in_two_units_are_refused():
