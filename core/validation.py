@@ -217,6 +217,15 @@ def check_geometry(problem, have_initial, active=None):
         )
     size = float(np.sqrt(_mean(np.add.reduce(centred * centred, axis=1))))
     for i, j in _close_pairs(world, COINCIDENT * max(size, 1e-300)):
+        off = np.sqrt(np.add.reduce((world - np.median(world, axis=0)) ** 2, axis=1))
+        if math.dist(world[i], world[j]) > COINCIDENT * float(np.median(off)):
+            # Apart against the others' spread, "coincident" only beside one point a billion times
+            # farther off: that point's coordinates are in other units (or mistyped).
+            far = int(off.argmax())
+            raise ResectionError(
+                f"the world coordinates of point {names()[far]} are {off[far]:.3g} from the others', which "
+                f"lie within {float(np.median(off)):.3g} of each other: check its units and digits"
+            )
         raise ResectionError(
             f"points {names()[i]} and {names()[j]} have the same world coordinates: "
             "pair each control point once, or move one of them"
@@ -254,6 +263,12 @@ def check_geometry(problem, have_initial, active=None):
             "in different units; check both"
         )
     for i, j in _close_pairs(photo, COINCIDENT * max(img_size, problem.principal_distance or 0.0)):
+        if math.dist(photo[i], photo[j]) > COINCIDENT * img_size:
+            # Apart against their spread, "coincident" only against a focal length 1e9 times theirs.
+            raise ResectionError(
+                f"the focal length {c:g} is far too large for image points spread over {img_size:.3g} image "
+                "units: the image coordinates and the focal length are in different units; check both"
+            )
         raise ResectionError(
             f"points {names()[i]} and {names()[j]} have the same image coordinates: "
             "each image point must be picked once"

@@ -285,6 +285,13 @@ def block_from_json(data):
         line_specs.append(_photo_lines(photo, where, size, controls, lens, held_by))
         lens.photos.append(p_i)
     _unique(names, "the photos")
+    # A lens of no photo is given back as it came; no observation reaches it to solve anything.
+    unsolvable = [ln.name for ln in lenses if not ln.photos and (ln.free or ln.focal is None)]
+    if unsolvable:
+        raise ResectionError(
+            f"the lens {name_list(unsolvable)} is used by no photo, so nothing can solve it: give a photo "
+            "that lens, or remove it from the lenses"
+        )
     obs_w, line_specs, held = _held(names, line_specs, obs_photo, obs_w, obs_on, obs_check)
     for name, spec in zip(names, line_specs):
         if spec:

@@ -130,6 +130,10 @@ def _is_float(text):
     return not isinstance(text, str) or ("_" not in text and text.isascii())
 
 
+# A focal length below this share of the image's larger side sees more than 179.7 degrees across.
+MIN_FOCAL_SHARE = 1e-3
+
+
 def _camera(fields, path, number):
     if len(fields) < 4:
         raise ResectionError(f"{_where(path, number)}: expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS[]")
@@ -145,6 +149,11 @@ def _camera(fields, path, number):
     if not (w >= 1 and h >= 1 and focal[0] > 0):
         raise ResectionError(
             f"{_where(path, number)}: camera {cam_id} needs a positive width, height and focal length"
+        )
+    if focal[0] < MIN_FOCAL_SHARE * max(w, h):
+        raise ResectionError(
+            f"{_where(path, number)}: camera {cam_id} has the focal length {focal[0]:g} px, far too short "
+            f"for its {w:g} x {h:g} images (no lens sees 179.7 degrees across): the model is damaged"
         )
     if abs(focal[-1] - focal[0]) > 1e-9 * abs(focal[0]):
         raise ResectionError(

@@ -165,12 +165,34 @@ def _parse(text):
 
 
 def _unit(collector, notes):
-    """The length unit of the coordinates (point_tables.length_unit), from the first Units."""
+    """The length unit of the coordinates (point_tables.length_unit), from the Units (two that differ
+    are refused: the file does not say which its points are in)."""
     if not collector.units:
         if notes is not None:
             notes.append(f"the {_FILE} names no linear unit (no <Units>): its coordinates are read as metres")
         return "m"
-    line, kind, word = collector.units[0]
+    units = [_one_unit(entry) for entry in collector.units]
+    differ = [(entry, unit) for entry, unit in zip(collector.units, units) if unit != units[0]]
+    if differ:
+        (line, kind, word), (other, other_kind, other_word) = collector.units[0], differ[0][0]
+        raise_problems(
+            WHAT,
+            intro=_REFUSED,
+            problems=[
+                (
+                    other,
+                    f"the <{other_kind}> units give {shown(other_word or 'none')!r} where line {line}'s "
+                    f"<{kind}> gave {shown(word or 'none')!r}: which unit are the points in? Give one "
+                    "<Units>",
+                )
+            ],
+        )
+    return units[0]
+
+
+def _one_unit(entry):
+    """The length unit of one <Metric> or <Imperial> entry (line, kind, linearUnit), or one error."""
+    line, kind, word = entry
     if word is None and kind == "Metric":
         return "m"
     unit = length_unit(word) if word else None

@@ -288,3 +288,54 @@ def test_colmap_numbers_with_underscores_are_refused(tmp_path):
     lines[k] = " ".join(fields)
     (tmp_path / "points3D.txt").write_text("\n".join(lines) + "\n")
     _refused(lambda: colmap_text.read(tmp_path), "expected numbers, got", fields[1][:10])
+
+
+def test_a_colmap_focal_length_no_lens_has_is_refused(tmp_path):
+    # 1e-3 px for a 1200 px image. Before: read (1e-320 too), and Blender clamped the lens unsaid.
+    src = ROOT / "tests" / "data" / "colmap_binary" / "text"
+    for name in ("images.txt", "points3D.txt"):
+        (tmp_path / name).write_text((src / name).read_text())
+    lines = (src / "cameras.txt").read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line and not line.startswith("#"))
+    fields = lines[k].split()
+    fields[4] = "1e-3"
+    lines[k] = " ".join(fields)
+    (tmp_path / "cameras.txt").write_text("\n".join(lines) + "\n")
+    _refused(lambda: colmap_text.read(tmp_path), "has the focal length 0.001 px, far too short")
+
+
+def test_a_landxml_file_with_two_units_that_differ_is_refused():
+    # Before: the first <Units> was taken and the second, in feet, ignored without a word.
+    point = "<CgPoints><CgPoint name='A'>5000000.0 400000.0 10.0</CgPoint></CgPoints>"
+    two = "<Units><Metric linearUnit='meter'/></Units>\n<Units><Imperial linearUnit='foot'/></Units>"
+    _refused(
+        lambda: read_control_points(f"<LandXML>{two}{point}</LandXML>"),
+        "line 2: the <Imperial> units give 'foot' where line 1's <Metric> gave 'meter'",
+    )
+    same = two.replace("Imperial linearUnit='foot'", "Metric linearUnit='meter'")
+    assert [r.xyz for r in read_control_points(f"<LandXML>{same}{point}</LandXML>", notes=[])] == [
+        (400000.0, 5000000.0, 10.0)
+    ]
+
+
+def test_a_lens_of_no_photo_that_asks_to_be_solved_is_refused():
+    # Before: "the adjustment did not give finite numbers" (nothing reaches its focal length).
+    blk = _block()
+    spare = copy.deepcopy(blk)
+    spare["lenses"].append({"name": "spare", "solve": {"focal_length": True}})
+    _refused(lambda: adjust_json(spare), "the lens spare is used by no photo, so nothing can solve it")
+    kept = copy.deepcopy(blk)
+    kept["lenses"].append({"name": "spare", "focal_length": 30.0})  # given back as it came
+    out = adjust_json(kept)
+    assert [ln["name"] for ln in out["lenses"]][-1] == "spare"
+
+
+def test_a_focal_length_or_a_point_in_other_units_is_named_not_called_a_coincidence():
+    # Before: "points P1 and P4 have the same image (world) coordinates": the tolerance of a
+    # coincidence grows with the focal length and the spread, which one wrong number inflated.
+    data = _points_input()
+    data["focal_length"] = 1e11
+    _refused(lambda: solve_json(data), "the focal length 1e+11 is far too large for image points")
+    data = _points_input()
+    data["points"][3]["world"] = [1e12, 0.0, 0.0]
+    _refused(lambda: solve_json(data), "the world coordinates of point P3 are 1e+12 from the others'")
