@@ -53,19 +53,23 @@ def held(segments, spec, point_weights, median=None, where="", ratio=MIN_RATIO):
         median = float(np.median(sigmas)) if sigmas else 0.0
     floor, ceiling = ratio * median, median / ratio
     warnings = []
+    # Points alone (POINTS_RATIO) are held for the refinement's convergence, not float64's range.
+    of, limit = (
+        ("points", "more than the refinement can weigh against them")
+        if ratio == POINTS_RATIO
+        else ("lines and points", "more than float64 can weigh against them")
+    )
 
     def below_the_others(what, sigma):
         warnings.append(
-            f"{where}{what} sigma {sigma:.3g} is below {ratio:g} times the median sigma of the lines and "
-            f"points ({median:.3g}), more than float64 can weigh against them: it is held at {floor:.3g}, "
-            "as good as exact"
+            f"{where}{what} sigma {sigma:.3g} is below {ratio:g} times the median sigma of the {of} "
+            f"({median:.3g}), {limit}: it is held at {floor:.3g}, as good as exact"
         )
 
     def above_the_others(what, sigma):
         warnings.append(
-            f"{where}{what} sigma {sigma:.3g} is above {1.0 / ratio:g} times the median sigma of the "
-            f"lines and points ({median:.3g}), more than float64 can weigh against them: it is held at "
-            f"{ceiling:.3g}, as good as weightless"
+            f"{where}{what} sigma {sigma:.3g} is above {1.0 / ratio:g} times the median sigma of the {of} "
+            f"({median:.3g}), {limit}: it is held at {ceiling:.3g}, as good as weightless"
         )
 
     def below_fixed(what, sigma, fixed):

@@ -74,7 +74,11 @@ def test_a_point_weighted_far_above_the_others_is_held_and_the_solve_converges()
     out = solve_json(data)
     _finite(out)
     assert out["converged"]
-    held = [w for w in out["warnings"] if "a point's sigma 1 is below 0.01 times the median sigma" in w]
+    held = [
+        w
+        for w in out["warnings"]
+        if "a point's sigma 1 is below 0.01 times the median sigma of the points" in w
+    ]
     assert len(held) == 1 and "it is held at 1e+08" in held[0], out["warnings"]
     # Held means solved as if given at the bound: the same camera, bit for bit.
     at_bound = copy.deepcopy(data)
