@@ -106,7 +106,19 @@ def block_input(context, own_lenses=False):
                 names=", ".join(cam.name for cam in cams)
             )
         )
+    shown_by = {}
     for cam in cams:  # a photo match without pairs is left out (solve_block says so)
+        image = cam.photo_match.image
+        if image is not None and image.name_full in shown_by:
+            # A duplicated photo match (Shift+D, Alt+D): the same rays twice, the errors too small.
+            raise ResectionError(
+                rpt_(
+                    "the photo matches '{a}' and '{b}' show the same photo '{photo}': in one block its "
+                    "rays would count twice; delete one, or untick its In Block"
+                ).format(a=shown_by[image.name_full], b=cam.name, photo=image.name)
+            )
+        if image is not None:
+            shown_by[image.name_full] = cam.name
         data = photo_problem.problem_input(cam, scene, update=False, ties=True)
         placement.check(cam)
         rescale = photo_size.stale_picks(cam, data)  # raises for a photo of another shape
@@ -285,6 +297,7 @@ def solve_block(context):
             continue
         if empty.library is not None:
             raise ResectionError(tie_linked_note(empty.name))
+        placement.check_point(empty)
         ties.append((empty, point))
     # Every check is done: from here on only writes.
     messages = []
@@ -304,7 +317,8 @@ def solve_block(context):
 
 def place_point(empty, scene, world, std, covariance=None):
     """Move a tie point's Empty to `world` (original coordinates) through matrix_world, with its
-    standard errors and 3x3 covariance (None when the block gave none)."""
+    standard errors and 3x3 covariance (None when the block gave none). An animated location is
+    keyframed there at the current frame (placement.keyframe_point), so a frame change keeps it."""
     local = Vector(georef.to_local(scene, world))
     if empty.parent is None:
         georef.set_exact(empty, scene, world)
@@ -312,6 +326,7 @@ def place_point(empty, scene, world, std, covariance=None):
         mw = empty.matrix_world.copy()
         mw.translation = local
         empty.matrix_world = mw
+    placement.keyframe_point(empty, scene.frame_current)
     pc = empty.photo_control
     pc.placed = True
     pc.has_std_error = std is not None

@@ -27,9 +27,31 @@ LARGE = 1e4
 
 
 def origin(scene):
-    """The scene's local origin (float64), (0, 0, 0) when none is set."""
+    """The scene's local origin (float64), (0, 0, 0) when none is set; ResectionError when its custom
+    property (editable in the Scene Properties) is not three finite numbers: every world position
+    would be off by an unknown amount."""
     value = scene.get(ORIGIN)
-    return tuple(float(v) for v in value) if value is not None else (0.0, 0.0, 0.0)
+    if value is None:
+        return (0.0, 0.0, 0.0)
+    xyz = _numbers(value)
+    if xyz is None:
+        raise ResectionError(
+            rpt_(
+                "the scene's custom property '{name}' (its local origin) is not three finite numbers: "
+                "set it to the origin's X, Y, Z in Scene Properties > Custom Properties, or delete it if "
+                "the scene was never placed at one"
+            ).format(name=ORIGIN)
+        )
+    return xyz
+
+
+def _numbers(value, count=3):
+    """`value` (an ID property) as `count` finite floats, or None."""
+    try:
+        xyz = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        return None
+    return xyz if len(xyz) == count and all(math.isfinite(v) for v in xyz) else None
 
 
 def check_coordinates(named):
@@ -156,8 +178,8 @@ def world(empty, scene, scene_origin=None, evaluated=None, shown=None):
     local = (loc.x + o[0], loc.y + o[1], loc.z + o[2])
     exact = empty.get(EXACT)
     if exact is not None and empty.parent is None:
-        exact = tuple(float(v) for v in exact)
-        if math.dist(exact, local) <= MOVED:
+        exact = _numbers(exact)  # an edited, malformed one is no better than the location: not used
+        if exact is not None and math.dist(exact, local) <= MOVED:
             return exact
     return local
 

@@ -10,7 +10,7 @@ from bpy.app.translations import pgettext_rpt as rpt_
 
 from ..core import ResectionError
 from ..core.block.measure import intersect_held
-from . import block, georef, photo_problem, state
+from . import block, georef, photo_problem, placement, state
 
 
 def held_photos(scene):
@@ -31,7 +31,8 @@ def measurable(scene):
 
 def linked_ties_note(scene, names):
     """Why the tie points `names` cannot be moved (some are linked from a library), or ""."""
-    linked = [n for n in names if scene.objects[n].library is not None]
+    # A name whose Empty left the scene (unlinked, still paired) is refused by the read, not here.
+    linked = [n for n in names if getattr(scene.objects.get(n), "library", None) is not None]
     if not linked:
         return ""
     return rpt_("the tie points {names} are linked from a library and cannot be moved").format(
@@ -67,6 +68,8 @@ def measure(context):
     linked = linked_ties_note(scene, measured)
     if linked:
         raise ResectionError(linked)
+    for empty in empties.values():
+        placement.check_point(empty)
     for name, (world, std, _, cov) in measured.items():
         block.place_point(empties[name], scene, world, std, cov)
     context.view_layer.update()

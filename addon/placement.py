@@ -245,3 +245,56 @@ def keyframe(cam, frame):
         "'{camera}' is animated: the solved {paths} are keyframed at frame {frame}, "
         "so a frame change keeps the solve there"
     ).format(camera=cam.name, paths=", ".join(keyed), frame=frame)
+
+
+# Points (tie points' Empties) that Solve Block or Measure Tie Points moves: the same rules as for a
+# camera, on the location alone.
+POINT_PATHS = ("location", "delta_location")
+
+
+def check_point(empty):
+    """Raise ResectionError if an adjusted position written to a tie point's `empty` would not be
+    where Blender shows it (constraints, drivers, F-curve modifiers or NLA strips on its location,
+    a parent scaled to zero). Called before anything is written."""
+    active = [c for c in empty.constraints if not c.mute and c.influence > 0.0]
+    if active:
+        names = ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)
+        raise ResectionError(
+            rpt_(
+                "the tie point '{point}' has constraints ({names}) that would move it away from its "
+                "adjusted position: delete or mute them in its Object Constraint Properties, then solve"
+            ).format(point=empty.name, names=names)
+        )
+    fcurves, drivers = _fcurves(empty)
+    fixed = sorted({d.data_path for d in drivers if d.data_path in POINT_PATHS and not d.mute})
+    fixed += sorted(
+        {
+            fc.data_path
+            for fc in fcurves
+            if fc.data_path in POINT_PATHS and not fc.mute and any(not m.mute for m in fc.modifiers)
+        }
+    )
+    if fixed or _nla_strips(empty):
+        raise ResectionError(
+            rpt_(
+                "the tie point '{point}' has drivers, F-curve modifiers or NLA strips on its location that "
+                "a solve cannot override: remove them, then solve"
+            ).format(point=empty.name)
+        )
+    if empty.parent is not None:
+        parent = np.array(georef.world_matrix(empty.parent), dtype=np.float64)
+        if not np.all(np.isfinite(parent)) or abs(np.linalg.det(parent[:3, :3])) < 1e-12:
+            raise ResectionError(
+                rpt_(
+                    "the tie point '{point}''s parent '{parent}' has a zero scale: the point cannot be "
+                    "placed under it (clear the parent keeping the transform, Alt+P)"
+                ).format(point=empty.name, parent=empty.parent.name)
+            )
+
+
+def keyframe_point(empty, frame):
+    """Keyframe a tie point's animated location channels at `frame`; returns their names."""
+    keyed = _animated(empty, ("location",))
+    for path in keyed:
+        empty.keyframe_insert(path, frame=frame)
+    return keyed

@@ -4,6 +4,7 @@
 import bpy
 from bpy.app.translations import pgettext_iface as iface_
 
+from ..core import ResectionError
 from . import (
     block,
     control_list,
@@ -294,9 +295,13 @@ def draw_control_points(layout, context, cam):
     col.operator("resect.project_picks", text="Project Picks onto Mesh", icon="MOD_SHRINKWRAP")
     draw_measures(layout, context)
     if georef.ORIGIN in scene:
-        o = georef.origin(scene)
-        text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])
-        col.label(text=text, icon="ORIENTATION_GLOBAL", translate=False)
+        try:
+            o = georef.origin(scene)
+        except ResectionError as exc:  # an edited custom property: say so where the origin is shown
+            wrapped(col, str(exc), wrap_width(context), "ERROR")
+        else:
+            text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])
+            col.label(text=text, icon="ORIENTATION_GLOBAL", translate=False)
     if cam is None:
         return
     pm = cam.photo_match

@@ -560,3 +560,73 @@ def test_measure_tie_points_leaves_out_a_photo_with_in_block_off(api, tmp_image,
     bpy.context.view_layer.update()
     assert bpy.ops.resect.measure_tie_points("EXEC_DEFAULT", True) == {"FINISHED"}
     assert np.max(np.abs(world(api, bpy.data.objects["Tie"]) - xyz)) > 1e-3  # the far-off pick counts
+
+
+def test_measure_is_not_broken_by_a_tie_point_taken_out_of_the_scene(api, tmp_image):
+    """A tie point's Empty unlinked from its collection (still paired, still in bpy.data). Before: a
+    KeyError in Measure Tie Points' poll, on every redraw of the panel."""
+    cams, truths = make_block(api, tmp_image)
+    ties = add_ties(api, cams, truths)
+    for cam in cams:
+        api.solve(cam)
+    bpy.data.collections["Tie Points"].objects.unlink(ties[0])
+    assert ties[0].name not in bpy.context.scene.objects
+    assert bpy.ops.resect.measure_tie_points.poll()  # no traceback; the read says what is wrong
+    before = snapshot()
+    with pytest.raises(RuntimeError, match="not in the scene"):
+        bpy.ops.resect.measure_tie_points("EXEC_DEFAULT", True)
+    assert snapshot() == before
+
+
+@pytest.mark.parametrize("kind", ["constraint", "zero-scale parent"])
+def test_a_tie_point_that_cannot_stay_where_the_block_puts_it_is_refused(api, tmp_image, kind):
+    """Before: "Block solved", the point placed with its standard errors, yet shown at x = -5 by a
+    Limit Location constraint or at 0, 0, 0 under a parent scaled to zero (and exported there)."""
+    cams, truths = make_block(api, tmp_image)
+    ties = add_ties(api, cams, truths)
+    tie = ties[0]
+    if kind == "constraint":
+        limit = tie.constraints.new("LIMIT_LOCATION")
+        limit.use_max_x, limit.max_x = True, -5.0
+        words = f"the tie point '{tie.name}' has constraints ('{limit.name}' (Limit Location))"
+    else:
+        parent = bpy.data.objects.new("Holder", None)
+        bpy.context.scene.collection.objects.link(parent)
+        tie.parent, parent.scale = parent, (0.0, 0.0, 0.0)
+        words = f"the tie point '{tie.name}''s parent 'Holder' has a zero scale"
+    bpy.context.view_layer.update()
+    before = snapshot()
+    with pytest.raises(RuntimeError, match=re.escape(words)):
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    assert snapshot() == before
+
+
+def test_an_animated_tie_point_is_keyframed_where_the_block_puts_it(api, tmp_image):
+    """Before: placed, then a frame change took it back to its keyed location (0, 0, 0)."""
+    cams, truths = make_block(api, tmp_image)
+    ties = add_ties(api, cams, truths)
+    ties[0].keyframe_insert("location", frame=1)
+    assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}
+    scene = bpy.context.scene
+    scene.frame_set(2)
+    scene.frame_set(1)
+    tie = bpy.data.objects[ties[0].name]
+    assert np.max(np.abs(np.array(tie.matrix_world.translation) - TIES[0])) < 1e-5
+
+
+def test_a_duplicated_photo_match_is_refused_by_solve_block_naming_both(api, tmp_image):
+    """A photo match duplicated (its photo and pairs twice). Before: solved, every ray counted twice
+    (the standard errors too small by sqrt 2), without a word; In Block unticked on the copy solves."""
+    cams, truths = make_block(api, tmp_image)
+    add_ties(api, cams, truths)
+    copy = cams[0].copy()
+    bpy.context.scene.collection.objects.link(copy)
+    bpy.context.view_layer.update()
+    before = snapshot()
+    with pytest.raises(
+        RuntimeError, match=re.escape(f"'{cams[0].name}' and '{copy.name}' show the same photo")
+    ):
+        bpy.ops.resect.solve_block("EXEC_DEFAULT", True)
+    assert snapshot() == before
+    copy.photo_match.in_block = False
+    assert bpy.ops.resect.solve_block("EXEC_DEFAULT", True) == {"FINISHED"}

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Georeferenced control: float64 coordinates on the Empties, a local origin, results to the mm."""
 
+import importlib
 import json
 
 import bpy
@@ -173,3 +174,30 @@ def test_reimport_moves_the_points_of_the_same_name(api, tmp_path):
     assert [o.name for o in moved] == ["P1"]
     assert tuple(bpy.data.objects["P1"].location) == pytest.approx((1.0, 1.0, 1.0))
     assert "photo_resection_origin" not in bpy.context.scene  # small coordinates need no origin
+
+
+@pytest.mark.parametrize("value", ["abc", [1.0, 2.0], 5])
+def test_a_local_origin_edited_into_no_origin_is_refused_by_name(api, tmp_image, value):
+    """The scene's origin custom property edited to a text, two numbers or one. Before: a Python
+    traceback in the report of Solve (ValueError, IndexError, TypeError)."""
+    cam = api.new_photo_match(tmp_image(640, 480))
+    for k, xyz in enumerate([(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 1), (0.5, 0.2, 0.8)]):
+        api.add_image_point(cam, api.add_control_point(f"O{k}", xyz), (100.0 + 90 * k, 100.0 + 50 * k))
+    bpy.context.scene["photo_resection_origin"] = value
+    bpy.context.view_layer.objects.active = cam
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.resect.solve("EXEC_DEFAULT", True)
+    message = str(info.value)
+    assert (
+        "custom property 'photo_resection_origin' (its local origin) is not three finite numbers" in message
+    )
+    assert "Traceback" not in message
+
+
+def test_an_exact_position_edited_into_no_position_falls_back_to_the_location(api):
+    """An Empty's exact-coordinates property edited to a text. Before: ValueError in every read."""
+    empty = api.add_control_point("E0", (1.0, 2.0, 3.0))
+    empty["photo_resection_world"] = "abc"
+    bpy.context.view_layer.update()
+    georef = importlib.import_module(api.__name__.rsplit(".", 1)[0] + ".georef")
+    assert georef.world(empty, bpy.context.scene) == pytest.approx((1.0, 2.0, 3.0))
