@@ -293,13 +293,13 @@ def draw_control_points(layout, context, cam):
     row.operator("resect.mark_control_points", text="Mark Selected", icon="CHECKMARK")
     row.operator("resect.new_tie_point", text="New Tie Point", icon="MESH_CUBE")
     col.operator("resect.project_picks", text="Project Picks onto Mesh", icon="MOD_SHRINKWRAP")
-    draw_measures(layout, context)
-    if georef.ORIGIN in scene:
-        try:
-            o = georef.origin(scene)
-        except ResectionError as exc:  # an edited custom property: say so where the origin is shown
-            wrapped(col, str(exc), wrap_width(context), "ERROR")
-        else:
+    try:
+        o = georef.origin(scene)
+    except ResectionError as exc:  # an edited custom property: said here, no world position shown
+        wrapped(col, str(exc), wrap_width(context), "ERROR")
+    else:
+        draw_measures(layout, context)
+        if georef.ORIGIN in scene:
             text = iface_("Origin {x:.1f}, {y:.1f}, {z:.1f}").format(x=o[0], y=o[1], z=o[2])
             col.label(text=text, icon="ORIENTATION_GLOBAL", translate=False)
     if cam is None:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from . import line_input, validation
+from . import validation
 from .adjustment import calibrated, parameters, selfcal, statistics, weight_range
 from .adjustment.fit import Fit, context
 from .closed_forms import pose_search, seed
@@ -65,14 +65,13 @@ def _held_weights(problem):
     as the lines' solve and the block hold them (weight_range.py), with a warning for each held."""
     active = problem.enabled & ~problem.check
     w = problem.weights[active]
-    # Within POINTS_RATIO^2 of each other, every weight is within it of the median: nothing is held.
-    ratio = weight_range.POINTS_RATIO
-    if not len(w) or np.maximum.reduce(w) <= np.minimum.reduce(w) / ratio**2:
+    # Within POINTS_RATIO^-2 of each other, every weight is within it of the median: nothing is held.
+    if not len(w) or np.maximum.reduce(w) <= np.minimum.reduce(w) / weight_range.POINTS_RATIO**2:
         return problem, []
-    median = float(np.median(1.0 / np.sqrt(w)))
-    _, _, weights, warnings = weight_range.held(
-        [], line_input.PhotoPriors(), problem.weights, median=median, ratio=ratio
-    )
+    idx = np.flatnonzero(active)
+    held, warnings = weight_range.held_point_weights(w, [problem.names[i] for i in idx.tolist()])
+    weights = problem.weights.copy()
+    weights[idx] = held
     return dataclasses.replace(problem, weights=weights), warnings
 
 

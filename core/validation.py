@@ -17,6 +17,9 @@ from .errors import ResectionError
 COINCIDENT = 1e-9
 COLLINEAR = 1e-6
 MAX_COORDINATE = 1e12
+# A focal length, or one point's distance from the others, this many times their spread is in other
+# units (or mistyped): said so, where the coincidence test it inflates would name two other points.
+OUTLYING = 1e6
 # The smallest weight: below it (subnormal numbers) the normal equations underflow to singular ones.
 # Weights far below the others' are held (weight_range.py), so only the weights' scale is bounded.
 MIN_WEIGHT = 1e-300
@@ -218,9 +221,10 @@ def check_geometry(problem, have_initial, active=None):
     size = float(np.sqrt(_mean(np.add.reduce(centred * centred, axis=1))))
     for i, j in _close_pairs(world, COINCIDENT * max(size, 1e-300)):
         off = np.sqrt(np.add.reduce((world - np.median(world, axis=0)) ** 2, axis=1))
-        if math.dist(world[i], world[j]) > COINCIDENT * float(np.median(off)):
-            # Apart against the others' spread, "coincident" only beside one point a billion times
-            # farther off: that point's coordinates are in other units (or mistyped).
+        typical = float(np.median(off))
+        if math.dist(world[i], world[j]) > COINCIDENT * typical and off.max() > OUTLYING * typical:
+            # Apart against the others' spread, "coincident" only beside one point a million times
+            # farther off than they lie from each other: its coordinates are in other units (or mistyped).
             far = int(off.argmax())
             raise ResectionError(
                 f"the world coordinates of point {names()[far]} are {off[far]:.3g} from the others', which "
@@ -263,8 +267,8 @@ def check_geometry(problem, have_initial, active=None):
             "in different units; check both"
         )
     for i, j in _close_pairs(photo, COINCIDENT * max(img_size, problem.principal_distance or 0.0)):
-        if math.dist(photo[i], photo[j]) > COINCIDENT * img_size:
-            # Apart against their spread, "coincident" only against a focal length 1e9 times theirs.
+        if math.dist(photo[i], photo[j]) > COINCIDENT * img_size and c > OUTLYING * img_size:
+            # Apart against their spread, "coincident" only against a focal length a million times it.
             raise ResectionError(
                 f"the focal length {c:g} is far too large for image points spread over {img_size:.3g} image "
                 "units: the image coordinates and the focal length are in different units; check both"

@@ -42,34 +42,52 @@ def image_sigmas(segments, spec, point_weights):
     return sigmas
 
 
-def held(segments, spec, point_weights, median=None, where="", ratio=MIN_RATIO):
+def held_point_weights(weights, names):
+    """(weights, warnings) of a photo of points alone (the pose refinement's, refine.py): each weight
+    more than POINTS_RATIO^-2 times the median weight (or less than POINTS_RATIO^2 times it) held
+    there, named in a warning; a copy, `weights` is left as it was."""
+    median = float(np.median(weights))
+    most, least = median / POINTS_RATIO**2, median * POINTS_RATIO**2
+    out, warnings = np.clip(weights, least, most), []
+    for name, w in zip(names, np.asarray(weights).tolist()):
+        if w > most:
+            warnings.append(
+                f"point {name}'s weight {w:.3g} is over {POINTS_RATIO**-2:g} times the median weight of the "
+                f"points ({median:.3g}), more than the refinement can weigh against them: it is held at "
+                f"{most:.3g}, as good as exact"
+            )
+        elif w < least:
+            warnings.append(
+                f"point {name}'s weight {w:.3g} is under {POINTS_RATIO**2:g} times the median weight of the "
+                f"points ({median:.3g}), more than the refinement can weigh against them: it is held at "
+                f"{least:.3g}, as good as weightless"
+            )
+    return out, warnings
+
+
+def held(segments, spec, point_weights, median=None, where=""):
     """(segments, spec, point_weights, warnings) with each too small (or too large) sigma held at the
     smallest (largest) one the solve can weigh: copies, the inputs are left as they were. ``median``:
     that of the whole block's image-unit sigmas (default: the photo's own); ``where`` starts each
-    warning ("photo P1: "); ``ratio``: the image-unit sigmas are held within it of the median (a
-    solve of points alone, POINTS_RATIO)."""
+    warning ("photo P1: ")."""
     if median is None:
         sigmas = image_sigmas(segments, spec, point_weights)
         median = float(np.median(sigmas)) if sigmas else 0.0
-    floor, ceiling = ratio * median, median / ratio
+    floor, ceiling = MIN_RATIO * median, median / MIN_RATIO
     warnings = []
-    # Points alone (POINTS_RATIO) are held for the refinement's convergence, not float64's range.
-    of, limit = (
-        ("points", "more than the refinement can weigh against them")
-        if ratio == POINTS_RATIO
-        else ("lines and points", "more than float64 can weigh against them")
-    )
 
     def below_the_others(what, sigma):
         warnings.append(
-            f"{where}{what} sigma {sigma:.3g} is below {ratio:g} times the median sigma of the {of} "
-            f"({median:.3g}), {limit}: it is held at {floor:.3g}, as good as exact"
+            f"{where}{what} sigma {sigma:.3g} is below {MIN_RATIO:g} times the median sigma of the lines and "
+            f"points ({median:.3g}), more than float64 can weigh against them: it is held at {floor:.3g}, "
+            "as good as exact"
         )
 
     def above_the_others(what, sigma):
         warnings.append(
-            f"{where}{what} sigma {sigma:.3g} is above {1.0 / ratio:g} times the median sigma of the {of} "
-            f"({median:.3g}), {limit}: it is held at {ceiling:.3g}, as good as weightless"
+            f"{where}{what} sigma {sigma:.3g} is above {1.0 / MIN_RATIO:g} times the median sigma of the "
+            f"lines and points ({median:.3g}), more than float64 can weigh against them: it is held at "
+            f"{ceiling:.3g}, as good as weightless"
         )
 
     def below_fixed(what, sigma, fixed):

@@ -396,7 +396,8 @@ def _project(state, version, image, name):
         s.fail(off_path, "is not a list of two numbers")
     offsets = np.array([s.check_number(v, [*off_path, f"[{i}]"]) for i, v in enumerate(offsets)])
     if np.any(np.abs(offsets) > MAX_RELATIVE):  # along the axis, in the units of the points
-        s.fail(off_path, f"are {offsets[0]:g}, {offsets[1]:g}, far outside the image (0 to 1)")
+        far = f"are {offsets[0]:g}, {offsets[1]:g}: beyond {MAX_RELATIVE:g} image sizes, no drawing"
+        s.fail(off_path, far)
     first = VanishingLines(axis1, s.segments(cp, cp_path, "firstVanishingPoint"))
     reference = ReferenceDistance(
         ref_distance,

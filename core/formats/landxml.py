@@ -28,7 +28,7 @@ from xml.parsers import expat
 from ..errors import ResectionError
 from ..validation import MAX_COORDINATE, name_list
 from .odm_gcp import geographic_epsg
-from .point_tables import UNIT_WORDS, ControlPointRow, length_unit, refuse_degrees
+from .point_tables import ControlPointRow, kept_unit_note, length_unit, refuse_degrees
 from .text_table import (
     MAX_LISTED,
     NOTHING_IMPORTED,
@@ -401,10 +401,7 @@ def read_control_points(text, notes=None):
     texts = [(t[1], t[0], t[2]) for _, _, t in points]
     refuse_degrees(WHAT, [tuple(float(c) for c in t) for t in texts], texts)
     if unit != "m" and notes is not None:
-        notes.append(
-            f"the {_FILE}'s coordinates are in {UNIT_WORDS[unit]}: kept in that unit (one Blender unit "
-            "is one of them), so the camera is found in the survey's own grid and unit"
-        )
+        notes.append(kept_unit_note(f"the {_FILE}'s coordinates are", unit))
     return [
         ControlPointRow(name, tuple(float(c) for c in t), None, line, t)
         for (name, line, _), t in zip(points, texts)

@@ -64,8 +64,6 @@ _PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
 _WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
 _GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
 _PROJ_OPTION = re.compile(r"\+o_proj=(\S+)", re.IGNORECASE)
-_PROJ_UNITS = re.compile(r"\+units=(\S+)", re.IGNORECASE)
-_PROJ_TO_METER = re.compile(r"\+to_meter=(\S+)", re.IGNORECASE)
 # EPSG 4000-4999 are geographic systems (degrees), but for these geocentric (metric X, Y, Z) ones.
 _GEOCENTRIC_EPSG = {4936, 4978}
 _DEGREE_WORDS = re.compile(r"\b(lat|lon|long|latitude|longitude|degrees?|geographic|crs84)\b", re.IGNORECASE)
@@ -77,14 +75,6 @@ ODM_CRS_FORMS = (
 def geographic_epsg(code):
     """True for an EPSG code of a geographic coordinate system (longitude, latitude in degrees)."""
     return 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG
-
-
-def _not_one(text):
-    """True unless a PROJ +to_meter value is 1 (the metre)."""
-    try:
-        return float(text) != 1.0
-    except ValueError:
-        return True
 
 
 def check_odm_crs(crs, line=1):
@@ -112,15 +102,7 @@ def check_odm_crs(crs, line=1):
         forms = {proj.group(1).lower(), *(m.lower() for m in _PROJ_OPTION.findall(crs))}
         if forms & _GEOGRAPHIC_PROJ:
             raise ResectionError(degrees)
-        units = _PROJ_UNITS.search(crs)
-        to_metre = _PROJ_TO_METER.search(crs)
-        if (units and units.group(1).lower() != "m") or (to_metre and _not_one(to_metre.group(1))):
-            said = units.group(0) if units and units.group(1).lower() != "m" else to_metre.group(0)
-            raise ResectionError(
-                f"{where}: its unit is not the metre ({said}); the resection needs coordinates in metres: "
-                "convert the GCPs to a metric system (e.g. their UTM zone, EPSG:326xx) and write it on "
-                "the first line"
-            )
+        # A system in feet (+units=us-ft) is kept in its unit, as a table's or a LandXML file's is.
         return
     utm = _WGS84_UTM.fullmatch(crs.strip())
     if utm:

@@ -564,7 +564,7 @@ def _read_table(text, what, allowed, expected, north_first=False, notes=None):
                 "field for each value (then it is the header), or remove it"
             )
             raise_problems(what, [(number, message)])
-    units = _column_units(header_fields, columns or [], what, header_line)
+    units = _column_units(header_fields, columns or [], what, header_line, notes)
     parsed, problems = [], []
     for number, line in lines:
         try:
@@ -581,10 +581,12 @@ def _refuse_split_header(sep, columns, header_fields, header_line, parsed, what)
     columns after it would take the values one place to the left."""
     if sep is not None or not columns or "other" not in columns or not parsed:
         return
-    most = max(len(fields) for _, fields in parsed)
-    if most >= len(columns):
-        return
     at = columns.index("other")
+    # Only a name before a coordinate column shifts values into the wrong places; one after them (a
+    # PDOP or Status column left empty) leaves the coordinates where they are.
+    most = max(len(fields) for _, fields in parsed)
+    if most >= len(columns) or not {"x", "y", "z"} & set(columns[at + 1 :]):
+        return
     word = header_fields[at][0].strip()
     joined = " ".join(t.strip() for t, _ in header_fields[at : at + 2])
     message = (
@@ -619,15 +621,26 @@ UNIT_WORDS = {
     "US ft": "US survey feet (1200/3937 m)",
     "in": "inches",
 }
+
+
+def kept_unit_note(said, unit):
+    """The note for coordinates read in a unit other than metres and kept in it: `said` starts it."""
+    return (
+        f"{said} in {UNIT_WORDS[unit]}: kept in that unit (one Blender unit is one of them), so the "
+        "camera is found in the survey's own grid and unit"
+    )
+
+
 # Units in a header's brackets that are no length: a control point's sigma cannot be in them.
 _NOT_LENGTHS = {"px", "pixel", "pixels", "deg", "degree", "degrees", "\u00b0", "rad", "mrad", "gon", "%"}
 
 
-def _column_units(fields, columns, what, header_line):
+def _column_units(fields, columns, what, header_line, notes=None):
     """{column key: length unit} of the header's coordinate and accuracy columns that name one;
-    ResectionError when X, Y and Z name different units (each is read in its own), when some name a
-    unit other than metres and the others none (which unit would they be in?), or when an accuracy
-    names a unit that is no length (pixels, degrees)."""
+    ResectionError when X, Y and Z name different units (each is read in its own), or when an
+    accuracy names a unit that is no length (pixels, degrees). Coordinates that name no unit beside
+    ones that do are taken in theirs, with a note ("Easting (ft),Northing (ft),Elevation": a State
+    Plane export's elevation is in feet too)."""
     units, problems = {}, []
     for (text, _), key in zip(fields, columns):
         unit = _unit_of(text) if key else None
@@ -647,12 +660,15 @@ def _column_units(fields, columns, what, header_line):
         said = ", ".join(f"{_LABEL[k]} in {units[k]}" for k in coordinates if k in units)
         problems.append(f"the header gives {said}: give X, Y and Z in one unit")
     elif given and given != {"m"} and any(k not in units for k in coordinates):
+        unit = next(iter(given))
         said = " and ".join(_LABEL[k] for k in coordinates if k in units)
-        bare = " and ".join(_LABEL[k] for k in coordinates if k not in units)
-        problems.append(
-            f"the header gives {said} in {next(iter(given))} but {bare} without a unit: name the unit of "
-            "X, Y and Z alike (or of none, for metres)"
-        )
+        bare = [k for k in coordinates if k not in units]
+        units.update(dict.fromkeys(bare, unit))
+        if notes is not None:
+            notes.append(
+                f"the header gives {said} in {unit} and {' and '.join(_LABEL[k] for k in bare)} without a "
+                f"unit: read in {unit} too; if not, give each column its unit"
+            )
     if problems:
         raise_problems(what, [(header_line, p) for p in problems])
     return units
@@ -663,10 +679,7 @@ def _sigma_scales(units, notes):
     the coordinates (their header's unit, else metres) into the coordinates' unit, with a note."""
     coordinates = next((units[k] for k in ("x", "y", "z") if k in units), "m")
     if coordinates != "m" and notes is not None:
-        notes.append(
-            f"the header gives the coordinates in {UNIT_WORDS[coordinates]}: kept in that unit (one "
-            "Blender unit is one of them), so the camera is found in the survey's own grid and unit"
-        )
+        notes.append(kept_unit_note("the header gives the coordinates", coordinates))
     scales = {}
     for key in ("sigma", *_ACCURACIES):
         unit = units.get(key)

@@ -201,3 +201,21 @@ def test_an_exact_position_edited_into_no_position_falls_back_to_the_location(ap
     bpy.context.view_layer.update()
     georef = importlib.import_module(api.__name__.rsplit(".", 1)[0] + ".georef")
     assert georef.world(empty, bpy.context.scene) == pytest.approx((1.0, 2.0, 3.0))
+
+
+def test_the_panel_says_an_edited_origin_is_wrong_instead_of_failing_to_draw(api, tmp_image):
+    """A placed tie point active and the origin property edited to a text: the panel shows the error
+    where the origin is shown. Before: the tie point's position raised on every redraw."""
+    from types import SimpleNamespace
+
+    from tests.blender.test_editor import _Recorder
+
+    tie = api.add_tie_point("T0")
+    tie.photo_control.placed = True
+    bpy.context.view_layer.objects.active = tie
+    bpy.context.scene["photo_resection_origin"] = "abc"
+    ui = importlib.import_module(api.__name__.rsplit(".", 1)[0] + ".ui")
+    log = []
+    ui.PhotoMatchPanel.draw(SimpleNamespace(layout=_Recorder(log)), bpy.context)
+    labels = " ".join(t for kind, t in log if kind == "label")
+    assert "(its local origin) is not three finite numbers" in labels, labels

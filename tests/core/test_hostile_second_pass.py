@@ -74,12 +74,10 @@ def test_a_point_weighted_far_above_the_others_is_held_and_the_solve_converges()
     out = solve_json(data)
     _finite(out)
     assert out["converged"]
-    held = [
-        w
-        for w in out["warnings"]
-        if "a point's sigma 1 is below 0.01 times the median sigma of the points" in w
-    ]
-    assert len(held) == 1 and "it is held at 1e+08" in held[0], out["warnings"]
+    held = [w for w in out["warnings"] if w.startswith("point P0's weight 1 is over 10000 times the median")]
+    assert len(held) == 1 and "(1e-20)" in held[0] and "it is held at 1e-16" in held[0], out["warnings"]
+    # The six light ones are the median: none of them is held.
+    assert sum("'s weight" in w for w in out["warnings"]) == 1
     # Held means solved as if given at the bound: the same camera, bit for bit.
     at_bound = copy.deepcopy(data)
     at_bound["points"][0]["weight"] = 1e-16
@@ -267,17 +265,20 @@ def test_whole_numbers_after_names_that_may_hold_a_blank_are_read_with_a_note_sa
 @pytest.mark.parametrize(
     "crs, words",
     [
-        ("+proj=utm +zone=17 +datum=WGS84 +units=us-ft +no_defs", "its unit is not the metre (+units=us-ft)"),
-        ("+proj=tmerc +lat_0=0 +lon_0=-75 +to_meter=0.3048 +no_defs", "its unit is not the metre"),
         ("EPSG:0", "EPSG:0 names no coordinate system"),
         ("WGS84 UTM 99N", "UTM zones are 1 to 60"),
         ("+proj=ob_tran +o_proj=longlat +o_lon_p=0 +o_lat_p=30", "geographic coordinates"),
     ],
 )
-def test_a_gcp_list_coordinate_system_not_in_metres_is_refused(crs, words):
-    # Before: read as metres without a word.
+def test_a_gcp_list_coordinate_system_that_names_none_or_degrees_is_refused(crs, words):
+    # Before: read as metres without a word. A system in feet is kept in feet, as tables keep theirs.
     _refused(lambda: read_odm_gcp(f"{crs}\n1680000.5 14500000.2 760.1 1000 800 a.jpg g1\n"), words)
-    assert read_odm_gcp("+proj=utm +zone=17 +datum=WGS84 +units=m\n1.5 2.5 3.5 10 20 a.jpg g1\n").points
+    feet = "+proj=utm +zone=17 +datum=WGS84 +units=us-ft +no_defs"
+    assert read_odm_gcp(f"{feet}\n1680000.5 14500000.2 760.1 1000 800 a.jpg g1\n").points[0].xyz == (
+        1680000.5,
+        14500000.2,
+        760.1,
+    )
 
 
 def test_colmap_numbers_with_underscores_are_refused(tmp_path):

@@ -230,6 +230,20 @@ def test_accuracies_in_another_unit_than_the_coordinates_are_converted_with_a_no
     assert len(kept) == ("(ft)" in header)
 
 
+def test_coordinates_without_a_unit_beside_ones_in_feet_are_read_in_feet_with_a_note():
+    # A State Plane export: "Easting (ft),Northing (ft),Elevation". Before: no word of the bare one.
+    text = "Name,Easting (ft),Northing (ft),Elevation\n" + "".join(
+        f"{n},{x!r},{y!r},{z!r}\n" for n, (x, y, z) in POINTS
+    )
+    notes = []
+    assert [(r.name, r.xyz) for r in read_control_points(text, notes=notes)] == POINTS
+    assert notes[0] == (
+        "the header gives X and Y in ft and Z without a unit: read in ft too; if not, give each column "
+        "its unit"
+    )
+    assert "kept in that unit" in notes[1] and len(notes) == 2
+
+
 def test_coordinates_in_another_unit_than_metres_are_kept_in_it_with_a_note():
     # Before: a table in feet was read in feet without a word (LandXML and GSI files said so).
     text = "Name,X (US ft),Y (US ft),Z (US ft)\n" + "".join(
@@ -247,7 +261,6 @@ def test_coordinates_in_another_unit_than_metres_are_kept_in_it_with_a_note():
 @pytest.mark.parametrize(
     "header, words",
     [
-        ("Name,E,N,Elevation (ft)", "the header gives Z in ft but X and Y without a unit"),
         ("Name,X,Y,Z,Sigma (px)", "the header gives the sigma in px, which is no length"),
         ("Name,X,Y,Z,Std [deg]", "the header gives the sigma in deg, which is no length"),
     ],
