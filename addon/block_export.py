@@ -81,14 +81,20 @@ def _result(context, data, meta):
     return {"lenses": data["lenses"], "photos": photos, "points": points}
 
 
+def _gathered(context, notes):
+    """The block as Solve Block gathers it (block.block_input), its photos named by their files; the
+    notes on the photo matches left out are added to the list `notes` (if given)."""
+    data, meta = block.block_input(context)
+    if notes is not None:
+        notes += block.left_out_notes(context.scene, meta)
+    return _by_file_name(data, meta), meta
+
+
 def export_colmap(context, folder, overwrite=False, notes=None):
     """Write the block as a COLMAP text model in `folder`; returns the paths written, and adds to the
     list `notes` which photo matches were left out. Raises ResectionError (nothing written) when no
     photo match is oriented, or when the folder holds a model already and overwrite is False."""
-    data, meta = block.block_input(context)
-    if notes is not None:
-        notes += block.left_out_notes(context.scene, meta)
-    data = _by_file_name(data, meta)
+    data, meta = _gathered(context, notes)
     result = _result(context, data, meta)
     if not any(p["oriented"] for p in result["photos"]):
         raise ResectionError(rpt_("no photo match is solved yet: Solve Block first"))
@@ -101,8 +107,5 @@ def export_gcp_list(context, path, crs, overwrite=False, notes=None):
     """Write the block's control points with their image points as ODM's gcp_list.txt; returns the
     path written (an existing file is replaced only with overwrite=True), and adds to the list `notes`
     which photo matches were left out."""
-    data, meta = block.block_input(context)
-    if notes is not None:
-        notes += block.left_out_notes(context.scene, meta)
-    data = _by_file_name(data, meta)
+    data, _ = _gathered(context, notes)
     return str(odm_export.write_odm_gcp(data, crs, bpy.path.abspath(path), overwrite=overwrite))

@@ -75,6 +75,27 @@ def _animated(id_data, paths):
     return sorted({fc.data_path for fc in fcurves if fc.data_path in paths})
 
 
+def _constraints(obj):
+    """The object's constraints that move it (not muted, some influence), named for a message, or ""."""
+    active = [c for c in obj.constraints if not c.mute and c.influence > 0.0]
+    return ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)
+
+
+def _overriding(id_data, paths):
+    """(driven, modified): the data paths among `paths` with a driver, and those whose F-curve has a
+    modifier, that a keyframe cannot override (muted ones left aside)."""
+    fcurves, drivers = _fcurves(id_data)
+    driven = sorted({d.data_path for d in drivers if d.data_path in paths and not d.mute})
+    modified = sorted(
+        {
+            fc.data_path
+            for fc in fcurves
+            if fc.data_path in paths and not fc.mute and any(not m.mute for m in fc.modifiers)
+        }
+    )
+    return driven, modified
+
+
 def check(cam):
     """Raise ResectionError if a solved pose written to `cam` would not be what Blender shows.
 
@@ -82,9 +103,8 @@ def check(cam):
     linked = state.linked_note(cam)
     if linked:
         raise ResectionError(linked)
-    active = [c for c in cam.constraints if not c.mute and c.influence > 0.0]
-    if active:
-        names = ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)
+    names = _constraints(cam)
+    if names:
         raise ResectionError(
             rpt_(
                 "the camera '{}' has constraints ({names}) that would move it away from the "
@@ -95,8 +115,7 @@ def check(cam):
         (cam, POSE_PATHS + DELTA_PATHS, "transform"),
         (cam.data, LENS_PATHS, "lens"),
     ):
-        fcurves, drivers = _fcurves(id_data)
-        driven = sorted({d.data_path for d in drivers if d.data_path in paths and not d.mute})
+        driven, modified = _overriding(id_data, paths)
         if driven:
             raise ResectionError(
                 rpt_(
@@ -104,13 +123,6 @@ def check(cam):
                     "override the solve: remove them (right-click > Delete Drivers), then solve"
                 ).format(camera=cam.name, what=what, paths=", ".join(driven))
             )
-        modified = sorted(
-            {
-                fc.data_path
-                for fc in fcurves
-                if fc.data_path in paths and not fc.mute and any(not m.mute for m in fc.modifiers)
-            }
-        )
         if modified:
             raise ResectionError(
                 rpt_(
@@ -256,25 +268,16 @@ def check_point(empty):
     """Raise ResectionError if an adjusted position written to a tie point's `empty` would not be
     where Blender shows it (constraints, drivers, F-curve modifiers or NLA strips on its location,
     a parent scaled to zero). Called before anything is written."""
-    active = [c for c in empty.constraints if not c.mute and c.influence > 0.0]
-    if active:
-        names = ", ".join(f"'{c.name}' ({c.type.replace('_', ' ').title()})" for c in active)
+    names = _constraints(empty)
+    if names:
         raise ResectionError(
             rpt_(
                 "the tie point '{point}' has constraints ({names}) that would move it away from its "
                 "adjusted position: delete or mute them in its Object Constraint Properties, then solve"
             ).format(point=empty.name, names=names)
         )
-    fcurves, drivers = _fcurves(empty)
-    fixed = sorted({d.data_path for d in drivers if d.data_path in POINT_PATHS and not d.mute})
-    fixed += sorted(
-        {
-            fc.data_path
-            for fc in fcurves
-            if fc.data_path in POINT_PATHS and not fc.mute and any(not m.mute for m in fc.modifiers)
-        }
-    )
-    if fixed or _nla_strips(empty):
+    driven, modified = _overriding(empty, POINT_PATHS)
+    if driven or modified or _nla_strips(empty):
         raise ResectionError(
             rpt_(
                 "the tie point '{point}' has drivers, F-curve modifiers or NLA strips on its location that "

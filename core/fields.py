@@ -47,7 +47,8 @@ def as_vector(value, length, what):
 def as_mapping(value, what, keys):
     if not isinstance(value, dict):
         raise ResectionError(f"{what} must be an object, got {shown(value)}")
-    unknown = sorted(set(value) - keys, key=repr)  # keys of mixed types (Python callers) sort too
+    # Keys of mixed types (a Python caller's): strings in their order, then the others by their text.
+    unknown = sorted(set(value) - keys, key=lambda k: (not isinstance(k, str), str(k)))
     if unknown:
         raise ResectionError(
             f"{what} has unknown key(s) {', '.join(shown(k, 40) for k in unknown[:5])}; known keys are "

@@ -61,8 +61,9 @@ def _fit_pose(problem, ctx, give_up_rms=None):
 
 
 def _held_weights(problem):
-    """(problem, warnings): the points' weights held within what float64 can weigh against each other,
-    as the lines' solve and the block hold them (weight_range.py), with a warning for each held."""
+    """(problem, warnings): the active points' weights held within what the pose refinement converges
+    with (weight_range.held_point_weights), as the lines' solve and the block hold theirs, with a
+    warning for each held."""
     active = problem.enabled & ~problem.check
     w = problem.weights[active]
     # Within POINTS_RATIO^-2 of each other, every weight is within it of the median: nothing is held.

@@ -228,7 +228,7 @@ def check_geometry(problem, have_initial, active=None):
             far = int(off.argmax())
             raise ResectionError(
                 f"the world coordinates of point {names()[far]} are {off[far]:.3g} from the others', which "
-                f"lie within {float(np.median(off)):.3g} of each other: check its units and digits"
+                f"lie within {typical:.3g} of each other: check its units and digits"
             )
         raise ResectionError(
             f"points {names()[i]} and {names()[j]} have the same world coordinates: "

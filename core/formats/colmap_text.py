@@ -102,8 +102,9 @@ def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
     point of a model is that large, and the solve refuses them)."""
     try:
         values = list(map(float, fields))
-        # float() also reads "3_07" as 307 and other scripts' digits, which no COLMAP writes.
-        joined = "".join(map(str, fields))  # the binary reader's numbers are floats already
+        # float() also reads "3_07" as 307 and other scripts' digits, which no COLMAP writes. The
+        # binary reader's numbers are floats already: only text is checked (not turned into text).
+        joined = "".join(f for f in fields if type(f) is str)
         if "_" in joined or not joined.isascii():
             raise ValueError
     except ValueError:

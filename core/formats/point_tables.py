@@ -603,13 +603,17 @@ def length_unit(word):
     return _UNIT_NAMES.get(re.sub(r"[\s._\-]+", "", word.lower()))
 
 
+def _bracket(text):
+    """The word in a header name's closing brackets ("Sigma (mm)": "mm"), or ""."""
+    match = _UNIT.search(text.strip())
+    return "" if match is None else match.group().strip(" ([])")
+
+
 def _unit_of(text):
     """The length unit a header name gives in brackets ("Sigma (mm)": "mm"), None without a unit
     of length ("u (px)", "Error", "Lateral RMS")."""
-    match = _UNIT.search(text.strip())
-    if match is None:
-        return None
-    return length_unit(match.group().strip(" ([])"))
+    word = _bracket(text)
+    return length_unit(word) if word else None
 
 
 # What a note calls the length units a file may give (length_unit's names).
@@ -647,8 +651,7 @@ def _column_units(fields, columns, what, header_line, notes=None):
         if unit is not None:
             units[key] = unit
         elif key in ("sigma", *_ACCURACIES):
-            bracket = _UNIT.search(text.strip())
-            word = bracket.group().strip(" ([])").lower() if bracket else ""
+            word = _bracket(text).lower()
             if word in _NOT_LENGTHS:
                 problems.append(
                     f"the header gives the {_LABEL[key]} in {shown(word)}, which is no length: a control "
@@ -991,8 +994,8 @@ def read_control_points(text, north_first=False, notes=None):
         listed = ", ".join(distinct[:MAX_LISTED]) + (", ..." if len(distinct) > MAX_LISTED else "")
         # Whole numbers all along the line: "North 1 1000 2000 100" may be the point "North 1".
         blank = sep is None and all(len(f) > 1 and _WHOLE.fullmatch(f[1][0].strip()) for _, f in parsed)
-        first = parsed[0][1] if parsed else []
-        named = f"{first[0][0].strip()} {first[1][0].strip()}" if blank and len(first) > 1 else ""
+        first = parsed[0][1]  # codes come from lines, so there is one
+        named = f"{first[0][0].strip()} {first[1][0].strip()}" if blank else ""
         notes.append(
             f"the values after Z ({listed}) are whole numbers: read as point codes, not as sigmas; if they "
             "are sigmas, add a header line (name,X,Y,Z,sigma) or write them with a decimal point (5.0)"

@@ -45,6 +45,21 @@ def _room_lines():
     return line_scenes.lines_input(cam, line_scenes.segments(cam, line_scenes.room_edges())), cam
 
 
+def _colmap_with(folder, name, column, edit):
+    """The COLMAP text model of tests/data in `folder`, with field `column` of the first data line of
+    file `name` replaced by edit(that field); returns the new field."""
+    src = ROOT / "tests" / "data" / "colmap_binary" / "text"
+    for file in ("cameras.txt", "images.txt", "points3D.txt"):
+        (folder / file).write_text((src / file).read_text())
+    lines = (src / name).read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line and not line.startswith("#"))
+    fields = lines[k].split()
+    fields[column] = edit(fields[column])
+    lines[k] = " ".join(fields)
+    (folder / name).write_text("\n".join(lines) + "\n")
+    return fields[column]
+
+
 def _finite(value):
     json.dumps(value, allow_nan=False)  # raises on NaN or an infinity anywhere
 
@@ -188,15 +203,7 @@ def test_a_long_chain_of_landxml_references_reads_every_point():
 
 def test_a_colmap_track_index_of_thousands_of_digits_is_refused(tmp_path):
     # Before: ValueError (Python refuses to convert integers of 4300 digits and more).
-    src = ROOT / "tests" / "data" / "colmap_binary" / "text"
-    for name in ("cameras.txt", "images.txt", "points3D.txt"):
-        (tmp_path / name).write_text((src / name).read_text())
-    lines = (tmp_path / "points3D.txt").read_text().splitlines()
-    k = next(i for i, line in enumerate(lines) if line and not line.startswith("#"))
-    fields = lines[k].split()
-    fields[9] = "9" * 4400  # the first observation's POINT2D_IDX
-    lines[k] = " ".join(fields)
-    (tmp_path / "points3D.txt").write_text("\n".join(lines) + "\n")
+    _colmap_with(tmp_path, "points3D.txt", 9, lambda _: "9" * 4400)  # the first POINT2D_IDX
     message = _refused(lambda: colmap_text.read(tmp_path), "names observation 99999999999999999999 of")
     assert "9" * 30 not in message
 
@@ -283,29 +290,13 @@ def test_a_gcp_list_coordinate_system_that_names_none_or_degrees_is_refused(crs,
 
 def test_colmap_numbers_with_underscores_are_refused(tmp_path):
     # float() reads "3_07" as 307 (Python's digit grouping). Before: a point 100 times too far.
-    src = ROOT / "tests" / "data" / "colmap_binary" / "text"
-    for name in ("cameras.txt", "images.txt", "points3D.txt"):
-        (tmp_path / name).write_text((src / name).read_text())
-    lines = (tmp_path / "points3D.txt").read_text().splitlines()
-    k = next(i for i, line in enumerate(lines) if line and not line.startswith("#"))
-    fields = lines[k].split()
-    fields[1] = fields[1][0] + "_" + fields[1][1:].replace(".", "")  # X: digits grouped, no point
-    lines[k] = " ".join(fields)
-    (tmp_path / "points3D.txt").write_text("\n".join(lines) + "\n")
-    _refused(lambda: colmap_text.read(tmp_path), "expected numbers, got", fields[1][:10])
+    x = _colmap_with(tmp_path, "points3D.txt", 1, lambda x: x[0] + "_" + x[1:].replace(".", ""))  # grouped
+    _refused(lambda: colmap_text.read(tmp_path), "expected numbers, got", x[:10])
 
 
 def test_a_colmap_focal_length_no_lens_has_is_refused(tmp_path):
     # 1e-3 px for a 1200 px image. Before: read (1e-320 too), and Blender clamped the lens unsaid.
-    src = ROOT / "tests" / "data" / "colmap_binary" / "text"
-    for name in ("images.txt", "points3D.txt"):
-        (tmp_path / name).write_text((src / name).read_text())
-    lines = (src / "cameras.txt").read_text().splitlines()
-    k = next(i for i, line in enumerate(lines) if line and not line.startswith("#"))
-    fields = lines[k].split()
-    fields[4] = "1e-3"
-    lines[k] = " ".join(fields)
-    (tmp_path / "cameras.txt").write_text("\n".join(lines) + "\n")
+    _colmap_with(tmp_path, "cameras.txt", 4, lambda _: "1e-3")  # the focal length
     _refused(lambda: colmap_text.read(tmp_path), "has the focal length 0.001 px, far too short")
 
 
