@@ -215,6 +215,20 @@ def _selected_vertex_locations(context):
     return out
 
 
+def _report_new_origin(operator, context, had_origin):
+    """Say so when an import has just placed the scene at a local origin (a global change)."""
+    if had_origin or georef.ORIGIN not in context.scene:
+        return
+    o = georef.origin(context.scene)
+    operator.report(
+        {"INFO"},
+        rpt_(
+            "The scene is placed at a local origin ({x:.1f}, {y:.1f}, {z:.1f}) so that Blender's "
+            "float32 locations keep millimetres; results are in the original coordinates"
+        ).format(x=o[0], y=o[1], z=o[2]),
+    )
+
+
 class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, ImportHelper):
     """Import control points (name, X, Y, Z, optional sigma, accuracies or description) from a CSV or
     whitespace text file, a Leica GSI file or a LandXML file (its COGO points)"""
@@ -244,15 +258,7 @@ class RESECT_OT_import_control_points(ImportReporting, bpy.types.Operator, Impor
                 added=len(added), moved=len(moved)
             ),
         )
-        if not had_origin and georef.ORIGIN in context.scene:
-            o = georef.origin(context.scene)
-            self.report(
-                {"INFO"},
-                rpt_(
-                    "The scene is placed at a local origin ({x:.1f}, {y:.1f}, {z:.1f}) so that Blender's "
-                    "float32 locations keep millimetres; results are in the original coordinates"
-                ).format(x=o[0], y=o[1], z=o[2]),
-            )
+        _report_new_origin(self, context, had_origin)
         # Warnings last: the status bar shows only the last report.
         for note in [*notes, photo_setup.renamed_note(added)]:
             if note:
@@ -272,8 +278,11 @@ class RESECT_OT_import_gcp_list(ImportReporting, bpy.types.Operator, ImportHelpe
     filter_glob: StringProperty(default="*.txt", options={"HIDDEN"})
 
     def run(self, context):
+        had_origin = georef.ORIGIN in context.scene
+        notes = []
         with state.busy(context):
-            empties, counts = photo_setup.import_odm(context, photo_setup.read_survey_file(self.filepath))
+            text = photo_setup.read_survey_file(self.filepath)
+            empties, counts = photo_setup.import_odm(context, text, notes)
         per = ", ".join(rpt_("{n} in '{camera}'").format(n=n, camera=c) for c, n in counts.items())
         self.report(
             {"INFO"},
@@ -281,6 +290,9 @@ class RESECT_OT_import_gcp_list(ImportReporting, bpy.types.Operator, ImportHelpe
                 n=len(empties), per=per or rpt_("no photo match named in the file")
             ),
         )
+        _report_new_origin(self, context, had_origin)
+        for note in notes:  # last: the status bar shows only the last report
+            self.report({"WARNING"}, note)
         state.tag_redraw(context)
         return {"FINISHED"}
 

@@ -646,9 +646,10 @@ def export_pairs(context, cam):
     return survey_files.write_image_points(rows)
 
 
-def import_odm(context, text):
+def import_odm(context, text, notes=None):
     """An OpenDroneMap gcp_list.txt: the control points, and the image points of every photo match
-    whose photo is named in the file. All or nothing; returns (control points, {camera: pairs})."""
+    whose photo is named in the file. All or nothing; returns (control points, {camera: pairs}).
+    The list `notes` (if given) gets the note on a unit other than metres, kept."""
     gcps = survey_files.read_odm_gcp(text)
     control = survey_files.odm_control_points(gcps)
     per_camera = {}
@@ -660,6 +661,8 @@ def import_odm(context, text):
             raise ResectionError(state.linked_note(cam))
         per_camera[cam.name] = survey_files.odm_image_points(gcps, name)
     empties = _place(context, list(control.items()))
+    if notes is not None and gcps.unit_note():
+        notes.append(gcps.unit_note())
     counts = {}
     for cam_name, rows in per_camera.items():
         cam = context.scene.objects[cam_name]

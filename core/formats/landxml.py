@@ -27,7 +27,7 @@ from xml.parsers import expat
 
 from ..errors import ResectionError
 from ..validation import MAX_COORDINATE, name_list
-from .odm_gcp import geographic_epsg
+from .crs_units import epsg_class
 from .point_tables import ControlPointRow, kept_unit_note, length_unit, refuse_degrees
 from .text_table import (
     MAX_LISTED,
@@ -217,7 +217,7 @@ def _refuse_geographic(collector):
     for line, attrib in collector.systems:
         code = attrib.get("epsgCode", "").strip()
         wkt = attrib.get("ogcWktCode", "").lstrip().upper()
-        if (re.fullmatch(r"[0-9]{1,9}", code) and geographic_epsg(int(code))) or wkt.startswith(
+        if (re.fullmatch(r"[0-9]{1,9}", code) and epsg_class(int(code)) == "degrees") or wkt.startswith(
             ("GEOGCS", "GEOGCRS", "GEOGRAPHICCRS")
         ):
             said = f"EPSG:{code}" if code else "geographic (its WKT)"

@@ -2,7 +2,8 @@
 """OpenDroneMap's ``gcp_list.txt``: a coordinate system, then one GCP sighting per line.
 
 The first line names the coordinate system (EPSG code, PROJ string or ``WGS84 UTM <zone><N|S>``),
-which must be projected and metric; every further line is ``geo_x geo_y geo_z im_x im_y image_name
+which must be projected (or geocentric): in metres, or in one other length unit, which is kept
+(crs_units.py tells it; a note says so); every further line is ``geo_x geo_y geo_z im_x im_y image_name
 [gcp_name]``. The control points come once per name (:func:`odm_control_points`), the image points
 per photo (:func:`odm_image_points`), a photo being matched to the file's image names by one rule
 (:func:`image_sightings`). Read whole or not at all, with text_table.py's tokenizer and messages.
@@ -14,7 +15,8 @@ from dataclasses import dataclass
 from ..errors import ResectionError
 from ..fields import shown
 from ..validation import MAX_COORDINATE, name_list
-from .point_tables import ImagePointRow, degrees_like
+from .crs_units import epsg_class, proj_units
+from .point_tables import UNIT_WORDS, ImagePointRow, degrees_like, kept_unit_note
 from .text_table import NOTHING_IMPORTED, LineError, data_lines, numeric_like, parse_number, raise_problems
 
 _ODM_NUMBERS = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")
@@ -43,6 +45,13 @@ class OdmGcps:
 
     crs: str
     points: list[OdmGcp]
+    unit: str | None = None  # of the coordinates: None for metres, else as crs_units names it
+
+    def unit_note(self):
+        """The note for coordinates kept in a unit other than metres, or None."""
+        if self.unit is None:
+            return None
+        return kept_unit_note(f"the GCP file's coordinate system {shown(self.crs)} is", self.unit)
 
 
 def _odm_fields(line):
@@ -64,24 +73,19 @@ _PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
 _WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
 _GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
 _PROJ_OPTION = re.compile(r"\+o_proj=(\S+)", re.IGNORECASE)
-# EPSG 4000-4999 are geographic systems (degrees), but for these geocentric (metric X, Y, Z) ones.
-_GEOCENTRIC_EPSG = {4936, 4978}
 _DEGREE_WORDS = re.compile(r"\b(lat|lon|long|latitude|longitude|degrees?|geographic|crs84)\b", re.IGNORECASE)
 ODM_CRS_FORMS = (
     "EPSG:<code> (e.g. EPSG:32617), a PROJ string (+proj=utm +zone=17 ...) or WGS84 UTM <zone><N or S>"
 )
 
 
-def geographic_epsg(code):
-    """True for an EPSG code of a geographic coordinate system (longitude, latitude in degrees)."""
-    return 4000 <= code <= 4999 and code not in _GEOCENTRIC_EPSG
-
-
 def check_odm_crs(crs, line=1):
-    """Refuse a gcp_list.txt coordinate system that is geographic (degrees) or not one ODM reads.
+    """The unit of a gcp_list.txt coordinate system (None: metres); ResectionError for one that is
+    geographic (degrees), of heights alone, with heights in another unit than the plane, or not one
+    ODM reads.
 
-    The resection needs projected, metric coordinates (a world in which a metre is a metre in every
-    direction); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
+    The resection needs plane coordinates in one length unit in every direction (projected, or
+    geocentric X, Y, Z); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
     """
     where = f"the GCP file's coordinate system (line {line}) is {shown(crs)}"
     degrees = (
@@ -91,27 +95,48 @@ def check_odm_crs(crs, line=1):
     )
     epsg = _EPSG.fullmatch(crs.strip())
     if epsg:
-        if geographic_epsg(int(epsg.group(1))):
+        code = int(epsg.group(1))
+        kind = epsg_class(code)
+        if kind == "degrees":
             raise ResectionError(degrees)
-        if int(epsg.group(1)) == 0:
+        if kind == "vertical":
+            raise ResectionError(
+                f"{where}: a vertical system (heights alone); give the projected system of the GCPs' "
+                f"positions, e.g. their UTM zone, or a compound code of it and the heights"
+            )
+        if code == 0:
             raise ResectionError(f"{where}: EPSG:0 names no coordinate system; give {ODM_CRS_FORMS}")
-        return
+        # A system in feet is kept in its unit, as a table's or a LandXML file's is.
+        return kind[1] if kind else None
     proj = _PROJ.search(crs)
     if proj:
         # A rotated pole (ob_tran) of a geographic system is in degrees too.
         forms = {proj.group(1).lower(), *(m.lower() for m in _PROJ_OPTION.findall(crs))}
         if forms & _GEOGRAPHIC_PROJ:
             raise ResectionError(degrees)
-        # A system in feet (+units=us-ft) is kept in its unit, as a table's or a LandXML file's is.
-        return
+        try:
+            plane, height = proj_units(crs)
+        except ValueError as exc:
+            raise ResectionError(f"{where}: {exc}") from None
+        if plane != height:
+            raise ResectionError(
+                f"{where}: its heights are in {_unit_words(height)}, its plane coordinates in "
+                f"{_unit_words(plane)}; the resection needs one unit in every direction: convert the "
+                "heights (or give the GCPs in one unit)"
+            )
+        return plane
     utm = _WGS84_UTM.fullmatch(crs.strip())
     if utm:
         if not 1 <= int(utm.group(1)) <= 60:
             raise ResectionError(f"{where}: UTM zones are 1 to 60; give {ODM_CRS_FORMS}")
-        return
+        return None
     if _DEGREE_WORDS.search(crs) or re.fullmatch(r"wgs\s*-?\s*84", crs.strip(), re.IGNORECASE):
         raise ResectionError(degrees)
     raise ResectionError(f"{where}: not a coordinate system a GCP file may name; give {ODM_CRS_FORMS}")
+
+
+def _unit_words(unit):
+    return "metres" if unit is None else UNIT_WORDS.get(unit, unit)
 
 
 def read_odm_gcp(text):
@@ -140,7 +165,7 @@ def read_odm_gcp(text):
             "coordinate system, e.g. EPSG:32617, a PROJ string (+proj=utm +zone=17 +datum=WGS84 "
             "+units=m +no_defs) or WGS84 UTM 17N"
         )
-    check_odm_crs(crs, crs_number)
+    unit = check_odm_crs(crs, crs_number)
     if len(lines) == 1:
         raise ResectionError(f"the {what} has a coordinate system (line {crs_number}) but no GCP lines")
     parsed, problems = [], []
@@ -217,7 +242,7 @@ def read_odm_gcp(text):
             f"could not read the {what}{NOTHING_IMPORTED}: its coordinate system is {shown(crs)}, "
             f"but its {reason}"
         )
-    return OdmGcps(crs, points)
+    return OdmGcps(crs, points, unit)
 
 
 def odm_control_points(gcps):

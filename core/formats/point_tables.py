@@ -628,10 +628,11 @@ UNIT_WORDS = {
 
 
 def kept_unit_note(said, unit):
-    """The note for coordinates read in a unit other than metres and kept in it: `said` starts it."""
+    """The note for coordinates read in a unit other than metres and kept in it: `said` starts it.
+    unit: a key of UNIT_WORDS, or its own words (crs_units.py names a rarer unit so)."""
     return (
-        f"{said} in {UNIT_WORDS[unit]}: kept in that unit (one Blender unit is one of them), so the "
-        "camera is found in the survey's own grid and unit"
+        f"{said} in {UNIT_WORDS.get(unit, unit)}: kept in that unit (one Blender unit is one of them), "
+        "so the camera is found in the survey's own grid and unit"
     )
 
 

@@ -32,6 +32,27 @@ def test_odm_gcp_list_gives_control_points_and_the_photo_matchs_pairs(api, tmp_i
     assert helpers.matrix_close(cam.matrix_world, truth.matrix_world, 1e-4)
 
 
+def test_a_gcp_list_in_us_feet_is_kept_in_feet_and_both_changes_are_reported(
+    api, tmp_image, tmp_path, capsys
+):
+    """EPSG:2263 is New York Long Island in US survey feet: the numbers are placed as written, with a
+    warning saying so, and the local origin the large coordinates need is reported (before: neither)."""
+    cam = api.new_photo_match(tmp_image(800, 600, "drone_0001.png"))
+    gcp = tmp_path / "gcp_list.txt"
+    rows = [(987000.5, 201000.25, 30.0), (987100.0, 201000.0, 33.5), (987000.0, 201100.0, 31.0)]
+    lines = ["EPSG:2263"] + [
+        f"{x} {y} {z} {100 + 50 * i} 200 drone_0001.png F{i}" for i, (x, y, z) in enumerate(rows)
+    ]
+    gcp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert bpy.ops.resect.import_gcp_list(filepath=str(gcp)) == {"FINISHED"}
+    assert tuple(bpy.data.objects["F0"]["photo_resection_world"]) == rows[0]
+    assert len(cam.photo_match.points) == 3
+    out = capsys.readouterr().out
+    assert "Info: The scene is placed at a local origin" in out
+    said = "Warning: the GCP file's coordinate system 'EPSG:2263' is in US survey feet (1200/3937 m)"
+    assert f"{said}: kept in that unit" in out
+
+
 def test_pairs_export_and_import_round_trip(api, tmp_image, tmp_path):
     truth = helpers.true_camera()
     cam, _ = helpers.make_match(api, tmp_image(800, 600), truth, n=7, noise=0.2)

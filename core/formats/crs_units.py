@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What a coordinate system's name says about its coordinates: degrees, heights alone, or a length unit.
+
+An EPSG code is looked up in the EPSG dataset's classes (epsg_codes.py); a PROJ string says its unit
+with ``+units=`` or ``+to_meter=`` (metres when it gives neither, as PROJ reads it). A unit is named
+by point_tables.UNIT_WORDS' key where it has one (ft, US ft, km, ...), else in words with its length.
+"""
+
+import bisect
+import functools
+import re
+
+from . import epsg_codes
+
+# PROJ's own unit names (``proj -lu``) and their lengths in metres, by the key of point_tables.UNIT_WORDS
+# where it has one.
+_PROJ_UNITS = {
+    "m": None,
+    "km": "km",
+    "dm": ("decimetre", 0.1),
+    "cm": "cm",
+    "mm": "mm",
+    "kmi": ("international nautical mile", 1852.0),
+    "in": "in",
+    "ft": "ft",
+    "yd": ("international yard", 0.9144),
+    "mi": ("international statute mile", 1609.344),
+    "fath": ("international fathom", 1.8288),
+    "ch": ("international chain", 20.1168),
+    "link": ("international link", 0.201168),
+    "us-in": ("US survey inch", 1.0 / 39.37),
+    "us-ft": "US ft",
+    "us-yd": ("US survey yard", 3.6 / 3.937),
+    "us-ch": ("US survey chain", 79.2 / 3.937),
+    "us-mi": ("US survey statute mile", 6336.0 / 3.937),
+    "ind-yd": ("Indian yard", 0.91439523),
+    "ind-ft": ("Indian foot", 0.30479841),
+    "ind-ch": ("Indian chain", 20.11669506),
+}
+# The lengths of the keyed units in metres, to recognise a +to_meter= of one of them.
+_KEYED = {"km": 1000.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048, "US ft": 1200.0 / 3937.0}
+
+
+def _words(name, metres):
+    return f"the unit {name} ({metres:.10g} m)"
+
+
+def _unit(entry):
+    """A _PROJ_UNITS or epsg_codes entry as a unit: None (metres), a UNIT_WORDS key, or words."""
+    if entry is None or isinstance(entry, str):
+        return entry
+    return _words(*entry)
+
+
+@functools.cache
+def _epsg_table():
+    """(sorted range starts, [(start, end, class)]) of epsg_codes' classes."""
+    table = []
+    for kind, text in (("degrees", epsg_codes.DEGREES), ("vertical", epsg_codes.VERTICAL)):
+        table += [(*_span(item), kind) for item in text.split()]
+    for unit, metres, text in epsg_codes.UNITS:
+        kind = ("unit", unit if unit in _KEYED else _words(unit, metres))
+        table += [(*_span(item), kind) for item in text.split()]
+    table.sort()
+    return [t[0] for t in table], table
+
+
+def _span(item):
+    first, _, last = item.partition("-")
+    return int(first), int(last or first)
+
+
+def epsg_class(code):
+    """'degrees', 'vertical', ('unit', unit) or None (metres, or a code the dataset does not have)."""
+    starts, table = _epsg_table()
+    k = bisect.bisect_right(starts, code) - 1
+    if k >= 0 and table[k][0] <= code <= table[k][1]:
+        return table[k][2]
+    return None
+
+
+_PROJ_OPTION = re.compile(r"\+(units|vunits|to_meter|vto_meter)=(\S+)", re.IGNORECASE)
+
+
+def proj_units(crs):
+    """(plane unit, height unit) of a PROJ string, each None for metres; ValueError naming an option
+    PROJ would not read (an unknown unit, a +to_meter= that is no positive length)."""
+    found = {}
+    for option, value in _PROJ_OPTION.findall(crs):
+        found[option.lower()] = value
+    plane = _option_unit(found, "units", "to_meter")
+    # PROJ's heights are in the plane's unit unless +vunits= or +vto_meter= says otherwise.
+    height = _option_unit(found, "vunits", "vto_meter") if {"vunits", "vto_meter"} & set(found) else plane
+    return plane, height
+
+
+def _option_unit(found, units, to_meter):
+    if to_meter in found:  # +to_meter= overrides +units= in PROJ
+        value = found[to_meter]
+        try:
+            top, _, bottom = value.partition("/")  # PROJ takes a ratio too, e.g. 1200/3937
+            metres = float(top) / float(bottom) if bottom else float(top)
+        except (ValueError, ZeroDivisionError):
+            metres = float("nan")
+        if not 0.0 < metres < 1e7:
+            raise ValueError(f"+{to_meter}={value} is no length in metres")
+        if abs(metres - 1.0) < 1e-9:
+            return None
+        return next(
+            (k for k, m in _KEYED.items() if abs(metres / m - 1.0) < 1e-9), f"units of {metres:.10g} m"
+        )
+    if units in found:
+        name = found[units].lower()
+        if name not in _PROJ_UNITS:
+            raise ValueError(f"+{units}={found[units]} is no unit PROJ knows (e.g. m, ft, us-ft)")
+        return _unit(_PROJ_UNITS[name])
+    return None

@@ -1,0 +1,128 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Write core/formats/epsg_codes.py: which EPSG codes are not plane coordinates in metres.
+
+Reads PROJ's copy of the EPSG dataset (proj.db, from pyproj; a developer's tool: the extension itself
+has no dependency). Usage: ``python scripts/epsg_units.py`` with pyproj installed (any environment).
+Each code of a coordinate reference system falls in one class: geographic (longitude and latitude in
+degrees: the horizontal part of a compound system decides), vertical (heights alone), a projected
+system in a length unit other than the metre (its axes' unit), or the default: plane or geocentric
+coordinates in metres. Consecutive codes of one class are written as ranges.
+"""
+
+import os
+import sqlite3
+import sys
+import textwrap
+
+import pyproj
+
+OUT = os.path.join(os.path.dirname(__file__), "..", "core", "formats", "epsg_codes.py")
+# A unit within this of the metre is the metre here (the German legal metre: 1.0000135965 m).
+METRE_LIKE = 1e-4
+# The units that point_tables.UNIT_WORDS names, by their EPSG names.
+KEYS = {"US survey foot": "US ft", "foot": "ft", "kilometre": "km"}
+
+
+def _axis_unit(con, auth, code):
+    rows = con.execute(
+        "select u.name, u.conv_factor from axis a join unit_of_measure u on u.auth_name = a.uom_auth_name "
+        "and u.code = a.uom_code where a.coordinate_system_auth_name = ? and a.coordinate_system_code = ?",
+        (auth, code),
+    ).fetchall()
+    assert len(set(rows)) == 1, (auth, code, rows)
+    return rows[0]
+
+
+def classes(con):
+    """{code: class} for every EPSG CRS not in metres: 'degrees', 'vertical' or (unit name, metres)."""
+    out, metric = {}, set()
+    for code, kind in con.execute("select code, type from geodetic_crs where auth_name = 'EPSG'"):
+        if kind.startswith("geographic"):
+            out[int(code)] = "degrees"
+        else:
+            metric.add(int(code))  # geocentric X, Y, Z in metres
+    for code, cs_auth, cs_code in con.execute(
+        "select code, coordinate_system_auth_name, coordinate_system_code from projected_crs "
+        "where auth_name = 'EPSG'"
+    ):
+        name, factor = _axis_unit(con, cs_auth, cs_code)
+        if abs(factor - 1.0) > METRE_LIKE:
+            out[int(code)] = (KEYS.get(name, name), factor)
+        else:
+            metric.add(int(code))
+    for (code,) in con.execute("select code from vertical_crs where auth_name = 'EPSG'"):
+        out[int(code)] = "vertical"
+    for code, h_auth, h_code in con.execute(
+        "select code, horiz_crs_auth_name, horiz_crs_code from compound_crs where auth_name = 'EPSG'"
+    ):
+        assert h_auth == "EPSG", code
+        if int(h_code) in out:
+            out[int(code)] = out[int(h_code)]
+        else:
+            assert int(h_code) in metric, code
+    return out
+
+
+def ranges(codes):
+    """'a-b c e-f': the sorted codes, consecutive ones as ranges."""
+    runs = []
+    for c in sorted(codes):
+        if runs and runs[-1][1] == c - 1:
+            runs[-1][1] = c
+        else:
+            runs.append([c, c])
+    return " ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs)
+
+
+def main():
+    db = os.path.join(pyproj.datadir.get_data_dir(), "proj.db")
+    con = sqlite3.connect(db)
+    meta = dict(con.execute("select key, value from metadata"))
+    found = classes(con)
+    groups = {}
+    for code, kind in found.items():
+        groups.setdefault(kind, []).append(code)
+    lines = [
+        "# SPDX-License-Identifier: GPL-3.0-or-later",
+        '"""Which EPSG codes name coordinates that are not plane (or geocentric) coordinates in metres.',
+        "",
+        f"Written by scripts/epsg_units.py from the EPSG dataset {meta['EPSG.VERSION']}",
+        f"({meta['EPSG.DATE']}) in PROJ {meta['PROJ.VERSION']}'s proj.db; do not edit.",
+        "A code in none of these is a metric system, or not in that dataset.",
+        '"""',
+        "",
+        f'DATASET = "EPSG {meta["EPSG.VERSION"]}"',
+        "",
+        "# Longitude and latitude in degrees (geographic systems, and compound ones on them).",
+        "DEGREES = (",
+    ]
+
+    def block(text, indent):
+        chunks = textwrap.wrap(text, 96)
+        return [f'{indent}"{c}{" " if k < len(chunks) - 1 else ""}"' for k, c in enumerate(chunks)]
+
+    lines += block(ranges(groups.pop("degrees")), "    ")
+    lines += [")", "# Heights alone (vertical systems).", "VERTICAL = ("]
+    lines += block(ranges(groups.pop("vertical")), "    ")
+    lines += [
+        ")",
+        "# Projected systems (and compound ones on them) in another unit: (unit, metres, codes).",
+        "# The unit is point_tables.UNIT_WORDS' key where it has one, else the EPSG name.",
+        "UNITS = (",
+    ]
+    for (unit, factor), codes in sorted(groups.items(), key=lambda kv: -len(kv[1])):
+        text = ranges(codes)
+        if len(text) < 40:  # the layout of `ruff format`: one line, or one item a line
+            lines.append(f'    ("{unit}", {factor!r}, ("{text}")),')
+        else:
+            lines += ["    (", f'        "{unit}",', f"        {factor!r},", "        ("]
+            lines += block(text, "            ") + ["        ),", "    ),"]
+    lines += [")", ""]
+    text = "\n".join(lines)
+    with open(OUT, "w", encoding="utf-8") as f:
+        f.write(text)
+    print(f"wrote {OUT}: {len(found)} codes", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
