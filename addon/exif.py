@@ -20,8 +20,13 @@ with sensor fit 'AUTO' (the sensor width lies along the photo's longer side):
   field of view without the sensor's size, which EXIF does not hold. It can be had only from the
   focal-plane resolution (FocalPlaneXResolution pixels per FocalPlaneResolutionUnit, default inch
   as in the EXIF standard): the sensor is ``max(width_px, height_px) / px_per_mm`` wide along the
-  longer side and the lens is the focal length. This holds for the photo as the camera wrote it (a
-  resized or cropped copy changes the pixel count but not the tag). Without it: None.
+  longer side and the lens is the focal length. The tag counts the pixels of the photo as the camera
+  wrote it, whose size EXIF gives too (PixelXDimension, PixelYDimension): a resized copy of it
+  takes the sensor from that size. Without the tag: None.
+
+A copy of another shape than the camera's (cropped) sees less than the tags say, and so does a
+digital zoom (DigitalZoomRatio above 1): their focal-length tags are ignored with a note, and the
+focal length is left to the solve.
 
 ``camera_focal`` also gives the Orientation tag (TIFF tag 274, EXIF 2.32 section 4.6.4): how
 viewers turn the stored pixels for display. Blender shows the stored pixels as they are (checked
@@ -38,7 +43,13 @@ import math
 DIAGONAL_35MM = math.hypot(36.0, 24.0)  # 43.2666 mm, the diagonal of a 36 x 24 mm frame
 SENSOR_35MM = 36.0
 MIN_LENGTH_MM = 1.0  # Blender's lower limit of Camera.lens and Camera.sensor_width
-MAX_SENSOR_MM = 1000.0  # a sensor wider than 1 m from the focal-plane resolution is a wrong tag
+# A sensor wider than this from the focal-plane resolution is a wrong tag (a print resolution of 300
+# dpi, say): the largest film formats are 9-inch aerial film (230 mm) and 8 x 10 in (254 mm).
+MAX_SENSOR_MM = 300.0
+# Two sizes whose side ratios differ by less than this have one shape (a resized copy).
+SAME_SHAPE = 0.01
+# Make and model this long at most (longer text is no camera's name and would flood the panel).
+MAX_NAME = 64
 
 # Orientation values other than 1 (as stored): viewers mirror and/or turn the photo (EXIF 2.32).
 TURNED = (2, 3, 4, 5, 6, 7, 8)
@@ -67,12 +78,17 @@ def _exifread():
     return exifread
 
 
-def _tag(tags, name):
-    for ifd in ("EXIF", "Image"):
+def _tag(tags, name, ifds=("EXIF", "Image")):
+    for ifd in ifds:
         tag = tags.get(f"{ifd} {name}")
         if tag is not None:
             return tag
     return None
+
+
+# TIFF field types that hold numbers (EXIF 2.32, 4.6.2); BYTE and UNDEFINED hold bytes, ASCII text.
+_NUMERIC = {3, 4, 5, 8, 9, 10, 11, 12}
+_ASCII = 2
 
 
 def _shown(tag):
@@ -84,16 +100,21 @@ def _shown(tag):
     return text[:24] if text.isprintable() else "unreadable"
 
 
-def _number(tags, name, notes=None, limits=(0.0, math.inf)):
+def _number(tags, name, notes=None, limits=(0.0, math.inf), ifds=("EXIF", "Image")):
     """The first value of a numeric tag as a finite float within limits, else None.
 
-    A tag that is present but unusable (a zero denominator, text, a list where a number belongs, a
-    huge or negative value) is named in `notes`; an absent tag is not."""
-    tag = _tag(tags, name)
+    A number written as text (ASCII, against the standard) is read whole, never digit by digit. A
+    tag that is present but unusable (a zero denominator, text that is no number, bytes, a huge or
+    negative value) is named in `notes`; an absent tag is not."""
+    tag = _tag(tags, name, ifds)
     if tag is None:
         return None
     try:
-        value = float(tag.values[0])
+        kind, values = getattr(tag, "field_type", None), tag.values
+        if kind == _ASCII and isinstance(values, str):
+            value = float(values.strip("\x00 "))
+        else:
+            value = float(values[0]) if kind in _NUMERIC else None
     except (ArithmeticError, AttributeError, IndexError, KeyError, TypeError, ValueError):
         value = None
     if value is None or not (math.isfinite(value) and limits[0] < value <= limits[1]):
@@ -111,7 +132,7 @@ def _text(tags, name):
     if not isinstance(values, str):
         return None
     # Control characters (a NUL padding, garbage) would show as boxes in the panel: dropped.
-    return "".join(c if c.isprintable() else " " for c in values).strip() or None
+    return "".join(c if c.isprintable() else " " for c in values).strip()[:MAX_NAME].strip() or None
 
 
 def _px_per_mm(tags, notes):
@@ -161,9 +182,14 @@ def _camera_focal(path):
     if not tags:
         return None
     notes = []
-    orientation = _number(tags, "Orientation")
+    # Orientation is a TIFF tag of IFD0 (EXIF 2.32, 4.6.4), where viewers read it: not the EXIF IFD's.
+    orientation = _number(tags, "Orientation", ifds=("Image",))
+    width, height = (_number(tags, name, ifds=("EXIF",)) for name in ("ExifImageWidth", "ExifImageLength"))
+    zoom = _number(tags, "DigitalZoomRatio", ifds=("EXIF",))  # 0: not used, 1: none
     return {
         "orientation": int(orientation) if orientation in TURNED else None,
+        "exif_size": (width, height) if width and height else None,
+        "digital_zoom": zoom if zoom and zoom > 1.0 else None,
         "focal_length_mm": _number(tags, "FocalLength", notes, FOCAL_LIMITS),
         "focal_length_35mm": _number(tags, "FocalLengthIn35mmFilm", notes, FOCAL_LIMITS),
         "make": _text(tags, "Make"),
@@ -183,24 +209,61 @@ def _settings(info, image_size):
         return None
     if not (width > 0.0 and height > 0.0):
         return None
+    if _not_the_view(info, (width, height)):
+        return None
     longer = max(width, height)
+    written = info.get("exif_size")
+    resized = (
+        f", a resized copy of {written[0]:g} x {written[1]:g} px"
+        if _resized(written, (width, height))
+        else ""
+    )
     f35 = info.get("focal_length_35mm")
     focal = info.get("focal_length_mm")
     px_per_mm = info.get("focal_plane_px_per_mm")
+    found = []  # the 35 mm equivalent first; the focal-plane route if it gives no usable lens
     if f35:
-        c_px = f35 * math.hypot(width, height) / DIAGONAL_35MM
-        lens, sensor = c_px * SENSOR_35MM / longer, SENSOR_35MM
-        source = f"35 mm equivalent {f35:g} mm"
-    elif focal and px_per_mm:
-        lens, sensor = focal, longer / px_per_mm
+        c_px = f35 * math.hypot(width, height) / DIAGONAL_35MM  # a resized copy keeps the angles
+        found.append((c_px * SENSOR_35MM / longer, SENSOR_35MM, f"35 mm equivalent {f35:g} mm{resized}"))
+    if focal and px_per_mm:
+        # The tag counts the pixels of the photo as written: a resized copy has the same sensor.
+        sensor = (max(written) if resized else longer) / px_per_mm
         source = f"focal length {focal:g} mm, sensor {sensor:.2f} mm from the focal-plane resolution"
-    else:
-        return None
-    if not (math.isfinite(lens) and math.isfinite(sensor) and min(lens, sensor) >= MIN_LENGTH_MM):
-        return None
-    if sensor > MAX_SENSOR_MM:
-        return None
-    return lens, sensor, source
+        found.append((focal, sensor, source + resized))
+    for lens, sensor, source in found:
+        usable = math.isfinite(lens) and math.isfinite(sensor) and min(lens, sensor) >= MIN_LENGTH_MM
+        if usable and sensor <= MAX_SENSOR_MM:
+            return lens, sensor, source
+    return None
+
+
+def _resized(written, size):
+    """True when the photo has the shape but not the size of the one the camera wrote (EXIF's)."""
+    return bool(written) and sorted(written) != sorted(size) and not _cropped(written, size)
+
+
+def _cropped(written, size):
+    """True when the photo's shape differs from the one the camera wrote (a turn is the same shape)."""
+    if not written:
+        return False
+    (a, b), (c, d) = sorted(written), sorted(size)
+    return abs((a / b) / (c / d) - 1.0) > SAME_SHAPE
+
+
+def _not_the_view(info, size):
+    """Why the focal-length tags do not give this photo's field of view (a crop, a digital zoom), or ""."""
+    written = info.get("exif_size")
+    if _cropped(written, size):
+        return (
+            f"the photo is {size[0]:g} x {size[1]:g} px, a crop of the {written[0]:g} x {written[1]:g} px "
+            "the camera wrote, so its focal length is to be solved"
+        )
+    if info.get("digital_zoom"):
+        return (
+            f"a digital zoom of {info['digital_zoom']:g} x (DigitalZoomRatio) narrows the view the focal "
+            "length gives, so its focal length is to be solved"
+        )
+    return ""
 
 
 def lens_and_sensor(info, image_size):
@@ -215,6 +278,12 @@ def note(info, image_size):
     FocalLength 1/0"); "" when it was used or the photo has no focal-length EXIF at all."""
     if not info or describe(info, image_size):
         return ""
+    try:
+        reason = _not_the_view(info, tuple(float(n) for n in image_size))
+    except (TypeError, ValueError, ZeroDivisionError):
+        reason = ""
+    if reason and (info.get("focal_length_35mm") or info.get("focal_length_mm")):
+        return "EXIF ignored: " + reason
     ignored = list(info.get("ignored") or [])
     if not ignored and (info.get("focal_length_35mm") or info.get("focal_plane_px_per_mm")):
         ignored = ["the lens or sensor it gives is out of range"]

@@ -119,11 +119,17 @@ def load_image(path):
     path = os.path.abspath(bpy.path.abspath(os.fspath(path)))
     if "\x00" in path:
         raise ResectionError(rpt_("the photo's path {path!r} holds a NUL character").format(path=path))
+    if os.path.isdir(path):
+        raise ResectionError(rpt_("'{path}' is a folder: choose a photo in it").format(path=path))
     if not os.path.isfile(path):
         raise ResectionError(rpt_("the photo '{path}' does not exist").format(path=path))
     before = {i.as_pointer() for i in bpy.data.images}
     try:
         image = bpy.data.images.load(path, check_existing=True)
+        if image.as_pointer() in before and image.packed_file is None and not image.is_dirty:
+            # An Image of this file already: its pixels as they are on disk now, as its EXIF is read
+            # (the file may have been replaced since; a reopened .blend reads it anew too).
+            image.reload()
     except RuntimeError as exc:
         raise ResectionError(
             rpt_("the photo '{path}' cannot be read: {exc}").format(path=path, exc=exc)
@@ -224,6 +230,8 @@ def exif_lens_group(info, size):
         focal = f"{float(info['focal_length_35mm']):g} mm (35 mm equivalent)"
     else:
         return ""
+    if info.get("digital_zoom"):  # another field of view than the lens's alone
+        focal += f" digital zoom {info['digital_zoom']:g}x"
     return f"{camera} {focal} {size[0]}x{size[1]}" if camera else ""
 
 

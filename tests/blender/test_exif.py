@@ -277,6 +277,8 @@ def test_camera_focal_reads_the_tags(exif, jpeg, tmp_path):
     tags = camera_tags(f35=28, focal=(187, 10), model="Canon EOS 5D\x00\x00", plane=((3888, 1), 3))
     assert exif.camera_focal(jpeg(300, 200, app1(tiff_bytes(*tags)))) == {
         "orientation": None,
+        "exif_size": None,
+        "digital_zoom": None,
         "focal_length_mm": pytest.approx(18.7),
         "focal_length_35mm": 28.0,
         "make": "Canon",
@@ -383,3 +385,118 @@ def test_an_upright_or_unknown_orientation_says_nothing(api, jpeg, value):
         ifd0 = [*ifd0, (ORIENTATION, SHORT, value)]
     cam = api.new_photo_match(jpeg(400, 300, app1(tiff_bytes(ifd0, exif_ifd))))
     assert cam.photo_match.orientation_note == ""
+
+
+# --- tags the camera wrote for another picture than the file's ---------------------------------------
+
+PIXEL_X, PIXEL_Y, DIGITAL_ZOOM = 0xA002, 0xA003, 0xA404
+
+
+@pytest.mark.parametrize("tag, text", [(FOCAL_35MM, "28"), (FOCAL_35MM, " 28 ")])
+def test_a_focal_length_written_as_text_is_read_whole(api, jpeg, tag, text):
+    """Against the standard (SHORT), some writers put the number as ASCII: before, its first digit
+    (2 mm) was read."""
+    ifd0, _ = camera_tags()
+    cam = api.new_photo_match(jpeg(300, 200, app1(tiff_bytes(ifd0, [(tag, ASCII, text)]))))
+    assert principal_distance_px(cam) == pytest.approx(28.0 * math.hypot(300, 200) / DIAGONAL_35MM, rel=1e-6)
+
+
+def test_text_that_is_no_number_is_ignored_with_a_note(api, jpeg):
+    ifd0, _ = camera_tags()
+    cam = api.new_photo_match(jpeg(300, 200, app1(tiff_bytes(ifd0, [(FOCAL_35MM, ASCII, "28mm")]))))
+    assert_defaults(cam, "EXIF ignored: FocalLengthIn35mmFilm 28mm")
+
+
+def test_a_resized_copy_takes_the_sensor_from_the_size_the_camera_wrote(api, jpeg):
+    """A Canon-like EXIF (no 35 mm equivalent): 35 mm lens, 5304 px per inch on the focal plane for
+    the 4928 x 3264 photo the camera wrote; this file is a quarter of it, 1232 x 816. The sensor is
+    4928 / 5304 in = 23.60 mm (before: 1232 / 5304 in, and a lens four times too long)."""
+    ifd0, exif_ifd = camera_tags(focal=(35, 1), plane=((5304, 1), 2))
+    exif_ifd += [(PIXEL_X, LONG, 4928), (PIXEL_Y, LONG, 3264)]
+    cam = api.new_photo_match(jpeg(1232, 816, app1(tiff_bytes(ifd0, exif_ifd))))
+    sensor = 4928 / 5304 * 25.4
+    assert cam.data.sensor_width == pytest.approx(sensor, rel=1e-6)  # a float32 property
+    assert principal_distance_px(cam) == pytest.approx(35.0 * 1232 / sensor, rel=1e-6)  # 1827 px
+    assert cam.photo_match.focal_source.endswith(", a resized copy of 4928 x 3264 px (Canon EOS 5D)")
+
+
+def test_a_resized_copy_keeps_its_35mm_equivalent(api, jpeg):
+    ifd0, exif_ifd = camera_tags(f35=28)
+    exif_ifd += [(PIXEL_X, LONG, 6000), (PIXEL_Y, LONG, 4000)]
+    cam = api.new_photo_match(jpeg(600, 400, app1(tiff_bytes(ifd0, exif_ifd))))
+    assert principal_distance_px(cam) == pytest.approx(28.0 * math.hypot(600, 400) / DIAGONAL_35MM, rel=1e-6)
+
+
+@pytest.mark.parametrize("written", [(1200, 900), (900, 1200), (1600, 900)])
+def test_a_crop_of_another_shape_leaves_the_focal_length_to_the_solve(api, jpeg, written):
+    """The 35 mm equivalent and the focal-plane resolution describe the whole frame the camera wrote:
+    a crop of another shape sees less (before: a focal length half or three quarters of the truth)."""
+    ifd0, exif_ifd = camera_tags(f35=28, focal=(50, 1), plane=((5304, 1), 2))
+    exif_ifd += [(PIXEL_X, SHORT, written[0]), (PIXEL_Y, SHORT, written[1])]
+    cam = api.new_photo_match(jpeg(600, 400, app1(tiff_bytes(ifd0, exif_ifd))))
+    assert_defaults(
+        cam,
+        f"EXIF ignored: the photo is 600 x 400 px, a crop of the {written[0]} x {written[1]} px the camera "
+        "wrote, so its focal length is to be solved",
+    )
+
+
+def test_a_turned_copy_is_the_same_photo(api, jpeg):
+    ifd0, exif_ifd = camera_tags(f35=28)
+    exif_ifd += [(PIXEL_X, SHORT, 400), (PIXEL_Y, SHORT, 600)]  # written portrait, stored landscape
+    cam = api.new_photo_match(jpeg(600, 400, app1(tiff_bytes(ifd0, exif_ifd))))
+    assert cam.photo_match.focal_source == "EXIF: 35 mm equivalent 28 mm (Canon EOS 5D)"
+    assert principal_distance_px(cam) == pytest.approx(28.0 * math.hypot(600, 400) / DIAGONAL_35MM, rel=1e-6)
+
+
+def test_a_digital_zoom_leaves_the_focal_length_to_the_solve_and_has_its_own_lens_group(api, jpeg):
+    ifd0, exif_ifd = camera_tags(focal=(50, 1), plane=((600 * 254, 360), 2), model="Canon Z1", make="Canon")
+    zoomed = jpeg(
+        600, 400, app1(tiff_bytes(ifd0, [*exif_ifd, (DIGITAL_ZOOM, RATIONAL, (2, 1))])), "zoomed.jpg"
+    )
+    plain = jpeg(600, 400, app1(tiff_bytes(ifd0, [*exif_ifd, (DIGITAL_ZOOM, RATIONAL, (0, 1))])), "plain.jpg")
+    cam = api.new_photo_match(zoomed)
+    assert_defaults(
+        cam,
+        "EXIF ignored: a digital zoom of 2 x (DigitalZoomRatio) narrows the view the focal length gives, "
+        "so its focal length is to be solved",
+    )
+    other = api.new_photo_match(plain)  # 0: no digital zoom used (EXIF 2.32)
+    assert other.data.lens == pytest.approx(50.0) and other.data.sensor_width == pytest.approx(36.0)
+    assert other.photo_match.focal_source.startswith("EXIF: focal length 50 mm")
+    assert cam.photo_match.lens_group == "Canon Z1 50 mm digital zoom 2x 600x400"
+    assert other.photo_match.lens_group == "Canon Z1 50 mm 600x400"
+
+
+def test_an_orientation_outside_ifd0_is_not_the_photos(api, jpeg):
+    """Orientation is IFD0's tag (EXIF 2.32, 4.6.4): a stray one in the EXIF IFD turns nothing."""
+    ifd0, exif_ifd = camera_tags(f35=26)
+    path = jpeg(
+        400, 300, app1(tiff_bytes([*ifd0, (ORIENTATION, SHORT, 1)], [*exif_ifd, (ORIENTATION, SHORT, 6)]))
+    )
+    assert api.new_photo_match(path).photo_match.orientation_note == ""
+
+
+def test_a_print_resolution_is_no_sensor(api, jpeg):
+    """300 px per inch on a 6000 px photo would be a 508 mm sensor (a print resolution): ignored,
+    and a good 35 mm equivalent beside a bogus one is not needed for the focal-plane route."""
+    ifd0, exif_ifd = camera_tags(focal=(50, 1), plane=((300, 1), 2))
+    cam = api.new_photo_match(jpeg(6000, 4000, app1(tiff_bytes(ifd0, exif_ifd))))
+    assert_defaults(cam, "EXIF ignored: the lens or sensor it gives is out of range")
+
+
+def test_a_bogus_35mm_equivalent_falls_back_to_the_focal_plane_resolution(api, jpeg):
+    tags = camera_tags(f35=1, focal=(24, 1), plane=((300 * 254, 360), 2))
+    cam = api.new_photo_match(jpeg(300, 200, app1(tiff_bytes(*tags))))
+    assert cam.data.lens == pytest.approx(24.0) and cam.data.sensor_width == pytest.approx(36.0)
+
+
+def test_a_photo_replaced_on_disk_is_opened_with_its_own_pixels_and_exif(api, jpeg):
+    """The file of an open photo replaced by another of another size: a new photo match shows the new
+    pixels, whose EXIF it reads (before: the old pixels, the new file's focal length)."""
+    first = api.new_photo_match(jpeg(600, 400, app1(tiff_bytes(*camera_tags(f35=28)))))
+    path = jpeg(900, 300, app1(tiff_bytes(*camera_tags(f35=100))))  # the same name: replaced
+    cam = api.new_photo_match(path)
+    assert tuple(cam.photo_match.image.size) == (900, 300)
+    assert principal_distance_px(cam) == pytest.approx(100.0 * math.hypot(900, 300) / DIAGONAL_35MM, rel=1e-6)
+    assert first.photo_match.image == cam.photo_match.image  # one Image of the file

@@ -146,7 +146,10 @@ def test_new_photo_match_with_a_bad_file_creates_nothing(api, tmp_path, content,
 
 
 def test_new_photo_match_with_a_folder_creates_nothing(api, tmp_path):
-    assert_refused(bpy.ops.resect.new_photo_match, "does not exist", filepath=str(tmp_path))
+    # Said as it is (before: "does not exist", of a folder that does).
+    assert_refused(
+        bpy.ops.resect.new_photo_match, "is a folder: choose a photo in it", filepath=str(tmp_path)
+    )
 
 
 def test_new_photo_match_error_keeps_undo(api, tmp_path):
