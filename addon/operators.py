@@ -771,6 +771,17 @@ class RESECT_OT_export_camera(Reporting, bpy.types.Operator, ExportHelper):
             path = path[: -len(".json")]
         written = solving.export(cam, path, self.format, overwrite=True)  # the file browser asked
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=", ".join(written)))
+        if cam.photo_match.orientation_note:
+            # Programs that turn a photo by its EXIF on reading (OpenCV's imread, most viewers) see
+            # another picture than the one this camera is for.
+            self.report(
+                {"WARNING"},
+                rpt_(
+                    "The camera is for the photo as stored, which its EXIF Orientation turns in other "
+                    "programs: read it unturned there (OpenCV: cv2.IMREAD_IGNORE_ORIENTATION); for an "
+                    "upright camera, open the photo anew and press Turn Upright before picking"
+                ),
+            )
         return {"FINISHED"}
 
 

@@ -55,3 +55,25 @@ def test_export_before_solving_is_refused(api, tmp_path):
         api.export_camera(cam, str(tmp_path / "x.json"), "json")
     bpy.context.view_layer.objects.active = cam
     assert not bpy.ops.resect.export_camera.poll()
+
+
+def test_exporting_a_photo_that_exif_turns_warns_that_the_camera_is_for_it_as_stored(api, tmp_path, capsys):
+    """OpenCV's imread turns a photo by its EXIF Orientation: the exported camera is for the pixels as
+    stored (as Blender shows them), so the export says so (before: no word)."""
+    from tests.blender import helpers
+    from tests.blender.test_exif import ORIENTATION, SHORT, camera_tags, write_tiff
+
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 800, 600
+    ifd0, exif_ifd = camera_tags(f35=26, make="Apple", model="iPhone 13")
+    path = write_tiff(tmp_path / "side.tif", 800, 600, exif_ifd, ifd0_extra=[*ifd0, (ORIENTATION, SHORT, 6)])
+    cam, _ = helpers.make_match(api, path, helpers.true_camera(), n=8)
+    api.solve(cam)
+    bpy.context.view_layer.objects.active = cam
+    capsys.readouterr()
+    assert bpy.ops.resect.export_camera(filepath=str(tmp_path / "cam.json"), format="opencv-json") == {
+        "FINISHED"
+    }
+    out = capsys.readouterr().out
+    assert "Warning: The camera is for the photo as stored, which its EXIF Orientation turns" in out
+    assert "cv2.IMREAD_IGNORE_ORIENTATION" in out
