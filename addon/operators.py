@@ -402,6 +402,9 @@ class RESECT_OT_export_gcp_list(Reporting, bpy.types.Operator, ExportHelper):
         for note in notes:
             self.report({"INFO"}, note)
         self.report({"INFO"}, rpt_("Wrote {path}").format(path=path))
+        heights = odm_export.height_note(self.crs)
+        if heights:  # last: the status bar shows only the last report
+            self.report({"WARNING"}, heights)
         return {"FINISHED"}
 
 

@@ -21,7 +21,7 @@ from .block import adjust_json
 from .contract import solve_json
 from .errors import ResectionError
 from .formats.bounded_read import read_bounded, size_text
-from .formats.odm_export import odm_gcp_text
+from .formats.odm_export import height_note, odm_gcp_text
 from .formats.text_table import UTF16_BOMS
 
 USAGE = (
@@ -113,6 +113,9 @@ def run(args):
     if len(args) == 3 and args[0] == "odm-gcp":
         data = _parse(_read(args[1], MAX_INPUT_BYTES), args[1])
         _write(odm_gcp_text(data, args[2]))
+        note = height_note(args[2])
+        if note:
+            print(f"note: {note}", file=sys.stderr)
         return
     if len(args) != 2 or args[0] not in ("solve", "adjust"):
         raise ResectionError(USAGE)

@@ -33,6 +33,19 @@ def _axis_unit(con, auth, code):
     return rows[0]
 
 
+def vertical_units(con):
+    """{code: (unit name, metres)} of the EPSG vertical systems whose heights are not in metres."""
+    out = {}
+    for code, cs_auth, cs_code in con.execute(
+        "select code, coordinate_system_auth_name, coordinate_system_code from vertical_crs "
+        "where auth_name = 'EPSG'"
+    ):
+        name, factor = _axis_unit(con, cs_auth, cs_code)
+        if abs(factor - 1.0) > METRE_LIKE:
+            out[int(code)] = (KEYS.get(name, name), factor)
+    return out
+
+
 def classes(con):
     """{code: class} for every EPSG CRS not in metres: 'degrees', 'vertical' or (unit name, metres)."""
     out, metric = {}, set()
@@ -60,7 +73,8 @@ def classes(con):
             out[int(code)] = out[int(h_code)]
         else:
             assert int(h_code) in metric, code
-    return out
+            metric.add(int(code))
+    return out, metric
 
 
 def ranges(codes):
@@ -74,11 +88,35 @@ def ranges(codes):
     return " ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs)
 
 
+def block(text, indent):
+    """A long string as lines of `ruff format`'s layout: implicitly concatenated pieces."""
+    chunks = textwrap.wrap(text, 96)
+    return [f'{indent}"{c}{" " if k < len(chunks) - 1 else ""}"' for k, c in enumerate(chunks)]
+
+
+def _unit_rows(found):
+    """The rows (unit, metres, codes) of the codes of `found` in a unit, most codes first."""
+    groups, lines = {}, []
+    for code, kind in found.items():
+        if isinstance(kind, tuple):
+            groups.setdefault(kind, []).append(code)
+    for (unit, factor), codes in sorted(groups.items(), key=lambda kv: (-len(kv[1]), kv[0])):
+        text = ranges(codes)
+        if len(text) < 40:  # the layout of `ruff format`: one line, or one item a line
+            lines.append(f'    ("{unit}", {factor!r}, ("{text}")),')
+        else:
+            lines += ["    (", f'        "{unit}",', f"        {factor!r},", "        ("]
+            lines += block(text, "            ") + ["        ),", "    ),"]
+    return lines
+
+
 def main():
     db = os.path.join(pyproj.datadir.get_data_dir(), "proj.db")
     con = sqlite3.connect(db)
     meta = dict(con.execute("select key, value from metadata"))
-    found = classes(con)
+    found, metric = classes(con)
+    heights = vertical_units(con)
+    known = set(found) | metric
     groups = {}
     for code, kind in found.items():
         groups.setdefault(kind, []).append(code)
@@ -88,7 +126,7 @@ def main():
         "",
         f"Written by scripts/epsg_units.py from the EPSG dataset {meta['EPSG.VERSION']}",
         f"({meta['EPSG.DATE']}) in PROJ {meta['PROJ.VERSION']}'s proj.db; do not edit.",
-        "A code in none of these is a metric system, or not in that dataset.",
+        "A code of SYSTEMS in none of the others is a metric system.",
         '"""',
         "",
         f'DATASET = "EPSG {meta["EPSG.VERSION"]}"',
@@ -97,31 +135,30 @@ def main():
         "DEGREES = (",
     ]
 
-    def block(text, indent):
-        chunks = textwrap.wrap(text, 96)
-        return [f'{indent}"{c}{" " if k < len(chunks) - 1 else ""}"' for k, c in enumerate(chunks)]
-
     lines += block(ranges(groups.pop("degrees")), "    ")
     lines += [")", "# Heights alone (vertical systems).", "VERTICAL = ("]
     lines += block(ranges(groups.pop("vertical")), "    ")
+    lines += [")", "# Every coordinate reference system of the dataset (no datum's or ellipsoid's code)."]
+    lines += ["SYSTEMS = ("]
+    lines += block(ranges(known), "    ")
+    lines += [
+        ")",
+        "# Vertical systems whose heights are not in metres: (unit, metres, codes), as UNITS.",
+        "HEIGHT_UNITS = (",
+    ]
+    lines += _unit_rows(heights)
     lines += [
         ")",
         "# Projected systems (and compound ones on them) in another unit: (unit, metres, codes).",
         "# The unit is point_tables.UNIT_WORDS' key where it has one, else the EPSG name.",
         "UNITS = (",
     ]
-    for (unit, factor), codes in sorted(groups.items(), key=lambda kv: -len(kv[1])):
-        text = ranges(codes)
-        if len(text) < 40:  # the layout of `ruff format`: one line, or one item a line
-            lines.append(f'    ("{unit}", {factor!r}, ("{text}")),')
-        else:
-            lines += ["    (", f'        "{unit}",', f"        {factor!r},", "        ("]
-            lines += block(text, "            ") + ["        ),", "    ),"]
+    lines += _unit_rows(found)
     lines += [")", ""]
     text = "\n".join(lines)
     with open(OUT, "w", encoding="utf-8") as f:
         f.write(text)
-    print(f"wrote {OUT}: {len(found)} codes", file=sys.stderr)
+    print(f"wrote {OUT}: {len(known)} systems, {len(found)} not in metres", file=sys.stderr)
 
 
 if __name__ == "__main__":

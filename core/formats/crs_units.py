@@ -2,7 +2,8 @@
 """What a coordinate system's name says about its coordinates: degrees, heights alone, or a length unit.
 
 An EPSG code is looked up in the EPSG dataset's classes (epsg_codes.py); a PROJ string says its unit
-with ``+units=`` or ``+to_meter=`` (metres when it gives neither, as PROJ reads it). A unit is named
+with ``+units=`` or ``+to_meter=`` (metres when it gives neither, as PROJ reads it); a compound
+code ``EPSG:<plane>+<heights>`` has both units. A unit is named
 by point_tables.UNIT_WORDS' key where it has one (ft, US ft, km, ...), else in words with its length.
 """
 
@@ -53,14 +54,15 @@ def _unit(entry):
 
 
 @functools.cache
-def _epsg_table():
-    """(sorted range starts, [(start, end, class)]) of epsg_codes' classes."""
+def _table(groups):
+    """(sorted range starts, [(start, end, class)]) of epsg_codes' groups (name, class or None)."""
     table = []
-    for kind, text in (("degrees", epsg_codes.DEGREES), ("vertical", epsg_codes.VERTICAL)):
-        table += [(*_span(item), kind) for item in text.split()]
-    for unit, metres, text in epsg_codes.UNITS:
-        kind = ("unit", unit if unit in _KEYED else _words(unit, metres))
-        table += [(*_span(item), kind) for item in text.split()]
+    for name, kind in groups:
+        value = getattr(epsg_codes, name)
+        rows = value if isinstance(value, tuple) else ((None, None, value),)
+        for unit, metres, text in rows:
+            here = kind if unit is None else ("unit", unit if unit in _KEYED else _words(unit, metres))
+            table += [(*_span(item), here) for item in text.split()]
     table.sort()
     return [t[0] for t in table], table
 
@@ -70,24 +72,43 @@ def _span(item):
     return int(first), int(last or first)
 
 
-def epsg_class(code):
-    """'degrees', 'vertical', ('unit', unit) or None (metres, or a code the dataset does not have)."""
-    starts, table = _epsg_table()
+def _lookup(groups, code, default=None):
+    starts, table = _table(groups)
     k = bisect.bisect_right(starts, code) - 1
     if k >= 0 and table[k][0] <= code <= table[k][1]:
         return table[k][2]
-    return None
+    return default
 
 
-_PROJ_OPTION = re.compile(r"\+(units|vunits|to_meter|vto_meter)=(\S+)", re.IGNORECASE)
+_CLASSES = (("DEGREES", "degrees"), ("VERTICAL", "vertical"), ("UNITS", None))
+
+
+def epsg_class(code):
+    """'degrees', 'vertical', ('unit', unit), None (metres), or 'unknown' for a code that is no
+    coordinate reference system of the dataset (a datum, an ellipsoid, a newer or a mistyped code)."""
+    if _lookup((("SYSTEMS", True),), code) is None:
+        return "unknown"
+    return _lookup(_CLASSES, code)
+
+
+def epsg_height_unit(code):
+    """The unit of a vertical system's heights: None (metres), or as epsg_class names units."""
+    kind = _lookup((("HEIGHT_UNITS", None),), code)
+    return kind[1] if kind else None
+
+
+# PROJ reads its options case-sensitively, the first of a repeated one, and +units= before
+# +to_meter= (pj_init); a length is a plain decimal number (PROJ 9's CRS parser takes no ratio).
+_OPTION = re.compile(r"(?:^|\s)\+(units|vunits|to_meter|vto_meter)=(\S*)")
+_LENGTH = re.compile(r"[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?")
 
 
 def proj_units(crs):
     """(plane unit, height unit) of a PROJ string, each None for metres; ValueError naming an option
     PROJ would not read (an unknown unit, a +to_meter= that is no positive length)."""
     found = {}
-    for option, value in _PROJ_OPTION.findall(crs):
-        found[option.lower()] = value
+    for option, value in _OPTION.findall(crs):
+        found.setdefault(option, value)
     plane = _option_unit(found, "units", "to_meter")
     # PROJ's heights are in the plane's unit unless +vunits= or +vto_meter= says otherwise.
     height = _option_unit(found, "vunits", "vto_meter") if {"vunits", "vto_meter"} & set(found) else plane
@@ -95,23 +116,17 @@ def proj_units(crs):
 
 
 def _option_unit(found, units, to_meter):
-    if to_meter in found:  # +to_meter= overrides +units= in PROJ
-        value = found[to_meter]
-        try:
-            top, _, bottom = value.partition("/")  # PROJ takes a ratio too, e.g. 1200/3937
-            metres = float(top) / float(bottom) if bottom else float(top)
-        except (ValueError, ZeroDivisionError):
-            metres = float("nan")
-        if not 0.0 < metres < 1e7:
-            raise ValueError(f"+{to_meter}={value} is no length in metres")
-        if abs(metres - 1.0) < 1e-9:
-            return None
-        return next(
-            (k for k, m in _KEYED.items() if abs(metres / m - 1.0) < 1e-9), f"units of {metres:.10g} m"
-        )
     if units in found:
-        name = found[units].lower()
+        name = found[units]
         if name not in _PROJ_UNITS:
-            raise ValueError(f"+{units}={found[units]} is no unit PROJ knows (e.g. m, ft, us-ft)")
+            raise ValueError(f"+{units}={name} is no unit PROJ knows (e.g. m, ft, us-ft)")
         return _unit(_PROJ_UNITS[name])
-    return None
+    if to_meter not in found:
+        return None
+    value = found[to_meter]
+    metres = float(value) if _LENGTH.fullmatch(value) else 0.0
+    if not 0.0 < metres < 1e7:
+        raise ValueError(f"+{to_meter}={value} is no length in metres (a decimal number, e.g. 0.3048)")
+    if abs(metres - 1.0) < 1e-9:
+        return None
+    return next((k for k, m in _KEYED.items() if abs(metres / m - 1.0) < 1e-9), f"units of {metres:.10g} m")

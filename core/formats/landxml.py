@@ -28,7 +28,8 @@ from xml.parsers import expat
 from ..errors import ResectionError
 from ..validation import MAX_COORDINATE, name_list
 from .crs_units import epsg_class
-from .point_tables import ControlPointRow, kept_unit_note, length_unit, refuse_degrees
+from .epsg_codes import DATASET
+from .point_tables import UNIT_WORDS, ControlPointRow, kept_unit_note, length_unit, refuse_degrees
 from .text_table import (
     MAX_LISTED,
     NOTHING_IMPORTED,
@@ -212,19 +213,41 @@ def _one_unit(entry):
     return unit
 
 
-def _refuse_geographic(collector):
-    """ResectionError for a CoordinateSystem in degrees (an EPSG code or WKT of a geographic system)."""
+def _check_system(collector, unit, notes):
+    """ResectionError for a CoordinateSystem in degrees (an EPSG code or WKT of a geographic system) or
+    of heights alone; a note when its EPSG code is in another unit than the <Units> (which the values
+    are in), or is no coordinate system of the EPSG dataset."""
     for line, attrib in collector.systems:
-        code = attrib.get("epsgCode", "").strip()
+        code = re.sub(r"^epsg\s*:\s*", "", attrib.get("epsgCode", "").strip(), flags=re.IGNORECASE)
         wkt = attrib.get("ogcWktCode", "").lstrip().upper()
-        if (re.fullmatch(r"[0-9]{1,9}", code) and epsg_class(int(code)) == "degrees") or wkt.startswith(
-            ("GEOGCS", "GEOGCRS", "GEOGRAPHICCRS")
-        ):
+        kind = epsg_class(int(code)) if re.fullmatch(r"[0-9]{1,9}", code) else None
+        if kind == "degrees" or wkt.startswith(("GEOGCS", "GEOGCRS", "GEOGRAPHICCRS")):
             said = f"EPSG:{code}" if code else "geographic (its WKT)"
             raise ResectionError(
                 f"{_REFUSED}: line {line}: its coordinate system is "
                 f"{said}, longitude and latitude in degrees; the resection needs projected coordinates in "
                 "metres: export the points in a projected system (e.g. their UTM zone)"
+            )
+        if kind == "vertical":
+            raise ResectionError(
+                f"{_REFUSED}: line {line}: its coordinate system EPSG:{code} is a vertical system (heights "
+                "alone): export the points in their projected system"
+            )
+        if notes is None or not re.fullmatch(r"[0-9]{1,9}", code):
+            continue
+        said = f"the {_FILE}'s coordinate system EPSG:{code} (line {line})"
+        if kind == "unknown":
+            notes.append(
+                f"{said} is no coordinate reference system of the {DATASET} dataset: the coordinates are "
+                "read in the unit of its <Units>"
+            )
+        elif (kind[1] if kind else "m") != unit:
+            words = {"m": "metres", **UNIT_WORDS}
+            system = kind[1] if kind else "m"
+            notes.append(
+                f"{said} is in {words.get(system, system)}, but its <Units> give {words.get(unit, unit)}: "
+                "the coordinates are read in the unit of <Units>, which they are written in; check the "
+                "export's units"
             )
 
 
@@ -309,8 +332,8 @@ def read_control_points(text, notes=None):
     if isinstance(text, (bytes, bytearray)):
         text = _text(bytes(text))
     collector = _parse(text.removeprefix("\ufeff"))
-    _refuse_geographic(collector)
     unit = _unit(collector, notes)
+    _check_system(collector, unit, notes)
     problems, named, refs, order, bad, listed = [], {}, {}, [], set(), []
     for point in collector.points:
         name = point.attrib.get("name") or point.attrib.get("oID") or ""

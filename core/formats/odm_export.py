@@ -16,7 +16,7 @@ from ..block.contract import block_from_json
 from ..errors import ResectionError
 from ..validation import name_list
 from .exports import check_folder, target_path, write_files
-from .odm_gcp import PIXEL_CENTRE, check_odm_crs
+from .odm_gcp import PIXEL_CENTRE, UNIT_WORDS, check_odm_crs, odm_crs_line
 
 FILE_NAME = "gcp_list.txt"
 
@@ -37,10 +37,10 @@ def odm_gcp_text(data, crs):
     """
     if not isinstance(crs, str) or not crs.strip() or "\n" in crs:
         raise ResectionError(f"the coordinate system must be one line of text, got {crs!r}")
-    check_odm_crs(crs.strip())
+    first = odm_crs_line(crs.strip())  # ODM's own spelling of an accepted system
     block_from_json(data)  # the adjust_json input's own checks and messages
     world = {c["name"]: c["world"] for c in data.get("control_points", [])}
-    lines, mm = [crs.strip()], []
+    lines, mm = [first], []
     for photo in data.get("photos", []):
         picks = [
             p
@@ -65,6 +65,22 @@ def odm_gcp_text(data, crs):
     if len(lines) == 1:
         raise ResectionError("no photo has an image point of a control point: the GCP file would be empty")
     return "\n".join(lines) + "\n"
+
+
+def height_note(crs):
+    """A note when ODM would take the heights for metres though they are in the plane's other unit: a
+    system without heights in feet (EPSG:2263, or a PROJ string without +vunits=), whose heights ODM
+    passes through its conversion to UTM unchanged. None otherwise (metres, or heights named)."""
+    unit = check_odm_crs(crs.strip())
+    text = odm_crs_line(crs.strip())
+    named = "+" in text if text.startswith("EPSG:") else ("+vunits=" in text or "+vto_meter=" in text)
+    if unit is None or named:
+        return None
+    return (
+        f"the heights are in {UNIT_WORDS.get(unit, unit)} as the positions are, but ODM takes the heights "
+        f"of {text} (a system without heights) for metres: name their system too, e.g. "
+        "EPSG:<code>+<vertical code> (EPSG:2263+6360) or +vunits= in a PROJ string"
+    )
 
 
 def write_odm_gcp(data, crs, path, overwrite=False):

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from ..errors import ResectionError
 from ..fields import shown
 from ..validation import MAX_COORDINATE, name_list
-from .crs_units import epsg_class, proj_units
+from .crs_units import epsg_class, epsg_height_unit, proj_units
+from .epsg_codes import DATASET
 from .point_tables import UNIT_WORDS, ImagePointRow, degrees_like, kept_unit_note
 from .text_table import NOTHING_IMPORTED, LineError, data_lines, numeric_like, parse_number, raise_problems
 
@@ -51,7 +52,8 @@ class OdmGcps:
         """The note for coordinates kept in a unit other than metres, or None."""
         if self.unit is None:
             return None
-        return kept_unit_note(f"the GCP file's coordinate system {shown(self.crs)} is", self.unit)
+        note = kept_unit_note(f"the GCP file's coordinate system {shown(self.crs)} is", self.unit)
+        return note + "; its heights are taken in that unit too"
 
 
 def _odm_fields(line):
@@ -68,7 +70,8 @@ def _short(value):
     return text[:-2] if text.endswith(".0") else text
 
 
-_EPSG = re.compile(r"epsg\s*:\s*([0-9]{1,9})", re.IGNORECASE)  # EPSG and ESRI codes have up to 6 digits
+# EPSG:<code>, or EPSG:<plane>+<heights> (a compound of two codes, as ODM's pyproj reads it).
+_EPSG = re.compile(r"epsg\s*:\s*([0-9]{1,9})(?:\s*\+\s*([0-9]{1,9}))?", re.IGNORECASE)
 _PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
 _WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
 _GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
@@ -81,41 +84,46 @@ ODM_CRS_FORMS = (
 
 def check_odm_crs(crs, line=1):
     """The unit of a gcp_list.txt coordinate system (None: metres); ResectionError for one that is
-    geographic (degrees), of heights alone, with heights in another unit than the plane, or not one
-    ODM reads.
+    geographic (degrees), of heights alone, with heights in another unit than the plane, not in the
+    EPSG dataset, or not one ODM reads.
 
-    The resection needs plane coordinates in one length unit in every direction (projected, or
-    geocentric X, Y, Z); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
+    The resection needs coordinates in one length unit in every direction (projected, or geocentric
+    X, Y, Z); longitude and latitude in degrees are not. Accepted: ODM_CRS_FORMS.
     """
+    return _crs(crs, line)[0]
+
+
+def odm_crs_line(crs):
+    """The first line ODM reads for an accepted coordinate system (:func:`check_odm_crs`): EPSG:<code>
+    and WGS84 UTM <zone><N|S> in ODM's own spelling, a PROJ string as given without quotes."""
+    return _crs(crs, 1)[1]
+
+
+def _crs(crs, line):
+    """(unit, ODM's spelling) of a first line, or ResectionError (check_odm_crs)."""
     where = f"the GCP file's coordinate system (line {line}) is {shown(crs)}"
     degrees = (
         f"{where}: geographic coordinates (longitude, latitude in degrees); the resection needs "
         "projected coordinates in metres: convert the GCPs to a projected system (e.g. their UTM zone, "
         "EPSG:326xx or EPSG:327xx) and write it on the first line"
     )
-    epsg = _EPSG.fullmatch(crs.strip())
+    text = crs.strip()
+    epsg = _EPSG.fullmatch(text)
     if epsg:
-        code = int(epsg.group(1))
-        kind = epsg_class(code)
-        if kind == "degrees":
-            raise ResectionError(degrees)
-        if kind == "vertical":
-            raise ResectionError(
-                f"{where}: a vertical system (heights alone); give the projected system of the GCPs' "
-                f"positions, e.g. their UTM zone, or a compound code of it and the heights"
-            )
-        if code == 0:
-            raise ResectionError(f"{where}: EPSG:0 names no coordinate system; give {ODM_CRS_FORMS}")
-        # A system in feet is kept in its unit, as a table's or a LandXML file's is.
-        return kind[1] if kind else None
-    proj = _PROJ.search(crs)
-    if proj:
+        plane, heights = int(epsg.group(1)), epsg.group(2)
+        unit = _epsg_unit(plane, where, degrees)
+        if heights is not None:
+            _epsg_heights(int(heights), unit, where)
+        return unit, f"EPSG:{plane}" + (f"+{int(heights)}" if heights is not None else "")
+    proj = text.strip("'")  # ODM strips the quotes of a quoted PROJ string
+    found = _PROJ.search(proj)
+    if found:
         # A rotated pole (ob_tran) of a geographic system is in degrees too.
-        forms = {proj.group(1).lower(), *(m.lower() for m in _PROJ_OPTION.findall(crs))}
+        forms = {found.group(1).lower(), *(m.lower() for m in _PROJ_OPTION.findall(proj))}
         if forms & _GEOGRAPHIC_PROJ:
             raise ResectionError(degrees)
         try:
-            plane, height = proj_units(crs)
+            plane, height = proj_units(proj)
         except ValueError as exc:
             raise ResectionError(f"{where}: {exc}") from None
         if plane != height:
@@ -124,15 +132,51 @@ def check_odm_crs(crs, line=1):
                 f"{_unit_words(plane)}; the resection needs one unit in every direction: convert the "
                 "heights (or give the GCPs in one unit)"
             )
-        return plane
-    utm = _WGS84_UTM.fullmatch(crs.strip())
+        return plane, proj
+    utm = _WGS84_UTM.fullmatch(text)
     if utm:
         if not 1 <= int(utm.group(1)) <= 60:
             raise ResectionError(f"{where}: UTM zones are 1 to 60; give {ODM_CRS_FORMS}")
-        return None
-    if _DEGREE_WORDS.search(crs) or re.fullmatch(r"wgs\s*-?\s*84", crs.strip(), re.IGNORECASE):
+        return None, f"WGS84 UTM {int(utm.group(1))}{utm.group(2).upper()}"
+    if _DEGREE_WORDS.search(text) or re.fullmatch(r"wgs\s*-?\s*84", text, re.IGNORECASE):
         raise ResectionError(degrees)
     raise ResectionError(f"{where}: not a coordinate system a GCP file may name; give {ODM_CRS_FORMS}")
+
+
+def _epsg_unit(code, where, degrees):
+    """The unit of the plane of EPSG:<code>, or ResectionError (degrees, heights alone, no system)."""
+    kind = epsg_class(code)
+    if code == 0:
+        raise ResectionError(f"{where}: EPSG:0 names no coordinate system; give {ODM_CRS_FORMS}")
+    if kind == "degrees":
+        raise ResectionError(degrees)
+    if kind == "vertical":
+        raise ResectionError(
+            f"{where}: EPSG:{code} is a vertical system (heights alone); give the projected system of the "
+            "GCPs' positions, e.g. their UTM zone, or a compound code of it and the heights"
+        )
+    if kind == "unknown":
+        raise ResectionError(
+            f"{where}: EPSG:{code} is no coordinate reference system of the {DATASET} dataset (a datum's "
+            "or an ellipsoid's code, or a newer one?): give the projected system's code, or its PROJ string"
+        )
+    # A system in feet is kept in its unit, as a table's or a LandXML file's is.
+    return kind[1] if kind else None
+
+
+def _epsg_heights(code, unit, where):
+    """ResectionError unless EPSG:<code> is a vertical system with its heights in `unit`."""
+    if epsg_class(code) != "vertical":
+        raise ResectionError(
+            f"{where}: EPSG:{code} after the '+' is no vertical system; give <plane>+<heights>"
+        )
+    height = epsg_height_unit(code)
+    if height != unit:
+        raise ResectionError(
+            f"{where}: its heights are in {_unit_words(height)}, its plane coordinates in "
+            f"{_unit_words(unit)}; the resection needs one unit in every direction: convert the heights "
+            "(or give the GCPs in one unit)"
+        )
 
 
 def _unit_words(unit):

@@ -120,7 +120,7 @@ def test_each_image_becomes_a_photo_match_at_colmap_pose_with_its_tie_points(api
 
 
 def test_solve_block_after_the_import_finds_the_true_cameras_and_the_exports_read_back(
-    api, tmp_path, tmp_image
+    api, tmp_path, tmp_image, capsys
 ):
     k = (-0.05, 0.01, 0.0)
     blk, data, folder = make_model(tmp_path, tmp_image, k=k)
@@ -163,6 +163,14 @@ def test_solve_block_after_the_import_finds_the_true_cameras_and_the_exports_rea
     for key, (xyz, uv) in given.items():
         assert wrote[key][0] == xyz  # the surveyed position, exactly
         assert np.abs(np.subtract(wrote[key][1], uv)).max() < 1e-4  # picks are float32 in Blender
+    # A system in feet without heights: ODM would take these heights for metres, and the export says so.
+    capsys.readouterr()
+    feet = tmp_path / "feet.txt"
+    assert bpy.ops.resect.export_gcp_list("EXEC_DEFAULT", filepath=str(feet), crs="epsg:2263") == {"FINISHED"}
+    assert feet.read_text().splitlines()[0] == "EPSG:2263"  # ODM's spelling
+    assert "Warning: the heights are in US survey feet (1200/3937 m) as the positions are, but ODM" in (
+        capsys.readouterr().out
+    )
 
 
 def _gcp_rows(path):
