@@ -29,7 +29,7 @@ from ..errors import ResectionError
 from ..validation import MAX_COORDINATE, name_list
 from .crs_units import epsg_class
 from .epsg_codes import DATASET
-from .point_tables import UNIT_WORDS, ControlPointRow, kept_unit_note, length_unit, refuse_degrees
+from .point_tables import ControlPointRow, kept_unit_note, length_unit, refuse_degrees, unit_words
 from .text_table import (
     MAX_LISTED,
     NOTHING_IMPORTED,
@@ -241,11 +241,10 @@ def _check_system(collector, unit, notes):
                 f"{said} is no coordinate reference system of the {DATASET} dataset: the coordinates are "
                 "read in the unit of its <Units>"
             )
-        elif (kind[1] if kind else "m") != unit:
-            words = {"m": "metres", **UNIT_WORDS}
-            system = kind[1] if kind else "m"
+        elif unit_words(kind[1] if kind else None) != unit_words(unit):
+            system = unit_words(kind[1] if kind else None)
             notes.append(
-                f"{said} is in {words.get(system, system)}, but its <Units> give {words.get(unit, unit)}: "
+                f"{said} is in {system}, but its <Units> give {unit_words(unit)}: "
                 "the coordinates are read in the unit of <Units>, which they are written in; check the "
                 "export's units"
             )

@@ -16,7 +16,8 @@ from ..block.contract import block_from_json
 from ..errors import ResectionError
 from ..validation import name_list
 from .exports import check_folder, target_path, write_files
-from .odm_gcp import PIXEL_CENTRE, UNIT_WORDS, check_odm_crs, odm_crs_line
+from .odm_gcp import PIXEL_CENTRE, check_odm_crs, odm_crs_line
+from .point_tables import unit_words
 
 FILE_NAME = "gcp_list.txt"
 
@@ -77,7 +78,7 @@ def height_note(crs):
     if unit is None or named:
         return None
     return (
-        f"the heights are in {UNIT_WORDS.get(unit, unit)} as the positions are, but ODM takes the heights "
+        f"the heights are in {unit_words(unit)} as the positions are, but ODM takes the heights "
         f"of {text} (a system without heights) for metres: name their system too, e.g. "
         "EPSG:<code>+<vertical code> (EPSG:2263+6360) or +vunits= in a PROJ string"
     )

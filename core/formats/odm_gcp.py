@@ -17,7 +17,7 @@ from ..fields import shown
 from ..validation import MAX_COORDINATE, name_list
 from .crs_units import epsg_class, epsg_height_unit, proj_units
 from .epsg_codes import DATASET
-from .point_tables import UNIT_WORDS, ImagePointRow, degrees_like, kept_unit_note
+from .point_tables import ImagePointRow, degrees_like, kept_unit_note, unit_words
 from .text_table import NOTHING_IMPORTED, LineError, data_lines, numeric_like, parse_number, raise_problems
 
 _ODM_NUMBERS = ("geo_x", "geo_y", "geo_z", "im_x", "im_y")
@@ -128,8 +128,8 @@ def _crs(crs, line):
             raise ResectionError(f"{where}: {exc}") from None
         if plane != height:
             raise ResectionError(
-                f"{where}: its heights are in {_unit_words(height)}, its plane coordinates in "
-                f"{_unit_words(plane)}; the resection needs one unit in every direction: convert the "
+                f"{where}: its heights are in {unit_words(height)}, its plane coordinates in "
+                f"{unit_words(plane)}; the resection needs one unit in every direction: convert the "
                 "heights (or give the GCPs in one unit)"
             )
         return plane, proj
@@ -173,14 +173,10 @@ def _epsg_heights(code, unit, where):
     height = epsg_height_unit(code)
     if height != unit:
         raise ResectionError(
-            f"{where}: its heights are in {_unit_words(height)}, its plane coordinates in "
-            f"{_unit_words(unit)}; the resection needs one unit in every direction: convert the heights "
+            f"{where}: its heights are in {unit_words(height)}, its plane coordinates in "
+            f"{unit_words(unit)}; the resection needs one unit in every direction: convert the heights "
             "(or give the GCPs in one unit)"
         )
-
-
-def _unit_words(unit):
-    return "metres" if unit is None else UNIT_WORDS.get(unit, unit)
 
 
 def read_odm_gcp(text):

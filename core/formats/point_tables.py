@@ -627,11 +627,17 @@ UNIT_WORDS = {
 }
 
 
+def unit_words(unit):
+    """A unit in words: metres for None or "m", UNIT_WORDS' words for its keys, else its own words
+    (crs_units.py names a rarer unit so)."""
+    return "metres" if unit in (None, "m") else UNIT_WORDS.get(unit, unit)
+
+
 def kept_unit_note(said, unit):
     """The note for coordinates read in a unit other than metres and kept in it: `said` starts it.
     unit: a key of UNIT_WORDS, or its own words (crs_units.py names a rarer unit so)."""
     return (
-        f"{said} in {UNIT_WORDS.get(unit, unit)}: kept in that unit (one Blender unit is one of them), "
+        f"{said} in {unit_words(unit)}: kept in that unit (one Blender unit is one of them), "
         "so the camera is found in the survey's own grid and unit"
     )
 
