@@ -154,6 +154,7 @@ def read_model(path, image_folder=""):
     points = {name: xyz for name, xyz in colmap["points"].items() if name in seen}
     georef.check_coordinates([(p["name"], p["pose"]["position"]) for p in photos] + list(points.items()))
     model = Model(folder, {ln["name"]: ln for ln in block["lenses"]}, photos, points)
+    model.notes += colmap["notes"]
     if missing:
         model.notes.append(
             rpt_(

@@ -140,9 +140,11 @@ def image_lines(data, path):
     for k in range(r.count(_IMAGE.size + 1 + _COUNT.size)):
         image_id, *q_t, cam_id = r.take(_IMAGE)
         name = r.name()
-        if not name or " ".join(name.split()) != name:
-            # The text model's NAME is the rest of its line, blanks between words kept single.
-            raise ResectionError(f"{path} record {k + 1}: image {image_id} has the name {name!r}")
+        if not name.strip() or "\n" in name or "\r" in name:
+            # Any other name is kept exactly (blanks too), as COLMAP's binary reader keeps it.
+            raise ResectionError(
+                f"{path} record {k + 1}: image {image_id} has the name {name!r}: no file is named so"
+            )
         (n,) = r.take(_COUNT)
         points = r.array(_POINT2D, n)
         yield k + 1, [str(image_id), *q_t, str(cam_id), name]

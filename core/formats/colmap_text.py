@@ -19,6 +19,7 @@ them (or when the model has no other camera).
 """
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,7 @@ from ..geometry.rotation import quaternion_from_matrix
 from ..validation import MAX_COORDINATE, MAX_DISTORTION
 from . import colmap_binary
 from .bounded_read import read_bounded, size_text
-from .exports import FLIP, colmap_folder, colmap_model, write_files
+from .exports import FLIP, colmap_folder, colmap_model, write_colmap
 
 FILES = ("cameras.txt", "images.txt", "points3D.txt")
 # The most bytes one file of a model may hold. A real model of a few thousand photos has an images.txt
@@ -84,17 +85,31 @@ def _bytes(path):
     return read_bounded(path, MAX_MODEL_BYTES, lambda: _too_large(path))
 
 
-def _lines(path):
-    """(line number, fields split at blanks) of every line but comments; blank lines kept (an image's
-    POINTS2D line may be empty). As COLMAP's reader, a comment is a line whose first non-blank is '#'."""
+_ASCII_BLANKS = re.compile(r"[ \t\n\r\f\v]+")
+# An image line's NAME: the rest of the line after nine fields (a name may hold blanks).
+_NAME = re.compile(r"(?:\S+[ \t]+){9}(.*)")
+
+
+def _split(line):
+    """The fields of a stripped line at ASCII blanks: a no-break space or U+202F (in macOS screenshot
+    names) is part of a name, as COLMAP reads it."""
+    return line.split() if line.isascii() else [f for f in _ASCII_BLANKS.split(line) if f]
+
+
+def _lines(path, keep_line=False):
+    """(line number, fields split at blanks) of every line but comments, with the line itself too when
+    keep_line; blank lines kept (an image's POINTS2D line may be empty). As COLMAP's reader, a comment
+    is a line whose first non-blank is '#'."""
     raw = _bytes(path)
     try:
         text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is no data
     except UnicodeDecodeError:
         raise ResectionError(f"{path} is not UTF-8 text") from None
-    lines = ((i + 1, line.strip()) for i, line in enumerate(text.splitlines()))
+    lines = ((i + 1, line.strip(" \t\n\r\f\v")) for i, line in enumerate(text.splitlines()))
     # Split a line at a time: the fields of all lines of a large model take several times its size.
-    return ((number, line.split()) for number, line in lines if not line.startswith("#"))
+    if keep_line:
+        return ((number, _split(line), line) for number, line in lines if not line.startswith("#"))
+    return ((number, _split(line)) for number, line in lines if not line.startswith("#"))
 
 
 def _floats(fields, path, number, count=None, limit=MAX_COORDINATE):
@@ -203,19 +218,22 @@ def _model_files(folder, form):
     return paths
 
 
-def _model_lines(path):
+def _model_lines(path, keep_line=False):
     """(line or record number, fields) of the text model's lines of one file, or of the records of
     the binary file when `path` is one (colmap_binary.py: its numbers as the floats their text reads
-    as, so both forms go through the one reading and checking below)."""
+    as, so both forms go through the one reading and checking below); with keep_line, a third item:
+    the text line, or None for a record (whose NAME is one field)."""
     if path.suffix != ".bin":
-        return _lines(path)
-    return colmap_binary.READERS[path.name](_bytes(path), path)
+        return _lines(path, keep_line)
+    records = colmap_binary.READERS[path.name](_bytes(path), path)
+    return ((number, fields, None) for number, fields in records) if keep_line else records
 
 
 def read(folder, form=None):
     """(adjust_json input without control, {"photos": {name: {position, rotation}}, "points": {name:
-    world}}) of the COLMAP model in `folder`: form "txt" (cameras.txt, images.txt, points3D.txt),
-    "bin" (cameras.bin, ...), or None, the binary one if it is complete, else the text one.
+    world}, "notes": [what was left out]}) of the COLMAP model in `folder`: form "txt" (cameras.txt,
+    images.txt, points3D.txt), "bin" (cameras.bin, ...), or None, the binary one if it is complete,
+    else the text one.
     ResectionError names the file and line (or record) of a fault."""
     folder = Path(folder)
     paths = _model_files(folder, form)
@@ -239,8 +257,9 @@ def read(folder, form=None):
         raise next(iter(refused.values()))
     photos, poses, images = [], {}, {}
     path = paths["images.txt"]
-    lines = iter(_model_lines(path))
-    for number, fields in lines:
+    lines = iter(_model_lines(path, keep_line=True))
+    duplicated = []  # images that see a 3D point twice
+    for number, fields, line in lines:
         if not fields:
             continue
         if len(fields) < 10:
@@ -248,7 +267,9 @@ def read(folder, form=None):
                 f"{_where(path, number)}: expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME"
             )
         q_t = _floats(fields[1:8], path, number, 7)
-        cam_id, name = fields[8], " ".join(fields[9:])
+        cam_id = fields[8]
+        # The name exactly as written (blanks in it kept), as the binary model gives it.
+        name = fields[9] if line is None or len(fields) == 10 else _NAME.fullmatch(line).group(1)
         if fields[0] in images or name in poses:
             raise ResectionError(f"{_where(path, number)}: image {fields[0]} ({name}) twice")
         if np.linalg.norm(q_t[:4]) < 1e-12:
@@ -261,7 +282,7 @@ def read(folder, form=None):
                 f"{paths['cameras.txt'].name} lacks"
             )
         # The POINTS2D line; a file may end without the last image's (empty) one.
-        points_number, xs = next(lines, (number + 1, []))
+        points_number, xs, _ = next(lines, (number + 1, [], None))
         if len(xs) % 3:
             raise ResectionError(
                 f"{_where(path, points_number)}: POINTS2D must be triples (X, Y, POINT3D_ID); each image "
@@ -273,6 +294,8 @@ def read(folder, form=None):
         # The first POINT2D of each 3D point is its pick (read backwards, the first one is kept).
         first = dict(zip(reversed(ids), range(len(ids) - 1, -1, -1)))
         first.pop("-1", None)
+        if len(first) < len(ids) - ids.count("-1"):
+            duplicated.append(name)
         picked = sorted(first.values())
         uv = _floats([xs[3 * k + j] for k in picked for j in (0, 1)], path, points_number)
         points = [{"name": f"P{ids[k]}", "image": uv[2 * n : 2 * n + 2]} for n, k in enumerate(picked)]
@@ -318,7 +341,16 @@ def read(folder, form=None):
         _untracked(images, paths)
     used = {c["lens"] for c in photos}
     lenses = [lens for lens, _ in cameras.values() if lens["name"] in used]
-    return {"lenses": lenses, "control_points": [], "photos": photos}, {"photos": poses, "points": points}
+    notes = []
+    if duplicated:
+        # COLMAP's merged tracks can hold that; one pick of a point per photo is what a block takes.
+        notes.append(
+            f"{len(duplicated)} image(s) see a 3D point twice ({', '.join(duplicated[:5])}"
+            f"{' ...' if len(duplicated) > 5 else ''}): the first observation of each is used, the "
+            "others left out"
+        )
+    block = {"lenses": lenses, "control_points": [], "photos": photos}
+    return block, {"photos": poses, "points": points, "notes": notes}
 
 
 def _untracked(images, paths):
@@ -364,8 +396,9 @@ def write(data, result, folder, overwrite=False):
     """Write the adjusted block (adjust_json's input `data` and output `result`) to `folder` as a
     COLMAP text model; returns the paths written. Photos not oriented are left out; every point with
     a position becomes a 3D point with its track. As for one photo's export (exports.colmap_folder):
-    a folder that already holds a model is written into only with ``overwrite=True``, and each file
-    is written whole or not at all."""
+    a folder that already holds a model is written into only with ``overwrite=True`` (and then holds
+    this model alone: its binary, rigs and frames files are removed), and each file is written whole
+    or not at all. Cameras, images and points are numbered from 1 (the block input has names)."""
     folder = Path(folder)
     lens_ids = {lens["name"]: i + 1 for i, lens in enumerate(result["lenses"])}
     oriented = [p for p in result["photos"] if p["oriented"]]
@@ -374,7 +407,7 @@ def write(data, result, folder, overwrite=False):
     for photo in oriented:
         if photo["image_units"] != "px":
             raise ResectionError(f"photo {photo['name']} is in mm: COLMAP needs pixel coordinates")
-        if any(c.isspace() for c in photo["name"]):
+        if any(c in " \t\n\r\f\v" for c in photo["name"]):  # COLMAP splits its lines at these
             raise ResectionError(f"photo {photo['name']!r}: COLMAP reads an image name without spaces")
     point_ids = {p["name"]: i + 1 for i, p in enumerate(result["points"]) if p["world"] is not None}
     cameras = []
@@ -433,5 +466,5 @@ def write(data, result, folder, overwrite=False):
         f"# Number of points: {len(points)}\n" + "".join(x + "\n" for x in points),
     }
     files = colmap_folder(folder, texts, overwrite)
-    write_files(files)
+    write_colmap(files)
     return list(files)

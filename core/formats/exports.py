@@ -300,8 +300,37 @@ def colmap(result, image_size=None, image_name="photo.jpg", camera_id=1, image_i
 
 
 COLMAP_FILES = ("cameras.txt", "images.txt", "points3D.txt")
+# A model's other files: COLMAP (and colmap_text.read) take a complete binary model before the text
+# one, and COLMAP 3.12's rigs and frames give cameras and poses of their own, so a text model written
+# over a model leaves none of them behind.
+COLMAP_OTHER_FILES = (
+    "cameras.bin",
+    "images.bin",
+    "points3D.bin",
+    "rigs.txt",
+    "frames.txt",
+    "rigs.bin",
+    "frames.bin",
+)
 # A folder holding any of these already holds a COLMAP model.
-COLMAP_MODEL_FILES = (*COLMAP_FILES, "cameras.bin", "images.bin", "points3D.bin")
+COLMAP_MODEL_FILES = (*COLMAP_FILES, *COLMAP_OTHER_FILES)
+
+
+def write_colmap(files):
+    """write_files of a text model's files (colmap_folder), then the folder's other model files
+    removed (they exist only where overwriting was confirmed)."""
+    write_files(files)
+    folder = next(iter(files)).parent
+    for name in COLMAP_OTHER_FILES:
+        stale = folder / name
+        try:
+            if stale.is_file():
+                stale.unlink()
+        except OSError as exc:
+            raise ResectionError(
+                f"wrote the text model in {folder}, but cannot remove the old {name} ({_reason(exc)}), "
+                "which COLMAP would read instead: remove it"
+            ) from None
 
 
 def target_path(path_or_folder):
@@ -379,7 +408,7 @@ def write(
         files = _files(result, path, fmt, image_size, image_name, pixel_size_mm, overwrite)
     except OSError as exc:  # e.g. a name too long for the file system
         raise ResectionError(f"cannot write {path}: {_reason(exc)}") from None
-    write_files(files)
+    (write_colmap if fmt == "colmap" else write_files)(files)
     return list(files)
 
 
@@ -387,7 +416,7 @@ def colmap_folder(path, texts, overwrite):
     """{path: text} of a COLMAP text model ({file name: text}) in the folder `path`, created if need be.
 
     A folder that already holds a COLMAP model (text or binary) is written into only with
-    ``overwrite=True``; a file of that name is refused."""
+    ``overwrite=True`` (write_colmap then removes its other files); a file of that name is refused."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ResectionError(f"{path} is a file: the COLMAP export writes a folder; give a folder name")

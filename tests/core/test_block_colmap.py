@@ -346,3 +346,69 @@ def test_an_unused_camera_still_counts_for_a_camera_given_twice(tmp_path):
     (tmp_path / "points3D.txt").write_text("1 0 0 0 128 128 128 0.5 1 0\n")
     with pytest.raises(ResectionError, match="cameras.txt line 3: camera 2 twice"):
         colmap_text.read(tmp_path)
+
+
+@pytest.mark.parametrize("source", ["write_binary", "write_text"])
+def test_a_model_written_over_holds_this_model_alone(adjusted, tmp_path, source):
+    """Written into the folder of a binary model (or of pycolmap's text model with rigs and frames),
+    the text model is what COLMAP then reads: the old binary, rigs and frames files are removed
+    (before: left, and pycolmap and our reader took the old binary model, or the old frames' poses)."""
+    data, out = adjusted
+    rec = pycolmap.Reconstruction()
+    rec.read_text(str(_written(data, out, tmp_path / "first")))
+    (tmp_path / "model").mkdir()
+    getattr(rec, source)(str(tmp_path / "model"))  # pycolmap's own files, in either form
+    moved = dict(out, photos=[dict(p, position=[v + 1.0 for v in p["position"]]) for p in out["photos"]])
+    colmap_text.write(data, moved, tmp_path / "model", overwrite=True)
+    assert sorted(f.name for f in (tmp_path / "model").iterdir()) == [
+        "cameras.txt",
+        "images.txt",
+        "points3D.txt",
+    ]
+    again = pycolmap.Reconstruction(str(tmp_path / "model"))
+    positions = {image.name: _cam_to_world(image)[1] for image in again.images.values()}
+    for photo in moved["photos"]:
+        assert np.abs(positions[photo["name"]] - photo["position"]).max() < 1e-9
+    _, colmap = colmap_text.read(tmp_path / "model")
+    assert (
+        np.abs(
+            np.array(colmap["photos"][moved["photos"][0]["name"]]["position"])
+            - moved["photos"][0]["position"]
+        ).max()
+        < 1e-9
+    )
+
+
+def _written(data, out, folder):
+    colmap_text.write(data, out, folder)
+    return folder
+
+
+def test_names_with_blanks_and_unicode_spaces_read_exactly_in_both_forms(tmp_path):
+    """A macOS screenshot's name holds U+202F; a name may hold two blanks. The binary model keeps any
+    name exactly, and so does the text one now (before: the text collapsed the blanks and split at
+    U+202F, the binary refused such names)."""
+    names = ["Screenshot 2024-01-05 at 10.00.00\u202fAM.png", "my  photo.jpg", "a\u00a0b.jpg"]
+    rec = _varied_reconstruction()
+    for image, name in zip(list(rec.images.values())[:3], names):
+        image.name = name
+    (tmp_path / "bin").mkdir(), (tmp_path / "txt").mkdir()
+    rec.write_binary(str(tmp_path / "bin"))
+    rec.write_text(str(tmp_path / "txt"))
+    for form in ("bin", "txt"):
+        _, colmap = colmap_text.read(tmp_path / form)
+        assert set(names) <= set(colmap["photos"]), form
+
+
+def test_a_point_seen_twice_in_one_image_is_read_once_with_a_note(tmp_path):
+    rec = _varied_reconstruction()
+    image = rec.images[5]
+    pid = next(p.point3D_id for p in image.points2D if p.has_point3D())
+    spare = next(k for k, p in enumerate(image.points2D) if not p.has_point3D())
+    rec.add_observation(pid, pycolmap.TrackElement(5, spare))
+    rec.write_text(str(tmp_path))
+    block, colmap = colmap_text.read(tmp_path)
+    photo = next(p for p in block["photos"] if p["name"] == image.name)
+    assert [q["name"] for q in photo["points"]].count(f"P{pid}") == 1
+    said = f"1 image(s) see a 3D point twice ({image.name}): the first observation of each is used"
+    assert colmap["notes"] == [said + ", the others left out"]
