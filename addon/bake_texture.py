@@ -35,6 +35,9 @@ MARGIN = 16  # texels of colour bled past the UV islands' edges
 FEATHER_PX = 24.0  # photo pixels over which a camera's weight fades out at its photo's border
 NEIGHBOUR = 1  # depth-map pixels between the samples of the soft visibility
 OVERLAP_SHARE = 0.002  # a UV map with more of its texels covered twice overlaps itself
+# The largest texture, as the operator offers: the bake holds about 200 bytes a texel (barycentrics,
+# points, normals, each photo's pixels and weights), 3.5 GB at 4096 px (measured 14.6 GB at 8192).
+MAX_SIZE = 4096
 
 
 def _photo_pixels(image):
@@ -72,16 +75,27 @@ def _mesh_arrays(obj, depsgraph, uv_name):
         mesh.loop_triangles.foreach_get("vertices", verts)
         mesh.loop_triangles.foreach_get("loops", loops)
         layer = mesh.uv_layers.get(uv_name)
+        if layer is None:
+            raise ResectionError(
+                rpt_(
+                    "the modifiers of '{obj}' leave its mesh without the UV map '{uv}' (a Remesh does): "
+                    "apply them first, or bake a copy without them"
+                ).format(obj=obj.name, uv=uv_name)
+            )
         uv = np.empty(len(mesh.loops) * 2)
         layer.data.foreach_get("uv", uv)
     finally:
         evaluated.to_mesh_clear()
     mw = np.array(obj.matrix_world, dtype=float)
     world = co.reshape(-1, 3) @ mw[:3, :3].T + mw[:3, 3]
+    # A mirroring matrix (a negative scale) reverses the winding: wound back, so that the face
+    # normals below point outwards, as Blender shades them.
+    order = [0, 2, 1] if np.linalg.det(mw[:3, :3]) < 0.0 else [0, 1, 2]
+    verts, loops = verts.reshape(n, 3)[:, order], loops.reshape(n, 3)[:, order]
     return world[verts].reshape(n, 3, 3), uv.reshape(-1, 2)[loops].reshape(n, 3, 2)
 
 
-def _usable_uv(obj, depsgraph, size):
+def _usable_uv(obj, depsgraph, size, progress=None):
     """The name of the object's active UV map if a bake can use it, else None; with its raster."""
     layer = obj.data.uv_layers.active
     if layer is None:
@@ -89,7 +103,7 @@ def _usable_uv(obj, depsgraph, size):
     tris, uvs = _mesh_arrays(obj, depsgraph, layer.name)
     if uvs.size and (uvs.min() < -1e-6 or uvs.max() > 1 + 1e-6):
         return None, None
-    raster = uv_raster.rasterise(uvs, size)
+    raster = uv_raster.rasterise(uvs, size, progress)
     covered = np.count_nonzero(raster[0] >= 0)
     if covered == 0 or raster[2] > OVERLAP_SHARE * covered:
         return None, None
@@ -120,8 +134,13 @@ def smart_uv(context, obj):
         bpy.ops.object.mode_set(mode="EDIT")
         bpy.ops.mesh.select_all(action="SELECT")
         bpy.ops.uv.smart_project(island_margin=0.004)
-        bpy.ops.object.mode_set(mode="OBJECT")
+    except RuntimeError as exc:  # Blender's own refusal: said once, as a message
+        raise ResectionError(
+            rpt_("Smart UV Project cannot unwrap '{obj}': {error}").format(obj=obj.name, error=exc)
+        ) from None
     finally:
+        if obj.mode != "OBJECT":
+            bpy.ops.object.mode_set(mode="OBJECT")
         obj.select_set(False)
         for o in selected:
             o.select_set(True)
@@ -129,6 +148,63 @@ def smart_uv(context, obj):
     if render is not None and render in mesh.uv_layers:
         mesh.uv_layers[render].active_render = True
     return name
+
+
+def _unwrappable(context, obj):
+    """ResectionError, before anything changes, when Smart UV Project cannot unwrap the mesh: it
+    edits the mesh itself in Edit Mode, which needs the object in the view layer, enabled, with faces."""
+    if obj.name not in context.view_layer.objects:
+        raise ResectionError(
+            rpt_("'{}' is not in this view layer: link it to the scene, so its UV map can be made").format(
+                obj.name
+            )
+        )
+    if obj.hide_viewport or (not obj.visible_get() and not obj.hide_get()):
+        raise ResectionError(
+            rpt_("'{}' is disabled in the viewports: enable it, so its UV map can be made").format(obj.name)
+        )
+    if not obj.data.polygons:
+        raise ResectionError(
+            rpt_(
+                "'{}' gets its faces from its modifiers, and Smart UV Project unwraps the mesh's own: "
+                "apply them first, or give the mesh a UV map"
+            ).format(obj.name)
+        )
+
+
+def _remove_uv(obj, name, active):
+    """Take back a UV map Smart UV Project made (a bake refused after it): the mesh as it was."""
+    layers = obj.data.uv_layers
+    if name in layers:
+        layers.remove(layers[name])
+    if active is not None and active in layers:
+        layers.active = layers[active]
+
+
+def _made_uv(context, obj, size, progress):
+    """(name, world triangles, raster) of a new UV map by Smart UV Project; ResectionError, the mesh
+    as it was, when the evaluated mesh cannot use it (its modifiers drop or overlap it)."""
+    _unwrappable(context, obj)
+    layers = obj.data.uv_layers
+    active = layers.active.name if layers.active else None
+    new = UV_NAME not in layers
+    name = smart_uv(context, obj)
+    try:
+        tris, uvs = _mesh_arrays(obj, context.evaluated_depsgraph_get(), name)
+        raster = uv_raster.rasterise(uvs, size, progress)
+        covered = np.count_nonzero(raster[0] >= 0)
+        if covered == 0 or raster[2] > OVERLAP_SHARE * covered:
+            raise ResectionError(
+                rpt_(
+                    "the modifiers of '{}' (a Mirror or an Array) lay its new UV map over itself, so one "
+                    "part would show another's photo: apply them first, then bake"
+                ).format(obj.name)
+            )
+    except ResectionError:
+        if new:
+            _remove_uv(obj, name, active)
+        raise
+    return name, tris, raster
 
 
 def camera_weights(view, photo, tree, points, normals, progress=None):
@@ -173,16 +249,16 @@ def linked_note(obj):
 
 
 def _texture_size(size):
-    """A whole number of pixels from 16 to 8192 (512 or 512.0), else ResectionError naming what was
+    """A whole number of pixels from 16 to MAX_SIZE (512 or 512.0), else ResectionError naming what was
     given (never a size cut down or a text read as a number)."""
     try:
         value = None if isinstance(size, (bool, str, bytes)) else float(size)
     except (TypeError, ValueError, OverflowError):
         value = None
-    if value is None or not value.is_integer() or not 16 <= value <= 8192:
+    if value is None or not value.is_integer() or not 16 <= value <= MAX_SIZE:
         raise ResectionError(
-            rpt_("the texture size must be a whole number of pixels from 16 to 8192, got {size!r}").format(
-                size=size
+            rpt_("the texture size must be a whole number of pixels from 16 to {most}, got {size!r}").format(
+                most=MAX_SIZE, size=size
             )
         )
     return int(value)
@@ -206,10 +282,10 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
     depsgraph = context.evaluated_depsgraph_get()
     if not len(obj.evaluated_get(depsgraph).data.polygons):
         raise ResectionError(rpt_("'{}' has no faces to bake the photo texture onto").format(obj.name))
-    uv_name, found = _usable_uv(obj, depsgraph, size)
+    uv_name, found = _usable_uv(obj, depsgraph, size, lambda f: report(0.1 * f))
     if uv_name is None:
         had = obj.data.uv_layers.active.name if obj.data.uv_layers.active else None
-        uv_name = smart_uv(context, obj)
+        uv_name, tris, raster = _made_uv(context, obj, size, lambda f: report(0.1 * f))
         notes.append(
             rpt_(
                 "'{obj}' had no UV map a texture can use{had}: Smart UV Project made a new one, '{uv}'"
@@ -219,10 +295,6 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
                 uv=uv_name,
             )
         )
-        depsgraph = context.evaluated_depsgraph_get()
-        tris = _mesh_arrays(obj, depsgraph, uv_name)
-        raster = uv_raster.rasterise(tris[1], size)
-        tris = tris[0]
     else:
         tris, raster = found
     tri_of, bary, _ = raster
@@ -324,7 +396,7 @@ class RESECT_OT_bake_photo_texture(Reporting, bpy.types.Operator):
     size: EnumProperty(
         name="Size",
         description="Width and height of the texture in pixels",
-        items=[(str(s), f"{s} px", "") for s in (512, 1024, 2048, 4096)],
+        items=[(str(s), f"{s} px", "") for s in (512, 1024, 2048, MAX_SIZE)],
         default="2048",
     )
     cameras: EnumProperty(

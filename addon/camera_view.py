@@ -21,7 +21,7 @@ from mathutils.bvhtree import BVHTree
 from ..core import ResectionError
 from ..core.geometry import interior
 from ..core.geometry.image_projection import pixel_to_undistorted, world_to_pixel
-from . import photo_problem, state
+from . import photo_problem, photo_size, state
 
 View = namedtuple("View", "station cam_to_world principal_distance principal_point size k")
 BEYOND = 1.0e9  # depth of a ray that meets nothing
@@ -38,13 +38,16 @@ def solved_view(cam):
     if not state.is_photo_match(cam):
         raise ResectionError(rpt_("'{}' is not a photo-match camera").format(getattr(cam, "name", cam)))
     pm = cam.photo_match
-    size = state.image_size(pm.image)
-    if not pm.has_result or size is None:
+    if not pm.has_result:
         raise ResectionError(
             rpt_("'{}' has not been solved yet: solve it first, so its photo can be projected").format(
                 cam.name
             )
         )
+    if pm.image is None:
+        raise ResectionError(rpt_("'{}' has no photo to project").format(cam.name))
+    size = photo_size.pixel_size(pm.image)  # its file missing: said so
+    photo_size.same_photo(cam, size)  # a photo of another shape than the solve's: refused
     c, pp = photo_problem.camera_interior(cam, size)
     station, cam_to_world = photo_problem.camera_pose(cam)
     return View(
@@ -102,7 +105,10 @@ def scene_tree(context):
             mesh.loop_triangles.foreach_get("vertices", tris)
             mw = np.array(inst.matrix_world, dtype=float)
             verts.append(co.reshape(-1, 3) @ mw[:3, :3].T + mw[:3, 3])
-            polys.append(tris.reshape(-1, 3) + sum(len(v) for v in verts[:-1]))
+            # A mirroring matrix (a negative scale) reverses the winding, so the BVH's normals would
+            # point inwards: the triangles are wound back, as Blender shades them.
+            order = [0, 2, 1] if np.linalg.det(mw[:3, :3]) < 0.0 else [0, 1, 2]
+            polys.append(tris.reshape(-1, 3)[:, order] + sum(len(v) for v in verts[:-1]))
         finally:
             obj.to_mesh_clear()
     if not polys:

@@ -71,27 +71,7 @@ def stale_picks(cam, data):
     if min(new) <= 0:  # Blender's size of a photo whose file is missing: never a division by zero
         pixel_size(pm.image)
     if len(pm.points) or len(pm.lines):
-        sizes = {"photo": pm.image.name, "width": new[0], "height": new[1], "old_width": old[0]}
-        sizes["old_height"] = old[1]
-        if min(new) < MIN_SIDE:
-            raise ResectionError(
-                rpt_(
-                    "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
-                    "{old_width} x {old_height} px photo (was the file replaced?); under {min_side} px a "
-                    "side it is too small to carry the points over (the rounding of its size alone moves "
-                    "them by over 1% of the photo): load the original photo again, or remove the pairs "
-                    "and pick anew"
-                ).format(min_side=MIN_SIDE, **sizes)
-            )
-        if not one_scale(old, new):
-            raise ResectionError(
-                rpt_(
-                    "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
-                    "{old_width} x {old_height} px photo (was the file replaced?); its shape differs, so "
-                    "the points cannot be carried over: load the original photo again, or remove the "
-                    "pairs and pick anew"
-                ).format(**sizes)
-            )
+        carried(pm, old, new)
     sx, sy = new[0] / old[0], new[1] / old[1]
     for point in data["points"]:
         point["image"] = [point["image"][0] * sx, point["image"][1] * sy]
@@ -110,6 +90,40 @@ def stale_picks(cam, data):
     if not pm.use_image_centre:
         data["principal_point"] = [data["principal_point"][0] * sx, data["principal_point"][1] * sy]
     return old, new
+
+
+def carried(pm, old, new):
+    """ResectionError unless points picked on a photo of size `old` carry over to the size `new`: a
+    resized copy (one scale) of at least MIN_SIDE px a side."""
+    sizes = {"photo": pm.image.name, "width": new[0], "height": new[1], "old_width": old[0]}
+    sizes["old_height"] = old[1]
+    if min(new) < MIN_SIDE:
+        raise ResectionError(
+            rpt_(
+                "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
+                "{old_width} x {old_height} px photo (was the file replaced?); under {min_side} px a "
+                "side it is too small to carry the points over (the rounding of its size alone moves "
+                "them by over 1% of the photo): load the original photo again, or remove the pairs "
+                "and pick anew"
+            ).format(min_side=MIN_SIDE, **sizes)
+        )
+    if not one_scale(old, new):
+        raise ResectionError(
+            rpt_(
+                "the photo '{photo}' is now {width} x {height} px, but its points were picked on a "
+                "{old_width} x {old_height} px photo (was the file replaced?); its shape differs, so "
+                "the points cannot be carried over: load the original photo again, or remove the "
+                "pairs and pick anew"
+            ).format(**sizes)
+        )
+
+
+def same_photo(cam, size):
+    """ResectionError when the photo (now `size`) is not the one the camera was solved on, nor a
+    resized copy of it: a camera solved for one frame projects another photo wrongly."""
+    old = picked_size(cam)
+    if old is not None and tuple(old) != tuple(size):
+        carried(cam.photo_match, old, size)
 
 
 def apply_rescale(cam, rescale):

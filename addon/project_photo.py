@@ -212,9 +212,13 @@ def mesh_targets(objects):
     return [o for o in objects if o is not None and o.type in MESH_TYPES and o.data is not None]
 
 
-def with_faces(targets):
-    """The targets without the meshes that have no faces (nothing to show the photo on)."""
-    return [o for o in targets if o.type != "MESH" or o.data.polygons]
+def with_faces(targets, depsgraph=None):
+    """The targets without the meshes that have no faces (nothing to show the photo on): those of the
+    evaluated mesh (faces a modifier makes count) with the depsgraph, else, cheaply for a poll, the
+    mesh's own or any modifier's."""
+    if depsgraph is None:
+        return [o for o in targets if o.type != "MESH" or o.data.polygons or o.modifiers]
+    return [o for o in targets if o.type != "MESH" or o.evaluated_get(depsgraph).data.polygons]
 
 
 def linked_note(targets):
@@ -235,8 +239,10 @@ def project(context, cam, objects, progress=None):
             rpt_("select one or more meshes to project the photo of '{}' onto").format(cam.name)
         )
     # A mesh of vertices and edges only has no surface to show the photo on.
-    faceless = [o.name for o in targets if o.type == "MESH" and not o.data.polygons]
-    targets = with_faces(targets)
+    depsgraph = context.evaluated_depsgraph_get()
+    kept = with_faces(targets, depsgraph)
+    faceless = [o.name for o in targets if o not in kept]
+    targets = kept
     if not targets:
         raise ResectionError(
             rpt_("{} has no faces: the photo is shown on faces; select a mesh with faces").format(

@@ -10,17 +10,25 @@ a shared edge may go to either triangle, both give the same 3D point).
 import numpy as np
 
 EDGE = -1e-9  # barycentric tolerance on edges: shared edges leave no gap
+# A texel counts as covered twice only where two triangles hold its centre inside by more than this:
+# a centre on a shared edge or diagonal (both triangles' edge) is no overlap.
+INSIDE = 1e-6
 
 
-def rasterise(uv_triangles, size):
+def rasterise(uv_triangles, size, progress=None):
     """(triangle, barycentrics, overlapped) per texel: triangle index (size, size), -1 for texels no
     triangle covers; barycentric weights (size, size, 3); the number of texels that more than one
-    triangle covers (a UV map that overlaps itself)."""
+    triangle covers inside (a UV map that overlaps itself). progress(fraction) is called now and
+    then (a mesh of a million faces takes minutes)."""
     tri_of = np.full((size, size), -1, dtype=np.int32)
     bary = np.zeros((size, size, 3), dtype=np.float32)  # 4096 px: 200 MB, not 400
+    inner = np.zeros((size, size), dtype=bool)  # held inside (not on an edge) by a triangle
     overlapped = 0
     px = np.asarray(uv_triangles, dtype=float) * size - 0.5  # texel-centre coordinates
+    step = max(1, len(px) // 100)
     for t, (a, b, c) in enumerate(px):
+        if progress is not None and t % step == 0:
+            progress(t / len(px))
         lo = np.maximum(np.floor(np.minimum(np.minimum(a, b), c)).astype(int), 0)
         hi = np.minimum(np.ceil(np.maximum(np.maximum(a, b), c)).astype(int), size - 1)
         if np.any(hi < lo):
@@ -37,7 +45,9 @@ def rasterise(uv_triangles, size):
         if not inside.any():
             continue
         rows, cols = ys[inside], xs[inside]
-        overlapped += int(np.count_nonzero(tri_of[rows, cols] >= 0))
+        held = (w_a[inside] > INSIDE) & (w_b[inside] > INSIDE) & (w_c[inside] > INSIDE)
+        overlapped += int(np.count_nonzero(inner[rows, cols] & held))
+        inner[rows[held], cols[held]] = True
         tri_of[rows, cols] = t
         bary[rows, cols] = np.column_stack([w_a[inside], w_b[inside], w_c[inside]])
     return tri_of, bary, overlapped
