@@ -236,7 +236,7 @@ def test_part_of_a_binary_model_names_what_it_lacks(tmp_path):
     _refused(lambda: colmap_text.read(tmp_path), "binary model", "points3D.bin missing")
     (tmp_path / "points3D.bin").write_bytes(b"\0" * 8)  # an empty model (no record) reads as one
     block, colmap = colmap_text.read(tmp_path)
-    assert block["photos"] == [] and colmap == {"photos": {}, "points": {}}
+    assert block["photos"] == [] and colmap == {"photos": {}, "points": {}, "notes": []}
 
 
 def test_a_track_that_leaves_out_an_image_seeing_its_point_is_refused(tmp_path):
