@@ -104,8 +104,7 @@ def _usable_uv(obj, depsgraph, size, progress=None):
     if uvs.size and (uvs.min() < -1e-6 or uvs.max() > 1 + 1e-6):
         return None, None
     raster = uv_raster.rasterise(uvs, size, progress)
-    covered = np.count_nonzero(raster[0] >= 0)
-    if covered == 0 or raster[2] > OVERLAP_SHARE * covered:
+    if not _raster_usable(raster):
         return None, None
     return layer.name, (tris, raster)
 
@@ -159,9 +158,13 @@ def _unwrappable(context, obj):
                 obj.name
             )
         )
-    if obj.hide_viewport or (not obj.visible_get() and not obj.hide_get()):
+    if obj.hide_viewport:
         raise ResectionError(
             rpt_("'{}' is disabled in the viewports: enable it, so its UV map can be made").format(obj.name)
+        )
+    if not obj.visible_get():  # hidden (H), or its collection hidden in this view layer
+        raise ResectionError(
+            rpt_("'{}' is hidden: show it (and its collection), so its UV map can be made").format(obj.name)
         )
     if not obj.data.polygons:
         raise ResectionError(
@@ -172,11 +175,26 @@ def _unwrappable(context, obj):
         )
 
 
-def _remove_uv(obj, name, active):
-    """Take back a UV map Smart UV Project made (a bake refused after it): the mesh as it was."""
+def _uv_state(obj):
+    """What Smart UV Project changes on the mesh: the active UV map's name, and UV_NAME's coordinates
+    (None if the mesh has no such map)."""
     layers = obj.data.uv_layers
-    if name in layers:
-        layers.remove(layers[name])
+    old = layers.get(UV_NAME)
+    coords = None
+    if old is not None:
+        coords = np.empty(len(old.data) * 2)
+        old.data.foreach_get("uv", coords)
+    return (layers.active.name if layers.active else None), coords
+
+
+def _restore_uv(obj, saved):
+    """The mesh's UV maps as _uv_state found them (a bake refused after Smart UV Project)."""
+    active, coords = saved
+    layers = obj.data.uv_layers
+    if coords is None and UV_NAME in layers:
+        layers.remove(layers[UV_NAME])
+    elif coords is not None and UV_NAME in layers:
+        layers[UV_NAME].data.foreach_set("uv", coords)
     if active is not None and active in layers:
         layers.active = layers[active]
 
@@ -185,15 +203,14 @@ def _made_uv(context, obj, size, progress):
     """(name, world triangles, raster) of a new UV map by Smart UV Project; ResectionError, the mesh
     as it was, when the evaluated mesh cannot use it (its modifiers drop or overlap it)."""
     _unwrappable(context, obj)
-    layers = obj.data.uv_layers
-    active = layers.active.name if layers.active else None
-    new = UV_NAME not in layers
-    name = smart_uv(context, obj)
+    saved = _uv_state(obj)
     try:
+        name = smart_uv(context, obj)
         tris, uvs = _mesh_arrays(obj, context.evaluated_depsgraph_get(), name)
         raster = uv_raster.rasterise(uvs, size, progress)
-        covered = np.count_nonzero(raster[0] >= 0)
-        if covered == 0 or raster[2] > OVERLAP_SHARE * covered:
+        if not np.any(raster[0] >= 0):
+            raise ResectionError(rpt_("Smart UV Project made no UV map of '{}'").format(obj.name))
+        if not _raster_usable(raster):
             raise ResectionError(
                 rpt_(
                     "the modifiers of '{}' (a Mirror or an Array) lay its new UV map over itself, so one "
@@ -201,10 +218,15 @@ def _made_uv(context, obj, size, progress):
                 ).format(obj.name)
             )
     except ResectionError:
-        if new:
-            _remove_uv(obj, name, active)
+        _restore_uv(obj, saved)
         raise
     return name, tris, raster
+
+
+def _raster_usable(raster):
+    """True when a UV map's raster covers texels and lays no more than OVERLAP_SHARE of them twice."""
+    covered = np.count_nonzero(raster[0] >= 0)
+    return covered > 0 and raster[2] <= OVERLAP_SHARE * covered
 
 
 def camera_weights(view, photo, tree, points, normals, progress=None):
@@ -282,10 +304,10 @@ def bake(context, cams, obj, size, progress=None, margin=MARGIN):
     depsgraph = context.evaluated_depsgraph_get()
     if not len(obj.evaluated_get(depsgraph).data.polygons):
         raise ResectionError(rpt_("'{}' has no faces to bake the photo texture onto").format(obj.name))
-    uv_name, found = _usable_uv(obj, depsgraph, size, lambda f: report(0.1 * f))
+    uv_name, found = _usable_uv(obj, depsgraph, size, lambda f: report(0.05 * f))
     if uv_name is None:
         had = obj.data.uv_layers.active.name if obj.data.uv_layers.active else None
-        uv_name, tris, raster = _made_uv(context, obj, size, lambda f: report(0.1 * f))
+        uv_name, tris, raster = _made_uv(context, obj, size, lambda f: report(0.05 + 0.05 * f))
         notes.append(
             rpt_(
                 "'{obj}' had no UV map a texture can use{had}: Smart UV Project made a new one, '{uv}'"

@@ -19,8 +19,6 @@ import pyproj
 OUT = os.path.join(os.path.dirname(__file__), "..", "core", "formats", "epsg_codes.py")
 # A unit within this of the metre is the metre here (the German legal metre: 1.0000135965 m).
 METRE_LIKE = 1e-4
-# The units that point_tables.UNIT_WORDS names, by their EPSG names.
-KEYS = {"US survey foot": "US ft", "foot": "ft", "kilometre": "km"}
 
 
 def _axis_unit(con, auth, code):
@@ -42,8 +40,13 @@ def vertical_units(con):
     ):
         name, factor = _axis_unit(con, cs_auth, cs_code)
         if abs(factor - 1.0) > METRE_LIKE:
-            out[int(code)] = (KEYS.get(name, name), factor)
+            out[int(code)] = (name, factor)
     return out
+
+
+def compound_codes(con):
+    """The codes of the EPSG compound systems (a plane and its heights in one code)."""
+    return {int(c) for (c,) in con.execute("select code from compound_crs where auth_name = 'EPSG'")}
 
 
 def classes(con):
@@ -60,7 +63,7 @@ def classes(con):
     ):
         name, factor = _axis_unit(con, cs_auth, cs_code)
         if abs(factor - 1.0) > METRE_LIKE:
-            out[int(code)] = (KEYS.get(name, name), factor)
+            out[int(code)] = (name, factor)
         else:
             metric.add(int(code))
     for (code,) in con.execute("select code from vertical_crs where auth_name = 'EPSG'"):
@@ -138,19 +141,22 @@ def main():
     lines += block(ranges(groups.pop("degrees")), "    ")
     lines += [")", "# Heights alone (vertical systems).", "VERTICAL = ("]
     lines += block(ranges(groups.pop("vertical")), "    ")
+    lines += [")", "# Compound systems: a plane and its heights in one code."]
+    lines += ["COMPOUND = ("]
+    lines += block(ranges(compound_codes(con)), "    ")
     lines += [")", "# Every coordinate reference system of the dataset (no datum's or ellipsoid's code)."]
     lines += ["SYSTEMS = ("]
     lines += block(ranges(known), "    ")
     lines += [
         ")",
-        "# Vertical systems whose heights are not in metres: (unit, metres, codes), as UNITS.",
+        "# Vertical systems whose heights are not in metres: (unit, metres, codes), as UNITS below.",
         "HEIGHT_UNITS = (",
     ]
     lines += _unit_rows(heights)
     lines += [
         ")",
         "# Projected systems (and compound ones on them) in another unit: (unit, metres, codes).",
-        "# The unit is point_tables.UNIT_WORDS' key where it has one, else the EPSG name.",
+        "# The units by their EPSG names (crs_units.py reads them with point_tables.length_unit).",
         "UNITS = (",
     ]
     lines += _unit_rows(found)

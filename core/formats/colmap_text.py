@@ -87,7 +87,7 @@ def _bytes(path):
 
 _ASCII_BLANKS = re.compile(r"[ \t\n\r\f\v]+")
 # An image line's NAME: the rest of the line after nine fields (a name may hold blanks).
-_NAME = re.compile(r"(?:\S+[ \t]+){9}(.*)")
+_NAME = re.compile(r"(?:[^ \t]+[ \t]+){9}(.*)")  # the fields as _split splits them
 
 
 def _split(line):
@@ -269,7 +269,8 @@ def read(folder, form=None):
         q_t = _floats(fields[1:8], path, number, 7)
         cam_id = fields[8]
         # The name exactly as written (blanks in it kept), as the binary model gives it.
-        name = fields[9] if line is None or len(fields) == 10 else _NAME.fullmatch(line).group(1)
+        rest = None if line is None or len(fields) == 10 else _NAME.fullmatch(line)
+        name = fields[9] if rest is None else rest.group(1)
         if fields[0] in images or name in poses:
             raise ResectionError(f"{_where(path, number)}: image {fields[0]} ({name}) twice")
         if np.linalg.norm(q_t[:4]) < 1e-12:

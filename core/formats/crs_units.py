@@ -4,7 +4,7 @@
 An EPSG code is looked up in the EPSG dataset's classes (epsg_codes.py); a PROJ string says its unit
 with ``+units=`` or ``+to_meter=`` (metres when it gives neither, as PROJ reads it); a compound
 code ``EPSG:<plane>+<heights>`` has both units. A unit is named
-by point_tables.UNIT_WORDS' key where it has one (ft, US ft, km, ...), else in words with its length.
+by point_tables' key where it has one (ft, US ft, km, ...), else in words with its length.
 """
 
 import bisect
@@ -12,6 +12,7 @@ import functools
 import re
 
 from . import epsg_codes
+from .point_tables import LENGTH_UNITS, length_unit, unit_metres
 
 # PROJ's own unit names (``proj -lu``) and their lengths in metres, by the key of point_tables.UNIT_WORDS
 # where it has one.
@@ -38,8 +39,8 @@ _PROJ_UNITS = {
     "ind-ft": ("Indian foot", 0.30479841),
     "ind-ch": ("Indian chain", 20.11669506),
 }
-# The lengths of the keyed units in metres, to recognise a +to_meter= of one of them.
-_KEYED = {"km": 1000.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048, "US ft": 1200.0 / 3937.0}
+# The lengths of the units with a key, to recognise a +to_meter= of one of them.
+_KEYED = {k: unit_metres(k) for k in LENGTH_UNITS if k != "m"}
 
 
 def _words(name, metres):
@@ -61,7 +62,8 @@ def _table(groups):
         value = getattr(epsg_codes, name)
         rows = value if isinstance(value, tuple) else ((None, None, value),)
         for unit, metres, text in rows:
-            here = kind if unit is None else ("unit", unit if unit in _KEYED else _words(unit, metres))
+            key = None if unit is None else length_unit(unit)  # an EPSG name: "US survey foot"
+            here = kind if unit is None else ("unit", key if key in _KEYED else _words(unit, metres))
             table += [(*_span(item), here) for item in text.split()]
     table.sort()
     return [t[0] for t in table], table
@@ -89,6 +91,11 @@ def epsg_class(code):
     if _lookup((("SYSTEMS", True),), code) is None:
         return "unknown"
     return _lookup(_CLASSES, code)
+
+
+def epsg_compound(code):
+    """True for the code of a compound system (its plane and its heights in one code)."""
+    return _lookup((("COMPOUND", True),), code) is True
 
 
 def epsg_height_unit(code):

@@ -213,14 +213,19 @@ def _one_unit(entry):
     return unit
 
 
-def _check_system(collector, unit, notes):
+def _epsg_code(attrib):
+    """The digits of a CoordinateSystem's epsgCode (an "EPSG:" prefix taken off), or ""."""
+    code = re.sub(r"^epsg\s*:\s*", "", attrib.get("epsgCode", "").strip(), flags=re.IGNORECASE)
+    return code if re.fullmatch(r"[0-9]{1,9}", code) else ""
+
+
+def _check_system(collector):
     """ResectionError for a CoordinateSystem in degrees (an EPSG code or WKT of a geographic system) or
-    of heights alone; a note when its EPSG code is in another unit than the <Units> (which the values
-    are in), or is no coordinate system of the EPSG dataset."""
+    of heights alone."""
     for line, attrib in collector.systems:
-        code = re.sub(r"^epsg\s*:\s*", "", attrib.get("epsgCode", "").strip(), flags=re.IGNORECASE)
+        code = _epsg_code(attrib)
         wkt = attrib.get("ogcWktCode", "").lstrip().upper()
-        kind = epsg_class(int(code)) if re.fullmatch(r"[0-9]{1,9}", code) else None
+        kind = epsg_class(int(code)) if code else None
         if kind == "degrees" or wkt.startswith(("GEOGCS", "GEOGCRS", "GEOGRAPHICCRS")):
             said = f"EPSG:{code}" if code else "geographic (its WKT)"
             raise ResectionError(
@@ -233,8 +238,16 @@ def _check_system(collector, unit, notes):
                 f"{_REFUSED}: line {line}: its coordinate system EPSG:{code} is a vertical system (heights "
                 "alone): export the points in their projected system"
             )
-        if notes is None or not re.fullmatch(r"[0-9]{1,9}", code):
+
+
+def _system_notes(collector, unit, notes):
+    """Notes (to `notes`, if given) on an EPSG code in another unit than the <Units> (which the values
+    are in), or that is no coordinate system of the EPSG dataset."""
+    for line, attrib in collector.systems if notes is not None else ():
+        code = _epsg_code(attrib)
+        if not code:
             continue
+        kind = epsg_class(int(code))
         said = f"the {_FILE}'s coordinate system EPSG:{code} (line {line})"
         if kind == "unknown":
             notes.append(
@@ -331,8 +344,9 @@ def read_control_points(text, notes=None):
     if isinstance(text, (bytes, bytearray)):
         text = _text(bytes(text))
     collector = _parse(text.removeprefix("\ufeff"))
+    _check_system(collector)  # degrees and heights alone first: no unit fixes them
     unit = _unit(collector, notes)
-    _check_system(collector, unit, notes)
+    _system_notes(collector, unit, notes)
     problems, named, refs, order, bad, listed = [], {}, {}, [], set(), []
     for point in collector.points:
         name = point.attrib.get("name") or point.attrib.get("oID") or ""

@@ -15,6 +15,7 @@ from pathlib import Path
 from ..block.contract import block_from_json
 from ..errors import ResectionError
 from ..validation import name_list
+from .crs_units import epsg_compound
 from .exports import check_folder, target_path, write_files
 from .odm_gcp import PIXEL_CENTRE, check_odm_crs, odm_crs_line
 from .point_tables import unit_words
@@ -74,7 +75,10 @@ def height_note(crs):
     passes through its conversion to UTM unchanged. None otherwise (metres, or heights named)."""
     unit = check_odm_crs(crs.strip())
     text = odm_crs_line(crs.strip())
-    named = "+" in text if text.startswith("EPSG:") else ("+vunits=" in text or "+vto_meter=" in text)
+    if text.startswith("EPSG:"):  # a compound of two codes, or one compound system's code
+        named = "+" in text or epsg_compound(int(text[5:]))
+    else:
+        named = "+vunits=" in text or "+vto_meter=" in text
     if unit is None or named:
         return None
     return (

@@ -72,10 +72,10 @@ def _short(value):
 
 # EPSG:<code>, or EPSG:<plane>+<heights> (a compound of two codes, as ODM's pyproj reads it).
 _EPSG = re.compile(r"epsg\s*:\s*([0-9]{1,9})(?:\s*\+\s*([0-9]{1,9}))?", re.IGNORECASE)
-_PROJ = re.compile(r"\+proj=(\S+)", re.IGNORECASE)
+_PROJ = re.compile(r"\+proj=(\S+)")  # PROJ's option names are lower case (and ODM looks for "+proj")
 _WGS84_UTM = re.compile(r"wgs\s*84\s+utm\s+([0-9]{1,2})\s*([ns])", re.IGNORECASE)
 _GEOGRAPHIC_PROJ = {"longlat", "latlong", "lonlat", "latlon"}
-_PROJ_OPTION = re.compile(r"\+o_proj=(\S+)", re.IGNORECASE)
+_PROJ_OPTION = re.compile(r"\+o_proj=(\S+)")
 _DEGREE_WORDS = re.compile(r"\b(lat|lon|long|latitude|longitude|degrees?|geographic|crs84)\b", re.IGNORECASE)
 ODM_CRS_FORMS = (
     "EPSG:<code> (e.g. EPSG:32617), a PROJ string (+proj=utm +zone=17 ...) or WGS84 UTM <zone><N or S>"

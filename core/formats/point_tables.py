@@ -62,6 +62,14 @@ _METRES = {
     "US ft": Fraction(1200, 3937),
     "in": Fraction(254, 10000),
 }
+
+
+def unit_metres(unit):
+    """The length in metres of one of length_unit's units ("m", "mm", "ft", "US ft", ...)."""
+    return float(_METRES[unit])
+
+
+LENGTH_UNITS = tuple(_METRES)  # length_unit's units
 _UNIT_NAMES = {
     "m": "m",
     "meter": "m",

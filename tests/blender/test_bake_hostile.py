@@ -125,7 +125,27 @@ def test_a_mirror_modifier_that_overlaps_the_new_uv_map_is_refused_changing_noth
     assert _state(box) == before
 
 
-@pytest.mark.parametrize("how", ["disabled", "not in the view layer", "faces from a modifier"])
+def test_a_refused_bake_gives_an_earlier_photo_uv_back_as_it_was(solved):
+    """A mesh baked before has its 'Photo UV'; a Mirror modifier added since makes the new unwrap
+    overlap: the refusal gives back the old coordinates and the active map (before: both changed)."""
+    api, cam = solved
+    box = _box("Half", 1.0)
+    layers = box.data.uv_layers
+    photo_uv = layers.new(name="Photo UV")
+    for k, loop in enumerate(photo_uv.data):
+        loop.uv = (0.01 * (k % 7), 0.02 * (k % 5))
+    layers.active = layers["UVMap"]
+    box.data.uv_layers["UVMap"].data[0].uv = (2.0, 2.0)  # outside 0..1: the bake makes its own
+    box.modifiers.new("Mirror", "MIRROR")
+    before = _state(box)
+    coords = [tuple(loop.uv) for loop in layers["Photo UV"].data]
+    with pytest.raises(api.ResectionError, match="lay its new UV map over itself"):
+        api.bake_photo_texture([cam], box, 256)
+    assert _state(box) == before
+    assert [tuple(loop.uv) for loop in layers["Photo UV"].data] == coords
+
+
+@pytest.mark.parametrize("how", ["disabled", "hidden", "not in the view layer", "faces from a modifier"])
 def test_a_mesh_smart_uv_cannot_unwrap_is_refused_before_anything_changes(solved, how):
     """Before: Blender's RuntimeError as a traceback, a 'Photo UV' map left behind, and (faces from a
     modifier) the object left in Edit Mode."""
@@ -133,11 +153,14 @@ def test_a_mesh_smart_uv_cannot_unwrap_is_refused_before_anything_changes(solved
     box = _box("Box", 1.0, uv=False)
     expected = {
         "disabled": "is disabled in the viewports",
+        "hidden": "is hidden: show it",
         "not in the view layer": "is not in this view layer",
         "faces from a modifier": "gets its faces from its modifiers",
     }[how]
     if how == "disabled":
         box.hide_viewport = True
+    elif how == "hidden":  # H: Smart UV Project unwraps nothing of a hidden mesh
+        box.hide_set(True)
     elif how == "not in the view layer":
         bpy.context.scene.collection.objects.unlink(box)
     else:  # a profile of edges, turned into a surface by a Screw modifier

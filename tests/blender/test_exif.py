@@ -478,8 +478,7 @@ def test_an_orientation_outside_ifd0_is_not_the_photos(api, jpeg):
 
 
 def test_a_print_resolution_is_no_sensor(api, jpeg):
-    """300 px per inch on a 6000 px photo would be a 508 mm sensor (a print resolution): ignored,
-    and a good 35 mm equivalent beside a bogus one is not needed for the focal-plane route."""
+    """300 px per inch on a 6000 px photo would be a 508 mm sensor (a print resolution): ignored."""
     ifd0, exif_ifd = camera_tags(focal=(50, 1), plane=((300, 1), 2))
     cam = api.new_photo_match(jpeg(6000, 4000, app1(tiff_bytes(ifd0, exif_ifd))))
     assert_defaults(cam, "EXIF ignored: the lens or sensor it gives is out of range")

@@ -412,3 +412,13 @@ def test_a_point_seen_twice_in_one_image_is_read_once_with_a_note(tmp_path):
     assert [q["name"] for q in photo["points"]].count(f"P{pid}") == 1
     said = f"1 image(s) see a 3D point twice ({image.name}): the first observation of each is used"
     assert colmap["notes"] == [said + ", the others left out"]
+
+
+def test_a_field_with_a_no_break_space_before_a_name_with_blanks_is_one_message(tmp_path):
+    """The camera id field holds a U+00A0 (one field, as COLMAP reads it), the name a blank: before,
+    an AttributeError."""
+    (tmp_path / "cameras.txt").write_text("1 SIMPLE_PINHOLE 640 480 500 320 240\n", encoding="utf-8")
+    (tmp_path / "images.txt").write_text("1 1 0 0 0 0 0 5 1\u00a0x a b.jpg\n\n", encoding="utf-8")
+    (tmp_path / "points3D.txt").write_text("", encoding="utf-8")
+    with pytest.raises(ResectionError, match="names camera 1\u00a0x, which cameras.txt lacks"):
+        colmap_text.read(tmp_path)

@@ -134,6 +134,7 @@ def test_a_metric_gcp_file_has_no_unit_note(crs):
         ("EPSG:6326", "EPSG:6326 is no coordinate reference system of the EPSG v11.022 dataset"),  # a datum
         ("EPSG:7030", "is no coordinate reference system"),  # the WGS 84 ellipsoid
         ("EPSG:99999", "is no coordinate reference system"),
+        ("+PROJ=utm +zone=17", "not a coordinate system a GCP file may name"),  # PROJ reads "+proj" only
     ],
 )
 def test_a_gcp_file_in_degrees_heights_or_mixed_units_is_refused(crs, message):
@@ -190,7 +191,8 @@ def test_an_export_in_feet_without_a_height_system_says_how_odm_reads_its_height
     )
     assert "EPSG:2263+6360" in note
     assert "+proj=tmerc" in odm_export.height_note("+proj=tmerc +units=us-ft")
-    for named in ("EPSG:2263+6360", "+proj=tmerc +units=us-ft +vunits=us-ft", "EPSG:32617", "WGS84 UTM 17N"):
+    # EPSG:8700 is one compound system: NAD83 / Arizona East (ft) + NAVD88 height (ft).
+    for named in ("EPSG:2263+6360", "EPSG:8700", "+proj=tmerc +units=us-ft +vunits=us-ft", "EPSG:32617"):
         assert odm_export.height_note(named) is None
 
 
@@ -224,3 +226,10 @@ def test_a_landxml_code_of_heights_alone_or_with_a_prefix_in_degrees_is_refused(
     notes = []
     landxml.read_control_points(_landxml('<CoordinateSystem epsgCode="6326"/>'), notes)
     assert any("EPSG:6326 (line 1) is no coordinate reference system of the EPSG v11.022" in n for n in notes)
+
+
+def test_a_landxml_file_in_degrees_is_refused_before_its_units_are_looked_at():
+    """No unit fixes degrees: that message first (before: the unit's, then the degrees' on the next try)."""
+    xml = _landxml('<CoordinateSystem epsgCode="4326"/>', units='<Imperial linearUnit="chain"/>')
+    with pytest.raises(ResectionError, match="EPSG:4326, longitude and latitude in degrees"):
+        landxml.read_control_points(xml)
