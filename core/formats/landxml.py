@@ -20,6 +20,7 @@ all: one :class:`ResectionError` names every bad point.
 Everything here is pure Python.
 """
 
+import math
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -286,6 +287,21 @@ def _coordinates(point, label):
     return tuple(texts)
 
 
+def _own_and_referred(own_refs, where, unit, notes):
+    """A note for each point that gives its own coordinates and a pntRef to a point elsewhere: its
+    own are used (a reference that Civil 3D writes within its tolerance is near them)."""
+    for line, name, ref, coordinates in own_refs if notes is not None else ():
+        target = where.get(ref)
+        if target is None or len(target[1]) != len(coordinates):
+            continue
+        gap = math.dist(_values(target[1]), _values(coordinates))
+        if gap > 0.0:
+            notes.append(
+                f"the point {shown(name)!r} (line {line}) gives its own position and refers to "
+                f"{shown(ref)!r} (pntRef), {gap:.4g} {unit} from it: its own position is used"
+            )
+
+
 def _values(texts):
     return tuple(float(t) for t in texts)
 
@@ -348,6 +364,7 @@ def read_control_points(text, notes=None):
     unit = _unit(collector, notes)
     _system_notes(collector, unit, notes)
     problems, named, refs, order, bad, listed = [], {}, {}, [], set(), []
+    own_refs = []  # (line, name, pntRef, coordinates) of points that give both
     for point in collector.points:
         name = point.attrib.get("name") or point.attrib.get("oID") or ""
         ref = point.attrib.get("pntRef")
@@ -386,6 +403,8 @@ def read_control_points(text, notes=None):
                 # A pntRef of its own name, or without a name, lists that point in a group: once.
                 listed.append((point.line, ref))
             continue
+        if ref and ref != name and name.strip():
+            own_refs.append((point.line, name, ref, coordinates))
         if name in named and _values(named[name][1]) != _values(coordinates):
             first = named[name][0]
             problems.append(
@@ -417,6 +436,7 @@ def read_control_points(text, notes=None):
             )
     raise_problems(WHAT, problems, intro=_REFUSED)
     where = {**referred, **named}
+    _own_and_referred(own_refs, where, unit, notes)
     order = list(dict.fromkeys(order))  # a name given by a reference and by its own coordinates
     flat = [n for n in order if len(where[n][1]) == 2]
     points = [(n, *where[n]) for n in order if len(where[n][1]) == 3]

@@ -233,3 +233,19 @@ def test_a_landxml_file_in_degrees_is_refused_before_its_units_are_looked_at():
     xml = _landxml('<CoordinateSystem epsgCode="4326"/>', units='<Imperial linearUnit="chain"/>')
     with pytest.raises(ResectionError, match="EPSG:4326, longitude and latitude in degrees"):
         landxml.read_control_points(xml)
+
+
+def test_a_landxml_point_with_its_own_position_and_a_reference_elsewhere_says_which_is_used():
+    xml = _landxml("").replace(
+        "</CgPoints>", '<CgPoint name="C" pntRef="A">4000000.0 500000.5 10.0</CgPoint></CgPoints>'
+    )
+    notes = []
+    rows = {r.name: r.xyz for r in landxml.read_control_points(xml, notes)}
+    assert rows["C"] == (500000.5, 4000000.0, 10.0)  # its own
+    assert (
+        "the point 'C' (line 1) gives its own position and refers to 'A' (pntRef), 0.5 m from it" in notes[0]
+    )
+    same = xml.replace("500000.5", "500000.0")
+    notes = []
+    landxml.read_control_points(same, notes)
+    assert notes == []
