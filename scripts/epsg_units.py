@@ -31,17 +31,19 @@ def _axis_unit(con, auth, code):
     return rows[0]
 
 
+def _units(con, table):
+    """(code, unit name, metres) of every EPSG system of `table` (projected_crs, vertical_crs)."""
+    rows = con.execute(
+        f"select code, coordinate_system_auth_name, coordinate_system_code from {table} "
+        "where auth_name = 'EPSG'"
+    ).fetchall()
+    for code, cs_auth, cs_code in rows:
+        yield (int(code), *_axis_unit(con, cs_auth, cs_code))
+
+
 def vertical_units(con):
     """{code: (unit name, metres)} of the EPSG vertical systems whose heights are not in metres."""
-    out = {}
-    for code, cs_auth, cs_code in con.execute(
-        "select code, coordinate_system_auth_name, coordinate_system_code from vertical_crs "
-        "where auth_name = 'EPSG'"
-    ):
-        name, factor = _axis_unit(con, cs_auth, cs_code)
-        if abs(factor - 1.0) > METRE_LIKE:
-            out[int(code)] = (name, factor)
-    return out
+    return {code: (name, f) for code, name, f in _units(con, "vertical_crs") if abs(f - 1.0) > METRE_LIKE}
 
 
 def compound_codes(con):
@@ -57,15 +59,11 @@ def classes(con):
             out[int(code)] = "degrees"
         else:
             metric.add(int(code))  # geocentric X, Y, Z in metres
-    for code, cs_auth, cs_code in con.execute(
-        "select code, coordinate_system_auth_name, coordinate_system_code from projected_crs "
-        "where auth_name = 'EPSG'"
-    ):
-        name, factor = _axis_unit(con, cs_auth, cs_code)
+    for code, name, factor in _units(con, "projected_crs"):
         if abs(factor - 1.0) > METRE_LIKE:
-            out[int(code)] = (name, factor)
+            out[code] = (name, factor)
         else:
-            metric.add(int(code))
+            metric.add(code)
     for (code,) in con.execute("select code from vertical_crs where auth_name = 'EPSG'"):
         out[int(code)] = "vertical"
     for code, h_auth, h_code in con.execute(

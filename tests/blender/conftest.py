@@ -15,6 +15,22 @@ def api():
 
 
 @pytest.fixture
+def solved(api):
+    """(api, camera): the sample house opened and its camera solved (Project Photo, Bake)."""
+    import importlib
+
+    import bpy
+
+    from tests.blender.env import MODULE, ROOT
+
+    bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_blend" / "sample.blend"))
+    api = importlib.import_module(MODULE + ".addon.api")
+    cam = bpy.context.scene.camera
+    api.solve(cam)
+    return api, cam
+
+
+@pytest.fixture
 def tmp_image(tmp_path):
     """A factory that writes a PNG of the given size and returns its path."""
 

@@ -10,18 +10,8 @@ import numpy as np
 import pytest
 
 from tests.blender.env import MODULE
-from tests.blender.test_mesh_points import SAMPLE
 
 GREY = 0.18  # project_photo.NOT_SEEN's grey in the baked pixels
-
-
-@pytest.fixture
-def solved(api):
-    bpy.ops.wm.open_mainfile(filepath=str(SAMPLE))
-    api = importlib.import_module(MODULE + ".addon.api")
-    cam = bpy.context.scene.camera
-    api.solve(cam)
-    return api, cam
 
 
 def _grey_share(image):
@@ -48,6 +38,15 @@ def _box(name, scale_x, uv=True):
     bpy.context.scene.collection.objects.link(obj)
     obj.location, obj.scale = (0.0, -7.5, 1.0), (2.0 * scale_x, 0.5, 1.0)
     bpy.context.view_layer.update()
+    return obj
+
+
+def _lathe(obj):
+    """The object's mesh made a profile of edges, turned into a surface by a Screw modifier: its
+    faces come from the modifier alone."""
+    obj.data.clear_geometry()
+    obj.data.from_pydata([(1, 0, 0), (1, 0, 1), (1.2, 0, 1.5)], [(0, 1), (1, 2)], [])
+    obj.modifiers.new("Screw", "SCREW")
     return obj
 
 
@@ -163,10 +162,8 @@ def test_a_mesh_smart_uv_cannot_unwrap_is_refused_before_anything_changes(solved
         box.hide_set(True)
     elif how == "not in the view layer":
         bpy.context.scene.collection.objects.unlink(box)
-    else:  # a profile of edges, turned into a surface by a Screw modifier
-        box.data.clear_geometry()
-        box.data.from_pydata([(1, 0, 0), (1, 0, 1), (1.2, 0, 1.5)], [(0, 1), (1, 2)], [])
-        box.modifiers.new("Screw", "SCREW")
+    else:
+        _lathe(box)
     bpy.context.view_layer.update()
     before = _state(box)
     with pytest.raises(api.ResectionError, match=expected):
@@ -176,10 +173,7 @@ def test_a_mesh_smart_uv_cannot_unwrap_is_refused_before_anything_changes(solved
 
 def test_project_photo_counts_the_faces_a_modifier_makes(solved):
     api, cam = solved
-    lathe = _box("Lathe", 1.0, uv=False)
-    lathe.data.clear_geometry()
-    lathe.data.from_pydata([(1, 0, 0), (1, 0, 1), (1.2, 0, 1.5)], [(0, 1), (1, 2)], [])
-    lathe.modifiers.new("Screw", "SCREW")
+    lathe = _lathe(_box("Lathe", 1.0, uv=False))
     _mat, targets = api.project_photo(cam, [lathe])  # before: "Lathe has no faces"
     assert targets == [lathe] and lathe.material_slots[0].material.name == f"Photo of {cam.name}"
 

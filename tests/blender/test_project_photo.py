@@ -27,15 +27,6 @@ ERODE_PX = 3  # the coverage mask is eroded by this many pixels of the full-size
 DOCS = ROOT / "docs"
 
 
-@pytest.fixture
-def solved(api):
-    bpy.ops.wm.open_mainfile(filepath=str(SAMPLE))
-    api = importlib.import_module(MODULE + ".addon.api")
-    cam = bpy.context.scene.camera
-    api.solve(cam)
-    return api, cam
-
-
 def _top_down(image):
     w, h = image.size
     buf = np.empty(w * h * 4, dtype=np.float32)
